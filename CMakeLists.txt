@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(lapknot VERSION 0.1.0 LANGUAGES CXX)
+
+# Dependency direction (each arrow: "is used by"), one library per top-level folder:
+#
+#   physics  (Eigen; FCL privately)     <- engine, assess
+#   hw       (devices, recordings)      <- engine
+#   assess   (knot topology, metrics)   <- curriculum
+#   engine   (scenes, real-time loop)   <- apps
+#   curriculum (JSON exercises, rubric) <- apps
+#   db       (SQLite progress)          <- apps
+#
+# physics knows nothing of devices, JSON, SQLite or graphics.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(LAPKNOT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LAPKNOT_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(LAPKNOT_WITH_XITACT "Build the Xitact IHP driver (needs the vendor SDK)" OFF)
+
+include(cmake/lapknot.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(fcl REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(common)
+add_subdirectory(physics)
+add_subdirectory(hw)
+add_subdirectory(assess)
+add_subdirectory(engine)
+add_subdirectory(curriculum)
+add_subdirectory(db)
+add_subdirectory(apps)
+
+enable_testing()
+find_package(GTest REQUIRED)
+add_subdirectory(tests)
+
+if(LAPKNOT_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

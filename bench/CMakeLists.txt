@@ -1,0 +1,8 @@
+# Google Benchmark targets: one executable, lapknot_bench, with a source per area.
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(bench_sources)
+  add_executable(lapknot_bench ${bench_sources})
+  target_link_libraries(lapknot_bench PRIVATE lapknot::physics lapknot::assess lapknot::engine
+                                              lapknot::hw benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(lapknot_bench PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -1,0 +1,2 @@
+# db: per-trainee progress in SQLite (C API, migrations, WAL).
+lapknot_library(db PUBLIC_DEPS lapknot::common SQLite::SQLite3 nlohmann_json::nlohmann_json)
