@@ -1,0 +1,210 @@
+#pragma once
+// The thread simulator: one step = a flat list of named, timed stages (style rule 2).
+//
+//   controls  move control nodes to their new pose (paper section IV, step 1)
+//   refit     refit the sphere tree to the links (section III)
+//   collide   FindCollision(T, T), then the exact closest points of each candidate pair
+//   forces    every enabled force term at the new control pose / old free pose (section IV, step 2);
+//             the implicit integrator also assembles its banded matrix here
+//   solve     semi-implicit Euler (paper eq. 2) or linearised backward Euler (below)
+//   integrate positions and torsion angles from the new velocities
+//   project   hard non-penetration of non-adjacent links (below)
+//   check     NaN / blow-up detection (on trouble the state is restored to the step's start), and
+//             the force on each control node at the end of the step (the feedback force)
+//
+// Why two integrators. The paper's semi-implicit Euler is stable only for h * omega_max < 2. Real
+// 3-0 nylon over 120 nodes has omega_max ~ 1.3e6 rad/s (stretch), so it needs dt < 1.6 us, i.e.
+// 600 steps per 1 kHz haptic tick; bending alone needs dt < 40 us. explicit_stability_limit() gives
+// the limit for a model, and the engine refuses or sub-steps a scene past it.
+// The implicit integrator is Baraff-Witkin linearised backward Euler: solve
+//   (M + h C + h^2 H) dv = h (f(x0, v0) - h H v0)
+// with H the PSD stiffness of stretch (tension-aware, clamped), bending (Gauss-Newton) and contact
+// (diagonal part), and C the damping matrix. In node order the matrix has half-bandwidth 8, so the
+// Cholesky factorisation is O(n). It is unconditionally stable for the linear part, keeps strain
+// at its static value (the stretch stiffness is not softened), and has first-order numerical
+// damping ~ (h omega)^2 / 2 per step on resolved modes (0.005% per step for a 15 cm thread's first
+// swing at 1 kHz). Optional extra Newton iterations solve the nonlinear backward Euler system more
+// exactly. Torsion is a separate tridiagonal system (the paper's torsion springs do not depend on
+// positions); the twisting force (8) is explicit.
+//
+// Contact. The exponential force (10) alone cannot keep links apart at haptic dt when an end moves
+// at 0.5 m/s (0.5 mm per step: 2.5 diameters). After integration the `project` stage therefore
+// enforces a minimum gap (min_gap_fraction * diameter) between every candidate pair of links (the
+// candidates come from a sphere tree refit over the links swept through the step). Two crossing
+// links are kept on the side they were on at the START of the step: the sign of the tetrahedron
+// (a0, a1, b0, b1) flips exactly when the two lines pass through each other, so the separation is
+// measured along the links' common normal with that start-of-step sign; a link that would tunnel
+// through another in one step has a negative separation and is pushed back. Where the closest
+// points are at a link end (or the links are parallel) the plain distance is used. Corrections are
+// mass-weighted; a corrected node loses its velocity against the correction (an inelastic contact). The same Gauss-Seidel
+// sweeps also hold every link at the length the solve gave it: without that, a contact correction
+// would stretch the stiff links next to it and the next step would spring them back violently;
+// with it, the push spreads along the thread as it would in a real inextensible suture.
+#include <array>
+#include <chrono>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "lapknot/physics/banded_solver.hpp"
+#include "lapknot/physics/sphere_tree.hpp"
+#include "lapknot/physics/thread_model.hpp"
+#include "lapknot/physics/thread_state.hpp"
+
+namespace lapknot::physics {
+
+enum class Integrator {
+  SemiImplicitEuler,  // the paper's eq. (2)
+  ImplicitEuler,      // linearised backward Euler (+ optional Newton iterations)
+};
+std::string_view to_string(Integrator integrator);
+
+// What drives a node this step (paper section IV's control set C).
+struct ControlNode {
+  enum class Kind {
+    Pose,   // position (and torsion, if drives_torsion) set by the caller: pinned or keyframed
+    Force,  // a free node with an applied force
+  };
+  int node = 0;
+  Kind kind = Kind::Pose;
+  Vec3 position = Vec3::Zero();  // Pose: position at the end of this step
+  Vec3 force = Vec3::Zero();     // Force: applied force, N
+  bool drives_torsion = false;
+  double torsion = 0;            // rad, when drives_torsion
+};
+
+struct SimulatorOptions {
+  Integrator integrator = Integrator::ImplicitEuler;
+  // Implicit only; 1 = linearised backward Euler. More iterations solve the nonlinear backward
+  // Euler system: they remove the link lengthening (~angle^2 / 2) that a linearised step leaves
+  // where a sharp bend straightens within one step. An iteration that does not reduce the
+  // residual is undone and ends the solve.
+  int newton_iterations = 1;
+  int projection_iterations = 16;  // Gauss-Seidel sweeps of the contact projection
+  // Adaptive sub-steps (self-contact scenes): a step is split until no two nearby links move
+  // more than max_substep_motion diameters relative to each other per sub-step, so that links at
+  // the minimum gap (0.85) cannot pass through each other within one sub-step. Control poses are interpolated
+  // linearly across the sub-steps. Costs nothing while the thread moves slowly.
+  bool adaptive_substeps = true;
+  double max_substep_motion = 0.5;
+  int max_substeps = 64;
+  // The explicit scheme: when true, sub-steps of at most 0.8 x the stability limit are taken;
+  // when false a dt above the limit is the caller's responsibility (the engine refuses it).
+  bool explicit_auto_substeps = false;
+  double blowup_strain = 0.5;      // a link stretched past 50% is a numerical blow-up
+  double blowup_speed = 1000;      // m/s
+};
+
+enum class StepStatus { Ok, NonFinite, BlowUp, SolverFailed };
+std::string_view to_string(StepStatus status);
+
+struct StepReport {
+  StepStatus status = StepStatus::Ok;
+  std::string_view stage;  // where the trouble was seen
+  int node = -1;           // first offending node
+};
+
+struct Contact {
+  int link_a = 0, link_b = 0;
+  double s = 0, t = 0;      // closest-point parameters on each link
+  Vec3 normal = Vec3::Zero();  // unit, from link a towards link b
+  double distance = 0;      // m, between the links' centre lines
+};
+
+enum Stage : int { kControls, kRefit, kCollide, kForces, kSolve, kIntegrate, kProject, kCheck, kStageCount };
+constexpr std::array<std::string_view, kStageCount> kStageNames = {
+    "controls", "refit", "collide", "forces", "solve", "integrate", "project", "check"};
+
+struct StageProfile {
+  std::array<double, kStageCount> seconds{};  // accumulated wall time per stage
+  long steps = 0;       // calls of step()
+  long substeps = 0;    // sub-steps taken (>= steps)
+  long rejected = 0;    // sub-steps undone and split because they moved too far
+};
+
+class Simulator {
+ public:
+  // Allocates every buffer a step needs. The model is copied and constant afterwards.
+  Simulator(ThreadModel model, SimulatorOptions options = {});
+
+  const ThreadModel& model() const { return model_; }
+  const SimulatorOptions& options() const { return options_; }
+
+  // Advances state by dt. controls may change between steps (the node set too). On failure the
+  // state is left as it was at the start of the step and the report says why.
+  StepReport step(ThreadState& state, std::span<const ControlNode> controls, double dt);
+  int last_substeps() const { return last_substeps_; }
+
+  // Force that the thread (with the node's own weight) exerts on each control node at the end of
+  // the last step, in control order: the force fed back to the instrument holding it.
+  std::span<const Vec3> control_forces() const { return control_forces_; }
+  // Leaf pairs reported by the sphere tree this step, and the contacts (pairs whose centre lines
+  // are within one diameter plus the force's range).
+  std::span<const LinkPair> collision_pairs() const { return pairs_; }
+  std::span<const Contact> contacts() const { return contacts_; }
+  // Smallest distance between non-adjacent links found this step (infinity when none is near),
+  // in metres between centre lines.
+  double min_link_distance() const { return min_link_distance_; }
+  double max_strain() const { return max_strain_; }
+  double contact_energy() const { return contact_energy_; }
+  const StageProfile& profile() const { return profile_; }
+  void reset_profile() { profile_ = {}; }
+
+ private:
+  StepReport substep(ThreadState& s, std::span<const ControlNode> controls, double h);
+  void stage_controls(ThreadState& s, std::span<const ControlNode> controls, double h);
+  void fit_leaves(const ThreadState& s, bool swept);
+  void stage_collide(const ThreadState& s);
+  void stage_forces(const ThreadState& s, std::span<const ControlNode> controls, double h);
+  Vec3 node_force(const ThreadState& s, int node) const;
+  bool stage_solve(ThreadState& s, std::span<const ControlNode> controls, double h);
+  void stage_integrate(ThreadState& s, double h);
+  void stage_project(ThreadState& s, double h);
+  StepReport stage_check(const ThreadState& s);
+  void add_block(int a, int b, const Eigen::Matrix3d& k, double scale, const ThreadState& s);
+  bool newton_refine(ThreadState& s, std::span<const ControlNode> controls, double h);
+
+  ThreadModel model_;
+  SimulatorOptions options_;
+  int n_ = 0;
+
+  // Workspace (sized once).
+  std::vector<Vec3> force_;          // n, N
+  std::vector<double> torque_;       // n, N m
+  std::vector<Vec3> stiff_times_v_;  // n: H v0 over free nodes (implicit right-hand side)
+  std::vector<double> rhs_;          // 3n
+  std::vector<double> torsion_rhs_;  // n
+  BandedSpd system_;                 // 3n x 3n, half-bandwidth 8
+  BandedSpd torsion_system_;         // n x n, tridiagonal
+  std::vector<char> is_control_;     // n
+  std::vector<char> torsion_driven_; // n
+  std::vector<Vec3> start_position_, start_velocity_;  // state at the start of the step
+  std::vector<double> start_torsion_, start_torsion_rate_;
+  std::vector<Vec3> newton_velocity_;  // n, iterate of the nonlinear solve
+  std::vector<Vec3> correction_;       // n, position change made by the contact projection
+  std::vector<double> link_target_;    // n - 1, link lengths the projection keeps (post-solve)
+  SphereTree tree_;
+  std::vector<LinkPair> pairs_;
+  std::vector<LinkPair> swept_pairs_;
+  std::vector<Contact> contacts_;
+  struct ProjectionPair {
+    int link_a, link_b;
+    double side;  // +1 / -1: which side of link a link b was on at the start of the step
+  };
+  std::vector<ProjectionPair> projection_pairs_;
+  std::vector<Vec3> control_forces_;
+  double min_link_distance_ = 0;
+  double max_strain_ = 0;
+  double contact_energy_ = 0;
+  double pair_motion_ = 0;   // largest relative motion of a candidate pair in the last sub-step
+  StageProfile profile_;
+  // Adaptive sub-stepping.
+  std::vector<Vec3> step_position_, step_velocity_;  // state at the start of step()
+  std::vector<double> step_torsion_, step_torsion_rate_;
+  std::vector<ControlNode> substep_controls_;
+  int substeps_hint_ = 1;
+  int last_substeps_ = 0;
+  double explicit_dt_max_ = 0;
+};
+
+}  // namespace lapknot::physics

@@ -1,0 +1,700 @@
+#include "lapknot/physics/simulator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "lapknot/physics/forces.hpp"
+
+namespace lapknot::physics {
+
+using Mat3 = Eigen::Matrix3d;
+
+std::string_view to_string(Integrator integrator) {
+  switch (integrator) {
+    case Integrator::SemiImplicitEuler: return "semi-implicit-euler";
+    case Integrator::ImplicitEuler: return "implicit-euler";
+  }
+  return "?";
+}
+
+std::string_view to_string(StepStatus status) {
+  switch (status) {
+    case StepStatus::Ok: return "ok";
+    case StepStatus::NonFinite: return "non-finite";
+    case StepStatus::BlowUp: return "blow-up";
+    case StepStatus::SolverFailed: return "solver-failed";
+  }
+  return "?";
+}
+
+namespace {
+class StageTimer {
+ public:
+  StageTimer(StageProfile& profile, Stage stage) : profile_(profile), stage_(stage), start_(Clock::now()) {}
+  ~StageTimer() { profile_.seconds[stage_] += std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  StageProfile& profile_;
+  Stage stage_;
+  Clock::time_point start_;
+};
+
+bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+}  // namespace
+
+Simulator::Simulator(ThreadModel model, SimulatorOptions options)
+    : model_(std::move(model)), options_(options), n_(model_.node_count) {
+  const auto n = static_cast<std::size_t>(n_);
+  force_.assign(n, Vec3::Zero());
+  torque_.assign(n, 0.0);
+  stiff_times_v_.assign(n, Vec3::Zero());
+  rhs_.assign(3 * n, 0.0);
+  torsion_rhs_.assign(n, 0.0);
+  if (options_.integrator == Integrator::ImplicitEuler) {
+    system_ = BandedSpd(3 * n_, 8);
+    if (model_.terms.twist) torsion_system_ = BandedSpd(n_, 1);
+  }
+  is_control_.assign(n, 0);
+  torsion_driven_.assign(n, 0);
+  start_position_.assign(n, Vec3::Zero());
+  start_velocity_.assign(n, Vec3::Zero());
+  start_torsion_.assign(n, 0.0);
+  start_torsion_rate_.assign(n, 0.0);
+  newton_velocity_.assign(n, Vec3::Zero());
+  correction_.assign(n, Vec3::Zero());
+  link_target_.assign(n > 0 ? n - 1 : 0, 0.0);
+  step_position_.assign(n, Vec3::Zero());
+  step_velocity_.assign(n, Vec3::Zero());
+  step_torsion_.assign(n, 0.0);
+  step_torsion_rate_.assign(n, 0.0);
+  substep_controls_.reserve(n);
+  explicit_dt_max_ = explicit_stability_limit(model_).dt_max;
+  control_forces_.reserve(n);
+  if (model_.terms.self_contact && model_.link_count() >= 1) {
+    tree_ = SphereTree(model_.link_count());
+    pairs_.reserve(8 * n);
+    swept_pairs_.reserve(8 * n);
+    contacts_.reserve(8 * n);
+    projection_pairs_.reserve(8 * n);
+  }
+}
+
+StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> controls, double h) {
+  std::copy(s.position.begin(), s.position.end(), start_position_.begin());
+  std::copy(s.velocity.begin(), s.velocity.end(), start_velocity_.begin());
+  std::copy(s.torsion.begin(), s.torsion.end(), start_torsion_.begin());
+  std::copy(s.torsion_rate.begin(), s.torsion_rate.end(), start_torsion_rate_.begin());
+  const double start_time = s.time;
+
+  auto restore = [&](StepReport report) {
+    std::copy(start_position_.begin(), start_position_.end(), s.position.begin());
+    std::copy(start_velocity_.begin(), start_velocity_.end(), s.velocity.begin());
+    std::copy(start_torsion_.begin(), start_torsion_.end(), s.torsion.begin());
+    std::copy(start_torsion_rate_.begin(), start_torsion_rate_.end(), s.torsion_rate.begin());
+    s.time = start_time;
+    for (auto& f : control_forces_) f.setZero();
+    return report;
+  };
+
+  { StageTimer t(profile_, kControls); stage_controls(s, controls, h); }
+  if (model_.terms.self_contact) {
+    { StageTimer t(profile_, kRefit); fit_leaves(s, false); tree_.refit(); }
+    { StageTimer t(profile_, kCollide); stage_collide(s); }
+  } else {
+    min_link_distance_ = std::numeric_limits<double>::infinity();
+  }
+  { StageTimer t(profile_, kForces); stage_forces(s, controls, h); }
+  for (int i = 0; i < n_; ++i) {
+    if (!finite(force_[i]) || !std::isfinite(torque_[i])) return restore({StepStatus::NonFinite, "forces", i});
+  }
+  {
+    StageTimer t(profile_, kSolve);
+    if (!stage_solve(s, controls, h)) return restore({StepStatus::SolverFailed, "solve", -1});
+  }
+  { StageTimer t(profile_, kIntegrate); stage_integrate(s, h); }
+  if (model_.terms.self_contact && model_.terms.contact_projection) {
+    StageTimer t(profile_, kProject);
+    stage_project(s, h);
+  }
+  s.time = start_time + h;
+  StepReport report;
+  {
+    StageTimer t(profile_, kCheck);
+    report = stage_check(s);
+    if (report.status == StepStatus::Ok) {
+      for (std::size_t k = 0; k < controls.size(); ++k) {
+        if (controls[k].kind == ControlNode::Kind::Pose) control_forces_[k] = node_force(s, controls[k].node);
+      }
+    }
+  }
+  ++profile_.substeps;
+  if (report.status != StepStatus::Ok) return restore(report);
+  return report;
+}
+
+StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls, double dt) {
+  ++profile_.steps;
+  const bool explicit_capped = options_.integrator == Integrator::SemiImplicitEuler && options_.explicit_auto_substeps;
+  const bool adaptive = options_.adaptive_substeps && model_.terms.self_contact;
+  if (!adaptive && !explicit_capped) {
+    last_substeps_ = 1;
+    return substep(s, controls, dt);
+  }
+  // Keep the step's start: control poses are interpolated from it, and a sub-step that moves too
+  // far is undone from the copy substep() keeps of its own start.
+  std::copy(s.position.begin(), s.position.end(), step_position_.begin());
+  std::copy(s.torsion.begin(), s.torsion.end(), step_torsion_.begin());
+  double h_cap = dt;
+  if (explicit_capped) h_cap = std::min(h_cap, 0.8 * explicit_dt_max_);
+  const double h_min = dt / options_.max_substeps;
+  double h = std::min(h_cap, dt / std::max(1, substeps_hint_));
+  const double allowed = options_.max_substep_motion * model_.diameter;
+  double done = 0;
+  int taken = 0;
+  while (done < dt * (1 - 1e-12)) {
+    h = std::min({h, h_cap, dt - done});
+    const double f = (done + h) / dt;
+    substep_controls_.assign(controls.begin(), controls.end());
+    for (ControlNode& c : substep_controls_) {
+      if (c.kind != ControlNode::Kind::Pose) continue;
+      c.position = step_position_[c.node] + f * (c.position - step_position_[c.node]);
+      if (c.drives_torsion) c.torsion = step_torsion_[c.node] + f * (c.torsion - step_torsion_[c.node]);
+    }
+    const StepReport report = substep(s, substep_controls_, h);
+    const double motion = adaptive && report.status == StepStatus::Ok ? pair_motion_ : 0.0;
+    const bool too_far = adaptive && motion > allowed;
+    if ((report.status != StepStatus::Ok || too_far) && h > h_min * (1 + 1e-9)) {
+      // Undo and split (substep() restored the state itself on failure).
+      if (report.status == StepStatus::Ok) {
+        std::copy(start_position_.begin(), start_position_.end(), s.position.begin());
+        std::copy(start_velocity_.begin(), start_velocity_.end(), s.velocity.begin());
+        std::copy(start_torsion_.begin(), start_torsion_.end(), s.torsion.begin());
+        std::copy(start_torsion_rate_.begin(), start_torsion_rate_.end(), s.torsion_rate.begin());
+        s.time -= h;
+        --profile_.substeps;
+      }
+      ++profile_.rejected;
+      h = std::max(h_min, 0.5 * h);
+      continue;
+    }
+    if (report.status != StepStatus::Ok) return report;
+    done += h;
+    ++taken;
+    if (adaptive && motion < 0.25 * allowed) h *= 2;
+  }
+  last_substeps_ = taken;
+  substeps_hint_ = std::max(1, taken / 2);
+  return {};
+}
+
+void Simulator::stage_controls(ThreadState& s, std::span<const ControlNode> controls, double h) {
+  std::fill(is_control_.begin(), is_control_.end(), 0);
+  std::fill(torsion_driven_.begin(), torsion_driven_.end(), 0);
+  control_forces_.assign(controls.size(), Vec3::Zero());
+  for (const ControlNode& c : controls) {
+    if (c.kind != ControlNode::Kind::Pose) continue;
+    is_control_[c.node] = 1;
+    s.velocity[c.node] = (c.position - s.position[c.node]) / h;
+    s.position[c.node] = c.position;
+    if (c.drives_torsion && model_.terms.twist) {
+      torsion_driven_[c.node] = 1;
+      s.torsion_rate[c.node] = (c.torsion - s.torsion[c.node]) / h;
+      s.torsion[c.node] = c.torsion;
+    }
+  }
+}
+
+void Simulator::fit_leaves(const ThreadState& s, bool swept) {
+  // Leaves are inflated so that spheres overlap whenever the centre lines come within one
+  // diameter plus the force range (collide) or the minimum gap over the swept step (project).
+  // Swept leaves get one more diameter: the projection's own corrections move links, and a link
+  // pushed out of one contact must still see its neighbours.
+  const double pad = swept ? 0.5 * model_.min_gap_fraction * model_.diameter + model_.diameter
+                           : 0.5 * (model_.diameter + model_.contact_range);
+  for (int i = 0; i < model_.link_count(); ++i) {
+    const Vec3& a = s.position[i];
+    const Vec3& b = s.position[i + 1];
+    const Vec3 centre = 0.5 * (a + b);
+    double radius = 0.5 * (b - a).norm();
+    if (swept) {
+      radius = std::max({radius, (start_position_[i] - centre).norm(), (start_position_[i + 1] - centre).norm()});
+    }
+    tree_.set_leaf(i, centre, radius + pad);
+  }
+}
+
+void Simulator::stage_collide(const ThreadState& s) {
+  pairs_.clear();
+  contacts_.clear();
+  tree_.find_self_pairs(pairs_, model_.contact_skip);
+  min_link_distance_ = std::numeric_limits<double>::infinity();
+  const double reach = model_.diameter + model_.contact_range;
+  for (const LinkPair& p : pairs_) {
+    const auto c = forces::closest_points(s.position[p.a], s.position[p.a + 1], s.position[p.b], s.position[p.b + 1]);
+    min_link_distance_ = std::min(min_link_distance_, c.distance);
+    if (c.distance >= reach || c.distance <= 0) continue;
+    contacts_.push_back({p.a, p.b, c.s, c.t, (c.q - c.p) / c.distance, c.distance});
+  }
+}
+
+void Simulator::add_block(int a, int b, const Mat3& k, double scale, const ThreadState& s) {
+  // Adds scale * k at block (a, b) and its transpose at (b, a) (once when a == b). When scale is the
+  // stiffness factor h^2 the product H v0 over free nodes is accumulated for the right-hand side.
+  if (a < b) {
+    add_block(b, a, k.transpose(), scale, s);
+    return;
+  }
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      if (a == b && c > r) continue;
+      system_.add(3 * a + r, 3 * b + c, scale * k(r, c));
+    }
+  }
+}
+
+void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> controls, double h) {
+  const ThreadModel& m = model_;
+  const bool implicit = options_.integrator == Integrator::ImplicitEuler;
+  const double h2 = h * h;
+  std::fill(force_.begin(), force_.end(), Vec3::Zero());
+  if (implicit) {
+    system_.set_zero();
+    std::fill(stiff_times_v_.begin(), stiff_times_v_.end(), Vec3::Zero());
+    for (int i = 0; i < n_; ++i) {
+      for (int d = 0; d < 3; ++d) system_.add(3 * i + d, 3 * i + d, m.node_mass[i]);
+    }
+  }
+  // Velocity of a node as the stiffness right-hand side sees it: control nodes have already
+  // reached their new pose, so they contribute no further motion within the step.
+  auto free_velocity = [&](int i) -> Vec3 { return is_control_[i] ? Vec3::Zero() : s.velocity[i]; };
+  auto stiffness = [&](int a, int b, const Mat3& k) {
+    add_block(a, b, k, h2, s);
+    stiff_times_v_[a] += k * free_velocity(b);
+    if (a != b) stiff_times_v_[b] += k.transpose() * free_velocity(a);
+  };
+
+  if (m.terms.gravity) {
+    for (int i = 0; i < n_; ++i) force_[i] += m.node_mass[i] * m.gravity;
+  }
+  if (m.terms.stretch) {
+    for (int i = 0; i + 1 < n_; ++i) {
+      const auto r = forces::stretch(s.position[i], s.position[i + 1], m.link_rest_length[i], m.stretch_stiffness[i]);
+      force_[i + 1] += r.force_on_b;
+      force_[i] -= r.force_on_b;
+      if (implicit) {
+        stiffness(i, i, r.stiffness);
+        stiffness(i + 1, i + 1, r.stiffness);
+        stiffness(i + 1, i, -r.stiffness);
+      }
+    }
+  }
+  if (m.terms.bend) {
+    for (int i = 1; i + 1 < n_; ++i) {
+      const double kb = m.bend_stiffness[i];
+      if (kb == 0) continue;
+      const auto r = forces::bend(s.position[i - 1], s.position[i], s.position[i + 1], kb);
+      for (int a = 0; a < 3; ++a) force_[i - 1 + a] += r.force[a];
+      if (implicit) {
+        for (int a = 0; a < 3; ++a) {
+          for (int b = 0; b <= a; ++b) stiffness(i - 1 + a, i - 1 + b, kb * r.jacobian[a].transpose() * r.jacobian[b]);
+        }
+      }
+    }
+  }
+  if (m.terms.twist) {
+    std::fill(torque_.begin(), torque_.end(), 0.0);
+    for (int i = 0; i + 1 < n_; ++i) {
+      const double tau = forces::torsion_torque_on_a(s.torsion[i], s.torsion[i + 1], m.torsion_stiffness[i]);
+      torque_[i] += tau;
+      torque_[i + 1] -= tau;
+    }
+    if (m.terms.twist_coupling) {
+      for (int i = 1; i + 1 < n_; ++i) {
+        const Vec3 f = forces::twist_coupling(s.position[i] - s.position[i - 1], s.position[i + 1] - s.position[i],
+                                              s.torsion[i + 1] - s.torsion[i], m.twist_coupling_stiffness[i],
+                                              m.link_rest_length[i]);
+        force_[i - 1] += f;
+        force_[i] -= f;
+      }
+    }
+  }
+  if (m.terms.damping) {
+    for (int i = 0; i < n_; ++i) {
+      const double c = m.environment_damping * m.node_mass[i];
+      force_[i] -= c * s.velocity[i];
+      if (implicit) add_block(i, i, c * Mat3::Identity(), h, s);
+    }
+    if (m.internal_damping > 0) {
+      for (int i = 0; i + 1 < n_; ++i) {
+        // Relative-velocity damping between linked nodes. The paper's eq. (9) writes the internal
+        // term with the two neighbours' velocities only (v_i - v_{i-2} on node i-1), which is
+        // skew-symmetric and dissipates nothing; the Laplacian form here is dissipative.
+        const double c = m.internal_damping * 0.5 * (m.node_mass[i] + m.node_mass[i + 1]);
+        const Vec3 f = c * (s.velocity[i + 1] - s.velocity[i]);
+        force_[i] += f;
+        force_[i + 1] -= f;
+        if (implicit) {
+          const Mat3 ci = c * Mat3::Identity();
+          add_block(i, i, ci, h, s);
+          add_block(i + 1, i + 1, ci, h, s);
+          add_block(i + 1, i, -ci, h, s);
+        }
+      }
+    }
+    if (m.terms.twist) {
+      for (int i = 0; i < n_; ++i) torque_[i] -= m.torsion_environment_damping * m.node_inertia[i] * s.torsion_rate[i];
+      if (m.torsion_internal_damping > 0) {
+        for (int i = 0; i + 1 < n_; ++i) {
+          const double c = m.torsion_internal_damping * 0.5 * (m.node_inertia[i] + m.node_inertia[i + 1]);
+          const double t = c * (s.torsion_rate[i + 1] - s.torsion_rate[i]);
+          torque_[i] += t;
+          torque_[i + 1] -= t;
+        }
+      }
+    }
+  }
+  contact_energy_ = 0;
+  if (m.terms.self_contact) {
+    for (const Contact& c : contacts_) {
+      const auto r = forces::contact(c.distance, m.diameter, m.contact_strength, m.contact_decay);
+      contact_energy_ += r.energy;
+      const Vec3 f = r.magnitude * c.normal;  // on link b, away from link a
+      force_[c.link_a] -= (1 - c.s) * f;
+      force_[c.link_a + 1] -= c.s * f;
+      force_[c.link_b] += (1 - c.t) * f;
+      force_[c.link_b + 1] += c.t * f;
+      if (implicit) {
+        // Only the blocks within each link: a PSD part of the contact Hessian that keeps the band
+        // (the cross-link blocks would couple distant nodes).
+        const Mat3 nn = r.stiffness * c.normal * c.normal.transpose();
+        const double wa[2] = {1 - c.s, c.s}, wb[2] = {1 - c.t, c.t};
+        for (int p = 0; p < 2; ++p) {
+          for (int q = 0; q <= p; ++q) {
+            stiffness(c.link_a + p, c.link_a + q, wa[p] * wa[q] * nn);
+            stiffness(c.link_b + p, c.link_b + q, wb[p] * wb[q] * nn);
+          }
+        }
+      }
+    }
+  }
+  for (std::size_t k = 0; k < controls.size(); ++k) {
+    const ControlNode& c = controls[k];
+    if (c.kind == ControlNode::Kind::Force) {
+      force_[c.node] += c.force;
+    }
+  }
+}
+
+bool Simulator::stage_solve(ThreadState& s, std::span<const ControlNode> controls, double h) {
+  const ThreadModel& m = model_;
+  if (options_.integrator == Integrator::SemiImplicitEuler) {
+    for (int i = 0; i < n_; ++i) {
+      if (!is_control_[i]) s.velocity[i] += h * force_[i] / m.node_mass[i];
+    }
+    if (m.terms.twist) {
+      for (int i = 0; i < n_; ++i) {
+        if (!torsion_driven_[i]) s.torsion_rate[i] += h * torque_[i] / m.node_inertia[i];
+      }
+    }
+    return true;
+  }
+  for (int i = 0; i < n_; ++i) {
+    const Vec3 r = h * force_[i] - h * h * stiff_times_v_[i];
+    for (int d = 0; d < 3; ++d) rhs_[3 * i + d] = r[d];
+  }
+  for (int i = 0; i < n_; ++i) {
+    if (!is_control_[i]) continue;
+    for (int d = 0; d < 3; ++d) {
+      system_.pin(3 * i + d);
+      rhs_[3 * i + d] = 0;
+    }
+  }
+  if (!system_.factorize()) return false;
+  system_.solve(rhs_.data());
+  for (int i = 0; i < n_; ++i) {
+    if (!is_control_[i]) s.velocity[i] += Vec3(rhs_[3 * i], rhs_[3 * i + 1], rhs_[3 * i + 2]);
+  }
+  if (options_.newton_iterations > 1 && !newton_refine(s, controls, h)) return false;
+
+  if (m.terms.twist) {
+    // Torsion springs are linear, so one backward Euler solve is exact.
+    torsion_system_.set_zero();
+    const double ce = m.terms.damping ? m.torsion_environment_damping : 0;
+    const double ci = m.terms.damping ? m.torsion_internal_damping : 0;
+    for (int i = 0; i < n_; ++i) {
+      torsion_system_.add(i, i, m.node_inertia[i] * (1 + h * ce));
+      torsion_rhs_[i] = h * torque_[i];
+    }
+    for (int i = 0; i + 1 < n_; ++i) {
+      const double k = h * h * m.torsion_stiffness[i];
+      const double c = h * ci * 0.5 * (m.node_inertia[i] + m.node_inertia[i + 1]);
+      torsion_system_.add(i, i, k + c);
+      torsion_system_.add(i + 1, i + 1, k + c);
+      torsion_system_.add(i + 1, i, -k - c);
+      const double wi = torsion_driven_[i] ? 0 : s.torsion_rate[i];
+      const double wj = torsion_driven_[i + 1] ? 0 : s.torsion_rate[i + 1];
+      torsion_rhs_[i] -= h * k * (wi - wj);
+      torsion_rhs_[i + 1] -= h * k * (wj - wi);
+    }
+    for (int i = 0; i < n_; ++i) {
+      if (torsion_driven_[i]) {
+        torsion_system_.pin(i);
+        torsion_rhs_[i] = 0;
+      }
+    }
+    if (!torsion_system_.factorize()) return false;
+    torsion_system_.solve(torsion_rhs_.data());
+    for (int i = 0; i < n_; ++i) {
+      if (!torsion_driven_[i]) s.torsion_rate[i] += torsion_rhs_[i];
+    }
+  }
+  return true;
+}
+
+bool Simulator::newton_refine(ThreadState& s, std::span<const ControlNode> controls, double h) {
+  // Further Newton iterations on the backward Euler residual R(v) = M (v - v0) - h f(x0 + h v, v),
+  // evaluated at the current iterate (contacts stay those found at the step's start). The reported
+  // control forces stay those of the first evaluation: the paper feeds back the force at the new
+  // control pose and the old free pose. correction_ holds the last update, to undo it.
+  std::vector<Vec3>& x0 = newton_velocity_;  // scratch: positions at the start of the solve
+  std::copy(s.position.begin(), s.position.end(), x0.begin());
+  double previous_residual = std::numeric_limits<double>::infinity();
+  bool ok = true;
+  // Each pass evaluates the residual at the iterate; the last pass only checks the last update.
+  for (int iteration = 1; iteration <= options_.newton_iterations; ++iteration) {
+    for (int i = 0; i < n_; ++i) {
+      if (!is_control_[i]) s.position[i] = x0[i] + h * s.velocity[i];
+    }
+    stage_forces(s, controls, h);
+    double residual = 0;
+    for (int i = 0; i < n_; ++i) {
+      const Vec3 r = is_control_[i] ? Vec3::Zero()
+                                    : Vec3(h * force_[i] - model_.node_mass[i] * (s.velocity[i] - start_velocity_[i]));
+      residual += r.squaredNorm() / model_.node_mass[i];
+      for (int d = 0; d < 3; ++d) rhs_[3 * i + d] = r[d];
+      if (is_control_[i]) {
+        for (int d = 0; d < 3; ++d) system_.pin(3 * i + d);
+      }
+    }
+    if (!(residual < previous_residual)) {
+      if (iteration > 1) {
+        for (int i = 0; i < n_; ++i) s.velocity[i] -= correction_[i];
+      }
+      break;
+    }
+    previous_residual = residual;
+    if (iteration == options_.newton_iterations) break;
+    if (!system_.factorize()) {
+      ok = false;
+      break;
+    }
+    system_.solve(rhs_.data());
+    for (int i = 0; i < n_; ++i) {
+      correction_[i] = is_control_[i] ? Vec3::Zero() : Vec3(rhs_[3 * i], rhs_[3 * i + 1], rhs_[3 * i + 2]);
+      s.velocity[i] += correction_[i];
+    }
+  }
+  std::copy(x0.begin(), x0.end(), s.position.begin());
+  return ok;
+}
+
+void Simulator::stage_integrate(ThreadState& s, double h) {
+  for (int i = 0; i < n_; ++i) {
+    if (!is_control_[i]) s.position[i] += h * s.velocity[i];
+  }
+  if (model_.terms.twist) {
+    for (int i = 0; i < n_; ++i) {
+      if (!torsion_driven_[i]) s.torsion[i] += h * s.torsion_rate[i];
+    }
+  }
+}
+
+void Simulator::stage_project(ThreadState& s, double h) {
+  fit_leaves(s, true);
+  tree_.refit();
+  swept_pairs_.clear();
+  tree_.find_self_pairs(swept_pairs_, model_.contact_skip);
+  projection_pairs_.clear();
+  // How far the links of each candidate pair moved relative to each other (what can make them
+  // pass through one another; a rigid motion of the whole thread cannot).
+  pair_motion_ = 0;
+  for (const LinkPair& p : swept_pairs_) {
+    for (int i : {p.a, p.a + 1}) {
+      for (int j : {p.b, p.b + 1}) {
+        const Vec3 relative = (s.position[i] - start_position_[i]) - (s.position[j] - start_position_[j]);
+        pair_motion_ = std::max(pair_motion_, relative.squaredNorm());
+      }
+    }
+  }
+  pair_motion_ = std::sqrt(pair_motion_);
+  for (const LinkPair& p : swept_pairs_) {
+    const Vec3 da = start_position_[p.a + 1] - start_position_[p.a];
+    const Vec3 db = start_position_[p.b + 1] - start_position_[p.b];
+    const double volume = da.cross(db).dot(start_position_[p.b] - start_position_[p.a]);
+    projection_pairs_.push_back({p.a, p.b, volume >= 0 ? 1.0 : -1.0});
+  }
+  const double gap = model_.min_gap_fraction * model_.diameter;
+  auto inv_mass = [&](int i) { return is_control_[i] ? 0.0 : 1.0 / model_.node_mass[i]; };
+  std::fill(correction_.begin(), correction_.end(), Vec3::Zero());
+  for (int i = 0; i + 1 < n_; ++i) link_target_[i] = (s.position[i + 1] - s.position[i]).norm();
+  auto move = [&](int node, const Vec3& dx) {
+    s.position[node] += dx;
+    correction_[node] += dx;
+  };
+  auto contact_pass = [&] {
+    bool moved = false;
+    for (const ProjectionPair& pair : projection_pairs_) {
+      const int nodes[4] = {pair.link_a, pair.link_a + 1, pair.link_b, pair.link_b + 1};
+      const Vec3& a0 = s.position[nodes[0]];
+      const Vec3& b0 = s.position[nodes[2]];
+      const Vec3 da = s.position[nodes[1]] - a0, db = s.position[nodes[3]] - b0;
+      const auto c = forces::closest_points(a0, a0 + da, b0, b0 + db);
+      const Vec3 cross = da.cross(db);
+      const double cross_norm = cross.norm();
+      Vec3 normal;
+      bool use_side = false;
+      if (cross_norm > 1e-6 * da.norm() * db.norm()) {
+        const bool interior = c.s > 0 && c.s < 1 && c.t > 0 && c.t < 1;
+        // A side flip near the links is a pass-through even when the closest points have slid
+        // to a link end (a joint node went through the other link); the lines' own closest
+        // points tell whether the flip happened near the links or well beside them.
+        const double side_now = cross.dot(b0 - a0) >= 0 ? 1.0 : -1.0;
+        if (!interior && side_now != pair.side && c.distance < 2 * gap) {
+          const Vec3 r = a0 - b0;
+          const double aa = da.squaredNorm(), bb = da.dot(db), ee = db.squaredNorm();
+          const double cc = da.dot(r), ff = db.dot(r), denom = aa * ee - bb * bb;
+          const double s_line = (bb * ff - cc * ee) / denom, t_line = (aa * ff - bb * cc) / denom;
+          use_side = s_line > -0.5 && s_line < 1.5 && t_line > -0.5 && t_line < 1.5;
+        }
+        use_side = use_side || interior;
+      }
+      if (use_side) {
+        normal = (pair.side / cross_norm) * cross;  // points from a to b on the start side
+      } else if (c.distance > 1e-12) {
+        normal = (c.q - c.p) / c.distance;
+      } else {
+        continue;
+      }
+      const double violation = (c.q - c.p).dot(normal) - gap;
+      if (violation >= 0) continue;
+      const double w[4] = {-(1 - c.s), -c.s, 1 - c.t, c.t};
+      double denom = 0;
+      for (int k = 0; k < 4; ++k) denom += w[k] * w[k] * inv_mass(nodes[k]);
+      if (denom <= 0) continue;
+      const double lambda = -violation / denom;
+      for (int k = 0; k < 4; ++k) move(nodes[k], (lambda * w[k] * inv_mass(nodes[k])) * normal);
+      moved = true;
+    }
+    return moved;
+  };
+  auto length_pass = [&] {
+    // Restores the link lengths the contact corrections disturbed.
+    for (int i = 0; i + 1 < n_; ++i) {
+      const double wa = inv_mass(i), wb = inv_mass(i + 1);
+      if (wa + wb == 0) continue;
+      const Vec3 u = s.position[i + 1] - s.position[i];
+      const double length = u.norm();
+      const double error = length - link_target_[i];
+      if (std::abs(error) <= 1e-9 * link_target_[i] || length == 0) continue;
+      const Vec3 shift = (error / (length * (wa + wb))) * u;
+      move(i, wa * shift);
+      move(i + 1, -wb * shift);
+    }
+  };
+  bool touched = false;
+  for (int sweep = 0; sweep < options_.projection_iterations; ++sweep) {
+    if (!contact_pass()) break;
+    touched = true;
+    length_pass();
+  }
+  // End on the hard constraint: no crossing matters more than a residual length error, which the
+  // stretch springs take up in the next step.
+  if (touched) contact_pass();
+  if (touched) {
+    // Inelastic: a corrected node loses its velocity against the correction and gains none. The
+    // PBD rule v += dx / h would turn a correction of an old violation into a large velocity
+    // when h is a small sub-step.
+    for (int i = 0; i < n_; ++i) {
+      const double c = correction_[i].norm();
+      if (is_control_[i] || c == 0) continue;
+      const Vec3 direction = correction_[i] / c;
+      const double approach = s.velocity[i].dot(direction);
+      if (approach < 0) s.velocity[i] -= approach * direction;
+    }
+  }
+  min_link_distance_ = std::numeric_limits<double>::infinity();
+  for (const ProjectionPair& c : projection_pairs_) {
+    const auto now = forces::closest_points(s.position[c.link_a], s.position[c.link_a + 1], s.position[c.link_b],
+                                            s.position[c.link_b + 1]);
+    min_link_distance_ = std::min(min_link_distance_, now.distance);
+  }
+}
+
+Vec3 Simulator::node_force(const ThreadState& s, int i) const {
+  // Every term acting on node i, at the end of the step. (The paper feeds back the force at the
+  // new control pose and the old free pose; with real stiffness that is dominated by the link the
+  // control has just stretched before its neighbour could follow: k v dt, about 3 N at 0.5 m/s.)
+  const ThreadModel& m = model_;
+  Vec3 f = Vec3::Zero();
+  if (m.terms.gravity) f += m.node_mass[i] * m.gravity;
+  if (m.terms.stretch) {
+    if (i > 0) f += forces::stretch(s.position[i - 1], s.position[i], m.link_rest_length[i - 1], m.stretch_stiffness[i - 1]).force_on_b;
+    if (i + 1 < n_) f -= forces::stretch(s.position[i], s.position[i + 1], m.link_rest_length[i], m.stretch_stiffness[i]).force_on_b;
+  }
+  if (m.terms.bend) {
+    for (int v = std::max(1, i - 1); v <= std::min(n_ - 2, i + 1); ++v) {
+      if (m.bend_stiffness[v] == 0) continue;
+      f += forces::bend(s.position[v - 1], s.position[v], s.position[v + 1], m.bend_stiffness[v]).force[i - v + 1];
+    }
+  }
+  if (m.terms.twist && m.terms.twist_coupling) {
+    for (int v = std::max(1, i); v <= std::min(n_ - 2, i + 1); ++v) {
+      const Vec3 t = forces::twist_coupling(s.position[v] - s.position[v - 1], s.position[v + 1] - s.position[v],
+                                            s.torsion[v + 1] - s.torsion[v], m.twist_coupling_stiffness[v],
+                                            m.link_rest_length[v]);
+      f += (v - 1 == i) ? t : Vec3(-t);
+    }
+  }
+  if (m.terms.damping) {
+    f -= m.environment_damping * m.node_mass[i] * s.velocity[i];
+    if (m.internal_damping > 0) {
+      if (i > 0) f -= m.internal_damping * 0.5 * (m.node_mass[i - 1] + m.node_mass[i]) * (s.velocity[i] - s.velocity[i - 1]);
+      if (i + 1 < n_) f -= m.internal_damping * 0.5 * (m.node_mass[i] + m.node_mass[i + 1]) * (s.velocity[i] - s.velocity[i + 1]);
+    }
+  }
+  if (m.terms.self_contact) {
+    for (const Contact& c : contacts_) {
+      const bool on_a = c.link_a == i || c.link_a + 1 == i, on_b = c.link_b == i || c.link_b + 1 == i;
+      if (!on_a && !on_b) continue;
+      const auto now = forces::closest_points(s.position[c.link_a], s.position[c.link_a + 1], s.position[c.link_b],
+                                              s.position[c.link_b + 1]);
+      if (now.distance <= 0) continue;
+      const double magnitude = forces::contact(now.distance, m.diameter, m.contact_strength, m.contact_decay).magnitude;
+      const Vec3 push = magnitude * (now.q - now.p) / now.distance;
+      if (on_a) f -= (c.link_a == i ? 1 - now.s : now.s) * push;
+      if (on_b) f += (c.link_b == i ? 1 - now.t : now.t) * push;
+    }
+  }
+  return f;
+}
+
+StepReport Simulator::stage_check(const ThreadState& s) {
+  max_strain_ = 0;
+  for (int i = 0; i < n_; ++i) {
+    if (!finite(s.position[i]) || !finite(s.velocity[i]) || !std::isfinite(s.torsion[i]) ||
+        !std::isfinite(s.torsion_rate[i])) {
+      return {StepStatus::NonFinite, "check", i};
+    }
+    if (s.velocity[i].norm() > options_.blowup_speed) return {StepStatus::BlowUp, "check", i};
+  }
+  for (int i = 0; i + 1 < n_; ++i) {
+    const double strain = (s.position[i + 1] - s.position[i]).norm() / model_.link_rest_length[i] - 1;
+    max_strain_ = std::max(max_strain_, std::abs(strain));
+    if (std::abs(strain) > options_.blowup_strain) return {StepStatus::BlowUp, "check", i};
+  }
+  return {};
+}
+
+}  // namespace lapknot::physics

@@ -1,0 +1,63 @@
+#pragma once
+// Test-only: did any two non-adjacent links pass through each other between two states, with
+// every node moving on a straight line in between? Brute force over link pairs (fine for tests).
+#include <cmath>
+#include <vector>
+
+#include "lapknot/physics/forces.hpp"
+
+namespace lapknot::physics::testing {
+
+struct PassThrough {
+  int link_a = -1, link_b = -1;
+  bool found() const { return link_a >= 0; }
+};
+
+inline PassThrough find_pass_through(const std::vector<Vec3>& before, const std::vector<Vec3>& after) {
+  const int links = static_cast<int>(before.size()) - 1;
+  auto at = [&](const std::vector<Vec3>& x0, const std::vector<Vec3>& x1, int i, double f) -> Vec3 {
+    return x0[i] + f * (x1[i] - x0[i]);
+  };
+  // Orientation of the tetrahedron (a0, a1, b0, b1): it changes sign when the two lines pass
+  // through each other; then the segments must actually meet at that instant.
+  auto volume = [&](int a, int b, double f) {
+    const Vec3 a0 = at(before, after, a, f), a1 = at(before, after, a + 1, f);
+    const Vec3 b0 = at(before, after, b, f), b1 = at(before, after, b + 1, f);
+    return (a1 - a0).cross(b0 - a0).dot(b1 - a0);
+  };
+  for (int a = 0; a < links; ++a) {
+    for (int b = a + 2; b < links; ++b) {
+      // Cheap reject: far apart at both ends of the step.
+      const double reach = (before[a] - before[a + 1]).norm() + (before[b] - before[b + 1]).norm() +
+                           (after[a] - before[a]).norm() + (after[b] - before[b]).norm() + (after[a + 1] - before[a + 1]).norm() +
+                           (after[b + 1] - before[b + 1]).norm();
+      if ((before[a] - before[b]).norm() > reach) continue;
+      // Only a net change of side counts: passing through and back within one step (possible
+      // only under the straight-line interpolation this check assumes) changes nothing.
+      if ((volume(a, b, 0) > 0) == (volume(a, b, 1) > 0)) continue;
+      // Sample the motion: a sign change of the volume brackets a moment of coplanarity.
+      const int samples = 16;
+      double previous = volume(a, b, 0);
+      for (int k = 1; k <= samples; ++k) {
+        double lo = (k - 1.0) / samples, hi = static_cast<double>(k) / samples;
+        const double v = volume(a, b, hi);
+        if ((previous > 0) != (v > 0) && previous != 0) {
+          double vlo = previous;
+          for (int it = 0; it < 40; ++it) {
+            const double mid = 0.5 * (lo + hi), vm = volume(a, b, mid);
+            if ((vm > 0) == (vlo > 0)) lo = mid, vlo = vm; else hi = mid;
+          }
+          const double f = 0.5 * (lo + hi);
+          const auto c = forces::closest_points(at(before, after, a, f), at(before, after, a + 1, f), at(before, after, b, f),
+                                                at(before, after, b + 1, f));
+          const double scale = (at(before, after, a + 1, f) - at(before, after, a, f)).norm();
+          if (c.distance < 1e-6 * scale) return {a, b};
+        }
+        previous = v;
+      }
+    }
+  }
+  return {};
+}
+
+}  // namespace lapknot::physics::testing
