@@ -50,10 +50,10 @@ Simulator::Simulator(ThreadModel model, SimulatorOptions options)
   force_.assign(n, Vec3::Zero());
   torque_.assign(n, 0.0);
   stiff_times_v_.assign(n, Vec3::Zero());
-  rhs_.assign(3 * n, 0.0);
+  rhs_.assign(n, Vec3::Zero());
   torsion_rhs_.assign(n, 0.0);
   if (options_.integrator == Integrator::ImplicitEuler) {
-    system_ = BandedSpd(3 * n_, 8);
+    system_ = BlockBandedSpd(n_);
     if (model_.terms.twist) torsion_system_ = BandedSpd(n_, 1);
   }
   is_control_.assign(n, 0);
@@ -239,21 +239,6 @@ void Simulator::stage_collide(const ThreadState& s) {
   }
 }
 
-void Simulator::add_block(int a, int b, const Mat3& k, double scale, const ThreadState& s) {
-  // Adds scale * k at block (a, b) and its transpose at (b, a) (once when a == b). When scale is the
-  // stiffness factor h^2 the product H v0 over free nodes is accumulated for the right-hand side.
-  if (a < b) {
-    add_block(b, a, k.transpose(), scale, s);
-    return;
-  }
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) {
-      if (a == b && c > r) continue;
-      system_.add(3 * a + r, 3 * b + c, scale * k(r, c));
-    }
-  }
-}
-
 void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> controls, double h) {
   const ThreadModel& m = model_;
   const bool implicit = options_.integrator == Integrator::ImplicitEuler;
@@ -262,17 +247,15 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
   if (implicit) {
     system_.set_zero();
     std::fill(stiff_times_v_.begin(), stiff_times_v_.end(), Vec3::Zero());
-    for (int i = 0; i < n_; ++i) {
-      for (int d = 0; d < 3; ++d) system_.add(3 * i + d, 3 * i + d, m.node_mass[i]);
-    }
+    for (int i = 0; i < n_; ++i) system_.add_diagonal(i, m.node_mass[i]);
   }
   // Velocity of a node as the stiffness right-hand side sees it: control nodes have already
   // reached their new pose, so they contribute no further motion within the step.
   auto free_velocity = [&](int i) -> Vec3 { return is_control_[i] ? Vec3::Zero() : s.velocity[i]; };
   auto stiffness = [&](int a, int b, const Mat3& k) {
-    add_block(a, b, k, h2, s);
-    stiff_times_v_[a] += k * free_velocity(b);
-    if (a != b) stiff_times_v_[b] += k.transpose() * free_velocity(a);
+    system_.add(a, b, h2 * k);
+    stiff_times_v_[a].noalias() += k * free_velocity(b);
+    if (a != b) stiff_times_v_[b].noalias() += k.transpose() * free_velocity(a);
   };
 
   if (m.terms.gravity) {
@@ -297,8 +280,15 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
       const auto r = forces::bend(s.position[i - 1], s.position[i], s.position[i + 1], kb);
       for (int a = 0; a < 3; ++a) force_[i - 1 + a] += r.force[a];
       if (implicit) {
+        // Blocks k J_a^T J_b; the J blocks are symmetric (scaled projections).
+        Mat3 scaled[3];
+        for (int a = 0; a < 3; ++a) scaled[a] = kb * r.jacobian[a];
         for (int a = 0; a < 3; ++a) {
-          for (int b = 0; b <= a; ++b) stiffness(i - 1 + a, i - 1 + b, kb * r.jacobian[a].transpose() * r.jacobian[b]);
+          for (int b = 0; b <= a; ++b) {
+            Mat3 block;
+            block.noalias() = scaled[a] * r.jacobian[b];
+            stiffness(i - 1 + a, i - 1 + b, block);
+          }
         }
       }
     }
@@ -324,7 +314,7 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
     for (int i = 0; i < n_; ++i) {
       const double c = m.environment_damping * m.node_mass[i];
       force_[i] -= c * s.velocity[i];
-      if (implicit) add_block(i, i, c * Mat3::Identity(), h, s);
+      if (implicit) system_.add_diagonal(i, h * c);
     }
     if (m.internal_damping > 0) {
       for (int i = 0; i + 1 < n_; ++i) {
@@ -336,10 +326,9 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
         force_[i] += f;
         force_[i + 1] -= f;
         if (implicit) {
-          const Mat3 ci = c * Mat3::Identity();
-          add_block(i, i, ci, h, s);
-          add_block(i + 1, i + 1, ci, h, s);
-          add_block(i + 1, i, -ci, h, s);
+          system_.add_diagonal(i, h * c);
+          system_.add_diagonal(i + 1, h * c);
+          system_.add(i + 1, i, -h * c * Mat3::Identity());
         }
       }
     }
@@ -366,16 +355,17 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
       force_[c.link_b] += (1 - c.t) * f;
       force_[c.link_b + 1] += c.t * f;
       if (implicit) {
-        // Only the blocks within each link: a PSD part of the contact Hessian that keeps the band
-        // (the cross-link blocks would couple distant nodes).
-        const Mat3 nn = r.stiffness * c.normal * c.normal.transpose();
-        const double wa[2] = {1 - c.s, c.s}, wb[2] = {1 - c.t, c.t};
-        for (int p = 0; p < 2; ++p) {
-          for (int q = 0; q <= p; ++q) {
-            stiffness(c.link_a + p, c.link_a + q, wa[p] * wa[q] * nn);
-            stiffness(c.link_b + p, c.link_b + q, wb[p] * wb[q] * nn);
-          }
-        }
+        // The contact stiffness k g g^T (g = [-(1-s), -s, 1-t, t] along the normal) couples
+        // distant nodes and would break the band. Its block-diagonal majorant
+        // diag(|g_i| sum|g_j|) k n n^T (sum |g_j| = 2) is PSD, at least as stiff in every
+        // direction, and banded: the contact is then treated at least as implicitly as exactly,
+        // which keeps it stable at haptic dt (a merely diagonal w_i^2 part would leave the
+        // relative mode oscillating with period two).
+        const Mat3 nn = (2 * r.stiffness) * c.normal * c.normal.transpose();
+        stiffness(c.link_a, c.link_a, (1 - c.s) * nn);
+        stiffness(c.link_a + 1, c.link_a + 1, c.s * nn);
+        stiffness(c.link_b, c.link_b, (1 - c.t) * nn);
+        stiffness(c.link_b + 1, c.link_b + 1, c.t * nn);
       }
     }
   }
@@ -401,20 +391,17 @@ bool Simulator::stage_solve(ThreadState& s, std::span<const ControlNode> control
     return true;
   }
   for (int i = 0; i < n_; ++i) {
-    const Vec3 r = h * force_[i] - h * h * stiff_times_v_[i];
-    for (int d = 0; d < 3; ++d) rhs_[3 * i + d] = r[d];
-  }
-  for (int i = 0; i < n_; ++i) {
-    if (!is_control_[i]) continue;
-    for (int d = 0; d < 3; ++d) {
-      system_.pin(3 * i + d);
-      rhs_[3 * i + d] = 0;
+    if (is_control_[i]) {
+      system_.pin(i);
+      rhs_[i].setZero();
+    } else {
+      rhs_[i] = h * force_[i] - h * h * stiff_times_v_[i];
     }
   }
   if (!system_.factorize()) return false;
   system_.solve(rhs_.data());
   for (int i = 0; i < n_; ++i) {
-    if (!is_control_[i]) s.velocity[i] += Vec3(rhs_[3 * i], rhs_[3 * i + 1], rhs_[3 * i + 2]);
+    if (!is_control_[i]) s.velocity[i] += rhs_[i];
   }
   if (options_.newton_iterations > 1 && !newton_refine(s, controls, h)) return false;
 
@@ -470,13 +457,13 @@ bool Simulator::newton_refine(ThreadState& s, std::span<const ControlNode> contr
     stage_forces(s, controls, h);
     double residual = 0;
     for (int i = 0; i < n_; ++i) {
-      const Vec3 r = is_control_[i] ? Vec3::Zero()
-                                    : Vec3(h * force_[i] - model_.node_mass[i] * (s.velocity[i] - start_velocity_[i]));
-      residual += r.squaredNorm() / model_.node_mass[i];
-      for (int d = 0; d < 3; ++d) rhs_[3 * i + d] = r[d];
       if (is_control_[i]) {
-        for (int d = 0; d < 3; ++d) system_.pin(3 * i + d);
+        rhs_[i].setZero();
+        system_.pin(i);
+        continue;
       }
+      rhs_[i] = h * force_[i] - model_.node_mass[i] * (s.velocity[i] - start_velocity_[i]);
+      residual += rhs_[i].squaredNorm() / model_.node_mass[i];
     }
     if (!(residual < previous_residual)) {
       if (iteration > 1) {
@@ -492,7 +479,7 @@ bool Simulator::newton_refine(ThreadState& s, std::span<const ControlNode> contr
     }
     system_.solve(rhs_.data());
     for (int i = 0; i < n_; ++i) {
-      correction_[i] = is_control_[i] ? Vec3::Zero() : Vec3(rhs_[3 * i], rhs_[3 * i + 1], rhs_[3 * i + 2]);
+      correction_[i] = is_control_[i] ? Vec3::Zero() : rhs_[i];
       s.velocity[i] += correction_[i];
     }
   }

@@ -32,7 +32,8 @@ ThreadState make_state_along(const ThreadModel& model, std::span<const Vec3> pol
   if (polyline.size() < 2) throw std::invalid_argument("points: need at least 2 points");
   double available = 0;
   for (std::size_t k = 1; k < polyline.size(); ++k) available += (polyline[k] - polyline[k - 1]).norm();
-  if (available + 1e-12 < model.total_length()) {
+  // Rounding in a file may leave the polyline a hair short: a thousandth of a link is forgiven.
+  if (available + 1e-3 * model.link_rest_length.back() < model.total_length()) {
     throw std::invalid_argument("points: polyline is " + std::to_string(available) +
                                 " m long, shorter than the thread (" + std::to_string(model.total_length()) + " m)");
   }

@@ -60,3 +60,50 @@ TEST(BandedSpd, PinMakesAUnitRow) {
   EXPECT_EQ(band.get(3, 1), 0);
   EXPECT_EQ(band.get(2, 2), 4);
 }
+
+#include "lapknot/physics/block_banded_solver.hpp"
+
+using lapknot::physics::BlockBandedSpd;
+
+TEST(BlockBandedSpd, SolvesLikeADenseCholeskyAndPinsRows) {
+  std::mt19937 rng(4);
+  const int n = 30;
+  BlockBandedSpd band(n);
+  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(3 * n, 3 * n);
+  // A sum of random PSD "element" matrices over 3 consecutive nodes plus a mass diagonal: the
+  // structure the integrator assembles.
+  for (int e = 0; e + 2 < n; ++e) {
+    Eigen::Matrix<double, 9, 9> r = Eigen::Matrix<double, 9, 9>::Random();
+    const Eigen::Matrix<double, 9, 9> k = r * r.transpose();
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b <= a; ++b) {
+        band.add(e + a, e + b, k.block<3, 3>(3 * a, 3 * b));
+        dense.block<3, 3>(3 * (e + a), 3 * (e + b)) += k.block<3, 3>(3 * a, 3 * b);
+        if (a != b) dense.block<3, 3>(3 * (e + b), 3 * (e + a)) += k.block<3, 3>(3 * a, 3 * b).transpose();
+      }
+  }
+  for (int i = 0; i < n; ++i) {
+    band.add_diagonal(i, 0.5);
+    dense.block<3, 3>(3 * i, 3 * i) += 0.5 * Eigen::Matrix3d::Identity();
+  }
+  std::vector<Eigen::Vector3d> x(n), y(n);
+  Eigen::VectorXd flat(3 * n);
+  for (int i = 0; i < n; ++i) {
+    x[i] = Eigen::Vector3d::Random();
+    flat.segment<3>(3 * i) = x[i];
+  }
+  band.multiply(x.data(), y.data());
+  const Eigen::VectorXd reference_product = dense * flat;
+  for (int i = 0; i < n; ++i) EXPECT_LT((y[i] - reference_product.segment<3>(3 * i)).norm(), 1e-10);
+  ASSERT_TRUE(band.factorize());
+  band.solve(x.data());
+  const Eigen::VectorXd reference = dense.llt().solve(flat);
+  for (int i = 0; i < n; ++i) EXPECT_LT((x[i] - reference.segment<3>(3 * i)).norm(), 1e-9 * reference.norm());
+
+  BlockBandedSpd pinned(4);
+  for (int i = 0; i < 4; ++i) pinned.add_diagonal(i, 2);
+  pinned.add(2, 1, Eigen::Matrix3d::Ones());
+  pinned.pin(1);
+  EXPECT_TRUE(pinned.block(1, 0).isIdentity());
+  EXPECT_TRUE(pinned.block(2, 1).isZero());
+}

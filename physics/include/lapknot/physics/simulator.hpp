@@ -19,8 +19,8 @@
 // The implicit integrator is Baraff-Witkin linearised backward Euler: solve
 //   (M + h C + h^2 H) dv = h (f(x0, v0) - h H v0)
 // with H the PSD stiffness of stretch (tension-aware, clamped), bending (Gauss-Newton) and contact
-// (diagonal part), and C the damping matrix. In node order the matrix has half-bandwidth 8, so the
-// Cholesky factorisation is O(n). It is unconditionally stable for the linear part, keeps strain
+// (a block-diagonal majorant), and C the damping matrix. In node order the matrix is block-banded
+// (3x3 blocks, two blocks either side of the diagonal), so its Cholesky factorisation is O(n). It is unconditionally stable for the linear part, keeps strain
 // at its static value (the stretch stiffness is not softened), and has first-order numerical
 // damping ~ (h omega)^2 / 2 per step on resolved modes (0.005% per step for a 15 cm thread's first
 // swing at 1 kHz). Optional extra Newton iterations solve the nonlinear backward Euler system more
@@ -47,6 +47,7 @@
 #include <vector>
 
 #include "lapknot/physics/banded_solver.hpp"
+#include "lapknot/physics/block_banded_solver.hpp"
 #include "lapknot/physics/sphere_tree.hpp"
 #include "lapknot/physics/thread_model.hpp"
 #include "lapknot/physics/thread_state.hpp"
@@ -161,7 +162,6 @@ class Simulator {
   void stage_integrate(ThreadState& s, double h);
   void stage_project(ThreadState& s, double h);
   StepReport stage_check(const ThreadState& s);
-  void add_block(int a, int b, const Eigen::Matrix3d& k, double scale, const ThreadState& s);
   bool newton_refine(ThreadState& s, std::span<const ControlNode> controls, double h);
 
   ThreadModel model_;
@@ -172,9 +172,9 @@ class Simulator {
   std::vector<Vec3> force_;          // n, N
   std::vector<double> torque_;       // n, N m
   std::vector<Vec3> stiff_times_v_;  // n: H v0 over free nodes (implicit right-hand side)
-  std::vector<double> rhs_;          // 3n
+  std::vector<Vec3> rhs_;            // n: right-hand side, then the velocity change
   std::vector<double> torsion_rhs_;  // n
-  BandedSpd system_;                 // 3n x 3n, half-bandwidth 8
+  BlockBandedSpd system_;            // n x n blocks of 3x3, block half-bandwidth 2
   BandedSpd torsion_system_;         // n x n, tridiagonal
   std::vector<char> is_control_;     // n
   std::vector<char> torsion_driven_; // n

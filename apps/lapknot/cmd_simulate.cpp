@@ -1,0 +1,43 @@
+// lapknot simulate SCENE.json --out RESULT.json: run a scene headless.
+#include <fstream>
+#include <iostream>
+
+#include "command.hpp"
+#include "lapknot/common/error.hpp"
+#include "lapknot/engine/scene.hpp"
+
+namespace lapknot::cli {
+namespace {
+
+int simulate(const Args& input) {
+  Args args = input;
+  const std::string out = take_option(args, "--out");
+  const bool quiet = take_flag(args, "--quiet");
+  expect_positionals(args, 1, "one scene file");
+  if (out.empty()) throw InputError("command line", "--out", "is required (where to write RESULT.json)");
+  const engine::Scene scene = engine::load_scene(args[0]);
+  const engine::RunResult result = engine::run_scene(scene);
+  std::ofstream file(out);
+  if (!file) throw InputError(out, "", "cannot write the result file");
+  file << engine::to_json(result, scene).dump() << "\n";
+  if (!file) throw InputError(out, "", "writing the result failed (disk full?)");
+  const auto& s = result.stats;
+  if (!quiet) {
+    std::cout << scene.name << ": " << s.steps << " steps (" << s.substeps << " sub-steps) of " << scene.dt << " s in "
+              << s.wall_seconds << " s wall, max strain " << s.max_strain << ", " << result.frames.size()
+              << " frames -> " << out << "\n";
+    for (const auto& w : s.warnings) std::cout << "warning: " << w << "\n";
+  }
+  return s.completed ? kOk : kFailed;
+}
+
+const Registrar registrar({"simulate", "run a scene headless and write its frames and stats",
+                           "usage: lapknot simulate SCENE.json --out RESULT.json [--quiet]\n\n"
+                           "Runs the scene (docs/scenes.md) for its duration and writes RESULT.json:\n"
+                           "  frames: [{t, points: [[x,y,z]...] (m), twist: [...], forces: {node: [fx,fy,fz]}, contacts}]\n"
+                           "  stats: steps, wall_seconds, stage_seconds, max_strain, min_gap, energy, warnings\n"
+                           "Exit 0 when the run completed, 1 when a numerical fault stopped it, 3 for a bad scene.",
+                           simulate});
+
+}  // namespace
+}  // namespace lapknot::cli
