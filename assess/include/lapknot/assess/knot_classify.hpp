@@ -1,0 +1,68 @@
+#pragma once
+// Which knot does the thread hold? classify_knot closes the thread at infinity, projects it along
+// a generic direction, simplifies the diagram, computes the Jones polynomial and factorises it over
+// the prime-knot table, then names the result in surgeons' terms (domain.md section 4).
+//
+// Throw senses and chirality (the convention lapknot uses everywhere): a throw is "right" when
+// its crossings are positive, giving the right-handed trefoil 3_1 for a single throw and the
+// positive-leaning 5_2 for a double throw (an extra wrap adds a full twist of the same hand, so
+// the same sense keeps the same chirality); "left" gives 3_1* and 5_2*. Square = 3_1 # 3_1*,
+// surgeon = 5_2 # 3_1* (or mirror), i.e. "opposite" always means opposite table chirality.
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lapknot/assess/knot_polynomial.hpp"
+#include "lapknot/assess/knot_table.hpp"
+
+namespace lapknot::assess {
+
+struct KnotOptions {
+  // Force one projection direction (tests of direction independence); otherwise the first
+  // candidate direction whose margin exceeds good_margin is used, or the best one.
+  std::optional<Eigen::Vector3d> projection_direction;
+  double good_margin = 0.05;
+  std::size_t max_boundary_states = 1u << 15;  // see JonesOptions
+  int max_factors = 6;
+};
+
+struct KnotFactorReport {
+  std::string name;        // "3_1", "3_1*"
+  std::string chirality;   // "right", "left", "achiral"
+  int crossing_number = 0;
+};
+
+struct KnotReport {
+  // Surgical name: unknot, overhand, square, granny, double-overhand, surgeon, surgeon-granny,
+  // figure-eight, fls-intracorporeal; "other" for any other knot; "too-complex" when the diagram
+  // could not be reduced within the limits (nothing is then known).
+  std::string type = "unknot";
+  bool identified = false;                 // the Jones polynomial factorised over the table
+  bool ambiguous = false;                  // it factorised in more than one way
+  std::vector<KnotFactorReport> factors;   // empty for the unknot
+  int crossings = 0;                       // left after Reidemeister I/II simplification
+  int raw_crossings = 0;                   // of the projection, before simplification
+  int writhe = 0;                          // of the simplified diagram
+  LaurentPolynomial jones;                 // V(t); zero when too complex
+  std::string jones_text;
+  std::int64_t determinant = 0;            // |V(-1)|
+  std::int64_t vassiliev_v2 = 0;           // -V''(1)/6: the a2 coefficient of the Conway polynomial
+  Eigen::Vector3d projection_direction = Eigen::Vector3d::UnitZ();
+  double projection_margin = 0.0;
+};
+
+// points: the thread's nodes in order (metres, any scale), at least 2 distinct and all finite,
+// else lapknot::InputError("thread", "points", ...). contact_pairs: link index pairs (i < j) known
+// to touch (the physics self-collision); optional, they only add candidate pairs.
+KnotReport classify_knot(std::span<const Eigen::Vector3d> points,
+                         std::span<const std::pair<int, int>> contact_pairs = {},
+                         const KnotOptions& options = {});
+
+// The surgical name of a factor list ("other" when it is none of them).
+std::string surgical_name(const std::vector<KnotFactor>& factors);
+
+}  // namespace lapknot::assess

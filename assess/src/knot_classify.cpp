@@ -1,0 +1,142 @@
+#include "lapknot/assess/knot_classify.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "lapknot/assess/knot_diagram.hpp"
+#include "lapknot/assess/knot_projection.hpp"
+#include "lapknot/common/error.hpp"
+
+namespace lapknot::assess {
+
+std::string surgical_name(const std::vector<KnotFactor>& factors) {
+  int right_trefoils = 0, left_trefoils = 0, right_52 = 0, left_52 = 0, figure_eights = 0, others = 0;
+  for (const KnotFactor& f : factors) {
+    const std::string& n = f.knot->name;
+    if (n == "3_1") {
+      (f.mirror ? left_trefoils : right_trefoils) += 1;
+    } else if (n == "5_2") {
+      (f.mirror ? left_52 : right_52) += 1;
+    } else if (n == "4_1") {
+      ++figure_eights;
+    } else {
+      ++others;
+    }
+  }
+  const int trefoils = right_trefoils + left_trefoils;
+  const int doubles = right_52 + left_52;
+  if (others > 0) return "other";
+  if (figure_eights > 0) return (figure_eights == 1 && trefoils == 0 && doubles == 0) ? "figure-eight" : "other";
+  if (doubles == 0) {
+    if (trefoils == 0) return "unknot";
+    if (trefoils == 1) return "overhand";
+    if (trefoils == 2) return right_trefoils == 1 ? "square" : "granny";
+    return "other";
+  }
+  if (doubles > 1) return "other";
+  // One double throw of sense s (right for 5_2, left for 5_2*).
+  const int same = right_52 == 1 ? right_trefoils : left_trefoils;
+  const int opposite = trefoils - same;
+  if (trefoils == 0) return "double-overhand";
+  if (trefoils == 1) return opposite == 1 ? "surgeon" : "surgeon-granny";
+  if (trefoils == 2 && same == 1 && opposite == 1) return "fls-intracorporeal";
+  return "other";
+}
+
+namespace {
+
+struct Attempt {
+  ThreadProjection projection;
+  GaussCode simplified;
+  std::optional<LaurentPolynomial> jones;
+};
+
+}  // namespace
+
+KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<const std::pair<int, int>> contact_pairs,
+                         const KnotOptions& options) {
+  // Clean input: finite points, consecutive duplicates merged (their links vanish, and link
+  // indices of the contact pairs are renumbered accordingly).
+  std::vector<Eigen::Vector3d> nodes;
+  std::vector<int> node_of_input(points.size(), -1);
+  double extent = 0.0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite()) {
+      throw InputError("thread", "points[" + std::to_string(i) + "]", "coordinates must be finite numbers");
+    }
+    extent = std::max(extent, points[i].cwiseAbs().maxCoeff());
+  }
+  const double duplicate_distance = 1e-12 * std::max(extent, 1e-300);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (nodes.empty() || (points[i] - nodes.back()).norm() > duplicate_distance) nodes.push_back(points[i]);
+    node_of_input[i] = static_cast<int>(nodes.size()) - 1;
+  }
+  if (nodes.size() < 2) throw InputError("thread", "points", "needs at least 2 distinct points, got " + std::to_string(nodes.size()));
+  std::vector<std::pair<int, int>> contacts;
+  for (const auto& [a, b] : contact_pairs) {
+    if (a < 0 || b < 0 || static_cast<std::size_t>(a) + 1 >= points.size() || static_cast<std::size_t>(b) + 1 >= points.size()) continue;
+    const int la = node_of_input[static_cast<std::size_t>(a)];
+    const int lb = node_of_input[static_cast<std::size_t>(b)];
+    // A link that collapsed onto a duplicate node has no segment any more.
+    if (la == node_of_input[static_cast<std::size_t>(a) + 1] || lb == node_of_input[static_cast<std::size_t>(b) + 1]) continue;
+    contacts.emplace_back(la, lb);
+  }
+
+  JonesOptions jones_options;
+  jones_options.max_boundary_states = options.max_boundary_states;
+  auto attempt = [&](const Eigen::Vector3d& direction) {
+    Attempt a;
+    a.projection = project_thread(nodes, contacts, direction);
+    a.simplified = simplified(a.projection.code);
+    a.jones = jones_polynomial(a.simplified, jones_options);
+    return a;
+  };
+
+  std::optional<Attempt> chosen;
+  if (options.projection_direction) {
+    chosen = attempt(*options.projection_direction);
+  } else {
+    // Directions in order until one is clear of degeneracies; a too-complex diagram in one
+    // direction may still simplify in another.
+    std::optional<Attempt> best;
+    for (const Eigen::Vector3d& direction : candidate_projection_directions()) {
+      Attempt a = attempt(direction);
+      const bool better = !best || (a.jones.has_value() && !best->jones.has_value()) ||
+                          (a.jones.has_value() == best->jones.has_value() && a.projection.margin > best->projection.margin);
+      if (better) best = std::move(a);
+      if (best->jones && best->projection.margin >= options.good_margin) break;
+    }
+    chosen = std::move(best);
+  }
+
+  KnotReport report;
+  report.projection_direction = chosen->projection.direction;
+  report.projection_margin = chosen->projection.margin;
+  report.raw_crossings = chosen->projection.code.crossing_count();
+  report.crossings = chosen->simplified.crossing_count();
+  report.writhe = writhe(chosen->simplified);
+  if (!chosen->jones) {
+    report.type = "too-complex";
+    report.jones_text = "";
+    return report;
+  }
+  report.jones = *chosen->jones;
+  report.jones_text = report.jones.to_text("t");
+  report.determinant = std::abs(report.jones.evaluate(-1));
+  report.vassiliev_v2 = -report.jones.second_derivative_at_one() / 6;
+  const JonesFactorisation factorisation = factorise_jones(report.jones, options.max_factors);
+  report.identified = factorisation.found;
+  report.ambiguous = factorisation.ambiguous;
+  if (!factorisation.found) {
+    report.type = "other";
+    return report;
+  }
+  for (const KnotFactor& f : factorisation.factors) {
+    report.factors.push_back({f.name(), f.chirality(), f.knot->crossing_number});
+  }
+  report.type = surgical_name(factorisation.factors);
+  return report;
+}
+
+}  // namespace lapknot::assess
