@@ -89,7 +89,11 @@ KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<cons
     Attempt a;
     a.projection = project_thread(nodes, contacts, direction);
     a.simplified = simplified(a.projection.code);
-    a.jones = jones_polynomial(a.simplified, jones_options);
+    if (has_monotone_base_point(a.simplified)) {
+      a.jones = LaurentPolynomial::monomial(1, 0);
+    } else {
+      a.jones = jones_polynomial(a.simplified, jones_options);
+    }
     return a;
   };
 

@@ -83,6 +83,43 @@ GaussCode simplified(GaussCode code) {
   return out;
 }
 
+bool has_monotone_base_point(const GaussCode& code) {
+  const int m = static_cast<int>(code.events.size());
+  if (m == 0) return true;
+  std::vector<std::array<int, 2>> at(code.signs.size(), {-1, -1});  // [under event, over event]
+  for (int k = 0; k < m; ++k) {
+    const GaussEvent& e = code.events[static_cast<std::size_t>(k)];
+    at[static_cast<std::size_t>(e.crossing)][e.over ? 1 : 0] = k;
+  }
+  // Starting just before event b, crossing c is met over-first iff b lies in the cyclic interval
+  // (under, over]. Count, per base point, how many crossings are met over-first (or under-first).
+  for (int first : {1, 0}) {
+    std::vector<int> difference(static_cast<std::size_t>(m) + 1, 0);
+    int crossings = 0;
+    for (const auto& events : at) {
+      if (events[0] < 0) continue;
+      ++crossings;
+      const int from = (events[1 - first] + 1) % m;  // first base point after the other event
+      const int to = events[first];                  // last base point: the wanted event itself
+      if (from <= to) {
+        difference[static_cast<std::size_t>(from)] += 1;
+        difference[static_cast<std::size_t>(to) + 1] -= 1;
+      } else {
+        difference[static_cast<std::size_t>(from)] += 1;
+        difference[static_cast<std::size_t>(m)] -= 1;
+        difference[0] += 1;
+        difference[static_cast<std::size_t>(to) + 1] -= 1;
+      }
+    }
+    int running = 0;
+    for (int b = 0; b < m; ++b) {
+      running += difference[static_cast<std::size_t>(b)];
+      if (running == crossings) return true;
+    }
+  }
+  return false;
+}
+
 namespace {
 
 // A crossing as four arc labels, counter-clockwise starting at the incoming under-arc (the

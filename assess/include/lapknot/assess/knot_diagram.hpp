@@ -30,6 +30,11 @@ int writhe(const GaussCode& code);
 // none is left; crossings are renumbered 0..k-1. Never increases the crossing count.
 GaussCode simplified(GaussCode code);
 
+// True when, from some base point, the curve meets every crossing first on its over-strand (or
+// every crossing first on its under-strand): such a diagram is an unknot, whatever its size. It
+// certifies in O(n) the tangled-but-unknotted threads that Reidemeister I/II cannot reduce.
+bool has_monotone_base_point(const GaussCode& code);
+
 struct JonesOptions {
   // The bracket is contracted crossing by crossing, keeping one partial sum per way of pairing the
   // open arc ends (the "boundary"); a diagram whose boundary grows past this many pairings is

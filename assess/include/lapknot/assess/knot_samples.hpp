@@ -1,0 +1,44 @@
+#pragma once
+// Synthetic threads with a known knot type, for tests, benchmarks and demos: parametric torus
+// knots, closed curves cut open with tails led apart, several knots tied one after another along a
+// line (their connected sum), unknots with many crossings, and resampling to a node count.
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace lapknot::assess {
+
+// The (p, q) torus knot, p turns around the axis and q through the hole; (2, 3) is the
+// right-handed trefoil (positive crossings) and mirroring z gives the left one.
+std::vector<Eigen::Vector3d> torus_knot(int p, int q, int node_count);
+
+// A closed curve as an open thread that starts just after its vertex of largest x and ends on
+// it: the ends sit on the outer boundary, so closing at infinity restores the same knot.
+std::vector<Eigen::Vector3d> opened_at_hull(const std::vector<Eigen::Vector3d>& closed_curve);
+
+// Mirror image (z -> -z).
+std::vector<Eigen::Vector3d> mirror_image(std::vector<Eigen::Vector3d> points);
+
+// `count` points evenly spaced by arc length along a closed (`closed` = true) or open polyline.
+std::vector<Eigen::Vector3d> resampled(const std::vector<Eigen::Vector3d>& points, int count, bool closed);
+
+struct LineLayout {
+  int node_count = 120;          // nodes of the whole thread
+  int nodes_per_knot = 40;       // nodes of each knot's body (the closed curve is resampled to this)
+  double tail_length = 3.0;      // beyond the first and last knot, in knot widths
+};
+
+// Ties each closed curve, in order, into one thread running along +x: every curve is scaled to
+// unit height, cut open at its highest point and joined to the next at a height above all of them,
+// so the thread closed at infinity is the connected sum of the curves. The tails point apart (-x
+// and +x), as in a knot pulled tight between two hands.
+std::vector<Eigen::Vector3d> tied_along_line(const std::vector<std::vector<Eigen::Vector3d>>& knots,
+                                             const LineLayout& layout = {});
+
+// An unknotted open thread whose projections cross themselves many times: a random walk in a
+// disc whose height rises monotonically from the first node (at the disc centre, lowest) to the
+// last (at the centre, highest). Deterministic for a seed.
+std::vector<Eigen::Vector3d> tangled_unknot(int node_count, std::uint32_t seed);
+
+}  // namespace lapknot::assess
