@@ -5,6 +5,8 @@
 #include <numbers>
 #include <random>
 
+#include <Eigen/Geometry>
+
 namespace lapknot::assess {
 
 std::vector<Eigen::Vector3d> torus_knot(int p, int q, int node_count) {
@@ -52,6 +54,65 @@ std::vector<Eigen::Vector3d> resampled(const std::vector<Eigen::Vector3d>& point
   return out;
 }
 
+namespace {
+
+// Does segment [a, b] pass through triangle (p, q, r)? Moller-Trumbore with the segment as a ray.
+bool segment_hits_triangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& p,
+                           const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
+  const Eigen::Vector3d direction = b - a;
+  const Eigen::Vector3d e1 = q - p;
+  const Eigen::Vector3d e2 = r - p;
+  const Eigen::Vector3d h = direction.cross(e2);
+  const double det = e1.dot(h);
+  const double scale = e1.norm() * e2.norm() * direction.norm();
+  if (std::abs(det) <= 1e-12 * scale) return false;  // parallel to the plane: cannot pierce it
+  const Eigen::Vector3d s = a - p;
+  const double u = s.dot(h) / det;
+  const Eigen::Vector3d k = s.cross(e1);
+  const double v = direction.dot(k) / det;
+  const double t = e2.dot(k) / det;
+  // A small safety band: a segment grazing the triangle's edge counts as a hit.
+  const double band = 1e-6;
+  return u >= -band && v >= -band && u + v <= 1 + band && t >= -band && t <= 1 + band;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> coarsened(std::vector<Eigen::Vector3d> curve, int count) {
+  while (static_cast<int>(curve.size()) > std::max(count, 4)) {
+    const std::size_t n = curve.size();
+    std::vector<std::pair<double, std::size_t>> by_area;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d& prev = curve[(i + n - 1) % n];
+      const Eigen::Vector3d& next = curve[(i + 1) % n];
+      by_area.emplace_back((curve[i] - prev).cross(next - prev).norm(), i);
+    }
+    std::sort(by_area.begin(), by_area.end());
+    bool removed = false;
+    for (const auto& [area, i] : by_area) {
+      const Eigen::Vector3d& prev = curve[(i + n - 1) % n];
+      const Eigen::Vector3d& next = curve[(i + 1) % n];
+      bool safe = true;
+      // Every edge that shares no vertex with the corner (i-1, i, i+1): one that does meets the
+      // triangle only at that vertex (unless it lies in its plane, which the band catches).
+      const std::size_t before = (i + n - 1) % n;
+      const std::size_t after = (i + 1) % n;
+      for (std::size_t k = 0; k < n && safe; ++k) {
+        const std::size_t k1 = (k + 1) % n;
+        if (k == before || k == i || k == after || k1 == before || k1 == i || k1 == after) continue;
+        safe = !segment_hits_triangle(curve[k], curve[k1], prev, curve[i], next);
+      }
+      if (safe) {
+        curve.erase(curve.begin() + static_cast<long>(i));
+        removed = true;
+        break;
+      }
+    }
+    if (!removed) break;
+  }
+  return curve;
+}
+
 std::vector<Eigen::Vector3d> tied_along_line(const std::vector<std::vector<Eigen::Vector3d>>& knots,
                                              const LineLayout& layout) {
   // Waypoints with a flag: body points are kept as they are, tail segments get the spare nodes.
@@ -63,7 +124,8 @@ std::vector<Eigen::Vector3d> tied_along_line(const std::vector<std::vector<Eigen
   const double lane = 0.6;  // height of the connecting tails above every body's top
   double x_offset = 0.0;
   for (const auto& knot : knots) {
-    std::vector<Eigen::Vector3d> body = resampled(knot, layout.nodes_per_knot, true);
+    std::vector<Eigen::Vector3d> body = resampled(knot, std::max(layout.nodes_per_knot, 48), true);
+    body = coarsened(std::move(body), layout.nodes_per_knot);
     Eigen::Vector3d low = body.front(), high = body.front();
     for (const auto& p : body) {
       low = low.cwiseMin(p);
@@ -72,11 +134,15 @@ std::vector<Eigen::Vector3d> tied_along_line(const std::vector<std::vector<Eigen
     const double scale = 1.0 / (high.y() - low.y());
     for (auto& p : body) p = (p - Eigen::Vector3d(low.x(), high.y(), 0.0)) * scale + Eigen::Vector3d(x_offset, 0.0, 0.0);
     const double width = (high.x() - low.x()) * scale;
-    // Cut at the highest node: the arc runs from the node after it to the node before it.
+    // Cut just beside the highest node: nothing lies above it, so the tails can rise from there.
+    // (Dropping the node itself would cut a corner through a coarse body.)
     const auto top = static_cast<std::size_t>(
         std::max_element(body.begin(), body.end(), [](const auto& a, const auto& b) { return a.y() < b.y(); }) - body.begin());
-    std::vector<Eigen::Vector3d> arc;
+    const Eigen::Vector3d& peak = body[top];
+    const double cut = 0.05;
+    std::vector<Eigen::Vector3d> arc{peak + cut * (body[(top + 1) % body.size()] - peak)};
     for (std::size_t k = 1; k < body.size(); ++k) arc.push_back(body[(top + k) % body.size()]);
+    arc.push_back(peak + cut * (body[(top + body.size() - 1) % body.size()] - peak));
     if (arc.front().x() > arc.back().x()) std::reverse(arc.begin(), arc.end());
     if (route.empty()) route.push_back({Eigen::Vector3d(x_offset - layout.tail_length * width, lane, arc.front().z()), false});
     route.push_back({Eigen::Vector3d(arc.front().x(), lane, arc.front().z()), false});

@@ -23,9 +23,14 @@ std::vector<Eigen::Vector3d> mirror_image(std::vector<Eigen::Vector3d> points);
 // `count` points evenly spaced by arc length along a closed (`closed` = true) or open polyline.
 std::vector<Eigen::Vector3d> resampled(const std::vector<Eigen::Vector3d>& points, int count, bool closed);
 
+// Removes vertices of a closed polygon, smallest corner first, but only where the triangle cut
+// off is pierced by no other edge: each removal is an isotopy, so the knot type is kept. Stops at
+// `count` vertices or when no vertex can be removed safely.
+std::vector<Eigen::Vector3d> coarsened(std::vector<Eigen::Vector3d> closed_curve, int count);
+
 struct LineLayout {
   int node_count = 120;          // nodes of the whole thread
-  int nodes_per_knot = 40;       // nodes of each knot's body (the closed curve is resampled to this)
+  int nodes_per_knot = 40;       // nodes of each knot's body: resampled, then coarsened safely below 48
   double tail_length = 3.0;      // beyond the first and last knot, in knot widths
 };
 
