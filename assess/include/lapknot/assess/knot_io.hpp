@@ -1,0 +1,33 @@
+#pragma once
+// Files in and JSON out for the knot classifier: a thread file is either {"points": [[x,y,z],...]}
+// or a simulate RESULT.json {"frames": [{"t": s, "points": [...], ...}, ...], ...}. Every problem
+// is a lapknot::InputError naming the file and the JSON path of the bad field.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/assess/knot_throws.hpp"
+
+namespace lapknot::assess {
+
+struct ThreadFrame {
+  double time = 0.0;  // s; the frame index when the file gives no "t"
+  std::vector<Eigen::Vector3d> points;
+};
+
+// Parses `text`; `source` names it in errors. At least one frame; every frame has at least 2
+// distinct, finite points.
+std::vector<ThreadFrame> parse_thread_frames(const std::string& text, const std::string& source);
+std::vector<ThreadFrame> load_thread_frames(const std::string& path);
+
+// One JSON object: type, identified, ambiguous, factors, chirality (per factor), factor_details,
+// crossings, raw_crossings, writhe, jones (text), jones_coefficients, determinant, vassiliev_v2,
+// projection_direction, projection_margin.
+std::string knot_report_json(const KnotReport& report, int indent = 2);
+// The report of the last frame plus "frames" and, when there are several, "throws", "summary"
+// and "notes" from a ThrowTracker run over all of them.
+std::string knot_classification_json(const std::vector<ThreadFrame>& frames, int indent = 2);
+
+}  // namespace lapknot::assess

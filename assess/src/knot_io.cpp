@@ -1,0 +1,136 @@
+#include "lapknot/assess/knot_io.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "lapknot/common/error.hpp"
+
+namespace lapknot::assess {
+
+namespace {
+
+using nlohmann::json;
+
+std::vector<Eigen::Vector3d> parse_points(const json& value, const std::string& source, const std::string& path) {
+  if (!value.is_array()) throw InputError(source, path, "must be an array of [x, y, z] points");
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(value.size());
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const json& p = value[i];
+    const std::string here = path + "[" + std::to_string(i) + "]";
+    if (!p.is_array() || p.size() != 3) throw InputError(source, here, "must be an array of 3 numbers [x, y, z]");
+    Eigen::Vector3d point;
+    for (int k = 0; k < 3; ++k) {
+      const json& c = p[static_cast<std::size_t>(k)];
+      if (!c.is_number() || !std::isfinite(c.get<double>())) {
+        throw InputError(source, here + "[" + std::to_string(k) + "]", "must be a finite number (metres)");
+      }
+      point[k] = c.get<double>();
+    }
+    points.push_back(point);
+  }
+  bool distinct = false;
+  for (std::size_t i = 1; i < points.size() && !distinct; ++i) distinct = (points[i] - points[0]).norm() > 0.0;
+  if (!distinct) throw InputError(source, path, "needs at least 2 distinct points, got " + std::to_string(points.size()) + " point(s)");
+  return points;
+}
+
+json polynomial_json(const LaurentPolynomial& p) {
+  json coefficients = json::array();
+  for (int e = p.min_exponent(); !p.is_zero() && e <= p.max_exponent(); ++e) coefficients.push_back(p.coefficient(e));
+  return {{"min_exponent", p.min_exponent()}, {"coefficients", coefficients}};
+}
+
+json report_object(const KnotReport& report) {
+  json factors = json::array(), chirality = json::array(), details = json::array();
+  for (const auto& f : report.factors) {
+    factors.push_back(f.name);
+    chirality.push_back(f.chirality);
+    details.push_back({{"name", f.name}, {"chirality", f.chirality}, {"crossing_number", f.crossing_number}});
+  }
+  return {{"type", report.type},
+          {"identified", report.identified},
+          {"ambiguous", report.ambiguous},
+          {"factors", factors},
+          {"chirality", chirality},
+          {"factor_details", details},
+          {"crossings", report.crossings},
+          {"raw_crossings", report.raw_crossings},
+          {"writhe", report.writhe},
+          {"jones", report.jones_text},
+          {"jones_coefficients", polynomial_json(report.jones)},
+          {"determinant", report.determinant},
+          {"vassiliev_v2", report.vassiliev_v2},
+          {"projection_direction",
+           {report.projection_direction.x(), report.projection_direction.y(), report.projection_direction.z()}},
+          {"projection_margin", report.projection_margin}};
+}
+
+}  // namespace
+
+std::vector<ThreadFrame> parse_thread_frames(const std::string& text, const std::string& source) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(source, "", std::string("not valid JSON: ") + e.what());
+  }
+  if (!root.is_object()) throw InputError(source, "", "expected a JSON object with \"points\" or \"frames\"");
+  std::vector<ThreadFrame> frames;
+  if (root.contains("frames")) {
+    const json& list = root["frames"];
+    if (!list.is_array() || list.empty()) throw InputError(source, "frames", "must be a non-empty array of frames");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string here = "frames[" + std::to_string(i) + "]";
+      const json& frame = list[i];
+      if (!frame.is_object()) throw InputError(source, here, "must be an object with \"points\"");
+      if (!frame.contains("points")) throw InputError(source, here + ".points", "is missing");
+      ThreadFrame f;
+      f.time = static_cast<double>(i);
+      if (frame.contains("t")) {
+        if (!frame["t"].is_number() || !std::isfinite(frame["t"].get<double>())) {
+          throw InputError(source, here + ".t", "must be a finite number (seconds)");
+        }
+        f.time = frame["t"].get<double>();
+      }
+      f.points = parse_points(frame["points"], source, here + ".points");
+      frames.push_back(std::move(f));
+    }
+    return frames;
+  }
+  if (!root.contains("points")) throw InputError(source, "points", "is missing (expected \"points\" or \"frames\")");
+  frames.push_back({0.0, parse_points(root["points"], source, "points")});
+  return frames;
+}
+
+std::vector<ThreadFrame> load_thread_frames(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "", "cannot open the file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse_thread_frames(buffer.str(), path);
+}
+
+std::string knot_report_json(const KnotReport& report, int indent) { return report_object(report).dump(indent); }
+
+std::string knot_classification_json(const std::vector<ThreadFrame>& frames, int indent) {
+  json out = report_object(classify_knot(frames.back().points));
+  out["frames"] = frames.size();
+  if (frames.size() > 1) {
+    ThrowTracker tracker;
+    for (const ThreadFrame& f : frames) tracker.add_frame(f.time, f.points);
+    json throws = json::array();
+    for (const Throw& t : tracker.throws()) {
+      throws.push_back({{"t", t.time}, {"wraps", t.wraps}, {"sense", t.sense}, {"alternates", t.alternates}, {"factor", t.factor}});
+    }
+    out["throws"] = throws;
+    out["summary"] = tracker.summary();
+    out["notes"] = tracker.notes();
+  }
+  return out.dump(indent);
+}
+
+}  // namespace lapknot::assess

@@ -1,0 +1,81 @@
+// Reading thread files and writing the classification JSON.
+#include "lapknot/assess/knot_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "lapknot/assess/knot_samples.hpp"
+#include "lapknot/common/error.hpp"
+
+namespace lapknot::assess {
+namespace {
+
+std::string field_of(const std::string& text) {
+  try {
+    parse_thread_frames(text, "thread.json");
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "thread.json");
+    return e.field();
+  }
+  return "no error";
+}
+
+TEST(KnotIo, ReadsBarePointsAndResultFiles) {
+  const auto frames = parse_thread_frames(R"({"points": [[0, 0, 0], [1, 2, 3]]})", "x");
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].points[1], Eigen::Vector3d(1, 2, 3));
+  const auto result = parse_thread_frames(
+      R"({"frames": [{"t": 0.5, "points": [[0,0,0],[1,0,0]], "twist": [0, 0], "forces": {}},
+                     {"points": [[0,0,0],[0,1,0]]}], "stats": {"steps": 2}})",
+      "x");
+  ASSERT_EQ(result.size(), 2u);
+  EXPECT_DOUBLE_EQ(result[0].time, 0.5);
+  EXPECT_DOUBLE_EQ(result[1].time, 1.0);  // no "t": the frame index
+}
+
+TEST(KnotIo, NamesTheBadField) {
+  EXPECT_EQ(field_of("not json"), "");
+  EXPECT_EQ(field_of("[1, 2]"), "");
+  EXPECT_EQ(field_of(R"({"stats": {}})"), "points");
+  EXPECT_EQ(field_of(R"({"points": [[0,0,0]]})"), "points");
+  EXPECT_EQ(field_of(R"({"points": [[0,0,0],[0,0,0]]})"), "points");
+  EXPECT_EQ(field_of(R"({"points": [[0,0,0],[1,"a",0]]})"), "points[1][1]");
+  EXPECT_EQ(field_of(R"({"points": [[0,0,0],[1,0]]})"), "points[1]");
+  EXPECT_EQ(field_of(R"({"points": {"x": 1}})"), "points");
+  EXPECT_EQ(field_of(R"({"frames": []})"), "frames");
+  EXPECT_EQ(field_of(R"({"frames": [{"t": 0}]})"), "frames[0].points");
+  EXPECT_EQ(field_of(R"({"frames": [{"t": "soon", "points": [[0,0,0],[1,0,0]]}]})"), "frames[0].t");
+  EXPECT_EQ(field_of(R"({"frames": [{"points": [[0,0,0],[1,0,0]]}, 3]})"), "frames[1]");
+  EXPECT_THROW(load_thread_frames("/nonexistent/thread.json"), InputError);
+}
+
+TEST(KnotIo, ClassificationJsonCarriesTheRequiredFields) {
+  const auto square = tied_along_line({torus_knot(2, 3, 60), mirror_image(torus_knot(2, 3, 60))});
+  const nlohmann::json out = nlohmann::json::parse(knot_classification_json({{0.0, square}}));
+  EXPECT_EQ(out["type"], "square");
+  EXPECT_EQ(out["factors"], nlohmann::json({"3_1", "3_1*"}));
+  EXPECT_EQ(out["chirality"], nlohmann::json({"right", "left"}));
+  EXPECT_EQ(out["crossings"], 6);
+  EXPECT_EQ(out["writhe"], 0);
+  EXPECT_EQ(out["determinant"], 9);
+  // Jones of the square knot: V(3_1) V(3_1*) = (t + t^3 - t^4)(t^-1 + t^-3 - t^-4).
+  EXPECT_EQ(out["jones"], "-t^-3 + t^-2 - t^-1 + 3 - t + t^2 - t^3");
+  EXPECT_EQ(out["jones_coefficients"]["min_exponent"], -3);
+  EXPECT_FALSE(out.contains("throws"));
+
+  // Several frames: the last is classified, and the throws are listed.
+  const auto one = tied_along_line({torus_knot(2, 3, 60)});
+  std::vector<ThreadFrame> frames;
+  for (int k = 0; k < 4; ++k) frames.push_back({0.01 * k, one});
+  for (int k = 4; k < 8; ++k) frames.push_back({0.01 * k, square});
+  const nlohmann::json attempt = nlohmann::json::parse(knot_classification_json(frames));
+  EXPECT_EQ(attempt["type"], "square");
+  EXPECT_EQ(attempt["frames"], 8);
+  ASSERT_EQ(attempt["throws"].size(), 2u);
+  EXPECT_EQ(attempt["throws"][1]["sense"], "left");
+  EXPECT_EQ(attempt["throws"][1]["alternates"], true);
+}
+
+}  // namespace
+}  // namespace lapknot::assess
