@@ -85,9 +85,9 @@ KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<cons
 
   JonesOptions jones_options;
   jones_options.max_boundary_states = options.max_boundary_states;
-  auto attempt = [&](const Eigen::Vector3d& direction) {
+  auto evaluate = [&](ThreadProjection projection) {
     Attempt a;
-    a.projection = project_thread(nodes, contacts, direction);
+    a.projection = std::move(projection);
     a.simplified = simplified(a.projection.code);
     if (has_monotone_base_point(a.simplified)) {
       a.jones = LaurentPolynomial::monomial(1, 0);
@@ -99,19 +99,24 @@ KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<cons
 
   std::optional<Attempt> chosen;
   if (options.projection_direction) {
-    chosen = attempt(*options.projection_direction);
+    chosen = evaluate(project_thread(nodes, contacts, *options.projection_direction));
   } else {
-    // Directions in order until one is clear of degeneracies; a too-complex diagram in one
-    // direction may still simplify in another.
-    std::optional<Attempt> best;
+    // Projections are cheap, the bracket is not: project along the candidates until one is clear
+    // of degeneracies (else rank them all by margin), then evaluate the best; a diagram too complex
+    // in one direction may still simplify in the next.
+    std::vector<ThreadProjection> projections;
     for (const Eigen::Vector3d& direction : candidate_projection_directions()) {
-      Attempt a = attempt(direction);
-      const bool better = !best || (a.jones.has_value() && !best->jones.has_value()) ||
-                          (a.jones.has_value() == best->jones.has_value() && a.projection.margin > best->projection.margin);
-      if (better) best = std::move(a);
-      if (best->jones && best->projection.margin >= options.good_margin) break;
+      projections.push_back(project_thread(nodes, contacts, direction));
+      if (projections.back().margin >= options.good_margin) break;
     }
-    chosen = std::move(best);
+    std::stable_sort(projections.begin(), projections.end(),
+                     [](const ThreadProjection& a, const ThreadProjection& b) { return a.margin > b.margin; });
+    for (ThreadProjection& projection : projections) {
+      Attempt a = evaluate(std::move(projection));
+      const bool solved = a.jones.has_value();
+      if (!chosen || solved) chosen = std::move(a);
+      if (solved) break;
+    }
   }
 
   KnotReport report;

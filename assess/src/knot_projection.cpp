@@ -111,12 +111,7 @@ ThreadProjection project_thread(std::span<const Eigen::Vector3d> points,
   result.direction = direction.normalized();
   const Eigen::Matrix3d frame = view_frame(direction);
   std::vector<Eigen::Vector3d> in_frame(points.size());
-  double link_length_sum = 0.0;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    in_frame[i] = frame * points[i];
-    if (i > 0) link_length_sum += (points[i] - points[i - 1]).norm();
-  }
-  const double link_length = link_length_sum / static_cast<double>(points.size() - 1);
+  for (std::size_t i = 0; i < points.size(); ++i) in_frame[i] = frame * points[i];
   const std::vector<Eigen::Vector3d> polygon = closed_at_infinity(in_frame);
   const int segment_count = static_cast<int>(polygon.size());
   const int link_count = static_cast<int>(points.size()) - 1;
@@ -188,7 +183,8 @@ ThreadProjection project_thread(std::span<const Eigen::Vector3d> points,
     result.code.signs.push_back(turn > 0 ? 1 : -1);
     events.push_back({a + s, crossing, a_over});
     events.push_back({b + t, crossing, !a_over});
-    const double clearance = std::min(std::min(s, 1 - s) * da.norm(), std::min(t, 1 - t) * db.norm()) / link_length;
+    // Clearance as a fraction of each link: scale-free, and fair to short links in a tight knot.
+    const double clearance = std::min(std::min(s, 1 - s), std::min(t, 1 - t));
     const double sine = std::abs(da.x() * db.y() - da.y() * db.x()) / (da.norm() * db.norm());
     margin = std::min({margin, clearance, sine});
   }

@@ -14,9 +14,9 @@ namespace lapknot::assess {
 struct ThreadProjection {
   GaussCode code;                               // every crossing of the closed curve, unsimplified
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // unit, toward the viewer
-  // Smallest clearance of a crossing from the ends of its two links (in units of the mean link
-  // length) or sine of the crossing angle, whichever is smaller: near 0 means the direction is
-  // close to degenerate (a crossing through a node, or two links seen almost parallel).
+  // Smallest clearance of a crossing from the ends of its two links (as a fraction of each link)
+  // or sine of the crossing angle, whichever is smaller: near 0 means the direction is close to
+  // degenerate (a crossing through a node, or two links seen almost parallel).
   double margin = 0.0;
   int candidate_pairs = 0;  // link pairs handed to the exact crossing test (broad phase output)
 };
