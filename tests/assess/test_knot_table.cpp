@@ -5,6 +5,9 @@
 
 #include <map>
 
+#include "lapknot/assess/knot_diagram.hpp"
+#include "lapknot/assess/knot_strands.hpp"
+
 namespace lapknot::assess {
 namespace {
 
@@ -73,6 +76,30 @@ TEST(KnotTable, FactorisesConnectedSums) {
   EXPECT_TRUE(factorise_jones(LaurentPolynomial::monomial(1, 0)).found);
   EXPECT_TRUE(factorise_jones(LaurentPolynomial::monomial(1, 0)).factors.empty());
   EXPECT_FALSE(factorise_jones(LaurentPolynomial::from_terms({{1, 1}, {3, 1}, {4, -2}, {5, 1}})).found);
+}
+
+TEST(KnotTable, MoreWrapsOfOneSenseKeepTheChirality) {
+  // Twist knots [m 2] with m = 1, 3, 5 half twists are the single, double and triple throw; with
+  // every crossing of one sign they must all be unstarred or all starred, which is what lets
+  // "opposite" mean the same thing for 3_1 and 5_2 (docs/knots.md).
+  const std::vector<std::string> names = {"3_1", "5_2", "7_2"};
+  for (bool mirror : {false, true}) {
+    std::vector<bool> starred;
+    for (int m : {1, 3, 5}) {
+      StrandWord word = rational_knot_word({m, 2});
+      if (mirror) word = mirrored(word);
+      const GaussCode code = gauss_code(word);
+      for (int sign : code.signs) EXPECT_EQ(sign, code.signs[0]);
+      const JonesFactorisation f = factorise_jones(*jones_polynomial(code));
+      ASSERT_EQ(f.factors.size(), 1u);
+      EXPECT_EQ(f.factors[0].knot->name, names[static_cast<std::size_t>(m / 2)]);
+      starred.push_back(f.factors[0].mirror);
+      // Positive crossings give the unstarred (right) chirality.
+      EXPECT_EQ(f.factors[0].mirror, code.signs[0] < 0);
+    }
+    EXPECT_EQ(starred[0], starred[1]);
+    EXPECT_EQ(starred[1], starred[2]);
+  }
 }
 
 }  // namespace
