@@ -148,10 +148,10 @@ std::vector<Eigen::Vector3d> tied_along_line(const std::vector<std::vector<Eigen
     route.push_back({Eigen::Vector3d(arc.front().x(), lane, arc.front().z()), false});
     for (const auto& p : arc) route.push_back({p, true});
     route.push_back({Eigen::Vector3d(arc.back().x(), lane, arc.back().z()), false});
-    x_offset += 2.0 * width;
     if (&knot == &knots.back()) {
-      route.push_back({Eigen::Vector3d(x_offset - 2.0 * width + width + layout.tail_length * width, lane, arc.back().z()), false});
+      route.push_back({Eigen::Vector3d(x_offset + width + layout.tail_length * width, lane, arc.back().z()), false});
     }
+    x_offset += 2.0 * width;  // the next knot starts one knot width further on
   }
   // Spread the spare nodes over the tail segments in proportion to their length.
   double tail_total = 0.0;

@@ -93,8 +93,13 @@ void ThrowTracker::accept(double time, const KnotReport& report) {
       }
     }
   } else {
-    notes_.push_back("at " + time_text(time) + " the knot changed to " + report.type +
-                     (all_throws(names) ? "; the order of its throws is not known" : "; it is not a sequence of throws"));
+    std::string why = "; the order of its throws is not known";
+    if (!report.identified) {
+      why = "; it is not in the knot table";
+    } else if (!all_throws(names)) {
+      why = "; it is not a sequence of throws";
+    }
+    notes_.push_back("at " + time_text(time) + " the knot changed to " + report.type + why);
     throws_.clear();
     for (const std::string& f : names) {
       if (throw_wraps(f) > 0) throws_.push_back({time, throw_wraps(f), sense_of(f), false, f});

@@ -99,6 +99,9 @@ TEST(KnotThrows, NonThrowKnotsAreNoted) {
   ASSERT_EQ(tracker.notes().size(), 1u);
   EXPECT_NE(tracker.notes()[0].find("not a sequence of throws"), std::string::npos);
   EXPECT_EQ(tracker.summary(), "no throws recognised: figure-eight");
+  const ThrowTracker unknown = run({opened_at_hull(torus_knot(3, 4, 150))});
+  ASSERT_EQ(unknown.notes().size(), 1u);
+  EXPECT_NE(unknown.notes()[0].find("not in the knot table"), std::string::npos);
   EXPECT_EQ(throw_wraps("7_2*"), 3);
   EXPECT_EQ(throw_wraps("4_1"), 0);
 }
