@@ -104,18 +104,26 @@ KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<cons
     // Projections are cheap, the bracket is not: project along the candidates until one is clear
     // of degeneracies (else rank them all by margin), then evaluate the best; a diagram too complex
     // in one direction may still simplify in the next.
+    const std::vector<Eigen::Vector3d>& directions = candidate_projection_directions();
     std::vector<ThreadProjection> projections;
-    for (const Eigen::Vector3d& direction : candidate_projection_directions()) {
-      projections.push_back(project_thread(nodes, contacts, direction));
+    std::size_t next_direction = 0;
+    while (next_direction < directions.size()) {
+      projections.push_back(project_thread(nodes, contacts, directions[next_direction++]));
       if (projections.back().margin >= options.good_margin) break;
     }
-    std::stable_sort(projections.begin(), projections.end(),
-                     [](const ThreadProjection& a, const ThreadProjection& b) { return a.margin > b.margin; });
-    for (ThreadProjection& projection : projections) {
-      Attempt a = evaluate(std::move(projection));
-      const bool solved = a.jones.has_value();
-      if (!chosen || solved) chosen = std::move(a);
-      if (solved) break;
+    for (int round = 0; round < 2 && !(chosen && chosen->jones); ++round) {
+      if (round == 1) {  // nothing solved yet: bring in the directions not projected so far
+        projections.clear();
+        while (next_direction < directions.size()) projections.push_back(project_thread(nodes, contacts, directions[next_direction++]));
+      }
+      std::stable_sort(projections.begin(), projections.end(),
+                       [](const ThreadProjection& a, const ThreadProjection& b) { return a.margin > b.margin; });
+      for (ThreadProjection& projection : projections) {
+        Attempt a = evaluate(std::move(projection));
+        const bool solved = a.jones.has_value();
+        if (!chosen || solved) chosen = std::move(a);
+        if (solved) break;
+      }
     }
   }
 
