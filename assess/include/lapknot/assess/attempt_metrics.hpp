@@ -1,0 +1,61 @@
+#pragma once
+// All metrics of one attempt, as a MetricSet: the single entry point the CLI and the curriculum use.
+//
+// Every metric is computed over the task interval only (first grasp to knot complete by default,
+// configurable per exercise), so time spent before picking up the thread does not count. Names and
+// units are listed in metric_catalog() and defined in docs/metrics.md; rubrics refer to them.
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "lapknot/assess/metric_set.hpp"
+#include "lapknot/assess/smoothness.hpp"
+#include "lapknot/assess/trace.hpp"
+
+namespace lapknot::assess {
+
+enum class TaskStart { first_grasp, first_sample };
+// knot_complete falls back to the last event, and that to the last sample, when absent.
+enum class TaskEnd { knot_complete, last_event, last_sample };
+
+struct MetricOptions {
+  TaskStart task_start = TaskStart::first_grasp;
+  TaskEnd task_end = TaskEnd::knot_complete;
+  // Speed is smoothed before peaks and idle time are read, so sensor noise at 1 kHz does not
+  // turn one hand movement into many peaks; path lengths use the raw positions.
+  double speed_smoothing_s = 0.02;
+  double movement_speed_threshold = 0.02;  // m/s, a movement is a speed peak above this...
+  double movement_min_separation_s = 0.25; // ...at least this far from a higher one
+  double idle_speed_threshold = 0.005;     // m/s, below this the tool is idle
+  std::vector<int> speed_peak_thresholds_mm_s = {100, 200};  // whole mm/s (they name metrics)
+  double thread_force_threshold = 3.0;     // N, between expert (2.6) and novice (4.7) peak means
+  double tissue_force_threshold = 2.5;     // N
+  double knot_slip_tolerance = 0.001;      // m, more slip than this makes the knot insecure
+  SparcOptions sparc;
+  std::string required_knot;               // if set, adds knot.type_correct
+};
+
+struct TaskInterval {
+  double start = 0.0;  // s
+  double end = 0.0;    // s
+};
+
+TaskInterval task_interval(const AttemptTrace& trace, const MetricOptions& options);
+
+// expert: a reference attempt of the same exercise for economy of motion (null: no economy metrics).
+MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& options = {},
+                          const AttemptTrace* expert = nullptr);
+
+struct MetricInfo {
+  std::string name;        // "left.path_length"; "<side>." stands for "left." and "right."
+  std::string unit;
+  std::string definition;  // one line; docs/metrics.md has the full text and the source
+};
+
+// Every metric compute_metrics can produce. Speed-peak names carry their threshold:
+// "<side>.speed_peaks_over_<T>_mm_s".
+const std::vector<MetricInfo>& metric_catalog();
+bool is_known_metric(std::string_view name);
+std::string speed_peak_metric_name(std::string_view side, int threshold_mm_s);
+
+}  // namespace lapknot::assess

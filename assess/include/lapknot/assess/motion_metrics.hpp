@@ -1,0 +1,47 @@
+#pragma once
+// Motion metrics of one instrument: building blocks, each a pure function of sampled arrays.
+//
+// Inputs are SI (m, s, rad); results are SI as well, the metric set converts to mm for people.
+// Time stamps may be irregular: derivatives and durations use the actual time differences.
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "lapknot/assess/trace.hpp"
+
+namespace lapknot::assess {
+
+// Sum of |p[i+1] - p[i]| (m).
+double path_length(std::span<const Vec3> positions);
+
+// Sum of |roll[i+1] - roll[i]| with each step wrapped to (-pi, pi], so a recording that wraps roll
+// at +-pi does not count a full turn (rad).
+double roll_path(std::span<const double> roll);
+
+// Sum of the angles between successive trocar directions (rad); directions need not be exactly
+// unit length, the angle is atan2(|a x b|, a . b), accurate for small and large angles alike.
+double direction_path(std::span<const Vec3> directions);
+
+// Sum of |depth[i+1] - depth[i]| (m).
+double depth_travel(std::span<const double> depth);
+
+// Tip speed at every sample (m/s): central differences inside, one-sided at the ends.
+std::vector<double> tip_speed(std::span<const double> time, std::span<const Vec3> positions);
+
+// Centred moving average over about window_s seconds (an odd number of samples, at least 1, from the
+// mean sample interval); the window shrinks at the ends. O(n) with a running sum.
+std::vector<double> moving_average(std::span<const double> values, std::span<const double> time, double window_s);
+
+// Indices of speed peaks: samples higher than the previous one and not lower than the next, above
+// `threshold`, kept greedily from the highest so that no two kept peaks are closer than
+// `min_separation_s`. Returned in time order.
+std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<const double> time, double threshold,
+                                     double min_separation_s);
+
+// Time (s) spent in intervals [t_i, t_i+1] where the speed at both ends is below `threshold`.
+double idle_time(std::span<const double> speed, std::span<const double> time, double threshold);
+
+// Mean sample rate (Hz) over the span: (n - 1) / (t_last - t_first); 0 if undefined.
+double mean_sample_rate(std::span<const double> time);
+
+}  // namespace lapknot::assess

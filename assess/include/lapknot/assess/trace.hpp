@@ -1,0 +1,83 @@
+#pragma once
+// An attempt as the assessment sees it: plain arrays filled from a recording, nothing else.
+//
+// The assessment never reads devices, scenes or the physics state directly; the lead's
+// recording-to-trace conversion fills this struct once, and every metric is a pure function of
+// it. That is what makes re-scoring an old attempt under a new rubric possible without the trainee.
+// All quantities are SI (s, m, rad, N); metrics convert lengths to mm for people.
+// Struct-of-arrays: within one track every array has the same length (n samples), checked by
+// validate_trace(). Knot results are plain strings and integers so this header needs no knot code.
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace lapknot::assess {
+
+using Vec3 = std::array<double, 3>;
+
+inline constexpr double kNotMeasured = std::numeric_limits<double>::quiet_NaN();
+
+// One instrument (left or right) sampled at the device rate.
+struct InstrumentTrack {
+  std::vector<double> time;              // [n] s, strictly increasing
+  std::vector<Vec3> tip_position;        // [n] m, world frame
+  std::vector<Vec3> trocar_direction;    // [n] unit vector through the trocar pivot
+  std::vector<double> insertion_depth;   // [n] m along the trocar direction
+  std::vector<double> roll;              // [n] rad, unwrapped or wrapped (differences are unwrapped)
+  std::vector<double> jaw_opening;       // [n] 0 closed .. 1 open
+  std::vector<Vec3> thread_force;        // [n] N, force on the thread at this grasp (0 if none)
+  std::vector<std::uint8_t> grasping;    // [n] 1 while the jaws hold the thread or needle
+
+  std::size_t size() const { return time.size(); }
+};
+
+// Force applied to the tissue (the slit pad), sampled at the physics rate.
+struct TissueTrack {
+  std::vector<double> time;   // [m] s
+  std::vector<Vec3> force;    // [m] N, total force on the tissue
+  std::size_t size() const { return time.size(); }
+};
+
+enum class EventKind { grasp, release, puncture, avulsion, thread_breakage, fault, knot_complete };
+
+// Discrete things that happened, in time order.
+struct Event {
+  double time = 0.0;                 // s
+  EventKind kind = EventKind::grasp;
+  int instrument = -1;               // 0 left, 1 right, -1 none
+  Vec3 position{0.0, 0.0, 0.0};      // m, where it happened (puncture point, grasp point)
+  std::string detail;                // free text, e.g. the fault reason
+};
+
+// One throw of the tied knot, as plain data (the knot-topology layer's view, copied).
+struct ThrowRecord {
+  int wraps = 1;      // 1 single, 2 double (surgeon's) throw
+  int sense = +1;     // +1 or -1: rotation sense; opposite senses between throws give square type
+};
+
+struct AttemptTrace {
+  std::array<InstrumentTrack, 2> instruments;  // [0] left, [1] right
+  TissueTrack tissue;
+  std::vector<Event> events;                   // sorted by time
+
+  std::vector<Vec3> puncture_positions;        // [p] m, where the needle entered/exited the tissue
+  std::vector<Vec3> target_marks;              // [q] m, the marks the trainee aimed for
+
+  double slit_gap = kNotMeasured;              // m, gap left in the slit after tying
+  double thread_breaking_load = kNotMeasured;  // N, from the suture material (knot-pull strength)
+
+  // Final knot, filled from the knot-topology layer; empty type when no knot was tied.
+  std::string knot_type;                       // e.g. "square", "granny", "surgeons"
+  std::vector<ThrowRecord> throws;             // in the order they were tied
+  bool knot_untied_under_load = false;         // the security re-simulation pulled it apart
+  double knot_slip = kNotMeasured;             // m, slip under the security pull, if computed
+};
+
+// Problems with the shapes of a trace (mismatched array lengths, time not increasing); empty if fine.
+std::vector<std::string> validate_trace(const AttemptTrace& trace);
+
+const char* to_string(EventKind kind);
+
+}  // namespace lapknot::assess

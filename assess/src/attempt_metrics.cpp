@@ -1,0 +1,281 @@
+// compute_metrics runs each building block over the task window of every track. Each track is
+// sliced once by binary search on its time stamps; the speed profile is computed once per
+// instrument and shared by movements, idle time, speed peaks and smoothness.
+#include "lapknot/assess/attempt_metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <span>
+
+#include "lapknot/assess/accuracy.hpp"
+#include "lapknot/assess/force_metrics.hpp"
+#include "lapknot/assess/motion_metrics.hpp"
+
+namespace lapknot::assess {
+namespace {
+
+constexpr double kMm = 1000.0;  // m -> mm
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr const char* kSides[2] = {"left", "right"};
+
+struct Window {
+  std::size_t begin = 0, end = 0;  // [begin, end) sample indices
+  std::size_t size() const { return end - begin; }
+};
+
+Window window_of(const std::vector<double>& time, const TaskInterval& interval) {
+  const auto lo = std::lower_bound(time.begin(), time.end(), interval.start);
+  const auto hi = std::upper_bound(lo, time.end(), interval.end);
+  return {static_cast<std::size_t>(lo - time.begin()), static_cast<std::size_t>(hi - time.begin())};
+}
+
+template <typename T>
+std::span<const T> slice(const std::vector<T>& values, const Window& w) {
+  if (values.size() < w.end) return {};  // shape mismatch: validate_trace reports it
+  return std::span<const T>(values).subspan(w.begin, w.size());
+}
+
+double ratio(double a, double b) { return b != 0.0 ? a / b : kNaN; }
+
+bool has_event(const AttemptTrace& trace, EventKind kind) {
+  return std::any_of(trace.events.begin(), trace.events.end(), [&](const Event& e) { return e.kind == kind; });
+}
+
+std::string prefixed(int side, const char* name) { return std::string(kSides[side]) + "." + name; }
+
+}  // namespace
+
+std::string speed_peak_metric_name(std::string_view side, int threshold_mm_s) {
+  return std::string(side) + ".speed_peaks_over_" + std::to_string(threshold_mm_s) + "_mm_s";
+}
+
+TaskInterval task_interval(const AttemptTrace& trace, const MetricOptions& options) {
+  double first_sample = std::numeric_limits<double>::infinity();
+  double last_sample = -std::numeric_limits<double>::infinity();
+  for (const InstrumentTrack& t : trace.instruments) {
+    if (t.time.empty()) continue;
+    first_sample = std::min(first_sample, t.time.front());
+    last_sample = std::max(last_sample, t.time.back());
+  }
+  if (!std::isfinite(first_sample)) first_sample = last_sample = 0.0;
+
+  TaskInterval interval{first_sample, last_sample};
+  if (options.task_start == TaskStart::first_grasp) {
+    for (const Event& e : trace.events) {
+      if (e.kind == EventKind::grasp) {
+        interval.start = e.time;
+        break;
+      }
+    }
+  }
+  if (options.task_end != TaskEnd::last_sample && !trace.events.empty()) {
+    interval.end = trace.events.back().time;
+    if (options.task_end == TaskEnd::knot_complete) {
+      for (const Event& e : trace.events) {
+        if (e.kind == EventKind::knot_complete && e.time >= interval.start) {
+          interval.end = e.time;
+          break;
+        }
+      }
+    }
+  }
+  interval.end = std::max(interval.end, interval.start);
+  return interval;
+}
+
+namespace {
+
+// Per-instrument motion and thread force. Returns the path length (m) for the totals.
+double add_instrument_metrics(MetricSet& set, int side, const InstrumentTrack& track, const TaskInterval& interval,
+                              const MetricOptions& options, double& max_thread_force) {
+  const Window w = window_of(track.time, interval);
+  const auto time = slice(track.time, w);
+  const auto tip = slice(track.tip_position, w);
+
+  const double path = path_length(tip);
+  const double duration = time.size() >= 2 ? time.back() - time.front() : 0.0;
+  set.set(prefixed(side, "path_length"), path * kMm, "mm");
+  set.set(prefixed(side, "roll_path"), roll_path(slice(track.roll, w)), "rad");
+  set.set(prefixed(side, "direction_path"), direction_path(slice(track.trocar_direction, w)), "rad");
+  set.set(prefixed(side, "depth_travel"), depth_travel(slice(track.insertion_depth, w)) * kMm, "mm");
+
+  const std::vector<double> speed = moving_average(tip_speed(time, tip), time, options.speed_smoothing_s);
+  const auto movements = speed_peaks(speed, time, options.movement_speed_threshold, options.movement_min_separation_s);
+  set.set(prefixed(side, "movements"), static_cast<double>(movements.size()), "count");
+  set.set(prefixed(side, "idle_time"), idle_time(speed, time, options.idle_speed_threshold), "s");
+  set.set(prefixed(side, "mean_speed"), duration > 0.0 ? path / duration * kMm : 0.0, "mm/s");
+  set.set(prefixed(side, "peak_speed"), speed.empty() ? 0.0 : *std::max_element(speed.begin(), speed.end()) * kMm,
+          "mm/s");
+  for (int threshold_mm_s : options.speed_peak_thresholds_mm_s) {
+    const auto peaks = speed_peaks(speed, time, threshold_mm_s / kMm, options.movement_min_separation_s);
+    set.set(speed_peak_metric_name(kSides[side], threshold_mm_s), static_cast<double>(peaks.size()), "count");
+  }
+  const double rate = mean_sample_rate(time);
+  set.set(prefixed(side, "sparc"), sparc(speed, rate, options.sparc), "");
+  set.set(prefixed(side, "ldlj"), log_dimensionless_jerk(speed, rate), "");
+
+  const std::vector<double> force = magnitudes(slice(track.thread_force, w));
+  const ForceStats stats = force_stats(time, force, options.thread_force_threshold, slice(track.grasping, w));
+  set.set(prefixed(side, "thread_force_peak"), stats.peak, "N");
+  set.set(prefixed(side, "thread_force_rms"), stats.rms, "N");
+  set.set(prefixed(side, "thread_force_impulse"), stats.impulse, "N s");
+  set.set(prefixed(side, "thread_force_time_above"), stats.time_above, "s");
+  max_thread_force = std::max(max_thread_force, stats.peak);
+  return path;
+}
+
+}  // namespace
+
+MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& options, const AttemptTrace* expert) {
+  MetricSet set;
+  const TaskInterval interval = task_interval(trace, options);
+  const double time = interval.end - interval.start;
+  set.set("time", time, "s");
+
+  double paths[2] = {0.0, 0.0};
+  bool present[2] = {false, false};
+  double max_thread_force = 0.0;
+  for (int side = 0; side < 2; ++side) {
+    const InstrumentTrack& track = trace.instruments[side];
+    if (track.time.empty()) continue;
+    present[side] = true;
+    paths[side] = add_instrument_metrics(set, side, track, interval, options, max_thread_force);
+    const double grasps = static_cast<double>(std::count_if(trace.events.begin(), trace.events.end(), [&](const Event& e) {
+      return e.kind == EventKind::grasp && e.instrument == side && e.time >= interval.start && e.time <= interval.end;
+    }));
+    set.set(prefixed(side, "grasps"), grasps, "count");
+  }
+  set.set("total.path_length", (paths[0] + paths[1]) * kMm, "mm");
+  if (present[0] && present[1]) {
+    set.set("ratio.path_length", ratio(paths[0], paths[1]), "ratio");
+    set.set("ratio.movements", ratio(*set.value("left.movements"), *set.value("right.movements")), "ratio");
+    set.set("ratio.idle_time", ratio(*set.value("left.idle_time"), *set.value("right.idle_time")), "ratio");
+  }
+  if (expert) {
+    MetricOptions expert_options = options;
+    expert_options.required_knot.clear();
+    const MetricSet reference = compute_metrics(*expert, expert_options, nullptr);
+    set.set("economy.path_length", ratio((paths[0] + paths[1]) * kMm, *reference.value("total.path_length")), "ratio");
+    set.set("economy.time", ratio(time, *reference.value("time")), "ratio");
+  }
+
+  // Thread: the grasp pull is the tension the thread carries at the jaws.
+  set.set("thread.max_tension", max_thread_force, "N");
+  const bool over_load = std::isfinite(trace.thread_breaking_load) && max_thread_force > trace.thread_breaking_load;
+  set.set("thread.breakage", (over_load || has_event(trace, EventKind::thread_breakage)) ? 1.0 : 0.0, "flag");
+
+  // Tissue.
+  {
+    const Window w = window_of(trace.tissue.time, interval);
+    const auto t = slice(trace.tissue.time, w);
+    const ForceStats stats = force_stats(t, magnitudes(slice(trace.tissue.force, w)), options.tissue_force_threshold);
+    set.set("tissue.force_peak", stats.peak, "N");
+    set.set("tissue.force_rms", stats.rms, "N");
+    set.set("tissue.force_impulse", stats.impulse, "N s");
+    set.set("tissue.force_time_above", stats.time_above, "s");
+    set.set("tissue.avulsion", has_event(trace, EventKind::avulsion) ? 1.0 : 0.0, "flag");
+  }
+
+  // Accuracy.
+  const std::vector<double> errors = puncture_errors(trace.puncture_positions, trace.target_marks);
+  set.set("puncture.count", static_cast<double>(trace.puncture_positions.size()), "count");
+  if (!errors.empty()) {
+    const double total = std::accumulate(errors.begin(), errors.end(), 0.0);
+    set.set("puncture.error_max", *std::max_element(errors.begin(), errors.end()) * kMm, "mm");
+    set.set("puncture.error_mean", total / static_cast<double>(errors.size()) * kMm, "mm");
+    set.set("puncture.error_total", total * kMm, "mm");
+  }
+  if (std::isfinite(trace.slit_gap)) set.set("slit_gap", trace.slit_gap * kMm, "mm");
+
+  // Knot.
+  set.set("knot.tied", trace.knot_type.empty() ? 0.0 : 1.0, "flag");
+  set.set("knot.throws", static_cast<double>(trace.throws.size()), "count");
+  if (!options.required_knot.empty())
+    set.set("knot.type_correct", trace.knot_type == options.required_knot ? 1.0 : 0.0, "flag");
+  if (std::isfinite(trace.knot_slip)) set.set("knot.slip", trace.knot_slip * kMm, "mm");
+  if (std::isfinite(trace.knot_slip) || trace.knot_untied_under_load) {
+    const bool secure = !trace.knot_untied_under_load && !trace.knot_type.empty() &&
+                        trace.knot_slip <= options.knot_slip_tolerance;
+    set.set("knot.secure", secure ? 1.0 : 0.0, "flag");
+  }
+
+  set.set("device.faults",
+          static_cast<double>(std::count_if(trace.events.begin(), trace.events.end(),
+                                            [](const Event& e) { return e.kind == EventKind::fault; })),
+          "count");
+  return set;
+}
+
+const std::vector<MetricInfo>& metric_catalog() {
+  static const std::vector<MetricInfo> catalog = {
+      {"time", "s", "task end minus task start"},
+      {"<side>.path_length", "mm", "tip path length over the task"},
+      {"<side>.roll_path", "rad", "sum of absolute roll changes"},
+      {"<side>.direction_path", "rad", "sum of angles between successive trocar directions"},
+      {"<side>.depth_travel", "mm", "sum of absolute insertion depth changes"},
+      {"<side>.movements", "count", "speed peaks above the movement threshold, minimum separation apart"},
+      {"<side>.idle_time", "s", "time with smoothed speed below the idle threshold"},
+      {"<side>.mean_speed", "mm/s", "path length over the task duration"},
+      {"<side>.peak_speed", "mm/s", "largest smoothed tip speed"},
+      {"<side>.speed_peaks_over_<T>_mm_s", "count", "speed peaks above T mm/s"},
+      {"<side>.sparc", "", "spectral arc length of the smoothed speed"},
+      {"<side>.ldlj", "", "log dimensionless jerk of the smoothed speed"},
+      {"<side>.grasps", "count", "grasp events of this instrument"},
+      {"<side>.thread_force_peak", "N", "peak force on the thread at this grasp"},
+      {"<side>.thread_force_rms", "N", "RMS force while grasping"},
+      {"<side>.thread_force_impulse", "N s", "integral of |F| dt while grasping"},
+      {"<side>.thread_force_time_above", "s", "time with |F| above the thread force threshold"},
+      {"total.path_length", "mm", "left plus right path length"},
+      {"ratio.path_length", "ratio", "left over right path length"},
+      {"ratio.movements", "ratio", "left over right movements"},
+      {"ratio.idle_time", "ratio", "left over right idle time"},
+      {"economy.path_length", "ratio", "total path length over the expert's"},
+      {"economy.time", "ratio", "time over the expert's"},
+      {"thread.max_tension", "N", "largest grasp force on the thread"},
+      {"thread.breakage", "flag", "breakage event or tension above the breaking load"},
+      {"tissue.force_peak", "N", "peak force on the tissue"},
+      {"tissue.force_rms", "N", "RMS tissue force over the task"},
+      {"tissue.force_impulse", "N s", "integral of tissue |F| dt"},
+      {"tissue.force_time_above", "s", "time with tissue |F| above its threshold"},
+      {"tissue.avulsion", "flag", "the tissue was torn off its base"},
+      {"puncture.count", "count", "needle punctures"},
+      {"puncture.error_max", "mm", "largest puncture distance from its nearest mark"},
+      {"puncture.error_mean", "mm", "mean puncture distance from the nearest mark"},
+      {"puncture.error_total", "mm", "sum of puncture distances from the nearest marks"},
+      {"slit_gap", "mm", "gap left in the slit after tying"},
+      {"knot.tied", "flag", "a knot was recognised"},
+      {"knot.throws", "count", "throws in the tied knot"},
+      {"knot.type_correct", "flag", "the tied knot is the required type"},
+      {"knot.slip", "mm", "slip under the security pull"},
+      {"knot.secure", "flag", "the knot held with slip within tolerance"},
+      {"device.faults", "count", "device fault events"},
+  };
+  return catalog;
+}
+
+bool is_known_metric(std::string_view name) {
+  std::string_view generic = name;
+  std::string with_side;
+  for (const char* side : kSides) {
+    const std::string prefix = std::string(side) + ".";
+    if (name.starts_with(prefix)) {
+      with_side = "<side>." + std::string(name.substr(prefix.size()));
+      generic = with_side;
+      break;
+    }
+  }
+  for (const MetricInfo& info : metric_catalog()) {
+    if (info.name == generic) return true;
+  }
+  // <side>.speed_peaks_over_<digits>_mm_s
+  constexpr std::string_view head = "<side>.speed_peaks_over_", tail = "_mm_s";
+  if (generic.starts_with(head) && generic.ends_with(tail) && generic.size() > head.size() + tail.size()) {
+    const std::string_view digits = generic.substr(head.size(), generic.size() - head.size() - tail.size());
+    return std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; });
+  }
+  return false;
+}
+
+}  // namespace lapknot::assess

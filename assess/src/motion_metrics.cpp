@@ -1,0 +1,133 @@
+#include "lapknot/assess/motion_metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <iterator>
+#include <set>
+
+namespace lapknot::assess {
+namespace {
+
+double distance(const Vec3& a, const Vec3& b) {
+  const double dx = b[0] - a[0], dy = b[1] - a[1], dz = b[2] - a[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+double wrap_angle(double angle) {
+  constexpr double two_pi = 2.0 * std::numbers::pi;
+  angle = std::remainder(angle, two_pi);  // in [-pi, pi]
+  return angle;
+}
+
+}  // namespace
+
+double path_length(std::span<const Vec3> positions) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < positions.size(); ++i) length += distance(positions[i - 1], positions[i]);
+  return length;
+}
+
+double roll_path(std::span<const double> roll) {
+  double total = 0.0;
+  for (std::size_t i = 1; i < roll.size(); ++i) total += std::abs(wrap_angle(roll[i] - roll[i - 1]));
+  return total;
+}
+
+double direction_path(std::span<const Vec3> directions) {
+  double total = 0.0;
+  for (std::size_t i = 1; i < directions.size(); ++i) {
+    const Vec3& a = directions[i - 1];
+    const Vec3& b = directions[i];
+    const double cx = a[1] * b[2] - a[2] * b[1];
+    const double cy = a[2] * b[0] - a[0] * b[2];
+    const double cz = a[0] * b[1] - a[1] * b[0];
+    const double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    total += std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), dot);
+  }
+  return total;
+}
+
+double depth_travel(std::span<const double> depth) {
+  double total = 0.0;
+  for (std::size_t i = 1; i < depth.size(); ++i) total += std::abs(depth[i] - depth[i - 1]);
+  return total;
+}
+
+std::vector<double> tip_speed(std::span<const double> time, std::span<const Vec3> positions) {
+  const std::size_t n = std::min(time.size(), positions.size());
+  std::vector<double> speed(n, 0.0);
+  if (n < 2) return speed;
+  auto rate = [&](std::size_t a, std::size_t b) {
+    const double dt = time[b] - time[a];
+    return dt > 0.0 ? distance(positions[a], positions[b]) / dt : 0.0;
+  };
+  speed[0] = rate(0, 1);
+  for (std::size_t i = 1; i + 1 < n; ++i) speed[i] = rate(i - 1, i + 1);
+  speed[n - 1] = rate(n - 2, n - 1);
+  return speed;
+}
+
+double mean_sample_rate(std::span<const double> time) {
+  if (time.size() < 2) return 0.0;
+  const double span = time.back() - time.front();
+  return span > 0.0 ? static_cast<double>(time.size() - 1) / span : 0.0;
+}
+
+std::vector<double> moving_average(std::span<const double> values, std::span<const double> time, double window_s) {
+  const std::size_t n = values.size();
+  const double rate = mean_sample_rate(time);
+  std::size_t half = 0;
+  if (rate > 0.0 && window_s > 0.0) half = static_cast<std::size_t>(std::floor(window_s * rate / 2.0));
+  if (half == 0) return std::vector<double>(values.begin(), values.end());
+  // Prefix sums make each window O(1); values are speeds of similar magnitude, so the rounding
+  // of a running double sum over a million samples stays far below the metric resolution.
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + values[i];
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t lo = i >= half ? i - half : 0;
+    const std::size_t hi = std::min(n - 1, i + half);
+    out[i] = (prefix[hi + 1] - prefix[lo]) / static_cast<double>(hi - lo + 1);
+  }
+  return out;
+}
+
+std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<const double> time, double threshold,
+                                     double min_separation_s) {
+  const std::size_t n = std::min(speed.size(), time.size());
+  std::vector<std::size_t> candidates;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(speed[i] > threshold)) continue;
+    const bool rises = i == 0 || speed[i] > speed[i - 1];
+    const bool holds = i + 1 == n || speed[i] >= speed[i + 1];
+    if (rises && holds) candidates.push_back(i);
+  }
+  if (min_separation_s <= 0.0 || candidates.size() < 2) return candidates;
+
+  // Highest first; a candidate survives if no higher survivor lies within the separation. The
+  // survivors are kept in an ordered set (by index = time order) so each check is O(log n), even
+  // for a noisy profile with a local maximum every few samples.
+  std::vector<std::size_t> by_height = candidates;
+  std::stable_sort(by_height.begin(), by_height.end(),
+                   [&](std::size_t a, std::size_t b) { return speed[a] > speed[b]; });
+  std::set<std::size_t> kept;
+  for (std::size_t index : by_height) {
+    auto next = kept.lower_bound(index);
+    const bool near_next = next != kept.end() && time[*next] - time[index] < min_separation_s;
+    const bool near_prev = next != kept.begin() && time[index] - time[*std::prev(next)] < min_separation_s;
+    if (!near_next && !near_prev) kept.insert(next, index);
+  }
+  return std::vector<std::size_t>(kept.begin(), kept.end());
+}
+
+double idle_time(std::span<const double> speed, std::span<const double> time, double threshold) {
+  const std::size_t n = std::min(speed.size(), time.size());
+  double idle = 0.0;
+  for (std::size_t i = 1; i < n; ++i) {
+    if (speed[i - 1] < threshold && speed[i] < threshold) idle += time[i] - time[i - 1];
+  }
+  return idle;
+}
+
+}  // namespace lapknot::assess

@@ -1,0 +1,173 @@
+#include "lapknot/assess/score.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+namespace lapknot::assess {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+const char* negated(CompareOp op) {
+  switch (op) {
+    case CompareOp::less_equal: return ">";
+    case CompareOp::less: return ">=";
+    case CompareOp::greater_equal: return "<";
+    case CompareOp::greater: return "<=";
+    case CompareOp::equal: return "!=";
+  }
+  return "?";
+}
+
+// "130 s", "0" (flags and counts read better without a unit).
+std::string with_unit(double value, const std::string& unit) {
+  const bool silent = unit.empty() || unit == "flag" || unit == "count" || unit == "ratio";
+  return format_number(value) + (silent ? "" : " " + unit);
+}
+
+CriterionResult evaluate(const Criterion& criterion, const MetricSet& metrics) {
+  CriterionResult result;
+  result.criterion = criterion;
+  const Metric* metric = metrics.find(criterion.metric);
+  result.measured = metric != nullptr && !std::isnan(metric->value);
+  result.value = metric ? metric->value : kNaN;
+  result.unit = metric ? metric->unit : "";
+  result.passed = result.measured && compare(result.value, criterion.op, criterion.threshold);
+  return result;
+}
+
+nlohmann::json number_or_null(double value) {
+  return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
+}
+
+nlohmann::json criterion_json(const CriterionResult& c) {
+  return {{"metric", c.criterion.metric}, {"op", to_string(c.criterion.op)},
+          {"threshold", number_or_null(c.criterion.threshold)},
+          {"value", number_or_null(c.value)},   {"unit", c.unit},
+          {"measured", c.measured},             {"passed", c.passed}};
+}
+
+}  // namespace
+
+std::string format_number(double value) {
+  if (std::isnan(value)) return "not measured";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.6g", value);
+  return buffer;
+}
+
+ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, std::string_view tied_knot_type) {
+  ScoreResult result;
+  result.rubric_version = rubric.version;
+  std::vector<std::string>& reasons = result.reasons;
+
+  const Metric* time = metrics.find(rubric.time_metric);
+  const bool time_measured = time != nullptr && std::isfinite(time->value);
+  result.time = time_measured ? time->value : kNaN;
+  if (!time_measured) {
+    result.complete = false;
+    reasons.push_back(rubric.time_metric + " not measured: no score");
+  }
+
+  for (const Penalty& penalty : rubric.penalties) {
+    AppliedPenalty applied;
+    applied.metric = penalty.metric;
+    applied.weight = penalty.weight;
+    const Metric* metric = metrics.find(penalty.metric);
+    applied.measured = metric != nullptr && std::isfinite(metric->value);
+    applied.value = metric ? metric->value : kNaN;
+    applied.unit = metric ? metric->unit : "";
+    if (applied.measured) {
+      applied.points = penalty.weight * applied.value;
+      result.penalty_points += applied.points;
+      if (applied.points != 0.0)
+        reasons.push_back("penalty " + penalty.metric + " " + with_unit(applied.value, applied.unit) + " x " +
+                          format_number(penalty.weight) + " = " + format_number(applied.points) + " points");
+    } else {
+      result.complete = false;
+      reasons.push_back("penalty " + penalty.metric + " not measured: no points deducted");
+    }
+    result.penalties.push_back(applied);
+  }
+
+  for (const Criterion& criterion : rubric.criteria) {
+    CriterionResult c = evaluate(criterion, metrics);
+    if (!c.measured) {
+      result.complete = false;
+      reasons.push_back(criterion.metric + " not measured (needs " + to_string(criterion.op) + " " +
+                        format_number(criterion.threshold) + ")");
+    } else if (!c.passed) {
+      reasons.push_back(criterion.metric + " " + with_unit(c.value, c.unit) + " " + negated(criterion.op) + " " +
+                        with_unit(criterion.threshold, c.unit));
+    }
+    result.criteria.push_back(c);
+  }
+
+  for (const Criterion& condition : rubric.zero_if) {
+    CriterionResult c = evaluate(condition, metrics);
+    if (c.passed) {
+      result.zeroed = true;
+      reasons.push_back("score zero: " + condition.metric + " " + with_unit(c.value, c.unit) + " " +
+                        to_string(condition.op) + " " + with_unit(condition.threshold, c.unit));
+    }
+    result.zero_conditions.push_back(c);
+  }
+
+  result.knot_required = !rubric.required_knot.empty();
+  if (result.knot_required && tied_knot_type != rubric.required_knot) {
+    result.knot_type_correct = false;
+    result.zeroed = true;
+    reasons.push_back(tied_knot_type.empty()
+                          ? "score zero: no knot tied, " + rubric.required_knot + " required"
+                          : "score zero: " + std::string(tied_knot_type) + " tied, " + rubric.required_knot +
+                                " required");
+  }
+
+  const double normaliser = rubric.normaliser_s > 0.0 ? rubric.normaliser_s : rubric.cutoff_s;
+  result.raw = time_measured ? rubric.cutoff_s - result.time - result.penalty_points : kNaN;
+  if (time_measured && result.time > rubric.cutoff_s)
+    reasons.push_back(rubric.time_metric + " " + with_unit(result.time, time->unit) + " > cutoff " +
+                      format_number(rubric.cutoff_s) + " s");
+  if (!time_measured || result.zeroed || !(normaliser > 0.0)) {
+    result.score = 0.0;
+  } else {
+    result.score = std::clamp(result.raw / normaliser * 100.0, 0.0, 100.0);
+  }
+
+  result.passed = time_measured && !result.zeroed &&
+                  std::all_of(result.criteria.begin(), result.criteria.end(),
+                              [](const CriterionResult& c) { return c.passed; });
+  return result;
+}
+
+std::string to_json_text(const ScoreResult& result, int indent) {
+  nlohmann::json doc;
+  doc["rubric_version"] = result.rubric_version;
+  doc["time"] = number_or_null(result.time);
+  doc["penalty_points"] = result.penalty_points;
+  doc["raw"] = number_or_null(result.raw);
+  doc["score"] = result.score;
+  doc["passed"] = result.passed;
+  doc["zeroed"] = result.zeroed;
+  doc["complete"] = result.complete;
+  doc["knot_required"] = result.knot_required;
+  doc["knot_type_correct"] = result.knot_type_correct;
+  nlohmann::json penalties = nlohmann::json::array();
+  for (const AppliedPenalty& p : result.penalties)
+    penalties.push_back({{"metric", p.metric}, {"value", number_or_null(p.value)}, {"unit", p.unit},
+                         {"weight", p.weight}, {"points", p.points}, {"measured", p.measured}});
+  doc["penalties"] = penalties;
+  nlohmann::json criteria = nlohmann::json::array();
+  for (const CriterionResult& c : result.criteria) criteria.push_back(criterion_json(c));
+  doc["criteria"] = criteria;
+  nlohmann::json zero = nlohmann::json::array();
+  for (const CriterionResult& c : result.zero_conditions) zero.push_back(criterion_json(c));
+  doc["zero_conditions"] = zero;
+  doc["reasons"] = result.reasons;
+  return doc.dump(indent);
+}
+
+}  // namespace lapknot::assess
