@@ -102,14 +102,16 @@ double add_instrument_metrics(MetricSet& set, int side, const InstrumentTrack& t
   set.set(prefixed(side, "depth_travel"), depth_travel(slice(track.insertion_depth, w)) * kMm, "mm");
 
   const std::vector<double> speed = moving_average(tip_speed(time, tip), time, options.speed_smoothing_s);
-  const auto movements = speed_peaks(speed, time, options.movement_speed_threshold, options.movement_min_separation_s);
+  const auto movements = speed_peaks(speed, time, options.movement_speed_threshold, options.movement_min_separation_s,
+                                     options.movement_prominence);
   set.set(prefixed(side, "movements"), static_cast<double>(movements.size()), "count");
   set.set(prefixed(side, "idle_time"), idle_time(speed, time, options.idle_speed_threshold), "s");
   set.set(prefixed(side, "mean_speed"), duration > 0.0 ? path / duration * kMm : 0.0, "mm/s");
   set.set(prefixed(side, "peak_speed"), speed.empty() ? 0.0 : *std::max_element(speed.begin(), speed.end()) * kMm,
           "mm/s");
   for (int threshold_mm_s : options.speed_peak_thresholds_mm_s) {
-    const auto peaks = speed_peaks(speed, time, threshold_mm_s / kMm, options.movement_min_separation_s);
+    const auto peaks = speed_peaks(speed, time, threshold_mm_s / kMm, options.movement_min_separation_s,
+                                   options.movement_prominence);
     set.set(speed_peak_metric_name(kSides[side], threshold_mm_s), static_cast<double>(peaks.size()), "count");
   }
   const double rate = mean_sample_rate(time);

@@ -94,20 +94,47 @@ std::vector<double> moving_average(std::span<const double> values, std::span<con
 }
 
 std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<const double> time, double threshold,
-                                     double min_separation_s) {
+                                     double min_separation_s, double prominence) {
   const std::size_t n = std::min(speed.size(), time.size());
+  // Peak/valley state machine with hysteresis: a peak is confirmed once the speed has fallen
+  // `prominence` below it, and the next peak can only start after it has risen `prominence` above
+  // the valley. Before the first and after the last sample the tool counts as at rest (speed 0),
+  // so a movement cut by the task window still counts. Rounding noise and small ripple on a
+  // plateau never cross the hysteresis, so they do not multiply movements.
   std::vector<std::size_t> candidates;
+  const double delta = std::max(prominence, 0.0);
+  bool seeking_peak = true;
+  double high = 0.0, low = 0.0;
+  std::size_t high_index = 0;
+  bool has_high = false;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!(speed[i] > threshold)) continue;
-    const bool rises = i == 0 || speed[i] > speed[i - 1];
-    const bool holds = i + 1 == n || speed[i] >= speed[i + 1];
-    if (rises && holds) candidates.push_back(i);
+    const double v = speed[i];
+    if (seeking_peak) {
+      if (!has_high || v > high) {
+        high = v;
+        high_index = i;
+        has_high = true;
+      }
+      if (high - v > delta && high - low > delta) {
+        candidates.push_back(high_index);
+        seeking_peak = false;
+        low = v;
+      }
+    } else {
+      low = std::min(low, v);
+      if (v - low > delta) {
+        seeking_peak = true;
+        high = v;
+        high_index = i;
+      }
+    }
   }
+  if (seeking_peak && has_high && high > delta && high - low > delta) candidates.push_back(high_index);
+  std::erase_if(candidates, [&](std::size_t i) { return !(speed[i] > threshold); });
   if (min_separation_s <= 0.0 || candidates.size() < 2) return candidates;
 
   // Highest first; a candidate survives if no higher survivor lies within the separation. The
-  // survivors are kept in an ordered set (by index = time order) so each check is O(log n), even
-  // for a noisy profile with a local maximum every few samples.
+  // survivors are kept in an ordered set (by index = time order) so each check is O(log n).
   std::vector<std::size_t> by_height = candidates;
   std::stable_sort(by_height.begin(), by_height.end(),
                    [&](std::size_t a, std::size_t b) { return speed[a] > speed[b]; });

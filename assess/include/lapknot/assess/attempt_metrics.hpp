@@ -25,7 +25,8 @@ struct MetricOptions {
   // turn one hand movement into many peaks; path lengths use the raw positions.
   double speed_smoothing_s = 0.02;
   double movement_speed_threshold = 0.02;  // m/s, a movement is a speed peak above this...
-  double movement_min_separation_s = 0.25; // ...at least this far from a higher one
+  double movement_min_separation_s = 0.25; // ...at least this far from a higher one...
+  double movement_prominence = 0.01;       // m/s, ...standing this far above the valleys around it
   double idle_speed_threshold = 0.005;     // m/s, below this the tool is idle
   std::vector<int> speed_peak_thresholds_mm_s = {100, 200};  // whole mm/s (they name metrics)
   double thread_force_threshold = 3.0;     // N, between expert (2.6) and novice (4.7) peak means

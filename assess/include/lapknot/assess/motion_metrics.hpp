@@ -32,11 +32,11 @@ std::vector<double> tip_speed(std::span<const double> time, std::span<const Vec3
 // mean sample interval); the window shrinks at the ends. O(n) with a running sum.
 std::vector<double> moving_average(std::span<const double> values, std::span<const double> time, double window_s);
 
-// Indices of speed peaks: samples higher than the previous one and not lower than the next, above
-// `threshold`, kept greedily from the highest so that no two kept peaks are closer than
-// `min_separation_s`. Returned in time order.
+// Indices of speed peaks, in time order: maxima that stand at least `prominence` (m/s) above the
+// valleys on both sides (the tool is taken as at rest before and after the span), higher than
+// `threshold`, kept greedily from the highest so that no two are closer than `min_separation_s`.
 std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<const double> time, double threshold,
-                                     double min_separation_s);
+                                     double min_separation_s, double prominence);
 
 // Time (s) spent in intervals [t_i, t_i+1] where the speed at both ends is below `threshold`.
 double idle_time(std::span<const double> speed, std::span<const double> time, double threshold);

@@ -1,0 +1,187 @@
+#include "lapknot/assess/attempt_metrics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+namespace lapknot::assess {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// Left tool: circles of radius 20 mm once per 2 s for 10 s at 1 kHz; right tool: still.
+// Grasp at 1 s, knot complete at 9 s, so the task window holds exactly 4 circles of the left tool.
+AttemptTrace synthetic_attempt() {
+  AttemptTrace trace;
+  const double r = 0.02;
+  for (int side = 0; side < 2; ++side) {
+    InstrumentTrack& t = trace.instruments[side];
+    for (int i = 0; i <= 10000; ++i) {
+      const double time = i * 0.001;
+      t.time.push_back(time);
+      const double a = 2 * kPi * time / 2.0;
+      t.tip_position.push_back(side == 0 ? Vec3{r * std::cos(a), r * std::sin(a), 0.1} : Vec3{0.05, 0.0, 0.1});
+      t.trocar_direction.push_back({0.0, 0.0, 1.0});
+      t.insertion_depth.push_back(0.1);
+      t.roll.push_back(0.0);
+      t.jaw_opening.push_back(0.0);
+      // Right tool pulls the thread with 2 N during [4 s, 6 s] while grasping.
+      const bool pulling = side == 1 && time >= 4.0 && time <= 6.0;
+      t.thread_force.push_back(pulling ? Vec3{0.0, 2.0, 0.0} : Vec3{0.0, 0.0, 0.0});
+      t.grasping.push_back(pulling ? 1 : 0);
+    }
+  }
+  trace.events.push_back({0.5, EventKind::fault, -1, {}, "jitter"});
+  trace.events.push_back({1.0, EventKind::grasp, 0, {}, ""});
+  trace.events.push_back({4.0, EventKind::grasp, 1, {}, ""});
+  trace.events.push_back({9.0, EventKind::knot_complete, -1, {}, ""});
+  trace.events.push_back({9.5, EventKind::release, 1, {}, ""});
+  trace.knot_type = "square";
+  trace.throws = {{1, +1}, {1, -1}};
+  trace.knot_slip = 0.0004;
+  trace.slit_gap = 0.0015;
+  trace.target_marks = {{0.0, 0.0, 0.0}, {0.02, 0.0, 0.0}};
+  trace.puncture_positions = {{0.0, 0.001, 0.0}, {0.02, 0.0, 0.0005}};
+  return trace;
+}
+
+TEST(TaskInterval, RunsFromFirstGraspToKnotComplete) {
+  const AttemptTrace trace = synthetic_attempt();
+  const TaskInterval interval = task_interval(trace, {});
+  EXPECT_DOUBLE_EQ(interval.start, 1.0);
+  EXPECT_DOUBLE_EQ(interval.end, 9.0);
+  MetricOptions whole;
+  whole.task_start = TaskStart::first_sample;
+  whole.task_end = TaskEnd::last_sample;
+  EXPECT_DOUBLE_EQ(task_interval(trace, whole).end, 10.0);
+  EXPECT_DOUBLE_EQ(task_interval(trace, whole).start, 0.0);
+  whole.task_end = TaskEnd::last_event;
+  EXPECT_DOUBLE_EQ(task_interval(trace, whole).end, 9.5);
+}
+
+TEST(TaskInterval, WithoutKnotEndsAtTheLastEvent) {
+  AttemptTrace trace = synthetic_attempt();
+  trace.events.erase(trace.events.begin() + 3);
+  EXPECT_DOUBLE_EQ(task_interval(trace, {}).end, 9.5);
+}
+
+TEST(ComputeMetrics, SyntheticAttemptHasItsKnownAnswers) {
+  const AttemptTrace trace = synthetic_attempt();
+  MetricOptions options;
+  options.required_knot = "square";
+  const MetricSet m = compute_metrics(trace, options);
+  EXPECT_DOUBLE_EQ(*m.value("time"), 8.0);
+  // 4 circles of radius 20 mm as 8000 chords: 8000 * 2 r sin(pi / 2000), within 1e-9 mm.
+  const double chords = 8000 * 2 * 20.0 * std::sin(kPi / 2000);
+  EXPECT_NEAR(*m.value("left.path_length"), chords, 1e-9);
+  EXPECT_NEAR(*m.value("total.path_length"), chords, 1e-9);
+  EXPECT_NEAR(*m.value("left.mean_speed"), chords / 8.0, 1e-9);
+  EXPECT_EQ(*m.value("right.path_length"), 0.0);
+  EXPECT_NEAR(*m.value("right.idle_time"), 8.0, 1e-9);      // still tool: idle all the task
+  EXPECT_NEAR(*m.value("left.idle_time"), 0.0, 1e-12);      // 62.8 mm/s, never idle
+  EXPECT_EQ(*m.value("left.movements"), 1.0);               // constant speed: one long movement
+  EXPECT_EQ(*m.value("right.movements"), 0.0);
+  EXPECT_NEAR(*m.value("left.peak_speed"), 2 * kPi * 20.0 / 2.0, 0.01);
+  EXPECT_TRUE(std::isnan(*m.value("ratio.path_length")));  // right path is zero
+  EXPECT_EQ(*m.value("right.grasps"), 1.0);
+  EXPECT_EQ(*m.value("left.grasps"), 1.0);
+  // Thread force: 2 N for the 2 s of the grasp.
+  EXPECT_NEAR(*m.value("right.thread_force_peak"), 2.0, 1e-12);
+  EXPECT_NEAR(*m.value("right.thread_force_rms"), 2.0, 1e-9);
+  EXPECT_NEAR(*m.value("right.thread_force_impulse"), 4.0, 1e-9);
+  EXPECT_EQ(*m.value("right.thread_force_time_above"), 0.0);  // below the 3 N threshold
+  EXPECT_EQ(*m.value("thread.breakage"), 0.0);
+  EXPECT_EQ(*m.value("tissue.avulsion"), 0.0);
+  EXPECT_EQ(*m.value("puncture.count"), 2.0);
+  EXPECT_NEAR(*m.value("puncture.error_max"), 1.0, 1e-12);
+  EXPECT_NEAR(*m.value("puncture.error_mean"), 0.75, 1e-12);
+  EXPECT_NEAR(*m.value("puncture.error_total"), 1.5, 1e-12);
+  EXPECT_NEAR(*m.value("slit_gap"), 1.5, 1e-12);
+  EXPECT_EQ(*m.value("knot.tied"), 1.0);
+  EXPECT_EQ(*m.value("knot.throws"), 2.0);
+  EXPECT_EQ(*m.value("knot.type_correct"), 1.0);
+  EXPECT_NEAR(*m.value("knot.slip"), 0.4, 1e-12);
+  EXPECT_EQ(*m.value("knot.secure"), 1.0);
+  EXPECT_EQ(*m.value("device.faults"), 1.0);
+  EXPECT_EQ(m.find("time")->unit, "s");
+  EXPECT_EQ(m.find("left.path_length")->unit, "mm");
+}
+
+TEST(ComputeMetrics, BreakageAvulsionAndInsecureKnotAreFlagged) {
+  AttemptTrace trace = synthetic_attempt();
+  trace.thread_breaking_load = 1.5;  // below the 2 N pull
+  trace.events.insert(trace.events.begin() + 3, Event{6.0, EventKind::avulsion, -1, {}, ""});
+  trace.knot_slip = 0.003;
+  MetricOptions options;
+  options.required_knot = "surgeons";
+  const MetricSet m = compute_metrics(trace, options);
+  EXPECT_EQ(*m.value("thread.breakage"), 1.0);
+  EXPECT_EQ(*m.value("tissue.avulsion"), 1.0);
+  EXPECT_EQ(*m.value("knot.secure"), 0.0);
+  EXPECT_EQ(*m.value("knot.type_correct"), 0.0);
+
+  trace.thread_breaking_load = 2.5;
+  EXPECT_EQ(*compute_metrics(trace, options).value("thread.breakage"), 0.0);
+  trace.events.push_back({9.8, EventKind::thread_breakage, 1, {}, ""});
+  EXPECT_EQ(*compute_metrics(trace, options).value("thread.breakage"), 1.0);
+}
+
+TEST(ComputeMetrics, UnmeasuredQuantitiesAreAbsentNotZero) {
+  AttemptTrace trace = synthetic_attempt();
+  trace.knot_slip = kNotMeasured;
+  trace.slit_gap = kNotMeasured;
+  trace.target_marks.clear();
+  const MetricSet m = compute_metrics(trace, {});
+  EXPECT_EQ(m.find("knot.slip"), nullptr);
+  EXPECT_EQ(m.find("knot.secure"), nullptr);
+  EXPECT_EQ(m.find("slit_gap"), nullptr);
+  EXPECT_EQ(m.find("puncture.error_max"), nullptr);
+  EXPECT_EQ(m.find("knot.type_correct"), nullptr);
+}
+
+TEST(ComputeMetrics, EconomyAgainstItselfIsOne) {
+  const AttemptTrace trace = synthetic_attempt();
+  const MetricSet m = compute_metrics(trace, {}, &trace);
+  EXPECT_DOUBLE_EQ(*m.value("economy.path_length"), 1.0);
+  EXPECT_DOUBLE_EQ(*m.value("economy.time"), 1.0);
+}
+
+TEST(ComputeMetrics, EconomyAgainstAFasterExpert) {
+  const AttemptTrace trainee = synthetic_attempt();
+  AttemptTrace expert = synthetic_attempt();
+  expert.events[3].time = 5.0;  // knot done at 5 s: 4 s of task, 2 circles
+  const MetricSet m = compute_metrics(trainee, {}, &expert);
+  EXPECT_NEAR(*m.value("economy.time"), 2.0, 1e-12);
+  EXPECT_NEAR(*m.value("economy.path_length"), 2.0, 1e-9);
+}
+
+TEST(ComputeMetrics, RatiosNeedBothTools) {
+  AttemptTrace trace = synthetic_attempt();
+  // Right tool moves on a circle of half the radius: left/right path ratio 2.
+  for (std::size_t i = 0; i < trace.instruments[1].size(); ++i) {
+    const Vec3& p = trace.instruments[0].tip_position[i];
+    trace.instruments[1].tip_position[i] = {p[0] / 2, p[1] / 2, p[2]};
+  }
+  EXPECT_NEAR(*compute_metrics(trace, {}).value("ratio.path_length"), 2.0, 1e-9);
+  trace.instruments[1] = InstrumentTrack{};
+  const MetricSet one_tool = compute_metrics(trace, {});
+  EXPECT_EQ(one_tool.find("ratio.path_length"), nullptr);
+  EXPECT_EQ(one_tool.find("right.path_length"), nullptr);
+}
+
+TEST(MetricCatalog, NamesEveryMetricComputed) {
+  const AttemptTrace trace = synthetic_attempt();
+  MetricOptions options;
+  options.required_knot = "square";
+  const MetricSet all = compute_metrics(trace, options, &trace);
+  for (const Metric& metric : all.metrics())
+    EXPECT_TRUE(is_known_metric(metric.name)) << metric.name;
+  EXPECT_TRUE(is_known_metric("right.speed_peaks_over_150_mm_s"));
+  EXPECT_FALSE(is_known_metric("right.speed_peaks_over_fast_mm_s"));
+  EXPECT_FALSE(is_known_metric("middle.path_length"));
+  EXPECT_FALSE(is_known_metric("tme"));
+}
+
+}  // namespace
+}  // namespace lapknot::assess

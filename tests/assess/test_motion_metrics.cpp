@@ -1,0 +1,145 @@
+#include "lapknot/assess/motion_metrics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+namespace lapknot::assess {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+std::vector<double> uniform_time(int n, double dt) {
+  std::vector<double> t(n);
+  for (int i = 0; i < n; ++i) t[i] = i * dt;
+  return t;
+}
+
+TEST(PathLength, CircleSampledAtNPointsIsItsInscribedPolygon) {
+  // N chords of a circle of radius r: perimeter 2 N r sin(pi / N), tending to 2 pi r.
+  const double r = 0.03;
+  const int n = 360;
+  std::vector<Vec3> p;
+  for (int i = 0; i <= n; ++i) p.push_back({r * std::cos(2 * kPi * i / n), r * std::sin(2 * kPi * i / n), 0.1});
+  EXPECT_NEAR(path_length(p), 2.0 * n * r * std::sin(kPi / n), 1e-12);
+  EXPECT_NEAR(path_length(p), 2.0 * kPi * r, 2.0 * kPi * r * 1e-4);  // polygon error ~ pi^2/(6 N^2)
+}
+
+TEST(PathLength, FewerThanTwoSamplesHaveNoPath) {
+  EXPECT_EQ(path_length(std::vector<Vec3>{}), 0.0);
+  EXPECT_EQ(path_length(std::vector<Vec3>{{1.0, 2.0, 3.0}}), 0.0);
+}
+
+TEST(RollPath, WrappedRollCountsEveryTurnOnce) {
+  // Three full turns at 0.1 rad per sample, stored wrapped into [-pi, pi).
+  std::vector<double> roll;
+  const int steps = static_cast<int>(std::round(6 * kPi / 0.1));
+  for (int i = 0; i <= steps; ++i) roll.push_back(std::remainder(0.1 * i, 2 * kPi));
+  EXPECT_NEAR(roll_path(roll), 0.1 * steps, 1e-9);
+  // Back and forth counts both ways.
+  EXPECT_NEAR(roll_path(std::vector<double>{0.0, 0.5, -0.5}), 1.5, 1e-15);
+}
+
+TEST(DirectionPath, SweepInAPlaneSumsItsAngle) {
+  // Trocar direction swept by 90 degrees in 100 steps, then back by 30 degrees.
+  std::vector<Vec3> d;
+  for (int i = 0; i <= 100; ++i) d.push_back({std::cos(kPi / 2 * i / 100), 0.0, std::sin(kPi / 2 * i / 100)});
+  for (int i = 1; i <= 30; ++i) {
+    const double a = kPi / 2 - kPi / 180 * i;
+    d.push_back({std::cos(a), 0.0, std::sin(a)});
+  }
+  EXPECT_NEAR(direction_path(d), kPi / 2 + kPi / 6, 1e-12);
+}
+
+TEST(DepthTravel, InAndOutCountsBoth) {
+  EXPECT_NEAR(depth_travel(std::vector<double>{0.10, 0.12, 0.15, 0.11}), 0.09, 1e-15);
+}
+
+TEST(TipSpeed, ConstantVelocityGivesConstantSpeed) {
+  const std::vector<double> t = uniform_time(50, 0.001);
+  std::vector<Vec3> p;
+  for (double ti : t) p.push_back({0.03 * ti, -0.04 * ti, 0.0});  // 50 mm/s
+  for (double v : tip_speed(t, p)) EXPECT_NEAR(v, 0.05, 1e-9);
+}
+
+TEST(IdleTime, StillToolIsIdleThroughout) {
+  const std::vector<double> t = uniform_time(1001, 0.001);
+  const std::vector<Vec3> p(t.size(), Vec3{0.01, 0.02, 0.03});
+  EXPECT_NEAR(idle_time(tip_speed(t, p), t, 0.005), 1.0, 1e-12);
+  EXPECT_TRUE(speed_peaks(tip_speed(t, p), t, 0.0, 0.1, 0.01).empty());
+}
+
+TEST(IdleTime, OnlyIntervalsWithBothEndsBelowCount) {
+  const std::vector<double> t = {0.0, 1.0, 2.0, 3.0, 4.0};
+  const std::vector<double> v = {0.0, 0.0, 1.0, 0.0, 0.0};
+  EXPECT_DOUBLE_EQ(idle_time(v, t, 0.5), 2.0);
+}
+
+// n bell-shaped movements of 0.5 s, one every second: a classic "reach" speed profile.
+std::vector<double> bells(const std::vector<double>& t, int n, double spacing) {
+  std::vector<double> v(t.size(), 0.0);
+  for (std::size_t i = 0; i < t.size(); ++i)
+    for (int k = 0; k < n; ++k) {
+      const double c = 0.5 + k * spacing;
+      v[i] += 0.1 * std::exp(-std::pow((t[i] - c) / 0.08, 2));
+    }
+  return v;
+}
+
+TEST(SpeedPeaks, CountsEachBellOnce) {
+  const std::vector<double> t = uniform_time(5001, 0.001);
+  EXPECT_EQ(speed_peaks(bells(t, 4, 1.0), t, 0.02, 0.25, 0.01).size(), 4u);
+  EXPECT_TRUE(speed_peaks(bells(t, 4, 1.0), t, 0.1001, 0.25, 0.01).empty());  // peaks are 0.1 m/s
+  EXPECT_TRUE(speed_peaks(bells(t, 4, 1.0), t, 0.02, 0.25, 0.1001).empty());  // none rises that far
+}
+
+TEST(SpeedPeaks, MinimumSeparationMergesCloseBumps) {
+  // Two bells 0.2 s apart form two local maxima; a 0.25 s separation keeps only the higher one.
+  const std::vector<double> t = uniform_time(2001, 0.001);
+  const std::vector<double> v = bells(t, 2, 0.2);
+  EXPECT_EQ(speed_peaks(v, t, 0.02, 0.0, 0.01).size(), 2u);
+  EXPECT_EQ(speed_peaks(v, t, 0.02, 0.25, 0.01).size(), 1u);
+  // The valley between them is at 2 * 0.1 * exp(-(0.1 / 0.08)^2) = 0.042 m/s, about 0.058 below
+  // the peaks: a larger prominence also merges them.
+  EXPECT_EQ(speed_peaks(v, t, 0.02, 0.0, 0.07).size(), 1u);
+}
+
+TEST(SpeedPeaks, NoisyPlateauIsOneMovement) {
+  // Rest, a 1 s plateau at 50 mm/s with alternating +-1% ripple (hundreds of local maxima), rest.
+  const std::vector<double> t = uniform_time(2001, 0.001);
+  std::vector<double> v(t.size(), 0.0);
+  for (std::size_t i = 500; i < 1500; ++i) v[i] = 0.05 * (1.0 + 0.01 * ((i % 2) ? 1 : -1));
+  EXPECT_EQ(speed_peaks(v, t, 0.02, 0.0, 0.01).size(), 1u);
+  // Without hysteresis every ripple crest is a peak; the separation then keeps them 0.25 s apart.
+  const auto ripples = speed_peaks(v, t, 0.02, 0.25, 0.0);
+  EXPECT_GE(ripples.size(), 4u);
+  for (std::size_t k = 1; k < ripples.size(); ++k) EXPECT_GE(t[ripples[k]] - t[ripples[k - 1]], 0.25);
+}
+
+TEST(SpeedPeaks, MovementCutByTheWindowStillCounts) {
+  // Speed already high at the first sample and still high at the last: the tool is taken as at
+  // rest outside the span, so this is one movement.
+  const std::vector<double> t = uniform_time(100, 0.001);
+  const std::vector<double> v(t.size(), 0.06);
+  EXPECT_EQ(speed_peaks(v, t, 0.02, 0.25, 0.01).size(), 1u);
+}
+
+TEST(MovingAverage, PreservesLinearSignalsAwayFromTheEnds) {
+  const std::vector<double> t = uniform_time(101, 0.001);
+  std::vector<double> x(t.size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = 2.0 * i + 1.0;
+  const std::vector<double> smooth = moving_average(x, t, 0.011);  // 11-sample window
+  for (std::size_t i = 5; i + 5 < x.size(); ++i) EXPECT_NEAR(smooth[i], x[i], 1e-9);
+  EXPECT_NEAR(smooth[0], (1.0 + 3 + 5 + 7 + 9 + 11) / 6.0, 1e-12);  // shrunk window at the start
+  EXPECT_EQ(moving_average(x, t, 0.0), x);
+}
+
+TEST(MeanSampleRate, IsSamplesOverSpan) {
+  EXPECT_NEAR(mean_sample_rate(uniform_time(1001, 0.001)), 1000.0, 1e-9);
+  EXPECT_EQ(mean_sample_rate(std::vector<double>{1.0}), 0.0);
+}
+
+}  // namespace
+}  // namespace lapknot::assess
