@@ -1,0 +1,512 @@
+// Curriculum loading in three passes over the parsed document: (1) shape, types and ranges of
+// every field, building the Curriculum as we go; (2) references between exercises (ids exist, no
+// duplicates) and to scene files; (3) prerequisite cycles. Every pass appends to one problem list
+// instead of throwing, so the author sees all problems at once. Lines come from JsonLineIndex.
+#include "lapknot/curriculum/curriculum.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "lapknot/curriculum/content_hash.hpp"
+#include "lapknot/curriculum/json_lines.hpp"
+
+namespace lapknot::curriculum {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+const std::vector<std::string>& known_knot_types() {
+  // The knot-topology layer's surgical names (assess/knot_classify.hpp, KnotReport::type).
+  static const std::vector<std::string> names = {"overhand", "square",         "granny",       "double-overhand",
+                                                 "surgeon",  "surgeon-granny", "figure-eight", "fls-intracorporeal"};
+  return names;
+}
+
+std::string join(const std::vector<std::string>& items, const char* separator = ", ") {
+  std::string out;
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? separator : "") + items[i];
+  return out;
+}
+
+const char* type_name(const json& value) {
+  switch (value.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::object: return "an object";
+    case json::value_t::array: return "an array";
+    case json::value_t::string: return "a string";
+    case json::value_t::boolean: return "a boolean";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned: return "an integer";
+    case json::value_t::number_float: return "a number with a fraction";
+    default: return "something else";
+  }
+}
+
+std::string number_text(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+class Validator {
+ public:
+  Validator(std::string_view text, std::string file, fs::path base_dir, const LoadOptions& options)
+      : text_(text), file_(std::move(file)), base_dir_(std::move(base_dir)), options_(options), lines_(text) {}
+
+  ValidationResult run() {
+    ValidationResult result;
+    result.curriculum.file = file_;
+    result.curriculum.content_hash = content_hash(text_);
+    json doc;
+    try {
+      doc = json::parse(text_);
+    } catch (const json::parse_error& e) {
+      problems_.push_back({file_, "", line_of_offset(text_, e.byte == 0 ? 0 : e.byte - 1),
+                           std::string("not valid JSON: ") + e.what()});
+      result.problems = std::move(problems_);
+      return result;
+    }
+    for (const auto& duplicate : lines_.duplicate_keys())
+      problems_.push_back({file_, duplicate.path, duplicate.line,
+                           "duplicate key (first at line " + std::to_string(duplicate.first_line) + ")"});
+    read_root(doc, result.curriculum);
+    check_references(result.curriculum);
+    result.problems = std::move(problems_);
+    return result;
+  }
+
+ private:
+  void problem(const std::string& path, std::string message) {
+    problems_.push_back({file_, path, lines_.line_of(path), std::move(message)});
+  }
+
+  void check_keys(const json& object, const std::string& path, std::initializer_list<const char*> allowed) {
+    for (const auto& [key, value] : object.items()) {
+      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; })) {
+        std::vector<std::string> names(allowed.begin(), allowed.end());
+        problem(child_path(path, key), "unknown key (allowed: " + join(names) + ")");
+      }
+    }
+  }
+
+  // The member if present; reports a missing required member at the object's path.
+  const json* member(const json& object, const std::string& path, const char* key, bool required) {
+    auto it = object.find(key);
+    if (it == object.end()) {
+      if (required) problem(child_path(path, key), "required key missing");
+      return nullptr;
+    }
+    return &*it;
+  }
+
+  bool expect(const json& value, const std::string& path, bool ok, const char* wanted) {
+    if (!ok) problem(path, std::string("expected ") + wanted + ", found " + type_name(value));
+    return ok;
+  }
+
+  std::optional<std::string> get_string(const json& object, const std::string& path, const char* key, bool required) {
+    const json* value = member(object, path, key, required);
+    if (!value) return std::nullopt;
+    const std::string at = child_path(path, key);
+    if (!expect(*value, at, value->is_string(), "a string")) return std::nullopt;
+    std::string text = value->get<std::string>();
+    if (text.empty()) {
+      problem(at, "must not be empty");
+      return std::nullopt;
+    }
+    return text;
+  }
+
+  std::optional<int> get_int(const json& object, const std::string& path, const char* key, bool required, int min,
+                             int max) {
+    const json* value = member(object, path, key, required);
+    if (!value) return std::nullopt;
+    const std::string at = child_path(path, key);
+    if (!expect(*value, at, value->is_number_integer(), "an integer")) return std::nullopt;
+    const std::int64_t v = value->get<std::int64_t>();
+    if (v < min || v > max) {
+      problem(at, "must be between " + std::to_string(min) + " and " + std::to_string(max) + ", found " +
+                      std::to_string(v));
+      return std::nullopt;
+    }
+    return static_cast<int>(v);
+  }
+
+  // min_exclusive: the value must be > min (else >= min).
+  std::optional<double> get_number(const json& object, const std::string& path, const char* key, bool required,
+                                   double min, bool min_exclusive, double max) {
+    const json* value = member(object, path, key, required);
+    if (!value) return std::nullopt;
+    const std::string at = child_path(path, key);
+    if (!expect(*value, at, value->is_number(), "a number")) return std::nullopt;
+    const double v = value->get<double>();
+    const bool low = min_exclusive ? !(v > min) : !(v >= min);
+    if (low || !(v <= max)) {
+      problem(at, std::string("must be ") + (min_exclusive ? "> " : ">= ") + number_text(min) + " and <= " +
+                      number_text(max) + ", found " + number_text(v));
+      return std::nullopt;
+    }
+    return v;
+  }
+
+  const json* get_array(const json& object, const std::string& path, const char* key, bool required) {
+    const json* value = member(object, path, key, required);
+    if (!value) return nullptr;
+    if (!expect(*value, child_path(path, key), value->is_array(), "an array")) return nullptr;
+    return value;
+  }
+
+  const json* get_object(const json& object, const std::string& path, const char* key, bool required) {
+    const json* value = member(object, path, key, required);
+    if (!value) return nullptr;
+    if (!expect(*value, child_path(path, key), value->is_object(), "an object")) return nullptr;
+    return value;
+  }
+
+  std::optional<std::string> get_metric(const json& object, const std::string& path, const char* key, bool required) {
+    auto name = get_string(object, path, key, required);
+    if (name && !assess::is_known_metric(*name)) {
+      problem(child_path(path, key), "unknown metric '" + *name + "' (see docs/metrics.md)");
+      return std::nullopt;
+    }
+    return name;
+  }
+
+  void read_root(const json& doc, Curriculum& curriculum) {
+    if (!expect(doc, "", doc.is_object(), "an object at the top level")) return;
+    check_keys(doc, "", {"schema_version", "id", "title", "description", "modules"});
+    if (auto v = get_int(doc, "", "schema_version", true, kSchemaVersion, kSchemaVersion))
+      curriculum.schema_version = *v;
+    curriculum.id = get_string(doc, "", "id", true).value_or("");
+    curriculum.title = get_string(doc, "", "title", true).value_or("");
+    curriculum.description = get_string(doc, "", "description", false).value_or("");
+    const json* modules = get_array(doc, "", "modules", true);
+    if (!modules) return;
+    if (modules->empty()) problem("modules", "must list at least one module");
+    for (std::size_t m = 0; m < modules->size(); ++m) read_module((*modules)[m], element_path("modules", m), curriculum);
+  }
+
+  void read_module(const json& value, const std::string& path, Curriculum& curriculum) {
+    if (!expect(value, path, value.is_object(), "an object")) return;
+    check_keys(value, path, {"id", "title", "description", "exercises"});
+    Module module;
+    module.id = get_string(value, path, "id", true).value_or("");
+    module.title = get_string(value, path, "title", true).value_or("");
+    module.description = get_string(value, path, "description", false).value_or("");
+    if (const json* exercises = get_array(value, path, "exercises", true)) {
+      if (exercises->empty()) problem(child_path(path, "exercises"), "must list at least one exercise");
+      for (std::size_t e = 0; e < exercises->size(); ++e) {
+        const std::string at = element_path(child_path(path, "exercises"), e);
+        Exercise exercise;
+        exercise.module_id = module.id;
+        if (read_exercise((*exercises)[e], at, exercise)) {
+          module.exercise_ids.push_back(exercise.id);
+          exercise_paths_.push_back(at);
+          curriculum.exercises.push_back(std::move(exercise));
+        }
+      }
+    }
+    module_paths_.push_back(path);
+    curriculum.modules.push_back(std::move(module));
+  }
+
+  // Returns false only when the exercise is too broken to refer to (not an object).
+  bool read_exercise(const json& value, const std::string& path, Exercise& exercise) {
+    if (!expect(value, path, value.is_object(), "an object")) return false;
+    check_keys(value, path,
+               {"id", "title", "description", "scene", "instruments", "required_knot", "task", "rubric",
+                "proficiency", "prerequisites", "practice_cap"});
+    exercise.id = get_string(value, path, "id", true).value_or("");
+    exercise.title = get_string(value, path, "title", true).value_or("");
+    exercise.description = get_string(value, path, "description", false).value_or("");
+    exercise.scene = get_string(value, path, "scene", true).value_or("");
+
+    if (const json* instruments = get_object(value, path, "instruments", true)) {
+      const std::string at = child_path(path, "instruments");
+      check_keys(*instruments, at, {"left", "right"});
+      exercise.instruments.left = get_string(*instruments, at, "left", false).value_or("");
+      exercise.instruments.right = get_string(*instruments, at, "right", false).value_or("");
+      for (const char* side : {"left", "right"}) {
+        const std::string& name = side[0] == 'l' ? exercise.instruments.left : exercise.instruments.right;
+        const auto& known = known_instruments();
+        if (!name.empty() && std::find(known.begin(), known.end(), name) == known.end())
+          problem(child_path(at, side), "unknown instrument '" + name + "' (allowed: " + join(known) + ")");
+      }
+      if (!instruments->contains("left") && !instruments->contains("right"))
+        problem(at, "needs at least one of left, right");
+    }
+
+    if (const json* knot = member(value, path, "required_knot", false); knot && !knot->is_null()) {
+      if (auto name = get_string(value, path, "required_knot", false)) {
+        const auto& known = known_knot_types();
+        if (std::find(known.begin(), known.end(), *name) == known.end())
+          problem(child_path(path, "required_knot"), "unknown knot type '" + *name + "' (allowed: " + join(known) + ")");
+        else
+          exercise.required_knot = *name;
+      }
+    }
+
+    if (const json* task = get_object(value, path, "task", false)) read_task(*task, child_path(path, "task"), exercise);
+
+    if (const json* rubric = get_object(value, path, "rubric", true))
+      read_rubric(*rubric, child_path(path, "rubric"), exercise.rubric);
+    exercise.rubric.required_knot = exercise.required_knot;
+
+    if (const json* rule = get_object(value, path, "proficiency", true)) {
+      const std::string at = child_path(path, "proficiency");
+      check_keys(*rule, at, {"consecutive", "additional"});
+      exercise.proficiency.consecutive = get_int(*rule, at, "consecutive", true, 1, 1000).value_or(1);
+      exercise.proficiency.additional = get_int(*rule, at, "additional", true, 0, 1000).value_or(0);
+    }
+    if (auto cap = get_int(value, path, "practice_cap", true, 1, 10000)) {
+      exercise.practice_cap = *cap;
+      const int needed = exercise.proficiency.consecutive + exercise.proficiency.additional;
+      if (*cap < needed)
+        problem(child_path(path, "practice_cap"), "must be at least consecutive + additional = " +
+                                                      std::to_string(needed) + ", found " + std::to_string(*cap));
+    }
+
+    if (const json* prerequisites = get_array(value, path, "prerequisites", false)) {
+      explicit_prerequisites_.insert(path);
+      const std::string at = child_path(path, "prerequisites");
+      for (std::size_t i = 0; i < prerequisites->size(); ++i) {
+        const json& item = (*prerequisites)[i];
+        if (!expect(item, element_path(at, i), item.is_string(), "a string (an exercise id)")) continue;
+        exercise.prerequisites.push_back(item.get<std::string>());
+      }
+    }
+    return true;
+  }
+
+  void read_task(const json& task, const std::string& path, Exercise& exercise) {
+    check_keys(task, path, {"start", "end"});
+    if (auto start = get_string(task, path, "start", false)) {
+      if (*start == "first_grasp") exercise.task_start = assess::TaskStart::first_grasp;
+      else if (*start == "first_sample") exercise.task_start = assess::TaskStart::first_sample;
+      else problem(child_path(path, "start"), "must be first_grasp or first_sample, found '" + *start + "'");
+    }
+    if (auto end = get_string(task, path, "end", false)) {
+      if (*end == "knot_complete") exercise.task_end = assess::TaskEnd::knot_complete;
+      else if (*end == "last_event") exercise.task_end = assess::TaskEnd::last_event;
+      else if (*end == "last_sample") exercise.task_end = assess::TaskEnd::last_sample;
+      else problem(child_path(path, "end"), "must be knot_complete, last_event or last_sample, found '" + *end + "'");
+    }
+  }
+
+  void read_criteria(const json& object, const std::string& path, const char* key,
+                     std::vector<assess::Criterion>& out) {
+    const json* list = get_array(object, path, key, false);
+    if (!list) return;
+    const std::string at = child_path(path, key);
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      const json& item = (*list)[i];
+      const std::string item_path = element_path(at, i);
+      if (!expect(item, item_path, item.is_object(), "an object {metric, op, threshold}")) continue;
+      check_keys(item, item_path, {"metric", "op", "threshold"});
+      assess::Criterion criterion;
+      auto metric = get_metric(item, item_path, "metric", true);
+      auto op = get_string(item, item_path, "op", true);
+      auto threshold = get_number(item, item_path, "threshold", true, -1e12, false, 1e12);
+      bool op_ok = false;
+      if (op) {
+        op_ok = assess::parse_compare_op(*op, criterion.op);
+        if (!op_ok) problem(child_path(item_path, "op"), "must be one of <=, <, >=, >, ==, found '" + *op + "'");
+      }
+      if (metric && op_ok && threshold) {
+        criterion.metric = *metric;
+        criterion.threshold = *threshold;
+        out.push_back(criterion);
+      }
+    }
+  }
+
+  void read_rubric(const json& rubric, const std::string& path, assess::Rubric& out) {
+    check_keys(rubric, path, {"version", "time_metric", "cutoff_s", "normaliser_s", "penalties", "criteria", "zero_if"});
+    out.version = get_int(rubric, path, "version", true, 1, 1000000).value_or(1);
+    if (auto metric = get_metric(rubric, path, "time_metric", false)) out.time_metric = *metric;
+    out.cutoff_s = get_number(rubric, path, "cutoff_s", true, 0.0, true, 86400.0).value_or(out.cutoff_s);
+    out.normaliser_s = get_number(rubric, path, "normaliser_s", false, 0.0, true, 86400.0).value_or(0.0);
+    if (const json* penalties = get_array(rubric, path, "penalties", false)) {
+      const std::string at = child_path(path, "penalties");
+      for (std::size_t i = 0; i < penalties->size(); ++i) {
+        const json& item = (*penalties)[i];
+        const std::string item_path = element_path(at, i);
+        if (!expect(item, item_path, item.is_object(), "an object {metric, weight}")) continue;
+        check_keys(item, item_path, {"metric", "weight"});
+        auto metric = get_metric(item, item_path, "metric", true);
+        auto weight = get_number(item, item_path, "weight", true, 0.0, false, 1e6);
+        if (metric && weight) out.penalties.push_back({*metric, *weight});
+      }
+    }
+    read_criteria(rubric, path, "criteria", out.criteria);
+    read_criteria(rubric, path, "zero_if", out.zero_if);
+  }
+
+  std::optional<fs::path> resolve_scene(const std::string& scene) {
+    const fs::path relative(scene);
+    std::vector<fs::path> candidates;
+    if (relative.is_absolute()) {
+      candidates.push_back(relative);
+    } else {
+      candidates.push_back(base_dir_ / relative);
+      for (const fs::path& root : options_.scene_search_roots) candidates.push_back(root / relative);
+    }
+    for (const fs::path& candidate : candidates) {
+      std::error_code error;
+      if (fs::is_regular_file(candidate, error)) return candidate.lexically_normal();
+    }
+    return std::nullopt;
+  }
+
+  void check_references(Curriculum& curriculum) {
+    std::map<std::string, std::size_t> index_of;  // exercise id -> index
+    for (std::size_t i = 0; i < curriculum.exercises.size(); ++i) {
+      const Exercise& exercise = curriculum.exercises[i];
+      if (exercise.id.empty()) continue;
+      auto [it, inserted] = index_of.emplace(exercise.id, i);
+      if (!inserted)
+        problem(child_path(exercise_paths_[i], "id"),
+                "duplicate exercise id '" + exercise.id + "' (first at " + exercise_paths_[it->second] + ")");
+    }
+    std::map<std::string, std::size_t> module_of;
+    for (std::size_t m = 0; m < curriculum.modules.size(); ++m) {
+      const std::string& id = curriculum.modules[m].id;
+      if (id.empty()) continue;
+      auto [it, inserted] = module_of.emplace(id, m);
+      if (!inserted)
+        problem(child_path(module_paths_[m], "id"),
+                "duplicate module id '" + id + "' (first at " + module_paths_[it->second] + ")");
+    }
+
+    for (std::size_t i = 0; i < curriculum.exercises.size(); ++i) {
+      Exercise& exercise = curriculum.exercises[i];
+      const std::string& path = exercise_paths_[i];
+      if (!exercise.scene.empty()) {
+        if (auto resolved = resolve_scene(exercise.scene)) {
+          exercise.scene_path = *resolved;
+        } else {
+          std::vector<std::string> looked{base_dir_.string()};
+          for (const fs::path& root : options_.scene_search_roots) looked.push_back(root.string());
+          problem(child_path(path, "scene"), "scene file '" + exercise.scene + "' not found (looked in " +
+                                                 join(looked) + ")");
+        }
+      }
+      if (!explicit_prerequisites_.count(path)) {
+        // Default unlock order: each exercise follows the one before it in the file.
+        if (i > 0 && !curriculum.exercises[i - 1].id.empty()) exercise.prerequisites = {curriculum.exercises[i - 1].id};
+        continue;
+      }
+      std::set<std::string> seen;
+      for (std::size_t p = 0; p < exercise.prerequisites.size(); ++p) {
+        const std::string& id = exercise.prerequisites[p];
+        const std::string at = element_path(child_path(path, "prerequisites"), p);
+        if (!index_of.count(id)) problem(at, "unknown exercise '" + id + "'");
+        else if (!seen.insert(id).second) problem(at, "'" + id + "' listed twice");
+      }
+    }
+    check_cycles(curriculum, index_of);
+  }
+
+  // Depth-first search with colours; each cycle is reported once, at the prerequisites of the
+  // exercise where the search closed it.
+  void check_cycles(const Curriculum& curriculum, const std::map<std::string, std::size_t>& index_of) {
+    enum class Colour { white, grey, black };
+    std::vector<Colour> colour(curriculum.exercises.size(), Colour::white);
+    std::vector<std::size_t> stack;
+    std::function<void(std::size_t)> visit = [&](std::size_t i) {
+      colour[i] = Colour::grey;
+      stack.push_back(i);
+      for (const std::string& id : curriculum.exercises[i].prerequisites) {
+        auto it = index_of.find(id);
+        if (it == index_of.end()) continue;
+        const std::size_t j = it->second;
+        if (colour[j] == Colour::grey) {
+          std::vector<std::string> cycle;
+          for (auto k = std::find(stack.begin(), stack.end(), j); k != stack.end(); ++k)
+            cycle.push_back(curriculum.exercises[*k].id);
+          cycle.push_back(curriculum.exercises[j].id);
+          problem(child_path(exercise_paths_[i], "prerequisites"), "prerequisite cycle: " + join(cycle, " -> "));
+        } else if (colour[j] == Colour::white) {
+          visit(j);
+        }
+      }
+      stack.pop_back();
+      colour[i] = Colour::black;
+    };
+    for (std::size_t i = 0; i < curriculum.exercises.size(); ++i)
+      if (colour[i] == Colour::white && index_of.count(curriculum.exercises[i].id) &&
+          index_of.at(curriculum.exercises[i].id) == i)
+        visit(i);
+  }
+
+  std::string_view text_;
+  std::string file_;
+  fs::path base_dir_;
+  const LoadOptions& options_;
+  JsonLineIndex lines_;
+  std::vector<Problem> problems_;
+  std::vector<std::string> exercise_paths_;  // parallel to curriculum.exercises
+  std::vector<std::string> module_paths_;    // parallel to curriculum.modules
+  std::set<std::string> explicit_prerequisites_;
+};
+
+std::string describe(const std::vector<Problem>& problems) {
+  std::string text = std::to_string(problems.size()) + (problems.size() == 1 ? " problem" : " problems") + ":";
+  for (const Problem& p : problems) text += "\n  " + to_string(p);
+  return text;
+}
+
+}  // namespace
+
+const std::vector<std::string>& known_instruments() {
+  static const std::vector<std::string> names = {"grasper", "needle_driver", "dissector", "scissors"};
+  return names;
+}
+
+const Exercise* Curriculum::find(std::string_view exercise_id) const {
+  for (const Exercise& e : exercises)
+    if (e.id == exercise_id) return &e;
+  return nullptr;
+}
+
+assess::MetricOptions metric_options(const Exercise& exercise, assess::MetricOptions base) {
+  base.task_start = exercise.task_start;
+  base.task_end = exercise.task_end;
+  base.required_knot = exercise.required_knot;
+  return base;
+}
+
+std::string to_string(const Problem& problem) {
+  std::string text = problem.file + ":" + std::to_string(problem.line) + ": ";
+  if (!problem.path.empty()) text += problem.path + ": ";
+  return text + problem.message;
+}
+
+CurriculumError::CurriculumError(std::vector<Problem> problems)
+    : InputError(problems.empty() ? std::string() : problems.front().file,
+                 problems.empty() ? std::string() : problems.front().path, describe(problems)),
+      problems_(std::move(problems)) {}
+
+ValidationResult validate_curriculum_text(std::string_view text, const std::string& file_label,
+                                          const std::filesystem::path& base_dir, const LoadOptions& options) {
+  return Validator(text, file_label, base_dir, options).run();
+}
+
+Curriculum load_curriculum(const std::filesystem::path& file, const LoadOptions& options) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "", "cannot read the curriculum file (does it exist?)");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  ValidationResult result = validate_curriculum_text(text, file.string(), file.parent_path(), options);
+  if (!result.problems.empty()) throw CurriculumError(std::move(result.problems));
+  return std::move(result.curriculum);
+}
+
+}  // namespace lapknot::curriculum

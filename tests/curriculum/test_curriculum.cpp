@@ -1,0 +1,341 @@
+#include "lapknot/curriculum/curriculum.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "lapknot/curriculum/content_hash.hpp"
+#include "lapknot/curriculum/proficiency.hpp"
+
+namespace lapknot::curriculum {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A scratch folder with a scene file, removed afterwards.
+class CurriculumFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("lapknot-curriculum-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    write("scene.json", "{}\n");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  fs::path write(const std::string& name, const std::string& text) {
+    const fs::path path = dir_ / name;
+    fs::create_directories(path.parent_path());
+    std::ofstream(path) << text;
+    return path;
+  }
+
+  std::vector<Problem> problems_of(const std::string& text, const LoadOptions& options = {}) {
+    const fs::path file = write("curriculum.json", text);
+    try {
+      load_curriculum(file, options);
+    } catch (const CurriculumError& e) {
+      return e.problems();
+    }
+    return {};
+  }
+
+  fs::path dir_;
+};
+
+constexpr const char* kValid = R"({
+  "schema_version": 1,
+  "id": "mini",
+  "title": "Mini",
+  "modules": [
+    {
+      "id": "m1",
+      "title": "Module",
+      "exercises": [
+        {
+          "id": "a",
+          "title": "A",
+          "scene": "scene.json",
+          "instruments": {"left": "grasper", "right": "needle_driver"},
+          "rubric": {"version": 1, "cutoff_s": 300, "criteria": [{"metric": "time", "op": "<=", "threshold": 60}]},
+          "proficiency": {"consecutive": 2, "additional": 3},
+          "practice_cap": 20
+        },
+        {
+          "id": "b",
+          "title": "B",
+          "scene": "scene.json",
+          "instruments": {"left": "grasper"},
+          "required_knot": "square",
+          "task": {"start": "first_sample", "end": "last_sample"},
+          "rubric": {"version": 2, "cutoff_s": 450, "normaliser_s": 400,
+                     "penalties": [{"metric": "knot.insecure", "weight": 20}],
+                     "zero_if": [{"metric": "tissue.avulsion", "op": "==", "threshold": 1}]},
+          "proficiency": {"consecutive": 1, "additional": 0},
+          "prerequisites": [],
+          "practice_cap": 5
+        }
+      ]
+    }
+  ]
+}
+)";
+
+TEST_F(CurriculumFiles, ValidFileLoadsEveryField) {
+  const fs::path file = write("curriculum.json", kValid);
+  const Curriculum c = load_curriculum(file);
+  EXPECT_EQ(c.id, "mini");
+  EXPECT_EQ(c.content_hash, content_hash(kValid));
+  ASSERT_EQ(c.modules.size(), 1u);
+  EXPECT_EQ(c.modules[0].exercise_ids, (std::vector<std::string>{"a", "b"}));
+  ASSERT_EQ(c.exercises.size(), 2u);
+  const Exercise& a = c.exercises[0];
+  EXPECT_EQ(a.module_id, "m1");
+  EXPECT_EQ(a.scene_path, (dir_ / "scene.json").lexically_normal());
+  EXPECT_EQ(a.instruments.right, "needle_driver");
+  EXPECT_EQ(a.rubric.cutoff_s, 300.0);
+  ASSERT_EQ(a.rubric.criteria.size(), 1u);
+  EXPECT_EQ(a.rubric.criteria[0].op, assess::CompareOp::less_equal);
+  EXPECT_EQ(a.rubric.criteria[0].threshold, 60.0);
+  EXPECT_TRUE(a.prerequisites.empty());  // the first exercise follows nothing
+  const Exercise& b = *c.find("b");
+  EXPECT_EQ(b.required_knot, "square");
+  EXPECT_EQ(b.rubric.required_knot, "square");
+  EXPECT_EQ(b.rubric.version, 2);
+  EXPECT_EQ(b.rubric.normaliser_s, 400.0);
+  EXPECT_EQ(b.rubric.penalties[0].metric, "knot.insecure");
+  EXPECT_EQ(b.rubric.zero_if[0].op, assess::CompareOp::equal);
+  EXPECT_TRUE(b.prerequisites.empty());  // explicit [] overrides the default chain
+  EXPECT_EQ(b.task_start, assess::TaskStart::first_sample);
+  const assess::MetricOptions options = metric_options(b);
+  EXPECT_EQ(options.task_end, assess::TaskEnd::last_sample);
+  EXPECT_EQ(options.required_knot, "square");
+  EXPECT_EQ(c.find("zzz"), nullptr);
+}
+
+TEST_F(CurriculumFiles, AbsentPrerequisitesMeanThePreviousExercise) {
+  std::string text = kValid;
+  text.replace(text.find("          \"prerequisites\": [],\n"), std::string("          \"prerequisites\": [],\n").size(), "");
+  const Curriculum c = load_curriculum(write("curriculum.json", text));
+  EXPECT_EQ(c.exercises[1].prerequisites, (std::vector<std::string>{"a"}));
+}
+
+constexpr const char* kBroken = R"({
+  "schema_version": 2,
+  "id": "broken",
+  "title": "Broken",
+  "colour": "blue",
+  "modules": [
+    {
+      "id": "m1",
+      "title": "Module",
+      "exercises": [
+        {
+          "id": "a",
+          "title": 7,
+          "scene": "missing-scene.json",
+          "instruments": {"left": "spoon"},
+          "rubric": {"version": 1, "cutoff_s": -5, "criteria": [{"metric": "tme", "op": "=<", "threshold": 60}]},
+          "proficiency": {"consecutive": 0, "additional": 3},
+          "practice_cap": 2,
+          "prerequisites": ["nope"]
+        },
+        {
+          "id": "a",
+          "title": "Again",
+          "scene": "scene.json",
+          "instruments": {"right": "grasper"},
+          "required_knot": "bowline",
+          "rubric": {"version": 1, "cutoff_s": 300},
+          "proficiency": {"consecutive": 2, "additional": 1.5},
+          "practice_cap": 10
+        },
+        {
+          "title": "No id",
+          "scene": "scene.json",
+          "instruments": {"left": "grasper"},
+          "rubric": {"version": 1, "cutoff_s": 300},
+          "proficiency": {"consecutive": 1, "additional": 0},
+          "practice_cap": 3
+        }
+      ]
+    }
+  ]
+}
+)";
+
+struct Expected {
+  std::string path;
+  int line;
+  std::string fragment;  // part of the message
+};
+
+TEST_F(CurriculumFiles, BrokenFileReportsEveryProblemWithPathAndLine) {
+  const std::vector<Problem> problems = problems_of(kBroken);
+  const std::string e0 = "modules[0].exercises[0].", e1 = "modules[0].exercises[1].", e2 = "modules[0].exercises[2].";
+  const std::vector<Expected> expected = {
+      {"schema_version", 2, "must be between 1 and 1, found 2"},
+      {"colour", 5, "unknown key"},
+      {e0 + "title", 13, "expected a string, found an integer"},
+      {e0 + "scene", 14, "scene file 'missing-scene.json' not found"},
+      {e0 + "instruments.left", 15, "unknown instrument 'spoon'"},
+      {e0 + "rubric.cutoff_s", 16, "must be > 0"},
+      {e0 + "rubric.criteria[0].metric", 16, "unknown metric 'tme'"},
+      {e0 + "rubric.criteria[0].op", 16, "must be one of <=, <, >=, >, =="},
+      {e0 + "proficiency.consecutive", 17, "must be between 1 and 1000, found 0"},
+      {e0 + "practice_cap", 18, "must be at least consecutive + additional = 4, found 2"},
+      {e0 + "prerequisites[0]", 19, "unknown exercise 'nope'"},
+      {e1 + "id", 22, "duplicate exercise id 'a'"},
+      {e1 + "required_knot", 26, "unknown knot type 'bowline'"},
+      {e1 + "proficiency.additional", 28, "expected an integer, found a number with a fraction"},
+      {e2 + "id", 31, "required key missing"},
+  };
+  for (const Expected& want : expected) {
+    bool found = false;
+    for (const Problem& p : problems)
+      found = found || (p.path == want.path && p.line == want.line && p.message.find(want.fragment) != std::string::npos);
+    EXPECT_TRUE(found) << "missing: line " << want.line << " " << want.path << ": " << want.fragment;
+  }
+  EXPECT_EQ(problems.size(), expected.size());
+  for (const Problem& p : problems) {
+    EXPECT_EQ(p.file, (dir_ / "curriculum.json").string());
+    EXPECT_FALSE(p.message.empty());
+  }
+}
+
+TEST_F(CurriculumFiles, ErrorMessageListsAllProblemsAndNamesTheFile) {
+  const fs::path file = write("curriculum.json", kBroken);
+  try {
+    load_curriculum(file);
+    FAIL() << "expected CurriculumError";
+  } catch (const InputError& e) {
+    const std::string text = e.what();
+    EXPECT_NE(text.find("15 problems"), std::string::npos) << text;
+    EXPECT_NE(text.find(file.string() + ":13: modules[0].exercises[0].title: expected a string"), std::string::npos)
+        << text;
+    EXPECT_EQ(e.source(), file.string());
+  }
+}
+
+TEST_F(CurriculumFiles, SyntaxErrorGivesItsLine) {
+  const auto problems = problems_of("{\n  \"schema_version\": 1,\n  \"id\": \"x\"\n  \"title\": \"y\"\n}\n");
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].line, 4);
+  EXPECT_NE(problems[0].message.find("not valid JSON"), std::string::npos);
+}
+
+TEST_F(CurriculumFiles, DuplicateKeysAreReported) {
+  std::string text = kValid;
+  text.replace(text.find("\"title\": \"Mini\","), std::string("\"title\": \"Mini\",").size(),
+               "\"title\": \"Mini\", \"id\": \"again\",");
+  const auto problems = problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].path, "id");
+  EXPECT_EQ(problems[0].line, 4);
+  EXPECT_NE(problems[0].message.find("duplicate key (first at line 3)"), std::string::npos);
+}
+
+TEST_F(CurriculumFiles, PrerequisiteCyclesAreReported) {
+  std::string text = kValid;
+  // a needs b, b needs a.
+  text.replace(text.find("\"practice_cap\": 20"), std::string("\"practice_cap\": 20").size(),
+               "\"practice_cap\": 20, \"prerequisites\": [\"b\"]");
+  text.replace(text.find("\"prerequisites\": [],"), std::string("\"prerequisites\": [],").size(),
+               "\"prerequisites\": [\"a\"],");
+  const auto problems = problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].message, "prerequisite cycle: a -> b -> a");
+  EXPECT_EQ(problems[0].path, "modules[0].exercises[1].prerequisites");
+  EXPECT_EQ(problems[0].line, 30);
+}
+
+TEST_F(CurriculumFiles, SelfPrerequisiteIsACycle) {
+  std::string text = kValid;
+  text.replace(text.find("\"prerequisites\": [],"), std::string("\"prerequisites\": [],").size(),
+               "\"prerequisites\": [\"b\"],");
+  const auto problems = problems_of(text);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].message, "prerequisite cycle: b -> b");
+}
+
+TEST_F(CurriculumFiles, ScenesAreFoundInSearchRoots) {
+  std::string text = kValid;
+  text.replace(text.find("\"scene.json\""), std::string("\"scene.json\"").size(), "\"scenes/deep.json\"");
+  ASSERT_EQ(problems_of(text).size(), 1u);  // not next to the curriculum
+  const fs::path root = dir_ / "root";
+  write("root/scenes/deep.json", "{}");
+  LoadOptions options;
+  options.scene_search_roots = {dir_ / "elsewhere", root};
+  EXPECT_TRUE(problems_of(text, options).empty());
+  const Curriculum c = load_curriculum(dir_ / "curriculum.json", options);
+  EXPECT_EQ(c.exercises[0].scene_path, (root / "scenes/deep.json").lexically_normal());
+}
+
+TEST_F(CurriculumFiles, WrongTopLevelShapes) {
+  auto first = [&](const std::string& text) {
+    auto problems = problems_of(text);
+    return problems.empty() ? std::string() : problems[0].path + ": " + problems[0].message;
+  };
+  EXPECT_EQ(first("[]"), ": expected an object at the top level, found an array");
+  EXPECT_EQ(first(R"({"schema_version": 1, "id": "x", "title": "y", "modules": {}})"),
+            "modules: expected an array, found an object");
+  EXPECT_EQ(first(R"({"schema_version": 1, "id": "x", "title": "y", "modules": []})"),
+            "modules: must list at least one module");
+  EXPECT_EQ(first(R"({"schema_version": 1, "id": "", "title": "y", "modules": []})"), "id: must not be empty");
+}
+
+TEST_F(CurriculumFiles, UnreadableFileIsAnInputError) {
+  EXPECT_THROW(load_curriculum(dir_ / "absent.json"), InputError);
+}
+
+// The bundled curriculum, with the FLS targets of domain.md section 5.
+TEST(BundledCurriculum, LoadsCleanlyWithTheFlsTargets) {
+  const fs::path file = fs::path(LAPKNOT_SOURCE_DIR) / "data/curricula/fls-knot-tying.json";
+  Curriculum c;
+  try {
+    c = load_curriculum(file);
+  } catch (const CurriculumError& e) {
+    FAIL() << e.what();
+  }
+  std::vector<std::string> ids;
+  for (const Exercise& e : c.exercises) ids.push_back(e.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{"thread-handling", "needle-handoff", "needle-pass", "single-throw",
+                                           "square-knot", "surgeons-knot", "fls-intracorporeal"}));
+  const Exercise& fls = *c.find("fls-intracorporeal");
+  EXPECT_EQ(fls.required_knot, "fls-intracorporeal");
+  EXPECT_EQ(fls.rubric.cutoff_s, 600.0);
+  EXPECT_EQ(fls.proficiency.consecutive, 2);
+  EXPECT_EQ(fls.proficiency.additional, 10);
+  EXPECT_EQ(fls.practice_cap, 80);
+  auto criterion = [&](const std::string& metric) -> const assess::Criterion* {
+    for (const auto& k : fls.rubric.criteria)
+      if (k.metric == metric) return &k;
+    return nullptr;
+  };
+  ASSERT_NE(criterion("time"), nullptr);
+  EXPECT_EQ(criterion("time")->threshold, 112.0);
+  EXPECT_EQ(criterion("time")->op, assess::CompareOp::less_equal);
+  ASSERT_NE(criterion("puncture.error_max"), nullptr);
+  EXPECT_EQ(criterion("puncture.error_max")->threshold, 1.0);
+  ASSERT_NE(criterion("knot.secure"), nullptr);
+  EXPECT_EQ(criterion("knot.secure")->op, assess::CompareOp::equal);
+  EXPECT_EQ(c.find("square-knot")->required_knot, "square");
+  EXPECT_EQ(c.find("surgeons-knot")->required_knot, "surgeon");
+  for (const Exercise& e : c.exercises) EXPECT_TRUE(fs::is_regular_file(e.scene_path)) << e.id;
+  EXPECT_EQ(c.find("fls-intracorporeal")->scene_path.filename(), "knot-tying.json");
+
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  EXPECT_EQ(c.content_hash, content_hash(bytes.str()));
+
+  // A fresh trainee can start only the first exercise.
+  const auto states = evaluate_curriculum(c, {});
+  EXPECT_EQ(states[0].status, ExerciseStatus::open);
+  for (std::size_t i = 1; i < states.size(); ++i) EXPECT_EQ(states[i].status, ExerciseStatus::locked);
+}
+
+}  // namespace
+}  // namespace lapknot::curriculum
