@@ -201,6 +201,7 @@ MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& option
     const bool secure = !trace.knot_untied_under_load && !trace.knot_type.empty() &&
                         trace.knot_slip <= options.knot_slip_tolerance;
     set.set("knot.secure", secure ? 1.0 : 0.0, "flag");
+    set.set("knot.insecure", secure ? 0.0 : 1.0, "flag");  // for rubrics: a penalty weight per slip
   }
 
   set.set("device.faults",
@@ -252,6 +253,7 @@ const std::vector<MetricInfo>& metric_catalog() {
       {"knot.type_correct", "flag", "the tied knot is the required type"},
       {"knot.slip", "mm", "slip under the security pull"},
       {"knot.secure", "flag", "the knot held with slip within tolerance"},
+      {"knot.insecure", "flag", "1 - knot.secure (a rubric penalty weight applies per insecure knot)"},
       {"device.faults", "count", "device fault events"},
   };
   return catalog;

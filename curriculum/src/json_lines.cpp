@@ -80,6 +80,17 @@ class JsonLineScanner {
     return false;
   }
 
+  // After a member or element: a comma (more follow), the closing bracket, or malformed text.
+  enum class After { more, closed, malformed };
+  After after_item(char close) {
+    skip_space();
+    if (at_end()) return After::malformed;
+    const char c = peek();
+    if (c != ',' && c != close) return After::malformed;
+    ++pos_;
+    return c == ',' ? After::more : After::closed;
+  }
+
   bool value(const std::string& path, int depth) {
     if (at_end() || depth > kMaxDepth) return false;
     const char c = peek();
@@ -117,17 +128,8 @@ class JsonLineScanner {
       ++pos_;
       skip_space();
       if (!value(member, depth + 1)) return false;
-      skip_space();
-      if (at_end()) return false;
-      if (peek() == ',') {
-        ++pos_;
-        continue;
-      }
-      if (peek() == '}') {
-        ++pos_;
-        return true;
-      }
-      return false;
+      const After after = after_item('}');
+      if (after != After::more) return after == After::closed;
     }
   }
 
@@ -143,17 +145,8 @@ class JsonLineScanner {
       const std::string element = element_path(path, index);
       index_.lines_.emplace(element, line_);
       if (!value(element, depth + 1)) return false;
-      skip_space();
-      if (at_end()) return false;
-      if (peek() == ',') {
-        ++pos_;
-        continue;
-      }
-      if (peek() == ']') {
-        ++pos_;
-        return true;
-      }
-      return false;
+      const After after = after_item(']');
+      if (after != After::more) return after == After::closed;
     }
   }
 

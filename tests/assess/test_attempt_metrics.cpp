@@ -103,6 +103,7 @@ TEST(ComputeMetrics, SyntheticAttemptHasItsKnownAnswers) {
   EXPECT_EQ(*m.value("knot.type_correct"), 1.0);
   EXPECT_NEAR(*m.value("knot.slip"), 0.4, 1e-12);
   EXPECT_EQ(*m.value("knot.secure"), 1.0);
+  EXPECT_EQ(*m.value("knot.insecure"), 0.0);
   EXPECT_EQ(*m.value("device.faults"), 1.0);
   EXPECT_EQ(m.find("time")->unit, "s");
   EXPECT_EQ(m.find("left.path_length")->unit, "mm");
@@ -114,12 +115,18 @@ TEST(ComputeMetrics, BreakageAvulsionAndInsecureKnotAreFlagged) {
   trace.events.insert(trace.events.begin() + 3, Event{6.0, EventKind::avulsion, -1, {}, ""});
   trace.knot_slip = 0.003;
   MetricOptions options;
-  options.required_knot = "surgeons";
+  options.required_knot = "surgeon";
   const MetricSet m = compute_metrics(trace, options);
   EXPECT_EQ(*m.value("thread.breakage"), 1.0);
   EXPECT_EQ(*m.value("tissue.avulsion"), 1.0);
   EXPECT_EQ(*m.value("knot.secure"), 0.0);
+  EXPECT_EQ(*m.value("knot.insecure"), 1.0);
   EXPECT_EQ(*m.value("knot.type_correct"), 0.0);
+  trace.knot_slip = kNotMeasured;
+  trace.knot_untied_under_load = true;  // pulled apart: insecure even without a slip figure
+  EXPECT_EQ(*compute_metrics(trace, options).value("knot.secure"), 0.0);
+  trace.knot_untied_under_load = false;
+  trace.knot_slip = 0.003;
 
   trace.thread_breaking_load = 2.5;
   EXPECT_EQ(*compute_metrics(trace, options).value("thread.breakage"), 0.0);

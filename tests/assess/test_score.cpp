@@ -18,7 +18,7 @@ Rubric fls_rubric() {
                 {"puncture.error_max", CompareOp::less_equal, 1.0},
                 {"knot.secure", CompareOp::equal, 1.0}};
   r.zero_if = {{"tissue.avulsion", CompareOp::equal, 1.0}};
-  r.required_knot = "fls_intracorporeal";
+  r.required_knot = "fls-intracorporeal";
   return r;
 }
 
@@ -34,7 +34,7 @@ MetricSet good_attempt(double time) {
   return m;
 }
 
-const std::string kKnot = "fls_intracorporeal";
+const std::string kKnot = "fls-intracorporeal";
 
 TEST(Score, ArithmeticFollowsTheRubric) {
   const ScoreResult r = score_attempt(fls_rubric(), good_attempt(100.0), kKnot);
@@ -135,9 +135,9 @@ TEST(Score, WrongOrMissingKnotZeroesTheScore) {
   EXPECT_TRUE(granny.zeroed);
   EXPECT_FALSE(granny.knot_type_correct);
   EXPECT_EQ(granny.score, 0.0);
-  EXPECT_EQ(granny.reasons.back(), "score zero: granny tied, fls_intracorporeal required");
+  EXPECT_EQ(granny.reasons.back(), "score zero: granny tied, fls-intracorporeal required");
   EXPECT_EQ(score_attempt(fls_rubric(), good_attempt(100.0), "").reasons.back(),
-            "score zero: no knot tied, fls_intracorporeal required");
+            "score zero: no knot tied, fls-intracorporeal required");
   Rubric no_knot = fls_rubric();
   no_knot.required_knot.clear();
   EXPECT_TRUE(score_attempt(no_knot, good_attempt(100.0), "granny").passed);

@@ -45,6 +45,14 @@ class CurriculumFiles : public ::testing::Test {
   fs::path dir_;
 };
 
+// text with the first occurrence of `from` replaced by `to` (which must occur).
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
 constexpr const char* kValid = R"({
   "schema_version": 1,
   "id": "mini",
@@ -116,8 +124,7 @@ TEST_F(CurriculumFiles, ValidFileLoadsEveryField) {
 }
 
 TEST_F(CurriculumFiles, AbsentPrerequisitesMeanThePreviousExercise) {
-  std::string text = kValid;
-  text.replace(text.find("          \"prerequisites\": [],\n"), std::string("          \"prerequisites\": [],\n").size(), "");
+  const std::string text = replaced(kValid, "          \"prerequisites\": [],\n", "");
   const Curriculum c = load_curriculum(write("curriculum.json", text));
   EXPECT_EQ(c.exercises[1].prerequisites, (std::vector<std::string>{"a"}));
 }
@@ -227,9 +234,7 @@ TEST_F(CurriculumFiles, SyntaxErrorGivesItsLine) {
 }
 
 TEST_F(CurriculumFiles, DuplicateKeysAreReported) {
-  std::string text = kValid;
-  text.replace(text.find("\"title\": \"Mini\","), std::string("\"title\": \"Mini\",").size(),
-               "\"title\": \"Mini\", \"id\": \"again\",");
+  const std::string text = replaced(kValid, "\"title\": \"Mini\",", "\"title\": \"Mini\", \"id\": \"again\",");
   const auto problems = problems_of(text);
   ASSERT_EQ(problems.size(), 1u);
   EXPECT_EQ(problems[0].path, "id");
@@ -238,12 +243,10 @@ TEST_F(CurriculumFiles, DuplicateKeysAreReported) {
 }
 
 TEST_F(CurriculumFiles, PrerequisiteCyclesAreReported) {
-  std::string text = kValid;
   // a needs b, b needs a.
-  text.replace(text.find("\"practice_cap\": 20"), std::string("\"practice_cap\": 20").size(),
-               "\"practice_cap\": 20, \"prerequisites\": [\"b\"]");
-  text.replace(text.find("\"prerequisites\": [],"), std::string("\"prerequisites\": [],").size(),
-               "\"prerequisites\": [\"a\"],");
+  const std::string text =
+      replaced(replaced(kValid, "\"practice_cap\": 20", "\"practice_cap\": 20, \"prerequisites\": [\"b\"]"),
+               "\"prerequisites\": [],", "\"prerequisites\": [\"a\"],");
   const auto problems = problems_of(text);
   ASSERT_EQ(problems.size(), 1u);
   EXPECT_EQ(problems[0].message, "prerequisite cycle: a -> b -> a");
@@ -252,17 +255,14 @@ TEST_F(CurriculumFiles, PrerequisiteCyclesAreReported) {
 }
 
 TEST_F(CurriculumFiles, SelfPrerequisiteIsACycle) {
-  std::string text = kValid;
-  text.replace(text.find("\"prerequisites\": [],"), std::string("\"prerequisites\": [],").size(),
-               "\"prerequisites\": [\"b\"],");
+  const std::string text = replaced(kValid, "\"prerequisites\": [],", "\"prerequisites\": [\"b\"],");
   const auto problems = problems_of(text);
   ASSERT_EQ(problems.size(), 1u);
   EXPECT_EQ(problems[0].message, "prerequisite cycle: b -> b");
 }
 
 TEST_F(CurriculumFiles, ScenesAreFoundInSearchRoots) {
-  std::string text = kValid;
-  text.replace(text.find("\"scene.json\""), std::string("\"scene.json\"").size(), "\"scenes/deep.json\"");
+  const std::string text = replaced(kValid, "\"scene.json\"", "\"scenes/deep.json\"");
   ASSERT_EQ(problems_of(text).size(), 1u);  // not next to the curriculum
   const fs::path root = dir_ / "root";
   write("root/scenes/deep.json", "{}");

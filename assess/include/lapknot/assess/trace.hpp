@@ -69,7 +69,7 @@ struct AttemptTrace {
   double thread_breaking_load = kNotMeasured;  // N, from the suture material (knot-pull strength)
 
   // Final knot, filled from the knot-topology layer; empty type when no knot was tied.
-  std::string knot_type;                       // e.g. "square", "granny", "surgeons"
+  std::string knot_type;                       // e.g. "square", "granny", "surgeon"
   std::vector<ThrowRecord> throws;             // in the order they were tied
   bool knot_untied_under_load = false;         // the security re-simulation pulled it apart
   double knot_slip = kNotMeasured;             // m, slip under the security pull, if computed
