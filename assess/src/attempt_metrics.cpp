@@ -117,6 +117,18 @@ double add_instrument_metrics(MetricSet& set, int side, const InstrumentTrack& t
   const double rate = mean_sample_rate(time);
   set.set(prefixed(side, "sparc"), sparc(speed, rate, options.sparc), "");
   set.set(prefixed(side, "ldlj"), log_dimensionless_jerk(speed, rate), "");
+  // Both measures were defined for one discrete movement; over a whole task LDLJ grows with the
+  // task's length. The per-movement means compare attempts of different lengths fairly.
+  double sparc_sum = 0.0, ldlj_sum = 0.0;
+  int sparc_count = 0, ldlj_count = 0;
+  for (const SampleRange& segment : movement_segments(speed, movements)) {
+    const std::span<const double> piece(speed.data() + segment.first, segment.last - segment.first + 1);
+    const double s = sparc(piece, rate, options.sparc), l = log_dimensionless_jerk(piece, rate);
+    if (std::isfinite(s)) sparc_sum += s, ++sparc_count;
+    if (std::isfinite(l)) ldlj_sum += l, ++ldlj_count;
+  }
+  set.set(prefixed(side, "sparc_per_movement"), sparc_count ? sparc_sum / sparc_count : kNaN, "");
+  set.set(prefixed(side, "ldlj_per_movement"), ldlj_count ? ldlj_sum / ldlj_count : kNaN, "");
 
   const std::vector<double> force = magnitudes(slice(track.thread_force, w));
   const ForceStats stats = force_stats(time, force, options.thread_force_threshold, slice(track.grasping, w));
@@ -155,13 +167,7 @@ MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& option
     set.set("ratio.movements", ratio(*set.value("left.movements"), *set.value("right.movements")), "ratio");
     set.set("ratio.idle_time", ratio(*set.value("left.idle_time"), *set.value("right.idle_time")), "ratio");
   }
-  if (expert) {
-    MetricOptions expert_options = options;
-    expert_options.required_knot.clear();
-    const MetricSet reference = compute_metrics(*expert, expert_options, nullptr);
-    set.set("economy.path_length", ratio((paths[0] + paths[1]) * kMm, *reference.value("total.path_length")), "ratio");
-    set.set("economy.time", ratio(time, *reference.value("time")), "ratio");
-  }
+  if (expert) add_economy_metrics(set, compute_metrics(*expert, options, nullptr));
 
   // Thread: the grasp pull is the tension the thread carries at the jaws.
   set.set("thread.max_tension", max_thread_force, "N");
@@ -211,6 +217,15 @@ MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& option
   return set;
 }
 
+void add_economy_metrics(MetricSet& trainee, const MetricSet& expert) {
+  auto economy = [&](const char* name) {
+    const auto mine = trainee.value(name), reference = expert.value(name);
+    return mine && reference ? ratio(*mine, *reference) : kNaN;
+  };
+  trainee.set("economy.path_length", economy("total.path_length"), "ratio");
+  trainee.set("economy.time", economy("time"), "ratio");
+}
+
 const std::vector<MetricInfo>& metric_catalog() {
   static const std::vector<MetricInfo> catalog = {
       {"time", "s", "task end minus task start"},
@@ -225,6 +240,8 @@ const std::vector<MetricInfo>& metric_catalog() {
       {"<side>.speed_peaks_over_<T>_mm_s", "count", "speed peaks above T mm/s"},
       {"<side>.sparc", "", "spectral arc length of the smoothed speed"},
       {"<side>.ldlj", "", "log dimensionless jerk of the smoothed speed"},
+      {"<side>.sparc_per_movement", "", "mean SPARC over the movements"},
+      {"<side>.ldlj_per_movement", "", "mean LDLJ over the movements"},
       {"<side>.grasps", "count", "grasp events of this instrument"},
       {"<side>.thread_force_peak", "N", "peak force on the thread at this grasp"},
       {"<side>.thread_force_rms", "N", "RMS force while grasping"},

@@ -148,6 +148,23 @@ std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<co
   return std::vector<std::size_t>(kept.begin(), kept.end());
 }
 
+std::vector<SampleRange> movement_segments(std::span<const double> speed, std::span<const std::size_t> peaks) {
+  std::vector<SampleRange> segments;
+  if (speed.empty()) return segments;
+  auto slowest = [&](std::size_t from, std::size_t to) {  // argmin over [from, to]
+    return static_cast<std::size_t>(std::min_element(speed.begin() + static_cast<std::ptrdiff_t>(from),
+                                                     speed.begin() + static_cast<std::ptrdiff_t>(to) + 1) -
+                                    speed.begin());
+  };
+  std::size_t start = peaks.empty() ? 0 : slowest(0, peaks[0]);
+  for (std::size_t k = 0; k < peaks.size(); ++k) {
+    const std::size_t end = k + 1 < peaks.size() ? slowest(peaks[k], peaks[k + 1]) : slowest(peaks[k], speed.size() - 1);
+    segments.push_back({start, end});
+    start = end;
+  }
+  return segments;
+}
+
 double idle_time(std::span<const double> speed, std::span<const double> time, double threshold) {
   const std::size_t n = std::min(speed.size(), time.size());
   double idle = 0.0;

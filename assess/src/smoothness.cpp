@@ -26,22 +26,64 @@ void fft_in_place(std::vector<std::complex<double>>& data) {
     if (i < j) std::swap(data[i], data[j]);
   }
   // Twiddles for the largest stage, reused by striding for the smaller ones; computing each one
-  // directly (not by repeated multiplication) keeps rounding error from accumulating.
-  std::vector<std::complex<double>> twiddle(n / 2);
-  for (std::size_t k = 0; k < n / 2; ++k) {
-    const double angle = -2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(n);
-    twiddle[k] = {std::cos(angle), std::sin(angle)};
+  // directly (not by repeated multiplication) keeps rounding error from accumulating. Per-movement
+  // SPARC calls this hundreds of times with the same few lengths, and the sines and cosines cost
+  // more than the transform, so the last table is kept per thread.
+  thread_local std::vector<std::complex<double>> twiddle;
+  if (twiddle.size() != n / 2) {
+    twiddle.resize(n / 2);
+    for (std::size_t k = 0; k < n / 2; ++k) {
+      const double angle = -2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(n);
+      twiddle[k] = {std::cos(angle), std::sin(angle)};
+    }
   }
+  // Raw pointers: through the thread_local vector the compiler would reload its data pointer after
+  // every store into `data` (they might alias), which triples the cost of the loop.
+  const std::complex<double>* tw = twiddle.data();
+  std::complex<double>* d = data.data();
   for (std::size_t half = 1; half < n; half <<= 1) {
     const std::size_t stride = n / (2 * half);
     for (std::size_t start = 0; start < n; start += 2 * half) {
       for (std::size_t k = 0; k < half; ++k) {
-        const std::complex<double> odd = data[start + k + half] * twiddle[k * stride];
-        data[start + k + half] = data[start + k] - odd;
-        data[start + k] += odd;
+        // The product written out: std::complex's operator* checks for NaN/infinity results
+        // (C99 Annex G), which makes it several times slower; our inputs are finite.
+        const std::complex<double> w = tw[k * stride], x = d[start + k + half];
+        const std::complex<double> odd(w.real() * x.real() - w.imag() * x.imag(),
+                                       w.real() * x.imag() + w.imag() * x.real());
+        d[start + k + half] = d[start + k] - odd;
+        d[start + k] += odd;
       }
     }
   }
+}
+
+// Magnitudes of DFT bins 0..bins-1 of `v` zero-padded to fft_length points, one Goertzel
+// recurrence per bin. The loop runs over bins innermost so the compiler can vectorise it, and the
+// final magnitude uses |X|^2 = (s1 - s2)^2 + 4 sin^2(w/2) s1 s2, which avoids the cancellation of
+// the textbook s1^2 + s2^2 - 2 cos(w) s1 s2 at the low frequencies SPARC looks at.
+std::vector<double> low_bin_magnitudes(std::span<const double> v, std::size_t fft_length, std::size_t bins) {
+  std::vector<double> coefficient(bins), sin_half_squared(bins), s1(bins, 0.0), s2(bins, 0.0);
+  for (std::size_t k = 0; k < bins; ++k) {
+    const double omega = 2.0 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(fft_length);
+    coefficient[k] = 2.0 * std::cos(omega);
+    sin_half_squared[k] = 4.0 * std::sin(omega / 2) * std::sin(omega / 2);
+  }
+  double* a = s1.data();
+  double* b = s2.data();
+  const double* c = coefficient.data();
+  for (double x : v) {
+    for (std::size_t k = 0; k < bins; ++k) {
+      const double next = x + c[k] * a[k] - b[k];
+      b[k] = a[k];
+      a[k] = next;
+    }
+  }
+  std::vector<double> magnitude(bins);
+  for (std::size_t k = 0; k < bins; ++k) {
+    const double difference = a[k] - b[k];
+    magnitude[k] = std::sqrt(std::max(0.0, difference * difference + sin_half_squared[k] * a[k] * b[k]));
+  }
+  return magnitude;
 }
 
 }  // namespace
@@ -53,23 +95,37 @@ double sparc(std::span<const double> speed, double sample_rate_hz, const SparcOp
   std::size_t fft_length = unpadded << std::max(options.pad_level, 0);
   fft_length = std::max(unpadded, std::min(fft_length, std::bit_ceil(options.max_fft_length)));
 
-  std::vector<std::complex<double>> spectrum(fft_length);
-  for (std::size_t i = 0; i < n; ++i) spectrum[i] = speed[i];
-  fft_in_place(spectrum);
-
-  // Normalise by the largest magnitude over the whole spectrum (for a non-negative speed profile
-  // that is the DC bin, but we do not rely on it).
-  double peak = 0.0;
-  for (const auto& c : spectrum) peak = std::max(peak, std::abs(c));
-  if (!(peak > 0.0)) return kNaN;
-
   const double bin_hz = sample_rate_hz / static_cast<double>(fft_length);
   // Bins with frequency <= cut-off (same comparison as k * bin_hz <= fc).
-  std::size_t last_in_band = 0;
-  while (last_in_band + 1 < fft_length && static_cast<double>(last_in_band + 1) * bin_hz <= options.cutoff_hz)
-    ++last_in_band;
-  std::vector<double> magnitude(last_in_band + 1);
-  for (std::size_t k = 0; k <= last_in_band; ++k) magnitude[k] = std::abs(spectrum[k]) / peak;
+  std::size_t bins = 1;
+  while (bins < fft_length && static_cast<double>(bins) * bin_hz <= options.cutoff_hz) ++bins;
+
+  // Normalisation is by the largest magnitude over the whole spectrum. For a profile with no
+  // negative sample that is the DC bin (|sum v e^..| <= sum |v| = X_0), so only the bins up to
+  // the cut-off are needed; they come from the direct recurrence when that is cheaper than the
+  // FFT (short movements: n * bins well below fft_length * log2(fft_length)).
+  const bool non_negative = std::all_of(speed.begin(), speed.end(), [](double v) { return v >= 0.0; });
+  const double direct_cost = static_cast<double>(n) * static_cast<double>(bins);
+  const double fft_cost = static_cast<double>(fft_length) * std::log2(static_cast<double>(fft_length)) * 2.0;
+  bool direct = non_negative && direct_cost < fft_cost;
+  if (options.method == SpectrumMethod::fft) direct = false;
+  if (options.method == SpectrumMethod::direct) direct = non_negative;
+
+  std::vector<double> magnitude;
+  double peak = 0.0;
+  if (direct) {
+    magnitude = low_bin_magnitudes(speed, fft_length, bins);
+    peak = magnitude[0];
+  } else {
+    std::vector<std::complex<double>> spectrum(fft_length);
+    for (std::size_t i = 0; i < n; ++i) spectrum[i] = speed[i];
+    fft_in_place(spectrum);
+    for (const auto& c : spectrum) peak = std::max(peak, std::abs(c));
+    magnitude.resize(bins);
+    for (std::size_t k = 0; k < bins; ++k) magnitude[k] = std::abs(spectrum[k]);
+  }
+  if (!(peak > 0.0)) return kNaN;
+  for (double& m : magnitude) m /= peak;
 
   // Adaptive cut-off: keep the span from the first to the last bin at or above the threshold.
   std::size_t first = 0, last = 0;

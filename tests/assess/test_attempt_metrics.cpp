@@ -147,11 +147,57 @@ TEST(ComputeMetrics, UnmeasuredQuantitiesAreAbsentNotZero) {
   EXPECT_EQ(m.find("knot.type_correct"), nullptr);
 }
 
+TEST(ComputeMetrics, PerMovementSmoothnessOfIdenticalBellsIsOneBellsSmoothness) {
+  // Left tool: 4 identical reaches along x (speed bells of 0.1 m/s peak, 1 s apart); every
+  // movement segment is the same bell, so the per-movement SPARC is that of one Gaussian bell,
+  // which does not depend on its time scale: the reference vector's -1.414. The tails are cut at
+  // the valleys here (at about 1e-17 of the peak) instead of at exp(-5) = 0.7% in the reference
+  // vector, and the 20 ms smoothing widens each bell a little: hence the 0.01 tolerance (seen:
+  // -1.4159). The whole-task values, four bells over 4 s, must be worse.
+  AttemptTrace trace;
+  InstrumentTrack& t = trace.instruments[0];
+  double x = 0.0;
+  for (int i = 0; i <= 4000; ++i) {
+    const double time = i * 0.001;
+    double v = 0.0;
+    for (int k = 0; k < 4; ++k) v += 0.1 * std::exp(-std::pow((time - 0.5 - k) / 0.08, 2));
+    x += v * 0.001;
+    t.time.push_back(time);
+    t.tip_position.push_back({x, 0.0, 0.1});
+    t.trocar_direction.push_back({0.0, 0.0, 1.0});
+    t.insertion_depth.push_back(0.1);
+    t.roll.push_back(0.0);
+    t.jaw_opening.push_back(0.0);
+    t.thread_force.push_back({0.0, 0.0, 0.0});
+    t.grasping.push_back(0);
+  }
+  MetricOptions options;
+  options.task_start = TaskStart::first_sample;
+  options.task_end = TaskEnd::last_sample;
+  const MetricSet m = compute_metrics(trace, options);
+  EXPECT_EQ(*m.value("left.movements"), 4.0);
+  EXPECT_NEAR(*m.value("left.sparc_per_movement"), -1.414, 0.01);
+  EXPECT_GT(*m.value("left.ldlj_per_movement"), *m.value("left.ldlj"));
+  EXPECT_LT(*m.value("left.sparc"), *m.value("left.sparc_per_movement"));
+}
+
 TEST(ComputeMetrics, EconomyAgainstItselfIsOne) {
   const AttemptTrace trace = synthetic_attempt();
   const MetricSet m = compute_metrics(trace, {}, &trace);
   EXPECT_DOUBLE_EQ(*m.value("economy.path_length"), 1.0);
   EXPECT_DOUBLE_EQ(*m.value("economy.time"), 1.0);
+}
+
+TEST(ComputeMetrics, EconomyFromPrecomputedExpertMetricsIsTheSame) {
+  const AttemptTrace trainee = synthetic_attempt();
+  AttemptTrace expert = synthetic_attempt();
+  expert.events[3].time = 5.0;
+  MetricSet m = compute_metrics(trainee, {});
+  add_economy_metrics(m, compute_metrics(expert, {}));
+  EXPECT_EQ(*m.value("economy.time"), *compute_metrics(trainee, {}, &expert).value("economy.time"));
+  MetricSet empty_expert;
+  add_economy_metrics(m, empty_expert);  // nothing to compare with: NaN, not a crash
+  EXPECT_TRUE(std::isnan(*m.value("economy.time")));
 }
 
 TEST(ComputeMetrics, EconomyAgainstAFasterExpert) {

@@ -126,6 +126,18 @@ TEST(SpeedPeaks, MovementCutByTheWindowStillCounts) {
   EXPECT_EQ(speed_peaks(v, t, 0.02, 0.25, 0.01).size(), 1u);
 }
 
+TEST(MovementSegments, SplitAtTheSlowestSampleBetweenPeaks) {
+  const std::vector<double> v = {0.0, 1.0, 3.0, 1.0, 0.5, 2.0, 4.0, 0.2, 0.1, 0.3};
+  const std::vector<std::size_t> peaks = {2, 6};
+  const auto segments = movement_segments(v, peaks);
+  ASSERT_EQ(segments.size(), 2u);
+  EXPECT_EQ(segments[0].first, 0u);
+  EXPECT_EQ(segments[0].last, 4u);   // 0.5 is the valley between the peaks
+  EXPECT_EQ(segments[1].first, 4u);
+  EXPECT_EQ(segments[1].last, 8u);   // 0.1 after the last peak
+  EXPECT_TRUE(movement_segments(v, {}).empty());
+}
+
 TEST(MovingAverage, PreservesLinearSignalsAwayFromTheEnds) {
   const std::vector<double> t = uniform_time(101, 0.001);
   std::vector<double> x(t.size());

@@ -24,6 +24,23 @@ TEST(Smoothness, SparcMatchesTheReferenceVector) {
   EXPECT_NEAR(sparc(reference_profile(), 100.0), -1.41403, 0.5e-5);
 }
 
+TEST(Smoothness, DirectSpectrumAgreesWithTheFft) {
+  // Same bins by two algorithms: agreement to 1e-9 shows neither has a bookkeeping error (rounding
+  // alone is near 1e-13 here).
+  SparcOptions fft, direct;
+  fft.method = SpectrumMethod::fft;
+  direct.method = SpectrumMethod::direct;
+  EXPECT_NEAR(sparc(reference_profile(), 100.0, direct), sparc(reference_profile(), 100.0, fft), 1e-9);
+  EXPECT_NEAR(sparc(reference_profile(), 100.0, direct), -1.41403, 0.5e-5);
+  std::vector<double> bumpy;
+  for (int i = 0; i < 700; ++i) bumpy.push_back(1.0 + std::sin(i * 0.05) + 0.5 * std::sin(i * 0.31));
+  EXPECT_NEAR(sparc(bumpy, 1000.0, direct), sparc(bumpy, 1000.0, fft), 1e-9);
+  // Negative samples: direct falls back to the FFT (DC is then not the maximum).
+  std::vector<double> signed_profile = bumpy;
+  for (double& v : signed_profile) v -= 1.2;
+  EXPECT_EQ(sparc(signed_profile, 1000.0, direct), sparc(signed_profile, 1000.0, fft));
+}
+
 TEST(Smoothness, DimensionlessJerkMatchesTheReferenceVector) {
   EXPECT_NEAR(dimensionless_jerk(reference_profile(), 100.0), -335.74684, 0.5e-5);
   EXPECT_NEAR(log_dimensionless_jerk(reference_profile(), 100.0), -5.81636, 0.5e-5);

@@ -47,6 +47,11 @@ TaskInterval task_interval(const AttemptTrace& trace, const MetricOptions& optio
 MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& options = {},
                           const AttemptTrace* expert = nullptr);
 
+// economy.path_length and economy.time of `trainee` against an expert's metric set computed with
+// the same options (so a reference attempt is computed once, not per trainee). NaN where the
+// expert lacks the metric or it is zero.
+void add_economy_metrics(MetricSet& trainee, const MetricSet& expert);
+
 struct MetricInfo {
   std::string name;        // "left.path_length"; "<side>." stands for "left." and "right."
   std::string unit;

@@ -38,6 +38,15 @@ std::vector<double> moving_average(std::span<const double> values, std::span<con
 std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<const double> time, double threshold,
                                      double min_separation_s, double prominence);
 
+// Sample ranges [first, last] (inclusive) of the movements around `peaks` (sorted indices): each
+// runs from the slowest sample between the previous peak (or the start) and its peak to the
+// slowest sample between its peak and the next one (or the end). Neighbours share a boundary.
+struct SampleRange {
+  std::size_t first = 0;
+  std::size_t last = 0;
+};
+std::vector<SampleRange> movement_segments(std::span<const double> speed, std::span<const std::size_t> peaks);
+
 // Time (s) spent in intervals [t_i, t_i+1] where the speed at both ends is below `threshold`.
 double idle_time(std::span<const double> speed, std::span<const double> time, double threshold);
 

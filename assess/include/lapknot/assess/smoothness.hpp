@@ -12,6 +12,11 @@
 
 namespace lapknot::assess {
 
+// How the low end of the padded spectrum is obtained. Both give the same numbers (to rounding,
+// tested); automatic picks the cheaper. direct needs a profile without negative samples (it
+// takes the DC bin as the spectrum's maximum) and falls back to the FFT otherwise.
+enum class SpectrumMethod { automatic, fft, direct };
+
 struct SparcOptions {
   int pad_level = 4;                  // FFT length 2^(ceil(log2 N) + pad_level)
   double cutoff_hz = 10.0;            // upper bound of the spectrum considered
@@ -20,6 +25,7 @@ struct SparcOptions {
   // shorter than the signal's next power of two). At 1 kHz, 2^20 points resolve 0.001 Hz, far finer
   // than the spectrum of any hand movement needs.
   std::size_t max_fft_length = std::size_t{1} << 20;
+  SpectrumMethod method = SpectrumMethod::automatic;
 };
 
 // Spectral arc length; NaN for fewer than 2 samples or a profile that is zero everywhere.
