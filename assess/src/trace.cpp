@@ -14,6 +14,17 @@ void check_increasing(const std::vector<double>& time, const std::string& name, 
 
 }  // namespace
 
+void InstrumentTrack::push_back(const InstrumentSample& sample) {
+  time.push_back(sample.time);
+  tip_position.push_back(sample.tip_position);
+  trocar_direction.push_back(sample.trocar_direction);
+  insertion_depth.push_back(sample.insertion_depth);
+  roll.push_back(sample.roll);
+  jaw_opening.push_back(sample.jaw_opening);
+  thread_force.push_back(sample.thread_force);
+  grasping.push_back(sample.grasping ? 1 : 0);
+}
+
 std::vector<std::string> validate_trace(const AttemptTrace& trace) {
   std::vector<std::string> problems;
   const char* names[2] = {"left", "right"};

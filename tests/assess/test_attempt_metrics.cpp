@@ -19,17 +19,15 @@ AttemptTrace synthetic_attempt() {
     InstrumentTrack& t = trace.instruments[side];
     for (int i = 0; i <= 10000; ++i) {
       const double time = i * 0.001;
-      t.time.push_back(time);
+      InstrumentSample sample;
+      sample.time = time;
       const double a = 2 * kPi * time / 2.0;
-      t.tip_position.push_back(side == 0 ? Vec3{r * std::cos(a), r * std::sin(a), 0.1} : Vec3{0.05, 0.0, 0.1});
-      t.trocar_direction.push_back({0.0, 0.0, 1.0});
-      t.insertion_depth.push_back(0.1);
-      t.roll.push_back(0.0);
-      t.jaw_opening.push_back(0.0);
+      sample.tip_position = side == 0 ? Vec3{r * std::cos(a), r * std::sin(a), 0.1} : Vec3{0.05, 0.0, 0.1};
+      sample.insertion_depth = 0.1;
       // Right tool pulls the thread with 2 N during [4 s, 6 s] while grasping.
-      const bool pulling = side == 1 && time >= 4.0 && time <= 6.0;
-      t.thread_force.push_back(pulling ? Vec3{0.0, 2.0, 0.0} : Vec3{0.0, 0.0, 0.0});
-      t.grasping.push_back(pulling ? 1 : 0);
+      sample.grasping = side == 1 && time >= 4.0 && time <= 6.0;
+      sample.thread_force = sample.grasping ? Vec3{0.0, 2.0, 0.0} : Vec3{0.0, 0.0, 0.0};
+      t.push_back(sample);
     }
   }
   trace.events.push_back({0.5, EventKind::fault, -1, {}, "jitter"});
@@ -162,14 +160,7 @@ TEST(ComputeMetrics, PerMovementSmoothnessOfIdenticalBellsIsOneBellsSmoothness) 
     double v = 0.0;
     for (int k = 0; k < 4; ++k) v += 0.1 * std::exp(-std::pow((time - 0.5 - k) / 0.08, 2));
     x += v * 0.001;
-    t.time.push_back(time);
-    t.tip_position.push_back({x, 0.0, 0.1});
-    t.trocar_direction.push_back({0.0, 0.0, 1.0});
-    t.insertion_depth.push_back(0.1);
-    t.roll.push_back(0.0);
-    t.jaw_opening.push_back(0.0);
-    t.thread_force.push_back({0.0, 0.0, 0.0});
-    t.grasping.push_back(0);
+    t.push_back({.time = time, .tip_position = {x, 0.0, 0.1}});
   }
   MetricOptions options;
   options.task_start = TaskStart::first_sample;

@@ -7,17 +7,16 @@ namespace {
 
 InstrumentTrack track(int n) {
   InstrumentTrack t;
-  for (int i = 0; i < n; ++i) {
-    t.time.push_back(i * 0.001);
-    t.tip_position.push_back({0, 0, 0});
-    t.trocar_direction.push_back({0, 0, 1});
-    t.insertion_depth.push_back(0.1);
-    t.roll.push_back(0);
-    t.jaw_opening.push_back(0);
-    t.thread_force.push_back({0, 0, 0});
-    t.grasping.push_back(0);
-  }
+  for (int i = 0; i < n; ++i) t.push_back({.time = i * 0.001, .grasping = i % 2 == 0});
   return t;
+}
+
+TEST(InstrumentTrack, PushBackFillsEveryArray) {
+  const InstrumentTrack t = track(3);
+  EXPECT_EQ(t.size(), 3u);
+  EXPECT_EQ(t.roll.size(), 3u);
+  EXPECT_EQ(t.trocar_direction[2], (Vec3{0.0, 0.0, 1.0}));
+  EXPECT_EQ(t.grasping, (std::vector<std::uint8_t>{1, 0, 1}));
 }
 
 TEST(ValidateTrace, ConsistentTraceHasNoProblems) {

@@ -19,6 +19,18 @@ using Vec3 = std::array<double, 3>;
 
 inline constexpr double kNotMeasured = std::numeric_limits<double>::quiet_NaN();
 
+// One sample of an instrument, for filling a track one step at a time.
+struct InstrumentSample {
+  double time = 0.0;
+  Vec3 tip_position{0.0, 0.0, 0.0};
+  Vec3 trocar_direction{0.0, 0.0, 1.0};
+  double insertion_depth = 0.0;
+  double roll = 0.0;
+  double jaw_opening = 0.0;
+  Vec3 thread_force{0.0, 0.0, 0.0};
+  bool grasping = false;
+};
+
 // One instrument (left or right) sampled at the device rate.
 struct InstrumentTrack {
   std::vector<double> time;              // [n] s, strictly increasing
@@ -31,6 +43,7 @@ struct InstrumentTrack {
   std::vector<std::uint8_t> grasping;    // [n] 1 while the jaws hold the thread or needle
 
   std::size_t size() const { return time.size(); }
+  void push_back(const InstrumentSample& sample);  // appends to every array, keeping them equal
 };
 
 // Force applied to the tissue (the slit pad), sampled at the physics rate.
