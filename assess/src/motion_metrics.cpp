@@ -1,0 +1,177 @@
+#include "lapknot/assess/motion_metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <iterator>
+#include <set>
+
+namespace lapknot::assess {
+namespace {
+
+double distance(const Vec3& a, const Vec3& b) {
+  const double dx = b[0] - a[0], dy = b[1] - a[1], dz = b[2] - a[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+double wrap_angle(double angle) {
+  constexpr double two_pi = 2.0 * std::numbers::pi;
+  angle = std::remainder(angle, two_pi);  // in [-pi, pi]
+  return angle;
+}
+
+}  // namespace
+
+double path_length(std::span<const Vec3> positions) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < positions.size(); ++i) length += distance(positions[i - 1], positions[i]);
+  return length;
+}
+
+double roll_path(std::span<const double> roll) {
+  double total = 0.0;
+  for (std::size_t i = 1; i < roll.size(); ++i) total += std::abs(wrap_angle(roll[i] - roll[i - 1]));
+  return total;
+}
+
+double direction_path(std::span<const Vec3> directions) {
+  double total = 0.0;
+  for (std::size_t i = 1; i < directions.size(); ++i) {
+    const Vec3& a = directions[i - 1];
+    const Vec3& b = directions[i];
+    const double cx = a[1] * b[2] - a[2] * b[1];
+    const double cy = a[2] * b[0] - a[0] * b[2];
+    const double cz = a[0] * b[1] - a[1] * b[0];
+    const double dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    total += std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), dot);
+  }
+  return total;
+}
+
+double depth_travel(std::span<const double> depth) {
+  double total = 0.0;
+  for (std::size_t i = 1; i < depth.size(); ++i) total += std::abs(depth[i] - depth[i - 1]);
+  return total;
+}
+
+std::vector<double> tip_speed(std::span<const double> time, std::span<const Vec3> positions) {
+  const std::size_t n = std::min(time.size(), positions.size());
+  std::vector<double> speed(n, 0.0);
+  if (n < 2) return speed;
+  auto rate = [&](std::size_t a, std::size_t b) {
+    const double dt = time[b] - time[a];
+    return dt > 0.0 ? distance(positions[a], positions[b]) / dt : 0.0;
+  };
+  speed[0] = rate(0, 1);
+  for (std::size_t i = 1; i + 1 < n; ++i) speed[i] = rate(i - 1, i + 1);
+  speed[n - 1] = rate(n - 2, n - 1);
+  return speed;
+}
+
+double mean_sample_rate(std::span<const double> time) {
+  if (time.size() < 2) return 0.0;
+  const double span = time.back() - time.front();
+  return span > 0.0 ? static_cast<double>(time.size() - 1) / span : 0.0;
+}
+
+std::vector<double> moving_average(std::span<const double> values, std::span<const double> time, double window_s) {
+  const std::size_t n = values.size();
+  const double rate = mean_sample_rate(time);
+  std::size_t half = 0;
+  if (rate > 0.0 && window_s > 0.0) half = static_cast<std::size_t>(std::floor(window_s * rate / 2.0));
+  if (half == 0) return std::vector<double>(values.begin(), values.end());
+  // Prefix sums make each window O(1); values are speeds of similar magnitude, so the rounding
+  // of a running double sum over a million samples stays far below the metric resolution.
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + values[i];
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t lo = i >= half ? i - half : 0;
+    const std::size_t hi = std::min(n - 1, i + half);
+    out[i] = (prefix[hi + 1] - prefix[lo]) / static_cast<double>(hi - lo + 1);
+  }
+  return out;
+}
+
+std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<const double> time, double threshold,
+                                     double min_separation_s, double prominence) {
+  const std::size_t n = std::min(speed.size(), time.size());
+  // Peak/valley state machine with hysteresis: a peak is confirmed once the speed has fallen
+  // `prominence` below it, and the next peak can only start after it has risen `prominence` above
+  // the valley. Before the first and after the last sample the tool counts as at rest (speed 0),
+  // so a movement cut by the task window still counts. Rounding noise and small ripple on a
+  // plateau never cross the hysteresis, so they do not multiply movements.
+  std::vector<std::size_t> candidates;
+  const double delta = std::max(prominence, 0.0);
+  bool seeking_peak = true;
+  double high = 0.0, low = 0.0;
+  std::size_t high_index = 0;
+  bool has_high = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double v = speed[i];
+    if (seeking_peak) {
+      if (!has_high || v > high) {
+        high = v;
+        high_index = i;
+        has_high = true;
+      }
+      if (high - v > delta && high - low > delta) {
+        candidates.push_back(high_index);
+        seeking_peak = false;
+        low = v;
+      }
+    } else {
+      low = std::min(low, v);
+      if (v - low > delta) {
+        seeking_peak = true;
+        high = v;
+        high_index = i;
+      }
+    }
+  }
+  if (seeking_peak && has_high && high > delta && high - low > delta) candidates.push_back(high_index);
+  std::erase_if(candidates, [&](std::size_t i) { return !(speed[i] > threshold); });
+  if (min_separation_s <= 0.0 || candidates.size() < 2) return candidates;
+
+  // Highest first; a candidate survives if no higher survivor lies within the separation. The
+  // survivors are kept in an ordered set (by index = time order) so each check is O(log n).
+  std::vector<std::size_t> by_height = candidates;
+  std::stable_sort(by_height.begin(), by_height.end(),
+                   [&](std::size_t a, std::size_t b) { return speed[a] > speed[b]; });
+  std::set<std::size_t> kept;
+  for (std::size_t index : by_height) {
+    auto next = kept.lower_bound(index);
+    const bool near_next = next != kept.end() && time[*next] - time[index] < min_separation_s;
+    const bool near_prev = next != kept.begin() && time[index] - time[*std::prev(next)] < min_separation_s;
+    if (!near_next && !near_prev) kept.insert(next, index);
+  }
+  return std::vector<std::size_t>(kept.begin(), kept.end());
+}
+
+std::vector<SampleRange> movement_segments(std::span<const double> speed, std::span<const std::size_t> peaks) {
+  std::vector<SampleRange> segments;
+  if (speed.empty()) return segments;
+  auto slowest = [&](std::size_t from, std::size_t to) {  // argmin over [from, to]
+    return static_cast<std::size_t>(std::min_element(speed.begin() + static_cast<std::ptrdiff_t>(from),
+                                                     speed.begin() + static_cast<std::ptrdiff_t>(to) + 1) -
+                                    speed.begin());
+  };
+  std::size_t start = peaks.empty() ? 0 : slowest(0, peaks[0]);
+  for (std::size_t k = 0; k < peaks.size(); ++k) {
+    const std::size_t end = k + 1 < peaks.size() ? slowest(peaks[k], peaks[k + 1]) : slowest(peaks[k], speed.size() - 1);
+    segments.push_back({start, end});
+    start = end;
+  }
+  return segments;
+}
+
+double idle_time(std::span<const double> speed, std::span<const double> time, double threshold) {
+  const std::size_t n = std::min(speed.size(), time.size());
+  double idle = 0.0;
+  for (std::size_t i = 1; i < n; ++i) {
+    if (speed[i - 1] < threshold && speed[i] < threshold) idle += time[i] - time[i - 1];
+  }
+  return idle;
+}
+
+}  // namespace lapknot::assess
