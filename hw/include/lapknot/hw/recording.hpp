@@ -1,0 +1,119 @@
+#pragma once
+// Recordings: every device sample, every force sent back and every event of an attempt, at full
+// rate, in a compact versioned binary file (layout in docs/recording.md).
+//
+// The file is a fixed preamble (magic, version), a header block, then a sequence of records. The
+// header block and every record carry their own length and CRC-32, so a reader can tell the three
+// ways a file ends: cleanly (an end record), cut short (a power cut: the last record is incomplete
+// or the end record is missing; everything before it is good, `truncated` is set), or damaged (a
+// CRC or a length that cannot be right: an InputError naming the byte offset). All integers and
+// doubles are little-endian, written byte by byte, so files move between machines.
+//
+// Samples are stored as doubles exactly as the device returned them (with the read status), not as
+// the guard corrected them: replaying them through the same guard and physics reproduces the run
+// bit for bit.
+#include <lapknot/hw/device.hpp>
+
+#include <cstdint>
+#include <cstdio>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace lapknot::hw {
+
+inline constexpr char kRecordingMagic[8] = {'L', 'A', 'P', 'K', 'R', 'E', 'C', '\n'};
+inline constexpr std::uint16_t kRecordingVersion = 1;
+
+// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320), the zlib/PNG one. Continue a running CRC by
+// passing the previous value.
+std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t previous = 0);
+
+struct RecordedInstrument {
+  std::string name;  // "left", "right"
+  std::string kind;  // InstrumentDevice::kind()
+};
+
+struct RecordingHeader {
+  std::uint64_t scene_hash = 0;
+  std::string program_version;
+  double tick_rate_hz = 1000.0;
+  double start_time_unix_s = 0.0;             // wall clock at the first tick
+  std::vector<RecordedInstrument> instruments;  // 1..255
+};
+
+enum class EventKind : std::uint8_t {
+  grasp = 1,
+  release = 2,
+  puncture = 3,
+  avulsion = 4,
+  breakage = 5,
+  fault = 6,   // code: SampleFault, or an engine watchdog code
+  custom = 7,
+};
+std::string_view to_string(EventKind kind);
+
+inline constexpr std::uint8_t kNoInstrument = 0xFF;
+
+struct RecordedEvent {
+  std::uint64_t tick = 0;
+  EventKind kind = EventKind::custom;
+  std::uint8_t instrument = kNoInstrument;  // index into RecordingHeader::instruments
+  std::uint32_t code = 0;                   // kind-specific (fault kind, node index, ...)
+  std::string text;                         // short, at most kMaxEventText bytes (longer is cut)
+};
+inline constexpr std::size_t kMaxEventText = 255;
+
+struct RecordedSample {
+  DeviceSample sample;
+  ReadStatus status = ReadStatus::ok;
+};
+
+struct Recording {
+  RecordingHeader header;
+  std::vector<std::uint64_t> ticks;                        // [tick record]
+  std::vector<std::vector<RecordedSample>> samples;        // [instrument][tick record]
+  std::vector<std::vector<ForceCommand>> forces;           // [instrument][tick record]
+  std::vector<RecordedEvent> events;                       // in file order
+  bool truncated = false;                                  // no end record: cut short
+  std::uint64_t valid_bytes = 0;                           // bytes up to the last complete record
+};
+
+// Reads a whole recording. Throws InputError(path, "byte N", ...) for a file that is not a
+// recording, has an unsupported version, or is damaged at byte N.
+Recording read_recording(const std::string& path);
+
+struct RecordingWriterConfig {
+  std::size_t flush_every_records = 1000;  // about once a second at 1 kHz
+};
+
+// Not for the real-time thread itself (a flush writes to disk); the loop hands ticks to a
+// recording thread or calls this between ticks offline.
+class RecordingWriter {
+ public:
+  RecordingWriter(const std::string& path, const RecordingHeader& header, const RecordingWriterConfig& config = {});
+  ~RecordingWriter();  // close()s, swallowing I/O errors
+  RecordingWriter(const RecordingWriter&) = delete;
+  RecordingWriter& operator=(const RecordingWriter&) = delete;
+
+  // One entry per instrument in each span, in header order.
+  void write_tick(std::uint64_t tick, std::span<const DeviceSample> samples, std::span<const ReadStatus> statuses,
+                  std::span<const ForceCommand> forces);
+  void write_event(const RecordedEvent& event);
+  void flush();
+  // Writes the end record and closes; later writes are bugs.
+  void close();
+
+ private:
+  void end_record();
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::size_t instrument_count_ = 0;
+  RecordingWriterConfig config_;
+  std::vector<unsigned char> buffer_;
+  std::size_t record_start_ = 0;
+  std::size_t unflushed_records_ = 0;
+  std::uint64_t tick_records_ = 0;
+};
+
+}  // namespace lapknot::hw

@@ -1,0 +1,361 @@
+// OpenIGTLink TRANSFORM/STATUS/STRING input over TCP (design in igtl.hpp).
+#include <lapknot/common/error.hpp>
+#include <lapknot/hw/igtl.hpp>
+
+#include <Eigen/Geometry>
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <string_view>
+
+namespace lapknot::hw {
+
+namespace igtl {
+
+namespace {
+
+constexpr std::array<std::uint64_t, 256> make_crc64_table() {
+  std::array<std::uint64_t, 256> table{};
+  for (std::uint64_t n = 0; n < 256; ++n) {
+    std::uint64_t c = n << 56;
+    for (int bit = 0; bit < 8; ++bit) c = (c & (1ull << 63)) ? (c << 1) ^ 0x42F0E1EBA9EA3693ull : c << 1;
+    table[n] = c;
+  }
+  return table;
+}
+constexpr auto kCrc64Table = make_crc64_table();
+
+// resize-then-index rather than push_back: GCC 12 warns falsely (-Wstringop-overflow) on the latter.
+void put_be(std::vector<unsigned char>& out, std::uint64_t value, int bytes) {
+  const std::size_t at = out.size();
+  out.resize(at + static_cast<std::size_t>(bytes));
+  for (int i = 0; i < bytes; ++i) out[at + i] = static_cast<unsigned char>(value >> (8 * (bytes - 1 - i)));
+}
+
+void put_bytes(std::vector<unsigned char>& out, const void* data, std::size_t size) {
+  const std::size_t at = out.size();
+  out.resize(at + size);
+  if (size > 0) std::memcpy(out.data() + at, data, size);
+}
+
+std::uint64_t get_be(const unsigned char* in, int bytes) {
+  std::uint64_t value = 0;
+  for (int i = 0; i < bytes; ++i) value = (value << 8) | in[i];
+  return value;
+}
+
+float get_be_float(const unsigned char* in) { return std::bit_cast<float>(static_cast<std::uint32_t>(get_be(in, 4))); }
+
+void put_fixed_text(std::vector<unsigned char>& out, const std::string& text, std::size_t width) {
+  const std::size_t at = out.size();
+  out.resize(at + width, 0);
+  std::memcpy(out.data() + at, text.data(), std::min(width, text.size()));
+}
+
+// A char[width] field up to its first NUL.
+std::string_view fixed_text(const unsigned char* in, std::size_t width) {
+  const auto* text = reinterpret_cast<const char*>(in);
+  return {text, static_cast<std::size_t>(std::find(text, text + width, '\0') - text)};
+}
+
+}  // namespace
+
+std::uint64_t crc64(const void* data, std::size_t size) {
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  std::uint64_t c = 0;
+  for (std::size_t i = 0; i < size; ++i) c = kCrc64Table[((c >> 56) ^ bytes[i]) & 0xFFu] ^ (c << 8);
+  return c;
+}
+
+std::vector<unsigned char> encode_message(const std::string& type, const std::string& device_name,
+                                          const std::vector<unsigned char>& body, std::uint64_t timestamp,
+                                          std::uint16_t version) {
+  std::vector<unsigned char> out;
+  out.reserve(kHeaderBytes + body.size());
+  put_be(out, version, 2);
+  put_fixed_text(out, type, 12);
+  put_fixed_text(out, device_name, 20);
+  put_be(out, timestamp, 8);
+  put_be(out, body.size(), 8);
+  put_be(out, crc64(body.data(), body.size()), 8);
+  put_bytes(out, body.data(), body.size());
+  return out;
+}
+
+std::vector<unsigned char> encode_transform(const std::string& device_name, const Eigen::Matrix3d& R_DT,
+                                            const Eigen::Vector3d& p_tip_D_mm) {
+  std::vector<unsigned char> body;
+  auto put_float = [&](double v) { put_be(body, std::bit_cast<std::uint32_t>(static_cast<float>(v)), 4); };
+  for (int column = 0; column < 3; ++column) {
+    for (int row = 0; row < 3; ++row) put_float(R_DT(row, column));
+  }
+  for (int k = 0; k < 3; ++k) put_float(p_tip_D_mm[k]);
+  return encode_message("TRANSFORM", device_name, body);
+}
+
+std::vector<unsigned char> encode_status(const std::string& device_name, std::uint16_t code, const std::string& message) {
+  std::vector<unsigned char> body;
+  put_be(body, code, 2);
+  put_be(body, 0, 8);  // subcode
+  put_fixed_text(body, code == 1 ? "" : "ERROR", 20);
+  put_bytes(body, message.c_str(), message.size() + 1);  // with its NUL
+  return encode_message("STATUS", device_name, body);
+}
+
+std::vector<unsigned char> encode_string(const std::string& device_name, const std::string& text) {
+  std::vector<unsigned char> body;
+  put_be(body, 3, 2);  // IANA MIBenum 3: US-ASCII
+  put_be(body, text.size(), 2);
+  put_bytes(body, text.data(), text.size());
+  return encode_message("STRING", device_name, body);
+}
+
+}  // namespace igtl
+
+namespace {
+
+constexpr std::size_t kBufferBytes = 1u << 16;
+constexpr int kMaxReceivesPerRead = 16;  // bounds the time a read() can spend draining
+
+bool set_non_blocking(int fd) {
+  const int flags = fcntl(fd, F_GETFL, 0);
+  return flags >= 0 && fcntl(fd, F_SETFL, flags | O_NONBLOCK) == 0;
+}
+
+// Parses "jaw=0.42;buttons=3" into the sample; unknown keys and bad numbers are ignored.
+void apply_string_message(std::string_view text, DeviceSample& sample) {
+  while (!text.empty()) {
+    const auto end = text.find(';');
+    const std::string_view item = text.substr(0, end);
+    const auto equals = item.find('=');
+    if (equals != std::string_view::npos) {
+      const std::string_view key = item.substr(0, equals), value = item.substr(equals + 1);
+      if (key == "jaw") {
+        double jaw = 0.0;
+        const auto [p, error] = std::from_chars(value.data(), value.data() + value.size(), jaw);
+        if (error == std::errc() && std::isfinite(jaw)) sample.jaw_opening = std::clamp(jaw, 0.0, 1.0);
+      } else if (key == "buttons") {
+        std::uint32_t buttons = 0;
+        const auto [p, error] = std::from_chars(value.data(), value.data() + value.size(), buttons);
+        if (error == std::errc()) sample.buttons = buttons;
+      }
+    }
+    if (end == std::string_view::npos) break;
+    text.remove_prefix(end + 1);
+  }
+}
+
+}  // namespace
+
+IgtlDevice::IgtlDevice(IgtlConfig config) : config_(std::move(config)), buffer_(kBufferBytes) {}
+
+IgtlDevice::~IgtlDevice() { close(); }
+
+std::string IgtlDevice::source() const { return "igtl:" + config_.host + ":" + std::to_string(config_.port); }
+
+void IgtlDevice::open() {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  const std::string port = std::to_string(config_.port);
+  if (const int rc = getaddrinfo(config_.host.c_str(), port.c_str(), &hints, &found); rc != 0 || found == nullptr) {
+    throw InputError(source(), "host", std::string("cannot resolve the host: ") + gai_strerror(rc));
+  }
+  std::memcpy(&address_, found->ai_addr, found->ai_addrlen);
+  address_length_ = static_cast<unsigned>(found->ai_addrlen);
+  freeaddrinfo(found);
+
+  if (!start_connect()) throw InputError(source(), "connect", std::string("cannot connect: ") + std::strerror(errno));
+  if (state_ == State::connecting) {
+    pollfd waiting{socket_, POLLOUT, 0};
+    const int ready = poll(&waiting, 1, static_cast<int>(config_.connect_timeout_s * 1000));
+    int error = 0;
+    socklen_t length = sizeof error;
+    if (ready <= 0 || getsockopt(socket_, SOL_SOCKET, SO_ERROR, &error, &length) != 0 || error != 0) {
+      drop_connection();
+      throw InputError(source(), "connect",
+                       ready <= 0 ? "no answer within " + std::to_string(config_.connect_timeout_s) + " s"
+                                  : std::string("cannot connect: ") + std::strerror(error));
+    }
+    state_ = State::connected;
+  }
+}
+
+bool IgtlDevice::start_connect() {
+  socket_ = ::socket(address_.ss_family, SOCK_STREAM, 0);
+  if (socket_ < 0 || !set_non_blocking(socket_)) {
+    drop_connection();
+    return false;
+  }
+  const int one = 1;
+  setsockopt(socket_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // small messages at 1 kHz
+  buffered_ = 0;
+  skip_bytes_ = 0;
+  if (::connect(socket_, reinterpret_cast<const sockaddr*>(&address_), address_length_) == 0) {
+    state_ = State::connected;
+    return true;
+  }
+  if (errno == EINPROGRESS) {
+    state_ = State::connecting;
+    return true;
+  }
+  const int saved = errno;
+  drop_connection();
+  errno = saved;
+  return false;
+}
+
+void IgtlDevice::drop_connection() {
+  if (socket_ >= 0) ::close(socket_);
+  socket_ = -1;
+  state_ = State::closed;
+  buffered_ = 0;
+  skip_bytes_ = 0;
+}
+
+void IgtlDevice::close() {
+  drop_connection();
+  address_length_ = 0;
+}
+
+void IgtlDevice::handle_message(const unsigned char* header, const unsigned char* body, std::size_t body_size) {
+  ++messages_;
+  if (igtl::crc64(body, body_size) != igtl::get_be(header + 50, 8)) {
+    ++crc_errors_;
+    crc_error_this_read_ = true;
+    return;
+  }
+  const std::string_view type = igtl::fixed_text(header + 2, 12);
+  const std::string_view name = igtl::fixed_text(header + 14, 20);
+  if (!config_.device_name.empty() && name != config_.device_name) return;
+  if (igtl::get_be(header, 2) >= 2) {
+    // Protocol v3: extended header (its size first), content, metadata header and metadata.
+    if (body_size < 12) return;
+    const std::size_t extended = igtl::get_be(body, 2);
+    const std::size_t metadata = igtl::get_be(body + 2, 2) + igtl::get_be(body + 4, 4);
+    if (extended < 12 || extended + metadata > body_size) return;
+    body += extended;
+    body_size -= extended + metadata;
+  }
+  if (type == "TRANSFORM" && body_size >= 48) {
+    Eigen::Matrix3d R;
+    Eigen::Vector3d p_mm;
+    for (int column = 0; column < 3; ++column) {
+      for (int row = 0; row < 3; ++row) R(row, column) = igtl::get_be_float(body + 4 * (3 * column + row));
+    }
+    for (int k = 0; k < 3; ++k) p_mm[k] = igtl::get_be_float(body + 36 + 4 * k);
+    // Non-finite values pass through on purpose: the guard reports them as not_finite.
+    const Eigen::Vector3d axis = R * kTrocarAxis_D;
+    const double norm = axis.norm();
+    current_.direction_D = norm > 0.0 ? Eigen::Vector3d(axis / norm) : axis;
+    current_.insertion_depth_m = 1e-3 * p_mm.dot(current_.direction_D);
+    current_.roll_rad = roll_from_rotation_D(R);
+    have_transform_ = true;
+    new_sample_ = true;
+  } else if (type == "STRING" && body_size >= 4) {
+    const std::size_t length = std::min<std::size_t>(igtl::get_be(body + 2, 2), body_size - 4);
+    apply_string_message({reinterpret_cast<const char*>(body + 4), length}, current_);
+    new_sample_ = new_sample_ || have_transform_;
+  } else if (type == "STATUS" && body_size >= 30) {
+    status_fault_ = igtl::get_be(body, 2) != 1;
+    const std::size_t length = std::min(body_size - 30, status_message_.size() - 1);
+    std::fill(status_message_.begin(), status_message_.end(), '\0');
+    std::copy_n(body + 30, length, status_message_.begin());
+  }
+}
+
+ReadStatus IgtlDevice::read(double t_now_s, DeviceSample& sample) {
+  if (address_length_ == 0) return ReadStatus::disconnected;  // never opened, or closed
+  if (state_ == State::closed) {
+    if (t_now_s - last_attempt_s_ < config_.reconnect_interval_s) return ReadStatus::disconnected;
+    last_attempt_s_ = t_now_s;
+    ++reconnects_;
+    if (!start_connect()) return ReadStatus::disconnected;
+  }
+  if (state_ == State::connecting) {
+    pollfd waiting{socket_, POLLOUT, 0};
+    if (poll(&waiting, 1, 0) <= 0) return ReadStatus::disconnected;
+    int error = 0;
+    socklen_t length = sizeof error;
+    if (getsockopt(socket_, SOL_SOCKET, SO_ERROR, &error, &length) != 0 || error != 0) {
+      drop_connection();
+      return ReadStatus::disconnected;
+    }
+    state_ = State::connected;
+  }
+
+  new_sample_ = false;
+  crc_error_this_read_ = false;
+  bool peer_gone = false;
+  for (int attempt = 0; attempt < kMaxReceivesPerRead && !peer_gone; ++attempt) {
+    if (buffered_ == buffer_.size()) break;  // cannot happen (messages fit), but never recv 0 bytes
+    const ssize_t got = ::recv(socket_, buffer_.data() + buffered_, buffer_.size() - buffered_, MSG_DONTWAIT);
+    if (got == 0 || (got < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
+      peer_gone = true;
+      break;
+    }
+    if (got < 0) break;  // drained
+    buffered_ += static_cast<std::size_t>(got);
+
+    // Parse every complete message in the buffer, then keep the partial rest at the front.
+    std::size_t at = 0;
+    while (true) {
+      if (skip_bytes_ > 0) {
+        const std::size_t skipped = static_cast<std::size_t>(std::min<std::uint64_t>(skip_bytes_, buffered_ - at));
+        at += skipped;
+        skip_bytes_ -= skipped;
+        if (skip_bytes_ > 0) break;
+      }
+      if (buffered_ - at < igtl::kHeaderBytes) break;
+      const unsigned char* header = buffer_.data() + at;
+      const std::uint64_t version = igtl::get_be(header, 2);
+      const std::uint64_t body_size = igtl::get_be(header + 42, 8);
+      if (version < 1 || version > 2) {
+        // Not OpenIGTLink, or a version we cannot frame: the stream cannot be resynchronised.
+        crc_error_this_read_ = true;
+        peer_gone = true;
+        break;
+      }
+      if (body_size > buffer_.size() - igtl::kHeaderBytes) {  // an IMAGE or similar: not for us
+        ++messages_;
+        at += igtl::kHeaderBytes;
+        skip_bytes_ = body_size;
+        continue;
+      }
+      if (buffered_ - at < igtl::kHeaderBytes + body_size) break;
+      handle_message(header, header + igtl::kHeaderBytes, static_cast<std::size_t>(body_size));
+      at += igtl::kHeaderBytes + static_cast<std::size_t>(body_size);
+    }
+    std::memmove(buffer_.data(), buffer_.data() + at, buffered_ - at);
+    buffered_ -= at;
+  }
+
+  if (new_sample_) {
+    current_.timestamp_s = t_now_s;  // the session clock: device clocks are not ours
+  }
+  if (peer_gone) {
+    drop_connection();
+    last_attempt_s_ = t_now_s;
+    return ReadStatus::disconnected;
+  }
+  if (status_fault_ || crc_error_this_read_) return ReadStatus::fault;
+  if (!new_sample_) return ReadStatus::no_data;
+  sample = current_;
+  return ReadStatus::ok;
+}
+
+}  // namespace lapknot::hw

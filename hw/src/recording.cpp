@@ -1,0 +1,357 @@
+// Recording writer and reader (format in recording.hpp and docs/recording.md).
+#include <lapknot/common/error.hpp>
+#include <lapknot/hw/recording.hpp>
+
+#include <array>
+#include <bit>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+namespace lapknot::hw {
+
+namespace {
+
+constexpr std::array<std::uint32_t, 256> make_crc32_table() {
+  std::array<std::uint32_t, 256> table{};
+  for (std::uint32_t n = 0; n < 256; ++n) {
+    std::uint32_t c = n;
+    for (int bit = 0; bit < 8; ++bit) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    table[n] = c;
+  }
+  return table;
+}
+constexpr auto kCrc32Table = make_crc32_table();
+
+enum RecordType : std::uint8_t { kTickRecord = 1, kEventRecord = 2, kEndRecord = 3 };
+
+constexpr std::size_t kPreambleBytes = 12;        // magic[8], u16 version, u16 flags
+constexpr std::size_t kRecordFrameBytes = 9;      // u8 type, u32 length, ..., u32 crc
+constexpr std::size_t kSampleBytes = 7 * 8 + 4 + 1 + 4 * 8;  // sample, status, force
+constexpr std::size_t kEventFixedBytes = 8 + 1 + 1 + 4 + 1;
+constexpr std::uint32_t kMaxHeaderBytes = 1u << 16;
+
+// --- little-endian encoding ---------------------------------------------------------------------
+
+struct Encoder {
+  std::vector<unsigned char>& out;
+  void u8(std::uint8_t v) { out.push_back(v); }
+  void u16(std::uint16_t v) { for (int i = 0; i < 2; ++i) out.push_back(static_cast<unsigned char>(v >> (8 * i))); }
+  void u32(std::uint32_t v) { for (int i = 0; i < 4; ++i) out.push_back(static_cast<unsigned char>(v >> (8 * i))); }
+  void u64(std::uint64_t v) { for (int i = 0; i < 8; ++i) out.push_back(static_cast<unsigned char>(v >> (8 * i))); }
+  void f64(double v) { u64(std::bit_cast<std::uint64_t>(v)); }
+  void bytes(const std::string& s) { out.insert(out.end(), s.begin(), s.end()); }
+};
+
+struct Decoder {
+  const unsigned char* data;
+  std::size_t pos;
+  std::uint8_t u8() { return data[pos++]; }
+  std::uint16_t u16() { std::uint16_t v = 0; for (int i = 0; i < 2; ++i) v |= std::uint16_t(data[pos++]) << (8 * i); return v; }
+  std::uint32_t u32() { std::uint32_t v = 0; for (int i = 0; i < 4; ++i) v |= std::uint32_t(data[pos++]) << (8 * i); return v; }
+  std::uint64_t u64() { std::uint64_t v = 0; for (int i = 0; i < 8; ++i) v |= std::uint64_t(data[pos++]) << (8 * i); return v; }
+  double f64() { return std::bit_cast<double>(u64()); }
+  std::string text(std::size_t n) { std::string s(reinterpret_cast<const char*>(data + pos), n); pos += n; return s; }
+};
+
+std::string hex(std::uint32_t v) {
+  char text[16];
+  std::snprintf(text, sizeof text, "0x%08x", v);
+  return text;
+}
+
+[[noreturn]] void damaged(const std::string& path, std::size_t offset, const std::string& message) {
+  throw InputError(path, "byte " + std::to_string(offset), message);
+}
+
+}  // namespace
+
+std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t previous) {
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  std::uint32_t c = previous ^ 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < size; ++i) c = kCrc32Table[(c ^ bytes[i]) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+std::string_view to_string(EventKind kind) {
+  switch (kind) {
+    case EventKind::grasp: return "grasp";
+    case EventKind::release: return "release";
+    case EventKind::puncture: return "puncture";
+    case EventKind::avulsion: return "avulsion";
+    case EventKind::breakage: return "breakage";
+    case EventKind::fault: return "fault";
+    case EventKind::custom: return "custom";
+  }
+  return "unknown";
+}
+
+// --- writer -------------------------------------------------------------------------------------
+
+RecordingWriter::RecordingWriter(const std::string& path, const RecordingHeader& header,
+                                 const RecordingWriterConfig& config)
+    : path_(path), instrument_count_(header.instruments.size()), config_(config) {
+  if (header.instruments.empty() || header.instruments.size() > 254) {
+    throw InputError(path, "instruments", "a recording needs 1 to 254 instruments");
+  }
+  file_ = std::fopen(path.c_str(), "wb");
+  if (file_ == nullptr) throw InputError(path, "", std::string("cannot create the recording: ") + std::strerror(errno));
+  buffer_.reserve(1u << 16);
+  Encoder e{buffer_};
+  for (char c : kRecordingMagic) e.u8(static_cast<std::uint8_t>(c));
+  e.u16(kRecordingVersion);
+  e.u16(0);  // flags, none defined
+  std::vector<unsigned char> payload;
+  Encoder h{payload};
+  h.u64(header.scene_hash);
+  h.f64(header.tick_rate_hz);
+  h.f64(header.start_time_unix_s);
+  const std::string version = header.program_version.substr(0, 0xFFFF);
+  h.u16(static_cast<std::uint16_t>(version.size()));
+  h.bytes(version);
+  h.u8(static_cast<std::uint8_t>(header.instruments.size()));
+  for (const auto& instrument : header.instruments) {
+    for (const std::string& s : {instrument.name.substr(0, 255), instrument.kind.substr(0, 255)}) {
+      h.u8(static_cast<std::uint8_t>(s.size()));
+      h.bytes(s);
+    }
+  }
+  e.u32(static_cast<std::uint32_t>(payload.size()));
+  buffer_.insert(buffer_.end(), payload.begin(), payload.end());
+  e.u32(crc32(payload.data(), payload.size()));
+  flush();  // a run that dies at once still leaves a readable, empty recording
+}
+
+RecordingWriter::~RecordingWriter() {
+  try {
+    close();
+  } catch (const std::exception&) {
+    // A destructor must not throw; the data written so far stays readable as a truncated file.
+  }
+}
+
+namespace {
+// Starts a record: type and a length placeholder patched by finish_record.
+std::size_t begin_record(std::vector<unsigned char>& buffer, RecordType type) {
+  const std::size_t start = buffer.size();
+  Encoder{buffer}.u8(type);
+  Encoder{buffer}.u32(0);
+  return start;
+}
+void finish_record(std::vector<unsigned char>& buffer, std::size_t start) {
+  const auto length = static_cast<std::uint32_t>(buffer.size() - start - 5);
+  for (int i = 0; i < 4; ++i) buffer[start + 1 + i] = static_cast<unsigned char>(length >> (8 * i));
+  Encoder{buffer}.u32(crc32(buffer.data() + start, buffer.size() - start));
+}
+}  // namespace
+
+void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSample> samples,
+                                 std::span<const ReadStatus> statuses, std::span<const ForceCommand> forces) {
+  if (samples.size() != instrument_count_ || statuses.size() != instrument_count_ || forces.size() != instrument_count_) {
+    throw std::invalid_argument("RecordingWriter::write_tick: one sample, status and force per instrument");
+  }
+  const std::size_t start = begin_record(buffer_, kTickRecord);
+  Encoder e{buffer_};
+  e.u64(tick);
+  for (std::size_t i = 0; i < instrument_count_; ++i) {
+    const DeviceSample& s = samples[i];
+    e.f64(s.timestamp_s);
+    for (int k = 0; k < 3; ++k) e.f64(s.direction_D[k]);
+    e.f64(s.insertion_depth_m);
+    e.f64(s.roll_rad);
+    e.f64(s.jaw_opening);
+    e.u32(s.buttons);
+    e.u8(static_cast<std::uint8_t>(statuses[i]));
+    for (int k = 0; k < 3; ++k) e.f64(forces[i].tip_force_D[k]);
+    e.f64(forces[i].roll_torque_Nm);
+  }
+  finish_record(buffer_, start);
+  ++tick_records_;
+  if (++unflushed_records_ >= config_.flush_every_records) flush();
+}
+
+void RecordingWriter::write_event(const RecordedEvent& event) {
+  const std::size_t start = begin_record(buffer_, kEventRecord);
+  Encoder e{buffer_};
+  e.u64(event.tick);
+  e.u8(static_cast<std::uint8_t>(event.kind));
+  e.u8(event.instrument);
+  e.u32(event.code);
+  const std::string text = event.text.substr(0, kMaxEventText);
+  e.u8(static_cast<std::uint8_t>(text.size()));
+  e.bytes(text);
+  finish_record(buffer_, start);
+  if (++unflushed_records_ >= config_.flush_every_records) flush();
+}
+
+void RecordingWriter::flush() {
+  if (file_ == nullptr) return;
+  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) {
+    throw InputError(path_, "", std::string("cannot write the recording: ") + std::strerror(errno));
+  }
+  buffer_.clear();
+  unflushed_records_ = 0;
+  if (std::fflush(file_) != 0) throw InputError(path_, "", std::string("cannot write the recording: ") + std::strerror(errno));
+}
+
+void RecordingWriter::close() {
+  if (file_ == nullptr) return;
+  const std::size_t start = begin_record(buffer_, kEndRecord);
+  Encoder{buffer_}.u64(tick_records_);
+  finish_record(buffer_, start);
+  std::FILE* file = file_;
+  try {
+    flush();
+  } catch (...) {
+    std::fclose(file);
+    file_ = nullptr;
+    throw;
+  }
+  file_ = nullptr;
+  if (std::fclose(file) != 0) throw InputError(path_, "", std::string("cannot close the recording: ") + std::strerror(errno));
+}
+
+// --- reader -------------------------------------------------------------------------------------
+
+Recording read_recording(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open the recording");
+  const std::vector<unsigned char> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t size = file.size();
+
+  if (size < sizeof kRecordingMagic || std::memcmp(file.data(), kRecordingMagic, sizeof kRecordingMagic) != 0) {
+    const bool prefix = size < sizeof kRecordingMagic && std::memcmp(file.data(), kRecordingMagic, size) == 0;
+    if (!prefix) damaged(path, 0, "not a lapknot recording (the file does not start with \"LAPKREC\")");
+    damaged(path, size, "the file ends inside the preamble: nothing was recorded");
+  }
+  Decoder d{file.data(), sizeof kRecordingMagic};
+  if (size < kPreambleBytes + 4) damaged(path, size, "the file ends inside the preamble: nothing was recorded");
+  const std::uint16_t version = d.u16();
+  if (version != kRecordingVersion) {
+    damaged(path, 8, "recording format version " + std::to_string(version) + " is not supported; this build reads version " +
+                         std::to_string(kRecordingVersion));
+  }
+  if (const std::uint16_t flags = d.u16(); flags != 0) damaged(path, 10, "unknown header flags " + std::to_string(flags));
+  const std::uint32_t header_bytes = d.u32();
+  if (header_bytes > kMaxHeaderBytes) damaged(path, 12, "header length " + std::to_string(header_bytes) + " is implausible");
+  if (size < kPreambleBytes + 4 + header_bytes + 4) {
+    damaged(path, 12, "the header (" + std::to_string(header_bytes) + " bytes from byte 16) runs past the end of the file (" +
+                          std::to_string(size) + " bytes): nothing was recorded");
+  }
+  const std::size_t header_start = d.pos;
+  const std::uint32_t header_crc = crc32(file.data() + header_start, header_bytes);
+  Decoder crc_reader{file.data(), header_start + header_bytes};
+  if (const std::uint32_t stored = crc_reader.u32(); stored != header_crc) {
+    // Reported at the length field: a damaged length is as likely as a damaged payload.
+    damaged(path, 12, "header CRC mismatch (stored " + hex(stored) + ", computed " + hex(header_crc) + ")");
+  }
+
+  Recording recording;
+  RecordingHeader& header = recording.header;
+  // The CRC matched, so lengths inside the header are what the writer wrote; still bound-check
+  // them, a CRC collision must not become an out-of-bounds read.
+  const std::size_t header_end = header_start + header_bytes;
+  auto need = [&](std::size_t n) {
+    if (d.pos + n > header_end) damaged(path, d.pos, "header fields run past the header length");
+  };
+  need(8 + 8 + 8 + 2);
+  header.scene_hash = d.u64();
+  header.tick_rate_hz = d.f64();
+  header.start_time_unix_s = d.f64();
+  const std::uint16_t version_length = d.u16();
+  need(version_length + 1u);
+  header.program_version = d.text(version_length);
+  const std::uint8_t instrument_count = d.u8();
+  if (instrument_count == 0 || instrument_count == kNoInstrument) damaged(path, d.pos - 1, "instrument count must be 1..254");
+  for (int i = 0; i < instrument_count; ++i) {
+    RecordedInstrument instrument;
+    for (std::string* s : {&instrument.name, &instrument.kind}) {
+      need(1);
+      const std::uint8_t n = d.u8();
+      need(n);
+      *s = d.text(n);
+    }
+    header.instruments.push_back(instrument);
+  }
+  recording.samples.resize(instrument_count);
+  recording.forces.resize(instrument_count);
+
+  std::size_t offset = header_end + 4;
+  recording.valid_bytes = offset;
+  const std::size_t tick_payload = 8 + instrument_count * kSampleBytes;
+  bool ended = false;
+  while (offset < size) {
+    if (ended) damaged(path, offset, "data after the end record");
+    if (size - offset < 5) break;  // cut inside a record frame
+    Decoder r{file.data(), offset};
+    const std::uint8_t type = r.u8();
+    const std::uint32_t length = r.u32();
+    bool length_ok = false;
+    switch (type) {
+      case kTickRecord: length_ok = length == tick_payload; break;
+      case kEventRecord: length_ok = length >= kEventFixedBytes && length <= kEventFixedBytes + kMaxEventText; break;
+      case kEndRecord: length_ok = length == 8; break;
+      default: damaged(path, offset, "unknown record type " + std::to_string(type));
+    }
+    if (!length_ok) damaged(path, offset + 1, "record length " + std::to_string(length) + " does not fit record type " + std::to_string(type));
+    if (size - offset < kRecordFrameBytes + length) break;  // cut inside the record: a power cut
+    const std::uint32_t computed = crc32(file.data() + offset, 5 + length);
+    Decoder crc_at{file.data(), offset + 5 + length};
+    if (const std::uint32_t stored = crc_at.u32(); stored != computed) {
+      damaged(path, offset, "record CRC mismatch (stored " + hex(stored) + ", computed " + hex(computed) + "); the file is damaged here");
+    }
+    if (type == kTickRecord) {
+      const std::uint64_t tick = r.u64();
+      if (!recording.ticks.empty() && tick <= recording.ticks.back()) {
+        damaged(path, offset, "tick " + std::to_string(tick) + " does not follow tick " + std::to_string(recording.ticks.back()));
+      }
+      recording.ticks.push_back(tick);
+      for (std::size_t i = 0; i < instrument_count; ++i) {
+        RecordedSample recorded;
+        DeviceSample& s = recorded.sample;
+        s.timestamp_s = r.f64();
+        for (int k = 0; k < 3; ++k) s.direction_D[k] = r.f64();
+        s.insertion_depth_m = r.f64();
+        s.roll_rad = r.f64();
+        s.jaw_opening = r.f64();
+        s.buttons = r.u32();
+        const std::uint8_t status = r.u8();
+        if (status > static_cast<std::uint8_t>(ReadStatus::fault)) damaged(path, r.pos - 1, "unknown read status " + std::to_string(status));
+        recorded.status = static_cast<ReadStatus>(status);
+        ForceCommand force;
+        for (int k = 0; k < 3; ++k) force.tip_force_D[k] = r.f64();
+        force.roll_torque_Nm = r.f64();
+        recording.samples[i].push_back(recorded);
+        recording.forces[i].push_back(force);
+      }
+    } else if (type == kEventRecord) {
+      RecordedEvent event;
+      event.tick = r.u64();
+      const std::uint8_t kind = r.u8();
+      if (kind < 1 || kind > static_cast<std::uint8_t>(EventKind::custom)) damaged(path, r.pos - 1, "unknown event kind " + std::to_string(kind));
+      event.kind = static_cast<EventKind>(kind);
+      event.instrument = r.u8();
+      if (event.instrument != kNoInstrument && event.instrument >= instrument_count) {
+        damaged(path, r.pos - 1, "event names instrument " + std::to_string(event.instrument) + " of " + std::to_string(instrument_count));
+      }
+      event.code = r.u32();
+      const std::uint8_t text_length = r.u8();
+      if (kEventFixedBytes + text_length != length) damaged(path, r.pos - 1, "event text length does not match the record length");
+      event.text = r.text(text_length);
+      recording.events.push_back(std::move(event));
+    } else {
+      const std::uint64_t count = r.u64();
+      if (count != recording.ticks.size()) {
+        damaged(path, offset, "end record counts " + std::to_string(count) + " ticks, the file holds " + std::to_string(recording.ticks.size()));
+      }
+      ended = true;
+    }
+    offset += kRecordFrameBytes + length;
+    recording.valid_bytes = offset;
+  }
+  recording.truncated = !ended;
+  return recording;
+}
+
+}  // namespace lapknot::hw

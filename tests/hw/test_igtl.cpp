@@ -1,0 +1,286 @@
+// OpenIGTLink over loopback against a small server written here: transforms, fragments, CRC
+// errors, a dropped connection with reconnect, STATUS faults, the jaw STRING convention.
+// Every wait is bounded (kTimeout); nothing here can hang.
+#include <lapknot/common/error.hpp>
+#include <lapknot/hw/igtl.hpp>
+
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <functional>
+#include <thread>
+
+namespace lapknot::hw {
+namespace {
+
+constexpr double kTimeout = 3.0;  // s; generous for a loaded CI machine, never reached when passing
+
+double now_s() {
+  static const auto start = std::chrono::steady_clock::now();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// A listening socket on 127.0.0.1 with an ephemeral port, and at most one accepted client.
+class LoopbackServer {
+ public:
+  LoopbackServer() {
+    listener_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    address.sin_port = 0;
+    EXPECT_EQ(::bind(listener_, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
+    EXPECT_EQ(::listen(listener_, 4), 0);
+    socklen_t length = sizeof address;
+    ::getsockname(listener_, reinterpret_cast<sockaddr*>(&address), &length);
+    port_ = ntohs(address.sin_port);
+  }
+  ~LoopbackServer() {
+    drop_client();
+    ::close(listener_);
+  }
+  int port() const { return port_; }
+
+  bool accept_client() {
+    pollfd waiting{listener_, POLLIN, 0};
+    if (poll(&waiting, 1, static_cast<int>(kTimeout * 1000)) <= 0) return false;
+    client_ = ::accept(listener_, nullptr, nullptr);
+    return client_ >= 0;
+  }
+  void drop_client() {
+    if (client_ >= 0) ::close(client_);
+    client_ = -1;
+  }
+  void send(const std::vector<unsigned char>& bytes) {
+    std::size_t sent = 0;
+    while (sent < bytes.size()) {
+      const ssize_t n = ::send(client_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
+      ASSERT_GT(n, 0);
+      sent += static_cast<std::size_t>(n);
+    }
+  }
+
+ private:
+  int listener_ = -1;
+  int client_ = -1;
+  int port_ = 0;
+};
+
+IgtlConfig config_for(const LoopbackServer& server) {
+  IgtlConfig config;
+  config.host = "127.0.0.1";
+  config.port = server.port();
+  config.reconnect_interval_s = 0.01;
+  return config;
+}
+
+// Reads until the status is one of `wanted`, or kTimeout passes. Returns the last status.
+ReadStatus read_until(IgtlDevice& device, DeviceSample& sample, std::initializer_list<ReadStatus> wanted) {
+  const double deadline = now_s() + kTimeout;
+  ReadStatus status = ReadStatus::no_data;
+  while (now_s() < deadline) {
+    status = device.read(now_s(), sample);
+    for (ReadStatus w : wanted) {
+      if (status == w) return status;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return status;
+}
+
+std::vector<unsigned char> transform_for(double depth_m, double roll, const std::string& name = "Tool") {
+  const Eigen::Vector3d direction = direction_from_pitch_yaw(0.2, -0.1);
+  return igtl::encode_transform(name, tool_rotation_D(direction, roll), 1e3 * depth_m * direction);
+}
+
+std::vector<unsigned char> concat(std::initializer_list<std::vector<unsigned char>> parts) {
+  std::vector<unsigned char> out;
+  for (const auto& p : parts) out.insert(out.end(), p.begin(), p.end());
+  return out;
+}
+
+// A device connected to a LoopbackServer that has accepted it.
+class IgtlConnected : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    device.open();
+    ASSERT_TRUE(server.accept_client());
+  }
+  LoopbackServer server;
+  IgtlDevice device{config_for(server)};
+};
+
+TEST(IgtlCrc64, MatchesTheEcma182CheckValues) {
+  // CRC-64/ECMA-182 check value (CRC catalogue) and OpenIGTLink's "abc" vector; empty body -> 0.
+  EXPECT_EQ(igtl::crc64("123456789", 9), 0x6C40DF5F0B497347ull);
+  EXPECT_EQ(igtl::crc64("abc", 3), 0x66501A349A0E0855ull);
+  EXPECT_EQ(igtl::crc64(nullptr, 0), 0u);
+}
+
+TEST(IgtlMessage, HeaderLayoutIsBigEndianAnd58Bytes) {
+  const auto message = igtl::encode_transform("Tool", Eigen::Matrix3d::Identity(), Eigen::Vector3d(1, 2, 3));
+  ASSERT_EQ(message.size(), 58u + 48u);
+  EXPECT_EQ(message[0], 0);
+  EXPECT_EQ(message[1], 1);  // version 1
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(&message[2])), "TRANSFORM");
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(&message[14])), "Tool");
+  EXPECT_EQ(message[49], 48);  // body size, low byte last
+  // The first float of the body is R(0,0) = 1.0f = 0x3F800000, big-endian.
+  EXPECT_EQ(message[58], 0x3F);
+  EXPECT_EQ(message[59], 0x80);
+}
+
+TEST_F(IgtlConnected, ReadsAStreamOfTransforms) {
+  DeviceSample sample;
+  EXPECT_EQ(device.read(now_s(), sample), ReadStatus::no_data);
+  std::vector<unsigned char> burst;
+  for (int i = 1; i <= 20; ++i) {
+    const auto m = transform_for(0.1 + 0.001 * i, 0.01 * i);
+    burst.insert(burst.end(), m.begin(), m.end());
+  }
+  server.send(burst);
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  // All 20 may not have arrived in that first read; drain, then the latest one is served.
+  const double deadline = now_s() + kTimeout;
+  while (device.message_count() < 20 && now_s() < deadline) device.read(now_s(), sample);
+  EXPECT_EQ(device.message_count(), 20u);
+  // float32 on the wire: 1e-6 relative on 0.12 m (100 um), 1e-5 rad on the roll.
+  EXPECT_NEAR(sample.insertion_depth_m, 0.12, 1e-6);
+  EXPECT_NEAR(sample.roll_rad, 0.20, 1e-5);
+  EXPECT_LT((sample.direction_D - direction_from_pitch_yaw(0.2, -0.1)).norm(), 1e-6);
+  EXPECT_NEAR(sample.direction_D.norm(), 1.0, 1e-12);
+}
+
+TEST_F(IgtlConnected, ReassemblesMessagesSplitAcrossReads) {
+  const auto message = transform_for(0.15, -0.4);
+  DeviceSample sample;
+  ReadStatus status = ReadStatus::no_data;
+  for (std::size_t at = 0; at < message.size(); at += 7) {
+    const std::size_t end = std::min(message.size(), at + 7);
+    server.send(std::vector<unsigned char>(message.begin() + at, message.begin() + end));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    status = device.read(now_s(), sample);
+    if (end < message.size()) {
+      ASSERT_EQ(status, ReadStatus::no_data) << "served a partial message at " << end;
+    }
+  }
+  if (status != ReadStatus::ok) {
+    ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  }
+  EXPECT_NEAR(sample.insertion_depth_m, 0.15, 1e-6);
+  EXPECT_NEAR(sample.roll_rad, -0.4, 1e-5);
+}
+
+TEST_F(IgtlConnected, RejectsAMessageWithABadCrc) {
+  DeviceSample sample;
+  server.send(transform_for(0.11, 0.0));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  auto corrupt = transform_for(0.25, 0.0);
+  corrupt[58 + 40] ^= 0x01;  // one bit of the translation
+  server.send(corrupt);
+  EXPECT_EQ(read_until(device, sample, {ReadStatus::fault}), ReadStatus::fault);
+  EXPECT_EQ(device.crc_error_count(), 1u);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.11, 1e-6);  // the corrupt pose was not served
+  server.send(transform_for(0.13, 0.0));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.13, 1e-6);
+}
+
+TEST_F(IgtlConnected, DroppedConnectionIsReportedAndReconnected) {
+  DeviceSample sample;
+  server.send(transform_for(0.12, 0.0));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  server.send(transform_for(0.125, 0.0));
+  server.drop_client();  // mid-stream
+  EXPECT_EQ(read_until(device, sample, {ReadStatus::disconnected}), ReadStatus::disconnected);
+  EXPECT_FALSE(device.connected());
+  // The device retries on its own; the server takes the new connection and streams again.
+  const double deadline = now_s() + kTimeout;
+  while (!device.connected() && now_s() < deadline) {
+    device.read(now_s(), sample);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_TRUE(device.connected());
+  EXPECT_GE(device.reconnect_count(), 1u);
+  ASSERT_TRUE(server.accept_client());
+  server.send(transform_for(0.14, 0.0));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.14, 1e-6);
+}
+
+TEST_F(IgtlConnected, StatusErrorLatchesAFaultUntilStatusOk) {
+  DeviceSample sample;
+  server.send(igtl::encode_status("Tool", 8, "motor overheat"));
+  EXPECT_EQ(read_until(device, sample, {ReadStatus::fault}), ReadStatus::fault);
+  EXPECT_EQ(device.last_status_message(), "motor overheat");
+  server.send(transform_for(0.12, 0.0));  // transforms during the fault do not clear it
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(device.read(now_s(), sample), ReadStatus::fault);
+  server.send(concat({igtl::encode_status("Tool", 1, ""), transform_for(0.16, 0.0)}));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.16, 1e-6);
+}
+
+TEST_F(IgtlConnected, JawAndButtonsComeFromAStringMessage) {
+  DeviceSample sample;
+  server.send(concat({transform_for(0.12, 0.0), igtl::encode_string("Tool", "jaw=0.25;buttons=5")}));
+  const double deadline = now_s() + kTimeout;
+  while ((sample.buttons != 5u) && now_s() < deadline) device.read(now_s(), sample);
+  EXPECT_EQ(sample.buttons, 5u);
+  EXPECT_EQ(sample.jaw_opening, 0.25);
+}
+
+TEST(IgtlDevice, FiltersByDeviceNameAndSkipsOtherTypesAndVersion2Headers) {
+  LoopbackServer server;
+  IgtlConfig config = config_for(server);
+  config.device_name = "Left";
+  IgtlDevice device(config);
+  device.open();
+  ASSERT_TRUE(server.accept_client());
+  // A large IMAGE (skipped without buffering it), a transform for another tool, then a protocol v3
+  // (header version 2) transform for ours, with its 12-byte extended header.
+  const std::vector<unsigned char> image(200000, 0xAB);
+  const auto plain = transform_for(0.17, 0.3, "Left");
+  std::vector<unsigned char> v2_body(12 + 48, 0);
+  v2_body[1] = 12;  // extended header size, big-endian u16; no metadata
+  std::copy(plain.begin() + 58, plain.end(), v2_body.begin() + 12);
+  // 200 kB can exceed the loopback socket buffers, so a thread sends while the device reads.
+  std::thread sender([&] {
+    server.send(concat({igtl::encode_message("IMAGE", "Left", image), transform_for(0.05, 0.0, "Right"),
+                        igtl::encode_message("TRANSFORM", "Left", v2_body, 0, 2)}));
+  });
+  DeviceSample sample;
+  const ReadStatus status = read_until(device, sample, {ReadStatus::ok});
+  sender.join();
+  ASSERT_EQ(status, ReadStatus::ok);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.17, 1e-6);
+  EXPECT_NEAR(sample.roll_rad, 0.3, 1e-5);
+}
+
+TEST(IgtlDevice, OpenFailsClearlyWhenNobodyListens) {
+  int port = 0;
+  {
+    LoopbackServer closed;  // take an ephemeral port, then free it
+    port = closed.port();
+  }
+  IgtlConfig config;
+  config.port = port;
+  config.connect_timeout_s = 0.5;
+  IgtlDevice device(config);
+  try {
+    device.open();
+    FAIL() << "connected to a closed port";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.source(), "igtl:127.0.0.1:" + std::to_string(port));
+    EXPECT_EQ(error.field(), "connect");
+  }
+}
+
+}  // namespace
+}  // namespace lapknot::hw
