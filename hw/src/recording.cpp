@@ -218,6 +218,10 @@ Recording read_recording(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the recording");
   const std::vector<unsigned char> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return parse_recording(file, path);
+}
+
+Recording parse_recording(std::span<const unsigned char> file, const std::string& path) {
   const std::size_t size = file.size();
 
   if (size < sizeof kRecordingMagic || std::memcmp(file.data(), kRecordingMagic, sizeof kRecordingMagic) != 0) {

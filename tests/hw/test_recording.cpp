@@ -153,14 +153,16 @@ TEST(Recording, ACutAtEveryByteIsReadUpToTheLastCompleteRecord) {
   const std::vector<char> bytes = read_bytes(path);
   ASSERT_EQ(bytes.size(), boundaries.back());
   const Recording full = read_recording(path);
+  // The file itself is read once (read_recording); the cuts go through the same parser in memory.
+  const std::vector<unsigned char> data(bytes.begin(), bytes.end());
   for (std::size_t cut = 0; cut <= bytes.size(); ++cut) {
-    write_bytes(cut_path, bytes, cut);
+    const std::span<const unsigned char> prefix(data.data(), cut);
     if (cut < boundaries.front()) {
-      EXPECT_THROW(read_recording(cut_path), InputError) << "cut " << cut << " inside the header";
+      EXPECT_THROW(parse_recording(prefix, "cut"), InputError) << "cut " << cut << " inside the header";
       continue;
     }
     Recording r;
-    ASSERT_NO_THROW(r = read_recording(cut_path)) << "cut at byte " << cut;
+    ASSERT_NO_THROW(r = parse_recording(prefix, "cut")) << "cut at byte " << cut;
     // The last boundary at or below the cut is where reading must stop.
     std::size_t complete = 0;
     while (complete + 1 < boundaries.size() && boundaries[complete + 1] <= cut) ++complete;
@@ -175,6 +177,8 @@ TEST(Recording, ACutAtEveryByteIsReadUpToTheLastCompleteRecord) {
       EXPECT_EQ(r.samples[1][i].sample.buttons, full.samples[1][i].sample.buttons);
     }
   }
+  write_bytes(cut_path, bytes, bytes.size() / 2);  // and one real truncated file
+  EXPECT_TRUE(read_recording(cut_path).truncated);
   fs::remove(path);
   fs::remove(cut_path);
 }
@@ -185,11 +189,10 @@ TEST(Recording, AFlippedByteAnywhereIsReportedWithItsOffset) {
   const std::vector<std::uintmax_t> boundaries = write_small_recording(path, 4);
   const std::vector<char> bytes = read_bytes(path);
   for (std::size_t at = 0; at < bytes.size(); ++at) {
-    std::vector<char> damaged = bytes;
-    damaged[at] = static_cast<char>(damaged[at] ^ 0x5A);
-    write_bytes(bad_path, damaged, damaged.size());
+    std::vector<unsigned char> damaged(bytes.begin(), bytes.end());
+    damaged[at] ^= 0x5A;
     try {
-      read_recording(bad_path);
+      parse_recording(damaged, bad_path);
       ADD_FAILURE() << "flip at byte " << at << " went unnoticed";
     } catch (const InputError& error) {
       ASSERT_EQ(error.field().rfind("byte ", 0), 0u) << error.what();
@@ -203,6 +206,10 @@ TEST(Recording, AFlippedByteAnywhereIsReportedWithItsOffset) {
       EXPECT_GE(reported, at < boundaries.front() ? 0 : record_start) << error.what();
     }
   }
+  std::vector<char> damaged = bytes;
+  damaged[bytes.size() / 2] ^= 0x01;  // and one real damaged file
+  write_bytes(bad_path, damaged, damaged.size());
+  EXPECT_THROW(read_recording(bad_path), InputError);
   fs::remove(path);
   fs::remove(bad_path);
 }

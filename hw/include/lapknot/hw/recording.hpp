@@ -82,6 +82,8 @@ struct Recording {
 // Reads a whole recording. Throws InputError(path, "byte N", ...) for a file that is not a
 // recording, has an unsupported version, or is damaged at byte N.
 Recording read_recording(const std::string& path);
+// The same from bytes in memory; source names them in errors.
+Recording parse_recording(std::span<const unsigned char> bytes, const std::string& source);
 
 struct RecordingWriterConfig {
   std::size_t flush_every_records = 1000;  // about once a second at 1 kHz
