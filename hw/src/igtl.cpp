@@ -205,6 +205,7 @@ bool IgtlDevice::start_connect() {
   setsockopt(socket_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // small messages at 1 kHz
   buffered_ = 0;
   skip_bytes_ = 0;
+  status_fault_ = false;  // a new connection is a new session of the bridge
   if (::connect(socket_, reinterpret_cast<const sockaddr*>(&address_), address_length_) == 0) {
     state_ = State::connected;
     return true;

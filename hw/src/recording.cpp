@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <stdexcept>
 
 namespace lapknot::hw {
 
@@ -151,6 +152,7 @@ void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSampl
   if (samples.size() != instrument_count_ || statuses.size() != instrument_count_ || forces.size() != instrument_count_) {
     throw std::invalid_argument("RecordingWriter::write_tick: one sample, status and force per instrument");
   }
+  if (file_ == nullptr) throw std::logic_error("RecordingWriter::write_tick after close()");
   const std::size_t start = begin_record(buffer_, kTickRecord);
   Encoder e{buffer_};
   e.u64(tick);
@@ -172,6 +174,7 @@ void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSampl
 }
 
 void RecordingWriter::write_event(const RecordedEvent& event) {
+  if (file_ == nullptr) throw std::logic_error("RecordingWriter::write_event after close()");
   const std::size_t start = begin_record(buffer_, kEventRecord);
   Encoder e{buffer_};
   e.u64(event.tick);

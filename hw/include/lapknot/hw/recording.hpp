@@ -107,13 +107,11 @@ class RecordingWriter {
   void close();
 
  private:
-  void end_record();
   std::string path_;
   std::FILE* file_ = nullptr;
   std::size_t instrument_count_ = 0;
   RecordingWriterConfig config_;
   std::vector<unsigned char> buffer_;
-  std::size_t record_start_ = 0;
   std::size_t unflushed_records_ = 0;
   std::uint64_t tick_records_ = 0;
 };
