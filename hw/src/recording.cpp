@@ -2,6 +2,7 @@
 #include <lapknot/common/error.hpp>
 #include <lapknot/hw/recording.hpp>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cerrno>
@@ -42,7 +43,7 @@ struct Encoder {
   void u32(std::uint32_t v) { for (int i = 0; i < 4; ++i) out.push_back(static_cast<unsigned char>(v >> (8 * i))); }
   void u64(std::uint64_t v) { for (int i = 0; i < 8; ++i) out.push_back(static_cast<unsigned char>(v >> (8 * i))); }
   void f64(double v) { u64(std::bit_cast<std::uint64_t>(v)); }
-  void bytes(const std::string& s) { out.insert(out.end(), s.begin(), s.end()); }
+  void bytes(std::string_view s) { out.insert(out.end(), s.begin(), s.end()); }
 };
 
 struct Decoder {
@@ -98,7 +99,11 @@ RecordingWriter::RecordingWriter(const std::string& path, const RecordingHeader&
   }
   file_ = std::fopen(path.c_str(), "wb");
   if (file_ == nullptr) throw InputError(path, "", std::string("cannot create the recording: ") + std::strerror(errno));
-  buffer_.reserve(1u << 16);
+  // Room for a whole flush interval of the largest records, so writing never grows the buffer.
+  const std::size_t largest_record =
+      kRecordFrameBytes + std::max(8 + instrument_count_ * kSampleBytes, kEventFixedBytes + kMaxEventText);
+  buffer_.reserve(std::max<std::size_t>(1u << 12, std::min<std::size_t>(config_.flush_every_records, 1u << 16) * largest_record +
+                                                      kMaxHeaderBytes));
   Encoder e{buffer_};
   for (char c : kRecordingMagic) e.u8(static_cast<std::uint8_t>(c));
   e.u16(kRecordingVersion);
@@ -181,7 +186,7 @@ void RecordingWriter::write_event(const RecordedEvent& event) {
   e.u8(static_cast<std::uint8_t>(event.kind));
   e.u8(event.instrument);
   e.u32(event.code);
-  const std::string text = event.text.substr(0, kMaxEventText);
+  const std::string_view text = std::string_view(event.text).substr(0, kMaxEventText);  // no copy
   e.u8(static_cast<std::uint8_t>(text.size()));
   e.bytes(text);
   finish_record(buffer_, start);

@@ -218,7 +218,7 @@ ScriptedTrajectory parse_trajectory(const std::string& json_text, const std::str
   json root;
   try {
     root = json::parse(json_text);
-  } catch (const json::parse_error& error) {
+  } catch (const json::exception& error) {  // parse_error, and out_of_range for 1e999
     throw InputError(source, "", std::string("not valid JSON: ") + error.what());
   }
   check.only_keys(root, "", {"description", "pivot", "keyframes"});

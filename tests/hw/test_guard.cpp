@@ -3,6 +3,8 @@
 #include <lapknot/hw/guard.hpp>
 #include <lapknot/hw/scripted.hpp>
 
+#include "allocation_counter.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -31,6 +33,12 @@ void* operator new(std::size_t size) {
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 #pragma GCC diagnostic pop
+
+void lapknot::hw::test::count_allocations(bool on) {
+  if (on) g_allocations = 0;
+  g_count_allocations = on;
+}
+long lapknot::hw::test::allocation_count() { return g_allocations.load(); }
 
 namespace lapknot::hw {
 namespace {
@@ -244,16 +252,15 @@ TEST(GuardAndForceOutput, PerTickPathDoesNotAllocate) {
   DeviceSample sample;
   ForceCommand desired;
   desired.tip_force_D = Eigen::Vector3d(1, 2, 3);
-  g_allocations = 0;
-  g_count_allocations = true;
+  test::count_allocations(true);
   for (int tick = 0; tick < 3000; ++tick) {
     const ReadStatus status = device.read(tick * kDt, sample);
     if (tick == 1200) sample.roll_rad = std::numeric_limits<double>::quiet_NaN();
     const GuardVerdict verdict = guard.check(status, sample, tick * kDt);
     device.write(output.shape(desired, verdict.fault_active, kDt));
   }
-  g_count_allocations = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  test::count_allocations(false);
+  EXPECT_EQ(test::allocation_count(), 0);
   EXPECT_EQ(guard.bad_sample_count(), 1u);  // the control: the NaN went through the guard
 }
 

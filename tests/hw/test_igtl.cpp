@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "allocation_counter.hpp"
+
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -234,6 +236,30 @@ TEST_F(IgtlConnected, JawAndButtonsComeFromAStringMessage) {
   while ((sample.buttons != 5u) && now_s() < deadline) device.read(now_s(), sample);
   EXPECT_EQ(sample.buttons, 5u);
   EXPECT_EQ(sample.jaw_opening, 0.25);
+}
+
+TEST_F(IgtlConnected, ReadingDoesNotAllocate) {
+  // Messages are encoded before counting; the server's send() does not allocate.
+  std::vector<std::vector<unsigned char>> messages;
+  for (int i = 0; i < 200; ++i) {
+    messages.push_back(transform_for(0.1 + 1e-4 * i, 0.001 * i));
+    messages.push_back(igtl::encode_string("Tool", "jaw=0.5;buttons=1"));
+  }
+  messages.push_back(igtl::encode_status("Tool", 2, "test fault"));
+  DeviceSample sample;
+  int ok = 0, fault = 0;
+  test::count_allocations(true);
+  for (const auto& m : messages) {
+    server.send(m);
+    const ReadStatus status = device.read(now_s(), sample);
+    ok += status == ReadStatus::ok;
+    fault += status == ReadStatus::fault;
+  }
+  fault += read_until(device, sample, {ReadStatus::fault}) == ReadStatus::fault;
+  test::count_allocations(false);
+  EXPECT_EQ(test::allocation_count(), 0);
+  EXPECT_GT(ok, 0);  // the control: reads really parsed messages
+  EXPECT_GE(fault, 1);
 }
 
 TEST(IgtlDevice, FiltersByDeviceNameAndSkipsOtherTypesAndVersion2Headers) {

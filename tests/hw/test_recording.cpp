@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "allocation_counter.hpp"
+
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -263,6 +265,27 @@ TEST(RecordingWriter, FlushesEveryNRecords) {
   writer.close();
   EXPECT_GT(fs::file_size(path), after_four);
   EXPECT_FALSE(read_recording(path).truncated);
+  fs::remove(path);
+}
+
+TEST(RecordingWriter, WritingTicksAndEventsDoesNotAllocate) {
+  const std::string path = temp_path("noalloc.lkrec");
+  RecordingWriterConfig config;
+  config.flush_every_records = 500;
+  RecordingWriter writer(path, two_instrument_header(), config);
+  const DeviceSample samples[2];
+  const ReadStatus statuses[2] = {ReadStatus::ok, ReadStatus::ok};
+  const ForceCommand forces[2];
+  const RecordedEvent event{0, EventKind::release, 1, 9, std::string(kMaxEventText, 'e')};
+  test::count_allocations(true);
+  for (std::uint64_t tick = 0; tick < 3000; ++tick) {
+    writer.write_tick(tick, samples, statuses, forces);
+    if (tick % 97 == 0) writer.write_event(event);
+  }
+  test::count_allocations(false);
+  EXPECT_EQ(test::allocation_count(), 0);
+  writer.close();
+  EXPECT_EQ(read_recording(path).ticks.size(), 3000u);
   fs::remove(path);
 }
 

@@ -161,6 +161,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadTrajectory{"{not json", "", "not valid JSON"},
         BadTrajectory{"[1, 2]", "(root)", "must be a JSON object"},
+        BadTrajectory{KEY(R"({"t": 1e999, )" AXIS R"(})"), "", "not valid JSON"},  // overflows a double
         BadTrajectory{R"({"keyframe": []})", "keyframe", "unknown key; allowed keys: description, pivot, keyframes"},
         BadTrajectory{R"({"keyframes": []})", "keyframes", "non-empty array"},
         BadTrajectory{KEY(R"({"t": 0, )" AXIS R"(, "jwa": 1})"), "keyframes[0].jwa", "unknown key"},

@@ -89,8 +89,9 @@ struct RecordingWriterConfig {
   std::size_t flush_every_records = 1000;  // about once a second at 1 kHz
 };
 
-// Not for the real-time thread itself (a flush writes to disk); the loop hands ticks to a
-// recording thread or calls this between ticks offline.
+// write_tick/write_event only append to a buffer reserved for flush_every_records records (no
+// allocation); every flush_every_records-th call writes to disk, which can stall. A real-time loop
+// should therefore hand ticks to a recording thread, or record offline between ticks.
 class RecordingWriter {
  public:
   RecordingWriter(const std::string& path, const RecordingHeader& header, const RecordingWriterConfig& config = {});
