@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <type_traits>
 #include <stdexcept>
 
 namespace lapknot::hw {
@@ -62,6 +63,15 @@ std::string hex(std::uint32_t v) {
   std::snprintf(text, sizeof text, "0x%08x", v);
   return text;
 }
+
+// The DeviceLimits fields in file order (8 doubles per instrument in the header).
+template <class Limits>  // DeviceLimits or const DeviceLimits
+auto limit_fields(Limits& l) {
+  using Field = std::conditional_t<std::is_const_v<Limits>, const double*, double*>;
+  return std::array<Field, 8>{&l.max_force_per_axis_N, &l.max_force_norm_N,  &l.max_roll_torque_Nm,      &l.min_insertion_m,
+          &l.max_insertion_m,      &l.max_angle_from_axis_rad, &l.max_tip_speed_m_per_s, &l.max_roll_speed_rad_per_s};
+}
+static_assert(sizeof(DeviceLimits) == 8 * sizeof(double), "a new DeviceLimits field needs a place in the header");
 
 [[noreturn]] void damaged(const std::string& path, std::size_t offset, const std::string& message) {
   throw InputError(path, "byte " + std::to_string(offset), message);
@@ -122,6 +132,7 @@ RecordingWriter::RecordingWriter(const std::string& path, const RecordingHeader&
       h.u8(static_cast<std::uint8_t>(s.size()));
       h.bytes(s);
     }
+    for (const double* field : limit_fields(instrument.limits)) h.f64(*field);
   }
   e.u32(static_cast<std::uint32_t>(payload.size()));
   buffer_.insert(buffer_.end(), payload.begin(), payload.end());
@@ -283,6 +294,10 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
       const std::uint8_t n = d.u8();
       need(n);
       *s = d.text(n);
+    }
+    for (double* field : limit_fields(instrument.limits)) {
+      need(8);
+      *field = d.f64();
     }
     header.instruments.push_back(instrument);
   }

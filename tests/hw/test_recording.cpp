@@ -38,7 +38,10 @@ RecordingHeader two_instrument_header() {
   header.program_version = "lapknot 0.1.0-test";
   header.tick_rate_hz = 1000.0;
   header.start_time_unix_s = 1765500000.25;
-  header.instruments = {{"left", "scripted"}, {"right", "igtl"}};
+  DeviceLimits tracker;
+  tracker.max_force_norm_N = 0.0;
+  tracker.max_tip_speed_m_per_s = 1.25;
+  header.instruments = {{"left", "scripted", DeviceLimits{}}, {"right", "igtl", tracker}};
   return header;
 }
 
@@ -119,6 +122,9 @@ TEST(Recording, RoundTripKeepsEveryBit) {
   ASSERT_EQ(r.header.instruments.size(), 2u);
   EXPECT_EQ(r.header.instruments[1].name, "right");
   EXPECT_EQ(r.header.instruments[1].kind, "igtl");
+  EXPECT_EQ(r.header.instruments[1].limits.max_force_norm_N, 0.0);
+  EXPECT_EQ(r.header.instruments[1].limits.max_tip_speed_m_per_s, 1.25);
+  EXPECT_EQ(r.header.instruments[0].limits.max_insertion_m, DeviceLimits{}.max_insertion_m);
   ASSERT_EQ(r.ticks.size(), 500u);
   for (std::uint64_t tick = 0; tick < 500; ++tick) {
     ASSERT_EQ(r.ticks[tick], tick);

@@ -74,12 +74,15 @@ class ReplayTest : public ::testing::Test {
  protected:
   void SetUp() override {
     path_ = temp_path("replay.lkrec");
-    ScriptedDevice left(load_trajectory(kData + "circle.json")), right(load_trajectory(kData + "still.json"));
+    // The right device has its own limits (a tighter force): the replay must use them.
+    DeviceLimits right_limits;
+    right_limits.max_force_norm_N = 3.0;  // the spring asks for 4 N
+    ScriptedDevice left(load_trajectory(kData + "circle.json")), right(load_trajectory(kData + "still.json"), right_limits);
     Session live{{&left, &right}, {SampleGuard(left.limits()), SampleGuard(right.limits())},
                  {ForceOutput(left.limits()), ForceOutput(right.limits())}};
     RecordingHeader header;
     header.program_version = "test";
-    header.instruments = {{"left", "scripted"}, {"right", "scripted"}};
+    header.instruments = {{"left", "scripted", left.limits()}, {"right", "scripted", right.limits()}};
     RecordingWriter writer(path_, header);
     live_forces_ = run(live, &writer);
     writer.close();
@@ -127,6 +130,8 @@ TEST_F(ReplayTest, GuardAndForceShapingReproduceTheRecordedForcesBitForBit) {
   // The control: the disconnect really changed the right instrument's force.
   EXPECT_TRUE(live_forces_[1][750].tip_force_D.isZero(0.0));
   EXPECT_FALSE(live_forces_[1][650].tip_force_D.isZero(0.0));
+  EXPECT_NEAR(live_forces_[1][650].tip_force_D.norm(), 3.0, 1e-12);  // the right device's own limit bound
+  EXPECT_EQ(right->limits().max_force_norm_N, 3.0);
 }
 
 TEST_F(ReplayTest, StreamSelectionErrorsListTheInstruments) {

@@ -30,8 +30,9 @@ inline constexpr std::uint16_t kRecordingVersion = 1;
 std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t previous = 0);
 
 struct RecordedInstrument {
-  std::string name;  // "left", "right"
-  std::string kind;  // InstrumentDevice::kind()
+  std::string name;      // "left", "right"
+  std::string kind;      // InstrumentDevice::kind()
+  DeviceLimits limits;   // the device's limits: a replay guards and clamps with the same numbers
 };
 
 struct RecordingHeader {

@@ -22,7 +22,8 @@ class ReplayDevice final : public InstrumentDevice {
   ReadStatus read(double t_now_s, DeviceSample& sample) override;
   void write(const ForceCommand& command) override { last_command_ = command; }
   std::string_view kind() const override { return "replay"; }
-  const DeviceLimits& limits() const override { return limits_; }
+  // The recorded device's limits, so the guard and force shaping behave as in the recorded run.
+  const DeviceLimits& limits() const override { return recording_->header.instruments[instrument_].limits; }
   void close() override {}
 
   const Recording& recording() const { return *recording_; }
@@ -37,7 +38,6 @@ class ReplayDevice final : public InstrumentDevice {
   std::shared_ptr<const Recording> recording_;
   std::size_t instrument_ = 0;
   std::size_t next_ = 0;
-  DeviceLimits limits_;
   ForceCommand last_command_;
 };
 
