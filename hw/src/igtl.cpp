@@ -129,6 +129,7 @@ namespace {
 
 constexpr std::size_t kBufferBytes = 1u << 16;
 constexpr int kMaxReceivesPerRead = 16;  // bounds the time a read() can spend draining
+constexpr std::uint64_t kMaxBodyBytes = 1ull << 30;  // larger than any real message: garbage
 
 bool set_non_blocking(int fd) {
   const int flags = fcntl(fd, F_GETFL, 0);
@@ -325,7 +326,7 @@ ReadStatus IgtlDevice::read(double t_now_s, DeviceSample& sample) {
       const unsigned char* header = buffer_.data() + at;
       const std::uint64_t version = igtl::get_be(header, 2);
       const std::uint64_t body_size = igtl::get_be(header + 42, 8);
-      if (version < 1 || version > 2) {
+      if (version < 1 || version > 2 || body_size > kMaxBodyBytes) {
         // Not OpenIGTLink, or a version we cannot frame: the stream cannot be resynchronised.
         crc_error_this_read_ = true;
         peer_gone = true;

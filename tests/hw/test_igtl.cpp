@@ -262,6 +262,18 @@ TEST_F(IgtlConnected, ReadingDoesNotAllocate) {
   EXPECT_GE(fault, 1);
 }
 
+TEST_F(IgtlConnected, GarbageDropsTheConnectionInsteadOfStallingIt) {
+  DeviceSample sample;
+  server.send(transform_for(0.12, 0.0));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  // A header claiming version 1 and a 2^60-byte body: no real message is that big.
+  auto bogus = igtl::encode_message("IMAGE", "Tool", {});
+  bogus[42] = 0x10;
+  server.send(bogus);
+  EXPECT_EQ(read_until(device, sample, {ReadStatus::disconnected}), ReadStatus::disconnected);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.12, 1e-6);  // nothing was served from the garbage
+}
+
 TEST(IgtlDevice, FiltersByDeviceNameAndSkipsOtherTypesAndVersion2Headers) {
   LoopbackServer server;
   IgtlConfig config = config_for(server);

@@ -34,8 +34,8 @@ Eigen::Vector3d tip_position_D(const DeviceSample& sample);
 Eigen::Vector3d tip_position(const DeviceSample& sample, const Eigen::Vector3d& p_pivot);
 // Tool orientation: minimal rotation kTrocarAxis_D -> direction, then roll about the direction.
 Eigen::Matrix3d tool_rotation_D(const Eigen::Vector3d& direction_D, double roll_rad);
-// Inverse of tool_rotation_D for the roll: the angle about R.col-axis that tool_rotation_D needs.
-// The direction is -R.col(2) (the image of the trocar axis); roll in (-pi, pi].
+// The roll of a tool orientation: r such that tool_rotation_D(R * kTrocarAxis_D, r) == R for a
+// rotation R. The direction is R * kTrocarAxis_D = -R.col(2); r is in (-pi, pi].
 double roll_from_rotation_D(const Eigen::Matrix3d& R_DT);
 // Pitch/yaw convention of the scripted files: d = (cos p sin y, sin p, -cos p cos y).
 Eigen::Vector3d direction_from_pitch_yaw(double pitch_rad, double yaw_rad);
