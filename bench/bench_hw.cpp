@@ -46,7 +46,7 @@ BENCHMARK(BM_GuardAndForceTick);
 
 RecordingHeader two_instruments() {
   RecordingHeader header;
-  header.instruments = {{"left", "scripted"}, {"right", "scripted"}};
+  header.instruments = {{"left", "scripted", DeviceLimits{}}, {"right", "scripted", DeviceLimits{}}};
   return header;
 }
 
