@@ -1,0 +1,224 @@
+#pragma once
+// The lapknot progress database: trainees, instructors, curricula, attempts, reviews, rescores and
+// per-exercise progress in one SQLite file.
+//
+// Design. The database stores what other layers computed and derives nothing it cannot explain:
+// the caller (curriculum/assess) scores an attempt and computes the new progress status; the database
+// writes the attempt and its progress rows in ONE transaction, so a crash (kill -9) leaves an attempt
+// either absent or complete. A computed score is never overwritten: rescoring adds a row keyed by
+// (attempt, rubric version) and an instructor override lives in the review; the "effective score"
+// is derived (latest override, else latest rescore, else the recorded score). Scores are on the
+// MISTELS-style 0-100 scale. Timestamps are ISO 8601 UTC text ("2026-12-12T07:30:17.123Z") so the
+// file stays readable with the sqlite3 shell. Metrics, score breakdowns and throw sequences are JSON
+// text taken verbatim from the caller (checked with json_valid). Opening migrates older schema
+// versions after a backup copy and refuses newer ones (schema.hpp).
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "lapknot/db/sqlite.hpp"
+
+namespace lapknot::db {
+
+using TimePoint = std::chrono::system_clock::time_point;
+using Id = std::int64_t;
+
+enum class ProgressStatus { kLocked, kOpen, kProficient };
+const char* to_string(ProgressStatus status);
+// Throws InputError(source, field, ...) naming the allowed values.
+ProgressStatus parse_progress_status(const std::string& text, const std::string& source, const std::string& field);
+
+struct TraineeDef {
+  std::string display_name;
+  std::string cohort;
+  std::optional<std::string> external_id;  // e.g. a hospital staff number; unique when present
+};
+
+struct Trainee {
+  Id id = 0;
+  std::optional<std::string> external_id;
+  std::string display_name;
+  std::string cohort;
+  TimePoint created_at{};
+};
+
+struct Instructor {
+  Id id = 0;
+  std::string name;
+  TimePoint created_at{};
+};
+
+struct CurriculumDef {
+  std::string name;
+  std::string version;
+  std::string content_hash;  // hash of the curriculum file's bytes, computed by the caller
+  std::string path;
+};
+
+struct Curriculum {
+  Id id = 0;
+  std::string name;
+  std::string version;
+  std::string content_hash;
+  std::string path;
+  TimePoint loaded_at{};
+};
+
+// One finished, scored attempt as the caller hands it over. The recording file at recording_path
+// was written (and fsynced) by the recorder before this row exists, and is never deleted by us.
+struct AttemptRecord {
+  Id trainee_id = 0;
+  std::string exercise_id;
+  std::string curriculum_hash;  // must name a registered curriculum
+  TimePoint started_at{};
+  TimePoint ended_at{};
+  std::string device_left;   // e.g. "xitact:serial-1234" or "scripted:expert"
+  std::string device_right;
+  std::string recording_path;
+  std::string recording_checksum;
+  nlohmann::json metrics = nlohmann::json::object();  // name -> {"value": number, "unit": text}
+  double score = 0.0;                                 // 0-100
+  bool passed = false;
+  std::string rubric_version;
+  nlohmann::json score_breakdown = nlohmann::json::object();
+  std::string knot_type;                               // e.g. "square", "surgeons", "none"
+  nlohmann::json throw_sequence = nlohmann::json::array();
+};
+
+// A later score of a stored attempt under another rubric version (lapknot rescore).
+struct ScoreVersion {
+  std::string rubric_version;
+  double score = 0.0;
+  bool passed = false;
+  nlohmann::json score_breakdown = nlohmann::json::object();
+  TimePoint scored_at{};
+};
+
+struct Attempt {
+  Id id = 0;
+  AttemptRecord record;                // as recorded: the original score stays here forever
+  std::vector<ScoreVersion> rescores;  // oldest first
+  std::optional<double> override_score;     // from the latest review carrying an override
+  std::optional<Id> override_instructor_id;
+  std::optional<Id> reviewing_instructor_id;  // latest review's instructor, if any review exists
+
+  // The score a human should see: override, else the latest rescore, else the recorded score.
+  double effective_score() const;
+  bool effective_passed() const;  // latest rescore's pass, else the recorded pass
+  const std::string& effective_rubric_version() const;
+};
+
+constexpr int kOsatsItems = 7;  // OSATS global rating scale: 7 items, each 1-5 (domain.md 5)
+
+struct ReviewDef {
+  Id attempt_id = 0;
+  Id instructor_id = 0;
+  std::optional<std::array<int, kOsatsItems>> osats;  // all seven items or none
+  std::string comment;
+  std::optional<double> override_score;  // 0-100; never replaces the computed score
+};
+
+struct Review {
+  Id id = 0;
+  Id attempt_id = 0;
+  Id instructor_id = 0;
+  std::string instructor_name;
+  std::optional<std::array<int, kOsatsItems>> osats;
+  std::string comment;
+  std::optional<double> override_score;
+  std::optional<TimePoint> override_at;
+  TimePoint created_at{};
+  int osats_total() const;  // 7-35, or 0 without OSATS
+};
+
+struct ProgressRecord {
+  Id trainee_id = 0;
+  std::string exercise_id;
+  ProgressStatus status = ProgressStatus::kLocked;
+  int consecutive_passes = 0;
+  int total_passes = 0;
+  int attempts = 0;
+  // Filled by the database: the attempts count when the status first became proficient.
+  std::optional<int> attempts_to_proficiency;
+  TimePoint updated_at{};
+};
+
+struct AttemptFilter {
+  std::optional<Id> trainee_id;
+  std::optional<std::string> cohort;
+  std::optional<std::string> exercise_id;
+};
+
+struct OpenOptions {
+  bool create_if_missing = true;
+  bool quick_check = false;  // PRAGMA quick_check on open (O(size); off for the CLI's fast path)
+  int busy_timeout_ms = 5000;
+};
+
+class Database {
+ public:
+  // Opens (creating if allowed), migrates older schemas after a backup to PATH.v<N>.bak, refuses
+  // newer ones, and checks content; bad files give lapknot::InputError naming the file.
+  static Database open(const std::string& path, const OpenOptions& options = {});
+
+  Database(Database&&) noexcept = default;
+  Database& operator=(Database&&) = delete;
+
+  const std::string& path() const { return connection_->path(); }
+  int schema_version();
+
+  // ---- trainees and instructors ----
+  Trainee add_trainee(const TraineeDef& def);
+  std::optional<Trainee> find_trainee(Id id);
+  std::optional<Trainee> find_trainee_by_external_id(const std::string& external_id);
+  std::vector<Trainee> list_trainees(const std::optional<std::string>& cohort = std::nullopt);
+  Instructor add_instructor(const std::string& name);
+  std::optional<Instructor> find_instructor(Id id);
+  std::optional<Instructor> find_instructor_by_name(const std::string& name);
+  Instructor find_or_add_instructor(const std::string& name);
+
+  // ---- curricula ----
+  // Idempotent on content_hash: registering the same bytes twice returns the first row.
+  Curriculum register_curriculum(const CurriculumDef& def);
+  std::optional<Curriculum> find_curriculum(const std::string& content_hash);
+
+  // ---- attempts ----
+  // Writes the attempt and the given progress rows (usually the exercise's own row plus any the
+  // curriculum unlocked) in one transaction. Returns the attempt id.
+  Id insert_attempt(const AttemptRecord& attempt, const std::vector<ProgressRecord>& progress_updates);
+  std::optional<Attempt> get_attempt(Id id);
+  // Ordered by trainee, then exercise, then end time.
+  std::vector<Attempt> list_attempts(const AttemptFilter& filter = {});
+  // Stores a score under another rubric version; the same (attempt, version) twice is refused.
+  void add_rescore(Id attempt_id, const ScoreVersion& score);
+
+  // ---- reviews ----
+  Review add_review(const ReviewDef& def);
+  std::vector<Review> reviews_for_attempt(Id attempt_id);
+
+  // ---- progress ----
+  std::optional<ProgressRecord> get_progress(Id trainee_id, const std::string& exercise_id);
+  std::vector<ProgressRecord> list_progress(Id trainee_id);
+  void set_progress(const std::vector<ProgressRecord>& records);
+
+  // Escape hatch for tests and reports that need one more read query.
+  Connection& connection() { return *connection_; }
+
+ private:
+  explicit Database(std::unique_ptr<Connection> connection) : connection_(std::move(connection)) {}
+  void write_progress(const ProgressRecord& record);
+  std::unique_ptr<Connection> connection_;
+};
+
+// ISO 8601 UTC text with milliseconds, e.g. "2026-12-12T07:30:17.123Z", and back. parse throws
+// InputError(source, field, ...) on anything else.
+std::string format_timestamp(TimePoint time);
+TimePoint parse_timestamp(const std::string& text, const std::string& source, const std::string& field);
+
+}  // namespace lapknot::db

@@ -1,0 +1,25 @@
+#pragma once
+// Schema migrations, versioned with PRAGMA user_version.
+//
+// Migration N takes a database from version N-1 to N and runs inside one transaction together with
+// the user_version bump, so a crash mid-migration leaves the old version intact. Migrations are
+// append-only: once released, a migration's SQL never changes (old files depend on it).
+//   1: trainees, instructors, curricula, attempts, reviews (OSATS), progress.
+//   2: attempt devices (left/right), review score overrides (who, when), attempt_scores (rescores).
+#include <string>
+
+#include "lapknot/db/sqlite.hpp"
+
+namespace lapknot::db {
+
+constexpr int kSchemaVersion = 2;
+// PRAGMA application_id marks a file as a lapknot database ("LKNT"), so that opening somebody
+// else's SQLite file gives a clear refusal instead of a confusing missing-table error.
+constexpr int kApplicationId = 0x4C4B4E54;
+
+int read_user_version(Connection& connection);
+
+// Applies migrations from+1 .. to, each in its own transaction. Precondition: from < to <= kSchemaVersion.
+void apply_migrations(Connection& connection, int from_version, int to_version);
+
+}  // namespace lapknot::db

@@ -1,0 +1,705 @@
+// The progress database (see database.hpp for the design). Every write is one BEGIN IMMEDIATE
+// transaction; every query is a prepared statement with bound parameters.
+#include "lapknot/db/database.hpp"
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "lapknot/common/error.hpp"
+#include "lapknot/db/schema.hpp"
+
+namespace lapknot::db {
+
+namespace {
+
+constexpr const char* kStatusValues = "locked, open, proficient";
+
+std::string quoted(const std::string& text) { return "'" + text + "'"; }
+
+std::string backup_path_for(const std::string& path, int version) {
+  std::string candidate = path + ".v" + std::to_string(version) + ".bak";
+  // Never overwrite an earlier backup: it may be the only copy of data a failed upgrade touched.
+  for (int n = 1; std::filesystem::exists(candidate); ++n) {
+    candidate = path + ".v" + std::to_string(version) + ".bak." + std::to_string(n);
+  }
+  return candidate;
+}
+
+int count_schema_objects(Connection& connection) {
+  auto statement = connection.prepare("SELECT count(*) FROM sqlite_master");
+  statement.step();
+  return static_cast<int>(statement.column_int(0));
+}
+
+int read_application_id(Connection& connection) {
+  auto statement = connection.prepare("PRAGMA application_id");
+  statement.step();
+  return static_cast<int>(statement.column_int(0));
+}
+
+// Checks that CHECK constraints should already guarantee, for files written by other tools or with
+// PRAGMA ignore_check_constraints: readers rely on these columns holding only known values.
+void check_content(Connection& connection) {
+  const std::string& path = connection.path();
+  {
+    auto bad = connection.prepare(
+        "SELECT trainee_id, exercise_id, status FROM progress "
+        "WHERE status NOT IN ('locked', 'open', 'proficient') LIMIT 1");
+    if (bad.step()) {
+      throw InputError(path, "progress.status",
+                       "row (trainee " + std::to_string(bad.column_int(0)) + ", exercise " +
+                           quoted(bad.column_text(1)) + ") has " + quoted(bad.column_text(2)) +
+                           "; allowed: " + kStatusValues);
+    }
+  }
+  {
+    auto bad = connection.prepare(
+        "SELECT id, CASE WHEN passed NOT IN (0, 1) THEN 'passed' "
+        "WHEN NOT json_valid(metrics_json) THEN 'metrics_json' "
+        "WHEN NOT json_valid(score_breakdown_json) THEN 'score_breakdown_json' "
+        "WHEN NOT json_valid(throw_sequence_json) THEN 'throw_sequence_json' "
+        "ELSE 'score' END FROM attempts "
+        "WHERE passed NOT IN (0, 1) OR NOT json_valid(metrics_json) OR NOT json_valid(score_breakdown_json) "
+        "OR NOT json_valid(throw_sequence_json) OR typeof(score) NOT IN ('real', 'integer') "
+        "OR score < 0 OR score > 100 LIMIT 1");
+    if (bad.step()) {
+      const std::string column = bad.column_text(1);
+      const std::string allowed = column == "passed"  ? "0 or 1"
+                                  : column == "score" ? "a number from 0 to 100"
+                                                      : "valid JSON text";
+      throw InputError(path, "attempts." + column,
+                       "attempt " + std::to_string(bad.column_int(0)) + " holds a bad value; allowed: " + allowed);
+    }
+  }
+  {
+    auto orphan = connection.prepare("PRAGMA foreign_key_check");
+    if (orphan.step()) {
+      throw InputError(path, orphan.column_text(0),
+                       "row " + std::to_string(orphan.column_int(1)) + " refers to a missing row of " +
+                           orphan.column_text(2) + " (foreign key check failed)");
+    }
+  }
+}
+
+void run_quick_check(Connection& connection) {
+  auto check = connection.prepare("PRAGMA quick_check");
+  while (check.step()) {
+    const std::string line = check.column_text(0);
+    if (line != "ok") throw InputError(connection.path(), "PRAGMA quick_check", "database is damaged: " + line);
+  }
+}
+
+void validate_metrics(const nlohmann::json& metrics) {
+  if (!metrics.is_object()) throw InputError("attempt", "metrics", "must be a JSON object name -> {value, unit}");
+  for (const auto& [name, metric] : metrics.items()) {
+    if (!metric.is_object() || !metric.contains("value") || !metric["value"].is_number() ||
+        !metric.contains("unit") || !metric["unit"].is_string()) {
+      throw InputError("attempt", "metrics." + name, "must be {\"value\": number, \"unit\": text}");
+    }
+    if (!std::isfinite(metric["value"].get<double>())) {
+      throw InputError("attempt", "metrics." + name + ".value", "must be finite");
+    }
+  }
+}
+
+void validate_score(double score, const std::string& source, const std::string& field) {
+  if (!(score >= 0.0 && score <= 100.0)) {
+    throw InputError(source, field, "must be from 0 to 100, got " + std::to_string(score));
+  }
+}
+
+nlohmann::json parse_json_column(const Statement& row, int column, const std::string& path, const std::string& field) {
+  auto parsed = nlohmann::json::parse(row.column_text(column), nullptr, /*allow_exceptions=*/false);
+  if (parsed.is_discarded()) throw InputError(path, field, "is not valid JSON");
+  return parsed;
+}
+
+constexpr const char* kTraineeColumns = "id, external_id, display_name, cohort, created_at";
+
+Trainee read_trainee(const Statement& row, const std::string& path) {
+  Trainee trainee;
+  trainee.id = row.column_int(0);
+  trainee.external_id = row.column_optional_text(1);
+  trainee.display_name = row.column_text(2);
+  trainee.cohort = row.column_text(3);
+  trainee.created_at = parse_timestamp(row.column_text(4), path, "trainees.created_at");
+  return trainee;
+}
+
+Instructor read_instructor(const Statement& row, const std::string& path) {
+  return Instructor{row.column_int(0), row.column_text(1), parse_timestamp(row.column_text(2), path, "instructors.created_at")};
+}
+
+constexpr const char* kAttemptColumns =
+    "a.id, a.trainee_id, a.exercise_id, a.curriculum_hash, a.started_at, a.ended_at, a.device_left, "
+    "a.device_right, a.recording_path, a.recording_checksum, a.metrics_json, a.score, a.passed, "
+    "a.rubric_version, a.score_breakdown_json, a.knot_type, a.throw_sequence_json";
+
+Attempt read_attempt_row(const Statement& row, const std::string& path) {
+  Attempt attempt;
+  attempt.id = row.column_int(0);
+  AttemptRecord& r = attempt.record;
+  r.trainee_id = row.column_int(1);
+  r.exercise_id = row.column_text(2);
+  r.curriculum_hash = row.column_text(3);
+  r.started_at = parse_timestamp(row.column_text(4), path, "attempts.started_at");
+  r.ended_at = parse_timestamp(row.column_text(5), path, "attempts.ended_at");
+  r.device_left = row.column_text(6);
+  r.device_right = row.column_text(7);
+  r.recording_path = row.column_text(8);
+  r.recording_checksum = row.column_text(9);
+  r.metrics = parse_json_column(row, 10, path, "attempts.metrics_json");
+  r.score = row.column_double(11);
+  r.passed = row.column_int(12) != 0;
+  r.rubric_version = row.column_text(13);
+  r.score_breakdown = parse_json_column(row, 14, path, "attempts.score_breakdown_json");
+  r.knot_type = row.column_text(15);
+  r.throw_sequence = parse_json_column(row, 16, path, "attempts.throw_sequence_json");
+  return attempt;
+}
+
+// Rescores and the latest review of one attempt. The two statements are prepared once per listing.
+struct AttemptDetailQueries {
+  explicit AttemptDetailQueries(Connection& connection)
+      : rescores(connection.prepare(
+            "SELECT rubric_version, score, passed, score_breakdown_json, scored_at FROM attempt_scores "
+            "WHERE attempt_id = ?1 ORDER BY scored_at, rowid")),
+        latest_review(connection.prepare(
+            "SELECT instructor_id FROM reviews WHERE attempt_id = ?1 ORDER BY created_at DESC, id DESC LIMIT 1")),
+        latest_override(connection.prepare(
+            "SELECT override_score, override_instructor_id FROM reviews "
+            "WHERE attempt_id = ?1 AND override_score IS NOT NULL ORDER BY override_at DESC, id DESC LIMIT 1")),
+        path(connection.path()) {}
+
+  void fill(Attempt& attempt) {
+    rescores.reset();
+    rescores.bind(1, attempt.id);
+    while (rescores.step()) {
+      attempt.rescores.push_back(ScoreVersion{rescores.column_text(0), rescores.column_double(1),
+                                              rescores.column_int(2) != 0,
+                                              parse_json_column(rescores, 3, path, "attempt_scores.score_breakdown_json"),
+                                              parse_timestamp(rescores.column_text(4), path, "attempt_scores.scored_at")});
+    }
+    latest_review.reset();
+    latest_review.bind(1, attempt.id);
+    if (latest_review.step()) attempt.reviewing_instructor_id = latest_review.column_int(0);
+    latest_override.reset();
+    latest_override.bind(1, attempt.id);
+    if (latest_override.step()) {
+      attempt.override_score = latest_override.column_double(0);
+      attempt.override_instructor_id = latest_override.column_int(1);
+    }
+  }
+
+  Statement rescores;
+  Statement latest_review;
+  Statement latest_override;
+  std::string path;
+};
+
+ProgressRecord read_progress(const Statement& row, const std::string& path) {
+  ProgressRecord record;
+  record.trainee_id = row.column_int(0);
+  record.exercise_id = row.column_text(1);
+  record.status = parse_progress_status(row.column_text(2), path, "progress.status");
+  record.consecutive_passes = static_cast<int>(row.column_int(3));
+  record.total_passes = static_cast<int>(row.column_int(4));
+  record.attempts = static_cast<int>(row.column_int(5));
+  if (auto n = row.column_optional_int(6)) record.attempts_to_proficiency = static_cast<int>(*n);
+  record.updated_at = parse_timestamp(row.column_text(7), path, "progress.updated_at");
+  return record;
+}
+
+constexpr const char* kProgressColumns =
+    "trainee_id, exercise_id, status, consecutive_passes, total_passes, attempts, attempts_to_proficiency, updated_at";
+
+}  // namespace
+
+// ---- enums and time --------------------------------------------------------------------------
+
+const char* to_string(ProgressStatus status) {
+  switch (status) {
+    case ProgressStatus::kLocked: return "locked";
+    case ProgressStatus::kOpen: return "open";
+    case ProgressStatus::kProficient: return "proficient";
+  }
+  return "?";
+}
+
+ProgressStatus parse_progress_status(const std::string& text, const std::string& source, const std::string& field) {
+  if (text == "locked") return ProgressStatus::kLocked;
+  if (text == "open") return ProgressStatus::kOpen;
+  if (text == "proficient") return ProgressStatus::kProficient;
+  throw InputError(source, field, "is " + quoted(text) + "; allowed: " + kStatusValues);
+}
+
+std::string format_timestamp(TimePoint time) {
+  using namespace std::chrono;
+  const auto millis = floor<milliseconds>(time);
+  const auto day = floor<days>(millis);
+  const year_month_day date{day};
+  const hh_mm_ss clock{millis - day};
+  char text[32];
+  std::snprintf(text, sizeof text, "%04d-%02u-%02uT%02d:%02d:%02d.%03dZ", static_cast<int>(date.year()),
+                static_cast<unsigned>(date.month()), static_cast<unsigned>(date.day()),
+                static_cast<int>(clock.hours().count()), static_cast<int>(clock.minutes().count()),
+                static_cast<int>(clock.seconds().count()), static_cast<int>(clock.subseconds().count()));
+  return text;
+}
+
+TimePoint parse_timestamp(const std::string& text, const std::string& source, const std::string& field) {
+  using namespace std::chrono;
+  int y = 0, mo = 0, d = 0, h = 0, mi = 0, s = 0, consumed = 0;
+  const auto fail = [&]() -> TimePoint {
+    throw InputError(source, field, "is " + quoted(text) + "; expected ISO 8601 UTC like 2026-12-12T07:30:17.123Z");
+  };
+  if (std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d:%2d:%2d%n", &y, &mo, &d, &h, &mi, &s, &consumed) != 6 ||
+      consumed != 19) {
+    return fail();
+  }
+  std::size_t pos = 19;
+  int millis = 0;
+  if (pos < text.size() && text[pos] == '.') {
+    ++pos;
+    int digits = 0;
+    while (pos < text.size() && text[pos] >= '0' && text[pos] <= '9') {
+      if (digits < 3) millis = millis * 10 + (text[pos] - '0');
+      ++digits;
+      ++pos;
+    }
+    if (digits == 0) return fail();
+    for (int i = digits; i < 3; ++i) millis *= 10;
+  }
+  if (pos + 1 != text.size() || text[pos] != 'Z') return fail();
+  const year_month_day date{year{y}, month{static_cast<unsigned>(mo)}, day{static_cast<unsigned>(d)}};
+  if (!date.ok() || h > 23 || mi > 59 || s > 59) return fail();
+  return sys_days{date} + hours{h} + minutes{mi} + seconds{s} + milliseconds{millis};
+}
+
+// ---- Attempt / Review ------------------------------------------------------------------------
+
+double Attempt::effective_score() const {
+  if (override_score) return *override_score;
+  if (!rescores.empty()) return rescores.back().score;
+  return record.score;
+}
+
+bool Attempt::effective_passed() const { return rescores.empty() ? record.passed : rescores.back().passed; }
+
+const std::string& Attempt::effective_rubric_version() const {
+  return rescores.empty() ? record.rubric_version : rescores.back().rubric_version;
+}
+
+int Review::osats_total() const {
+  if (!osats) return 0;
+  int total = 0;
+  for (int item : *osats) total += item;
+  return total;
+}
+
+// ---- Database: open --------------------------------------------------------------------------
+
+Database Database::open(const std::string& path, const OpenOptions& options) {
+  const bool exists = path == ":memory:" || std::filesystem::exists(path);
+  if (!exists && !options.create_if_missing) {
+    throw InputError(path, "", "no lapknot database here; create one with `lapknot trainee add` or `lapknot demo`, "
+                               "or pass --db PATH");
+  }
+  auto connection = std::make_unique<Connection>(
+      path, options.create_if_missing ? Connection::Mode::kReadWriteCreate : Connection::Mode::kReadWrite);
+  sqlite3_busy_timeout(connection->handle(), options.busy_timeout_ms);
+
+  int version = 0;
+  int application_id = 0;
+  int objects = 0;
+  try {
+    connection->execute_script("PRAGMA foreign_keys = ON");
+    version = read_user_version(*connection);
+    application_id = read_application_id(*connection);
+    objects = count_schema_objects(*connection);
+  } catch (const SqliteError& e) {
+    if ((e.code() & 0xff) == SQLITE_NOTADB) throw InputError(path, "", "is not a SQLite database");
+    throw;
+  }
+  if (objects > 0 && application_id != kApplicationId) {
+    throw InputError(path, "PRAGMA application_id",
+                     "is a SQLite database but not a lapknot one (application_id " + std::to_string(application_id) +
+                         "); pass another --db");
+  }
+  if (version > kSchemaVersion) {
+    throw InputError(path, "PRAGMA user_version",
+                     "schema version " + std::to_string(version) + " is newer than this lapknot supports (" +
+                         std::to_string(kSchemaVersion) + "); use a newer lapknot or another --db");
+  }
+
+  // WAL: readers (an instructor's `review list`) never block the writer, nor it them.
+  {
+    auto mode = connection->prepare("PRAGMA journal_mode = WAL");
+    mode.step();
+    const std::string journal = mode.column_text(0);
+    if (journal != "wal" && journal != "memory") {
+      throw InputError(path, "PRAGMA journal_mode", "cannot switch to WAL (got " + journal + ")");
+    }
+  }
+
+  if (version < kSchemaVersion) {
+    std::string backup;
+    if (version > 0) {
+      backup = backup_path_for(path, version);
+      connection->backup_to(backup);
+    }
+    try {
+      apply_migrations(*connection, version, kSchemaVersion);
+    } catch (const SqliteError& e) {
+      // Each migration is one transaction: the file is left at the last version that completed.
+      throw InputError(path, "PRAGMA user_version",
+                       "migration from schema version " + std::to_string(version) + " to " +
+                           std::to_string(kSchemaVersion) + " failed (" + e.what() + ")" +
+                           (backup.empty() ? std::string() : "; a copy of the original is at " + backup));
+    }
+  }
+  if (options.quick_check) run_quick_check(*connection);
+  check_content(*connection);
+  return Database(std::move(connection));
+}
+
+int Database::schema_version() { return read_user_version(*connection_); }
+
+// ---- trainees and instructors ----------------------------------------------------------------
+
+Trainee Database::add_trainee(const TraineeDef& def) {
+  if (def.display_name.empty()) throw InputError("trainee", "name", "must not be empty");
+  if (def.cohort.empty()) throw InputError("trainee", "cohort", "must not be empty");
+  if (def.external_id && def.external_id->empty()) throw InputError("trainee", "id", "must not be empty when given");
+  Transaction transaction(*connection_);
+  if (def.external_id && find_trainee_by_external_id(*def.external_id)) {
+    throw InputError(path(), "trainees.external_id", "a trainee with id " + quoted(*def.external_id) + " already exists");
+  }
+  const std::string now = format_timestamp(std::chrono::system_clock::now());
+  connection_->prepare("INSERT INTO trainees (external_id, display_name, cohort, created_at) VALUES (?1, ?2, ?3, ?4)")
+      .bind(1, def.external_id)
+      .bind(2, def.display_name)
+      .bind(3, def.cohort)
+      .bind(4, now)
+      .run();
+  const Id id = connection_->last_insert_id();
+  transaction.commit();
+  return *find_trainee(id);
+}
+
+std::optional<Trainee> Database::find_trainee(Id id) {
+  auto row = connection_->prepare(std::string("SELECT ") + kTraineeColumns + " FROM trainees WHERE id = ?1");
+  row.bind(1, id);
+  if (!row.step()) return std::nullopt;
+  return read_trainee(row, path());
+}
+
+std::optional<Trainee> Database::find_trainee_by_external_id(const std::string& external_id) {
+  auto row = connection_->prepare(std::string("SELECT ") + kTraineeColumns + " FROM trainees WHERE external_id = ?1");
+  row.bind(1, external_id);
+  if (!row.step()) return std::nullopt;
+  return read_trainee(row, path());
+}
+
+std::vector<Trainee> Database::list_trainees(const std::optional<std::string>& cohort) {
+  auto row = connection_->prepare(std::string("SELECT ") + kTraineeColumns +
+                                  " FROM trainees WHERE ?1 IS NULL OR cohort = ?1 ORDER BY cohort, id");
+  row.bind(1, cohort);
+  std::vector<Trainee> trainees;
+  while (row.step()) trainees.push_back(read_trainee(row, path()));
+  return trainees;
+}
+
+Instructor Database::add_instructor(const std::string& name) {
+  if (name.empty()) throw InputError("instructor", "name", "must not be empty");
+  Transaction transaction(*connection_);
+  if (find_instructor_by_name(name)) {
+    throw InputError(path(), "instructors.name", "an instructor named " + quoted(name) + " already exists");
+  }
+  connection_->prepare("INSERT INTO instructors (name, created_at) VALUES (?1, ?2)")
+      .bind(1, name)
+      .bind(2, format_timestamp(std::chrono::system_clock::now()))
+      .run();
+  const Id id = connection_->last_insert_id();
+  transaction.commit();
+  return *find_instructor(id);
+}
+
+std::optional<Instructor> Database::find_instructor(Id id) {
+  auto row = connection_->prepare("SELECT id, name, created_at FROM instructors WHERE id = ?1");
+  row.bind(1, id);
+  if (!row.step()) return std::nullopt;
+  return read_instructor(row, path());
+}
+
+std::optional<Instructor> Database::find_instructor_by_name(const std::string& name) {
+  auto row = connection_->prepare("SELECT id, name, created_at FROM instructors WHERE name = ?1");
+  row.bind(1, name);
+  if (!row.step()) return std::nullopt;
+  return read_instructor(row, path());
+}
+
+Instructor Database::find_or_add_instructor(const std::string& name) {
+  if (auto found = find_instructor_by_name(name)) return *found;
+  return add_instructor(name);
+}
+
+// ---- curricula -------------------------------------------------------------------------------
+
+Curriculum Database::register_curriculum(const CurriculumDef& def) {
+  if (def.content_hash.empty()) throw InputError("curriculum", "content_hash", "must not be empty");
+  Transaction transaction(*connection_);
+  if (auto existing = find_curriculum(def.content_hash)) return *existing;  // rolls back nothing
+  connection_->prepare("INSERT INTO curricula (name, version, content_hash, path, loaded_at) VALUES (?1, ?2, ?3, ?4, ?5)")
+      .bind(1, def.name)
+      .bind(2, def.version)
+      .bind(3, def.content_hash)
+      .bind(4, def.path)
+      .bind(5, format_timestamp(std::chrono::system_clock::now()))
+      .run();
+  transaction.commit();
+  return *find_curriculum(def.content_hash);
+}
+
+std::optional<Curriculum> Database::find_curriculum(const std::string& content_hash) {
+  auto row = connection_->prepare(
+      "SELECT id, name, version, content_hash, path, loaded_at FROM curricula WHERE content_hash = ?1");
+  row.bind(1, content_hash);
+  if (!row.step()) return std::nullopt;
+  return Curriculum{row.column_int(0),  row.column_text(1), row.column_text(2), row.column_text(3),
+                    row.column_text(4), parse_timestamp(row.column_text(5), path(), "curricula.loaded_at")};
+}
+
+// ---- attempts --------------------------------------------------------------------------------
+
+Id Database::insert_attempt(const AttemptRecord& a, const std::vector<ProgressRecord>& progress_updates) {
+  validate_metrics(a.metrics);
+  validate_score(a.score, "attempt", "score");
+  if (a.exercise_id.empty()) throw InputError("attempt", "exercise_id", "must not be empty");
+  if (a.ended_at < a.started_at) throw InputError("attempt", "ended_at", "is before started_at");
+  Transaction transaction(*connection_);
+  if (!find_trainee(a.trainee_id)) {
+    throw InputError(path(), "attempt.trainee_id", "no trainee " + std::to_string(a.trainee_id));
+  }
+  if (!find_curriculum(a.curriculum_hash)) {
+    throw InputError(path(), "attempt.curriculum_hash",
+                     "curriculum " + quoted(a.curriculum_hash) + " is not registered");
+  }
+  connection_
+      ->prepare(
+          "INSERT INTO attempts (trainee_id, exercise_id, curriculum_hash, started_at, ended_at, device_left, "
+          "device_right, recording_path, recording_checksum, metrics_json, score, passed, rubric_version, "
+          "score_breakdown_json, knot_type, throw_sequence_json) "
+          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)")
+      .bind(1, a.trainee_id)
+      .bind(2, a.exercise_id)
+      .bind(3, a.curriculum_hash)
+      .bind(4, format_timestamp(a.started_at))
+      .bind(5, format_timestamp(a.ended_at))
+      .bind(6, a.device_left)
+      .bind(7, a.device_right)
+      .bind(8, a.recording_path)
+      .bind(9, a.recording_checksum)
+      .bind(10, a.metrics.dump())
+      .bind(11, a.score)
+      .bind(12, a.passed ? 1 : 0)
+      .bind(13, a.rubric_version)
+      .bind(14, a.score_breakdown.dump())
+      .bind(15, a.knot_type)
+      .bind(16, a.throw_sequence.dump())
+      .run();
+  const Id id = connection_->last_insert_id();
+  for (const auto& record : progress_updates) write_progress(record);
+  transaction.commit();
+  return id;
+}
+
+std::optional<Attempt> Database::get_attempt(Id id) {
+  auto row = connection_->prepare(std::string("SELECT ") + kAttemptColumns + " FROM attempts a WHERE a.id = ?1");
+  row.bind(1, id);
+  if (!row.step()) return std::nullopt;
+  Attempt attempt = read_attempt_row(row, path());
+  AttemptDetailQueries(*connection_).fill(attempt);
+  return attempt;
+}
+
+std::vector<Attempt> Database::list_attempts(const AttemptFilter& filter) {
+  // One fixed statement; absent filters bind NULL and match everything.
+  auto row = connection_->prepare(std::string("SELECT ") + kAttemptColumns +
+                                  " FROM attempts a JOIN trainees t ON t.id = a.trainee_id "
+                                  "WHERE (?1 IS NULL OR a.trainee_id = ?1) AND (?2 IS NULL OR t.cohort = ?2) "
+                                  "AND (?3 IS NULL OR a.exercise_id = ?3) "
+                                  "ORDER BY a.trainee_id, a.exercise_id, a.ended_at, a.id");
+  row.bind(1, filter.trainee_id).bind(2, filter.cohort).bind(3, filter.exercise_id);
+  AttemptDetailQueries details(*connection_);
+  std::vector<Attempt> attempts;
+  while (row.step()) {
+    attempts.push_back(read_attempt_row(row, path()));
+    details.fill(attempts.back());
+  }
+  return attempts;
+}
+
+void Database::add_rescore(Id attempt_id, const ScoreVersion& score) {
+  validate_score(score.score, "rescore", "score");
+  if (score.rubric_version.empty()) throw InputError("rescore", "rubric_version", "must not be empty");
+  Transaction transaction(*connection_);
+  auto attempt = get_attempt(attempt_id);
+  if (!attempt) throw InputError(path(), "attempt", "no attempt " + std::to_string(attempt_id));
+  bool known = attempt->record.rubric_version == score.rubric_version;
+  for (const auto& existing : attempt->rescores) known = known || existing.rubric_version == score.rubric_version;
+  if (known) {
+    throw InputError(path(), "attempt_scores.rubric_version",
+                     "attempt " + std::to_string(attempt_id) + " already has a score under rubric " +
+                         quoted(score.rubric_version));
+  }
+  const TimePoint scored_at = score.scored_at == TimePoint{} ? std::chrono::system_clock::now() : score.scored_at;
+  connection_
+      ->prepare(
+          "INSERT INTO attempt_scores (attempt_id, rubric_version, score, passed, score_breakdown_json, scored_at) "
+          "VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
+      .bind(1, attempt_id)
+      .bind(2, score.rubric_version)
+      .bind(3, score.score)
+      .bind(4, score.passed ? 1 : 0)
+      .bind(5, score.score_breakdown.dump())
+      .bind(6, format_timestamp(scored_at))
+      .run();
+  transaction.commit();
+}
+
+// ---- reviews ---------------------------------------------------------------------------------
+
+Review Database::add_review(const ReviewDef& def) {
+  if (def.osats) {
+    for (int i = 0; i < kOsatsItems; ++i) {
+      const int item = (*def.osats)[static_cast<std::size_t>(i)];
+      if (item < 1 || item > 5) {
+        throw InputError("review", "osats[" + std::to_string(i + 1) + "]",
+                         "must be from 1 to 5, got " + std::to_string(item));
+      }
+    }
+  }
+  if (def.override_score) validate_score(*def.override_score, "review", "override");
+  Transaction transaction(*connection_);
+  if (!get_attempt(def.attempt_id)) {
+    throw InputError(path(), "attempt", "no attempt " + std::to_string(def.attempt_id));
+  }
+  if (!find_instructor(def.instructor_id)) {
+    throw InputError(path(), "instructor", "no instructor " + std::to_string(def.instructor_id));
+  }
+  const std::string now = format_timestamp(std::chrono::system_clock::now());
+  auto insert = connection_->prepare(
+      "INSERT INTO reviews (attempt_id, instructor_id, osats_1, osats_2, osats_3, osats_4, osats_5, osats_6, osats_7, "
+      "comment, created_at, override_score, override_instructor_id, override_at) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)");
+  insert.bind(1, def.attempt_id).bind(2, def.instructor_id);
+  for (int i = 0; i < kOsatsItems; ++i) {
+    if (def.osats) {
+      insert.bind(3 + i, (*def.osats)[static_cast<std::size_t>(i)]);
+    } else {
+      insert.bind_null(3 + i);
+    }
+  }
+  insert.bind(10, def.comment).bind(11, now).bind(12, def.override_score);
+  if (def.override_score) {
+    insert.bind(13, def.instructor_id).bind(14, now);
+  } else {
+    insert.bind_null(13).bind_null(14);
+  }
+  insert.run();
+  const Id id = connection_->last_insert_id();
+  transaction.commit();
+  for (auto& review : reviews_for_attempt(def.attempt_id)) {
+    if (review.id == id) return review;
+  }
+  throw SqliteError(path(), "review " + std::to_string(id) + " vanished after insert", 0);
+}
+
+std::vector<Review> Database::reviews_for_attempt(Id attempt_id) {
+  auto row = connection_->prepare(
+      "SELECT r.id, r.attempt_id, r.instructor_id, i.name, r.osats_1, r.osats_2, r.osats_3, r.osats_4, r.osats_5, "
+      "r.osats_6, r.osats_7, r.comment, r.override_score, r.override_at, r.created_at "
+      "FROM reviews r JOIN instructors i ON i.id = r.instructor_id WHERE r.attempt_id = ?1 ORDER BY r.created_at, r.id");
+  row.bind(1, attempt_id);
+  std::vector<Review> reviews;
+  while (row.step()) {
+    Review review;
+    review.id = row.column_int(0);
+    review.attempt_id = row.column_int(1);
+    review.instructor_id = row.column_int(2);
+    review.instructor_name = row.column_text(3);
+    if (!row.is_null(4)) {
+      std::array<int, kOsatsItems> items{};
+      for (int i = 0; i < kOsatsItems; ++i) items[static_cast<std::size_t>(i)] = static_cast<int>(row.column_int(4 + i));
+      review.osats = items;
+    }
+    review.comment = row.column_text(11);
+    review.override_score = row.column_optional_double(12);
+    if (auto at = row.column_optional_text(13)) review.override_at = parse_timestamp(*at, path(), "reviews.override_at");
+    review.created_at = parse_timestamp(row.column_text(14), path(), "reviews.created_at");
+    reviews.push_back(std::move(review));
+  }
+  return reviews;
+}
+
+// ---- progress --------------------------------------------------------------------------------
+
+std::optional<ProgressRecord> Database::get_progress(Id trainee_id, const std::string& exercise_id) {
+  auto row = connection_->prepare(std::string("SELECT ") + kProgressColumns +
+                                  " FROM progress WHERE trainee_id = ?1 AND exercise_id = ?2");
+  row.bind(1, trainee_id).bind(2, exercise_id);
+  if (!row.step()) return std::nullopt;
+  return read_progress(row, path());
+}
+
+std::vector<ProgressRecord> Database::list_progress(Id trainee_id) {
+  auto row = connection_->prepare(std::string("SELECT ") + kProgressColumns +
+                                  " FROM progress WHERE trainee_id = ?1 ORDER BY exercise_id");
+  row.bind(1, trainee_id);
+  std::vector<ProgressRecord> records;
+  while (row.step()) records.push_back(read_progress(row, path()));
+  return records;
+}
+
+void Database::set_progress(const std::vector<ProgressRecord>& records) {
+  Transaction transaction(*connection_);
+  for (const auto& record : records) write_progress(record);
+  transaction.commit();
+}
+
+void Database::write_progress(const ProgressRecord& r) {
+  if (r.consecutive_passes < 0 || r.total_passes < 0 || r.attempts < 0 || r.total_passes > r.attempts ||
+      r.consecutive_passes > r.total_passes) {
+    throw InputError("progress", r.exercise_id,
+                     "counts must satisfy 0 <= consecutive passes <= total passes <= attempts");
+  }
+  const TimePoint updated = r.updated_at == TimePoint{} ? std::chrono::system_clock::now() : r.updated_at;
+  // attempts_to_proficiency: the caller's value if given; else kept from the first time the status
+  // became proficient; cleared if the status is no longer proficient (e.g. after a rescore).
+  connection_
+      ->prepare(
+          "INSERT INTO progress (trainee_id, exercise_id, status, consecutive_passes, total_passes, attempts, "
+          "attempts_to_proficiency, updated_at) "
+          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, COALESCE(?7, CASE WHEN ?3 = 'proficient' THEN ?6 END), ?8) "
+          "ON CONFLICT (trainee_id, exercise_id) DO UPDATE SET status = excluded.status, "
+          "consecutive_passes = excluded.consecutive_passes, total_passes = excluded.total_passes, "
+          "attempts = excluded.attempts, updated_at = excluded.updated_at, "
+          "attempts_to_proficiency = CASE WHEN excluded.status <> 'proficient' THEN NULL "
+          "WHEN ?7 IS NOT NULL THEN ?7 "
+          "ELSE COALESCE(progress.attempts_to_proficiency, excluded.attempts_to_proficiency) END")
+      .bind(1, r.trainee_id)
+      .bind(2, r.exercise_id)
+      .bind(3, to_string(r.status))
+      .bind(4, r.consecutive_passes)
+      .bind(5, r.total_passes)
+      .bind(6, r.attempts)
+      .bind(7, r.attempts_to_proficiency ? std::optional<std::int64_t>(*r.attempts_to_proficiency) : std::nullopt)
+      .bind(8, format_timestamp(updated))
+      .run();
+}
+
+}  // namespace lapknot::db
