@@ -1,0 +1,107 @@
+#pragma once
+// Shared fixtures for the db tests: a scratch directory per test and deterministic attempts.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "lapknot/db/database.hpp"
+
+namespace lapknot::db::testing {
+
+// A fresh directory under the system temp dir, removed with everything in it afterwards.
+class ScratchDir : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string pattern = (std::filesystem::temp_directory_path() / "lapknot-db-XXXXXX").string();
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
+    dir_ = pattern;
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string file(const std::string& name) const { return (dir_ / name).string(); }
+  std::filesystem::path dir_;
+};
+
+inline const CurriculumDef kTestCurriculum{"fls-knot-tying", "1.0", "sha256:test-curriculum", "data/curricula/test.json"};
+
+// Attempt number `n` of a trainee: every field is a function of n, so a reader can tell whether a
+// stored attempt is complete and unaltered (see expect_attempt_matches).
+inline AttemptRecord make_attempt(Id trainee_id, const std::string& exercise, int n) {
+  AttemptRecord a;
+  a.trainee_id = trainee_id;
+  a.exercise_id = exercise;
+  a.curriculum_hash = kTestCurriculum.content_hash;
+  a.started_at = TimePoint{} + std::chrono::hours(24 * 365 * 57) + std::chrono::minutes(10 * n);
+  a.ended_at = a.started_at + std::chrono::milliseconds(60000 + 1000 * (n % 90));
+  a.device_left = "scripted:left";
+  a.device_right = "scripted:right";
+  a.recording_path = "recordings/attempt-" + std::to_string(n) + ".lkrec";
+  a.recording_checksum = "crc:" + std::to_string(n * 7919);
+  a.metrics = {{"time", {{"value", 60.0 + n % 90}, {"unit", "s"}}},
+               {"path_length_left", {{"value", 1000.0 + n}, {"unit", "mm"}}}};
+  a.score = static_cast<double>((n * 37) % 101);
+  a.passed = a.score >= 50.0;
+  a.rubric_version = "rubric-1";
+  a.score_breakdown = {{"cutoff_s", 600}, {"time_s", 60 + n % 90}, {"penalty", n % 5}};
+  a.knot_type = n % 2 ? "square" : "surgeons";
+  a.throw_sequence = nlohmann::json::array({"double", n % 2 ? "single-left" : "single-right"});
+  return a;
+}
+
+// The number n that make_attempt encoded in the recording path, or -1.
+inline int attempt_number(const AttemptRecord& a) {
+  const std::string prefix = "recordings/attempt-";
+  if (a.recording_path.rfind(prefix, 0) != 0) return -1;
+  return std::atoi(a.recording_path.c_str() + prefix.size());
+}
+
+inline void expect_attempt_matches(const AttemptRecord& stored) {
+  const int n = attempt_number(stored);
+  ASSERT_GE(n, 0) << stored.recording_path;
+  const AttemptRecord expected = make_attempt(stored.trainee_id, stored.exercise_id, n);
+  EXPECT_EQ(stored.curriculum_hash, expected.curriculum_hash);
+  EXPECT_EQ(stored.started_at, expected.started_at);
+  EXPECT_EQ(stored.ended_at, expected.ended_at);
+  EXPECT_EQ(stored.device_left, expected.device_left);
+  EXPECT_EQ(stored.device_right, expected.device_right);
+  EXPECT_EQ(stored.recording_checksum, expected.recording_checksum);
+  EXPECT_EQ(stored.metrics, expected.metrics);
+  EXPECT_EQ(stored.score, expected.score);
+  EXPECT_EQ(stored.passed, expected.passed);
+  EXPECT_EQ(stored.rubric_version, expected.rubric_version);
+  EXPECT_EQ(stored.score_breakdown, expected.score_breakdown);
+  EXPECT_EQ(stored.knot_type, expected.knot_type);
+  EXPECT_EQ(stored.throw_sequence, expected.throw_sequence);
+}
+
+inline ProgressRecord progress_row(Id trainee_id, const std::string& exercise, ProgressStatus status,
+                                   int consecutive_passes = 0, int total_passes = 0, int attempts = 0,
+                                   std::optional<int> attempts_to_proficiency = std::nullopt) {
+  ProgressRecord p;
+  p.trainee_id = trainee_id;
+  p.exercise_id = exercise;
+  p.status = status;
+  p.consecutive_passes = consecutive_passes;
+  p.total_passes = total_passes;
+  p.attempts = attempts;
+  p.attempts_to_proficiency = attempts_to_proficiency;
+  return p;
+}
+
+// Progress after one more attempt, computed the way a caller would (here: a simple rule, proficient
+// after 3 passes in a row, which is all the database needs to store faithfully).
+inline ProgressRecord next_progress(const std::optional<ProgressRecord>& previous, Id trainee_id,
+                                    const std::string& exercise, bool passed) {
+  ProgressRecord p = previous.value_or(progress_row(trainee_id, exercise, ProgressStatus::kOpen));
+  p.attempts += 1;
+  p.total_passes += passed ? 1 : 0;
+  p.consecutive_passes = passed ? p.consecutive_passes + 1 : 0;
+  if (p.consecutive_passes >= 3) p.status = ProgressStatus::kProficient;
+  p.attempts_to_proficiency.reset();
+  p.updated_at = {};
+  return p;
+}
+
+}  // namespace lapknot::db::testing

@@ -1,0 +1,358 @@
+// The progress database: API behaviour, atomic attempts under kill -9, a concurrent reader (WAL),
+// and user text that looks like SQL.
+#include "lapknot/db/database.hpp"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <map>
+#include <random>
+#include <thread>
+
+#include "db_test_support.hpp"
+#include "lapknot/common/error.hpp"
+
+namespace lapknot::db {
+namespace {
+
+using testing::expect_attempt_matches;
+using testing::kTestCurriculum;
+using testing::make_attempt;
+using testing::next_progress;
+using testing::progress_row;
+
+class DatabaseTest : public testing::ScratchDir {
+ protected:
+  void SetUp() override {
+    ScratchDir::SetUp();
+    path_ = file("lapknot.db");
+  }
+  std::string path_;
+};
+
+std::int64_t scalar(Database& db, const char* sql) {
+  auto s = db.connection().prepare(sql);
+  s.step();
+  return s.column_int(0);
+}
+
+// Inserts attempt n for (trainee, exercise) the way `lapknot train` would: progress computed from the
+// stored row, written with the attempt, plus the next exercise unlocked.
+Id record_attempt(Database& db, Id trainee, const std::string& exercise, int n) {
+  const AttemptRecord attempt = make_attempt(trainee, exercise, n);
+  const auto progress = next_progress(db.get_progress(trainee, exercise), trainee, exercise, attempt.passed);
+  return db.insert_attempt(attempt, {progress, progress_row(trainee, exercise + "-next", ProgressStatus::kOpen)});
+}
+
+TEST_F(DatabaseTest, TraineesAreFoundByIdExternalIdAndCohort) {
+  auto db = Database::open(path_);
+  const auto ada = db.add_trainee({"Ada Lovelace", "2026-spring", "S-001"});
+  const auto bob = db.add_trainee({"Bob", "2026-autumn", std::nullopt});
+  db.add_trainee({"Cy", "2026-spring", std::nullopt});
+  EXPECT_EQ(db.find_trainee(ada.id)->display_name, "Ada Lovelace");
+  EXPECT_EQ(db.find_trainee_by_external_id("S-001")->id, ada.id);
+  EXPECT_FALSE(db.find_trainee(999));
+  EXPECT_FALSE(bob.external_id);
+  EXPECT_EQ(db.list_trainees("2026-spring").size(), 2u);
+  EXPECT_EQ(db.list_trainees().size(), 3u);
+  EXPECT_THROW(db.add_trainee({"Ada again", "x", "S-001"}), InputError);
+  EXPECT_THROW(db.add_trainee({"", "x", std::nullopt}), InputError);
+  EXPECT_EQ(db.list_trainees().size(), 3u);
+}
+
+TEST_F(DatabaseTest, TraineeNamesThatLookLikeSqlAreStoredVerbatimAndHarmless) {
+  auto db = Database::open(path_);
+  const std::string bobby = "Robert'); DROP TABLE trainees;--";
+  const std::string cohort = "x' OR '1'='1";
+  const auto t = db.add_trainee({bobby, cohort, "\"; DELETE FROM attempts; --"});
+  db.add_trainee({"Other", "other", std::nullopt});
+  EXPECT_EQ(db.find_trainee(t.id)->display_name, bobby);
+  EXPECT_EQ(db.find_trainee(t.id)->cohort, cohort);
+  EXPECT_EQ(db.find_trainee_by_external_id("\"; DELETE FROM attempts; --")->id, t.id);
+  EXPECT_EQ(db.list_trainees(cohort).size(), 1u) << "a quote in a filter must not widen it";
+  EXPECT_EQ(db.list_trainees("' OR 1=1 --").size(), 0u);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'trainees'"), 1);
+  EXPECT_EQ(db.list_trainees().size(), 2u);
+  auto instructor = db.add_instructor("O'Brien\"; DROP TABLE reviews;--");
+  EXPECT_EQ(db.find_instructor_by_name("O'Brien\"; DROP TABLE reviews;--")->id, instructor.id);
+}
+
+TEST_F(DatabaseTest, AttemptRoundTripsEveryField) {
+  auto db = Database::open(path_);
+  const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  const Id id = record_attempt(db, t.id, "square-knot", 5);
+  auto stored = db.get_attempt(id);
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(stored->record.trainee_id, t.id);
+  EXPECT_EQ(stored->record.exercise_id, "square-knot");
+  EXPECT_EQ(stored->record.recording_path, "recordings/attempt-5.lkrec");
+  expect_attempt_matches(stored->record);
+  EXPECT_TRUE(stored->rescores.empty());
+  EXPECT_EQ(stored->effective_score(), stored->record.score);
+  auto progress = db.get_progress(t.id, "square-knot");
+  ASSERT_TRUE(progress);
+  EXPECT_EQ(progress->attempts, 1);
+  EXPECT_EQ(db.get_progress(t.id, "square-knot-next")->status, ProgressStatus::kOpen);
+}
+
+TEST_F(DatabaseTest, CurriculumRegistrationIsIdempotentOnContentHash) {
+  auto db = Database::open(path_);
+  const auto first = db.register_curriculum(kTestCurriculum);
+  const auto again = db.register_curriculum(kTestCurriculum);
+  EXPECT_EQ(first.id, again.id);
+  auto changed = kTestCurriculum;
+  changed.content_hash = "sha256:other";
+  EXPECT_NE(db.register_curriculum(changed).id, first.id);
+}
+
+TEST_F(DatabaseTest, BadAttemptsAreRefusedAndWriteNothing) {
+  auto db = Database::open(path_);
+  const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  auto unknown_trainee = make_attempt(t.id + 1, "e", 1);
+  EXPECT_THROW(db.insert_attempt(unknown_trainee, {}), InputError);
+  auto unknown_curriculum = make_attempt(t.id, "e", 1);
+  unknown_curriculum.curriculum_hash = "sha256:never-registered";
+  EXPECT_THROW(db.insert_attempt(unknown_curriculum, {}), InputError);
+  auto bad_metric = make_attempt(t.id, "e", 1);
+  bad_metric.metrics["time"] = {{"value", "fast"}, {"unit", "s"}};
+  try {
+    db.insert_attempt(bad_metric, {});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "metrics.time");
+  }
+  auto bad_score = make_attempt(t.id, "e", 1);
+  bad_score.score = 101;
+  EXPECT_THROW(db.insert_attempt(bad_score, {}), InputError);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM attempts"), 0);
+}
+
+TEST_F(DatabaseTest, AttemptAndProgressAreOneTransaction) {
+  auto db = Database::open(path_);
+  const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  // The attempt row is valid; the progress row fails only after the attempt was inserted.
+  const auto impossible = progress_row(t.id, "e", ProgressStatus::kOpen, 0, 5, 1);  // 5 passes in 1 attempt
+  EXPECT_THROW(db.insert_attempt(make_attempt(t.id, "e", 1), {impossible}), InputError);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM attempts"), 0) << "attempt must roll back with its progress";
+  EXPECT_FALSE(db.get_progress(t.id, "e"));
+}
+
+TEST_F(DatabaseTest, AttemptsToProficiencyIsFixedAtTheFirstProficientWrite) {
+  auto db = Database::open(path_);
+  const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
+  db.set_progress({progress_row(t.id, "e", ProgressStatus::kOpen, 1, 1, 4)});
+  EXPECT_FALSE(db.get_progress(t.id, "e")->attempts_to_proficiency);
+  db.set_progress({progress_row(t.id, "e", ProgressStatus::kProficient, 2, 2, 5)});
+  EXPECT_EQ(db.get_progress(t.id, "e")->attempts_to_proficiency, 5);
+  db.set_progress({progress_row(t.id, "e", ProgressStatus::kProficient, 3, 3, 6)});
+  EXPECT_EQ(db.get_progress(t.id, "e")->attempts_to_proficiency, 5) << "kept from the first time";
+  db.set_progress({progress_row(t.id, "e", ProgressStatus::kOpen, 0, 3, 6)});  // e.g. after a stricter rescore
+  EXPECT_FALSE(db.get_progress(t.id, "e")->attempts_to_proficiency);
+  const auto explicit_value = progress_row(t.id, "e", ProgressStatus::kProficient, 3, 3, 6, 4);
+  db.set_progress({explicit_value});
+  EXPECT_EQ(db.get_progress(t.id, "e")->attempts_to_proficiency, 4) << "the caller's recomputed value wins";
+}
+
+TEST_F(DatabaseTest, RescoresKeepTheRecordedScore) {
+  auto db = Database::open(path_);
+  const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  const Id id = record_attempt(db, t.id, "e", 3);
+  const double recorded = db.get_attempt(id)->record.score;
+  db.add_rescore(id, {"rubric-2", 42.0, false, {{"note", "stricter"}}});
+  db.add_rescore(id, {"rubric-3", 88.0, true, {}});
+  auto a = db.get_attempt(id);
+  EXPECT_EQ(a->record.score, recorded);
+  ASSERT_EQ(a->rescores.size(), 2u);
+  EXPECT_EQ(a->rescores[0].rubric_version, "rubric-2");
+  EXPECT_EQ(a->rescores[0].score_breakdown["note"], "stricter");
+  EXPECT_EQ(a->effective_score(), 88.0);
+  EXPECT_TRUE(a->effective_passed());
+  EXPECT_EQ(a->effective_rubric_version(), "rubric-3");
+  EXPECT_THROW(db.add_rescore(id, {"rubric-2", 50.0, true, {}}), InputError);
+  EXPECT_THROW(db.add_rescore(id, {"rubric-1", 50.0, true, {}}), InputError) << "the recorded rubric";
+  EXPECT_THROW(db.add_rescore(id + 100, {"rubric-9", 50.0, true, {}}), InputError);
+}
+
+TEST_F(DatabaseTest, ReviewsHoldOsatsAndOverridesWithoutErasingTheScore) {
+  auto db = Database::open(path_);
+  const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  const Id id = record_attempt(db, t.id, "e", 2);
+  const double computed = db.get_attempt(id)->record.score;
+  const auto halsted = db.find_or_add_instructor("Dr. Halsted");
+  EXPECT_EQ(db.find_or_add_instructor("Dr. Halsted").id, halsted.id);
+  const auto first = db.add_review({id, halsted.id, std::array<int, 7>{5, 4, 4, 3, 5, 4, 2}, "good", std::nullopt});
+  EXPECT_EQ(first.osats_total(), 27);
+  EXPECT_FALSE(first.override_at);
+  EXPECT_FALSE(db.get_attempt(id)->override_score);
+  EXPECT_EQ(db.get_attempt(id)->reviewing_instructor_id, halsted.id);
+
+  const auto other = db.add_instructor("Dr. Kocher");
+  const auto second = db.add_review({id, other.id, std::nullopt, "knot slipped on video", 12.5});
+  ASSERT_TRUE(second.override_at);
+  auto a = db.get_attempt(id);
+  EXPECT_EQ(a->effective_score(), 12.5);
+  EXPECT_EQ(a->override_instructor_id, other.id);
+  EXPECT_EQ(a->record.score, computed);
+  EXPECT_EQ(db.reviews_for_attempt(id).size(), 2u);
+
+  EXPECT_THROW(db.add_review({id, halsted.id, std::array<int, 7>{5, 4, 4, 3, 6, 4, 2}, "", std::nullopt}), InputError);
+  EXPECT_THROW(db.add_review({id, halsted.id, std::nullopt, "", 100.5}), InputError);
+  EXPECT_THROW(db.add_review({id + 1, halsted.id, std::nullopt, "", std::nullopt}), InputError);
+  EXPECT_THROW(db.add_review({id, 999, std::nullopt, "", std::nullopt}), InputError);
+  EXPECT_EQ(db.reviews_for_attempt(id).size(), 2u);
+}
+
+TEST_F(DatabaseTest, ListAttemptsFiltersByTraineeCohortAndExercise) {
+  auto db = Database::open(path_);
+  const auto a = db.add_trainee({"Ada", "c1", std::nullopt});
+  const auto b = db.add_trainee({"Bob", "c2", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  for (int n = 0; n < 3; ++n) record_attempt(db, a.id, "e1", n);
+  record_attempt(db, a.id, "e2", 10);
+  record_attempt(db, b.id, "e1", 20);
+  EXPECT_EQ(db.list_attempts().size(), 5u);
+  EXPECT_EQ(db.list_attempts({a.id, std::nullopt, std::nullopt}).size(), 4u);
+  EXPECT_EQ(db.list_attempts({std::nullopt, "c2", std::nullopt}).size(), 1u);
+  EXPECT_EQ(db.list_attempts({std::nullopt, std::nullopt, "e1"}).size(), 4u);
+  EXPECT_EQ(db.list_attempts({a.id, std::nullopt, "e1"}).size(), 3u);
+  const auto listed = db.list_attempts({a.id, std::nullopt, "e1"});
+  for (std::size_t i = 1; i < listed.size(); ++i) EXPECT_LE(listed[i - 1].record.ended_at, listed[i].record.ended_at);
+}
+
+TEST(Timestamps, RoundTripAtMillisecondsAndRejectOtherForms) {
+  const TimePoint t = parse_timestamp("2026-12-12T07:30:17.123Z", "test", "t");
+  EXPECT_EQ(format_timestamp(t), "2026-12-12T07:30:17.123Z");
+  EXPECT_EQ(format_timestamp(parse_timestamp("1970-01-01T00:00:00Z", "test", "t")), "1970-01-01T00:00:00.000Z");
+  EXPECT_EQ(parse_timestamp("1970-01-01T00:00:01.5Z", "test", "t").time_since_epoch(), std::chrono::milliseconds(1500));
+  // 2024 is a leap year; 2026-02-29 does not exist.
+  EXPECT_NO_THROW(parse_timestamp("2024-02-29T12:00:00Z", "test", "t"));
+  for (const char* bad : {"2026-02-29T12:00:00Z", "2026-12-12 07:30:17Z", "2026-12-12T07:30:17", "2026-12-12T25:00:00Z",
+                          "2026-12-12T07:30:17.Z", "yesterday"}) {
+    EXPECT_THROW(parse_timestamp(bad, "test", "t"), InputError) << bad;
+  }
+}
+
+// ---- crash safety and concurrency (child processes) -------------------------------------------
+
+// Child body: inserts attempts forever (or `limit` of them), each with its progress rows in one
+// transaction. Signals the parent through `ready_fd` after the first commit. Never returns.
+[[noreturn]] void writer_child(const std::string& path, Id trainee, int first_n, int limit, int ready_fd) {
+  try {
+    auto db = Database::open(path);
+    for (int i = 0; limit < 0 || i < limit; ++i) {
+      record_attempt(db, trainee, i % 2 ? "square-knot" : "surgeons-knot", first_n + i);
+      if (i == 0 && ready_fd >= 0) {
+        const char byte = 1;
+        if (write(ready_fd, &byte, 1) != 1) _exit(5);
+      }
+    }
+    _exit(0);
+  } catch (const std::exception& e) {
+    fprintf(stderr, "writer child: %s\n", e.what());
+    _exit(3);
+  }
+}
+
+// Every stored attempt is complete and each progress row counts exactly the stored attempts.
+void expect_consistent(Database& db, Id trainee) {
+  auto integrity = db.connection().prepare("PRAGMA integrity_check");
+  ASSERT_TRUE(integrity.step());
+  EXPECT_EQ(integrity.column_text(0), "ok");
+  std::map<std::string, std::pair<int, int>> attempts_and_passes;
+  for (const auto& a : db.list_attempts({trainee, std::nullopt, std::nullopt})) {
+    expect_attempt_matches(a.record);
+    auto& [count, passes] = attempts_and_passes[a.record.exercise_id];
+    count += 1;
+    passes += a.record.passed ? 1 : 0;
+  }
+  for (const auto& [exercise, counts] : attempts_and_passes) {
+    auto progress = db.get_progress(trainee, exercise);
+    ASSERT_TRUE(progress) << exercise;
+    EXPECT_EQ(progress->attempts, counts.first) << exercise;
+    EXPECT_EQ(progress->total_passes, counts.second) << exercise;
+    EXPECT_EQ(db.get_progress(trainee, exercise + "-next")->status, ProgressStatus::kOpen);
+  }
+}
+
+TEST_F(DatabaseTest, KillNineDuringWritesLeavesOnlyCompleteAttempts) {
+  Id trainee = 0;
+  {
+    auto db = Database::open(path_);
+    trainee = db.add_trainee({"Ada", "c1", std::nullopt}).id;
+    db.register_curriculum(kTestCurriculum);
+  }
+  std::mt19937 random(20261212);  // fixed seed: reproducible kill moments
+  std::uniform_int_distribution<int> delay_us(0, 40000);
+  std::int64_t stored_before = 0;
+  for (int round = 0; round < 5; ++round) {
+    int pipe_fds[2];
+    ASSERT_EQ(pipe(pipe_fds), 0);
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      close(pipe_fds[0]);
+      writer_child(path_, trainee, 100000 * (round + 1), -1, pipe_fds[1]);
+    }
+    close(pipe_fds[1]);
+    char byte = 0;
+    ASSERT_EQ(read(pipe_fds[0], &byte, 1), 1) << "writer child died before its first commit";
+    close(pipe_fds[0]);
+    std::this_thread::sleep_for(std::chrono::microseconds(delay_us(random)));
+    ASSERT_EQ(kill(child, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "the child stopped by itself: " << status;
+
+    auto db = Database::open(path_, OpenOptions{.create_if_missing = false, .quick_check = true});
+    expect_consistent(db, trainee);
+    const std::int64_t stored = scalar(db, "SELECT count(*) FROM attempts");
+    EXPECT_GT(stored, stored_before) << "the first commit of round " << round << " must survive";
+    stored_before = stored;
+  }
+}
+
+TEST_F(DatabaseTest, SecondProcessReadsConsistentSnapshotsWhileAWriterWrites) {
+  Id trainee = 0;
+  {
+    auto db = Database::open(path_);
+    trainee = db.add_trainee({"Ada", "c1", std::nullopt}).id;
+    db.register_curriculum(kTestCurriculum);
+  }
+  constexpr int kAttempts = 150;
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) writer_child(path_, trainee, 0, kAttempts, -1);
+
+  auto reader = Database::open(path_, OpenOptions{.create_if_missing = false});
+  int reads = 0;
+  std::int64_t last_count = 0;
+  int status = 0;
+  bool child_done = false;
+  while (!child_done) {
+    child_done = waitpid(child, &status, WNOHANG) == child;
+    // One read transaction: attempts and progress come from the same snapshot.
+    reader.connection().execute_script("BEGIN");
+    const std::int64_t count = scalar(reader, "SELECT count(*) FROM attempts");
+    const std::int64_t counted = scalar(reader, "SELECT coalesce(sum(attempts), 0) FROM progress WHERE exercise_id "
+                                                "IN ('square-knot', 'surgeons-knot')");
+    reader.connection().execute_script("COMMIT");
+    ASSERT_EQ(count, counted) << "a reader saw an attempt without its progress";
+    ASSERT_GE(count, last_count);
+    last_count = count;
+    ++reads;
+  }
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "writer failed: " << status;
+  EXPECT_GT(reads, 1);
+  EXPECT_EQ(scalar(reader, "SELECT count(*) FROM attempts"), kAttempts);
+  expect_consistent(reader, trainee);
+}
+
+}  // namespace
+}  // namespace lapknot::db
