@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "lapknot/db/database.hpp"
 
@@ -102,6 +103,48 @@ inline ProgressRecord next_progress(const std::optional<ProgressRecord>& previou
   p.attempts_to_proficiency.reset();
   p.updated_at = {};
   return p;
+}
+
+// A small cohort for the report tests: three trainees in "2026-spring" (one with a name full of
+// HTML), one elsewhere; two exercises; one attempt rescored, one overridden by a reviewer.
+struct SampleCohort {
+  std::vector<Trainee> spring;
+  Trainee elsewhere;
+  Id rescored_attempt = 0;
+  Id overridden_attempt = 0;
+  Instructor reviewer;
+};
+
+inline SampleCohort populate_sample_cohort(Database& db) {
+  SampleCohort c;
+  c.spring.push_back(db.add_trainee({"Ada Lovelace", "2026-spring", "S-001"}));
+  c.spring.push_back(db.add_trainee({"<script>alert('x')</script> & \"Co\"", "2026-spring", std::nullopt}));
+  c.spring.push_back(db.add_trainee({"=HYPERLINK(\"http://evil\")", "2026-spring", std::nullopt}));
+  c.elsewhere = db.add_trainee({"Bob", "2026-autumn", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  int n = 0;
+  for (const auto& t : c.spring) {
+    for (const std::string exercise : {"single-throw", "square-knot"}) {
+      std::optional<ProgressRecord> progress;
+      const int count = 2 + static_cast<int>(t.id % 3) + (exercise == "square-knot" ? 2 : 0);
+      for (int i = 0; i < count; ++i, ++n) {
+        const auto attempt = make_attempt(t.id, exercise, n);
+        progress = next_progress(progress, t.id, exercise, attempt.passed);
+        const Id id = db.insert_attempt(attempt, {*progress});
+        if (n == 3) c.rescored_attempt = id;
+        if (n == 5) c.overridden_attempt = id;
+      }
+    }
+  }
+  db.insert_attempt(make_attempt(c.elsewhere.id, "single-throw", 99), {});
+  ScoreVersion rescore;
+  rescore.rubric_version = "rubric-2";
+  rescore.score = 97.5;
+  rescore.passed = true;
+  db.add_rescore(c.rescored_attempt, rescore);
+  c.reviewer = db.add_instructor("Dr. O'Halsted");
+  db.add_review({c.overridden_attempt, c.reviewer.id, std::array<int, kOsatsItems>{3, 3, 4, 4, 2, 3, 3}, "thread frayed", 1.25});
+  return c;
 }
 
 }  // namespace lapknot::db::testing
