@@ -115,6 +115,10 @@ struct Attempt {
 };
 
 constexpr int kOsatsItems = 7;  // OSATS global rating scale: 7 items, each 1-5 (domain.md 5)
+// The items in the order reviews store them (osats_1 .. osats_7).
+inline constexpr std::array<const char*, kOsatsItems> kOsatsItemNames = {
+    "respect for tissue",    "time and motion",        "instrument handling",     "knowledge of instruments",
+    "use of assistants",     "flow of operation",      "knowledge of procedure"};
 
 struct ReviewDef {
   Id attempt_id = 0;

@@ -1,0 +1,86 @@
+#pragma once
+// Glue between the command line and lapknot::db shared by the trainee, progress, review and report
+// commands (and `train`, `rescore`, `demo`): the --db option, trainee and attempt references, and
+// number parsing with errors that say what to do next.
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <string_view>
+
+#include "command.hpp"
+#include "lapknot/common/error.hpp"
+#include "lapknot/db/database.hpp"
+
+namespace lapknot::cli {
+
+inline constexpr const char* kDefaultDatabase = "lapknot.db";
+inline constexpr const char* kDbOptionHelp =
+    "  --db PATH     the progress database (default lapknot.db in the current directory)\n";
+
+// Removes --db PATH from args (take it before expect_positionals).
+inline std::string take_database_path(Args& args) { return take_option(args, "--db", kDefaultDatabase); }
+
+// Commands that only read pass create = false, so a typo in the path is reported instead of
+// silently creating an empty database. Open after the arguments are checked, so a usage error
+// never leaves a new file behind.
+inline db::Database open_database(const std::string& path, bool create) {
+  db::OpenOptions options;
+  options.create_if_missing = create;
+  return db::Database::open(path, options);
+}
+
+// A whole non-negative decimal number, or nullopt.
+inline std::optional<std::int64_t> parse_whole_number(std::string_view text) {
+  std::int64_t value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc() || end != text.data() + text.size() || value < 0) return std::nullopt;
+  return value;
+}
+
+inline double parse_number(const std::string& text, const std::string& option, double min, double max) {
+  double value = 0.0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc() || end != text.data() + text.size() || !std::isfinite(value) || value < min || value > max) {
+    char range[64];
+    std::snprintf(range, sizeof range, "expects a number from %g to %g, got '", min, max);
+    throw InputError("command line", option, range + text + "'");
+  }
+  return value;
+}
+
+// A trainee by external id (as given to `trainee add --id`) or, failing that, by database id.
+inline db::Trainee resolve_trainee(db::Database& database, const std::string& reference) {
+  if (reference.empty()) throw InputError("command line", "--trainee", "expects a trainee id; see `lapknot trainee list`");
+  if (auto by_external = database.find_trainee_by_external_id(reference)) return *by_external;
+  if (auto id = parse_whole_number(reference)) {
+    if (auto by_id = database.find_trainee(*id)) return *by_id;
+  }
+  throw InputError("command line", "--trainee",
+                   "no trainee " + reference + " in " + database.path() + "; see `lapknot trainee list`");
+}
+
+inline db::Attempt resolve_attempt(db::Database& database, const std::string& reference) {
+  const auto id = parse_whole_number(reference);
+  if (!id) throw InputError("command line", "ATTEMPT", "expects an attempt number, got '" + reference + "'");
+  auto attempt = database.get_attempt(*id);
+  if (!attempt) {
+    throw InputError("command line", "ATTEMPT",
+                     "no attempt " + reference + " in " + database.path() + "; see `lapknot review list`");
+  }
+  return *attempt;
+}
+
+// "1:52.3" style, for tables; rounds to tenths first so 59.96 s reads 1:00.0.
+inline std::string minutes_seconds(double seconds) {
+  const long long tenths = std::llround(seconds * 10.0);
+  char text[32];
+  std::snprintf(text, sizeof text, "%lld:%02lld.%lld", tenths / 600, (tenths % 600) / 10, tenths % 10);
+  return text;
+}
+
+inline double attempt_seconds(const db::AttemptRecord& attempt) {
+  return std::chrono::duration<double>(attempt.ended_at - attempt.started_at).count();
+}
+
+}  // namespace lapknot::cli
