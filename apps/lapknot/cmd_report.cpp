@@ -87,14 +87,7 @@ int cohort_report(Args args) {
   return kOk;
 }
 
-int run(const Args& all) {
-  if (all.empty() || wants_help(all)) {
-    std::cout << kHelp << "\n";
-    return all.empty() ? kUsage : kOk;
-  }
-  if (all[0] != "cohort") throw InputError("command line", all[0], "unknown report; expected `cohort`");
-  return cohort_report(Args(all.begin() + 1, all.end()));
-}
+int run(const Args& all) { return run_subcommand(all, kHelp, {{"cohort", cohort_report}}); }
 
 }  // namespace
 

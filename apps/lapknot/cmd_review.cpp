@@ -196,15 +196,7 @@ int annotate(Args args) {
 }
 
 int run(const Args& all) {
-  if (all.empty() || wants_help(all)) {
-    std::cout << kHelp << "\n";
-    return all.empty() ? kUsage : kOk;
-  }
-  Args rest(all.begin() + 1, all.end());
-  if (all[0] == "list") return list(rest);
-  if (all[0] == "show") return show(rest);
-  if (all[0] == "annotate") return annotate(rest);
-  throw InputError("command line", all[0], "unknown subcommand; expected list, show or annotate");
+  return run_subcommand(all, kHelp, {{"list", list}, {"show", show}, {"annotate", annotate}});
 }
 
 }  // namespace

@@ -59,16 +59,7 @@ int list(Args args) {
   return kOk;
 }
 
-int run(const Args& all) {
-  if (all.empty() || wants_help(all)) {
-    std::cout << kHelp << "\n";
-    return all.empty() ? kUsage : kOk;
-  }
-  Args rest(all.begin() + 1, all.end());
-  if (all[0] == "add") return add(rest);
-  if (all[0] == "list") return list(rest);
-  throw InputError("command line", all[0], "unknown subcommand; expected add or list");
-}
+int run(const Args& all) { return run_subcommand(all, kHelp, {{"add", add}, {"list", list}}); }
 
 }  // namespace
 

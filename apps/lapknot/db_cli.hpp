@@ -5,8 +5,11 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <iostream>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "command.hpp"
 #include "lapknot/common/error.hpp"
@@ -81,6 +84,26 @@ inline std::string minutes_seconds(double seconds) {
 
 inline double attempt_seconds(const db::AttemptRecord& attempt) {
   return std::chrono::duration<double>(attempt.ended_at - attempt.started_at).count();
+}
+
+struct Subcommand {
+  const char* name;
+  int (*run)(Args args);
+};
+
+// `lapknot COMMAND SUB ...`: prints help for --help (anywhere) or no arguments, else runs SUB with
+// the remaining arguments.
+inline int run_subcommand(const Args& all, const std::string& help, const std::vector<Subcommand>& subcommands) {
+  if (all.empty() || wants_help(all)) {
+    std::cout << help << "\n";
+    return all.empty() ? kUsage : kOk;
+  }
+  std::string names;
+  for (const auto& sub : subcommands) {
+    if (all[0] == sub.name) return sub.run(Args(all.begin() + 1, all.end()));
+    names += (names.empty() ? "" : ", ") + std::string(sub.name);
+  }
+  throw InputError("command line", all[0], "unknown subcommand; expected one of: " + names);
 }
 
 }  // namespace lapknot::cli
