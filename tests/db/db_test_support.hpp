@@ -39,7 +39,7 @@ inline AttemptRecord make_attempt(Id trainee_id, const std::string& exercise, in
   a.device_left = "scripted:left";
   a.device_right = "scripted:right";
   a.recording_path = "recordings/attempt-" + std::to_string(n) + ".lkrec";
-  a.recording_checksum = "crc:" + std::to_string(n * 7919);
+  a.recording_checksum = "crc:" + std::to_string(static_cast<long long>(n) * 7919);
   a.metrics = {{"time", {{"value", 60.0 + n % 90}, {"unit", "s"}}},
                {"path_length_left", {{"value", 1000.0 + n}, {"unit", "mm"}}}};
   a.score = static_cast<double>((n * 37) % 101);

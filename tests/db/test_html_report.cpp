@@ -2,7 +2,6 @@
 // learning-curve plot per trainee and exercise attempted plus the cohort distribution plot.
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <sstream>
 
 #include "db_test_support.hpp"
@@ -57,10 +56,10 @@ TEST_F(HtmlReportTest, PlotCoordinatesStayInsideTheirBox) {
   write_html(build_cohort_report(db, "2026-spring"), out);
   const std::string html = out.str();
   // Every circle's cy lies within the 0-100 score band of a plot no taller than 200 px.
-  const std::regex cy("cy='(-?[0-9.]+)'");
+  const std::string key = "cy='";
   std::size_t checked = 0;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), cy); it != std::sregex_iterator(); ++it, ++checked) {
-    const double y = std::stod((*it)[1]);
+  for (auto pos = html.find(key); pos != std::string::npos; pos = html.find(key, pos + 1), ++checked) {
+    const double y = std::stod(html.substr(pos + key.size(), 12));
     EXPECT_GE(y, 8.0 - 1e-9);
     EXPECT_LE(y, 200.0);
   }

@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <set>
 
 #include "db_test_support.hpp"
@@ -54,13 +53,49 @@ TEST(PercentEncode, KeepsUnreservedAndEncodesTheRest) {
   EXPECT_EQ(percent_encode("a b/c?é"), "a%20b%2Fc%3F%C3%A9");
 }
 
-// Parses "PT[nH][nM]n.nnS" back to seconds (-1 if malformed).
+// Parses "PT[nH][nM]n.nnS" (exactly two decimals, as xAPI's 0.01 s precision) back to seconds, or
+// -1 if malformed. Hand-written: std::regex trips GCC 12 warnings under the sanitizer build.
 double duration_seconds(const std::string& text) {
-  static const std::regex form(R"(PT(?:(\d+)H)?(?:(\d+)M)?(\d+(?:\.\d+)?)S)");
-  std::smatch m;
-  if (!std::regex_match(text, m, form)) return -1;
-  return (m[1].matched ? 3600.0 * std::stod(m[1]) : 0.0) + (m[2].matched ? 60.0 * std::stod(m[2]) : 0.0) +
-         std::stod(m[3]);
+  if (text.rfind("PT", 0) != 0 || text.back() != 'S') return -1;
+  double total = 0.0;
+  std::size_t pos = 2;
+  for (const auto& [unit, factor] : {std::pair{'H', 3600.0}, std::pair{'M', 60.0}}) {
+    const auto end = text.find(unit, pos);
+    if (end == std::string::npos) continue;
+    const std::string digits = text.substr(pos, end - pos);
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) return -1;
+    total += factor * std::stod(digits);
+    pos = end + 1;
+  }
+  const std::string seconds = text.substr(pos, text.size() - 1 - pos);
+  const auto dot = seconds.find('.');
+  if (dot == std::string::npos || dot == 0 || seconds.size() - dot - 1 != 2 ||
+      seconds.find_first_not_of("0123456789.") != std::string::npos) {
+    return -1;
+  }
+  return total + std::stod(seconds);
+}
+
+// RFC 4122 text form of a version-5 UUID: 8-4-4-4-12 lowercase hex, version 5, variant 10xx.
+bool is_uuid_v5(const std::string& text) {
+  if (text.size() != 36) return false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const bool dash = i == 8 || i == 13 || i == 18 || i == 23;
+    const char c = text[i];
+    if (dash != (c == '-')) return false;
+    if (!dash && !((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
+  }
+  return text[14] == '5' && std::string("89ab").find(text[19]) != std::string::npos;
+}
+
+TEST(XapiTestHelpers, RecogniseGoodAndBadForms) {
+  EXPECT_EQ(duration_seconds("PT1M52.30S"), 112.3);
+  EXPECT_EQ(duration_seconds("PT1H0M0.00S"), 3600.0);
+  EXPECT_EQ(duration_seconds("PT52.3S"), -1);
+  EXPECT_EQ(duration_seconds("P1M52.30S"), -1);
+  EXPECT_TRUE(is_uuid_v5("886313e1-3b8a-5372-9b90-0c9aee199e5d"));
+  EXPECT_FALSE(is_uuid_v5("886313e1-3b8a-4372-9b90-0c9aee199e5d"));
+  EXPECT_FALSE(is_uuid_v5("886313e1-3b8a-5372-7b90-0c9aee199e5d"));
 }
 
 using XapiTest = testing::ScratchDir;
@@ -73,7 +108,6 @@ TEST_F(XapiTest, StatementsHaveEveryRequiredPropertyAndMatchTheDatabase) {
   const auto attempts = db.list_attempts({std::nullopt, "2026-spring", std::nullopt});
   ASSERT_EQ(statements.size(), attempts.size()) << "one statement per attempt, other cohorts excluded";
 
-  const std::regex uuid("[0-9a-f]{8}-[0-9a-f]{4}-5[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}");
   std::set<std::string> ids;
   TimePoint previous{};
   bool saw_instructor = false;
@@ -81,9 +115,9 @@ TEST_F(XapiTest, StatementsHaveEveryRequiredPropertyAndMatchTheDatabase) {
     ASSERT_TRUE(s.contains("id") && s.contains("actor") && s.contains("verb") && s.contains("object") &&
                 s.contains("result") && s.contains("context") && s.contains("timestamp"))
         << s.dump(2);
-    EXPECT_TRUE(std::regex_match(s["id"].get<std::string>(), uuid)) << s["id"];
+    EXPECT_TRUE(is_uuid_v5(s["id"])) << s["id"];
     EXPECT_TRUE(ids.insert(s["id"].get<std::string>()).second) << "statement ids must be unique";
-    EXPECT_TRUE(std::regex_match(s["context"]["registration"].get<std::string>(), uuid));
+    EXPECT_TRUE(is_uuid_v5(s["context"]["registration"]));
 
     // Find the attempt this statement describes through its timestamp and the actor.
     const TimePoint ended = parse_timestamp(s["timestamp"], "statement", "timestamp");
