@@ -18,7 +18,7 @@ const std::string kHelp = std::string(
                               "  --trainee ID  trainee number or your own id (see `lapknot trainee list`)\n") +
                           kDbOptionHelp;
 
-int run(const Args& all) {
+int show_progress(const Args& all) {
   if (wants_help(all)) {
     std::cout << kHelp << "\n";
     return kOk;
@@ -63,6 +63,10 @@ int run(const Args& all) {
                 score_text(s.best).c_str(), score_text(s.latest).c_str());
   }
   return kOk;
+}
+
+int run(const Args& all) {
+  return run_with_database_errors([&] { return show_progress(all); });
 }
 
 }  // namespace

@@ -86,6 +86,19 @@ inline double attempt_seconds(const db::AttemptRecord& attempt) {
   return std::chrono::duration<double>(attempt.ended_at - attempt.started_at).count();
 }
 
+// Runs a command body, turning SQLite trouble the user can fix (busy, read-only, disk full, damaged
+// file) into an InputError with the remedy; anything else stays an internal error.
+template <typename Body>
+int run_with_database_errors(Body&& body) {
+  try {
+    return body();
+  } catch (const db::SqliteError& e) {
+    const std::string remedy = e.remedy();
+    if (remedy.empty()) throw;
+    throw InputError("database", "", std::string(e.what()) + "; " + remedy);
+  }
+}
+
 struct Subcommand {
   const char* name;
   int (*run)(Args args);
@@ -100,7 +113,7 @@ inline int run_subcommand(const Args& all, const std::string& help, const std::v
   }
   std::string names;
   for (const auto& sub : subcommands) {
-    if (all[0] == sub.name) return sub.run(Args(all.begin() + 1, all.end()));
+    if (all[0] == sub.name) return run_with_database_errors([&] { return sub.run(Args(all.begin() + 1, all.end())); });
     names += (names.empty() ? "" : ", ") + std::string(sub.name);
   }
   throw InputError("command line", all[0], "unknown subcommand; expected one of: " + names);

@@ -335,6 +335,13 @@ Database Database::open(const std::string& path, const OpenOptions& options) {
                          std::to_string(kSchemaVersion) + "); use a newer lapknot or another --db");
   }
 
+  // The backup comes first, so that it is the file exactly as the older lapknot left it (switching
+  // to WAL already rewrites two header bytes).
+  std::string backup;
+  if (version > 0 && version < kSchemaVersion) {
+    backup = backup_path_for(path, version);
+    connection->backup_to(backup);
+  }
   // WAL: readers (an instructor's `review list`) never block the writer, nor it them.
   {
     auto mode = connection->prepare("PRAGMA journal_mode = WAL");
@@ -346,11 +353,6 @@ Database Database::open(const std::string& path, const OpenOptions& options) {
   }
 
   if (version < kSchemaVersion) {
-    std::string backup;
-    if (version > 0) {
-      backup = backup_path_for(path, version);
-      connection->backup_to(backup);
-    }
     try {
       apply_migrations(*connection, version, kSchemaVersion);
     } catch (const SqliteError& e) {

@@ -11,6 +11,21 @@ namespace lapknot::db {
 SqliteError::SqliteError(const std::string& path, const std::string& what, int code)
     : std::runtime_error(path + ": " + what), code_(code) {}
 
+std::string SqliteError::remedy() const {
+  switch (code_ & 0xff) {
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED: return "another lapknot is writing to this database; try again in a moment";
+    case SQLITE_READONLY:
+    case SQLITE_PERM:
+    case SQLITE_CANTOPEN: return "check that the file and its folder exist and are writable";
+    case SQLITE_FULL: return "the disk is full; free some space and try again";
+    case SQLITE_IOERR: return "the disk reported an I/O error; check the file system";
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB: return "the file is damaged; restore it from a copy (migrations leave PATH.v<N>.bak)";
+    default: return {};
+  }
+}
+
 // ---- Connection ------------------------------------------------------------------------------
 
 Connection::Connection(const std::string& path, Mode mode) : path_(path) {

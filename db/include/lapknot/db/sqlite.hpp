@@ -21,6 +21,9 @@ class SqliteError : public std::runtime_error {
  public:
   SqliteError(const std::string& path, const std::string& what, int code);
   int code() const { return code_; }
+  // What the user can do about it when the cause is the file or its surroundings (busy, read-only,
+  // disk full, damaged, cannot open); empty for errors that indicate a bug in lapknot.
+  std::string remedy() const;
 
  private:
   int code_;
