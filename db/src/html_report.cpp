@@ -143,7 +143,10 @@ void write_html(const CohortReport& report, std::ostream& out) {
   }
   out << "</table>\n";
 
-  out << "<h2>Cohort distribution (best score per trainee)</h2>\n" << distribution_svg(report) << "\n";
+  out << "<h2>Cohort distribution (best score per trainee)</h2>\n"
+      << "<p class='meta'>Dots: each trainee's best score; box: quartiles; bar: median.</p>\n"
+      << distribution_svg(report) << "\n"
+      << "<p class='meta'>Learning curves below: score per attempt in order; filled dots are passes.</p>\n";
 
   for (const auto& trainee : report.trainees) {
     out << "<h2>" << html_escape(trainee.trainee.display_name) << " (#" << trainee.trainee.id;

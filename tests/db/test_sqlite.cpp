@@ -72,6 +72,27 @@ TEST_F(SqliteTest, ErrorsNameTheFileAndKeepTheCode) {
   EXPECT_THROW(c.prepare("SELEKT 1"), SqliteError);
 }
 
+TEST_F(SqliteTest, SecondWriterGetsBusyWithARemedyAndNoBugErrorHasOne) {
+  const std::string path = file("a.db");
+  Connection first(path, Connection::Mode::kReadWriteCreate);
+  first.execute_script("PRAGMA journal_mode = WAL; CREATE TABLE t (x INTEGER)");
+  Connection second(path, Connection::Mode::kReadWrite);  // no busy timeout: fails at once
+  Transaction holding(first);
+  try {
+    Transaction blocked(second);
+    FAIL() << "two writers at once";
+  } catch (const SqliteError& e) {
+    EXPECT_EQ(e.code() & 0xff, 5) << "SQLITE_BUSY";
+    EXPECT_NE(e.remedy().find("another lapknot"), std::string::npos);
+  }
+  try {
+    first.prepare("SELECT no_such_column FROM t");
+    FAIL();
+  } catch (const SqliteError& e) {
+    EXPECT_EQ(e.remedy(), "") << "a bad statement is a bug, not something the user can fix";
+  }
+}
+
 TEST_F(SqliteTest, OpeningAMissingFileWithoutCreateFails) {
   EXPECT_THROW(Connection(file("missing.db"), Connection::Mode::kReadWrite), SqliteError);
 }
