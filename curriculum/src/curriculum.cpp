@@ -12,7 +12,7 @@
 #include <set>
 #include <sstream>
 
-#include "lapknot/curriculum/content_hash.hpp"
+#include "lapknot/common/content_hash.hpp"
 #include "lapknot/curriculum/json_lines.hpp"
 
 namespace lapknot::curriculum {

@@ -1,4 +1,4 @@
-#include "lapknot/curriculum/content_hash.hpp"
+#include "lapknot/common/content_hash.hpp"
 
 #include <gtest/gtest.h>
 

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "lapknot/curriculum/content_hash.hpp"
+#include "lapknot/common/content_hash.hpp"
 #include "lapknot/curriculum/proficiency.hpp"
 
 namespace lapknot::curriculum {

@@ -1,0 +1,155 @@
+#pragma once
+// The real-time loop: devices in, physics, force out, one tick at a time (1 kHz by default).
+//
+//   read      each device's sample, checked by its SampleGuard (bad data: hold the last good pose)
+//   grasp     a closing jaw takes the nearest thread node within reach; opening releases it
+//   couple    a virtual coupling (spring-damper) ties each held node's proxy to the instrument tip,
+//             so the loop stays passive however stiff the thread: the node follows the proxy, the
+//             hand feels the coupling spring, never the raw thread stiffness
+//   step      the physics, as many steps as the scene's dt asks per tick (plus its own sub-steps)
+//   force out the coupling force in the device frame, shaped by ForceOutput (clamped to the device
+//             limits, rate-limited, ramped to zero on any fault), written to the device
+//   record    raw samples, statuses, the force sent and every event go to the recording
+//   publish   every few ticks a Snapshot for readers (viewer, tracker), without locks
+//
+// A numerical fault in the physics is a status, not a crash: the physics restores its last good
+// state, the force ramps to zero, the event is recorded and the loop goes on; after fault_limit
+// faults in a row it stops cleanly. A watchdog counts ticks that overrun their budget. Offline
+// (batch) runs go as fast as they can; paced runs sleep to the wall clock.
+//
+// Determinism: a tick's inputs are the devices' samples at t = tick * dt (never the wall clock), so
+// replaying a recording through the same build reproduces the physics bit for bit.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lapknot/engine/scene.hpp"
+#include "lapknot/engine/snapshot.hpp"
+#include "lapknot/hw/device.hpp"
+#include "lapknot/hw/guard.hpp"
+#include "lapknot/hw/recording.hpp"
+
+namespace lapknot::engine {
+
+// Where an instrument's trocar sits in the scene: world = pivot + R_world_D * (point in D).
+struct InstrumentMount {
+  std::string name = "left";
+  Vec3 pivot_world = Vec3(-0.08, 0, 0.12);
+  Eigen::Matrix3d R_world_D = Eigen::Matrix3d::Identity();
+};
+
+struct CouplingParams {
+  double stiffness = 300;    // N/m between the instrument tip and the held node's proxy
+  double damping = 6;        // N s/m (about critical for the proxy mass)
+  double proxy_mass = 0.03;  // kg: the inertia the coupling moves
+};
+
+struct GraspParams {
+  double close_below = 0.2;   // jaw opening at which a grasp is attempted
+  double open_above = 0.35;   // opening at which a held node is released (hysteresis)
+  double reach = 3e-3;        // m: farthest a node may be from the jaws' centre to be taken
+  double jaw_length = 15e-3;  // m: the jaws' centre is half of this beyond the tip
+};
+
+struct LoopOptions {
+  double tick = 1e-3;          // s
+  bool paced = false;          // sleep to the wall clock (a trainee session)
+  double tick_budget = 1e-3;   // s: a tick taking longer is an overrun
+  int overrun_limit = 20;      // overruns in a row that zero the force (paced runs)
+  int fault_limit = 50;        // physics faults in a row that end the session
+  int snapshot_every = 16;     // ticks between published snapshots
+  CouplingParams coupling;
+  GraspParams grasp;
+  hw::SampleGuardConfig guard;
+  hw::ForceOutputConfig force;
+};
+
+struct LoopEvent {
+  std::uint64_t tick = 0;
+  double t = 0;
+  hw::EventKind kind = hw::EventKind::custom;
+  int instrument = -1;
+  std::uint32_t code = 0;
+  std::string text;
+};
+
+struct TickTimes {
+  double median = 0, p99 = 0, max = 0;  // s
+};
+
+struct LoopStats {
+  std::uint64_t ticks = 0;
+  std::uint64_t physics_steps = 0;
+  std::uint64_t overruns = 0;
+  std::uint64_t physics_faults = 0;
+  std::uint64_t device_faults = 0;
+  double wall_seconds = 0;
+  TickTimes tick_times;
+  std::string stopped_because;   // "duration", "devices ended", "fault limit"
+};
+
+class RealtimeLoop {
+ public:
+  // devices: one per mount (nullptr: no device, the instrument stays out of the way). The devices
+  // must already be open. The scene's own controls (pins, keyframes) keep working beside grasps.
+  RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> mounts, std::vector<hw::InstrumentDevice*> devices,
+               LoopOptions options = {});
+  ~RealtimeLoop();
+
+  void attach_recorder(hw::RecordingWriter* recorder) { recorder_ = recorder; }
+  void attach_snapshots(SnapshotBuffer* buffer) { snapshots_ = buffer; }
+
+  // One tick. Returns false when the session is over (every device ended, or the fault limit).
+  bool tick();
+  // Ticks until max_duration of simulated time or the session ends.
+  const LoopStats& run(double max_duration);
+
+  const physics::ThreadState& state() const;
+  const physics::Simulator& simulator() const;
+  std::uint64_t tick_count() const { return tick_; }
+  double time() const { return static_cast<double>(tick_) * options_.tick; }
+  const std::vector<LoopEvent>& events() const { return events_; }
+  const LoopStats& stats() const { return stats_; }
+  // Per instrument this tick: world tip, held node (-1), force sent (device frame).
+  Vec3 tip_world(int instrument) const;
+  int held_node(int instrument) const;
+  const hw::ForceCommand& force_sent(int instrument) const;
+  // FNV-1a over the bytes of every node's position, velocity, torsion and rate: equal states,
+  // equal hashes (bit for bit).
+  std::uint64_t state_hash() const;
+
+ private:
+  struct Instrument;
+  void emit(hw::EventKind kind, int instrument, std::uint32_t code, std::string text);
+  void publish_snapshot();
+
+  const Scene& scene_;
+  LoopOptions options_;
+  std::unique_ptr<physics::Simulator> sim_;
+  physics::ThreadState state_;
+  std::vector<Instrument> instruments_;
+  std::vector<physics::ControlNode> controls_;
+  std::vector<physics::ControlNode> scene_controls_;
+  std::vector<hw::DeviceSample> raw_samples_;
+  std::vector<hw::ReadStatus> statuses_;
+  std::vector<hw::ForceCommand> sent_;
+  std::vector<LoopEvent> events_;
+  std::vector<float> tick_seconds_;
+  hw::RecordingWriter* recorder_ = nullptr;
+  SnapshotBuffer* snapshots_ = nullptr;
+  Snapshot snapshot_;
+  std::uint64_t tick_ = 0;
+  int fault_streak_ = 0;
+  int overrun_streak_ = 0;
+  bool over_ = false;
+  LoopStats stats_;
+  double paced_start_ = 0;
+};
+
+// Default mounts of the two instruments for scenes that do not place them: trocars 16 cm apart,
+// 12 cm above the work area, as in an FLS box trainer.
+std::vector<InstrumentMount> default_mounts();
+
+}  // namespace lapknot::engine

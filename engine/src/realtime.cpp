@@ -1,0 +1,312 @@
+#include "lapknot/engine/realtime.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <thread>
+
+#include "lapknot/common/content_hash.hpp"
+
+namespace lapknot::engine {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+}  // namespace
+
+struct RealtimeLoop::Instrument {
+  InstrumentMount mount;
+  hw::InstrumentDevice* device = nullptr;
+  std::unique_ptr<hw::SampleGuard> guard;
+  std::unique_ptr<hw::ForceOutput> output;
+  hw::DeviceSample sample;      // after the guard
+  Vec3 tip = Vec3::Zero(), previous_tip = Vec3::Zero();
+  bool have_tip = false;
+  double previous_jaw = 1;
+  bool fault = false, ended = false;
+  int held = -1;                // thread node held
+  Vec3 proxy = Vec3::Zero(), proxy_velocity = Vec3::Zero(), proxy_before = Vec3::Zero();
+  Vec3 thread_force = Vec3::Zero();  // force of the thread on the held node, last step
+  Vec3 grip_offset_T = Vec3::Zero();  // held node relative to the tip at grasp, tool frame
+  Vec3 hand_force_world = Vec3::Zero();
+  hw::ForceCommand sent;
+};
+
+std::vector<InstrumentMount> default_mounts() {
+  InstrumentMount left, right;
+  left.name = "left";
+  left.pivot_world = Vec3(-0.08, 0, 0.12);
+  right.name = "right";
+  right.pivot_world = Vec3(0.08, 0, 0.12);
+  return {left, right};
+}
+
+RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> mounts,
+                           std::vector<hw::InstrumentDevice*> devices, LoopOptions options)
+    : scene_(scene), options_(options), state_(scene.initial) {
+  sim_ = std::make_unique<physics::Simulator>(scene.model, scene.options);
+  instruments_.resize(mounts.size());
+  for (std::size_t i = 0; i < mounts.size(); ++i) {
+    Instrument& inst = instruments_[i];
+    inst.mount = mounts[i];
+    inst.device = i < devices.size() ? devices[i] : nullptr;
+    const hw::DeviceLimits limits = inst.device ? inst.device->limits() : hw::DeviceLimits{};
+    inst.guard = std::make_unique<hw::SampleGuard>(limits, options_.guard);
+    inst.output = std::make_unique<hw::ForceOutput>(limits, options_.force);
+  }
+  raw_samples_.resize(mounts.size());
+  statuses_.assign(mounts.size(), hw::ReadStatus::no_data);
+  sent_.resize(mounts.size());
+  controls_.reserve(scene.controls.size() + mounts.size());
+  scene_controls_.reserve(scene.controls.size());
+  tick_seconds_.reserve(1 << 16);
+  snapshot_.thread.reserve(static_cast<std::size_t>(scene.model.node_count));
+}
+
+RealtimeLoop::~RealtimeLoop() = default;
+
+const physics::ThreadState& RealtimeLoop::state() const { return state_; }
+const physics::Simulator& RealtimeLoop::simulator() const { return *sim_; }
+Vec3 RealtimeLoop::tip_world(int i) const { return instruments_[i].tip; }
+int RealtimeLoop::held_node(int i) const { return instruments_[i].held; }
+const hw::ForceCommand& RealtimeLoop::force_sent(int i) const { return instruments_[i].sent; }
+
+void RealtimeLoop::emit(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
+  LoopEvent e{tick_, time(), kind, instrument, code, std::move(text)};
+  if (recorder_) {
+    hw::RecordedEvent r;
+    r.tick = e.tick;
+    r.kind = e.kind;
+    r.instrument = instrument < 0 ? hw::kNoInstrument : static_cast<std::uint8_t>(instrument);
+    r.code = code;
+    r.text = e.text;
+    recorder_->write_event(r);
+  }
+  events_.push_back(std::move(e));
+}
+
+bool RealtimeLoop::tick() {
+  if (over_) return false;
+  const auto wall_start = Clock::now();
+  if (tick_ == 0) paced_start_ = 0;
+  const double dt = options_.tick;
+  const double t = time();
+  const physics::ThreadModel& model = scene_.model;
+  bool all_ended = !instruments_.empty();
+  bool any_device = false;
+
+  // read, guard, grasp, couple
+  for (std::size_t i = 0; i < instruments_.size(); ++i) {
+    Instrument& inst = instruments_[i];
+    if (!inst.device) {
+      statuses_[i] = hw::ReadStatus::no_data;
+      continue;
+    }
+    any_device = true;
+    hw::DeviceSample raw = inst.sample;
+    statuses_[i] = inst.device->read(t, raw);
+    raw_samples_[i] = raw;
+    inst.sample = raw;
+    const hw::GuardVerdict verdict = inst.guard->check(statuses_[i], inst.sample, t);
+    if (verdict.fault_began) {
+      ++stats_.device_faults;
+      emit(hw::EventKind::fault, static_cast<int>(i), static_cast<std::uint32_t>(verdict.fault),
+           std::string("device ") + std::string(hw::to_string(verdict.fault)) + ": holding the last good pose, force to zero");
+    }
+    if (verdict.fault_ended) emit(hw::EventKind::custom, static_cast<int>(i), 0, "device recovered");
+    inst.fault = verdict.fault_active;
+    inst.ended = statuses_[i] == hw::ReadStatus::end_of_stream;
+    all_ended = all_ended && inst.ended;
+
+    inst.previous_tip = inst.tip;
+    inst.tip = inst.mount.pivot_world + inst.mount.R_world_D * hw::tip_position_D(inst.sample);
+    const Eigen::Matrix3d R_world_tool =
+        inst.mount.R_world_D * hw::tool_rotation_D(inst.sample.direction_D, inst.sample.roll_rad);
+    const Vec3 tip_velocity = inst.have_tip ? Vec3((inst.tip - inst.previous_tip) / dt) : Vec3::Zero();
+    inst.have_tip = true;
+    const double jaw = inst.sample.jaw_opening;
+    if (!inst.fault) {
+      if (inst.held < 0 && jaw < options_.grasp.close_below && inst.previous_jaw >= options_.grasp.close_below) {
+        const Vec3 direction = inst.mount.R_world_D * inst.sample.direction_D;
+        const Vec3 centre = inst.tip + 0.5 * options_.grasp.jaw_length * direction;
+        int best = -1;
+        double best_distance = options_.grasp.reach;
+        for (int n = 0; n < model.node_count; ++n) {
+          bool taken = false;
+          for (const Instrument& other : instruments_) taken = taken || other.held == n;
+          const double d = (state_.position[n] - centre).norm();
+          if (!taken && d <= best_distance) best = n, best_distance = d;
+        }
+        if (best >= 0) {
+          inst.held = best;
+          // The node is held where it was taken (no jump): its offset from the tip turns with the tool.
+          inst.grip_offset_T = R_world_tool.transpose() * (state_.position[best] - inst.tip);
+          inst.proxy = inst.proxy_before = state_.position[best];
+          inst.proxy_velocity.setZero();
+          inst.thread_force.setZero();
+          emit(hw::EventKind::grasp, static_cast<int>(i), static_cast<std::uint32_t>(best),
+               "node " + std::to_string(best) + " grasped");
+        }
+      } else if (inst.held >= 0 && jaw > options_.grasp.open_above) {
+        emit(hw::EventKind::release, static_cast<int>(i), static_cast<std::uint32_t>(inst.held),
+             "node " + std::to_string(inst.held) + " released");
+        inst.held = -1;
+      }
+      inst.previous_jaw = jaw;
+    }
+    inst.hand_force_world.setZero();
+    if (inst.held >= 0) {
+      // Proxy: a point mass pulled by the coupling and by the thread. Implicit in the coupling and
+      // in an upper bound of the thread's stiffness at the node (its two links' stretch
+      // stiffness), so a taut thread cannot make the proxy oscillate.
+      const CouplingParams& c = options_.coupling;
+      double thread_stiffness = 0;
+      if (inst.held > 0) thread_stiffness += model.stretch_stiffness[inst.held - 1];
+      if (inst.held + 1 < model.node_count) thread_stiffness += model.stretch_stiffness[inst.held];
+      const double k = c.stiffness + thread_stiffness;
+      const Vec3 grip = inst.tip + R_world_tool * inst.grip_offset_T;
+      const Vec3 coupling = c.stiffness * (grip - inst.proxy) + c.damping * (tip_velocity - inst.proxy_velocity);
+      const Vec3 force = coupling + inst.thread_force;
+      const Vec3 dv = (dt * force - dt * dt * k * inst.proxy_velocity) / (c.proxy_mass + dt * c.damping + dt * dt * k);
+      inst.proxy_before = inst.proxy;
+      inst.proxy_velocity += dv;
+      inst.proxy += dt * inst.proxy_velocity;
+      // The hand feels the coupling spring pulling it towards the proxy.
+      inst.hand_force_world = c.stiffness * (inst.proxy - grip) + c.damping * (inst.proxy_velocity - tip_velocity);
+    }
+  }
+
+  // step the physics
+  const int steps = std::max(1, static_cast<int>(std::lround(dt / scene_.dt)));
+  const double h = dt / steps;
+  bool physics_fault = false;
+  for (int s = 1; s <= steps && !physics_fault; ++s) {
+    controls_at(scene_, scene_.initial, t + s * h, scene_controls_);
+    controls_.clear();
+    for (const physics::ControlNode& c : scene_controls_) {
+      bool held = false;
+      for (const Instrument& inst : instruments_) held = held || inst.held == c.node;
+      if (!held) controls_.push_back(c);
+    }
+    const std::size_t first_grasp = controls_.size();
+    for (const Instrument& inst : instruments_) {
+      if (inst.held < 0) continue;
+      physics::ControlNode c;
+      c.node = inst.held;
+      c.position = inst.proxy_before + (static_cast<double>(s) / steps) * (inst.proxy - inst.proxy_before);
+      controls_.push_back(c);
+    }
+    const physics::StepReport report = sim_->step(state_, controls_, h);
+    ++stats_.physics_steps;
+    if (report.status != physics::StepStatus::Ok) {
+      physics_fault = true;
+      ++stats_.physics_faults;
+      ++fault_streak_;
+      emit(hw::EventKind::fault, -1, 100 + static_cast<std::uint32_t>(report.status),
+           "physics " + std::string(physics::to_string(report.status)) + " at " + std::string(report.stage) +
+               ": state restored, force to zero");
+      if (fault_streak_ >= options_.fault_limit) {
+        over_ = true;
+        stats_.stopped_because = "fault limit";
+      }
+    } else {
+      fault_streak_ = 0;
+      std::size_t k = first_grasp;
+      for (Instrument& inst : instruments_) {
+        if (inst.held >= 0) inst.thread_force = sim_->control_forces()[k++];
+      }
+    }
+  }
+  if (physics_fault) {
+    for (Instrument& inst : instruments_) inst.thread_force.setZero();
+  }
+
+  // force out
+  const bool watchdog_zero = options_.paced && overrun_streak_ >= options_.overrun_limit;
+  for (std::size_t i = 0; i < instruments_.size(); ++i) {
+    Instrument& inst = instruments_[i];
+    hw::ForceCommand desired;
+    desired.tip_force_D = inst.mount.R_world_D.transpose() * inst.hand_force_world;
+    inst.sent = inst.output->shape(desired, inst.fault || physics_fault || watchdog_zero, dt);
+    sent_[i] = inst.sent;
+    if (inst.device) inst.device->write(inst.sent);
+  }
+  if (recorder_) recorder_->write_tick(tick_, raw_samples_, statuses_, sent_);
+  if (snapshots_ && tick_ % static_cast<std::uint64_t>(options_.snapshot_every) == 0) publish_snapshot();
+  ++tick_;
+  ++stats_.ticks;
+
+  // watchdog and pacing
+  const double elapsed = seconds_since(wall_start);
+  if (tick_seconds_.size() < tick_seconds_.capacity()) tick_seconds_.push_back(static_cast<float>(elapsed));
+  if (elapsed > options_.tick_budget) {
+    ++stats_.overruns;
+    if (++overrun_streak_ == options_.overrun_limit && options_.paced) {
+      emit(hw::EventKind::fault, -1, 200, "watchdog: " + std::to_string(options_.overrun_limit) +
+                                              " ticks in a row over budget, force to zero");
+    }
+  } else {
+    overrun_streak_ = 0;
+  }
+  if (any_device && all_ended && !over_) {
+    over_ = true;
+    stats_.stopped_because = "devices ended";
+  }
+  return !over_;
+}
+
+const LoopStats& RealtimeLoop::run(double max_duration) {
+  const auto start = Clock::now();
+  const auto ticks = static_cast<std::uint64_t>(std::llround(max_duration / options_.tick));
+  while (tick_ < ticks) {
+    if (!tick()) break;
+    if (options_.paced) {
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(tick_ * options_.tick)));
+    }
+  }
+  if (stats_.stopped_because.empty()) stats_.stopped_because = "duration";
+  stats_.wall_seconds = seconds_since(start);
+  if (!tick_seconds_.empty()) {
+    std::vector<float> sorted = tick_seconds_;
+    std::sort(sorted.begin(), sorted.end());
+    stats_.tick_times.median = sorted[sorted.size() / 2];
+    stats_.tick_times.p99 = sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
+    stats_.tick_times.max = sorted.back();
+  }
+  return stats_;
+}
+
+void RealtimeLoop::publish_snapshot() {
+  snapshot_.t = time();
+  snapshot_.thread.assign(state_.position.begin(), state_.position.end());
+  snapshot_.thread_diameter = scene_.model.diameter;
+  for (std::size_t i = 0; i < instruments_.size() && i < snapshot_.instruments.size(); ++i) {
+    const Instrument& inst = instruments_[i];
+    InstrumentView& v = snapshot_.instruments[i];
+    v.present = inst.device != nullptr;
+    v.pivot = inst.mount.pivot_world;
+    v.tip = inst.tip;
+    v.direction = inst.mount.R_world_D * inst.sample.direction_D;
+    v.roll = inst.sample.roll_rad;
+    v.jaw_opening = inst.sample.jaw_opening;
+    v.force = inst.mount.R_world_D * inst.sent.tip_force_D;
+    v.grasped_node = inst.held;
+  }
+  snapshot_.elapsed = time();
+  snapshot_.message = events_.empty() ? std::string() : events_.back().text;
+  snapshots_->publish(snapshot_);
+}
+
+std::uint64_t RealtimeLoop::state_hash() const {
+  std::string bytes;
+  auto add = [&](const void* p, std::size_t n) { bytes.append(static_cast<const char*>(p), n); };
+  add(state_.position.data(), state_.position.size() * sizeof(Vec3));
+  add(state_.velocity.data(), state_.velocity.size() * sizeof(Vec3));
+  add(state_.torsion.data(), state_.torsion.size() * sizeof(double));
+  add(state_.torsion_rate.data(), state_.torsion_rate.size() * sizeof(double));
+  return fnv1a64(bytes);
+}
+
+}  // namespace lapknot::engine

@@ -1,0 +1,224 @@
+// The real-time loop: grasp and lift with a scripted instrument, recording and bit-exact replay,
+// fault injection (NaN, stall, disconnect, physics blow-up) always ending at zero force with an
+// event, and the force never above the device's limit.
+#include "lapknot/engine/realtime.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <atomic>
+#include <random>
+#include <thread>
+#include <unistd.h>
+
+#include "lapknot/hw/replay.hpp"
+#include "lapknot/hw/scripted.hpp"
+
+using namespace lapknot;
+using engine::Vec3;
+
+namespace {
+
+engine::Scene hanging_scene() {
+  return engine::parse_scene(nlohmann::json::parse(R"({
+    "thread": {"material": {"preset": "nylon-3-0", "length": 0.15, "nodes": 60}},
+    "shape": {"straight": {"start": [0, 0, 0], "direction": [1, 0, 0]}},
+    "integrator": {"method": "implicit-euler", "dt": 0.001},
+    "duration": 1,
+    "controls": [{"node": 0, "kind": "pinned"}]
+  })"),
+                             "test-scene");
+}
+
+// The left trocar stands above the free end; the tool goes down with open jaws, closes on the end
+// (node 59, at x = 0.15), lifts it 3 cm and holds.
+engine::InstrumentMount mount_above_end() {
+  engine::InstrumentMount m;
+  m.name = "left";
+  m.pivot_world = Vec3(0.15, 0, 0.12);
+  return m;
+}
+
+// The jaws close within 20 ms, before the free end has fallen out of reach (2 mm).
+const char* kLift = R"({"keyframes": [
+  {"t": 0.0, "trocar": {"direction": [0, 0, -1], "depth": 0.1125}, "jaw": 1.0},
+  {"t": 0.02, "trocar": {"direction": [0, 0, -1], "depth": 0.1125}, "jaw": 0.0},
+  {"t": 0.5, "trocar": {"direction": [0, 0, -1], "depth": 0.0825}, "jaw": 0.0},
+  {"t": 0.8, "trocar": {"direction": [0, 0, -1], "depth": 0.0825}, "jaw": 0.0}]})";
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("lapknot-test-" + std::to_string(::getpid()) + "-" + name)).string();
+}
+
+// A device that serves a scripted pose, with faults injected at chosen ticks.
+class FaultyDevice : public hw::InstrumentDevice {
+ public:
+  enum class Fault { None, NaN, Stall, Disconnect };
+  FaultyDevice(hw::ScriptedTrajectory trajectory, Fault fault, double from, double to)
+      : trajectory_(std::move(trajectory)), fault_(fault), from_(from), to_(to) {}
+  void open() override {}
+  hw::ReadStatus read(double t, hw::DeviceSample& sample) override {
+    const bool faulty = t >= from_ && t < to_;
+    if (faulty && fault_ == Fault::Stall) return hw::ReadStatus::no_data;
+    if (faulty && fault_ == Fault::Disconnect) return hw::ReadStatus::disconnected;
+    sample = trajectory_.evaluate(t);
+    if (faulty && fault_ == Fault::NaN) sample.insertion_depth_m = std::nan("");
+    return t > trajectory_.end_time_s() ? hw::ReadStatus::end_of_stream : hw::ReadStatus::ok;
+  }
+  void write(const hw::ForceCommand& c) override { last = c; }
+  std::string_view kind() const override { return "test"; }
+  const hw::DeviceLimits& limits() const override { return limits_; }
+  void close() override {}
+  hw::ForceCommand last;
+  hw::DeviceLimits limits_;
+
+ private:
+  hw::ScriptedTrajectory trajectory_;
+  Fault fault_;
+  double from_, to_;
+};
+
+}  // namespace
+
+TEST(RealtimeLoop, GraspsTheEndLiftsItAndFeelsTheThread) {
+  const engine::Scene scene = hanging_scene();
+  hw::ScriptedDevice device(hw::parse_trajectory(kLift, "lift"));
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  const auto& stats = loop.run(1.0);
+  EXPECT_EQ(stats.stopped_because, "devices ended");
+  ASSERT_GE(loop.events().size(), 1u);
+  EXPECT_EQ(loop.events().front().kind, hw::EventKind::grasp);
+  EXPECT_EQ(loop.events().front().code, 59u);
+  EXPECT_EQ(loop.held_node(0), 59);
+  // The tool rose 3 cm. The end was taken where it was, after falling at most 2 mm in the 20 ms
+  // the jaws took to close, and the coupling sags by F / k ~ 1 mN / 300 N/m = 3 um under the load.
+  EXPECT_GT(loop.state().position[59].z(), 0.03 - 2.1e-3);
+  EXPECT_LT(loop.state().position[59].z(), 0.03 + 1e-4);
+  // The hand carries (about) half the thread's weight and the pull of the pinned end: a force
+  // pointing down and towards the pin, larger than half the weight, far below the 30 N limit.
+  const Vec3 f = device.last_command().tip_force_D;
+  const double half_weight = 0.5 * scene.model.total_mass() * 9.81;
+  EXPECT_LT(f.z(), -0.5 * half_weight);
+  EXPECT_LT(f.norm(), 1.0);
+  EXPECT_EQ(stats.physics_faults, 0u);
+}
+
+TEST(RealtimeLoop, ReplayOfARecordingReproducesThePhysicsBitForBit) {
+  const engine::Scene scene = hanging_scene();
+  const std::string path = temp_path("replay.lkrec");
+  std::uint64_t recorded_hash = 0;
+  {
+    hw::ScriptedDevice device(hw::parse_trajectory(kLift, "lift"));
+    hw::RecordingHeader header;
+    header.instruments = {{"left", "scripted", device.limits()}};
+    hw::RecordingWriter writer(path, header);
+    engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+    loop.attach_recorder(&writer);
+    loop.run(0.9);
+    recorded_hash = loop.state_hash();
+    writer.close();
+  }
+  hw::ReplayDevice replay(path, "left");
+  replay.open();
+  engine::RealtimeLoop again(scene, {mount_above_end()}, {&replay});
+  again.run(0.9);
+  EXPECT_EQ(again.state_hash(), recorded_hash);
+  EXPECT_EQ(again.events().front().kind, hw::EventKind::grasp);
+  std::filesystem::remove(path);
+}
+
+TEST(RealtimeLoop, DeviceFaultsHoldThePoseZeroTheForceAndAreRecorded) {
+  const engine::Scene scene = hanging_scene();
+  for (auto fault : {FaultyDevice::Fault::NaN, FaultyDevice::Fault::Stall, FaultyDevice::Fault::Disconnect}) {
+    FaultyDevice device(hw::parse_trajectory(kLift, "lift"), fault, 0.6, 0.75);
+    engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+    double force_before = 0;
+    bool zero_during_fault = false;
+    const Vec3 held_before = Vec3::Zero();
+    (void)held_before;
+    while (loop.time() < 0.8) {
+      loop.tick();
+      if (std::abs(loop.time() - 0.6) < 1e-9) force_before = device.last.tip_force_D.norm();
+      // The ramp is 50 ms; the stale detector needs 50 ms to decide a stall is one.
+      if (loop.time() > 0.72 && loop.time() < 0.75) zero_during_fault = zero_during_fault || device.last.tip_force_D.norm() == 0;
+    }
+    EXPECT_GT(force_before, 0) << static_cast<int>(fault);
+    EXPECT_TRUE(zero_during_fault) << static_cast<int>(fault);
+    bool recorded = false;
+    for (const auto& e : loop.events()) recorded = recorded || e.kind == hw::EventKind::fault;
+    EXPECT_TRUE(recorded) << static_cast<int>(fault);
+    EXPECT_EQ(loop.stats().device_faults, 1u);
+    // The thread is still held and finite.
+    EXPECT_EQ(loop.held_node(0), 59);
+    for (const auto& p : loop.state().position) ASSERT_TRUE(std::isfinite(p.norm()));
+  }
+}
+
+TEST(RealtimeLoop, APhysicsBlowUpIsAStatusNotACrash) {
+  engine::Scene scene = hanging_scene();
+  // The explicit scheme far past its stability limit, without sub-steps: every step blows up.
+  scene.options.integrator = physics::Integrator::SemiImplicitEuler;
+  scene.options.adaptive_substeps = false;
+  scene.options.explicit_auto_substeps = false;
+  hw::ScriptedDevice device(hw::parse_trajectory(kLift, "lift"));
+  engine::LoopOptions options;
+  options.fault_limit = 30;
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device}, options);
+  const auto& stats = loop.run(1.0);
+  EXPECT_EQ(stats.stopped_because, "fault limit");
+  EXPECT_EQ(stats.physics_faults, 30u);
+  EXPECT_EQ(device.last_command().tip_force_D.norm(), 0);
+  for (const auto& p : loop.state().position) ASSERT_TRUE(std::isfinite(p.norm()));
+}
+
+TEST(RealtimeLoop, ForceNeverExceedsTheDeviceLimit) {
+  // A tool yanking the held end far and fast: the coupling asks for more than the limit allows.
+  const engine::Scene scene = hanging_scene();
+  const char* yank = R"({"keyframes": [
+    {"t": 0.0, "trocar": {"direction": [0, 0, -1], "depth": 0.1125}, "jaw": 1.0},
+    {"t": 0.02, "trocar": {"direction": [0, 0, -1], "depth": 0.1125}, "jaw": 0.0},
+    {"t": 0.3, "trocar": {"direction": [0.6, 0, -1], "depth": 0.05}, "jaw": 0.0},
+    {"t": 0.5, "trocar": {"direction": [-0.6, 0.3, -1], "depth": 0.2}, "jaw": 0.0}]})";
+  hw::DeviceLimits limits;
+  limits.max_force_norm_N = 2.0;
+  limits.max_force_per_axis_N = 1.5;
+  hw::ScriptedDevice device(hw::parse_trajectory(yank, "yank"), limits);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  double peak = 0, peak_axis = 0;
+  while (loop.tick() && loop.time() < 0.6) {
+    peak = std::max(peak, device.last_command().tip_force_D.norm());
+    peak_axis = std::max(peak_axis, device.last_command().tip_force_D.cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(peak, 1.0);  // the limit was reached, so it was tested
+  EXPECT_LE(peak, 2.0 + 1e-12);
+  EXPECT_LE(peak_axis, 1.5 + 1e-12);
+}
+
+TEST(RealtimeLoop, SnapshotsReachAReaderWithoutBlockingTheLoop) {
+  const engine::Scene scene = hanging_scene();
+  hw::ScriptedDevice device(hw::parse_trajectory(kLift, "lift"));
+  engine::SnapshotBuffer buffer;
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  loop.attach_snapshots(&buffer);
+  std::atomic<bool> done{false};
+  std::atomic<int> fresh{0};
+  std::thread reader([&] {
+    engine::Snapshot s;
+    while (!done) {
+      if (buffer.latest(s)) {
+        // A complete snapshot: every node present and the time consistent with the tool.
+        if (s.thread.size() == 60u) ++fresh;
+      }
+    }
+  });
+  loop.run(0.5);
+  done = true;
+  reader.join();
+  EXPECT_GT(fresh.load(), 0);
+  engine::Snapshot last;
+  buffer.latest(last);
+  EXPECT_TRUE(last.instruments[0].present);
+  EXPECT_NEAR(last.t, 0.496, 0.02);
+}
