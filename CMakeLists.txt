@@ -9,6 +9,7 @@ project(lapknot VERSION 0.1.0 LANGUAGES CXX)
 #   engine   (scenes, real-time loop)   <- apps
 #   curriculum (JSON exercises, rubric) <- apps
 #   db       (SQLite progress)          <- apps
+#   training (attempts end to end: session, trace, knot, score) <- apps
 #
 # physics knows nothing of devices, JSON, SQLite or graphics.
 
@@ -39,6 +40,7 @@ add_subdirectory(assess)
 add_subdirectory(engine)
 add_subdirectory(curriculum)
 add_subdirectory(db)
+add_subdirectory(training)
 add_subdirectory(apps)
 
 enable_testing()

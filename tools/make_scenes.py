@@ -57,7 +57,7 @@ for _ in range(100):
     p = parabola(mid)
     if sum(math.dist(p[k], p[k - 1]) for k in range(1, len(p))) < length: lo = mid
     else: hi = mid
-write("catenary.json", {
+catenary = {
     "version": 1,
     "name": "thread between two pins (catenary)",
     "description": "15 cm of 3-0 nylon hung between pins 10 cm apart; settles to a catenary: a perfect chain would sag 5.03 cm, bending stiffness holds nylon at about 4.9 cm",
@@ -68,4 +68,14 @@ write("catenary.json", {
     "output_interval": 0.05,
     "controls": [{"node": 0, "kind": "pinned"}, {"node": -1, "kind": "pinned"}],
     "switches": {"self_contact": False},
-})
+}
+write("catenary.json", catenary)
+
+# Thread handling (curriculum exercise 1): the same thread hung between two pins, as if both ends
+# came out of tissue; the trainee lifts it at one point with each grasper in turn.
+handling = dict(catenary)
+handling["name"] = "thread handling"
+handling["description"] = "15 cm of 3-0 nylon hung between two pins 10 cm apart: lift it with each grasper in turn and set it down"
+handling["duration"] = 30.0
+handling["switches"] = {"self_contact": True}
+write("thread-handling.json", handling)

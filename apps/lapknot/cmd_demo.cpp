@@ -1,38 +1,71 @@
-// lapknot demo: the README's main command. Runs the bundled overhand-knot scene headless and
-// writes its frames (the full demo with trainees, curriculum and report builds on this).
+// lapknot demo: the README's main command. A demo database in a local file, two demo trainees, the
+// first exercise of the bundled curriculum trained with scripted instruments (an expert and a
+// novice trajectory), and the cohort HTML report.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
 #include "command.hpp"
-#include "lapknot/common/error.hpp"
-#include "lapknot/engine/scene.hpp"
+#include "db_cli.hpp"
+#include "lapknot/db/report.hpp"
+#include "lapknot/training/attempt.hpp"
+#include "training_cli.hpp"
 
 namespace lapknot::cli {
 namespace {
 
+std::string trajectory(const std::string& exercise, const std::string& level, const char* side) {
+  return "scripted:" + std::string(LAPKNOT_SOURCE_DIR) + "/data/trajectories/" + exercise + "-" + level + "-" + side + ".json";
+}
+
 int demo(const Args& input) {
   Args args = input;
   const std::string out_dir = take_option(args, "--out", "demo-output");
+  const int repeats = static_cast<int>(parse_number(take_option(args, "--attempts", "5"), "--attempts", 1, 50));
   expect_positionals(args, 0, "no positional arguments");
   std::filesystem::create_directories(out_dir);
-  const std::string scene_path = std::string(LAPKNOT_SOURCE_DIR) + "/data/scenes/overhand-tighten.json";
-  const engine::Scene scene = engine::load_scene(scene_path);
-  std::cout << "demo: " << scene.name << " (" << scene.model.node_count << " nodes, real 3-0 nylon, "
-            << physics::to_string(scene.options.integrator) << " at dt = " << scene.dt * 1e3 << " ms)\n";
-  const engine::RunResult result = engine::run_scene(scene);
-  const std::string out = out_dir + "/overhand-tighten.result.json";
-  std::ofstream(out) << engine::to_json(result, scene).dump() << "\n";
-  const auto& s = result.stats;
-  std::cout << "demo: simulated " << scene.duration << " s in " << s.wall_seconds << " s wall (" << s.substeps
-            << " sub-steps), max strain " << s.max_strain << ", min gap " << s.min_gap * 1e3 << " mm\n"
-            << "demo: frames written to " << out << "\n";
-  return s.completed ? kOk : kFailed;
+  const std::string db_path = out_dir + "/lapknot-demo.db";
+  // A fresh demo each time: the old demo database and its recordings go.
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_path + suffix);
+  std::filesystem::remove_all(recordings_dir(db_path));
+
+  const curriculum::Curriculum c = curriculum::load_curriculum(default_curriculum());
+  return run_with_database_errors([&] {
+    db::Database database = open_database(db_path, true);
+    const db::Trainee expert = database.add_trainee({"Alex Expert (demo)", "demo-cohort", std::string("demo-expert")});
+    const db::Trainee novice = database.add_trainee({"Noa Novice (demo)", "demo-cohort", std::string("demo-novice")});
+    std::cout << "demo: database " << db_path << ", curriculum '" << c.title << "'\n";
+    const std::string exercise = c.exercises.front().id;
+    for (const auto& [trainee, level] : {std::pair{expert, "expert"}, std::pair{novice, "novice"}}) {
+      for (int k = 0; k < repeats; ++k) {
+        training::TrainOptions options;
+        options.devices = {trajectory(exercise, level, "left"), trajectory(exercise, level, "right")};
+        options.recordings_dir = recordings_dir(db_path);
+        options.exercise_id = exercise;
+        const auto r = training::train(database, c, trainee, options);
+        std::printf("demo: %-20s attempt %d of %s: score %5.1f %s", trainee.display_name.c_str(), k + 1, exercise.c_str(),
+                    r.assessment.score.score, r.assessment.score.passed ? "passed" : "not passed");
+        for (const auto& reason : r.assessment.score.reasons) std::printf("; %s", reason.c_str());
+        for (const auto& u : r.unlocked) std::printf("; unlocked %s", u.c_str());
+        std::printf("\n");
+      }
+    }
+    const std::string report_path = out_dir + "/cohort-report.html";
+    std::ofstream report(report_path);
+    db::write_html(db::build_cohort_report(database, "demo-cohort"), report);
+    report.close();
+    std::cout << "demo: cohort report written to " << std::filesystem::absolute(report_path).string() << "\n"
+              << "demo: try `lapknot review list --db " << db_path << "` and `lapknot progress --trainee demo-novice --db "
+              << db_path << "`\n";
+    return kOk;
+  });
 }
 
-const Registrar registrar({"demo", "run the demo (bundled scene, scripted instruments)",
-                           "usage: lapknot demo [--out DIR]\n\nRuns the bundled demo and writes its output to DIR "
-                           "(default ./demo-output).",
+const Registrar registrar({"demo", "the demo: two trainees train the first exercise; cohort report",
+                           "usage: lapknot demo [--out DIR] [--attempts N]\n\n"
+                           "Creates DIR/lapknot-demo.db (default DIR: ./demo-output), adds an expert and a novice demo\n"
+                           "trainee, has each train the curriculum's first exercise N times (default 5) with scripted\n"
+                           "instruments, and writes DIR/cohort-report.html.",
                            demo});
 
 }  // namespace

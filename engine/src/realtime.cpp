@@ -71,6 +71,10 @@ const physics::Simulator& RealtimeLoop::simulator() const { return *sim_; }
 Vec3 RealtimeLoop::tip_world(int i) const { return instruments_[i].tip; }
 int RealtimeLoop::held_node(int i) const { return instruments_[i].held; }
 const hw::ForceCommand& RealtimeLoop::force_sent(int i) const { return instruments_[i].sent; }
+const hw::DeviceSample& RealtimeLoop::sample(int i) const { return instruments_[i].sample; }
+const InstrumentMount& RealtimeLoop::mount(int i) const { return instruments_[i].mount; }
+Vec3 RealtimeLoop::thread_force(int i) const { return instruments_[i].held >= 0 ? instruments_[i].thread_force : Vec3::Zero(); }
+bool RealtimeLoop::has_device(int i) const { return instruments_[i].device != nullptr; }
 
 void RealtimeLoop::emit(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
   LoopEvent e{tick_, time(), kind, instrument, code, std::move(text)};
@@ -267,15 +271,18 @@ const LoopStats& RealtimeLoop::run(double max_duration) {
     }
   }
   if (stats_.stopped_because.empty()) stats_.stopped_because = "duration";
-  stats_.wall_seconds = seconds_since(start);
-  if (!tick_seconds_.empty()) {
-    std::vector<float> sorted = tick_seconds_;
-    std::sort(sorted.begin(), sorted.end());
-    stats_.tick_times.median = sorted[sorted.size() / 2];
-    stats_.tick_times.p99 = sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
-    stats_.tick_times.max = sorted.back();
-  }
+  finish(seconds_since(start));
   return stats_;
+}
+
+void RealtimeLoop::finish(double wall_seconds) {
+  stats_.wall_seconds = wall_seconds;
+  if (tick_seconds_.empty()) return;
+  std::vector<float> sorted = tick_seconds_;
+  std::sort(sorted.begin(), sorted.end());
+  stats_.tick_times.median = sorted[sorted.size() / 2];
+  stats_.tick_times.p99 = sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
+  stats_.tick_times.max = sorted.back();
 }
 
 void RealtimeLoop::publish_snapshot() {

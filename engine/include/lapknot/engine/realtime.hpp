@@ -105,6 +105,8 @@ class RealtimeLoop {
   bool tick();
   // Ticks until max_duration of simulated time or the session ends.
   const LoopStats& run(double max_duration);
+  // For callers that tick themselves: fills the wall time and the tick-time distribution.
+  void finish(double wall_seconds);
 
   const physics::ThreadState& state() const;
   const physics::Simulator& simulator() const;
@@ -116,6 +118,14 @@ class RealtimeLoop {
   Vec3 tip_world(int instrument) const;
   int held_node(int instrument) const;
   const hw::ForceCommand& force_sent(int instrument) const;
+  const hw::DeviceSample& sample(int instrument) const;  // after the guard
+  const InstrumentMount& mount(int instrument) const;
+  Vec3 thread_force(int instrument) const;  // force of the thread on the held node (0 if none)
+  bool has_device(int instrument) const;
+  // A session-level event (scene identity, outcome, ...), recorded like the loop's own.
+  void add_event(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
+    emit(kind, instrument, code, std::move(text));
+  }
   // FNV-1a over the bytes of every node's position, velocity, torsion and rate: equal states,
   // equal hashes (bit for bit).
   std::uint64_t state_hash() const;

@@ -1,0 +1,111 @@
+// lapknot run / lapknot replay: a session with instrument devices through the real-time loop.
+#include <fstream>
+#include <iostream>
+
+#include "command.hpp"
+#include "lapknot/common/error.hpp"
+#include "lapknot/training/session.hpp"
+
+namespace lapknot::cli {
+namespace {
+
+void print_session(const training::SessionResult& r) {
+  const auto& s = r.stats;
+  std::cout << r.scene.name << ": " << s.ticks << " ticks (" << s.physics_steps << " physics steps) in "
+            << s.wall_seconds << " s wall; tick time median " << s.tick_times.median * 1e6 << " us, p99 "
+            << s.tick_times.p99 * 1e6 << " us, max " << s.tick_times.max * 1e6 << " us; " << s.overruns
+            << " overruns, " << s.physics_faults << " physics faults, " << s.device_faults << " device faults; stopped: "
+            << s.stopped_because << "\n";
+  for (const auto& e : r.events) {
+    if (e.kind == hw::EventKind::custom) continue;
+    std::cout << "  t = " << e.t << " s: " << hw::to_string(e.kind) << (e.instrument >= 0 ? (e.instrument == 0 ? " (left)" : " (right)") : "")
+              << ": " << e.text << "\n";
+  }
+  std::cout << "knot: " << r.knot.final.type;
+  if (!r.knot.summary.empty()) std::cout << " (" << r.knot.summary << ")";
+  char hex[32];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(r.state_hash));
+  std::cout << "\nfinal state hash " << hex << "\n";
+}
+
+void write_frames(const training::SessionResult& r, const std::string& out) {
+  if (out.empty()) return;
+  engine::RunResult run;
+  run.frames = r.frames;
+  run.stats.steps = static_cast<long>(r.stats.physics_steps);
+  run.stats.wall_seconds = r.stats.wall_seconds;
+  std::ofstream file(out);
+  if (!file) throw InputError(out, "", "cannot write the result file");
+  file << engine::to_json(run, r.scene).dump() << "\n";
+}
+
+int run(const Args& input) {
+  Args args = input;
+  training::SessionSpec spec;
+  spec.devices[0] = take_option(args, "--left");
+  spec.devices[1] = take_option(args, "--right");
+  spec.record_path = take_option(args, "--record");
+  const std::string out = take_option(args, "--out");
+  const std::string duration = take_option(args, "--duration", "600");
+  spec.paced = take_flag(args, "--realtime");
+  expect_positionals(args, 1, "one scene file");
+  try {
+    spec.max_duration = std::stod(duration);
+  } catch (...) {
+    throw InputError("command line", "--duration", "must be a number of seconds, got '" + duration + "'");
+  }
+  if (!(spec.max_duration > 0)) throw InputError("command line", "--duration", "must be > 0 s");
+  if (spec.devices[0].empty() && spec.devices[1].empty()) {
+    throw InputError("command line", "--left/--right", "give at least one device (e.g. --right scripted:data/trajectories/circle.json)");
+  }
+  spec.scene_path = args[0];
+  const auto result = training::run_session(spec);
+  print_session(result);
+  if (!spec.record_path.empty()) std::cout << "recording: " << spec.record_path << "\n";
+  write_frames(result, out);
+  return result.stats.stopped_because == "fault limit" ? kFailed : kOk;
+}
+
+int replay(const Args& input) {
+  Args args = input;
+  std::string scene = take_option(args, "--scene");
+  const std::string out = take_option(args, "--out");
+  expect_positionals(args, 1, "one recording file");
+  const std::string path = args[0];
+  const auto info = training::recording_info(path);
+  training::SessionSpec spec;
+  spec.scene_path = scene.empty() ? info.scene_path : scene;
+  for (std::size_t i = 0; i < info.instrument_names.size() && i < 2; ++i) {
+    spec.devices[i] = "replay:" + path + "#" + info.instrument_names[i];
+  }
+  const auto result = training::run_session(spec);
+  if (!info.scene_hash.empty() && info.scene_hash != result.scene_hash) {
+    std::cout << "warning: the scene file changed since the recording (" << info.scene_hash << " then, "
+              << result.scene_hash << " now): the replay need not match\n";
+  }
+  print_session(result);
+  if (info.final_state_hash) {
+    const bool same = *info.final_state_hash == result.state_hash;
+    std::cout << "replay " << (same ? "matches" : "DIFFERS FROM") << " the recorded final state bit for bit\n";
+    write_frames(result, out);
+    return same ? kOk : kFailed;
+  }
+  write_frames(result, out);
+  return kOk;
+}
+
+const Registrar run_registrar({"run", "run a scene with instrument devices (real-time loop)",
+                               "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE] [--realtime]\n"
+                               "                  [--duration S] [--out RESULT.json]\n\n"
+                               "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT or xitact:N (docs/devices.md).\n"
+                               "--realtime paces the loop to the wall clock (1 kHz); otherwise it runs as fast as it can.\n"
+                               "The session ends when every device's stream ends, or after --duration (default 600 s).",
+                               run});
+const Registrar replay_registrar({"replay", "re-run a recorded session and check it reproduces bit for bit",
+                                  "usage: lapknot replay RECORDING [--scene SCENE.json] [--out RESULT.json]\n\n"
+                                  "Replays every recorded device sample through the same loop and physics. Exit 0 when the\n"
+                                  "final state matches the recorded one bit for bit, 1 when it differs.",
+                                  replay});
+
+}  // namespace
+}  // namespace lapknot::cli

@@ -1,0 +1,60 @@
+// lapknot train: run the trainee's next open exercise, store the attempt, print the score with its
+// reasons and what unlocked.
+#include <iostream>
+
+#include "command.hpp"
+#include "db_cli.hpp"
+#include "lapknot/training/attempt.hpp"
+#include "training_cli.hpp"
+
+namespace lapknot::cli {
+namespace {
+
+void print_result(const training::TrainResult& r, const curriculum::Curriculum& c) {
+  const auto& s = r.assessment.score;
+  const curriculum::Exercise* e = c.find(r.exercise_id);
+  std::printf("attempt %lld: %s: score %.1f / 100, %s\n", static_cast<long long>(r.attempt_id), e ? e->title.c_str() : r.exercise_id.c_str(),
+              s.score, s.passed ? "PASSED" : "not passed");
+  std::printf("  time %.1f s, knot %s\n", s.time, r.knot_type.c_str());
+  for (const auto& reason : s.reasons) std::printf("  - %s\n", reason.c_str());
+  std::printf("  exercise status: %s\n", curriculum::to_string(r.status));
+  for (const auto& u : r.unlocked) std::printf("  unlocked: %s\n", u.c_str());
+  std::printf("  recording: %s\n", r.recording_path.c_str());
+}
+
+int train_command(const Args& input) {
+  Args args = input;
+  const std::string db_path = take_database_path(args);
+  const curriculum::Curriculum c = load_curriculum_option(args);
+  const std::string trainee_ref = take_option(args, "--trainee");
+  training::TrainOptions options;
+  options.devices[0] = take_option(args, "--left");
+  options.devices[1] = take_option(args, "--right");
+  options.exercise_id = take_option(args, "--exercise");
+  options.paced = take_flag(args, "--realtime");
+  expect_positionals(args, 0, "no positional arguments");
+  if (options.devices[0].empty() && options.devices[1].empty()) {
+    throw InputError("command line", "--left/--right",
+                     "give the instruments (e.g. --left scripted:data/trajectories/thread-handling-expert-left.json)");
+  }
+  return run_with_database_errors([&] {
+    db::Database database = open_database(db_path, false);
+    const db::Trainee trainee = resolve_trainee(database, trainee_ref);
+    options.recordings_dir = recordings_dir(db_path);
+    const auto result = training::train(database, c, trainee, options);
+    print_result(result, c);
+    return kOk;
+  });
+}
+
+const Registrar registrar({"train", "run a trainee's next open exercise and store the attempt",
+                           std::string("usage: lapknot train --trainee ID --left DEVICE --right DEVICE [--exercise ID]\n"
+                                       "                    [--curriculum FILE] [--realtime] [--db PATH]\n\n"
+                                       "Runs the next open exercise of the curriculum (or --exercise, if open), keeps the\n"
+                                       "recording beside the database, scores the attempt, stores it with the progress it\n"
+                                       "makes, and prints the score, its reasons and what unlocked.\n") +
+                               kDbOptionHelp,
+                           train_command});
+
+}  // namespace
+}  // namespace lapknot::cli

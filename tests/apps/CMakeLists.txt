@@ -1,0 +1,16 @@
+# The lapknot command end to end: exit codes, outputs and error messages a user meets.
+set(lapknot_cli $<TARGET_FILE:lapknot>)
+set(work ${CMAKE_CURRENT_BINARY_DIR}/work)
+add_test(NAME cli.simulate_and_classify
+         COMMAND sh -c "mkdir -p ${work} && '${lapknot_cli}' simulate '${PROJECT_SOURCE_DIR}/data/scenes/overhand-tighten.json' --out ${work}/o.json --quiet && '${lapknot_cli}' knot classify ${work}/o.json | grep -q '\"type\": *\"overhand\"'")
+add_test(NAME cli.bad_scene_names_field
+         COMMAND sh -c "mkdir -p ${work} && echo '{\"thread\": {\"material\": {\"length\": -1}}}' > ${work}/bad.json && ! '${lapknot_cli}' simulate ${work}/bad.json --out ${work}/x.json 2> ${work}/err.txt; test $? -eq 0 && grep -q 'thread.material.length' ${work}/err.txt")
+add_test(NAME cli.exit_code_for_bad_input
+         COMMAND sh -c "'${lapknot_cli}' simulate /nonexistent.json --out /tmp/x.json; test $? -eq 3")
+add_test(NAME cli.exit_code_for_bad_usage
+         COMMAND sh -c "'${lapknot_cli}' simulate; test $? -eq 2")
+add_test(NAME cli.run_record_replay
+         COMMAND sh -c "mkdir -p ${work} && '${lapknot_cli}' run '${PROJECT_SOURCE_DIR}/data/scenes/thread-handling.json' --left scripted:'${PROJECT_SOURCE_DIR}/data/trajectories/thread-handling-expert-left.json' --right scripted:'${PROJECT_SOURCE_DIR}/data/trajectories/thread-handling-expert-right.json' --record ${work}/a.lkrec > /dev/null && '${lapknot_cli}' replay ${work}/a.lkrec | grep -q 'matches the recorded final state' && '${lapknot_cli}' assess ${work}/a.lkrec --exercise thread-handling | grep -q '\"passed\": true'")
+add_test(NAME cli.demo
+         COMMAND sh -c "rm -rf ${work}/demo && '${lapknot_cli}' demo --out ${work}/demo --attempts 2 > ${work}/demo.txt && grep -q 'cohort report written' ${work}/demo.txt && grep -q '<svg' ${work}/demo/cohort-report.html && '${lapknot_cli}' review list --db ${work}/demo/lapknot-demo.db | grep -q 'Noa Novice'")
+set_tests_properties(cli.demo cli.run_record_replay PROPERTIES TIMEOUT 600)

@@ -1,0 +1,166 @@
+// Attempts end to end: a scripted expert and novice through the loop, their traces, metrics and
+// scores; re-scoring a recording under a changed rubric; training with progress in the database;
+// knot security by physics.
+#include "lapknot/training/attempt.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <unistd.h>
+
+#include "../physics/physics_scenes.hpp"
+
+using namespace lapknot;
+
+namespace {
+const std::string kRoot = LAPKNOT_SOURCE_DIR;
+
+std::string temp_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("lapknot-training-" + std::to_string(::getpid()) + "-" + name);
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+
+training::SessionSpec handling(const std::string& level, const std::string& record = "") {
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/thread-handling.json";
+  spec.devices[0] = "scripted:" + kRoot + "/data/trajectories/thread-handling-" + level + "-left.json";
+  spec.devices[1] = "scripted:" + kRoot + "/data/trajectories/thread-handling-" + level + "-right.json";
+  spec.record_path = record;
+  return spec;
+}
+
+const curriculum::Curriculum& fls() {
+  static const curriculum::Curriculum c = curriculum::load_curriculum(kRoot + "/data/curricula/fls-knot-tying.json");
+  return c;
+}
+}  // namespace
+
+TEST(Training, ExpertAndNoviceAreToldApart) {
+  const curriculum::Exercise& exercise = *fls().find("thread-handling");
+  auto expert = training::run_session(handling("expert"));
+  auto novice = training::run_session(handling("novice"));
+  // Both grasp the thread with each hand.
+  int expert_grasps = 0, novice_grasps = 0;
+  for (const auto& e : expert.trace.events) expert_grasps += e.kind == assess::EventKind::grasp;
+  for (const auto& e : novice.trace.events) novice_grasps += e.kind == assess::EventKind::grasp;
+  EXPECT_EQ(expert_grasps, 2);
+  EXPECT_EQ(novice_grasps, 2);
+  const auto a = training::assess_session(expert, exercise);
+  const auto b = training::assess_session(novice, exercise, &expert.trace);
+  EXPECT_TRUE(a.score.passed);
+  EXPECT_FALSE(b.score.passed);  // pulled the thread taut: tension above the rubric's 3 N
+  EXPECT_GT(*b.metrics.value("thread.max_tension"), 3.0);
+  EXPECT_LT(*a.metrics.value("thread.max_tension"), 1.0);
+  EXPECT_GT(*b.metrics.value("time"), 1.5 * *a.metrics.value("time"));
+  EXPECT_GT(*b.metrics.value("total.path_length"), *a.metrics.value("total.path_length"));
+  EXPECT_GT(a.score.score, b.score.score);
+}
+
+TEST(Training, ARecordingIsReScoredUnderAChangedRubricWithoutTheTrainee) {
+  const std::string dir = temp_dir("rescore");
+  const std::string recording = dir + "/novice.lkrec";
+  auto live = training::run_session(handling("novice", recording));
+  curriculum::Exercise exercise = *fls().find("thread-handling");
+  const auto first = training::assess_session(live, exercise);
+  // Replay from the recording alone.
+  const auto info = training::recording_info(recording);
+  ASSERT_TRUE(info.final_state_hash);
+  EXPECT_EQ(*info.final_state_hash, live.state_hash);
+  training::SessionSpec replay;
+  replay.scene_path = info.scene_path;
+  replay.devices = {"replay:" + recording + "#left", "replay:" + recording + "#right"};
+  auto again = training::run_session(replay);
+  EXPECT_EQ(again.state_hash, live.state_hash);
+  const auto same = training::assess_session(again, exercise);
+  EXPECT_EQ(same.score.score, first.score.score);
+  EXPECT_EQ(same.metrics.to_json_text(), first.metrics.to_json_text());
+  // A more lenient tension criterion passes the same recorded attempt.
+  for (auto& c : exercise.rubric.criteria) {
+    if (c.metric == "thread.max_tension") c.threshold = 10;
+  }
+  EXPECT_FALSE(first.score.passed);
+  EXPECT_TRUE(training::assess_session(again, exercise).score.passed);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Training, TrainStoresAttemptsAndUnlocksTheNextExercise) {
+  const std::string dir = temp_dir("train");
+  db::Database database = db::Database::open(dir + "/t.db");
+  const db::Trainee trainee = database.add_trainee({"Test Trainee", "c1", std::nullopt});
+  training::TrainOptions options;
+  options.devices = handling("expert").devices;
+  options.recordings_dir = dir + "/recordings";
+  // thread-handling: two in a row plus three more = five passes to proficiency.
+  std::vector<std::string> unlocked;
+  for (int k = 0; k < 5; ++k) {
+    const auto r = training::train(database, fls(), trainee, options);
+    EXPECT_EQ(r.exercise_id, "thread-handling");
+    EXPECT_TRUE(r.assessment.score.passed);
+    EXPECT_TRUE(std::filesystem::exists(r.recording_path));
+    unlocked = r.unlocked;
+    if (k < 4) EXPECT_TRUE(r.unlocked.empty()) << k;
+  }
+  EXPECT_EQ(unlocked, std::vector<std::string>{"needle-handoff"});
+  const auto progress = database.get_progress(trainee.id, "thread-handling");
+  ASSERT_TRUE(progress);
+  EXPECT_EQ(progress->status, db::ProgressStatus::kProficient);
+  EXPECT_EQ(progress->attempts, 5);
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee.id;
+  const auto attempts = database.list_attempts(filter);
+  ASSERT_EQ(attempts.size(), 5u);
+  EXPECT_TRUE(attempts[0].record.metrics.contains("time"));
+  EXPECT_EQ(attempts[0].record.curriculum_hash, fls().content_hash);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Training, KnotSecurityPullKeepsATightOverhandKnot) {
+  // The bundled overhand scene, tightened, then pulled at 2 N: the knot holds (it cannot untie:
+  // an overhand knot with both tails pulled only jams) and slips little.
+  engine::Scene scene = engine::load_scene(kRoot + "/data/scenes/overhand-tighten.json");
+  const auto run = engine::run_scene(scene);
+  ASSERT_TRUE(run.stats.completed);
+  physics::ThreadState state = scene.initial;
+  state.position = run.frames.back().points;
+  const auto before = assess::classify_knot(state.position);
+  EXPECT_EQ(before.type, "overhand");
+  const auto security = training::knot_security(scene, state, 2.0, 0.2);
+  EXPECT_TRUE(security.completed);
+  EXPECT_FALSE(security.untied);
+  EXPECT_EQ(security.type_after, "overhand");
+  EXPECT_LT(security.slip, 0.01);
+}
+
+TEST(Training, OverhandKnotPulledTightAtHalfAMetrePerSecondStaysAnOverhandKnot) {
+  // The physics test of the same name checks gaps and pass-throughs; here the knot module reads
+  // the topology of every 10 ms frame while both ends are pulled apart at 0.5 m/s until it jams.
+  using namespace physics;
+  namespace scenes = physics::testing;
+  const auto polyline = scenes::overhand_polyline(0.005, 0.03);
+  const double length = scenes::polyline_length(polyline);
+  ThreadModel model = make_model(scenes::nylon(length, static_cast<int>(length / 1.25e-3) + 1));
+  Simulator sim(model);
+  ThreadState state = make_state_along(model, polyline);
+  const int last = model.node_count - 1;
+  std::vector<ControlNode> controls = {scenes::pin(0, state.position.front()), scenes::pin(last, state.position.back())};
+  const Vec3 a = state.position.front(), b = state.position.back(), apart = (a - b).normalized();
+  double pulled = 0, force = 0;
+  int frames = 0;
+  for (int k = 0; k < 2000 && force < 2.0; ++k) {
+    pulled += 0.5e-3;
+    controls[0].position = a + apart * pulled;
+    controls[1].position = b - apart * pulled;
+    ASSERT_EQ(sim.step(state, controls, 1e-3).status, StepStatus::Ok);
+    force = sim.control_forces()[0].norm();
+    if (k % 10 == 0) {
+      std::vector<std::pair<int, int>> pairs;
+      for (const auto& c : sim.contacts()) pairs.emplace_back(c.link_a, c.link_b);
+      ASSERT_EQ(assess::classify_knot(state.position, pairs).type, "overhand") << "at t = " << state.time << " s";
+      ++frames;
+    }
+  }
+  EXPECT_GE(force, 2.0);  // it jammed
+  EXPECT_GT(frames, 10);
+}

@@ -1,0 +1,67 @@
+#pragma once
+// One attempt at an exercise: assess a session (metrics, knot security, score under the exercise's
+// rubric), and train: run the trainee's next open exercise, store the attempt and the progress
+// it makes in the database, all in one transaction.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "lapknot/assess/attempt_metrics.hpp"
+#include "lapknot/assess/score.hpp"
+#include "lapknot/curriculum/curriculum.hpp"
+#include "lapknot/curriculum/proficiency.hpp"
+#include "lapknot/db/database.hpp"
+#include "lapknot/training/session.hpp"
+
+namespace lapknot::training {
+
+struct Assessment {
+  assess::MetricSet metrics;
+  assess::ScoreResult score;
+  std::optional<SecurityResult> security;  // when the exercise asks for a knot and one was tied
+};
+
+// Metrics and score of a session under an exercise. The knot-security pull is run when the
+// exercise requires a knot and the session tied one. expert: a reference session for the
+// economy-of-motion ratios (optional).
+Assessment assess_session(SessionResult& session, const curriculum::Exercise& exercise,
+                          const assess::AttemptTrace* expert = nullptr);
+
+// {"exercise", "knot": {type, throws, summary}, "metrics": {name: {value, unit}}, "score": {...}}
+nlohmann::json assessment_json(const Assessment& assessment, const SessionResult& session,
+                               const curriculum::Exercise& exercise);
+
+// Each exercise's pass/fail history of a trainee, oldest first (effective pass: after rescores).
+std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
+                                                      const curriculum::Curriculum& curriculum);
+
+struct TrainOptions {
+  std::array<std::string, 2> devices;         // device specs; required
+  std::filesystem::path recordings_dir;       // where the attempt's recording is kept
+  std::string exercise_id;                    // "" = the next open exercise
+  const assess::AttemptTrace* expert = nullptr;
+  bool paced = false;
+};
+
+struct TrainResult {
+  db::Id attempt_id = 0;
+  std::string exercise_id;
+  Assessment assessment;
+  std::string recording_path;
+  std::vector<std::string> unlocked;          // exercises newly opened by this attempt
+  curriculum::ExerciseStatus status = curriculum::ExerciseStatus::open;
+  std::string knot_type;
+};
+
+// Throws InputError when nothing is open or the exercise is locked; the attempt is stored only
+// when complete (a crash mid-attempt leaves the recording and no row).
+TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
+                  const TrainOptions& options);
+
+// The database's curriculum row for a loaded curriculum (registered on first use).
+db::Curriculum register_curriculum(db::Database& database, const curriculum::Curriculum& curriculum);
+
+}  // namespace lapknot::training

@@ -1,0 +1,76 @@
+#pragma once
+// A training session: a scene, two instrument devices, the real-time loop, a recording; and what an
+// assessment needs from it (the attempt trace, the knot as tied, throw by throw).
+//
+// The same function runs a live attempt (scripted, igtl or xitact devices) and re-runs a recorded
+// one (replay devices): replay reproduces the physics bit for bit, so the trace and the knot of a
+// recorded attempt can be rebuilt at any time and re-scored under a new rubric.
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/assess/trace.hpp"
+#include "lapknot/engine/realtime.hpp"
+
+namespace lapknot::training {
+
+struct SessionSpec {
+  std::string scene_path;
+  std::array<std::string, 2> devices;  // "scripted:PATH", "replay:PATH#left", ... ("" = none)
+  std::string record_path;             // "" = no recording
+  bool paced = false;                  // to the wall clock (a trainee), else as fast as possible
+  double max_duration = 600;           // s (the FLS cutoff)
+  double frame_interval = 0.01;        // s between knot-tracker frames (100 Hz)
+  engine::LoopOptions loop;
+  engine::SnapshotBuffer* snapshots = nullptr;  // for a viewer
+};
+
+struct KnotOutcome {
+  assess::KnotReport final;            // classification of the last state
+  std::vector<assess::Throw> throws;
+  std::string summary;                 // "first throw double (right); second ..."
+  double complete_time = -1;           // s: from here on the final knot type held (-1: no knot)
+};
+
+struct SessionResult {
+  engine::Scene scene;
+  std::string scene_hash;              // content hash of the scene file
+  engine::LoopStats stats;
+  std::vector<engine::LoopEvent> events;
+  physics::ThreadState final_state;
+  std::uint64_t state_hash = 0;
+  assess::AttemptTrace trace;
+  KnotOutcome knot;
+  std::vector<engine::Frame> frames;   // thread every frame_interval (points, contacts)
+};
+
+// Throws InputError for a bad scene, device spec or recording.
+SessionResult run_session(const SessionSpec& spec);
+
+// For replaying a recording: the scene it was made with (recorded as an event), and its recorded
+// final state hash. Throws InputError when the recording names no scene.
+struct RecordingInfo {
+  std::string scene_path;
+  std::string scene_hash;
+  std::optional<std::uint64_t> final_state_hash;
+  std::vector<std::string> instrument_names;
+};
+RecordingInfo recording_info(const std::string& recording_path);
+
+// Knot security by physics: from the final state, the two free tails are pulled apart with
+// `tension` newtons for `duration` seconds. Slip is how much further apart the tail ends moved
+// than the thread's elastic stretch explains; a knot that falls apart (its type changes to
+// unknot) is untied.
+struct SecurityResult {
+  double slip = 0;             // m
+  bool untied = false;
+  std::string type_after;
+  bool completed = true;       // false when the physics stopped with a fault (reported, not hidden)
+};
+SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadState& state,
+                             double tension = 2.0, double duration = 0.3);
+
+}  // namespace lapknot::training

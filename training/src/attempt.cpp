@@ -1,0 +1,161 @@
+#include "lapknot/training/attempt.hpp"
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "lapknot/common/content_hash.hpp"
+#include "lapknot/common/error.hpp"
+
+namespace lapknot::training {
+
+Assessment assess_session(SessionResult& session, const curriculum::Exercise& exercise, const assess::AttemptTrace* expert) {
+  Assessment a;
+  assess::AttemptTrace& trace = session.trace;
+  if (!exercise.required_knot.empty() && !trace.knot_type.empty()) {
+    a.security = knot_security(session.scene, session.final_state);
+    trace.knot_slip = a.security->slip;
+    trace.knot_untied_under_load = a.security->untied;
+  }
+  const assess::MetricOptions options = curriculum::metric_options(exercise);
+  a.metrics = assess::compute_metrics(trace, options, expert);
+  a.score = assess::score_attempt(exercise.rubric, a.metrics, trace.knot_type);
+  return a;
+}
+
+nlohmann::json assessment_json(const Assessment& a, const SessionResult& session, const curriculum::Exercise& exercise) {
+  nlohmann::json metrics = nlohmann::json::object();
+  for (const auto& m : a.metrics.metrics()) {
+    metrics[m.name] = {{"value", std::isfinite(m.value) ? nlohmann::json(m.value) : nlohmann::json(nullptr)}, {"unit", m.unit}};
+  }
+  nlohmann::json throws = nlohmann::json::array();
+  for (const auto& t : session.knot.throws) {
+    throws.push_back({{"time", t.time}, {"wraps", t.wraps}, {"sense", t.sense}, {"alternates", t.alternates}, {"factor", t.factor}});
+  }
+  nlohmann::json knot = {{"type", session.knot.final.type}, {"throws", throws}, {"summary", session.knot.summary}};
+  if (a.security) {
+    knot["security"] = {{"slip_mm", a.security->slip * 1e3}, {"untied", a.security->untied}, {"type_after", a.security->type_after},
+                        {"completed", a.security->completed}};
+  }
+  return {{"exercise", exercise.id},
+          {"scene", session.scene.name},
+          {"knot", knot},
+          {"metrics", metrics},
+          {"score", nlohmann::json::parse(assess::to_json_text(a.score, -1))}};
+}
+
+std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
+                                                      const curriculum::Curriculum& curriculum) {
+  std::map<std::string, std::vector<bool>> history;
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee_id;
+  for (const db::Attempt& attempt : database.list_attempts(filter)) {
+    if (curriculum.find(attempt.record.exercise_id)) history[attempt.record.exercise_id].push_back(attempt.effective_passed());
+  }
+  return history;
+}
+
+db::Curriculum register_curriculum(db::Database& database, const curriculum::Curriculum& c) {
+  return database.register_curriculum({c.id, std::to_string(c.schema_version), c.content_hash, c.file});
+}
+
+namespace {
+db::ProgressStatus to_db(curriculum::ExerciseStatus s) {
+  switch (s) {
+    case curriculum::ExerciseStatus::locked: return db::ProgressStatus::kLocked;
+    case curriculum::ExerciseStatus::open: return db::ProgressStatus::kOpen;
+    case curriculum::ExerciseStatus::proficient: return db::ProgressStatus::kProficient;
+  }
+  return db::ProgressStatus::kLocked;
+}
+
+std::string file_checksum(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return content_hash(s.str());
+}
+}  // namespace
+
+TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
+                  const TrainOptions& options) {
+  register_curriculum(database, curriculum);
+  auto history = pass_history(database, trainee.id, curriculum);
+  const auto before = curriculum::evaluate_curriculum(curriculum, history);
+  const curriculum::ExerciseState* target = nullptr;
+  if (options.exercise_id.empty()) {
+    target = curriculum::next_open_exercise(before);
+    if (!target) throw InputError("curriculum " + curriculum.id, "", "no open exercise left for trainee " + trainee.display_name);
+  } else {
+    for (const auto& s : before) target = s.exercise_id == options.exercise_id ? &s : target;
+    if (!target) throw InputError("command line", "--exercise", "no exercise '" + options.exercise_id + "' in " + curriculum.file);
+    if (target->status == curriculum::ExerciseStatus::locked) {
+      throw InputError("command line", "--exercise", "'" + options.exercise_id + "' is still locked for this trainee");
+    }
+  }
+  const curriculum::Exercise& exercise = *curriculum.find(target->exercise_id);
+
+  TrainResult result;
+  result.exercise_id = exercise.id;
+  std::filesystem::create_directories(options.recordings_dir);
+  const auto started = std::chrono::system_clock::now();
+  const auto stamp = std::chrono::duration_cast<std::chrono::milliseconds>(started.time_since_epoch()).count();
+  result.recording_path = (options.recordings_dir / ("trainee-" + std::to_string(trainee.id) + "-" + exercise.id + "-" +
+                                                     std::to_string(stamp) + ".lkrec")).string();
+  SessionSpec spec;
+  spec.scene_path = exercise.scene_path.string();
+  spec.devices = options.devices;
+  spec.record_path = result.recording_path;
+  spec.paced = options.paced;
+  SessionResult session = run_session(spec);
+  result.assessment = assess_session(session, exercise, options.expert);
+  result.knot_type = session.knot.final.type;
+
+  // Progress after this attempt.
+  history[exercise.id].push_back(result.assessment.score.passed);
+  const auto after = curriculum::evaluate_curriculum(curriculum, history);
+  result.unlocked = curriculum::newly_unlocked(before, after);
+  std::vector<db::ProgressRecord> progress;
+  for (const auto& s : after) {
+    const bool touched = s.exercise_id == exercise.id ||
+                         std::find(result.unlocked.begin(), result.unlocked.end(), s.exercise_id) != result.unlocked.end();
+    if (!touched) continue;
+    db::ProgressRecord p;
+    p.trainee_id = trainee.id;
+    p.exercise_id = s.exercise_id;
+    p.status = to_db(s.status);
+    p.consecutive_passes = s.progress.current_run;
+    p.total_passes = static_cast<int>(std::count(history[s.exercise_id].begin(), history[s.exercise_id].end(), true));
+    p.attempts = static_cast<int>(history[s.exercise_id].size());
+    if (s.progress.proficient) p.attempts_to_proficiency = s.progress.attempts_to_proficiency;
+    progress.push_back(p);
+    if (s.exercise_id == exercise.id) result.status = s.status;
+  }
+
+  db::AttemptRecord record;
+  record.trainee_id = trainee.id;
+  record.exercise_id = exercise.id;
+  record.curriculum_hash = curriculum.content_hash;
+  record.started_at = std::chrono::time_point_cast<db::TimePoint::duration>(started);
+  record.ended_at = std::chrono::time_point_cast<db::TimePoint::duration>(started + std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                                                                       std::chrono::duration<double>(session.stats.ticks * spec.loop.tick)));
+  record.device_left = options.devices[0];
+  record.device_right = options.devices[1];
+  record.recording_path = result.recording_path;
+  record.recording_checksum = file_checksum(result.recording_path);
+  const nlohmann::json summary = assessment_json(result.assessment, session, exercise);
+  record.metrics = summary["metrics"];
+  for (auto& [name, m] : record.metrics.items()) {
+    if (m["value"].is_null()) m["value"] = 0.0;  // not measured: stored as 0 with the unit (JSON has no NaN)
+  }
+  record.score = result.assessment.score.score;
+  record.passed = result.assessment.score.passed;
+  record.rubric_version = std::to_string(exercise.rubric.version);
+  record.score_breakdown = summary["score"];
+  record.knot_type = session.knot.final.type == "unknot" ? "none" : session.knot.final.type;
+  record.throw_sequence = summary["knot"]["throws"];
+  result.attempt_id = database.insert_attempt(record, progress);
+  return result;
+}
+
+}  // namespace lapknot::training

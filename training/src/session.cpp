@@ -1,0 +1,252 @@
+#include "lapknot/training/session.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <thread>
+#include <chrono>
+#include <ctime>
+
+#include "lapknot/common/content_hash.hpp"
+#include "lapknot/common/error.hpp"
+#include "lapknot/hw/recording.hpp"
+
+namespace lapknot::training {
+
+using Vec3 = engine::Vec3;
+
+namespace {
+
+// Session-level events in a recording (EventKind::custom): which scene, its hash, the end state.
+constexpr std::uint32_t kSceneEvent = 1, kSceneHashEvent = 2, kStateHashEvent = 3;
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open the file");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+assess::Vec3 arr(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+assess::EventKind to_assess(hw::EventKind kind) {
+  switch (kind) {
+    case hw::EventKind::grasp: return assess::EventKind::grasp;
+    case hw::EventKind::release: return assess::EventKind::release;
+    case hw::EventKind::puncture: return assess::EventKind::puncture;
+    case hw::EventKind::avulsion: return assess::EventKind::avulsion;
+    case hw::EventKind::breakage: return assess::EventKind::thread_breakage;
+    default: return assess::EventKind::fault;
+  }
+}
+
+std::vector<std::pair<int, int>> contact_pairs(const physics::Simulator& sim) {
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& c : sim.contacts()) pairs.emplace_back(c.link_a, c.link_b);
+  return pairs;
+}
+
+}  // namespace
+
+RecordingInfo recording_info(const std::string& recording_path) {
+  const hw::Recording recording = hw::read_recording(recording_path);
+  RecordingInfo info;
+  for (const auto& i : recording.header.instruments) info.instrument_names.push_back(i.name);
+  for (const auto& e : recording.events) {
+    if (e.kind != hw::EventKind::custom) continue;
+    if (e.code == kSceneEvent) info.scene_path = e.text;
+    if (e.code == kSceneHashEvent) info.scene_hash = e.text;
+    if (e.code == kStateHashEvent) info.final_state_hash = std::stoull(e.text, nullptr, 16);
+  }
+  if (info.scene_path.empty()) {
+    throw InputError(recording_path, "events", "names no scene (not a lapknot session recording); give --scene");
+  }
+  return info;
+}
+
+SessionResult run_session(const SessionSpec& spec) {
+  SessionResult result;
+  const std::string scene_text = read_file(spec.scene_path);
+  result.scene = engine::load_scene(spec.scene_path);
+  result.scene_hash = content_hash(scene_text);
+  const engine::Scene& scene = result.scene;
+
+  std::vector<std::unique_ptr<hw::InstrumentDevice>> owned;
+  std::vector<hw::InstrumentDevice*> devices;
+  const std::array<const char*, 2> names = {"left", "right"};
+  for (int i = 0; i < 2; ++i) {
+    if (spec.devices[i].empty()) {
+      devices.push_back(nullptr);
+      continue;
+    }
+    owned.push_back(hw::make_device(spec.devices[i], std::string("--") + names[i], names[i]));
+    owned.back()->open();
+    devices.push_back(owned.back().get());
+  }
+  engine::RealtimeLoop loop(scene, engine::default_mounts(), devices, spec.loop);
+  if (spec.snapshots) loop.attach_snapshots(spec.snapshots);
+
+  std::unique_ptr<hw::RecordingWriter> recorder;
+  if (!spec.record_path.empty()) {
+    hw::RecordingHeader header;
+    header.scene_hash = fnv1a64(scene_text);
+    header.program_version = LAPKNOT_PROGRAM_VERSION;
+    header.tick_rate_hz = 1.0 / spec.loop.tick;
+    header.start_time_unix_s = static_cast<double>(std::time(nullptr));
+    for (int i = 0; i < 2; ++i) {
+      header.instruments.push_back({names[i], devices[i] ? std::string(devices[i]->kind()) : std::string("none"),
+                                    devices[i] ? devices[i]->limits() : hw::DeviceLimits{}});
+    }
+    recorder = std::make_unique<hw::RecordingWriter>(spec.record_path, header);
+    loop.attach_recorder(recorder.get());
+  }
+  loop.add_event(hw::EventKind::custom, -1, kSceneEvent, spec.scene_path);
+  loop.add_event(hw::EventKind::custom, -1, kSceneHashEvent, result.scene_hash);
+
+  assess::ThrowTracker tracker;
+  const auto frame_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.frame_interval / spec.loop.tick)));
+  const auto max_ticks = static_cast<std::uint64_t>(std::llround(spec.max_duration / spec.loop.tick));
+  assess::AttemptTrace& trace = result.trace;
+  trace.thread_breaking_load = scene.model.breaking_load;
+  const auto start = std::chrono::steady_clock::now();
+  bool breakage_reported = false;
+  while (loop.tick_count() < max_ticks) {
+    const bool more = loop.tick();
+    const double t = loop.time();
+    for (int i = 0; i < 2; ++i) {
+      if (!loop.has_device(i)) continue;
+      const hw::DeviceSample& s = loop.sample(i);
+      assess::InstrumentSample sample;
+      sample.time = t;
+      sample.tip_position = arr(loop.tip_world(i));
+      sample.trocar_direction = arr(loop.mount(i).R_world_D * s.direction_D);
+      sample.insertion_depth = s.insertion_depth_m;
+      sample.roll = s.roll_rad;
+      sample.jaw_opening = s.jaw_opening;
+      sample.thread_force = arr(-loop.thread_force(i));  // force on the thread at the grasp
+      sample.grasping = loop.held_node(i) >= 0;
+      trace.instruments[i].push_back(sample);
+    }
+    // Thread breakage: the most stretched link's tension past the material's breaking load.
+    const double tension = loop.simulator().max_strain() * scene.model.stretch_stiffness[0] * scene.model.link_rest_length[0];
+    if (!breakage_reported && tension > scene.model.breaking_load) {
+      breakage_reported = true;
+      loop.add_event(hw::EventKind::breakage, -1, 0, "thread tension " + std::to_string(tension) + " N above its breaking load");
+    }
+    if (loop.tick_count() % frame_every == 0) {
+      engine::Frame f;
+      f.t = t;
+      f.points = loop.state().position;
+      for (const auto& c : loop.simulator().contacts()) f.contacts.push_back({c.link_a, c.link_b});
+      const auto pairs = contact_pairs(loop.simulator());
+      tracker.add_frame(t, f.points, pairs);
+      result.frames.push_back(std::move(f));
+    }
+    if (spec.paced) {
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>(t)));
+    }
+    if (!more) break;
+  }
+  result.final_state = loop.state();
+  result.state_hash = loop.state_hash();
+  {
+    char hex[32];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(result.state_hash));
+    loop.add_event(hw::EventKind::custom, -1, kStateHashEvent, hex);
+  }
+  if (recorder) recorder->close();
+  loop.finish(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  result.stats = loop.stats();
+  if (result.stats.stopped_because.empty()) {
+    result.stats.stopped_because = loop.tick_count() >= max_ticks ? "duration" : "ended";
+  }
+  result.events = loop.events();
+
+  // The knot as tied.
+  KnotOutcome& knot = result.knot;
+  knot.final = assess::classify_knot(result.final_state.position, contact_pairs(loop.simulator()));
+  knot.throws = tracker.throws();
+  knot.summary = tracker.summary();
+  if (knot.final.type != "unknot" && knot.final.type != "too-complex") {
+    knot.complete_time = knot.throws.empty() ? loop.time() : knot.throws.back().time;
+  }
+  trace.knot_type = knot.final.type == "unknot" ? "" : knot.final.type;
+  for (const auto& th : knot.throws) trace.throws.push_back({th.wraps, th.sense == "right" ? +1 : -1});
+
+  // Events for the assessment, in time order.
+  for (const engine::LoopEvent& e : result.events) {
+    if (e.kind == hw::EventKind::custom) continue;
+    assess::Event a;
+    a.time = e.t;
+    a.kind = to_assess(e.kind);
+    a.instrument = e.instrument;
+    if (e.instrument >= 0 && e.instrument < 2 && !trace.instruments[e.instrument].time.empty()) {
+      // nearest sample's tip position
+      const auto& track = trace.instruments[e.instrument];
+      std::size_t k = std::min(track.size() - 1, static_cast<std::size_t>(std::max(0.0, e.t / spec.loop.tick)));
+      a.position = track.tip_position[k];
+    }
+    a.detail = e.text;
+    trace.events.push_back(a);
+  }
+  if (knot.complete_time >= 0) {
+    assess::Event done;
+    done.time = knot.complete_time;
+    done.kind = assess::EventKind::knot_complete;
+    done.detail = knot.final.type;
+    trace.events.push_back(done);
+  }
+  std::stable_sort(trace.events.begin(), trace.events.end(), [](const assess::Event& a, const assess::Event& b) { return a.time < b.time; });
+  return result;
+}
+
+SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadState& start, double tension, double duration) {
+  SecurityResult out;
+  physics::Simulator sim(scene.model, scene.options);
+  physics::ThreadState state = start;
+  for (auto& v : state.velocity) v.setZero();
+  const int n = scene.model.node_count;
+  const int back = std::min(5, n - 1);
+  // Pull each end away along its own tail.
+  const Vec3 out_a = (state.position[0] - state.position[back]).normalized();
+  const Vec3 out_b = (state.position[n - 1] - state.position[n - 1 - back]).normalized();
+  std::vector<physics::ControlNode> controls(2);
+  controls[0].kind = controls[1].kind = physics::ControlNode::Kind::Force;
+  controls[0].node = 0;
+  controls[1].node = n - 1;
+  auto pull = [&](double force, double time) {
+    controls[0].force = force * out_a;
+    controls[1].force = force * out_b;
+    const long steps = std::lround(time / scene.dt);
+    for (long k = 0; k < steps; ++k) {
+      if (sim.step(state, controls, scene.dt).status != physics::StepStatus::Ok) return false;
+    }
+    return true;
+  };
+  // Take up the slack at a tenth of the tension, then pull at the full tension.
+  const double preload = 0.1 * tension;
+  if (!pull(preload, 0.5 * duration)) {
+    out.completed = false;
+    return out;
+  }
+  const double before = (state.position[0] - state.position[n - 1]).norm();
+  if (!pull(tension, duration)) {
+    out.completed = false;
+    return out;
+  }
+  const double after = (state.position[0] - state.position[n - 1]).norm();
+  const double ea = scene.model.stretch_stiffness[0] * scene.model.link_rest_length[0];
+  const double elastic = (tension - preload) * scene.model.total_length() / ea;
+  out.slip = std::max(0.0, after - before - elastic);
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& c : sim.contacts()) pairs.emplace_back(c.link_a, c.link_b);
+  const auto report = assess::classify_knot(state.position, pairs);
+  out.type_after = report.type;
+  out.untied = report.type == "unknot";
+  return out;
+}
+
+}  // namespace lapknot::training
