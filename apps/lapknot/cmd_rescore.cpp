@@ -1,6 +1,7 @@
 // lapknot rescore: re-score recorded attempts under the curriculum's current rubrics. The
 // original scores stay; each new score is added as a rescore with its rubric version.
 #include <iostream>
+#include <set>
 
 #include "command.hpp"
 #include "db_cli.hpp"
@@ -24,6 +25,7 @@ int rescore_command(const Args& input) {
     if (!exercise_id.empty()) filter.exercise_id = exercise_id;
     const auto attempts = database.list_attempts(filter);
     int done = 0, changed = 0, skipped = 0;
+    std::set<db::Id> trainees;
     for (const db::Attempt& attempt : attempts) {
       ++done;
       const curriculum::Exercise* e = c.find(attempt.record.exercise_id);
@@ -48,9 +50,12 @@ int rescore_command(const Args& input) {
       version.score_breakdown = nlohmann::json::parse(assess::to_json_text(a.score, -1));
       version.scored_at = std::chrono::time_point_cast<db::TimePoint::duration>(std::chrono::system_clock::now());
       database.add_rescore(attempt.id, version);
+      trainees.insert(attempt.record.trainee_id);
       if (std::abs(version.score - attempt.effective_score()) > 1e-9 || version.passed != attempt.effective_passed()) ++changed;
     }
     std::fprintf(stderr, "\n");
+    // A changed pass can change what is proficient and what is unlocked.
+    for (db::Id trainee : trainees) training::refresh_progress(database, c, trainee);
     std::printf("rescored %d attempt(s): %d changed score or pass, %d skipped (recording missing or exercise gone)\n",
                 done - skipped, changed, skipped);
     return kOk;

@@ -164,3 +164,27 @@ TEST(Training, OverhandKnotPulledTightAtHalfAMetrePerSecondStaysAnOverhandKnot) 
   EXPECT_GE(force, 2.0);  // it jammed
   EXPECT_GT(frames, 10);
 }
+
+TEST(Training, ARescoreThatChangesAPassUpdatesProgress) {
+  const std::string dir = temp_dir("progress");
+  db::Database database = db::Database::open(dir + "/t.db");
+  const db::Trainee trainee = database.add_trainee({"Novice", "c1", std::nullopt});
+  training::TrainOptions options;
+  options.devices = handling("novice").devices;
+  options.recordings_dir = dir + "/recordings";
+  const auto r = training::train(database, fls(), trainee, options);
+  ASSERT_FALSE(r.assessment.score.passed);
+  EXPECT_EQ(database.get_progress(trainee.id, "thread-handling")->total_passes, 0);
+  // A rescore under a rubric that passes it: the effective pass changes, and so does progress.
+  db::ScoreVersion lenient;
+  lenient.rubric_version = "2";
+  lenient.score = r.assessment.score.score;
+  lenient.passed = true;
+  database.add_rescore(r.attempt_id, lenient);
+  training::refresh_progress(database, fls(), trainee.id);
+  const auto progress = database.get_progress(trainee.id, "thread-handling");
+  EXPECT_EQ(progress->total_passes, 1);
+  EXPECT_EQ(progress->consecutive_passes, 1);
+  EXPECT_EQ(progress->status, db::ProgressStatus::kOpen);
+  std::filesystem::remove_all(dir);
+}

@@ -69,6 +69,18 @@ db::ProgressStatus to_db(curriculum::ExerciseStatus s) {
   return db::ProgressStatus::kLocked;
 }
 
+db::ProgressRecord progress_record(db::Id trainee, const curriculum::ExerciseState& s, const std::vector<bool>& history) {
+  db::ProgressRecord p;
+  p.trainee_id = trainee;
+  p.exercise_id = s.exercise_id;
+  p.status = to_db(s.status);
+  p.consecutive_passes = s.progress.current_run;
+  p.total_passes = static_cast<int>(std::count(history.begin(), history.end(), true));
+  p.attempts = static_cast<int>(history.size());
+  if (s.progress.proficient) p.attempts_to_proficiency = s.progress.attempts_to_proficiency;
+  return p;
+}
+
 std::string file_checksum(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream s;
@@ -76,6 +88,15 @@ std::string file_checksum(const std::string& path) {
   return content_hash(s.str());
 }
 }  // namespace
+
+void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id) {
+  auto history = pass_history(database, trainee_id, curriculum);
+  std::vector<db::ProgressRecord> rows;
+  for (const auto& s : curriculum::evaluate_curriculum(curriculum, history)) {
+    rows.push_back(progress_record(trainee_id, s, history[s.exercise_id]));
+  }
+  database.set_progress(rows);
+}
 
 TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
                   const TrainOptions& options) {
@@ -120,15 +141,7 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
     const bool touched = s.exercise_id == exercise.id ||
                          std::find(result.unlocked.begin(), result.unlocked.end(), s.exercise_id) != result.unlocked.end();
     if (!touched) continue;
-    db::ProgressRecord p;
-    p.trainee_id = trainee.id;
-    p.exercise_id = s.exercise_id;
-    p.status = to_db(s.status);
-    p.consecutive_passes = s.progress.current_run;
-    p.total_passes = static_cast<int>(std::count(history[s.exercise_id].begin(), history[s.exercise_id].end(), true));
-    p.attempts = static_cast<int>(history[s.exercise_id].size());
-    if (s.progress.proficient) p.attempts_to_proficiency = s.progress.attempts_to_proficiency;
-    progress.push_back(p);
+    progress.push_back(progress_record(trainee.id, s, history[s.exercise_id]));
     if (s.exercise_id == exercise.id) result.status = s.status;
   }
 

@@ -61,6 +61,10 @@ struct TrainResult {
 TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
                   const TrainOptions& options);
 
+// Recomputes and stores a trainee's progress on every exercise from the attempts' effective
+// pass/fail (after rescores), e.g. when a rescore changed a pass.
+void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id);
+
 // The database's curriculum row for a loaded curriculum (registered on first use).
 db::Curriculum register_curriculum(db::Database& database, const curriculum::Curriculum& curriculum);
 
