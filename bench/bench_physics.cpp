@@ -1,6 +1,6 @@
 // One physics step: 120, 1,000 and 10,000 nodes; each integrator; with and without self-collision.
 // The thread is 3-0 nylon held at one end, swinging under gravity (and, with self-collision, coiled
-// into a helix of touching turns so that the tree and the contact passes have work to do).
+// into a loose overhand knot with straight tails, so that the tree and the contact passes have work).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -28,23 +28,37 @@ Bench make(int nodes, bool implicit, bool contact) {
   b.model.terms.self_contact = contact;
   b.model.terms.contact_projection = contact;
   if (contact) {
-    // A helix of radius 3 mm and pitch one diameter: every turn touches the next.
-    std::vector<Vec3> helix;
-    const double radius = 3e-3, pitch = 0.21e-3;
-    const double turn_length = std::hypot(2 * std::numbers::pi * radius, pitch);
-    const int samples = static_cast<int>(m.length / turn_length * 200) + 10;
-    for (int k = 0; k <= samples; ++k) {
-      const double a = 2 * std::numbers::pi * k / 200.0;
-      helix.push_back(Vec3(radius * std::cos(a), radius * std::sin(a), pitch * a / (2 * std::numbers::pi)));
-    }
-    b.state = make_state_along(b.model, helix);
+    // A loose overhand knot (a trefoil cut open, 5 mm per unit, about 100 links) with straight
+    // tails making up the rest of the length: the tree, the narrow phase and the gap projection
+    // all have work, as while a knot is being tied.
+    const double pi = std::numbers::pi, gap = 0.25, scale = 0.005;
+    auto point = [&](double t) -> Vec3 {
+      return Vec3(std::sin(t) + 2 * std::sin(2 * t), std::cos(t) - 2 * std::cos(2 * t), -std::sin(3 * t)) * scale;
+    };
+    auto tangent = [&](double t) -> Vec3 {
+      return Vec3(std::cos(t) + 4 * std::cos(2 * t), -std::sin(t) + 4 * std::sin(2 * t), -3 * std::cos(3 * t)).normalized();
+    };
+    const double t0 = pi / 3 + gap, t1 = pi / 3 + 2 * pi - gap;
+    std::vector<Vec3> knot;
+    for (int k = 0; k <= 400; ++k) knot.push_back(point(t0 + (t1 - t0) * k / 400));
+    double knot_length = 0;
+    for (std::size_t k = 1; k < knot.size(); ++k) knot_length += (knot[k] - knot[k - 1]).norm();
+    const double tail = std::max(0.01, 0.5 * (m.length - knot_length) + 0.005);
+    std::vector<Vec3> line = {point(t0) - tangent(t0) * tail};
+    line.insert(line.end(), knot.begin(), knot.end());
+    line.push_back(point(t1) + tangent(t1) * tail);
+    b.state = make_state_along(b.model, line);
+    ControlNode far_end;
+    far_end.node = nodes - 1;
+    far_end.position = b.state.position[nodes - 1];
+    b.controls.push_back(far_end);
   } else {
     b.state = make_straight_state(b.model, Vec3::Zero(), Vec3(1, 0, 0));
   }
   ControlNode pin;
   pin.node = 0;
   pin.position = b.state.position[0];
-  b.controls = {pin};
+  b.controls.insert(b.controls.begin(), pin);
   b.dt = implicit ? 1e-3 : 0.5 * explicit_stability_limit(b.model).dt_max;
   return b;
 }
@@ -67,9 +81,8 @@ void step_benchmark(benchmark::State& st, bool implicit, bool contact) {
       break;
     }
   }
-  st.counters["us_per_node"] = benchmark::Counter(static_cast<double>(st.iterations()) * nodes,
-                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  st.counters["us_per_node"] = st.counters["us_per_node"] * 1e6;
+  // Seconds per node and step (shown with an SI prefix: 300n = 300 ns).
+  st.counters["per_node"] = benchmark::Counter(nodes, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   st.counters["contacts"] = static_cast<double>(sim.contacts().size());
 }
 
