@@ -17,14 +17,7 @@ int assess_command(const Args& input) {
   expect_positionals(args, 1, "one recording file");
   const curriculum::Exercise& exercise = exercise_option(c, exercise_id);
   const auto info = training::recording_info(args[0]);
-  training::SessionSpec spec;
-  spec.scene_path = scene.empty() ? info.scene_path : scene;
-  for (std::size_t i = 0; i < info.instrument_names.size() && i < 2; ++i) {
-    if (info.instrument_names[i] == "left" || info.instrument_names[i] == "right") {
-      spec.devices[i] = "replay:" + args[0] + "#" + info.instrument_names[i];
-    }
-  }
-  training::SessionResult session = training::run_session(spec);
+  training::SessionResult session = training::run_session(training::replay_spec(args[0], scene));
   const training::Assessment a = training::assess_session(session, exercise);
   nlohmann::json out = training::assessment_json(a, session, exercise);
   out["recording"] = args[0];

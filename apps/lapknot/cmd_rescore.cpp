@@ -35,13 +35,7 @@ int rescore_command(const Args& input) {
         ++skipped;
         continue;
       }
-      const auto info = training::recording_info(attempt.record.recording_path);
-      training::SessionSpec spec;
-      spec.scene_path = info.scene_path;
-      for (std::size_t i = 0; i < info.instrument_names.size() && i < 2; ++i) {
-        spec.devices[i] = "replay:" + attempt.record.recording_path + "#" + info.instrument_names[i];
-      }
-      training::SessionResult session = training::run_session(spec);
+      training::SessionResult session = training::run_session(training::replay_spec(attempt.record.recording_path));
       const training::Assessment a = training::assess_session(session, *e);
       db::ScoreVersion version;
       version.rubric_version = std::to_string(e->rubric.version);

@@ -73,12 +73,7 @@ int replay(const Args& input) {
   expect_positionals(args, 1, "one recording file");
   const std::string path = args[0];
   const auto info = training::recording_info(path);
-  training::SessionSpec spec;
-  spec.scene_path = scene.empty() ? info.scene_path : scene;
-  for (std::size_t i = 0; i < info.instrument_names.size() && i < 2; ++i) {
-    spec.devices[i] = "replay:" + path + "#" + info.instrument_names[i];
-  }
-  const auto result = training::run_session(spec);
+  const auto result = training::run_session(training::replay_spec(path, scene));
   if (!info.scene_hash.empty() && info.scene_hash != result.scene_hash) {
     std::cout << "warning: the scene file changed since the recording (" << info.scene_hash << " then, "
               << result.scene_hash << " now): the replay need not match\n";

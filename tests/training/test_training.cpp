@@ -68,10 +68,7 @@ TEST(Training, ARecordingIsReScoredUnderAChangedRubricWithoutTheTrainee) {
   const auto info = training::recording_info(recording);
   ASSERT_TRUE(info.final_state_hash);
   EXPECT_EQ(*info.final_state_hash, live.state_hash);
-  training::SessionSpec replay;
-  replay.scene_path = info.scene_path;
-  replay.devices = {"replay:" + recording + "#left", "replay:" + recording + "#right"};
-  auto again = training::run_session(replay);
+  auto again = training::run_session(training::replay_spec(recording));
   EXPECT_EQ(again.state_hash, live.state_hash);
   const auto same = training::assess_session(again, exercise);
   EXPECT_EQ(same.score.score, first.score.score);
@@ -100,7 +97,9 @@ TEST(Training, TrainStoresAttemptsAndUnlocksTheNextExercise) {
     EXPECT_TRUE(r.assessment.score.passed);
     EXPECT_TRUE(std::filesystem::exists(r.recording_path));
     unlocked = r.unlocked;
-    if (k < 4) EXPECT_TRUE(r.unlocked.empty()) << k;
+    if (k < 4) {
+      EXPECT_TRUE(r.unlocked.empty()) << k;
+    }
   }
   EXPECT_EQ(unlocked, std::vector<std::string>{"needle-handoff"});
   const auto progress = database.get_progress(trainee.id, "thread-handling");

@@ -66,6 +66,16 @@ RecordingInfo recording_info(const std::string& recording_path) {
   return info;
 }
 
+SessionSpec replay_spec(const std::string& recording_path, const std::string& scene_override) {
+  const RecordingInfo info = recording_info(recording_path);
+  SessionSpec spec;
+  spec.scene_path = scene_override.empty() ? info.scene_path : scene_override;
+  for (std::size_t i = 0; i < info.instrument_names.size() && i < spec.devices.size(); ++i) {
+    if (info.instrument_names[i] != "none") spec.devices[i] = "replay:" + recording_path + "#" + info.instrument_names[i];
+  }
+  return spec;
+}
+
 SessionResult run_session(const SessionSpec& spec) {
   SessionResult result;
   const std::string scene_text = read_file(spec.scene_path);

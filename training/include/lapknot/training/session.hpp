@@ -59,6 +59,9 @@ struct RecordingInfo {
   std::vector<std::string> instrument_names;
 };
 RecordingInfo recording_info(const std::string& recording_path);
+// The spec that replays a recording: its scene (or scene_override) and a replay device per
+// recorded instrument.
+SessionSpec replay_spec(const std::string& recording_path, const std::string& scene_override = "");
 
 // Knot security by physics: from the final state, the two free tails are pulled apart with
 // `tension` newtons for `duration` seconds. Slip is how much further apart the tail ends moved
