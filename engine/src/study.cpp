@@ -196,16 +196,18 @@ ThreadModel scene_model(const StudyScene& scene, Material material) {
   return model;
 }
 
-Trajectory run_scene(const StudyScene& scene, Material material, Method method, int level) {
+Trajectory run_scene(const StudyScene& scene, Material material, Method method, int level, int samples) {
   const ThreadModel model = scene_model(scene, material);
   physics::Simulator sim(model, method_options(method));
   ThreadState state = physics::make_state_along(model, scene.initial_polyline);
   const ThreadState initial = state;
   const double dt = level_dt(scene, level);
   const long per_sample = std::lround(std::ldexp(1.0, level));
-  const long steps = per_sample * scene.samples;
+  const long steps = per_sample * (samples > 0 ? samples : scene.samples);
   Trajectory out;
-  out.initial_energy = physics::compute_energy(model, state).total();
+  const physics::EnergyBreakdown e0 = physics::compute_energy(model, state);
+  out.initial_energy = e0.total();
+  out.energy_scale = energy_scale(model) + e0.stretch + e0.bend + e0.twist;
   out.min_gap = std::numeric_limits<double>::infinity();
   std::vector<ControlNode> controls;
   const int last = model.node_count - 1;
@@ -244,7 +246,7 @@ Trajectory run_scene(const StudyScene& scene, Material material, Method method, 
 namespace {
 
 RunRow compare(const StudyScene& scene, Material material, Method method, int level, const Trajectory& run,
-               const Trajectory& reference, const ThreadModel& model) {
+               const Trajectory& reference) {
   RunRow row;
   row.scene = scene.name;
   row.material = material_name(material);
@@ -256,7 +258,7 @@ RunRow compare(const StudyScene& scene, Material material, Method method, int le
   row.max_strain = run.max_strain;
   row.strain_error = std::abs(run.max_strain - reference.max_strain);
   row.min_gap = run.min_gap;
-  const double scale = energy_scale(model);
+  const double scale = reference.energy_scale;
   if (run.positions.size() != reference.positions.size()) {
     row.rms_error = row.max_error = row.energy_error = std::numeric_limits<double>::quiet_NaN();
     row.energy_drift = std::numeric_limits<double>::quiet_NaN();
@@ -298,9 +300,10 @@ StudyPlan quick_plan() {
   StudyPlan plan;
   plan.quick = true;
   plan.scenes = {"swing"};
-  plan.implicit_coarsest = 3;
-  plan.implicit_finest = 5;
-  plan.reference_level = 8;
+  plan.samples = 8;  // 0.256 s of the swing
+  plan.implicit_coarsest = 5;
+  plan.implicit_finest = 7;
+  plan.reference_level = 9;
   plan.explicit_levels = 2;
   plan.explicit_on_nylon = false;
   return plan;
@@ -332,13 +335,13 @@ StudyResult run_study(const StudyPlan& plan) {
       if (plan.progress)
         *plan.progress << scene->name << " / " << material_name(material) << ": reference " << method_name(reference_method)
                        << " at dt " << level_dt(*scene, reference_level) << " s\n";
-      const Trajectory reference = run_scene(*scene, material, reference_method, reference_level);
+      const Trajectory reference = run_scene(*scene, material, reference_method, reference_level, plan.samples);
       if (reference.status != "ok")
         throw std::runtime_error("study: the reference run of " + scene->name + " failed: " + reference.status);
       summary.reference += (summary.reference.empty() ? "" : "; ") + material_name(material) + ": " +
                            method_name(reference_method) + " at dt = " + format_number(level_dt(*scene, reference_level) * 1e6) +
                            " us";
-      if (scene->name == "swing" && material == Material::Nylon) {
+      if (scene->name == "swing" && material == Material::Nylon && reference.end_crossings.size() >= 2) {
         const double omega = 2.40483 / 2 * std::sqrt(kGravity / scene->material.length);
         const double period = measured_period(reference.end_crossings);
         summary.closed_form = "first-mode period: reference " + format_number(period, 5) + " s, closed form 2 pi / ((j01 / 2) sqrt(g / L)) = " +
@@ -359,8 +362,8 @@ StudyResult run_study(const StudyPlan& plan) {
         for (int level : levels) {
           if (plan.progress)
             *plan.progress << "  " << method_name(method) << " dt " << level_dt(*scene, level) << " s" << std::endl;
-          const Trajectory run = run_scene(*scene, material, method, level);
-          RunRow row = compare(*scene, material, method, level, run, reference, model);
+          const Trajectory run = run_scene(*scene, material, method, level, plan.samples);
+          RunRow row = compare(*scene, material, method, level, run, reference);
           if (previous_error > 0 && row.rms_error > 0) row.order = std::log2(previous_error / row.rms_error);
           previous_error = row.status == "ok" ? row.rms_error : 0;
           result.rows.push_back(row);

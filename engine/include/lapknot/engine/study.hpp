@@ -57,6 +57,7 @@ struct Trajectory {
   std::vector<std::vector<physics::Vec3>> positions;  // per sample time, per node
   std::vector<double> energy;                          // per sample time, J
   double initial_energy = 0;
+  double energy_scale = 0;   // J: m g L + initial stretch, bend and twist energy
   double max_strain = 0;
   double min_gap = 0;        // smallest non-adjacent link distance / diameter (inf: none near)
   std::string status = "ok";  // or the step status and stage that stopped the run
@@ -65,7 +66,8 @@ struct Trajectory {
   long substeps = 0;
   std::vector<double> end_crossings;  // times the last node crosses the first node's vertical, x
 };
-Trajectory run_scene(const StudyScene& scene, Material material, Method method, int level);  // dt = interval / 2^level
+// dt = interval / 2^level; samples 0: the scene's own count.
+Trajectory run_scene(const StudyScene& scene, Material material, Method method, int level, int samples = 0);
 
 struct RunRow {
   std::string scene, material, method;
@@ -77,8 +79,9 @@ struct RunRow {
   double max_error = 0;            // m
   double max_strain = 0;
   double strain_error = 0;         // |max strain - reference max strain|
-  double energy_drift = 0;         // (E(end) - E(0)) / (m g L)
-  double energy_error = 0;         // max over samples |E - E_ref| / (m g L)
+  // Energies relative to the energy the scene can exchange: m g L plus the initial elastic energy.
+  double energy_drift = 0;         // (E(end) - E(0)) / scale
+  double energy_error = 0;         // max over samples |E - E_ref| / scale
   double min_gap = 0;              // diameters
   double order = 0;                // log2(error(2 dt) / error(dt)); 0 for the coarsest dt of a series
 };
@@ -87,8 +90,9 @@ struct StudyPlan {
   std::vector<std::string> scenes;  // empty: all
   bool quick = false;               // fewer dt levels (CI)
   // Levels (dt = interval / 2^level) for the implicit methods and the reference.
-  int implicit_coarsest = 3, implicit_finest = 7;
-  int reference_level = 10;
+  int implicit_coarsest = 3, implicit_finest = 9;
+  int reference_level = 12;
+  int samples = 0;                  // sample times per scene; 0: each scene's own
   int explicit_levels = 3;          // levels of the explicit scheme below its stability limit
   bool explicit_on_nylon = true;    // the real-material explicit run (slow: ~1 us steps); swing only
   std::ostream* progress = nullptr;
