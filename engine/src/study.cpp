@@ -15,6 +15,8 @@
 #include <set>
 #include <sstream>
 
+#include <time.h>
+
 #include "lapknot/common/error.hpp"
 
 namespace lapknot::engine::study {
@@ -72,6 +74,12 @@ std::vector<Vec3> open_trefoil(double scale, double tail_length) {
 }
 
 double energy_scale(const ThreadModel& model) { return model.total_mass() * kGravity * model.total_length(); }
+
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 double level_dt(const StudyScene& scene, int level) { return scene.sample_interval / std::ldexp(1.0, level); }
 
@@ -213,6 +221,7 @@ Trajectory run_scene(const StudyScene& scene, Material material, Method method, 
   const int last = model.node_count - 1;
   double previous_side = state.position[last].x() - state.position[0].x();
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = thread_cpu_seconds();
   for (long k = 1; k <= steps; ++k) {
     const double t = k * dt;
     scene.controls(t, initial, controls);
@@ -237,6 +246,7 @@ Trajectory run_scene(const StudyScene& scene, Material material, Method method, 
     }
   }
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.cpu_seconds = thread_cpu_seconds() - cpu_start;
   for (const auto& frame : out.positions)
     for (const Vec3& x : frame)
       if (!x.allFinite()) out.status = "non-finite output";
@@ -255,6 +265,7 @@ RunRow compare(const StudyScene& scene, Material material, Method method, int le
   row.steps = run.steps;
   row.status = run.status;
   row.wall_per_sim_second = run.steps > 0 ? run.wall_seconds / (run.steps * row.dt) : 0;
+  row.cpu_per_sim_second = run.steps > 0 ? run.cpu_seconds / (run.steps * row.dt) : 0;
   row.max_strain = run.max_strain;
   row.strain_error = std::abs(run.max_strain - reference.max_strain);
   row.min_gap = run.min_gap;
@@ -448,11 +459,11 @@ std::string study_csv(const StudyResult& result) {
   std::ostringstream o;
   o << std::setprecision(6);
   o << "scene,material,method,dt_s,steps,status,wall_s_per_sim_s,rms_error_m,max_error_m,order,max_strain,strain_error,"
-       "energy_drift,energy_error,min_gap_diameters\n";
+       "energy_drift,energy_error,min_gap_diameters,cpu_s_per_sim_s\n";
   for (const RunRow& r : result.rows) {
     o << r.scene << ',' << r.material << ',' << r.method << ',' << r.dt << ',' << r.steps << ',' << r.status << ','
       << r.wall_per_sim_second << ',' << r.rms_error << ',' << r.max_error << ',' << r.order << ',' << r.max_strain << ','
-      << r.strain_error << ',' << r.energy_drift << ',' << r.energy_error << ',' << r.min_gap << '\n';
+      << r.strain_error << ',' << r.energy_drift << ',' << r.energy_error << ',' << r.min_gap << ',' << r.cpu_per_sim_second << '\n';
   }
   return o.str();
 }
@@ -481,11 +492,11 @@ std::string study_svg(const StudyResult& result, const std::string& scene) {
   std::vector<std::string> order;
   double xmin = 1e300, xmax = 0, ymin = 1e300, ymax = 0;
   for (const RunRow& r : result.rows) {
-    if (r.scene != scene || r.status != "ok" || !(r.rms_error > 0) || !(r.wall_per_sim_second > 0)) continue;
+    if (r.scene != scene || r.status != "ok" || !(r.rms_error > 0) || !(r.cpu_per_sim_second > 0)) continue;
     const std::string key = r.method + " (" + r.material + ")";
     if (!series.count(key)) order.push_back(key);
-    series[key].push_back({r.wall_per_sim_second, r.rms_error});
-    xmin = std::min(xmin, r.wall_per_sim_second), xmax = std::max(xmax, r.wall_per_sim_second);
+    series[key].push_back({r.cpu_per_sim_second, r.rms_error});
+    xmin = std::min(xmin, r.cpu_per_sim_second), xmax = std::max(xmax, r.cpu_per_sim_second);
     ymin = std::min(ymin, r.rms_error), ymax = std::max(ymax, r.rms_error);
   }
   const double width = 720, height = 480, left = 80, right = 200, top = 40, bottom = 60;
@@ -515,7 +526,7 @@ std::string study_svg(const StudyResult& result, const std::string& scene) {
     o << "<line x1=\"" << px0 << "\" y1=\"" << py << "\" x2=\"" << px1 << "\" y2=\"" << py << "\" stroke=\"#ddd\"/>\n";
     o << "<text x=\"" << px0 - 6 << "\" y=\"" << py + 4 << "\" text-anchor=\"end\">1e" << d << "</text>\n";
   }
-  o << "<text x=\"" << (px0 + px1) / 2 << "\" y=\"" << height - 16 << "\" text-anchor=\"middle\">wall-clock s per simulated s (one thread)</text>\n";
+  o << "<text x=\"" << (px0 + px1) / 2 << "\" y=\"" << height - 16 << "\" text-anchor=\"middle\">run time: thread CPU s per simulated s (one thread)</text>\n";
   o << "<text x=\"18\" y=\"" << (py0 + py1) / 2 << "\" transform=\"rotate(-90 18 " << (py0 + py1) / 2
     << ")\" text-anchor=\"middle\">RMS position error, m</text>\n";
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -543,27 +554,28 @@ std::string study_markdown(const StudyResult& result) {
     o << "Explicit stability limit: nylon " << format_number(s.explicit_limit_nylon * 1e6) << " us, soft "
       << format_number(s.explicit_limit_soft * 1e6) << " us. Reference: " << s.reference << ".\n";
     if (!s.closed_form.empty()) o << "Closed form: " << s.closed_form << ".\n";
-    o << "\n| material | method | dt (us) | wall s / sim s | RMS error (m) | max error (m) | order | max strain | "
+    o << "\n| material | method | dt (us) | CPU s / sim s | wall s / sim s | RMS error (m) | max error (m) | order | max strain | "
          "energy drift | energy error | min gap (d) | status |\n";
-    o << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
+    o << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
     for (const RunRow& r : result.rows) {
       if (r.scene != s.scene) continue;
-      o << "| " << r.material << " | " << r.method << " | " << format_number(r.dt * 1e6) << " | " << r.wall_per_sim_second << " | "
+      o << "| " << r.material << " | " << r.method << " | " << format_number(r.dt * 1e6) << " | " << r.cpu_per_sim_second << " | "
+        << r.wall_per_sim_second << " | "
         << r.rms_error << " | " << r.max_error << " | " << (r.order != 0 ? format_number(r.order, 2) : std::string("")) << " | "
         << r.max_strain << " | " << r.energy_drift << " | " << r.energy_error << " | "
         << (std::isfinite(r.min_gap) ? format_number(r.min_gap) : std::string("-")) << " | " << r.status << " |\n";
     }
     // Fastest run per error budget.
-    o << "\nFastest run within an RMS error budget:\n\n| budget (m) | method | material | dt (us) | wall s / sim s |\n|---:|---|---|---:|---:|\n";
+    o << "\nFastest run within an RMS error budget:\n\n| budget (m) | method | material | dt (us) | CPU s / sim s |\n|---:|---|---|---:|---:|\n";
     for (double budget : {1e-3, 1e-4, 1e-5, 1e-6}) {
       const RunRow* best = nullptr;
       for (const RunRow& r : result.rows)
         if (r.scene == s.scene && r.status == "ok" && r.rms_error <= budget &&
-            (!best || r.wall_per_sim_second < best->wall_per_sim_second))
+            (!best || r.cpu_per_sim_second < best->cpu_per_sim_second))
           best = &r;
       o << "| " << budget << " | ";
       if (best)
-        o << best->method << " | " << best->material << " | " << format_number(best->dt * 1e6) << " | " << best->wall_per_sim_second << " |\n";
+        o << best->method << " | " << best->material << " | " << format_number(best->dt * 1e6) << " | " << best->cpu_per_sim_second << " |\n";
       else
         o << "none | | | |\n";
     }
@@ -674,7 +686,7 @@ std::string stability_markdown(const std::vector<StabilityCell>& cells) {
   for (int nodes : g.nodes) {
     for (const std::string& method : g.methods) {
       o << "**" << method << ", " << nodes << " nodes** (rows dt, columns Young's modulus; `ok` stable, else why it failed; "
-           "`*` dt below the predicted explicit limit)\n\n| dt \\ E |";
+           "`*` dt below the predicted explicit limit, given in the last row)\n\n| dt \\ E |";
       for (double e : g.youngs) o << ' ' << format_number(e / 1e6, 2) << " MPa |";
       o << "\n|---|";
       for (std::size_t i = 0; i < g.youngs.size(); ++i) o << "---|";
@@ -687,7 +699,14 @@ std::string stability_markdown(const std::vector<StabilityCell>& cells) {
         }
         o << '\n';
       }
-      o << '\n';
+      o << "| limit |";
+      for (double e : g.youngs) {
+        double limit = 0;
+        for (const StabilityCell& c : cells)
+          if (c.nodes == nodes && c.youngs_modulus == e) limit = c.explicit_limit;
+        o << ' ' << format_number(limit * 1e6, 2) << " us |";
+      }
+      o << "\n\n";
     }
   }
   return o.str();

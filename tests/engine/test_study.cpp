@@ -75,14 +75,21 @@ TEST(Study, EulerTypeMethodsAreFirstOrderOnTheSmoothScene) {
 TEST(Study, ExplicitReferenceIsFarMoreAccurateThanTheImplicitRuns) {
   // Work-precision in one line: the explicit scheme on the softened thread, at ~16 us, is more
   // accurate than the implicit scheme at 250 us by more than an order of magnitude, and costs more
-  // per simulated second. (Wall times are noisy on a shared machine; only the error is asserted
-  // tightly, and the cost by a factor of 2 that no load can reverse: ~60 steps per implicit step.)
+  // per simulated second. (CPU times still vary on a shared machine; only the error is asserted
+  // tightly, and the cost by a factor of 2 that no noise can reverse: ~60 steps per implicit step.)
   const StudyResult& result = quick_result();
-  double explicit_error = 1, implicit_error = 0, explicit_cost = 0, implicit_cost = 1e9;
+  // Worst explicit against best implicit-1, cheapest explicit against dearest implicit-1.
+  double explicit_error = 0, implicit_error = 1, explicit_cost = 1e9, implicit_cost = 0;
   for (const RunRow& r : result.rows) {
     if (r.material != "soft") continue;
-    if (r.method == "semi-implicit") explicit_error = std::min(explicit_error, r.rms_error), explicit_cost = std::max(explicit_cost, r.wall_per_sim_second);
-    if (r.method == "implicit-1") implicit_error = std::max(implicit_error, r.rms_error), implicit_cost = std::min(implicit_cost, r.wall_per_sim_second);
+    if (r.method == "semi-implicit") {
+      explicit_error = std::max(explicit_error, r.rms_error);
+      explicit_cost = std::min(explicit_cost, r.cpu_per_sim_second);
+    }
+    if (r.method == "implicit-1") {
+      implicit_error = std::min(implicit_error, r.rms_error);
+      implicit_cost = std::max(implicit_cost, r.cpu_per_sim_second);
+    }
   }
   EXPECT_LT(explicit_error * 10, implicit_error);
   EXPECT_GT(explicit_cost, 2 * implicit_cost);
@@ -94,7 +101,7 @@ TEST(Study, CsvParsesBackWithOneRowPerRun) {
   std::string line;
   ASSERT_TRUE(std::getline(csv, line));
   const auto header = split(line, ',');
-  ASSERT_EQ(header.size(), 15u);
+  ASSERT_EQ(header.size(), 16u);
   EXPECT_EQ(header[0], "scene");
   EXPECT_EQ(header[7], "rms_error_m");
   std::size_t rows = 0;

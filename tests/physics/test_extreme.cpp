@@ -66,6 +66,13 @@ Outcome run_case(Simulator& sim, ThreadState& state, std::vector<ControlNode>& c
   return out;
 }
 
+SimulatorOptions explicit_options(bool auto_substeps) {
+  SimulatorOptions options;
+  options.integrator = Integrator::SemiImplicitEuler;
+  options.explicit_auto_substeps = auto_substeps;
+  return options;
+}
+
 std::vector<Vec3> knot_line() { return overhand_polyline(0.005, 0.03); }
 
 ThreadModel knot_model(int nodes) {
@@ -186,9 +193,7 @@ TEST(Extreme, ZeroDampingExplicitAtItsLimitKeepsEnergyBounded) {
   ThreadModel model = make_model(soft);
   model.terms.damping = false;
   model.terms.self_contact = false;
-  SimulatorOptions options;
-  options.integrator = Integrator::SemiImplicitEuler;
-  Simulator sim(model, options);
+  Simulator sim(model, explicit_options(false));
   ThreadState state = make_straight_state(model, Vec3::Zero(), Vec3(1, 0, 0));
   std::vector<ControlNode> controls = {pin(0, Vec3::Zero())};
   const double dt = 0.8 * explicit_stability_limit(model).dt_max;
@@ -228,13 +233,11 @@ TEST(Extreme, ImplicitAtFiveMillisecondsStaysPhysical) {
 
 TEST(Extreme, ExplicitAtFiveMillisecondsStopsWithAClearStatus) {
   // The paper's scheme 6,000 times past its limit (0.8 us on real nylon) without automatic
-  // sub-steps: it must not run on silently. Outcome: the first step reports a blow-up or a
-  // non-finite value (named stage), and the state is left as it was before that step.
+  // sub-steps: it must not run on silently. Outcome: within three steps a step reports a blow-up
+  // or a non-finite value (named stage), and the state is left as it was before that step.
   ThreadModel model = make_model(nylon(0.15, 120));
   ASSERT_LT(explicit_stability_limit(model).dt_max, 5e-6);
-  SimulatorOptions options;
-  options.integrator = Integrator::SemiImplicitEuler;
-  Simulator sim(model, options);
+  Simulator sim(model, explicit_options(false));
   ThreadState state = make_straight_state(model, Vec3::Zero(), Vec3(1, 0, 0));
   std::vector<ControlNode> controls = {pin(0, Vec3::Zero())};
   // The first step from rest is a uniform fall (no elastic force yet); the zig-zag modes then grow
@@ -255,10 +258,7 @@ TEST(Extreme, ExplicitWithAutomaticSubstepsRunsPastItsLimit) {
   soft.stiffness_scale = 1e-3;
   ThreadModel model = make_model(soft);
   model.terms.self_contact = false;
-  SimulatorOptions options;
-  options.integrator = Integrator::SemiImplicitEuler;
-  options.explicit_auto_substeps = true;
-  Simulator sim(model, options);
+  Simulator sim(model, explicit_options(true));
   ThreadState state = make_straight_state(model, Vec3::Zero(), Vec3(1, 0, 0));
   std::vector<ControlNode> controls = {pin(0, Vec3::Zero())};
   const Outcome out = run_case(sim, state, controls, 1e-3, 50);

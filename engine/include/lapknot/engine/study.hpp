@@ -62,6 +62,7 @@ struct Trajectory {
   double min_gap = 0;        // smallest non-adjacent link distance / diameter (inf: none near)
   std::string status = "ok";  // or the step status and stage that stopped the run
   double wall_seconds = 0;
+  double cpu_seconds = 0;    // this thread's CPU time: the wall time an idle core would take
   long steps = 0;
   long substeps = 0;
   std::vector<double> end_crossings;  // times the last node crosses the first node's vertical, x
@@ -75,6 +76,9 @@ struct RunRow {
   long steps = 0;
   std::string status;
   double wall_per_sim_second = 0;  // s of wall clock per simulated s, one thread
+  // s of this thread's CPU time per simulated s: what the plots and budget tables use, because on
+  // a shared machine the wall clock also counts other processes' time slices.
+  double cpu_per_sim_second = 0;
   double rms_error = 0;            // m, node positions at the sample times against the reference
   double max_error = 0;            // m
   double max_strain = 0;
