@@ -565,19 +565,22 @@ std::string study_markdown(const StudyResult& result) {
         << r.max_strain << " | " << r.energy_drift << " | " << r.energy_error << " | "
         << (std::isfinite(r.min_gap) ? format_number(r.min_gap) : std::string("-")) << " | " << r.status << " |\n";
     }
-    // Fastest run per error budget.
-    o << "\nFastest run within an RMS error budget:\n\n| budget (m) | method | material | dt (us) | CPU s / sim s |\n|---:|---|---|---:|---:|\n";
+    // Fastest run per error budget, per material (each material has its own reference).
+    o << "\nFastest run within an RMS error budget (against the reference of the same material):\n\n"
+         "| budget (m) | material | method | dt (us) | CPU s / sim s | RMS error (m) |\n|---:|---|---|---:|---:|---:|\n";
     for (double budget : {1e-3, 1e-4, 1e-5, 1e-6}) {
-      const RunRow* best = nullptr;
-      for (const RunRow& r : result.rows)
-        if (r.scene == s.scene && r.status == "ok" && r.rms_error <= budget &&
-            (!best || r.cpu_per_sim_second < best->cpu_per_sim_second))
-          best = &r;
-      o << "| " << budget << " | ";
-      if (best)
-        o << best->method << " | " << best->material << " | " << format_number(best->dt * 1e6) << " | " << best->cpu_per_sim_second << " |\n";
-      else
-        o << "none | | | |\n";
+      for (const char* material : {"nylon", "soft"}) {
+        const RunRow* best = nullptr;
+        for (const RunRow& r : result.rows)
+          if (r.scene == s.scene && r.material == material && r.status == "ok" && r.rms_error <= budget &&
+              (!best || r.cpu_per_sim_second < best->cpu_per_sim_second))
+            best = &r;
+        o << "| " << budget << " | " << material << " | ";
+        if (best)
+          o << best->method << " | " << format_number(best->dt * 1e6) << " | " << best->cpu_per_sim_second << " | " << best->rms_error << " |\n";
+        else
+          o << "none | | | |\n";
+      }
     }
     o << "\n";
   }
