@@ -47,7 +47,8 @@ std::size_t count(const std::string& text, const std::string& what) {
 TEST(Study, EulerTypeMethodsAreFirstOrderOnTheSmoothScene) {
   // Halving dt must halve the error of a first-order method: observed order log2(e(2h) / e(h)) = 1
   // asymptotically. The window [0.7, 1.5] allows for (a) the pre-asymptotic O(h^2) terms at the
-  // coarse end, which pull the order below 1 (0.56 at 4 ms, 0.8-0.9 at 1 ms for implicit-2/3), and
+  // coarse end, which pull the order below 1 (0.89 on this grid's coarsest halving, 0.55 at 4 ms in the
+  // full study), and
   // (b) the reference's own first-order error (it runs at 1/4 or 1/8 of the finest dt), which makes
   // the measured error e(h) - e(h_ref) shrink faster than e(h) and pushes the order up to at most
   // log2((2h - h_ref) / (h - h_ref)) = 1.2 for h_ref = h / 4. Half order (0.5) and second order
