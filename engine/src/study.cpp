@@ -322,12 +322,14 @@ StudyPlan quick_plan() {
 
 StudyResult run_study(const StudyPlan& plan) {
   const std::vector<StudyScene> all = reference_scenes();
-  std::vector<const StudyScene*> chosen;
-  if (plan.scenes.empty())
-    for (const StudyScene& s : all) chosen.push_back(&s);
-  for (const std::string& name : plan.scenes) chosen.push_back(&find_scene(all, name));
+  std::vector<StudyScene> chosen;
+  if (plan.scenes.empty()) chosen = all;
+  for (const std::string& name : plan.scenes) chosen.push_back(find_scene(all, name));
+  if (plan.node_count > 0)
+    for (StudyScene& s : chosen) s.material.node_count = plan.node_count;
   StudyResult result;
-  for (const StudyScene* scene : chosen) {
+  for (const StudyScene& scene_copy : chosen) {
+    const StudyScene* scene = &scene_copy;
     SceneSummary summary;
     summary.scene = scene->name;
     summary.description = scene->description;

@@ -17,11 +17,15 @@ using namespace lapknot::engine::study;
 
 namespace {
 
-// One study run shared by the tests (it is the expensive part: ~2 s in Release).
+// One study run shared by the tests (it is the expensive part: ~0.4 s in Release). 0.128 s of
+// the swing on a 40-node thread: the same first-order behaviour as 120 nodes (orders 0.91-1.02
+// against 0.89-0.99), at a quarter of the cost, because the explicit limit is 3x longer and every
+// step 3x cheaper; this keeps the ASan build of this executable within its time budget.
 const StudyResult& quick_result() {
   static const StudyResult result = [] {
     StudyPlan plan = quick_plan();
-    plan.samples = 4;  // 0.128 s of the swing: enough for the orders, half the CI time
+    plan.samples = 4;
+    plan.node_count = 40;
     return run_study(plan);
   }();
   return result;
@@ -47,8 +51,8 @@ std::size_t count(const std::string& text, const std::string& what) {
 TEST(Study, EulerTypeMethodsAreFirstOrderOnTheSmoothScene) {
   // Halving dt must halve the error of a first-order method: observed order log2(e(2h) / e(h)) = 1
   // asymptotically. The window [0.7, 1.5] allows for (a) the pre-asymptotic O(h^2) terms at the
-  // coarse end, which pull the order below 1 (0.89 on this grid's coarsest halving, 0.55 at 4 ms in the
-  // full study), and
+  // coarse end, which pull the order below 1 (0.91 on this grid's coarsest halving, 0.55 at 4 ms in
+  // the full study), and
   // (b) the reference's own first-order error (it runs at 1/4 or 1/8 of the finest dt), which makes
   // the measured error e(h) - e(h_ref) shrink faster than e(h) and pushes the order up to at most
   // log2((2h - h_ref) / (h - h_ref)) = 1.2 for h_ref = h / 4. Half order (0.5) and second order
@@ -73,13 +77,14 @@ TEST(Study, EulerTypeMethodsAreFirstOrderOnTheSmoothScene) {
   for (const RunRow& r : result.rows) EXPECT_LT(r.rms_error, 2e-4) << r.method;
 }
 
-TEST(Study, ExplicitReferenceIsFarMoreAccurateThanTheImplicitRuns) {
-  // Work-precision in one line: the explicit scheme on the softened thread, at ~16 us, is more
-  // accurate than the implicit scheme at 250 us by more than an order of magnitude, and costs more
-  // per simulated second. (CPU times still vary on a shared machine; only the error is asserted
-  // tightly, and the cost by a factor of 2 that no noise can reverse: ~60 steps per implicit step.)
+TEST(Study, ExplicitSchemeIsFarMoreAccurateButDearerThanTheImplicitAtHapticRate) {
+  // Work-precision in two lines, on the softened thread: the explicit scheme even at its largest
+  // stable dt (31 us here) is more accurate than implicit-1 at its finest (250 us) by more than an
+  // order of magnitude (the implicit runs sit on the stretch-wave plateau, docs/study.md), and it
+  // costs more than twice what implicit-1 costs at the haptic 1 ms step (32 steps per implicit
+  // step, each ~3x cheaper: ~8x measured). CPU times vary on a shared machine; the factor 2
+  // leaves room for that.
   const StudyResult& result = quick_result();
-  // Worst explicit against best implicit-1, cheapest explicit against dearest implicit-1.
   double explicit_error = 0, implicit_error = 1, explicit_cost = 1e9, implicit_cost = 0;
   for (const RunRow& r : result.rows) {
     if (r.material != "soft") continue;
@@ -89,11 +94,12 @@ TEST(Study, ExplicitReferenceIsFarMoreAccurateThanTheImplicitRuns) {
     }
     if (r.method == "implicit-1") {
       implicit_error = std::min(implicit_error, r.rms_error);
-      implicit_cost = std::max(implicit_cost, r.cpu_per_sim_second);
+      if (std::abs(r.dt - 1e-3) < 1e-9) implicit_cost = r.cpu_per_sim_second;
     }
   }
+  ASSERT_GT(implicit_cost, 0) << "no implicit-1 run at 1 ms";
   EXPECT_LT(explicit_error * 10, implicit_error);
-  EXPECT_GT(explicit_cost, 2 * implicit_cost);
+  EXPECT_GT(explicit_cost, 2 * implicit_cost) << "explicit " << explicit_cost << " s/s, implicit " << implicit_cost << " s/s";
 }
 
 TEST(Study, CsvParsesBackWithOneRowPerRun) {

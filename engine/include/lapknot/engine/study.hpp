@@ -97,6 +97,7 @@ struct StudyPlan {
   int implicit_coarsest = 3, implicit_finest = 9;
   int reference_level = 12;
   int samples = 0;                  // sample times per scene; 0: each scene's own
+  int node_count = 0;               // nodes per thread; 0: each scene's own (fewer: a cheaper study)
   int explicit_levels = 3;          // levels of the explicit scheme below its stability limit
   bool explicit_on_nylon = true;    // the real-material explicit run (slow: ~1 us steps); swing only
   std::ostream* progress = nullptr;
