@@ -597,8 +597,12 @@ void Simulator::stage_project(ThreadState& s, double h) {
     length_pass();
   }
   // End on the hard constraint: no crossing matters more than a residual length error, which the
-  // stretch springs take up in the next step.
-  if (touched) contact_pass();
+  // stretch springs take up in the next step. Several contacts share nodes in a tight knot, so one
+  // pass may leave one violated: repeat contact-only passes until none moves (bounded).
+  if (touched) {
+    for (int sweep = 0; sweep < options_.projection_iterations && contact_pass(); ++sweep) {
+    }
+  }
   if (touched) {
     // Inelastic: a corrected node loses its velocity against the correction and gains none. The
     // PBD rule v += dx / h would turn a correction of an old violation into a large velocity
