@@ -1,0 +1,72 @@
+#include "lapknot/viewer/window.hpp"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "gl_support.hpp"
+
+namespace lapknot::viewer {
+namespace {
+
+std::unique_ptr<ViewerWindow> open_window(std::string& why, int width, int height) {
+  const std::string display = testing::ensure_display();
+  if (!display.empty()) {
+    why = display;
+    return nullptr;
+  }
+  try {
+    WindowSpec spec;
+    spec.width = width;
+    spec.height = height;
+    spec.vsync = false;
+    return std::make_unique<ViewerWindow>(spec);
+  } catch (const DisplayUnavailable& e) {
+    why = e.what();
+    return nullptr;
+  }
+}
+
+TEST(Window, DrawsTheStraightThreadWhereItProjects) {
+  std::string why;
+  auto window = open_window(why, 640, 480);
+  if (!window) GTEST_SKIP() << why;
+  window->poll();
+  ASSERT_EQ(window->framebuffer_width(), 640);
+  ASSERT_EQ(window->framebuffer_height(), 480);
+  RenderOptions options;
+  options.hud = false;
+  window->draw(testing::straight_thread(), testing::straight_thread_camera(), options);
+  const Image image = window->read_pixels();
+  window->present();
+  testing::expect_straight_thread_drawn(image);
+}
+
+TEST(Window, LiveViewShowsWhatTheProducerPublishes) {
+  std::string why;
+  auto window = open_window(why, 320, 240);
+  if (!window) GTEST_SKIP() << why;
+  engine::SnapshotBuffer buffer;
+  std::atomic<bool> stop{false};
+  // A producer publishing as fast as it can: the view must draw and never hold it up.
+  long published = 0;
+  std::thread producer([&] {
+    engine::Snapshot s = testing::straight_thread();
+    while (!stop.load()) {
+      s.t += 1e-3;
+      buffer.publish(s);
+      ++published;
+    }
+  });
+  int frames_left = 20;
+  const ViewStats stats = run_live_view(buffer, *window, testing::straight_thread_camera(), nullptr,
+                                        [&] { return frames_left-- > 0; });
+  stop = true;
+  producer.join();
+  EXPECT_EQ(stats.frames_drawn, 20);
+  EXPECT_GE(stats.fresh_snapshots, 1);
+  EXPECT_GT(published, stats.frames_drawn);  // the producer ran freely while the view drew
+}
+
+}  // namespace
+}  // namespace lapknot::viewer

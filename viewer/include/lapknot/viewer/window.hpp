@@ -1,0 +1,74 @@
+#pragma once
+// The live view: a GLFW window with an OpenGL 3.3 core context that draws the newest Snapshot at
+// the display's rate. The real-time loop publishes into an engine::SnapshotBuffer (lock-free triple
+// buffer) and never waits for the window; the window redraws whatever is newest, so a slow display
+// drops snapshots instead of slowing the simulation.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "lapknot/engine/snapshot.hpp"
+#include "lapknot/viewer/camera.hpp"
+#include "lapknot/viewer/input.hpp"
+#include "lapknot/viewer/offscreen.hpp"
+#include "lapknot/viewer/renderer.hpp"
+
+namespace lapknot::viewer {
+
+struct WindowSpec {
+  std::string title = "lapknot";
+  int width = 1280, height = 720;
+  bool visible = true;
+  bool vsync = true;  // swap at the display rate; off for benchmarks
+};
+
+class ViewerWindow {
+ public:
+  explicit ViewerWindow(WindowSpec spec = {});  // throws DisplayUnavailable without a display
+  ~ViewerWindow();
+  ViewerWindow(const ViewerWindow&) = delete;
+  ViewerWindow& operator=(const ViewerWindow&) = delete;
+
+  // Processes window events and refreshes keys() and the mouse deltas.
+  void poll();
+  bool should_close() const;
+  void request_close();
+  const KeyStates& keys() const { return keys_; }
+  // Mouse motion and wheel since the previous call.
+  MouseState take_mouse();
+
+  // Draws into the back buffer at the current framebuffer size; present() shows it.
+  void draw(const engine::Snapshot& snapshot, const CameraSpec& camera, const RenderOptions& options = {});
+  void present();
+  // The back buffer's pixels (call after draw, before present), top row first.
+  Image read_pixels() const;
+  int framebuffer_width() const;
+  int framebuffer_height() const;
+  Renderer& renderer() { return *renderer_; }
+
+ private:
+  struct Handle;
+  std::unique_ptr<Handle> handle_;
+  std::unique_ptr<Renderer> renderer_;
+  KeyStates keys_;
+  MouseState mouse_;
+};
+
+struct ViewStats {
+  long frames_drawn = 0;
+  long fresh_snapshots = 0;  // frames for which the buffer held a newer snapshot
+  double seconds = 0;
+  double frames_per_second() const { return seconds > 0 ? frames_drawn / seconds : 0; }
+};
+
+// Draws the newest snapshot of `buffer` until the window closes, Escape is pressed or
+// keep_going() returns false. With `input`, the keys drive it every frame (the caller reads its
+// samples from another thread only through its own synchronisation; the lead wires this).
+ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, const CameraSpec& camera,
+                        InstrumentKeyboardInput* input = nullptr, const std::function<bool()>& keep_going = {});
+// Plays recorded frames with ReplayControls (pause, scrub, speed) until the window closes or Escape.
+ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, const CameraSpec& camera,
+                          ReplayControls& controls);
+
+}  // namespace lapknot::viewer
