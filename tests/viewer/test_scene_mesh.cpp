@@ -49,6 +49,23 @@ TEST(SceneMesh, AbsentPartsAddNothingAndPresentPartsShowInTheirColours) {
   for (auto index : mesh.indices) ASSERT_LT(index, mesh.vertices.size());
 }
 
+TEST(SceneMesh, RebuildingTheSameSceneReusesItsBuffers) {
+  std::vector<Eigen::Vector3d> points;
+  for (int k = 0; k < 200; ++k) points.emplace_back(0.001 * k, 0.002 * std::sin(0.1 * k), 0);
+  const engine::Snapshot s = snapshot_from_points(points, 0.3e-3);
+  Mesh mesh;
+  build_scene_mesh(s, mesh);
+  const auto* vertices = mesh.vertices.data();
+  const auto* indices = mesh.indices.data();
+  const auto* tangents = mesh.tangent_scratch.data();
+  const std::size_t count = mesh.vertices.size();
+  build_scene_mesh(s, mesh);
+  EXPECT_EQ(mesh.vertices.size(), count);
+  EXPECT_EQ(mesh.vertices.data(), vertices);  // no reallocation: warm-up happened on the first build
+  EXPECT_EQ(mesh.indices.data(), indices);
+  EXPECT_EQ(mesh.tangent_scratch.data(), tangents);
+}
+
 double jaw_tip_separation(double opening) {
   engine::Snapshot s;
   auto& tool = s.instruments[0];

@@ -44,9 +44,9 @@ Eigen::Vector3d any_perpendicular(const Eigen::Vector3d& v) {
   return v.cross(axis).normalized();
 }
 
-std::vector<Eigen::Vector3d> polyline_tangents(const std::vector<Eigen::Vector3d>& path) {
+void polyline_tangents(const std::vector<Eigen::Vector3d>& path, std::vector<Eigen::Vector3d>& tangents) {
   const std::size_t n = path.size();
-  std::vector<Eigen::Vector3d> tangents(n, Eigen::Vector3d::UnitX());
+  tangents.assign(n, Eigen::Vector3d::UnitX());
   Eigen::Vector3d previous = Eigen::Vector3d::UnitX();
   // First non-degenerate segment direction, so a leading run of duplicates still gets a tangent.
   for (std::size_t k = 1; k < n; ++k) {
@@ -62,12 +62,11 @@ std::vector<Eigen::Vector3d> polyline_tangents(const std::vector<Eigen::Vector3d
     if (d.squaredNorm() > 1e-30) previous = d.normalized();
     tangents[k] = previous;
   }
-  return tangents;
 }
 
-std::vector<Eigen::Vector3d> parallel_transport_normals(const std::vector<Eigen::Vector3d>& tangents) {
-  std::vector<Eigen::Vector3d> normals(tangents.size());
-  if (tangents.empty()) return normals;
+void parallel_transport_normals(const std::vector<Eigen::Vector3d>& tangents, std::vector<Eigen::Vector3d>& normals) {
+  normals.resize(tangents.size());
+  if (tangents.empty()) return;
   normals[0] = any_perpendicular(tangents[0]);
   for (std::size_t k = 1; k < tangents.size(); ++k) {
     // Smallest rotation taking tangents[k-1] to tangents[k], applied to the previous normal; then
@@ -77,15 +76,16 @@ std::vector<Eigen::Vector3d> parallel_transport_normals(const std::vector<Eigen:
     n -= n.dot(tangents[k]) * tangents[k];
     normals[k] = n.squaredNorm() > 1e-20 ? n.normalized() : any_perpendicular(tangents[k]);
   }
-  return normals;
 }
 
 std::size_t append_tube(Mesh& mesh, const std::vector<Eigen::Vector3d>& path, double radius, int sides,
                         Colour colour, bool caps) {
   if (path.size() < 2 || sides < 3) return 0;
   const std::size_t first = mesh.vertices.size();
-  const auto tangents = polyline_tangents(path);
-  const auto normals = parallel_transport_normals(tangents);
+  auto& tangents = mesh.tangent_scratch;
+  auto& normals = mesh.normal_scratch;
+  polyline_tangents(path, tangents);
+  parallel_transport_normals(tangents, normals);
   const auto ring_base = std::uint32_t(first);
   const auto ring_size = std::uint32_t(sides);
   for (std::size_t k = 0; k < path.size(); ++k) {

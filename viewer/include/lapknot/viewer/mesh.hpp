@@ -25,6 +25,8 @@ struct MeshVertex {
 struct Mesh {
   std::vector<MeshVertex> vertices;
   std::vector<std::uint32_t> indices;  // triangles, counter-clockwise seen from outside
+  // Scratch for append_tube's frames, kept here so that sweeping tubes every frame reuses memory.
+  std::vector<Eigen::Vector3d> tangent_scratch, normal_scratch;
   void clear() {
     vertices.clear();
     indices.clear();
@@ -51,9 +53,19 @@ std::size_t append_disc(Mesh& mesh, const Eigen::Vector3d& centre, const Eigen::
                         int sides, Colour colour);
 
 // Unit tangents along a polyline (central differences; an end uses its one neighbour), and
-// parallel-transported unit normals perpendicular to them. Exposed for tests and for the needle.
-std::vector<Eigen::Vector3d> polyline_tangents(const std::vector<Eigen::Vector3d>& path);
-std::vector<Eigen::Vector3d> parallel_transport_normals(const std::vector<Eigen::Vector3d>& tangents);
+// parallel-transported unit normals perpendicular to them, written into `out` (resized).
+void polyline_tangents(const std::vector<Eigen::Vector3d>& path, std::vector<Eigen::Vector3d>& out);
+void parallel_transport_normals(const std::vector<Eigen::Vector3d>& tangents, std::vector<Eigen::Vector3d>& out);
+inline std::vector<Eigen::Vector3d> polyline_tangents(const std::vector<Eigen::Vector3d>& path) {
+  std::vector<Eigen::Vector3d> out;
+  polyline_tangents(path, out);
+  return out;
+}
+inline std::vector<Eigen::Vector3d> parallel_transport_normals(const std::vector<Eigen::Vector3d>& tangents) {
+  std::vector<Eigen::Vector3d> out;
+  parallel_transport_normals(tangents, out);
+  return out;
+}
 
 // Any unit vector perpendicular to the unit vector `v`.
 Eigen::Vector3d any_perpendicular(const Eigen::Vector3d& v);
