@@ -1,15 +1,22 @@
-# Tests for lapknot::viewer. The GL tests start their own Xvfb (tests/viewer/display.hpp) or use
-# EGL's surfaceless platform, and skip only when no display can be made at all.
-#
-# Mesa's software rasteriser (llvmpipe, its LLVM JIT) keeps process-lifetime allocations that
-# LeakSanitizer reports as leaks at exit; they are the driver's, not ours, and are suppressed by
-# module in lsan.supp (ASan's own checks stay on). LSAN_OPTIONS is set per test, so the global
-# ASAN_OPTIONS of `make test-asan` is untouched.
+# Tests for lapknot::viewer, in two executables:
+#   test_viewer     GL-free (meshes, camera, font, HUD layout, input): every sanitizer check on.
+#   test_viewer_gl  needs an OpenGL context: starts its own Xvfb (display.hpp) or uses EGL
+#                   surfaceless, and skips only when no context can be made at all.
+# Mesa's software rasteriser (llvmpipe and its LLVM JIT, X11/xcb) keeps process-lifetime
+# allocations that LeakSanitizer reports at exit. By then the driver is unloaded, so its frames
+# symbolise as "<unknown module>" or as whatever library now sits at that address, and no
+# suppression file can name them reliably. Leak detection is therefore off for test_viewer_gl
+# only (ASan's memory-error checks and UBSan stay on); our own code's leaks are still caught by
+# test_viewer and by the GL-free parts of the library that both executables share.
+set(gl_tests ${CMAKE_CURRENT_SOURCE_DIR}/test_renderer.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_offscreen.cpp
+             ${CMAKE_CURRENT_SOURCE_DIR}/test_window.cpp)
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(sources)
-  add_executable(test_viewer ${sources})
-  target_link_libraries(test_viewer PRIVATE lapknot::viewer lapknot::physics GTest::gtest GTest::gtest_main)
-  target_compile_definitions(test_viewer PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(test_viewer DISCOVERY_TIMEOUT 120
-    PROPERTIES ENVIRONMENT "LAPKNOT_SOURCE_DIR=${PROJECT_SOURCE_DIR};LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
-endif()
+list(REMOVE_ITEM sources ${gl_tests})
+
+lapknot_test(test_viewer SOURCES ${sources} LIBS lapknot::viewer)
+
+add_executable(test_viewer_gl ${gl_tests})
+target_link_libraries(test_viewer_gl PRIVATE lapknot::viewer lapknot::physics GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_viewer_gl PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_viewer_gl DISCOVERY_TIMEOUT 120
+  PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
