@@ -8,6 +8,7 @@
 
 #include "command.hpp"
 #include "lapknot/assess/knot_io.hpp"
+#include "lapknot/assess/knot_throws.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/viewer/offscreen.hpp"
 #include "lapknot/viewer/scene_mesh.hpp"
@@ -128,10 +129,21 @@ int view(const Args& input) {
   const viewer::CameraSpec camera =
       viewer::framing_camera(png.empty() ? all_points : frames[first].points, camera_view);
   const std::string label = std::filesystem::path(args[0]).stem().string();
+  // The HUD's knot line as it formed: the throw tracker's reading after each frame (the stable
+  // knot type, then the throws once there are any). Not needed for a benchmark.
+  std::vector<std::string> knot_lines(frames.size());
+  if (bench_frames == 0) {
+    assess::ThrowTracker tracker;
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      tracker.add_frame(frames[k].time, frames[k].points);
+      knot_lines[k] = tracker.throws().empty() ? tracker.current().type : tracker.summary();
+    }
+  }
   auto snapshot_of = [&](std::size_t k) {
     engine::Snapshot s = viewer::snapshot_from_points(frames[k].points, diameter);
     s.t = s.elapsed = frames[k].time;
     s.exercise = label;
+    s.knot_summary = knot_lines[k];
     return s;
   };
 
