@@ -72,5 +72,42 @@ TEST(Window, LiveViewShowsWhatTheProducerPublishes) {
   EXPECT_LE(stats.fresh_snapshots, stats.frames_drawn);
 }
 
+TEST(Window, ReplayComposesTheFrameOfTheClockWithItsState) {
+  std::vector<engine::Snapshot> frames(3);
+  for (int k = 0; k < 3; ++k) frames[k].t = 0.5 * k;
+  frames[2].message = "breakage";
+  ReplayControls controls({0.0, 0.5, 1.0});
+  engine::Snapshot shown;
+  controls.update({}, 0.6);
+  compose_replay_frame(frames, controls, shown);
+  EXPECT_DOUBLE_EQ(shown.t, 0.5);
+  EXPECT_EQ(shown.message, "play x1  frame 2/3");
+  controls.toggle_pause();
+  controls.set_speed(0.5);
+  compose_replay_frame(frames, controls, shown);
+  EXPECT_EQ(shown.message, "pause x0.5  frame 2/3");
+  controls.seek(1.0);
+  compose_replay_frame(frames, controls, shown);
+  EXPECT_EQ(shown.message, "breakage");  // the frame's own event wins
+}
+
+TEST(Window, ReplayRunsUntilToldToStop) {
+  std::string why;
+  auto window = open_window(why, 320, 240);
+  if (!window) GTEST_SKIP() << why;
+  // Frame 0 empty, frame 1 the straight thread; the clock starts paused at frame 1.
+  std::vector<engine::Snapshot> frames = {engine::Snapshot{}, testing::straight_thread()};
+  frames[1].t = 1.0;
+  ReplayControls controls({0.0, 1.0});
+  controls.seek(1.0);
+  controls.toggle_pause();
+  int frames_left = 3;
+  const ViewStats stats = run_replay_view(frames, *window, testing::straight_thread_camera(), controls,
+                                          [&] { return frames_left-- > 0; });
+  EXPECT_EQ(stats.frames_drawn, 3);
+  EXPECT_EQ(controls.frame(), 1u);  // paused: the clock did not move while it drew
+  EXPECT_FALSE(controls.playing());
+}
+
 }  // namespace
 }  // namespace lapknot::viewer

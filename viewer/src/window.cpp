@@ -151,26 +151,32 @@ ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, co
   return stats;
 }
 
+void compose_replay_frame(const std::vector<engine::Snapshot>& frames, const ReplayControls& controls,
+                          engine::Snapshot& shown) {
+  if (frames.empty()) return;
+  const std::size_t index = std::min(controls.frame(), frames.size() - 1);
+  shown = frames[index];
+  if (shown.message.empty()) {
+    char status[96];
+    std::snprintf(status, sizeof status, "%s x%.3g  frame %zu/%zu", controls.playing() ? "play" : "pause",
+                  controls.speed(), index + 1, frames.size());
+    shown.message = status;
+  }
+}
+
 ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, const CameraSpec& camera,
-                          ReplayControls& controls) {
+                          ReplayControls& controls, const std::function<bool()>& keep_going) {
   ViewStats stats;
   if (frames.empty()) return stats;
   const auto start = Clock::now();
   auto previous = start;
   engine::Snapshot shown;
-  char status[96];
-  while (!window.should_close()) {
+  while (!window.should_close() && (!keep_going || keep_going())) {
     window.poll();
     const auto now = Clock::now();
     controls.update(window.keys(), seconds_between(previous, now));
     previous = now;
-    shown = frames[std::min(controls.frame(), frames.size() - 1)];
-    // The replay state goes where the event message would be, unless the frame has its own.
-    if (shown.message.empty()) {
-      std::snprintf(status, sizeof status, "%s x%.3g  frame %zu/%zu", controls.playing() ? "play" : "pause",
-                    controls.speed(), controls.frame() + 1, frames.size());
-      shown.message = status;
-    }
+    compose_replay_frame(frames, controls, shown);
     window.draw(shown, camera);
     window.present();
     ++stats.frames_drawn;

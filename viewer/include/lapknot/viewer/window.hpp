@@ -67,8 +67,15 @@ struct ViewStats {
 // samples from another thread only through its own synchronisation; the lead wires this).
 ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, const CameraSpec& camera,
                         InstrumentKeyboardInput* input = nullptr, const std::function<bool()>& keep_going = {});
-// Plays recorded frames with ReplayControls (pause, scrub, speed) until the window closes or Escape.
+// What the replay shows now: frames[controls.frame()], with the replay state ("pause x0.5 frame
+// 3/40") as its message unless the frame carries its own event message. `shown` keeps its
+// capacity across calls.
+void compose_replay_frame(const std::vector<engine::Snapshot>& frames, const ReplayControls& controls,
+                          engine::Snapshot& shown);
+// Plays recorded frames with ReplayControls (pause, scrub, speed) until the window closes, Escape
+// is pressed or keep_going() returns false. Frame k of `frames` is shown while the controls' clock
+// is between its time and the next one's (controls.frame()).
 ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, const CameraSpec& camera,
-                          ReplayControls& controls);
+                          ReplayControls& controls, const std::function<bool()>& keep_going = {});
 
 }  // namespace lapknot::viewer
