@@ -52,6 +52,20 @@ TEST(Offscreen, KnotPngIsNotBlankAndDiffersFromAnEmptyScene) {
   std::filesystem::remove_all(knot_path.parent_path());
 }
 
+TEST(Offscreen, ClosingOneContextLeavesAnotherWorking) {
+  std::string why;
+  auto first = testing::offscreen_context(why);
+  if (!first) GTEST_SKIP() << "no OpenGL context: " << why;
+  auto second = testing::offscreen_context(why);
+  ASSERT_TRUE(second) << why;
+  first.reset();
+  second->make_current();
+  RenderOptions options;
+  options.hud = false;
+  testing::expect_straight_thread_drawn(
+      second->render(testing::straight_thread(), testing::straight_thread_camera(), 640, 480, options));
+}
+
 TEST(Offscreen, PngRoundTripIsLossless) {
   Image image;
   image.width = 7;

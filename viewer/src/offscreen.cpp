@@ -26,7 +26,8 @@ struct OffscreenContext::Platform {
       eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
       eglDestroyContext(display, context);
     }
-    if (display != EGL_NO_DISPLAY) eglTerminate(display);
+    // No eglTerminate: the surfaceless display is one per process, shared by every offscreen
+    // context, and terminating it would pull it from under another live context.
     if (window) glfwDestroyWindow(window);
     if (glfw_acquired) detail::release_glfw();
   }
