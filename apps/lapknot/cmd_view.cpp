@@ -19,13 +19,16 @@ namespace {
 
 const char* const kUsage =
     "usage: lapknot view RESULT.json [--frame N|last] [--png OUT.png] [--size WxH] [--camera top|side|scope]\n"
-    "                    [--diameter M] [--bench N]\n"
+    "                    [--fit thread|knot] [--diameter M] [--bench N]\n"
     "  RESULT.json   a `lapknot simulate` result (or any {\"points\": ...} thread file)\n"
     "  --png OUT     render one frame offscreen to OUT (default frame: last) and exit\n"
     "  --frame N     the frame to show (0-based) or `last`; without --png the replay starts there\n"
     "  --size WxH    image or window size in pixels, 16..8192 each (default 1280x720)\n"
     "  --camera      top (default), side, or scope (laparoscope-like, 35 degrees off vertical);\n"
     "                a picture frames its frame's thread; a replay frames all frames (a still camera)\n"
+    "  --fit knot    frame only where the thread touches itself (a close-up of the knot, tails cut\n"
+    "                off, drawn at its true diameter); the whole thread when it touches nowhere.\n"
+    "                Default: thread (drawn 2.5 times thicker so that it shows from afar)\n"
     "  --diameter M  thread diameter in metres for drawing (default 3e-4, 3-0 suture)\n"
     "  --bench N     render N frames offscreen at --size with two instruments and a pad added,\n"
     "                print frames per second, and exit\n"
@@ -118,6 +121,9 @@ int view(const Args& input) {
   const viewer::CameraView camera_view = parse_camera(take_option(args, "--camera"));
   const double diameter = parse_positive(take_option(args, "--diameter"), "--diameter", 3e-4, 1e-5, 5e-3);
   const int bench_frames = int(parse_positive(take_option(args, "--bench"), "--bench", 0, 1, 1e6));
+  const std::string fit = take_option(args, "--fit", "thread");
+  if (fit != "thread" && fit != "knot")
+    throw InputError("command line", "--fit", "must be thread or knot (got '" + fit + "')");
   expect_positionals(args, 1, "one RESULT.json file");
 
   const auto frames = assess::load_thread_frames(args[0]);
@@ -126,8 +132,16 @@ int view(const Args& input) {
   for (const auto& f : frames) all_points.insert(all_points.end(), f.points.begin(), f.points.end());
   // A picture frames its own frame (a close-up of the final knot); a replay frames all of them so
   // the camera stays still.
-  const viewer::CameraSpec camera =
-      viewer::framing_camera(png.empty() ? all_points : frames[first].points, camera_view);
+  std::vector<Eigen::Vector3d> framed = png.empty() ? all_points : frames[first].points;
+  if (fit == "knot") {
+    // Within 4 diameters of a part at least 6 diameters away along the thread: crossings and
+    // contacts of the knot, not a node's own neighbours.
+    const auto& shape = frames[first].points;
+    const double link = shape.size() > 1 ? std::max((shape[1] - shape[0]).norm(), 1e-6) : diameter;
+    auto core = viewer::self_contact_points(shape, 4 * diameter, std::max(2, int(6 * diameter / link) + 1));
+    if (!core.empty()) framed = std::move(core);
+  }
+  const viewer::CameraSpec camera = viewer::framing_camera(framed, camera_view);
   const std::string label = std::filesystem::path(args[0]).stem().string();
   // The HUD's knot line as it formed: the throw tracker's reading after each frame (the stable
   // knot type, then the throws once there are any). Not needed for a benchmark.
@@ -169,7 +183,11 @@ int view(const Args& input) {
       return kOk;
     }
     if (!png.empty()) {
-      viewer::render_png(snapshot_of(first), camera, size.width, size.height, png);
+      viewer::RenderOptions options;
+      // A close-up shows the thread at its true diameter: thickened, a tight knot would look
+      // interpenetrated.
+      if (fit == "knot") options.scene.thread_radius_scale = 1.0;
+      viewer::render_png(snapshot_of(first), camera, size.width, size.height, png, options);
       std::cout << "frame " << first << " (t = " << frames[first].time << " s) -> " << png << "\n";
       return kOk;
     }

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace lapknot::viewer {
 namespace {
 
@@ -52,6 +54,24 @@ TEST(Camera, FramingKeepsEveryPointInView) {
       EXPECT_LE(pixel.y(), 720);
     }
   }
+}
+
+TEST(Camera, SelfContactPointsFindTheKnotAndNotTheTails) {
+  // A straight 10 cm tail, then a closed loop of radius 5 mm that passes back over its own start.
+  std::vector<Eigen::Vector3d> points;
+  for (int k = 0; k <= 100; ++k) points.emplace_back(-0.1 + 0.001 * k, 0, 0);
+  for (int k = 1; k <= 60; ++k) {
+    const double a = 2 * M_PI * k / 60;
+    points.emplace_back(0.005 * std::sin(a), 0.005 * (1 - std::cos(a)), 0.0005);
+  }
+  const auto core = self_contact_points(points, 0.001, 10);
+  ASSERT_FALSE(core.empty());
+  // Only points near the origin, where the loop comes back over the tail's end, are in contact:
+  // the loop leaves the tail's line as y = x^2 / (2 R), within the 1 mm reach for |x| up to
+  // sqrt(2 R reach) = 3.2 mm (plus a little for the node spacing), never 9 cm away at the free end.
+  for (const auto& p : core) EXPECT_LT(p.norm(), 0.0045);
+  EXPECT_GT(core.size(), 4u);
+  EXPECT_TRUE(self_contact_points({{0, 0, 0}, {0.01, 0, 0}, {0.02, 0, 0}}, 0.001, 1).empty());
 }
 
 }  // namespace

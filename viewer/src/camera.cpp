@@ -56,6 +56,23 @@ CameraSpec framing_camera(const std::vector<Eigen::Vector3d>& points, CameraView
   return camera;
 }
 
+std::vector<Eigen::Vector3d> self_contact_points(const std::vector<Eigen::Vector3d>& points, double reach,
+                                                 int min_index_gap) {
+  // All pairs: a picture is taken once, and threads have hundreds of nodes, not millions.
+  std::vector<Eigen::Vector3d> core;
+  const double reach2 = reach * reach;
+  const auto n = long(points.size());
+  for (long i = 0; i < n; ++i) {
+    for (long j = 0; j < n; ++j) {
+      if (std::abs(i - j) >= min_index_gap && (points[i] - points[j]).squaredNorm() <= reach2) {
+        core.push_back(points[i]);
+        break;
+      }
+    }
+  }
+  return core;
+}
+
 Eigen::Matrix4f view_matrix(const CameraSpec& camera) {
   const Eigen::Vector3d forward = (camera.target - camera.eye).normalized();
   Eigen::Vector3d side = forward.cross(camera.up);

@@ -57,7 +57,7 @@ void append_pad(Mesh& mesh, const engine::PadView& pad, const SceneMeshOptions& 
 void build_scene_mesh(const engine::Snapshot& snapshot, Mesh& mesh, const SceneMeshOptions& options) {
   mesh.clear();
   if (snapshot.pad.present) append_pad(mesh, snapshot.pad, options);
-  append_tube(mesh, snapshot.thread, snapshot.thread_diameter / 2 * kThreadVisibilityScale, options.thread_sides,
+  append_tube(mesh, snapshot.thread, snapshot.thread_diameter / 2 * options.thread_radius_scale, options.thread_sides,
               options.palette.thread);
   if (snapshot.needle.present)
     append_tube(mesh, snapshot.needle.arc, snapshot.needle.wire_diameter / 2, options.thread_sides,

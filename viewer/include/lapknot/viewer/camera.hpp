@@ -22,6 +22,12 @@ CameraSpec laparoscope_camera(const Eigen::Vector3d& target = Eigen::Vector3d::Z
 // down -z, Side looks along +y, Laparoscope looks down at 35 degrees. An empty set frames the origin.
 CameraSpec framing_camera(const std::vector<Eigen::Vector3d>& points, CameraView view, double fov_y_deg = 70);
 
+// The points of a thread that lie within `reach` of a part of the thread at least `min_index_gap`
+// nodes away along it: where it crosses or touches itself, i.e. the knot. Framing these gives a
+// close-up of a knot with its long tails cut off. Empty for a thread that touches nowhere.
+std::vector<Eigen::Vector3d> self_contact_points(const std::vector<Eigen::Vector3d>& points, double reach,
+                                                 int min_index_gap);
+
 // Column-major 4x4 matrices in OpenGL conventions (clip z in -1..1).
 Eigen::Matrix4f view_matrix(const CameraSpec& camera);
 Eigen::Matrix4f projection_matrix(const CameraSpec& camera, double aspect);

@@ -25,6 +25,7 @@ struct ScenePalette {
 
 struct SceneMeshOptions {
   int thread_sides = 8;      // enough for a round silhouette at the visibility scale
+  double thread_radius_scale = kThreadVisibilityScale;  // 1 for true size (close-ups)
   int instrument_sides = 16;
   ScenePalette palette;
 };
