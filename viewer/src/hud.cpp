@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <string>
+#include <string_view>
 
 namespace lapknot::viewer {
 namespace {
@@ -39,8 +40,11 @@ void layout_hud(const engine::Snapshot& snapshot, int width, int height, std::ve
   std::snprintf(elapsed, sizeof elapsed, "t %.1f s", snapshot.elapsed);
   append_text(quads, elapsed, margin, y, scale, kWhite);
   if (!snapshot.knot_summary.empty()) {
-    const std::string knot = "knot: " + snapshot.knot_summary;
-    append_text(quads, knot, float(width) - margin - text_width(knot, scale), margin, scale, kWhite);
+    // Two pieces rather than one concatenated string: nothing is allocated per frame.
+    constexpr std::string_view kKnotLabel = "knot: ";
+    const float x = float(width) - margin - text_width(kKnotLabel, scale) - text_width(snapshot.knot_summary, scale);
+    append_text(quads, snapshot.knot_summary, append_text(quads, kKnotLabel, x, margin, scale, kWhite), margin, scale,
+                kWhite);
   }
   if (!snapshot.message.empty()) {
     const float w = text_width(snapshot.message, scale + 1);
