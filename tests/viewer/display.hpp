@@ -4,6 +4,7 @@
 // display numbers) and stopped at exit. Returns an empty string when a display is ready, otherwise
 // why not: the tests then GTEST_SKIP with that reason.
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,6 +27,8 @@ class XvfbProcess {
     pid_ = fork();
     if (pid_ < 0) return "fork() failed";
     if (pid_ == 0) {
+      // Xvfb dies with the test process even when that one aborts (ASan) and skips destructors.
+      prctl(PR_SET_PDEATHSIG, SIGTERM);
       close(fds[0]);
       const std::string fd = std::to_string(fds[1]);
       // Quiet: Xvfb's start-up chatter is not test output.
