@@ -5,6 +5,7 @@
 
 #include "command.hpp"
 #include "db_cli.hpp"
+#include "pictures.hpp"
 
 namespace lapknot::cli {
 namespace {
@@ -12,7 +13,7 @@ namespace {
 const std::string kHelp =
     std::string(
         "usage: lapknot review list [--trainee ID | --cohort COHORT] [--exercise EXERCISE] [--db PATH]\n"
-        "       lapknot review show ATTEMPT [--db PATH]\n"
+        "       lapknot review show ATTEMPT [--pictures PREFIX] [--db PATH]   (PREFIX-top.png, PREFIX-side.png: the final knot)\n"
         "       lapknot review annotate ATTEMPT --instructor NAME [--osats 1,2,3,4,5,4,3]\n"
         "                               [--comment TEXT] [--override SCORE] [--db PATH]\n\n"
         "list      attempts with their effective score and whether they were reviewed\n"
@@ -94,6 +95,7 @@ void print_json(const nlohmann::json& value, int indent) {
 
 int show(Args args) {
   const std::string path = take_database_path(args);
+  const std::string pictures = take_option(args, "--pictures");
   expect_positionals(args, 1, "ATTEMPT (an attempt number from `lapknot review list`)");
   auto database = open_database(path, /*create=*/false);
   const auto a = resolve_attempt(database, args[0]);
@@ -141,6 +143,10 @@ int show(Args args) {
       }
     }
     if (!review.comment.empty()) std::cout << "    " << review.comment << "\n";
+  }
+  if (!pictures.empty()) {
+    std::cout << "\npictures of the final knot:\n";
+    for (const auto& file : render_attempt_pictures(r.recording_path, pictures)) std::cout << "  " << file << "\n";
   }
   return kOk;
 }

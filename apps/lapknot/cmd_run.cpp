@@ -5,6 +5,13 @@
 #include "command.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/training/session.hpp"
+#include "lapknot/viewer/camera.hpp"
+#include "lapknot/viewer/input.hpp"
+#include "lapknot/viewer/offscreen.hpp"
+#include "lapknot/viewer/window.hpp"
+
+#include <atomic>
+#include <thread>
 
 namespace lapknot::cli {
 namespace {
@@ -39,6 +46,36 @@ void write_frames(const training::SessionResult& r, const std::string& out) {
   file << engine::to_json(run, r.scene).dump() << "\n";
 }
 
+// The session in a worker thread, paced to the wall clock, while this thread draws its snapshots.
+training::SessionResult run_with_view(training::SessionSpec spec) {
+  engine::SnapshotBuffer buffer;
+  std::atomic<bool> done{false}, stop{false};
+  spec.snapshots = &buffer;
+  spec.paced = true;
+  spec.stop = &stop;
+  std::unique_ptr<viewer::ViewerWindow> window;
+  try {
+    window = std::make_unique<viewer::ViewerWindow>();
+  } catch (const viewer::DisplayUnavailable& e) {
+    throw InputError("command line", "--view", std::string("no display to open a window on (") + e.what() + "); run without --view");
+  }
+  training::SessionResult result;
+  std::exception_ptr failure;
+  std::thread worker([&] {
+    try {
+      result = training::run_session(spec);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+    done = true;
+  });
+  viewer::run_live_view(buffer, *window, viewer::laparoscope_camera(), nullptr, [&] { return !done.load(); });
+  stop = true;  // the window was closed: end the session too
+  worker.join();
+  if (failure) std::rethrow_exception(failure);
+  return result;
+}
+
 int run(const Args& input) {
   Args args = input;
   training::SessionSpec spec;
@@ -48,6 +85,7 @@ int run(const Args& input) {
   const std::string out = take_option(args, "--out");
   const std::string duration = take_option(args, "--duration", "600");
   spec.paced = take_flag(args, "--realtime");
+  const bool view = take_flag(args, "--view");
   expect_positionals(args, 1, "one scene file");
   try {
     spec.max_duration = std::stod(duration);
@@ -59,7 +97,7 @@ int run(const Args& input) {
     throw InputError("command line", "--left/--right", "give at least one device (e.g. --right scripted:data/trajectories/circle.json)");
   }
   spec.scene_path = args[0];
-  const auto result = training::run_session(spec);
+  const auto result = view ? run_with_view(spec) : training::run_session(spec);
   print_session(result);
   if (!spec.record_path.empty()) std::cout << "recording: " << spec.record_path << "\n";
   write_frames(result, out);
@@ -70,10 +108,25 @@ int replay(const Args& input) {
   Args args = input;
   std::string scene = take_option(args, "--scene");
   const std::string out = take_option(args, "--out");
+  const bool view = take_flag(args, "--view");
   expect_positionals(args, 1, "one recording file");
   const std::string path = args[0];
   const auto info = training::recording_info(path);
-  const auto result = training::run_session(training::replay_spec(path, scene));
+  training::SessionSpec spec = training::replay_spec(path, scene);
+  spec.keep_snapshots = view;
+  const auto result = training::run_session(spec);
+  if (view) {
+    // Pause, scrub and speed over the replayed frames (keys in docs/viewer.md).
+    try {
+      viewer::ViewerWindow window;
+      std::vector<double> times;
+      for (const auto& snapshot : result.snapshots) times.push_back(snapshot.t);
+      viewer::ReplayControls controls(times);
+      viewer::run_replay_view(result.snapshots, window, viewer::laparoscope_camera(), controls);
+    } catch (const viewer::DisplayUnavailable& e) {
+      throw InputError("command line", "--view", std::string("no display to open a window on (") + e.what() + ")");
+    }
+  }
   if (!info.scene_hash.empty() && info.scene_hash != result.scene_hash) {
     std::cout << "warning: the scene file changed since the recording (" << info.scene_hash << " then, "
               << result.scene_hash << " now): the replay need not match\n";
@@ -91,13 +144,15 @@ int replay(const Args& input) {
 
 const Registrar run_registrar({"run", "run a scene with instrument devices (real-time loop)",
                                "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE] [--realtime]\n"
-                               "                  [--duration S] [--out RESULT.json]\n\n"
+                               "                  [--duration S] [--out RESULT.json] [--view]\n\n"
+                               "--view opens a 3-D window (docs/viewer.md) and paces the session to the wall clock.\n"
                                "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT or xitact:N (docs/devices.md).\n"
                                "--realtime paces the loop to the wall clock (1 kHz); otherwise it runs as fast as it can.\n"
                                "The session ends when every device's stream ends, or after --duration (default 600 s).",
                                run});
 const Registrar replay_registrar({"replay", "re-run a recorded session and check it reproduces bit for bit",
-                                  "usage: lapknot replay RECORDING [--scene SCENE.json] [--out RESULT.json]\n\n"
+                                  "usage: lapknot replay RECORDING [--scene SCENE.json] [--out RESULT.json] [--view]\n\n"
+                                  "--view then plays it in a window with pause, scrub and speed (docs/viewer.md).\n"
                                   "Replays every recorded device sample through the same loop and physics. Exit 0 when the\n"
                                   "final state matches the recorded one bit for bit, 1 when it differs.",
                                   replay});

@@ -285,13 +285,13 @@ void RealtimeLoop::finish(double wall_seconds) {
   stats_.tick_times.max = sorted.back();
 }
 
-void RealtimeLoop::publish_snapshot() {
-  snapshot_.t = time();
-  snapshot_.thread.assign(state_.position.begin(), state_.position.end());
-  snapshot_.thread_diameter = scene_.model.diameter;
-  for (std::size_t i = 0; i < instruments_.size() && i < snapshot_.instruments.size(); ++i) {
+void RealtimeLoop::fill_snapshot(Snapshot& out) const {
+  out.t = time();
+  out.thread.assign(state_.position.begin(), state_.position.end());
+  out.thread_diameter = scene_.model.diameter;
+  for (std::size_t i = 0; i < instruments_.size() && i < out.instruments.size(); ++i) {
     const Instrument& inst = instruments_[i];
-    InstrumentView& v = snapshot_.instruments[i];
+    InstrumentView& v = out.instruments[i];
     v.present = inst.device != nullptr;
     v.pivot = inst.mount.pivot_world;
     v.tip = inst.tip;
@@ -301,8 +301,12 @@ void RealtimeLoop::publish_snapshot() {
     v.force = inst.mount.R_world_D * inst.sent.tip_force_D;
     v.grasped_node = inst.held;
   }
-  snapshot_.elapsed = time();
-  snapshot_.message = events_.empty() ? std::string() : events_.back().text;
+  out.elapsed = time();
+  out.message = events_.empty() ? std::string() : events_.back().text;
+}
+
+void RealtimeLoop::publish_snapshot() {
+  fill_snapshot(snapshot_);
   snapshots_->publish(snapshot_);
 }
 

@@ -122,7 +122,7 @@ SessionResult run_session(const SessionSpec& spec) {
   trace.thread_breaking_load = scene.model.breaking_load;
   const auto start = std::chrono::steady_clock::now();
   bool breakage_reported = false;
-  while (loop.tick_count() < max_ticks) {
+  while (loop.tick_count() < max_ticks && !(spec.stop && spec.stop->load())) {
     const bool more = loop.tick();
     const double t = loop.time();
     for (int i = 0; i < 2; ++i) {
@@ -153,6 +153,13 @@ SessionResult run_session(const SessionSpec& spec) {
       const auto pairs = contact_pairs(loop.simulator());
       tracker.add_frame(t, f.points, pairs);
       result.frames.push_back(std::move(f));
+      if (spec.keep_snapshots) {
+        engine::Snapshot s;
+        loop.fill_snapshot(s);
+        s.exercise = spec.exercise;
+        s.knot_summary = tracker.summary();
+        result.snapshots.push_back(std::move(s));
+      }
     }
     if (spec.paced) {
       std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(

@@ -126,6 +126,8 @@ class RealtimeLoop {
   void add_event(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
     emit(kind, instrument, code, std::move(text));
   }
+  // The current moment as a Snapshot (what publish() hands a viewer).
+  void fill_snapshot(Snapshot& out) const;
   // FNV-1a over the bytes of every node's position, velocity, torsion and rate: equal states,
   // equal hashes (bit for bit).
   std::uint64_t state_hash() const;

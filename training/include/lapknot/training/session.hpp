@@ -6,6 +6,7 @@
 // one (replay devices): replay reproduces the physics bit for bit, so the trace and the knot of a
 // recorded attempt can be rebuilt at any time and re-scored under a new rubric.
 #include <array>
+#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,7 +26,10 @@ struct SessionSpec {
   double max_duration = 600;           // s (the FLS cutoff)
   double frame_interval = 0.01;        // s between knot-tracker frames (100 Hz)
   engine::LoopOptions loop;
-  engine::SnapshotBuffer* snapshots = nullptr;  // for a viewer
+  engine::SnapshotBuffer* snapshots = nullptr;  // for a live viewer
+  bool keep_snapshots = false;                  // a Snapshot per frame in the result (replay view)
+  std::string exercise;                         // shown on the heads-up display
+  const std::atomic<bool>* stop = nullptr;      // set from another thread to end the session
 };
 
 struct KnotOutcome {
@@ -45,6 +49,7 @@ struct SessionResult {
   assess::AttemptTrace trace;
   KnotOutcome knot;
   std::vector<engine::Frame> frames;   // thread every frame_interval (points, contacts)
+  std::vector<engine::Snapshot> snapshots;  // with keep_snapshots: the whole scene every frame
 };
 
 // Throws InputError for a bad scene, device spec or recording.
