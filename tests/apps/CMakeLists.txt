@@ -1,4 +1,9 @@
-# The lapknot command end to end: exit codes, outputs and error messages a user meets.
+# The lapknot command end to end: exit codes, outputs and error messages a user meets. Not in the
+# sanitizer build: these run whole sessions through the program, whose code the unit tests already
+# run under the sanitizers, and they would multiply CI time.
+if(LAPKNOT_SANITIZE)
+  return()
+endif()
 set(lapknot_cli $<TARGET_FILE:lapknot>)
 set(work ${CMAKE_CURRENT_BINARY_DIR}/work)
 add_test(NAME cli.simulate_and_classify
