@@ -11,6 +11,7 @@
 #include "lapknot/viewer/window.hpp"
 
 #include <atomic>
+#include <mutex>
 #include <thread>
 
 namespace lapknot::cli {
@@ -46,7 +47,36 @@ void write_frames(const training::SessionResult& r, const std::string& out) {
   file << engine::to_json(run, r.scene).dump() << "\n";
 }
 
+// The keyboard and mouse as instruments (lapknot run --view without devices): the window thread
+// updates the input each frame and hands its samples over under a lock; the loop reads them here.
+struct KeyboardHandoff {
+  std::mutex lock;
+  std::array<hw::DeviceSample, 2> samples;
+};
+
+class KeyboardDevice final : public hw::InstrumentDevice {
+ public:
+  KeyboardDevice(KeyboardHandoff& handoff, int instrument) : handoff_(handoff), instrument_(instrument) {}
+  void open() override {}
+  hw::ReadStatus read(double t, hw::DeviceSample& sample) override {
+    std::lock_guard<std::mutex> guard(handoff_.lock);
+    sample = handoff_.samples[instrument_];
+    sample.timestamp_s = t;
+    return hw::ReadStatus::ok;
+  }
+  void write(const hw::ForceCommand&) override {}
+  std::string_view kind() const override { return "keyboard"; }
+  const hw::DeviceLimits& limits() const override { return limits_; }
+  void close() override {}
+
+ private:
+  KeyboardHandoff& handoff_;
+  int instrument_;
+  hw::DeviceLimits limits_;
+};
+
 // The session in a worker thread, paced to the wall clock, while this thread draws its snapshots.
+// Without devices the keyboard and mouse drive both instruments (keys in docs/viewer.md).
 training::SessionResult run_with_view(training::SessionSpec spec) {
   engine::SnapshotBuffer buffer;
   std::atomic<bool> done{false}, stop{false};
@@ -59,6 +89,15 @@ training::SessionResult run_with_view(training::SessionSpec spec) {
   } catch (const viewer::DisplayUnavailable& e) {
     throw InputError("command line", "--view", std::string("no display to open a window on (") + e.what() + "); run without --view");
   }
+  const bool keyboard = spec.devices[0].empty() && spec.devices[1].empty();
+  KeyboardHandoff handoff;
+  viewer::InstrumentKeyboardInput input;
+  for (int i = 0; i < 2; ++i) handoff.samples[i] = input.sample(i);
+  std::vector<std::unique_ptr<hw::InstrumentDevice>> keyboard_devices;
+  if (keyboard) {
+    for (int i = 0; i < 2; ++i) keyboard_devices.push_back(std::make_unique<KeyboardDevice>(handoff, i));
+    spec.device_objects = {keyboard_devices[0].get(), keyboard_devices[1].get()};
+  }
   training::SessionResult result;
   std::exception_ptr failure;
   std::thread worker([&] {
@@ -69,7 +108,12 @@ training::SessionResult run_with_view(training::SessionSpec spec) {
     }
     done = true;
   });
-  viewer::run_live_view(buffer, *window, viewer::laparoscope_camera(), nullptr, [&] { return !done.load(); });
+  viewer::run_live_view(buffer, *window, viewer::laparoscope_camera(), keyboard ? &input : nullptr,
+                        [&] { return !done.load(); },
+                        [&] {
+                          std::lock_guard<std::mutex> guard(handoff.lock);
+                          for (int i = 0; i < 2; ++i) handoff.samples[i] = input.sample(i);
+                        });
   stop = true;  // the window was closed: end the session too
   worker.join();
   if (failure) std::rethrow_exception(failure);
@@ -93,8 +137,10 @@ int run(const Args& input) {
     throw InputError("command line", "--duration", "must be a number of seconds, got '" + duration + "'");
   }
   if (!(spec.max_duration > 0)) throw InputError("command line", "--duration", "must be > 0 s");
-  if (spec.devices[0].empty() && spec.devices[1].empty()) {
-    throw InputError("command line", "--left/--right", "give at least one device (e.g. --right scripted:data/trajectories/circle.json)");
+  if (spec.devices[0].empty() && spec.devices[1].empty() && !view) {
+    throw InputError("command line", "--left/--right",
+                     "give at least one device (e.g. --right scripted:data/trajectories/circle.json), or --view to "
+                     "drive the instruments with the keyboard and mouse");
   }
   spec.scene_path = args[0];
   const auto result = view ? run_with_view(spec) : training::run_session(spec);
@@ -145,7 +191,8 @@ int replay(const Args& input) {
 const Registrar run_registrar({"run", "run a scene with instrument devices (real-time loop)",
                                "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE] [--realtime]\n"
                                "                  [--duration S] [--out RESULT.json] [--view]\n\n"
-                               "--view opens a 3-D window (docs/viewer.md) and paces the session to the wall clock.\n"
+                               "--view opens a 3-D window (docs/viewer.md) and paces the session to the wall clock; with --view and\n"
+                               "no devices, the keyboard and mouse drive both instruments.\n"
                                "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT or xitact:N (docs/devices.md).\n"
                                "--realtime paces the loop to the wall clock (1 kHz); otherwise it runs as fast as it can.\n"
                                "The session ends when every device's stream ends, or after --duration (default 600 s).",

@@ -88,7 +88,7 @@ SessionResult run_session(const SessionSpec& spec) {
   const std::array<const char*, 2> names = {"left", "right"};
   for (int i = 0; i < 2; ++i) {
     if (spec.devices[i].empty()) {
-      devices.push_back(nullptr);
+      devices.push_back(spec.device_objects[i]);
       continue;
     }
     owned.push_back(hw::make_device(spec.devices[i], std::string("--") + names[i], names[i]));

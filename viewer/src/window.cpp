@@ -132,7 +132,8 @@ double seconds_between(Clock::time_point a, Clock::time_point b) {
 }  // namespace
 
 ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, const CameraSpec& camera,
-                        InstrumentKeyboardInput* input, const std::function<bool()>& keep_going) {
+                        InstrumentKeyboardInput* input, const std::function<bool()>& keep_going,
+                        const std::function<void()>& after_input) {
   ViewStats stats;
   engine::Snapshot snapshot;  // reused: its vectors keep their capacity across frames
   const auto start = Clock::now();
@@ -140,7 +141,10 @@ ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, co
   while (!window.should_close() && (!keep_going || keep_going())) {
     window.poll();
     const auto now = Clock::now();
-    if (input) input->update(window.keys(), window.take_mouse(), seconds_between(previous, now));
+    if (input) {
+      input->update(window.keys(), window.take_mouse(), seconds_between(previous, now));
+      if (after_input) after_input();
+    }
     previous = now;
     if (buffer.latest(snapshot)) ++stats.fresh_snapshots;
     window.draw(snapshot, camera);

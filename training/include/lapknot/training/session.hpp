@@ -21,6 +21,8 @@ namespace lapknot::training {
 struct SessionSpec {
   std::string scene_path;
   std::array<std::string, 2> devices;  // "scripted:PATH", "replay:PATH#left", ... ("" = none)
+  // Devices made by the caller (open, owned by the caller), used where `devices` is empty.
+  std::array<hw::InstrumentDevice*, 2> device_objects{};
   std::string record_path;             // "" = no recording
   bool paced = false;                  // to the wall clock (a trainee), else as fast as possible
   double max_duration = 600;           // s (the FLS cutoff)

@@ -65,8 +65,11 @@ struct ViewStats {
 // Draws the newest snapshot of `buffer` until the window closes, Escape is pressed or
 // keep_going() returns false. With `input`, the keys drive it every frame (the caller reads its
 // samples from another thread only through its own synchronisation; the lead wires this).
+// after_input (optional) runs right after the input's update each frame: the place to hand its
+// samples to the loop's thread under the caller's lock.
 ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, const CameraSpec& camera,
-                        InstrumentKeyboardInput* input = nullptr, const std::function<bool()>& keep_going = {});
+                        InstrumentKeyboardInput* input = nullptr, const std::function<bool()>& keep_going = {},
+                        const std::function<void()>& after_input = {});
 // What the replay shows now: frames[controls.frame()], with the replay state ("pause x0.5 frame
 // 3/40") as its message unless the frame carries its own event message. `shown` keeps its
 // capacity across calls.
