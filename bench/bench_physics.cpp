@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "lapknot/physics/simulator.hpp"
+#include "../tests/physics/physics_scenes.hpp"  // the overhand-knot shape the tests use
 
 using namespace lapknot::physics;
 
@@ -31,22 +32,10 @@ Bench make(int nodes, bool implicit, bool contact) {
     // A loose overhand knot (a trefoil cut open, 5 mm per unit, about 100 links) with straight
     // tails making up the rest of the length: the tree, the narrow phase and the gap projection
     // all have work, as while a knot is being tied.
-    const double pi = std::numbers::pi, gap = 0.25, scale = 0.005;
-    auto point = [&](double t) -> Vec3 {
-      return Vec3(std::sin(t) + 2 * std::sin(2 * t), std::cos(t) - 2 * std::cos(2 * t), -std::sin(3 * t)) * scale;
-    };
-    auto tangent = [&](double t) -> Vec3 {
-      return Vec3(std::cos(t) + 4 * std::cos(2 * t), -std::sin(t) + 4 * std::sin(2 * t), -3 * std::cos(3 * t)).normalized();
-    };
-    const double t0 = pi / 3 + gap, t1 = pi / 3 + 2 * pi - gap;
-    std::vector<Vec3> knot;
-    for (int k = 0; k <= 400; ++k) knot.push_back(point(t0 + (t1 - t0) * k / 400));
-    double knot_length = 0;
-    for (std::size_t k = 1; k < knot.size(); ++k) knot_length += (knot[k] - knot[k - 1]).norm();
+    const auto knot = lapknot::physics::testing::overhand_polyline(0.005, 0.0);
+    double knot_length = lapknot::physics::testing::polyline_length(knot);
     const double tail = std::max(0.01, 0.5 * (m.length - knot_length) + 0.005);
-    std::vector<Vec3> line = {point(t0) - tangent(t0) * tail};
-    line.insert(line.end(), knot.begin(), knot.end());
-    line.push_back(point(t1) + tangent(t1) * tail);
+    const auto line = lapknot::physics::testing::overhand_polyline(0.005, tail);
     b.state = make_state_along(b.model, line);
     ControlNode far_end;
     far_end.node = nodes - 1;
