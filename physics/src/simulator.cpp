@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "lapknot/physics/environment.hpp"
 #include "lapknot/physics/forces.hpp"
 
 namespace lapknot::physics {
@@ -105,6 +106,10 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
   } else {
     min_link_distance_ = std::numeric_limits<double>::infinity();
   }
+  if (environment_) {
+    StageTimer t(profile_, kCollide);
+    environment_->collide(s, is_control_, h, options_.integrator == Integrator::ImplicitEuler);
+  }
   { StageTimer t(profile_, kForces); stage_forces(s, controls, h); }
   for (int i = 0; i < n_; ++i) {
     if (!finite(force_[i]) || !std::isfinite(torque_[i])) return restore({StepStatus::NonFinite, "forces", i});
@@ -117,6 +122,10 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
   if (model_.terms.self_contact && model_.terms.contact_projection) {
     StageTimer t(profile_, kProject);
     stage_project(s, h);
+  }
+  if (environment_) {
+    StageTimer t(profile_, kProject);
+    environment_->project(s, start_position_, is_control_, h);
   }
   s.time = start_time + h;
   StepReport report;
@@ -373,6 +382,17 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
     const ControlNode& c = controls[k];
     if (c.kind == ControlNode::Kind::Force) {
       force_[c.node] += c.force;
+    }
+  }
+  if (environment_) {
+    // Contacts and friction of the environment: force, and stiffness and damping for the solve.
+    for (const NodeLoad& load : environment_->loads()) {
+      if (is_control_[load.node]) continue;
+      force_[load.node] += load.force;
+      if (implicit) {
+        system_.add(load.node, load.node, h2 * load.stiffness + h * load.damping);
+        stiff_times_v_[load.node].noalias() += load.stiffness * s.velocity[load.node];
+      }
     }
   }
 }

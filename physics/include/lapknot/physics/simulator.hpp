@@ -54,6 +54,8 @@
 
 namespace lapknot::physics {
 
+class Environment;  // environment.hpp: instruments, pad, needle (optional)
+
 enum class Integrator {
   SemiImplicitEuler,  // the paper's eq. (2)
   ImplicitEuler,      // linearised backward Euler (+ optional Newton iterations)
@@ -130,6 +132,9 @@ class Simulator {
 
   const ThreadModel& model() const { return model_; }
   const SimulatorOptions& options() const { return options_; }
+  // Optional: objects the thread touches (not owned; nullptr = none, which costs nothing). The
+  // environment's hooks run in the collide, forces and project stages of every sub-step.
+  void set_environment(Environment* environment) { environment_ = environment; }
 
   // Advances state by dt. controls may change between steps (the node set too). On failure the
   // state is left as it was at the start of the step and the report says why.
@@ -205,6 +210,7 @@ class Simulator {
   int substeps_hint_ = 1;
   int last_substeps_ = 0;
   double explicit_dt_max_ = 0;
+  Environment* environment_ = nullptr;
 };
 
 }  // namespace lapknot::physics

@@ -1,0 +1,148 @@
+#pragma once
+// The world the thread meets: up to two instruments, a tissue pad, a curved needle and the stitch
+// through the pad (issue 4). One Environment per scene; physics knows nothing of devices, so the
+// caller poses the instruments every tick.
+//
+// A tick (Environment::step does all of it):
+//   1. set_instrument_pose() for each instrument;
+//   2. update(): grasps and releases, the needle (carried by its instrument, or integrated as a free
+//      rigid body with the thread force of the previous step), new punctures; returns the control
+//      nodes the environment adds (grasped nodes, node 0 at the needle's swage);
+//   3. Simulator::step() with the caller's controls plus those; the simulator calls three hooks:
+//      collide (FCL broad phase, then exact narrow phase), loads (contact and friction forces with
+//      their stiffness and damping, added to the implicit solve), project (hard non-penetration);
+//   4. finish_step(): the force and torque fed back to each instrument, the pull on the pad.
+// Contact and friction design: docs/environment.md. FCL stays inside environment.cpp (pimpl).
+#include <array>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "lapknot/physics/instrument.hpp"
+#include "lapknot/physics/needle.hpp"
+#include "lapknot/physics/simulator.hpp"
+#include "lapknot/physics/tissue.hpp"
+
+namespace lapknot::physics {
+
+struct InstrumentDefinition {
+  std::string name = "instrument";
+  InstrumentGeometry geometry;
+  TrocarPose pose;                 // initial pose
+};
+
+struct NeedleStart {
+  int held_by = -1;                // instrument index, -1: free
+  Vec3 position = Vec3::Zero();    // centre of mass, world
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+};
+
+struct PunctureDefinition {        // a stitch already made when the scene starts
+  Vec3 position = Vec3::Zero();    // on the pad surface
+  Vec3 normal = Vec3::UnitZ();     // outward normal of the pad face
+  bool entry = true;
+};
+
+struct EnvironmentDefinition {
+  std::vector<InstrumentDefinition> instruments;  // 0..2
+  std::optional<PadDefinition> pad;
+  std::optional<NeedleDefinition> needle;
+  NeedleStart needle_start;
+  std::vector<PunctureDefinition> stitch;
+  double friction = 0.3;             // Coulomb, thread against instruments, pad and needle
+  double friction_smoothing = 2e-3;  // m/s: below this slip speed friction fades linearly to 0
+  double contact_stiffness = 2e4;    // N/m of the penalty layer (one thread radius thick)
+  double puncture_friction = 0.3;    // Coulomb, thread against the puncture's ring
+  double puncture_drag = 0.02;       // N, tissue grip on the thread in a puncture
+};
+
+// What the environment adds to a step, and the force feedback per instrument.
+struct InstrumentFeedback {
+  int grasped_node = -1;
+  bool holds_needle = false;
+  Vec3 force = Vec3::Zero();    // N on the instrument, world frame (from the last finished step)
+  Vec3 torque = Vec3::Zero();   // N m about the tip
+};
+
+struct GraspState {
+  std::vector<ControlNode> controls;           // to append to the caller's controls this step
+  std::array<InstrumentFeedback, 2> instruments;
+};
+
+struct Puncture {
+  Vec3 position = Vec3::Zero();
+  Vec3 normal = Vec3::UnitZ();  // outward normal of the face it is on
+  bool entry = true;
+  double time = 0;              // s
+  int nearest_mark = -1;
+  double mark_distance_mm = 0;  // to the nearest target mark
+};
+
+struct PadStatus {
+  Vec3 pull = Vec3::Zero();    // N, force the thread and needle exert on the pad (last step)
+  double pull_filtered = 0;     // N, magnitude low-passed over 20 ms: what avulsion is judged on
+  bool avulsed = false;
+  double avulsed_at = 0;        // s
+};
+
+// One contact's contribution to a free node for the implicit solve (see Simulator).
+struct NodeLoad {
+  int node = 0;
+  Vec3 force = Vec3::Zero();
+  Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d damping = Eigen::Matrix3d::Zero();
+};
+
+struct EnvironmentCounters {
+  long broadphase_pairs = 0;   // (thread chunk, object) pairs found by FCL in the last step
+  long contacts = 0;           // link / node contacts with a load in the last sub-step
+  long projected = 0;          // hard corrections made in the last sub-step
+};
+
+class Environment {
+ public:
+  // Throws std::invalid_argument (or lapknot::InputError for a mesh file) for a bad definition.
+  Environment(EnvironmentDefinition definition, const ThreadModel& thread);
+  ~Environment();
+  Environment(const Environment&) = delete;
+  Environment& operator=(const Environment&) = delete;
+
+  const EnvironmentDefinition& definition() const;
+  int instrument_count() const;
+  const Instrument& instrument(int index) const;
+  void set_instrument_pose(int index, const TrocarPose& pose);
+  void set_instrument_tip_pose(int index, const Vec3& tip, const Eigen::Matrix3d& rotation, double jaw_opening);
+
+  // Step 2 above. dt is the coming step.
+  const GraspState& update(const ThreadState& thread, double dt);
+  // Step 4: forces_on_controls are the simulator's control_forces() for the controls update() gave.
+  void finish_step(const ThreadState& thread, std::span<const Vec3> forces_on_controls, double dt);
+  // Steps 2-4 around one simulator step. caller_controls must not name nodes the environment holds.
+  StepReport step(Simulator& simulator, ThreadState& thread, std::span<const ControlNode> caller_controls, double dt);
+
+  // Simulator hooks (called by Simulator::step when this environment is set on it).
+  void collide(const ThreadState& thread, std::span<const char> is_control, double h, bool implicit);
+  std::span<const NodeLoad> loads() const;
+  void project(ThreadState& thread, std::span<const Vec3> start_position, std::span<const char> is_control, double h);
+
+  const GraspState& grasp() const;
+  bool has_needle() const;
+  const NeedleState& needle() const;
+  const NeedleShape& needle_shape() const;
+  int needle_holder() const;                    // -1 when free
+  std::vector<Vec3> needle_points() const;      // world, swage first, tip last
+  Vec3 needle_swage() const;
+  const std::vector<Puncture>& punctures() const;
+  const PadStatus& pad() const;
+  const EnvironmentCounters& counters() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lapknot::physics

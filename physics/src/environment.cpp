@@ -1,0 +1,916 @@
+// The environment: FCL broad phase over the scene's objects, exact narrow phase, contact loads for
+// the thread's implicit solve, hard projection, grasping, the needle body and the stitch.
+//
+// Contact model (docs/environment.md). Every object is made of capsules (instrument shafts and jaws,
+// the needle's arc as a chain of segments) or is the pad (a box, or a closed triangle mesh). The
+// thread is tested link by link against capsules (jaws are thin: links must not slip between
+// nodes) and node by node against the pad (it is large and flat). Each contact is
+//   - a penalty layer one thread radius thick outside the object's surface plus the thread radius,
+//     f = k (skin - gap) n, with its stiffness in the implicit solve (stable at haptic dt);
+//   - a regularised Coulomb friction, the force mu N v_t / sqrt(|v_t|^2 + eps^2) written as a
+//     damping c = mu N / sqrt(|v_t|^2 + eps^2) on the tangent plane (v_t from the step's start),
+//     treated implicitly: it holds a thread still below mu N (creep speed < eps) and slides at mu N
+//     above, which is what gives the capstan law around a shaft;
+//   - a hard projection after the step that keeps the centre line at least one thread radius out,
+//     on the side it was on at the START of the step: for a capsule the side is taken against the
+//     object's previous pose, so a jaw sweeping past a link in one step pushes it along instead of
+//     jumping through it (what the self-contact does with its tetrahedron sign).
+// A stitch puncture is a ring: the closest link point is pulled onto the ring's axis by a lateral
+// spring (hard-limited to the ring radius), with friction along the thread from the lateral force
+// plus a constant tissue drag; the reactions add to the pull on the pad.
+#include "lapknot/physics/environment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+
+#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/distance.h>
+
+#include "lapknot/physics/forces.hpp"
+
+namespace lapknot::physics {
+
+using Mat3 = Eigen::Matrix3d;
+
+namespace {
+
+constexpr int kChunkLinks = 8;          // thread links per broad-phase object
+constexpr int kNeedleSegments = 8;      // capsules along the needle for thread contact
+constexpr int kNeedleSkipLinks = 4;     // links next to the swage never touch the needle
+constexpr int kHeldByNone = -1;
+
+enum class Owner { Instrument, Needle };
+
+struct Capsule {
+  Vec3 a = Vec3::Zero(), b = Vec3::Zero();            // axis now
+  Vec3 prev_a = Vec3::Zero(), prev_b = Vec3::Zero();  // axis at the start of the step
+  double radius = 0;
+  Owner owner = Owner::Instrument;
+  int index = 0;                                      // instrument index
+};
+
+Capsule make_capsule(double radius, Owner owner, int index) {
+  Capsule c;
+  c.radius = radius;
+  c.owner = owner;
+  c.index = index;
+  return c;
+}
+
+struct LinkContact {     // thread link vs capsule
+  int link = 0, capsule = 0;
+  Vec3 side = Vec3::Zero();  // unit, from the capsule axis to the link at the start of the step
+};
+
+struct NodeContact {     // thread node vs pad
+  int node = 0;
+};
+
+struct Ring {
+  Puncture puncture;
+  int link = -1;          // tracked link through the ring, -1 until the thread reaches it
+  bool active = false;
+};
+
+Mat3 outer(const Vec3& n) { return n * n.transpose(); }
+
+fcl::Transform3d transform_of(const Vec3& a, const Vec3& b) {
+  fcl::Transform3d x = fcl::Transform3d::Identity();
+  const Vec3 d = b - a;
+  if (d.norm() > 0) x.linear() = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), d).toRotationMatrix();
+  x.translation() = 0.5 * (a + b);
+  return x;
+}
+
+}  // namespace
+
+struct Environment::Impl {
+  EnvironmentDefinition def;
+  const ThreadModel* model = nullptr;
+  double thread_radius = 0;
+  int n = 0;
+
+  std::vector<Instrument> instruments;
+  std::vector<double> previous_opening;
+  std::vector<TrocarPose> previous_pose;
+  std::vector<Eigen::Isometry3d> grasp_offset;   // needle or node in the tip frame
+  std::vector<Vec3> node_offset;
+
+  // Needle.
+  bool has_needle = false;
+  NeedleShape needle_shape;
+  NeedleState needle;
+  int needle_holder = kHeldByNone;
+  Eigen::Isometry3d needle_in_tip = Eigen::Isometry3d::Identity();
+  Vec3 thread_on_needle = Vec3::Zero();   // force of the thread at the swage, last step
+  Vec3 last_tip = Vec3::Zero(), last_swage = Vec3::Zero();
+  int node0_control = -1;                  // index in grasp.controls
+
+  // Pad.
+  bool has_pad = false, pad_is_mesh = false;
+  TriangleMesh mesh;
+  std::vector<Vec3> mesh_normals;
+  PadStatus pad;
+  Vec3 pad_pull_accumulator = Vec3::Zero();
+
+  // Objects and FCL.
+  std::vector<Capsule> capsules;
+  std::vector<std::shared_ptr<fcl::Capsuled>> capsule_shapes;
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects;   // capsules, then the pad
+  int pad_object = -1;
+  std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> mesh_model;
+  std::unique_ptr<fcl::CollisionObjectd> mesh_object;            // for distance queries
+  std::shared_ptr<fcl::Sphered> probe_shape;
+  std::unique_ptr<fcl::CollisionObjectd> probe;
+  std::vector<std::shared_ptr<fcl::Sphered>> chunk_shapes;
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> chunks;
+  fcl::DynamicAABBTreeCollisionManagerd object_manager, thread_manager;
+  bool managers_ready = false;
+  std::vector<std::pair<int, int>> candidates;                   // (chunk, object)
+
+  // Per sub-step.
+  std::vector<LinkContact> link_contacts;
+  std::vector<NodeContact> node_contacts;
+  std::vector<char> pad_exempt;           // nodes inside the stitch: no pad contact
+  std::vector<NodeLoad> loads;
+  std::vector<Ring> rings;
+  std::vector<Puncture> punctures;
+  std::vector<double> link_length;
+  std::vector<Vec3> correction;
+  double step_dt = 1e-3;
+  bool first_substep = true;
+  EnvironmentCounters counters;
+  GraspState grasp;
+
+  double skin() const { return thread_radius; }
+
+  void build_objects();
+  void place_capsules(bool start_of_step);
+  void refresh_fcl(const ThreadState& s);
+  void find_candidates();
+  BoxDistance pad_distance(const Vec3& p) const;
+  Vec3 capsule_velocity(const Capsule& c, double t) const;
+  void add_link_load(int link, double t, const Vec3& normal, double depth, const Vec3& object_velocity,
+                     const ThreadState& s, std::span<const char> is_control, double h, bool implicit, Vec3* reaction);
+  void update_needle(double dt);
+  void update_punctures(double time);
+  void track_rings(const ThreadState& s);
+};
+
+void Environment::Impl::build_objects() {
+  capsules.clear();
+  for (std::size_t i = 0; i < instruments.size(); ++i) {
+    const InstrumentGeometry& g = instruments[i].geometry();
+    capsules.push_back(make_capsule(g.shaft_radius, Owner::Instrument, static_cast<int>(i)));
+    capsules.push_back(make_capsule(g.jaw_radius, Owner::Instrument, static_cast<int>(i)));
+    capsules.push_back(make_capsule(g.jaw_radius, Owner::Instrument, static_cast<int>(i)));
+  }
+  if (has_needle) {
+    for (int k = 0; k < kNeedleSegments; ++k) capsules.push_back(make_capsule(0.5 * def.needle->wire_diameter, Owner::Needle, 0));
+  }
+  place_capsules(true);
+  for (Capsule& c : capsules) {
+    auto shape = std::make_shared<fcl::Capsuled>(c.radius, std::max((c.b - c.a).norm(), 1e-6));
+    capsule_shapes.push_back(shape);
+    objects.push_back(std::make_unique<fcl::CollisionObjectd>(shape, transform_of(c.a, c.b)));
+  }
+  if (has_pad) {
+    std::shared_ptr<fcl::CollisionGeometryd> geometry;
+    fcl::Transform3d x = fcl::Transform3d::Identity();
+    if (pad_is_mesh) {
+      mesh_model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+      std::vector<fcl::Triangle> triangles;
+      for (const auto& t : mesh.triangles) triangles.emplace_back(t[0], t[1], t[2]);
+      mesh_model->beginModel();
+      mesh_model->addSubModel(mesh.vertices, triangles);
+      mesh_model->endModel();
+      geometry = mesh_model;
+      mesh_object = std::make_unique<fcl::CollisionObjectd>(mesh_model, x);
+      probe_shape = std::make_shared<fcl::Sphered>(1e-9);
+      probe = std::make_unique<fcl::CollisionObjectd>(probe_shape, x);
+      for (const auto& t : mesh.triangles) {
+        const Vec3 e1 = mesh.vertices[t[1]] - mesh.vertices[t[0]], e2 = mesh.vertices[t[2]] - mesh.vertices[t[0]];
+        mesh_normals.push_back(e1.cross(e2).normalized());
+      }
+    } else {
+      // The box inflated by the contact reach, so that the broad phase sees nodes in the skin.
+      geometry = std::make_shared<fcl::Boxd>(def.pad->size + Vec3::Constant(4 * thread_radius));
+      x.translation() = def.pad->centre;
+    }
+    pad_object = static_cast<int>(objects.size());
+    objects.push_back(std::make_unique<fcl::CollisionObjectd>(geometry, x));
+  }
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    objects[k]->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(k)));
+    objects[k]->computeAABB();
+    object_manager.registerObject(objects[k].get());
+  }
+  const int links = n - 1;
+  const int chunk_count = (links + kChunkLinks - 1) / kChunkLinks;
+  for (int c = 0; c < chunk_count; ++c) {
+    auto shape = std::make_shared<fcl::Sphered>(1e-3);
+    chunk_shapes.push_back(shape);
+    chunks.push_back(std::make_unique<fcl::CollisionObjectd>(shape, fcl::Transform3d::Identity()));
+    chunks.back()->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(-(c + 1))));
+    thread_manager.registerObject(chunks.back().get());
+  }
+}
+
+void Environment::Impl::place_capsules(bool start_of_step) {
+  std::size_t k = 0;
+  for (const Instrument& instrument : instruments) {
+    const Segment parts[3] = {instrument.shaft(), instrument.jaw(0), instrument.jaw(1)};
+    for (const Segment& part : parts) {
+      capsules[k].a = part.a;
+      capsules[k].b = part.b;
+      ++k;
+    }
+  }
+  if (has_needle) {
+    const Eigen::Isometry3d pose = needle.pose();
+    const int samples = static_cast<int>(needle_shape.samples.size());
+    for (int s = 0; s < kNeedleSegments; ++s) {
+      const int i0 = s * (samples - 1) / kNeedleSegments, i1 = (s + 1) * (samples - 1) / kNeedleSegments;
+      capsules[k].a = pose * needle_shape.samples[i0];
+      capsules[k].b = pose * needle_shape.samples[i1];
+      ++k;
+    }
+  }
+  if (start_of_step) {
+    for (Capsule& c : capsules) {
+      c.prev_a = c.a;
+      c.prev_b = c.b;
+    }
+  }
+}
+
+void Environment::Impl::refresh_fcl(const ThreadState& s) {
+  // FCL order: transforms, then each object's AABB, then the managers' update().
+  const double reach = thread_radius + skin();
+  for (std::size_t k = 0; k < capsules.size(); ++k) {
+    const Capsule& c = capsules[k];
+    const double sweep = std::max((c.a - c.prev_a).norm(), (c.b - c.prev_b).norm());
+    capsule_shapes[k]->radius = c.radius + reach + sweep;
+    capsule_shapes[k]->lz = std::max((c.b - c.a).norm(), 1e-6);
+    capsule_shapes[k]->computeLocalAABB();
+    objects[k]->setTransform(transform_of(c.a, c.b));
+    objects[k]->computeAABB();
+  }
+  for (std::size_t c = 0; c < chunks.size(); ++c) {
+    const int first = static_cast<int>(c) * kChunkLinks, last = std::min(n - 1, first + kChunkLinks);
+    Vec3 lo = s.position[first], hi = s.position[first];
+    for (int i = first; i <= last; ++i) {
+      lo = lo.cwiseMin(s.position[i]);
+      hi = hi.cwiseMax(s.position[i]);
+    }
+    chunk_shapes[c]->radius = 0.5 * (hi - lo).norm() + 2 * thread_radius;
+    chunk_shapes[c]->computeLocalAABB();
+    fcl::Transform3d x = fcl::Transform3d::Identity();
+    x.translation() = 0.5 * (lo + hi);
+    chunks[c]->setTransform(x);
+    chunks[c]->computeAABB();
+  }
+  if (!managers_ready) {
+    object_manager.setup();
+    thread_manager.setup();
+    managers_ready = true;
+  } else {
+    object_manager.update();
+    thread_manager.update();
+  }
+}
+
+void Environment::Impl::find_candidates() {
+  candidates.clear();
+  auto callback = [](fcl::CollisionObjectd* o1, fcl::CollisionObjectd* o2, void* data) {
+    auto* out = static_cast<std::vector<std::pair<int, int>>*>(data);
+    auto id1 = static_cast<int>(reinterpret_cast<std::intptr_t>(o1->getUserData()));
+    auto id2 = static_cast<int>(reinterpret_cast<std::intptr_t>(o2->getUserData()));
+    if (id1 < 0 && id2 >= 0) out->emplace_back(-id1 - 1, id2);
+    if (id2 < 0 && id1 >= 0) out->emplace_back(-id2 - 1, id1);
+    return false;  // keep going
+  };
+  object_manager.collide(&thread_manager, &candidates, callback);
+  counters.broadphase_pairs = static_cast<long>(candidates.size());
+}
+
+BoxDistance Environment::Impl::pad_distance(const Vec3& p) const {
+  if (!pad_is_mesh) return box_distance(def.pad->centre, def.pad->size, p);
+  // Nearest triangle through FCL; the side from that triangle's outward normal (closed mesh).
+  fcl::Transform3d x = fcl::Transform3d::Identity();
+  x.translation() = p;
+  probe->setTransform(x);
+  probe->computeAABB();
+  fcl::DistanceRequestd request(true);
+  fcl::DistanceResultd result;
+  result.clear();
+  fcl::distance(probe.get(), mesh_object.get(), request, result);
+  BoxDistance out;
+  const Vec3 nearest = result.nearest_points[1];
+  const Vec3 normal = result.b2 >= 0 && result.b2 < static_cast<int>(mesh_normals.size()) ? mesh_normals[result.b2] : Vec3::UnitZ();
+  const double d = (p - nearest).norm();
+  const bool inside = (p - nearest).dot(normal) < 0;
+  out.distance = inside ? -d : d;
+  out.normal = d > 1e-12 ? Vec3((inside ? -1.0 : 1.0) * (p - nearest) / d) : normal;
+  return out;
+}
+
+Vec3 Environment::Impl::capsule_velocity(const Capsule& c, double t) const {
+  return ((1 - t) * (c.a - c.prev_a) + t * (c.b - c.prev_b)) / step_dt;
+}
+
+void Environment::Impl::add_link_load(int link, double t, const Vec3& normal, double depth, const Vec3& object_velocity,
+                                      const ThreadState& s, std::span<const char> is_control, double h, bool implicit,
+                                      Vec3* reaction) {
+  // depth = skin - gap > 0. Normal force, friction damping on the tangent plane, split (1-t, t).
+  const double k = def.contact_stiffness;
+  const double normal_force = k * depth;
+  const Vec3 v = (1 - t) * s.velocity[link] + t * s.velocity[link + 1] - object_velocity;
+  const Vec3 v_t = v - v.dot(normal) * normal;
+  double c = def.friction * normal_force / std::sqrt(v_t.squaredNorm() + def.friction_smoothing * def.friction_smoothing);
+  const Mat3 tangent = Mat3::Identity() - outer(normal);
+  const double w[2] = {1 - t, t};
+  Vec3 total = Vec3::Zero();
+  for (int e = 0; e < 2; ++e) {
+    const int node = link + e;
+    if (w[e] <= 0 || is_control[node]) continue;
+    double ce = c * w[e];
+    // The explicit scheme cannot take a damping past m / h: cap it there (it then under-holds).
+    if (!implicit) ce = std::min(ce, 0.5 * model->node_mass[node] / h);
+    NodeLoad load;
+    load.node = node;
+    load.force = w[e] * normal_force * normal - ce * (tangent * (s.velocity[node] - object_velocity));
+    load.stiffness = (w[e] * k) * outer(normal);
+    load.damping = ce * tangent;
+    total += load.force;
+    loads.push_back(load);
+  }
+  if (reaction) *reaction -= total;
+}
+
+void Environment::Impl::update_needle(double dt) {
+  if (!has_needle) return;
+  const Vec3 tip_before = needle.pose() * needle_shape.tip();
+  if (needle_holder != kHeldByNone) {
+    const Eigen::Isometry3d pose = instruments[needle_holder].tip_frame() * needle_in_tip;
+    const Eigen::Isometry3d before = needle.pose();
+    needle.velocity = (pose.translation() - before.translation()) / dt;
+    const Eigen::AngleAxisd turn(pose.linear() * before.linear().transpose());
+    needle.angular_velocity = turn.axis() * (turn.angle() / dt);
+    needle.position = pose.translation();
+    needle.orientation = Eigen::Quaterniond(pose.linear()).normalized();
+  } else {
+    std::vector<PointLoad> point_loads;
+    const Eigen::Isometry3d pose = needle.pose();
+    // The thread at the swage: its last force, with the first link's axial stiffness so that the
+    // stiff attachment is implicit on this side too.
+    PointLoad attachment;
+    attachment.point = pose * needle_shape.swage();
+    attachment.force = thread_on_needle;
+    attachment.stiffness = model->stretch_stiffness[0] * Mat3::Identity();
+    point_loads.push_back(attachment);
+    if (has_pad) {
+      const double k = def.needle->contact_stiffness, mu = def.needle->friction;
+      const double radius = 0.5 * def.needle->wire_diameter;
+      for (const Vec3& sample : needle_shape.samples) {
+        const Vec3 p = pose * sample;
+        const BoxDistance d = pad_distance(p);
+        const double depth = radius - d.distance;
+        if (depth <= 0) continue;
+        const Vec3 v = needle.velocity + needle.angular_velocity.cross(p - needle.position);
+        const Vec3 v_t = v - v.dot(d.normal) * d.normal;
+        const double c = mu * k * depth / std::sqrt(v_t.squaredNorm() + def.friction_smoothing * def.friction_smoothing);
+        PointLoad contact;
+        contact.point = p;
+        contact.force = k * depth * d.normal;
+        contact.stiffness = k * outer(d.normal);
+        contact.damping = c * (Mat3::Identity() - outer(d.normal));
+        pad_pull_accumulator -= contact.force - contact.damping * v;
+        point_loads.push_back(contact);
+      }
+    }
+    step_needle(needle, needle_shape, def.needle->mass, def.needle->damping_rate, model->gravity, point_loads, dt);
+    if (has_pad) {
+      // Hard backstop: the deepest sample is moved out to the surface, approach velocity removed.
+      double deepest = 0;
+      Vec3 normal = Vec3::UnitZ();
+      for (const Vec3& sample : needle_shape.samples) {
+        const BoxDistance d = pad_distance(needle.pose() * sample);
+        if (-d.distance > deepest) {
+          deepest = -d.distance;
+          normal = d.normal;
+        }
+      }
+      if (deepest > 0) {
+        needle.position += deepest * normal;
+        const double approach = needle.velocity.dot(normal);
+        if (approach < 0) needle.velocity -= approach * normal;
+      }
+    }
+  }
+  last_tip = tip_before;
+}
+
+void Environment::Impl::update_punctures(double time) {
+  if (!has_needle || !has_pad || pad_is_mesh) return;
+  const Eigen::Isometry3d pose = needle.pose();
+  const Vec3 tip_now = pose * needle_shape.tip();
+  Vec3 point, normal;
+  if (segment_crosses_box(def.pad->centre, def.pad->size, last_tip, tip_now, point, normal)) {
+    Ring ring;
+    ring.puncture.position = point;
+    ring.puncture.normal = normal;
+    ring.puncture.entry = !inside_box(def.pad->centre, def.pad->size, last_tip);
+    ring.puncture.time = time;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t m = 0; m < def.pad->marks.size(); ++m) {
+      const double d = (def.pad->marks[m] - point).norm();
+      if (d < best) {
+        best = d;
+        ring.puncture.nearest_mark = static_cast<int>(m);
+        ring.puncture.mark_distance_mm = 1e3 * d;
+      }
+    }
+    punctures.push_back(ring.puncture);
+    rings.push_back(ring);
+  }
+  // A ring takes the thread once the swage has followed the tip through the pad's surface there.
+  const Vec3 swage_now = pose * needle_shape.swage();
+  for (Ring& ring : rings) {
+    if (ring.active) continue;
+    const bool swage_in = inside_box(def.pad->centre, def.pad->size, swage_now);
+    if (ring.puncture.entry == swage_in && (swage_now - ring.puncture.position).norm() < def.needle->chord) {
+      ring.active = true;
+      ring.link = 0;
+    }
+  }
+  last_swage = swage_now;
+}
+
+void Environment::Impl::track_rings(const ThreadState& s) {
+  for (Ring& ring : rings) {
+    if (!ring.active) continue;
+    int lo = 0, hi = n - 2;
+    if (ring.link >= 0) {
+      lo = std::max(0, ring.link - 3);
+      hi = std::min(n - 2, ring.link + 3);
+    }
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = lo; i <= hi; ++i) {
+      const auto c = forces::closest_points(s.position[i], s.position[i + 1], ring.puncture.position, ring.puncture.position);
+      if (c.distance < best) {
+        best = c.distance;
+        ring.link = i;
+      }
+    }
+  }
+  // Nodes between two rings are inside the tissue; with one ring, so is the part from the needle
+  // (node 0) to it.
+  std::fill(pad_exempt.begin(), pad_exempt.end(), 0);
+  int lo = -1, hi = -1, active = 0;
+  for (const Ring& ring : rings) {
+    if (!ring.active || ring.link < 0) continue;
+    ++active;
+    lo = lo < 0 ? ring.link : std::min(lo, ring.link);
+    hi = std::max(hi, ring.link);
+  }
+  if (active == 1 && has_needle) lo = 0;
+  if (active >= 1) {
+    for (int i = std::max(0, lo); i <= std::min(n - 1, hi + 1); ++i) pad_exempt[i] = 1;
+  }
+}
+
+Environment::Environment(EnvironmentDefinition definition, const ThreadModel& thread) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.def = std::move(definition);
+  m.model = &thread;
+  m.n = thread.node_count;
+  m.thread_radius = 0.5 * thread.diameter;
+  if (m.def.instruments.size() > 2) throw std::invalid_argument("at most two instruments");
+  if (!(m.def.friction >= 0) || !(m.def.friction_smoothing > 0) || !(m.def.contact_stiffness > 0)) {
+    throw std::invalid_argument("friction >= 0, friction_smoothing > 0 and contact_stiffness > 0 are required");
+  }
+  for (const InstrumentDefinition& d : m.def.instruments) {
+    m.instruments.emplace_back(d.geometry, d.pose);
+    m.previous_opening.push_back(d.pose.jaw_opening);
+    m.previous_pose.push_back(d.pose);
+  }
+  m.grasp_offset.assign(m.instruments.size(), Eigen::Isometry3d::Identity());
+  m.node_offset.assign(m.instruments.size(), Vec3::Zero());
+  if (m.def.needle) {
+    m.has_needle = true;
+    m.needle_shape = make_needle_shape(*m.def.needle);
+    m.needle.position = m.def.needle_start.position;
+    m.needle.orientation = m.def.needle_start.orientation.normalized();
+    m.needle_holder = m.def.needle_start.held_by;
+    if (m.needle_holder >= static_cast<int>(m.instruments.size())) throw std::invalid_argument("needle held_by names no instrument");
+    if (m.needle_holder != kHeldByNone) m.needle_in_tip = m.instruments[m.needle_holder].tip_frame().inverse() * m.needle.pose();
+    m.last_tip = m.needle.pose() * m.needle_shape.tip();
+    m.last_swage = m.needle.pose() * m.needle_shape.swage();
+  }
+  if (m.def.pad) {
+    m.has_pad = true;
+    if (!m.def.pad->mesh_file.empty()) {
+      m.pad_is_mesh = true;
+      m.mesh = load_mesh(m.def.pad->mesh_file, m.def.pad->mesh_scale);
+    } else if (!(m.def.pad->size.minCoeff() > 0)) {
+      throw std::invalid_argument("pad size must be positive");
+    }
+  }
+  for (const PunctureDefinition& p : m.def.stitch) {
+    Ring ring;
+    ring.puncture.position = p.position;
+    ring.puncture.normal = p.normal.normalized();
+    ring.puncture.entry = p.entry;
+    ring.active = true;
+    if (m.has_pad) {
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < m.def.pad->marks.size(); ++k) {
+        const double d = (m.def.pad->marks[k] - p.position).norm();
+        if (d < best) {
+          best = d;
+          ring.puncture.nearest_mark = static_cast<int>(k);
+          ring.puncture.mark_distance_mm = 1e3 * d;
+        }
+      }
+    }
+    m.punctures.push_back(ring.puncture);
+    m.rings.push_back(ring);
+  }
+  m.pad_exempt.assign(static_cast<std::size_t>(m.n), 0);
+  m.link_length.assign(static_cast<std::size_t>(std::max(0, m.n - 1)), 0.0);
+  m.correction.assign(static_cast<std::size_t>(m.n), Vec3::Zero());
+  m.build_objects();
+  for (std::size_t i = 0; i < m.instruments.size() && i < 2; ++i) m.grasp.instruments[i] = {};
+}
+
+Environment::~Environment() = default;
+
+const EnvironmentDefinition& Environment::definition() const { return impl_->def; }
+int Environment::instrument_count() const { return static_cast<int>(impl_->instruments.size()); }
+const Instrument& Environment::instrument(int index) const { return impl_->instruments.at(index); }
+
+void Environment::set_instrument_pose(int index, const TrocarPose& pose) { impl_->instruments.at(index).set_pose(pose); }
+
+void Environment::set_instrument_tip_pose(int index, const Vec3& tip, const Eigen::Matrix3d& rotation, double jaw_opening) {
+  impl_->instruments.at(index).set_tip_pose(tip, rotation, jaw_opening);
+}
+
+const GraspState& Environment::update(const ThreadState& s, double dt) {
+  Impl& m = *impl_;
+  m.step_dt = dt;
+  m.first_substep = true;
+  GraspState& g = m.grasp;
+  g.controls.clear();
+  m.node0_control = -1;
+  for (std::size_t i = 0; i < m.instruments.size(); ++i) {
+    Instrument& instrument = m.instruments[i];
+    InstrumentFeedback& fb = g.instruments[i];
+    const InstrumentGeometry& geo = instrument.geometry();
+    const double opening = instrument.pose().jaw_opening;
+    if (opening > geo.release_above) {
+      if (fb.holds_needle) m.needle_holder = kHeldByNone;
+      fb.grasped_node = -1;
+      fb.holds_needle = false;
+    }
+    if (fb.grasped_node < 0 && !fb.holds_needle && opening < geo.grasp_below) {
+      // The needle first: grasped when some part of it touches both inner jaw faces.
+      if (m.has_needle && m.needle_holder == kHeldByNone) {
+        const Eigen::Isometry3d pose = m.needle.pose();
+        const double wire = m.def.needle->wire_diameter;
+        for (const Vec3& sample : m.needle_shape.samples) {
+          const Vec3 p = pose * sample;
+          if (instrument.between_jaws(p) && instrument.inner_gap_at(p) <= wire) {
+            fb.holds_needle = true;
+            m.needle_holder = static_cast<int>(i);
+            m.needle_in_tip = instrument.tip_frame().inverse() * pose;
+            break;
+          }
+        }
+      }
+      // A thread node that was between the jaws as they closed through the threshold.
+      if (!fb.holds_needle && m.previous_opening[i] >= geo.grasp_below) {
+        Instrument was = instrument;
+        TrocarPose closing = instrument.pose();
+        closing.jaw_opening = m.previous_opening[i];
+        was.set_pose(closing);
+        const Vec3 middle = instrument.tip() + 0.5 * geo.jaw_length * instrument.direction();
+        double best = std::numeric_limits<double>::infinity();
+        for (int node = m.has_needle ? 1 : 0; node < m.n; ++node) {
+          bool taken = false;
+          for (std::size_t j = 0; j < m.instruments.size(); ++j) taken = taken || (j != i && g.instruments[j].grasped_node == node);
+          if (taken || !was.between_jaws(s.position[node])) continue;
+          const double d = (s.position[node] - middle).norm();
+          if (d < best) {
+            best = d;
+            fb.grasped_node = node;
+          }
+        }
+        if (fb.grasped_node >= 0) m.node_offset[i] = instrument.tip_frame().inverse() * s.position[fb.grasped_node];
+      }
+    }
+    m.previous_opening[i] = opening;
+  }
+  m.update_needle(dt);
+  m.update_punctures(s.time + dt);
+  for (std::size_t i = 0; i < m.instruments.size(); ++i) {
+    const InstrumentFeedback& fb = g.instruments[i];
+    if (fb.grasped_node < 0) continue;
+    ControlNode c;
+    c.node = fb.grasped_node;
+    c.position = m.instruments[i].tip_frame() * m.node_offset[i];
+    g.controls.push_back(c);
+  }
+  if (m.has_needle) {
+    ControlNode c;
+    c.node = 0;
+    c.position = m.needle.pose() * m.needle_shape.swage();
+    m.node0_control = static_cast<int>(g.controls.size());
+    g.controls.push_back(c);
+  }
+  return g;
+}
+
+void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces, double dt) {
+  Impl& m = *impl_;
+  GraspState& g = m.grasp;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < m.instruments.size(); ++i) {
+    InstrumentFeedback& fb = g.instruments[i];
+    fb.force.setZero();
+    fb.torque.setZero();
+    if (fb.grasped_node >= 0 && k < forces.size()) {
+      fb.force = forces[k];
+      fb.torque = (s.position[fb.grasped_node] - m.instruments[i].tip()).cross(forces[k]);
+      ++k;
+    }
+  }
+  if (m.has_needle && m.node0_control >= 0 && m.node0_control < static_cast<int>(forces.size())) {
+    m.thread_on_needle = forces[m.node0_control];
+    if (m.needle_holder != kHeldByNone) {
+      InstrumentFeedback& fb = g.instruments[m.needle_holder];
+      const Vec3 tip = m.instruments[m.needle_holder].tip();
+      const Vec3 weight = m.def.needle->mass * m.model->gravity;
+      fb.force = m.thread_on_needle + weight;
+      fb.torque = (m.needle.pose() * m.needle_shape.swage() - tip).cross(m.thread_on_needle) +
+                  (m.needle.position - tip).cross(weight);
+    }
+  }
+  if (m.has_pad) {
+    m.pad.pull = m.pad_pull_accumulator;
+    const double alpha = std::min(1.0, dt / 0.02);
+    m.pad.pull_filtered += alpha * (m.pad.pull.norm() - m.pad.pull_filtered);
+    if (!m.pad.avulsed && m.pad.pull_filtered > m.def.pad->avulsion_force) {
+      m.pad.avulsed = true;
+      m.pad.avulsed_at = s.time;
+    }
+  }
+  m.pad_pull_accumulator.setZero();
+  for (std::size_t i = 0; i < m.instruments.size(); ++i) m.previous_pose[i] = m.instruments[i].pose();
+  m.place_capsules(true);  // the next step's start poses
+}
+
+StepReport Environment::step(Simulator& simulator, ThreadState& s, std::span<const ControlNode> caller, double dt) {
+  const GraspState& g = update(s, dt);
+  std::vector<ControlNode> all(caller.begin(), caller.end());
+  all.insert(all.end(), g.controls.begin(), g.controls.end());
+  simulator.set_environment(this);
+  const StepReport report = simulator.step(s, all, dt);
+  const auto forces = simulator.control_forces();
+  finish_step(s, forces.size() >= caller.size() ? forces.subspan(caller.size()) : std::span<const Vec3>{}, dt);
+  return report;
+}
+
+void Environment::collide(const ThreadState& s, std::span<const char> is_control, double h, bool implicit) {
+  Impl& m = *impl_;
+  m.loads.clear();
+  m.link_contacts.clear();
+  m.node_contacts.clear();
+  // Objects are at their end-of-step pose; the side normals use the pose at the step's start
+  // (first sub-step) or at the previous sub-step's end (later sub-steps).
+  m.place_capsules(false);
+  m.refresh_fcl(s);
+  m.find_candidates();
+  m.track_rings(s);
+  const double r = m.thread_radius, skin = m.skin();
+  const double reach_extra = 1e-3;  // candidates a little beyond the skin: the projection may need them
+  Vec3 pull = Vec3::Zero();
+  for (const auto& [chunk, object] : m.candidates) {
+    const int first = chunk * kChunkLinks, last = std::min(m.n - 2, first + kChunkLinks - 1);
+    if (object == m.pad_object) {
+      for (int node = first; node <= std::min(m.n - 1, last + 1); ++node) {
+        if (node == last + 1 && last + 1 != m.n - 1) continue;  // the next chunk owns it
+        if (m.pad_exempt[node]) continue;
+        m.node_contacts.push_back({node});
+        if (is_control[node]) continue;
+        const BoxDistance d = m.pad_distance(s.position[node]);
+        const double depth = skin - (d.distance - r);
+        if (depth <= 0) continue;
+        // A node is a link end: t = 0 on link `node` (or t = 1 on the last link).
+        const int link = node < m.n - 1 ? node : node - 1;
+        m.add_link_load(link, node < m.n - 1 ? 0.0 : 1.0, d.normal, depth, Vec3::Zero(), s, is_control, h, implicit, &pull);
+      }
+      continue;
+    }
+    const Capsule& c = m.capsules[object];
+    for (int link = first; link <= last; ++link) {
+      if (c.owner == Owner::Needle && link < kNeedleSkipLinks) continue;
+      if (c.owner == Owner::Instrument) {
+        // The links at a node this instrument holds lie in its jaws by construction.
+        const int held = m.grasp.instruments[c.index].grasped_node;
+        if (held >= 0 && (link == held || link + 1 == held)) continue;
+      }
+      const Vec3& p0 = s.position[link];
+      const Vec3& p1 = s.position[link + 1];
+      const auto now = forces::closest_points(p0, p1, c.a, c.b);
+      const double sweep = std::max((c.a - c.prev_a).norm(), (c.b - c.prev_b).norm());
+      if (now.distance - c.radius - r > skin + sweep + reach_extra) continue;
+      // The side: against the pose at the step's start on the first sub-step, later against the
+      // current pose (the previous sub-steps already kept the thread on its side of it).
+      const auto before = m.first_substep ? forces::closest_points(p0, p1, c.prev_a, c.prev_b) : now;
+      Vec3 side = before.p - before.q;
+      side = side.norm() > 1e-12 ? Vec3(side.normalized()) : Vec3((now.p - now.q).normalized());
+      m.link_contacts.push_back({link, object, side});
+      Vec3 normal = now.p - now.q;
+      double gap = normal.dot(side) - c.radius - r;
+      if (normal.dot(side) > 0 && normal.norm() > 1e-12) {
+        normal.normalize();
+        gap = now.distance - c.radius - r;
+      } else {
+        normal = side - side.dot((c.b - c.a).normalized()) * (c.b - c.a).normalized();  // tunnelled: the start side
+        normal.normalize();
+      }
+      const double depth = skin - gap;
+      if (depth <= 0) continue;
+      m.add_link_load(link, now.s, normal, depth, m.capsule_velocity(c, now.t), s, is_control, h, implicit, nullptr);
+    }
+  }
+  // Stitch rings: lateral spring to the axis, friction along the thread.
+  for (const Ring& ring : m.rings) {
+    if (!ring.active || ring.link < 0) continue;
+    const int link = ring.link;
+    const Vec3 a0 = s.position[link], a1 = s.position[link + 1];
+    const Vec3 axis = ring.puncture.normal;
+    // The link point on the plane of the ring (the thread crosses it there); clamped to the link.
+    const double da = (a0 - ring.puncture.position).dot(axis), db = (a1 - ring.puncture.position).dot(axis);
+    const double t = std::abs(da - db) > 1e-12 ? std::clamp(da / (da - db), 0.0, 1.0) : 0.5;
+    const Vec3 p = a0 + t * (a1 - a0);
+    Vec3 offset = p - ring.puncture.position;
+    offset -= offset.dot(axis) * axis;
+    const double k = m.def.contact_stiffness;
+    const double lateral = k * offset.norm();
+    const Vec3 tangent = (a1 - a0).normalized();
+    const Vec3 v = (1 - t) * s.velocity[link] + t * s.velocity[link + 1];
+    const double v_along = v.dot(tangent);
+    const double eps = m.def.friction_smoothing;
+    const double c = (m.def.puncture_friction * lateral + m.def.puncture_drag) / std::sqrt(v_along * v_along + eps * eps);
+    const Mat3 across = Mat3::Identity() - outer(axis);
+    const double w[2] = {1 - t, t};
+    for (int e = 0; e < 2; ++e) {
+      const int node = link + e;
+      if (w[e] <= 0 || is_control[node]) continue;
+      double ce = c * w[e];
+      if (!implicit) ce = std::min(ce, 0.5 * m.model->node_mass[node] / h);
+      NodeLoad load;
+      load.node = node;
+      load.force = -(w[e] * k) * offset - ce * outer(tangent) * s.velocity[node];
+      load.stiffness = (w[e] * k) * across;
+      load.damping = ce * outer(tangent);
+      pull -= load.force;
+      m.loads.push_back(load);
+    }
+  }
+  if (m.first_substep) m.pad_pull_accumulator += pull;  // one sub-step's worth per step
+  m.first_substep = false;
+  m.counters.contacts = static_cast<long>(m.loads.size());
+}
+
+std::span<const NodeLoad> Environment::loads() const { return impl_->loads; }
+
+void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span<const char> is_control, double h) {
+  Impl& m = *impl_;
+  (void)h;
+  m.counters.projected = 0;
+  if (m.link_contacts.empty() && m.node_contacts.empty() && m.rings.empty()) return;
+  const double r = m.thread_radius;
+  auto inv_mass = [&](int i) { return is_control[i] ? 0.0 : 1.0 / m.model->node_mass[i]; };
+  for (int i = 0; i + 1 < m.n; ++i) m.link_length[i] = (s.position[i + 1] - s.position[i]).norm();
+  std::fill(m.correction.begin(), m.correction.end(), Vec3::Zero());
+  std::vector<char> touched_link(static_cast<std::size_t>(std::max(0, m.n - 1)), 0);
+  auto push_link_point = [&](int link, double t, const Vec3& dx_total) {
+    // Moves the link point at t by dx_total, mass-weighted over the two nodes.
+    const double w0 = (1 - t) * inv_mass(link), w1 = t * inv_mass(link + 1);
+    const double denom = (1 - t) * w0 + t * w1;
+    if (denom <= 0) return;
+    const Vec3 dx0 = (w0 / denom) * dx_total, dx1 = (w1 / denom) * dx_total;
+    s.position[link] += dx0;
+    s.position[link + 1] += dx1;
+    m.correction[link] += dx0;
+    m.correction[link + 1] += dx1;
+    touched_link[link] = 1;
+    if (link > 0) touched_link[link - 1] = 1;
+    if (link + 2 < m.n) touched_link[link + 1] = 1;
+    ++m.counters.projected;
+  };
+  auto contact_pass = [&] {
+    for (const LinkContact& lc : m.link_contacts) {
+      const Capsule& c = m.capsules[lc.capsule];
+      const auto now = forces::closest_points(s.position[lc.link], s.position[lc.link + 1], c.a, c.b);
+      Vec3 normal = now.p - now.q;
+      const double along_side = normal.dot(lc.side);
+      double gap;
+      if (along_side > 0 && now.distance > 1e-12) {
+        normal /= now.distance;
+        gap = now.distance - c.radius - r;
+      } else {
+        const Vec3 axis = (c.b - c.a).normalized();
+        normal = (lc.side - lc.side.dot(axis) * axis).normalized();
+        gap = (now.p - now.q).dot(normal) - c.radius - r;
+      }
+      if (gap < 0) push_link_point(lc.link, now.s, -gap * normal);
+    }
+    for (const NodeContact& nc : m.node_contacts) {
+      if (is_control[nc.node] || m.pad_exempt[nc.node]) continue;
+      // Box: the side of the nearest face at the step's start (the pad is fixed).
+      const BoxDistance before = m.pad_distance(start[nc.node]);
+      const BoxDistance now = m.pad_distance(s.position[nc.node]);
+      const Vec3 normal = before.distance > 0 ? before.normal : now.normal;
+      const double gap = now.distance > 0 && now.normal.dot(normal) > 0 ? now.distance - r : now.distance - r;
+      if (gap >= 0) continue;
+      const int link = nc.node < m.n - 1 ? nc.node : nc.node - 1;
+      push_link_point(link, nc.node < m.n - 1 ? 0.0 : 1.0, -gap * (now.distance > 0 ? now.normal : normal));
+    }
+    for (const Ring& ring : m.rings) {
+      if (!ring.active || ring.link < 0) continue;
+      const int link = ring.link;
+      const Vec3 a0 = s.position[link], a1 = s.position[link + 1];
+      const Vec3 axis = ring.puncture.normal;
+      const double da = (a0 - ring.puncture.position).dot(axis), db = (a1 - ring.puncture.position).dot(axis);
+      const double t = std::abs(da - db) > 1e-12 ? std::clamp(da / (da - db), 0.0, 1.0) : 0.5;
+      Vec3 offset = a0 + t * (a1 - a0) - ring.puncture.position;
+      offset -= offset.dot(axis) * axis;
+      const double ring_radius = m.has_needle ? 0.5 * m.def.needle->wire_diameter : 2 * r;
+      const double excess = offset.norm() - ring_radius;
+      if (excess > 0) push_link_point(link, t, -(excess / offset.norm()) * offset);
+    }
+  };
+  auto length_pass = [&] {
+    for (int i = 0; i + 1 < m.n; ++i) {
+      if (!touched_link[i]) continue;
+      const double wa = inv_mass(i), wb = inv_mass(i + 1);
+      const Vec3 u = s.position[i + 1] - s.position[i];
+      const double length = u.norm();
+      if (wa + wb == 0 || length == 0) continue;
+      const Vec3 shift = ((length - m.link_length[i]) / (length * (wa + wb))) * u;
+      s.position[i] += wa * shift;
+      s.position[i + 1] -= wb * shift;
+      m.correction[i] += wa * shift;
+      m.correction[i + 1] -= wb * shift;
+    }
+  };
+  constexpr int kSweeps = 4;
+  for (int sweep = 0; sweep < kSweeps; ++sweep) {
+    const long before = m.counters.projected;
+    contact_pass();
+    if (m.counters.projected == before) break;
+    length_pass();
+  }
+  contact_pass();
+  // Inelastic: a corrected node loses its velocity against the correction.
+  for (int i = 0; i < m.n; ++i) {
+    const double c = m.correction[i].norm();
+    if (is_control[i] || c == 0) continue;
+    const Vec3 direction = m.correction[i] / c;
+    const double approach = s.velocity[i].dot(direction);
+    if (approach < 0) s.velocity[i] -= approach * direction;
+  }
+}
+
+const GraspState& Environment::grasp() const { return impl_->grasp; }
+bool Environment::has_needle() const { return impl_->has_needle; }
+const NeedleState& Environment::needle() const { return impl_->needle; }
+const NeedleShape& Environment::needle_shape() const { return impl_->needle_shape; }
+int Environment::needle_holder() const { return impl_->needle_holder; }
+
+std::vector<Vec3> Environment::needle_points() const {
+  std::vector<Vec3> out;
+  if (!impl_->has_needle) return out;
+  const Eigen::Isometry3d pose = impl_->needle.pose();
+  for (const Vec3& p : impl_->needle_shape.samples) out.push_back(pose * p);
+  return out;
+}
+
+Vec3 Environment::needle_swage() const { return impl_->needle.pose() * impl_->needle_shape.swage(); }
+const std::vector<Puncture>& Environment::punctures() const { return impl_->punctures; }
+const PadStatus& Environment::pad() const { return impl_->pad; }
+const EnvironmentCounters& Environment::counters() const { return impl_->counters; }
+
+}  // namespace lapknot::physics
