@@ -110,7 +110,8 @@ struct Environment::Impl {
   NeedleState needle;
   int needle_holder = kHeldByNone;
   Eigen::Isometry3d needle_in_tip = Eigen::Isometry3d::Identity();
-  Vec3 thread_on_needle = Vec3::Zero();   // force of the thread at the swage, last step
+  Vec3 thread_on_needle = Vec3::Zero();   // force of the thread at the swage, last step (held)
+  Vec3 swage_velocity_before = Vec3::Zero();  // node 0 at the step's start (free needle)
   Vec3 last_tip = Vec3::Zero(), last_swage = Vec3::Zero();
   int node0_control = -1;                  // index in grasp.controls
 
@@ -140,6 +141,7 @@ struct Environment::Impl {
   std::vector<LinkContact> link_contacts;
   std::vector<NodeContact> node_contacts;
   std::vector<char> pad_exempt;           // nodes inside the stitch: no pad contact
+  int inside_from = 0, inside_to = -1;    // nodes held inside the pad (between two rings)
   std::vector<NodeLoad> loads;
   std::vector<Ring> rings;
   std::vector<Puncture> punctures;
@@ -161,6 +163,9 @@ struct Environment::Impl {
   void add_link_load(int link, double t, const Vec3& normal, double depth, const Vec3& object_velocity,
                      const ThreadState& s, std::span<const char> is_control, double h, bool implicit, Vec3* reaction);
   void update_needle(double dt);
+  std::vector<PointLoad> needle_pad_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
+                                          const Vec3& angular_velocity) const;
+  Eigen::Isometry3d free_needle_pose(const Vec3& swage) const;
   void update_punctures(double time);
   void track_rings(const ThreadState& s);
 };
@@ -358,65 +363,47 @@ void Environment::Impl::add_link_load(int link, double t, const Vec3& normal, do
 
 void Environment::Impl::update_needle(double dt) {
   if (!has_needle) return;
-  const Vec3 tip_before = needle.pose() * needle_shape.tip();
-  if (needle_holder != kHeldByNone) {
-    const Eigen::Isometry3d pose = instruments[needle_holder].tip_frame() * needle_in_tip;
-    const Eigen::Isometry3d before = needle.pose();
-    needle.velocity = (pose.translation() - before.translation()) / dt;
-    const Eigen::AngleAxisd turn(pose.linear() * before.linear().transpose());
-    needle.angular_velocity = turn.axis() * (turn.angle() / dt);
-    needle.position = pose.translation();
-    needle.orientation = Eigen::Quaterniond(pose.linear()).normalized();
-  } else {
-    std::vector<PointLoad> point_loads;
-    const Eigen::Isometry3d pose = needle.pose();
-    // The thread at the swage: its last force, with the first link's axial stiffness so that the
-    // stiff attachment is implicit on this side too.
-    PointLoad attachment;
-    attachment.point = pose * needle_shape.swage();
-    attachment.force = thread_on_needle;
-    attachment.stiffness = model->stretch_stiffness[0] * Mat3::Identity();
-    point_loads.push_back(attachment);
-    if (has_pad) {
-      const double k = def.needle->contact_stiffness, mu = def.needle->friction;
-      const double radius = 0.5 * def.needle->wire_diameter;
-      for (const Vec3& sample : needle_shape.samples) {
-        const Vec3 p = pose * sample;
-        const BoxDistance d = pad_distance(p);
-        const double depth = radius - d.distance;
-        if (depth <= 0) continue;
-        const Vec3 v = needle.velocity + needle.angular_velocity.cross(p - needle.position);
-        const Vec3 v_t = v - v.dot(d.normal) * d.normal;
-        const double c = mu * k * depth / std::sqrt(v_t.squaredNorm() + def.friction_smoothing * def.friction_smoothing);
-        PointLoad contact;
-        contact.point = p;
-        contact.force = k * depth * d.normal;
-        contact.stiffness = k * outer(d.normal);
-        contact.damping = c * (Mat3::Identity() - outer(d.normal));
-        pad_pull_accumulator -= contact.force - contact.damping * v;
-        point_loads.push_back(contact);
-      }
-    }
-    step_needle(needle, needle_shape, def.needle->mass, def.needle->damping_rate, model->gravity, point_loads, dt);
-    if (has_pad) {
-      // Hard backstop: the deepest sample is moved out to the surface, approach velocity removed.
-      double deepest = 0;
-      Vec3 normal = Vec3::UnitZ();
-      for (const Vec3& sample : needle_shape.samples) {
-        const BoxDistance d = pad_distance(needle.pose() * sample);
-        if (-d.distance > deepest) {
-          deepest = -d.distance;
-          normal = d.normal;
-        }
-      }
-      if (deepest > 0) {
-        needle.position += deepest * normal;
-        const double approach = needle.velocity.dot(normal);
-        if (approach < 0) needle.velocity -= approach * normal;
-      }
-    }
+  last_tip = needle.pose() * needle_shape.tip();
+  if (needle_holder == kHeldByNone) return;  // a free needle moves with node 0: finish_step()
+  const Eigen::Isometry3d pose = instruments[needle_holder].tip_frame() * needle_in_tip;
+  const Eigen::Isometry3d before = needle.pose();
+  needle.velocity = (pose.translation() - before.translation()) / dt;
+  const Eigen::AngleAxisd turn(pose.linear() * before.linear().transpose());
+  needle.angular_velocity = turn.axis() * (turn.angle() / dt);
+  needle.position = pose.translation();
+  needle.orientation = Eigen::Quaterniond(pose.linear()).normalized();
+}
+
+std::vector<PointLoad> Environment::Impl::needle_pad_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
+                                                           const Vec3& angular_velocity) const {
+  // Penalty and regularised friction at each sample of the arc that is within a wire radius of the pad.
+  std::vector<PointLoad> out;
+  if (!has_pad) return out;
+  const double k = def.needle->contact_stiffness, mu = def.needle->friction;
+  const double radius = 0.5 * def.needle->wire_diameter;
+  const Vec3 swage = pose * needle_shape.swage();
+  for (const Vec3& sample : needle_shape.samples) {
+    const Vec3 p = pose * sample;
+    const BoxDistance d = pad_distance(p);
+    const double depth = radius - d.distance;
+    if (depth <= 0) continue;
+    const Vec3 v = swage_velocity + angular_velocity.cross(p - swage);
+    const Vec3 v_t = v - v.dot(d.normal) * d.normal;
+    const double c = mu * k * depth / std::sqrt(v_t.squaredNorm() + def.friction_smoothing * def.friction_smoothing);
+    PointLoad contact;
+    contact.point = p;
+    contact.force = k * depth * d.normal;  // the friction is the damping term
+    contact.stiffness = k * outer(d.normal);
+    contact.damping = c * (Mat3::Identity() - outer(d.normal));
+    out.push_back(contact);
   }
-  last_tip = tip_before;
+  return out;
+}
+
+Eigen::Isometry3d Environment::Impl::free_needle_pose(const Vec3& swage) const {
+  Eigen::Isometry3d pose = needle.pose();
+  pose.translation() += swage - pose * needle_shape.swage();
+  return pose;
 }
 
 void Environment::Impl::update_punctures(double time) {
@@ -463,29 +450,45 @@ void Environment::Impl::track_rings(const ThreadState& s) {
       lo = std::max(0, ring.link - 3);
       hi = std::min(n - 2, ring.link + 3);
     }
+    // The link that crosses the ring's plane nearest its centre; a link not crossing the plane
+    // (lying in it, or beside it) only when no link crosses.
     double best = std::numeric_limits<double>::infinity();
     for (int i = lo; i <= hi; ++i) {
-      const auto c = forces::closest_points(s.position[i], s.position[i + 1], ring.puncture.position, ring.puncture.position);
-      if (c.distance < best) {
-        best = c.distance;
+      const Vec3& axis = ring.puncture.normal;
+      const double da = (s.position[i] - ring.puncture.position).dot(axis);
+      const double db = (s.position[i + 1] - ring.puncture.position).dot(axis);
+      double score;
+      if (da * db <= 0 && std::abs(da - db) > 1e-3 * model->link_rest_length[i]) {
+        const Vec3 p = s.position[i] + (da / (da - db)) * (s.position[i + 1] - s.position[i]);
+        score = (p - ring.puncture.position).norm();
+      } else {
+        const auto c = forces::closest_points(s.position[i], s.position[i + 1], ring.puncture.position, ring.puncture.position);
+        score = 1 + c.distance;  // metres: always worse than any crossing link
+      }
+      if (score < best) {
+        best = score;
         ring.link = i;
       }
     }
   }
-  // Nodes between two rings are inside the tissue; with one ring, so is the part from the needle
-  // (node 0) to it.
+  // The thread in the tissue: the nodes of each ring's link, and from there every node inside the
+  // pad connected to it along the thread, have no pad contact (they are in the stitch channel).
   std::fill(pad_exempt.begin(), pad_exempt.end(), 0);
   int lo = -1, hi = -1, active = 0;
+  auto in_pad = [&](int i) { return has_pad && pad_distance(s.position[i]).distance < thread_radius; };
   for (const Ring& ring : rings) {
     if (!ring.active || ring.link < 0) continue;
     ++active;
     lo = lo < 0 ? ring.link : std::min(lo, ring.link);
     hi = std::max(hi, ring.link);
+    pad_exempt[ring.link] = pad_exempt[ring.link + 1] = 1;
+    for (int i = ring.link - 1; i >= 0 && in_pad(i); --i) pad_exempt[i] = 1;
+    for (int i = ring.link + 2; i < n && in_pad(i); ++i) pad_exempt[i] = 1;
   }
-  if (active == 1 && has_needle) lo = 0;
-  if (active >= 1) {
-    for (int i = std::max(0, lo); i <= std::min(n - 1, hi + 1); ++i) pad_exempt[i] = 1;
-  }
+  // A complete stitch: the thread between the rings stays inside the pad (the tissue bridge holds
+  // it when the tails are pulled); the nodes next to the rings are the rings' business.
+  inside_from = active >= 2 && has_pad && !pad_is_mesh ? lo + 2 : 0;
+  inside_to = active >= 2 && has_pad && !pad_is_mesh ? hi - 1 : -1;
 }
 
 Environment::Environment(EnvironmentDefinition definition, const ThreadModel& thread) : impl_(std::make_unique<Impl>()) {
@@ -581,7 +584,9 @@ const GraspState& Environment::update(const ThreadState& s, double dt) {
       fb.grasped_node = -1;
       fb.holds_needle = false;
     }
-    if (fb.grasped_node < 0 && !fb.holds_needle && opening < geo.grasp_below) {
+    // Only closing jaws take hold: closed jaws bumping into a thread or the needle push it away.
+    const bool closing = opening < m.previous_opening[i];
+    if (closing && fb.grasped_node < 0 && !fb.holds_needle && opening < geo.release_above) {
       // The needle first: grasped when some part of it touches both inner jaw faces.
       if (m.has_needle && m.needle_holder == kHeldByNone) {
         const Eigen::Isometry3d pose = m.needle.pose();
@@ -596,18 +601,21 @@ const GraspState& Environment::update(const ThreadState& s, double dt) {
           }
         }
       }
-      // A thread node that was between the jaws as they closed through the threshold.
-      if (!fb.holds_needle && m.previous_opening[i] >= geo.grasp_below) {
-        Instrument was = instrument;
-        TrocarPose closing = instrument.pose();
-        closing.jaw_opening = m.previous_opening[i];
-        was.set_pose(closing);
+    }
+    if (closing && fb.grasped_node < 0 && !fb.holds_needle && opening < geo.release_above) {
+      // A thread node between the jaws once both inner faces reach it (the penalty skin included),
+      // or anything between them when the jaws close past grasp_below.
+      {
+        const Instrument& was = instrument;
+        const double touch = m.model->diameter + 2 * m.skin();
         const Vec3 middle = instrument.tip() + 0.5 * geo.jaw_length * instrument.direction();
         double best = std::numeric_limits<double>::infinity();
         for (int node = m.has_needle ? 1 : 0; node < m.n; ++node) {
           bool taken = false;
           for (std::size_t j = 0; j < m.instruments.size(); ++j) taken = taken || (j != i && g.instruments[j].grasped_node == node);
           if (taken || !was.between_jaws(s.position[node])) continue;
+          const bool crossed = opening < geo.grasp_below && m.previous_opening[i] >= geo.grasp_below;
+          if (!crossed && was.inner_gap_at(s.position[node]) > touch) continue;
           const double d = (s.position[node] - middle).norm();
           if (d < best) {
             best = d;
@@ -629,7 +637,8 @@ const GraspState& Environment::update(const ThreadState& s, double dt) {
     c.position = m.instruments[i].tip_frame() * m.node_offset[i];
     g.controls.push_back(c);
   }
-  if (m.has_needle) {
+  if (m.has_needle) m.swage_velocity_before = s.velocity[0];
+  if (m.has_needle && m.needle_holder != kHeldByNone) {
     ControlNode c;
     c.node = 0;
     c.position = m.needle.pose() * m.needle_shape.swage();
@@ -663,6 +672,16 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
       fb.torque = (m.needle.pose() * m.needle_shape.swage() - tip).cross(m.thread_on_needle) +
                   (m.needle.position - tip).cross(weight);
     }
+  }
+  if (m.has_needle && m.needle_holder == kHeldByNone) {
+    // Turn the free needle about its swage (node 0) in the swage's accelerating frame.
+    const Vec3 swage_acceleration = (s.velocity[0] - m.swage_velocity_before) / dt;
+    const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
+    m.needle.position = pose.translation();
+    const auto contacts = m.needle_pad_loads(pose, s.velocity[0], m.needle.angular_velocity);
+    rotate_needle(m.needle, m.needle_shape, m.def.needle->mass, m.def.needle->damping_rate,
+                  m.model->gravity - swage_acceleration, contacts, dt);
+    m.needle.velocity = s.velocity[0] + m.needle.angular_velocity.cross(m.needle.position - s.position[0]);
   }
   if (m.has_pad) {
     m.pad.pull = m.pad_pull_accumulator;
@@ -735,9 +754,12 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
       if (now.distance - c.radius - r > skin + sweep + reach_extra) continue;
       // The side: against the pose at the step's start on the first sub-step, later against the
       // current pose (the previous sub-steps already kept the thread on its side of it).
+      // A link that was inside the capsule at the start (a released grasp) has no side: it goes out
+      // the nearest way.
       const auto before = m.first_substep ? forces::closest_points(p0, p1, c.prev_a, c.prev_b) : now;
-      Vec3 side = before.p - before.q;
-      side = side.norm() > 1e-12 ? Vec3(side.normalized()) : Vec3((now.p - now.q).normalized());
+      Vec3 side = before.distance > c.radius ? before.p - before.q : now.p - now.q;
+      if (side.norm() < 1e-12) side = Vec3(c.b - c.a).unitOrthogonal();
+      side.normalize();
       m.link_contacts.push_back({link, object, side});
       Vec3 normal = now.p - now.q;
       double gap = normal.dot(side) - c.radius - r;
@@ -752,6 +774,14 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
       if (depth <= 0) continue;
       m.add_link_load(link, now.s, normal, depth, m.capsule_velocity(c, now.t), s, is_control, h, implicit, nullptr);
     }
+  }
+  for (int node = m.inside_from; node <= m.inside_to; ++node) {
+    if (is_control[node]) continue;
+    const BoxDistance d = m.pad_distance(s.position[node]);
+    const double depth = d.distance + r + skin;  // wanted: at least r + skin inside
+    if (depth <= 0) continue;
+    const int link = node < m.n - 1 ? node : node - 1;
+    m.add_link_load(link, node < m.n - 1 ? 0.0 : 1.0, -d.normal, depth, Vec3::Zero(), s, is_control, h, implicit, &pull);
   }
   // Stitch rings: lateral spring to the axis, friction along the thread.
   for (const Ring& ring : m.rings) {
@@ -788,6 +818,28 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
       m.loads.push_back(load);
     }
   }
+  if (m.has_needle && m.needle_holder == kHeldByNone && !is_control[0]) {
+    // The free needle rides on node 0: its mass is added there as an implicit inertia (a damping
+    // M / h against the node's own start velocity adds exactly M to the solve's mass), with its
+    // weight, its fluid damping and its contacts with the pad.
+    const NeedleDefinition& nd = *m.def.needle;
+    NodeLoad mass;
+    mass.node = 0;
+    mass.force = nd.mass * m.model->gravity - nd.damping_rate * nd.mass * s.velocity[0];
+    mass.damping = (nd.mass / h + nd.damping_rate * nd.mass) * Mat3::Identity();
+    m.loads.push_back(mass);
+    const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
+    for (const PointLoad& c : m.needle_pad_loads(pose, s.velocity[0], m.needle.angular_velocity)) {
+      NodeLoad load;
+      load.node = 0;
+      const Vec3 v = s.velocity[0] + m.needle.angular_velocity.cross(c.point - s.position[0]);
+      load.force = c.force - c.damping * v;
+      load.stiffness = c.stiffness;
+      load.damping = c.damping;
+      pull -= load.force;
+      m.loads.push_back(load);
+    }
+  }
   if (m.first_substep) m.pad_pull_accumulator += pull;  // one sub-step's worth per step
   m.first_substep = false;
   m.counters.contacts = static_cast<long>(m.loads.size());
@@ -799,12 +851,16 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
   Impl& m = *impl_;
   (void)h;
   m.counters.projected = 0;
-  if (m.link_contacts.empty() && m.node_contacts.empty() && m.rings.empty()) return;
+  const bool free_needle = m.has_needle && m.has_pad && m.needle_holder == kHeldByNone && !is_control[0];
+  if (m.link_contacts.empty() && m.node_contacts.empty() && m.rings.empty() && !free_needle) return;
   const double r = m.thread_radius;
-  auto inv_mass = [&](int i) { return is_control[i] ? 0.0 : 1.0 / m.model->node_mass[i]; };
+  const double needle_mass = m.has_needle && m.needle_holder == kHeldByNone ? m.def.needle->mass : 0.0;
+  auto inv_mass = [&](int i) {
+    if (is_control[i]) return 0.0;
+    return 1.0 / (m.model->node_mass[i] + (i == 0 ? needle_mass : 0.0));  // node 0 carries a free needle
+  };
   for (int i = 0; i + 1 < m.n; ++i) m.link_length[i] = (s.position[i + 1] - s.position[i]).norm();
   std::fill(m.correction.begin(), m.correction.end(), Vec3::Zero());
-  std::vector<char> touched_link(static_cast<std::size_t>(std::max(0, m.n - 1)), 0);
   auto push_link_point = [&](int link, double t, const Vec3& dx_total) {
     // Moves the link point at t by dx_total, mass-weighted over the two nodes.
     const double w0 = (1 - t) * inv_mass(link), w1 = t * inv_mass(link + 1);
@@ -815,9 +871,6 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
     s.position[link + 1] += dx1;
     m.correction[link] += dx0;
     m.correction[link + 1] += dx1;
-    touched_link[link] = 1;
-    if (link > 0) touched_link[link - 1] = 1;
-    if (link + 2 < m.n) touched_link[link + 1] = 1;
     ++m.counters.projected;
   };
   auto contact_pass = [&] {
@@ -848,6 +901,13 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
       const int link = nc.node < m.n - 1 ? nc.node : nc.node - 1;
       push_link_point(link, nc.node < m.n - 1 ? 0.0 : 1.0, -gap * (now.distance > 0 ? now.normal : normal));
     }
+    for (int node = m.inside_from; node <= m.inside_to; ++node) {
+      if (is_control[node]) continue;
+      const BoxDistance d = m.pad_distance(s.position[node]);
+      if (d.distance + r <= 0) continue;
+      const int link = node < m.n - 1 ? node : node - 1;
+      push_link_point(link, node < m.n - 1 ? 0.0 : 1.0, -(d.distance + r) * d.normal);
+    }
     for (const Ring& ring : m.rings) {
       if (!ring.active || ring.link < 0) continue;
       const int link = ring.link;
@@ -863,8 +923,8 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
     }
   };
   auto length_pass = [&] {
+    // Every link: a correction at one node is passed along the chain sweep by sweep.
     for (int i = 0; i + 1 < m.n; ++i) {
-      if (!touched_link[i]) continue;
       const double wa = inv_mass(i), wb = inv_mass(i + 1);
       const Vec3 u = s.position[i + 1] - s.position[i];
       const double length = u.norm();
@@ -876,11 +936,31 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
       m.correction[i + 1] -= wb * shift;
     }
   };
+  if (free_needle) {
+    // Hard backstop for the needle: its deepest sample no deeper than half a wire radius into the
+    // penalty layer.
+    const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
+    const double floor = 0.25 * m.def.needle->wire_diameter;
+    double deepest = 0;
+    Vec3 normal = Vec3::UnitZ();
+    for (const Vec3& sample : m.needle_shape.samples) {
+      const BoxDistance d = m.pad_distance(pose * sample);
+      if (floor - d.distance > deepest) {
+        deepest = floor - d.distance;
+        normal = d.normal;
+      }
+    }
+    if (deepest > 0) {
+      s.position[0] += deepest * normal;
+      m.correction[0] += deepest * normal;
+      ++m.counters.projected;
+    }
+  }
   constexpr int kSweeps = 4;
   for (int sweep = 0; sweep < kSweeps; ++sweep) {
     const long before = m.counters.projected;
     contact_pass();
-    if (m.counters.projected == before) break;
+    if (m.counters.projected == before && (sweep > 0 || before == 0)) break;
     length_pass();
   }
   contact_pass();

@@ -40,36 +40,27 @@ NeedleShape make_needle_shape(const NeedleDefinition& d, int samples) {
   return shape;
 }
 
-void step_needle(NeedleState& s, const NeedleShape& shape, double mass, double damping_rate, const Vec3& gravity,
-                 const std::vector<PointLoad>& loads, double h) {
-  using Mat6 = Eigen::Matrix<double, 6, 6>;
-  using Vec6 = Eigen::Matrix<double, 6, 1>;
+void rotate_needle(NeedleState& s, const NeedleShape& shape, double mass, double damping_rate,
+                   const Vec3& apparent_gravity, const std::vector<PointLoad>& loads, double h) {
   const Eigen::Matrix3d rotation = s.orientation.toRotationMatrix();
-  const Eigen::Matrix3d inertia = rotation * shape.inertia * rotation.transpose();
-  Mat6 a = Mat6::Zero();
-  a.topLeftCorner<3, 3>() = mass * (1 + h * damping_rate) * Eigen::Matrix3d::Identity();
-  a.bottomRightCorner<3, 3>() = (1 + h * damping_rate) * inertia;
-  Vec6 u;
-  u << s.velocity, s.angular_velocity;
-  Vec6 force;
-  force << mass * gravity - damping_rate * mass * s.velocity, -damping_rate * (inertia * s.angular_velocity);
+  const Vec3 swage = s.position + rotation * shape.swage();
+  const Vec3 to_centre = s.position - swage;
+  const Eigen::Matrix3d inertia = rotation * shape.inertia * rotation.transpose() +
+                                  mass * (to_centre.squaredNorm() * Eigen::Matrix3d::Identity() - to_centre * to_centre.transpose());
+  Eigen::Matrix3d a = (1 + h * damping_rate) * inertia;
+  Vec3 torque = to_centre.cross(mass * apparent_gravity) - damping_rate * (inertia * s.angular_velocity);
   for (const PointLoad& load : loads) {
-    Eigen::Matrix<double, 3, 6> j;
-    j << Eigen::Matrix3d::Identity(), -skew(load.point - s.position);
-    const Vec3 point_velocity = j * u;
-    force += j.transpose() * (load.force - load.damping * point_velocity);
+    const Eigen::Matrix3d j = -skew(load.point - swage);  // point velocity = j * omega
+    const Vec3 point_velocity = j * s.angular_velocity;
+    torque += j.transpose() * (load.force - load.damping * point_velocity - h * (load.stiffness * point_velocity));
     a += j.transpose() * (h * load.damping + h * h * load.stiffness) * j;
-    force -= h * (j.transpose() * (load.stiffness * point_velocity));
   }
-  const Vec6 du = a.ldlt().solve(h * force);
-  u += du;
-  s.velocity = u.head<3>();
-  s.angular_velocity = u.tail<3>();
-  s.position += h * s.velocity;
+  s.angular_velocity += a.ldlt().solve(h * torque);
   const double turn = h * s.angular_velocity.norm();
   if (turn > 0) {
-    s.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(turn, s.angular_velocity.normalized())) * s.orientation;
-    s.orientation.normalize();
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(turn, s.angular_velocity.normalized()));
+    s.orientation = (q * s.orientation).normalized();
+    s.position = swage + q * to_centre;
   }
 }
 

@@ -41,6 +41,13 @@ ControlNode force_control(int node, const Vec3& force) {
   return c;
 }
 
+ControlNode pin(int node, const Vec3& position) {
+  ControlNode c;
+  c.node = node;
+  c.position = position;
+  return c;
+}
+
 }  // namespace
 
 TEST(Environment, ThreadDrapedOverJawHangsSymmetrically) {
@@ -130,4 +137,263 @@ TEST(Environment, CapstanHoldsThenSlipsAtExpMuTheta) {
   const double frictionless = capstan_slip_ratio(0.0);
   std::printf("mu 0 slip ratio %.4f\n", frictionless);
   EXPECT_LT(frictionless, 1.12);
+}
+
+TEST(Environment, GraspFollowsJawsAndReleases) {
+  ThreadModel model = nylon(41, false);
+  EnvironmentDefinition def;
+  InstrumentDefinition tool;
+  tool.pose.pivot = Vec3(0, 0, 0.1);
+  tool.pose.direction = Vec3(0, 0, -1);
+  tool.pose.depth = 0.1 - 7e-3;  // the thread (z = 0) lies 7 mm along the jaws
+  tool.pose.jaw_opening = 1;
+  def.instruments.push_back(tool);
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, Vec3(-0.025, 0, 0), Vec3::UnitX());
+  Simulator sim(model);
+  const int n = model.node_count;
+  const ControlNode ends[2] = {pin(0, s.position[0]), pin(n - 1, s.position[n - 1])};
+  TrocarPose pose = tool.pose;
+  const double dt = 1e-3;
+  for (int k = 0; k < 100; ++k) {  // close in 0.1 s
+    pose.jaw_opening = std::max(0.0, 1 - k / 80.0);
+    env.set_instrument_pose(0, pose);
+    ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok);
+  }
+  const int held = env.grasp().instruments[0].grasped_node;
+  ASSERT_EQ(held, n / 2);  // the node on the jaws' axis
+  const double z_grasped = s.position[held].z();
+  for (int k = 0; k < 200; ++k) {  // lift 5 mm in 0.2 s
+    pose.depth -= 5e-3 / 200;
+    env.set_instrument_pose(0, pose);
+    ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok);
+  }
+  EXPECT_NEAR(s.position[held].z() - z_grasped, 5e-3, 1e-6);  // it followed the jaws exactly (a Pose control)
+  // Feedback: the two halves pull the instrument down and not sideways, 2 T sin(angle); the tension
+  // T comes from the stretch the 5 mm lift forces on the pinned thread (half length 25 mm).
+  const Vec3 f = env.grasp().instruments[0].force;
+  const double half = 0.025, stretched = std::hypot(half, 5e-3);
+  const double tension = model.stretch_stiffness[0] * model.link_rest_length[0] * (stretched / half - 1);
+  EXPECT_LT(f.z(), 0);
+  EXPECT_NEAR(f.z(), -2 * tension * 5e-3 / stretched, 0.1 * 2 * tension * 5e-3 / stretched);
+  EXPECT_LT(std::abs(f.x()), 0.02 * std::abs(f.z()));
+  // Open: released, the node is free again and springs back towards the straight line.
+  pose.jaw_opening = 1;
+  env.set_instrument_pose(0, pose);
+  for (int k = 0; k < 50; ++k) ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok);
+  EXPECT_EQ(env.grasp().instruments[0].grasped_node, -1);
+  EXPECT_TRUE(env.grasp().controls.empty());
+  EXPECT_LT(s.position[held].z(), 2.5e-3);
+}
+
+namespace {
+
+NeedleDefinition test_needle() { return NeedleDefinition{}; }
+
+PadDefinition test_pad() {
+  PadDefinition pad;  // top face at z = 0
+  pad.centre = Vec3(0, 0, -0.005);
+  pad.size = Vec3(0.06, 0.03, 0.01);
+  pad.marks = {Vec3(-0.0102835, 0, 0), Vec3(0.0102835, 0, 0)};
+  return pad;
+}
+
+// Rotation taking the needle's body x-y plane to the world x-z plane.
+Eigen::Matrix3d arc_in_xz() {
+  Eigen::Matrix3d r;
+  r.col(0) = Vec3::UnitX();
+  r.col(1) = Vec3::UnitZ();
+  r.col(2) = -Vec3::UnitY();
+  return r;
+}
+
+}  // namespace
+
+TEST(Environment, NeedleFallsAndRestsOnPad) {
+  // A limp thread: 3-0 nylon's bending stiffness is enough to hold the swage ~1 mm up as a
+  // cantilever (F L^3 / 3 EI with 0.3 mN over 12 mm), which would tilt the needle; the flat rest
+  // is the closed form checked here.
+  ThreadModel model = nylon(21);
+  model.terms.bend = false;
+  EnvironmentDefinition def;
+  def.pad = test_pad();
+  def.needle = test_needle();
+  def.needle_start.position = Vec3(0, 0, 0.003);  // flat, 3 mm above the top face
+  Environment env(def, model);
+  const Vec3 swage = env.needle_swage();
+  ThreadState s = make_straight_state(model, swage, Vec3(-1, 0, 0));
+  Simulator sim(model);
+  double lowest_ever = 1;
+  for (int k = 0; k < 800; ++k) {
+    const auto rep = env.step(sim, s, {}, 1e-3);
+    ASSERT_EQ(rep.status, StepStatus::Ok);
+    for (const Vec3& p : env.needle_points()) lowest_ever = std::min(lowest_ever, p.z());
+  }
+  // At rest on the top face: every sample of the arc one wire radius up (the penalty layer lets it
+  // sink by its weight / stiffness, 6e-5 * 9.81 / (33 * 2e3) ~ 10 nm), at rest.
+  const double radius = 0.5 * def.needle->wire_diameter;
+  for (const Vec3& p : env.needle_points()) EXPECT_NEAR(p.z(), radius, 0.02e-3);
+  EXPECT_GT(lowest_ever, 0);  // never through the surface
+  EXPECT_LT(env.needle().velocity.norm(), 1e-3);
+  EXPECT_LT(env.needle().angular_velocity.norm(), 0.1);
+  // The thread followed the swage down and lies on the pad too.
+  EXPECT_NEAR(s.position[0].z(), env.needle_swage().z(), 1e-9);
+  // The thread rests in its penalty layer: centre line one radius plus the one-radius skin up, less
+  // weight / stiffness (nanometres).
+  EXPECT_NEAR(s.position[model.node_count - 1].z(), model.diameter, 0.02e-3);
+}
+
+TEST(Environment, NeedleDrivenThroughPadMakesTwoPuncturesAtTheMarks) {
+  ThreadModel model = nylon(21);
+  EnvironmentDefinition def;
+  def.pad = test_pad();
+  def.needle = test_needle();
+  const NeedleShape shape = make_needle_shape(*def.needle);
+  // The arc's circle centre 6 mm above the top face: the tip path crosses z = 0 at
+  // x = +-sqrt(rho^2 - 6^2 mm^2), which is where the marks are.
+  const Vec3 centre(0, 0, 6e-3);
+  const double alpha = shape.arc_angle;
+  const Vec3 centre_in_body = shape.samples.front() - shape.radius * Vec3(std::cos(-alpha / 2), std::sin(-alpha / 2), 0);
+  auto needle_pose = [&](double tip_angle) {  // tip at polar angle tip_angle about the centre (x-z)
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(-(tip_angle - alpha / 2), Vec3::UnitY()).toRotationMatrix() * arc_in_xz();
+    Eigen::Isometry3d x = Eigen::Isometry3d::Identity();
+    x.linear() = r;
+    x.translation() = centre - r * centre_in_body;
+    return x;
+  };
+  const double start_angle = 190 * std::numbers::pi / 180, end_angle = 340 * std::numbers::pi / 180;
+  const Eigen::Isometry3d start = needle_pose(start_angle);
+  ASSERT_NEAR((start * shape.tip() - centre).norm(), shape.radius, 1e-9);
+  // The instrument holds the needle near its swage.
+  InstrumentDefinition tool;
+  const Vec3 hold = start * shape.samples[4];
+  tool.pose.pivot = hold + Vec3(0, 0.05, 0.08);
+  tool.pose.direction = (hold - tool.pose.pivot).normalized();
+  tool.pose.depth = (hold - tool.pose.pivot).norm();
+  def.instruments.push_back(tool);
+  def.needle_start.held_by = 0;
+  def.needle_start.position = start.translation();
+  def.needle_start.orientation = Eigen::Quaterniond(start.linear());
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, env.needle_swage(), Vec3(0, 0, 1));
+  Simulator sim(model);
+  const Eigen::Isometry3d tool_start = env.instrument(0).tip_frame();
+  const int steps = 600;
+  for (int k = 1; k <= steps; ++k) {
+    // Turn the instrument about the arc's axis: the needle, carried rigidly, follows its own arc.
+    const double turn = (end_angle - start_angle) * k / steps;
+    const Eigen::Isometry3d about = Eigen::Translation3d(centre) * Eigen::AngleAxisd(-turn, Vec3::UnitY()) *
+                                    Eigen::Translation3d(-centre);
+    const Eigen::Isometry3d tip = about * tool_start;
+    env.set_instrument_tip_pose(0, tip.translation(), tip.linear(), 0);
+    ASSERT_EQ(env.step(sim, s, {}, 1e-3).status, StepStatus::Ok);
+  }
+  ASSERT_EQ(env.needle_holder(), 0);
+  const auto& p = env.punctures();
+  ASSERT_EQ(p.size(), 2u);
+  const double x = std::sqrt(shape.radius * shape.radius - 36e-6);
+  // The tip moves rho * 0.25 deg = 0.05 mm per step; the crossing is interpolated on that chord.
+  EXPECT_TRUE(p[0].entry);
+  EXPECT_NEAR(p[0].position.x(), -x, 0.02e-3);
+  EXPECT_NEAR(p[0].position.z(), 0, 1e-12);
+  EXPECT_EQ(p[0].normal, Vec3::UnitZ());
+  EXPECT_FALSE(p[1].entry);
+  EXPECT_NEAR(p[1].position.x(), x, 0.02e-3);
+  EXPECT_NEAR(p[1].position.z(), 0, 1e-12);
+  EXPECT_EQ(p[0].nearest_mark, 0);
+  EXPECT_EQ(p[1].nearest_mark, 1);
+  EXPECT_LT(p[0].mark_distance_mm, 0.05);
+  EXPECT_LT(p[1].mark_distance_mm, 0.05);
+}
+
+TEST(Environment, ThreadSlidesThroughPunctureAgainstItsDrag) {
+  ThreadModel model = nylon(41, false);
+  EnvironmentDefinition def;
+  PunctureDefinition ring;  // a puncture at the origin, axis z (no pad needed for the ring itself)
+  def.stitch.push_back(ring);
+  def.puncture_drag = 0.05;
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, Vec3(0, 0, 0.025), Vec3(0, 0, -1));
+  Simulator sim(model);
+  const int n = model.node_count;
+  const double tension = 0.2, speed = 0.01, dt = 1e-3;
+  Vec3 top = s.position[0];
+  double pull_sum = 0;
+  int samples = 0;
+  for (int k = 0; k < 1000; ++k) {  // pull the top end up at 10 mm/s for 1 s
+    top.z() += speed * dt;
+    const ControlNode controls[2] = {pin(0, top), force_control(n - 1, Vec3(0, 0, -tension))};
+    ASSERT_EQ(env.step(sim, s, controls, dt).status, StepStatus::Ok);
+    if (k >= 300) {
+      pull_sum += -sim.control_forces()[0].z();
+      ++samples;
+    }
+  }
+  // The thread slid 10 mm through the ring (the node that was 10 mm below it is now at it).
+  EXPECT_NEAR(s.position[n - 1].z(), 0.025 - model.total_length() + 0.01, 0.2e-3);
+  // The hand pulls the hanging tension plus the drag of the puncture (the thread is straight, so
+  // the ring's lateral force and its share of Coulomb friction are nil), within the 5% that the
+  // regularised friction (2 mm/s against 10 mm/s) removes from the drag.
+  const double pull = pull_sum / samples;
+  EXPECT_NEAR(pull, tension + def.puncture_drag, 0.005);
+  EXPECT_GT(pull, tension + 0.9 * def.puncture_drag);
+  // The thread stays on the ring's axis.
+  for (const Vec3& p : s.position) EXPECT_LT(std::hypot(p.x(), p.y()), 1e-6);
+}
+
+TEST(Environment, FastInstrumentSweepDoesNotPassThroughThread) {
+  for (double speed : {0.5, 2.0}) {
+    ThreadModel model = nylon(49, false);
+    EnvironmentDefinition def;
+    InstrumentDefinition tool;  // closed, vertical jaws crossing the thread's line
+    tool.pose.pivot = Vec3(0, -0.01, 0.1);
+    tool.pose.direction = Vec3(0, 0, -1);
+    tool.pose.depth = 0.1 - 5e-3;
+    def.instruments.push_back(tool);
+    Environment env(def, model);
+    ThreadState s = make_straight_state(model, Vec3(-0.03, 0, 0), Vec3::UnitX());
+    Simulator sim(model);
+    const double dt = 1e-3, travel = 0.02;
+    TrocarPose pose = tool.pose;
+    const int steps = static_cast<int>(std::ceil(travel / (speed * dt)));
+    for (int k = 0; k < steps + 20; ++k) {
+      if (k < steps) pose.pivot.y() += speed * dt;
+      env.set_instrument_pose(0, pose);
+      ASSERT_EQ(env.step(sim, s, {}, dt).status, StepStatus::Ok);
+      // Every node near the jaw stays on the +y side of the jaw (it is pushed, not jumped).
+      for (const Vec3& p : s.position) {
+        if (std::abs(p.x()) < 1.5e-3) { EXPECT_GT(p.y(), pose.pivot.y()) << "speed " << speed << " step " << k; }
+      }
+    }
+    EXPECT_GT(s.position[model.node_count / 2].y(), 0.009) << speed;  // carried along 1 cm
+  }
+}
+
+TEST(Environment, PadPulledTooHardIsAvulsed) {
+  // The thread runs straight down through a puncture in the top face into the pad, and is pulled
+  // out upwards at 10 mm/s: the pad feels the puncture's drag (and nothing sideways, the thread
+  // being straight). Avulsion when the drag exceeds the threshold.
+  for (double drag : {0.5, 2.0}) {
+    ThreadModel model = nylon(41, false);
+    EnvironmentDefinition def;
+    def.pad = test_pad();
+    def.pad->avulsion_force = 1.5;
+    def.puncture_drag = drag;
+    PunctureDefinition ring;
+    ring.position = Vec3(0, 0, 0);
+    def.stitch = {ring};
+    Environment env(def, model);
+    ThreadState s = make_straight_state(model, Vec3(0, 0, 0.045), Vec3(0, 0, -1));  // 5 mm in the pad
+    Simulator sim(model);
+    Vec3 top = s.position[0];
+    for (int k = 0; k < 300; ++k) {
+      top.z() += 0.01 * 1e-3;
+      const ControlNode controls[1] = {pin(0, top)};
+      ASSERT_EQ(env.step(sim, s, controls, 1e-3).status, StepStatus::Ok);
+    }
+    // Drag less the regularisation's 2% at 10 mm/s against eps = 2 mm/s.
+    EXPECT_NEAR(env.pad().pull.z(), drag, 0.05 * drag) << drag;
+    EXPECT_NEAR(std::hypot(env.pad().pull.x(), env.pad().pull.y()), 0, 1e-3 * drag) << drag;
+    EXPECT_EQ(env.pad().avulsed, drag > 1.5) << drag;
+  }
 }

@@ -56,12 +56,14 @@ struct PointLoad {
   Eigen::Matrix3d damping = Eigen::Matrix3d::Zero();    // N s/m
 };
 
-// Linearised backward Euler on the needle's 6 velocities (v, omega):
-//   (M + h J^T C J + h^2 J^T K J) du = h (F - h J^T K J u)
-// with J = [I, -[r]x] for each load at offset r from the centre of mass. Unconditionally stable for
-// the stiff thread attachment and the contact springs; gyroscopic terms are dropped (the needle
-// turns slowly compared with 1 / dt).
-void step_needle(NeedleState& state, const NeedleShape& shape, double mass, double damping_rate, const Vec3& gravity,
-                 const std::vector<PointLoad>& loads, double h);
+// The free needle's rotation about its swage, which is node 0 of the thread: the swage's
+// translation is integrated by the thread's own implicit solve (the needle's mass is added to node
+// 0 there), so only the turn is left here. Linearised backward Euler on omega:
+//   (I_s (1 + h d) + sum J^T (h C + h^2 K) J) dw = h (tau - h sum J^T K J w),   J = -[r]x
+// with I_s the inertia about the swage, tau the torque of the loads and of the weight in the
+// swage's accelerating frame, m r_c x (g - a_swage). Gyroscopic terms are dropped (the needle
+// turns slowly compared with 1 / dt). Moves position so that the swage stays where it was.
+void rotate_needle(NeedleState& state, const NeedleShape& shape, double mass, double damping_rate,
+                   const Vec3& apparent_gravity, const std::vector<PointLoad>& loads, double h);
 
 }  // namespace lapknot::physics
