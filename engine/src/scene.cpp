@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "lapknot/engine/json_reader.hpp"
+#include "lapknot/engine/scene_environment.hpp"
 
 namespace lapknot::engine {
 
@@ -95,7 +96,7 @@ Scene load_scene(const std::string& path) { return parse_scene(Reader::parse_fil
 Scene parse_scene(const nlohmann::json& document, const std::string& source) {
   const Reader root(document, source);
   root.expect_object({"version", "name", "description", "thread", "shape", "gravity", "integrator", "duration",
-                      "output_interval", "controls", "switches"});
+                      "output_interval", "controls", "switches", "environment"});
   if (root.has("version")) root.at("version").integer_in(1, 1);
   Scene scene;
   scene.source = source;
@@ -215,6 +216,7 @@ Scene parse_scene(const nlohmann::json& document, const std::string& source) {
     }
   }
   scene.stiffness_treatment = model.softening.empty() ? "real" : model.softening;
+  scene.environment = parse_environment(root, model, scene.initial);
   return scene;
 }
 

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lapknot/physics/environment.hpp"
 #include "lapknot/physics/simulator.hpp"
 
 namespace lapknot::engine {
@@ -40,6 +41,7 @@ struct Scene {
   double output_interval = 0.01;     // s between frames
   std::vector<SceneControl> controls;
   std::string stiffness_treatment;   // "real" or what was softened (for stats)
+  std::optional<physics::EnvironmentDefinition> environment;  // "environment" section, if any
 };
 
 // Throws lapknot::InputError naming the file, the field and the allowed range.
