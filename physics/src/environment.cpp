@@ -94,7 +94,8 @@ fcl::Transform3d transform_of(const Vec3& a, const Vec3& b) {
 
 struct Environment::Impl {
   EnvironmentDefinition def;
-  const ThreadModel* model = nullptr;
+  ThreadModel thread_model;                // a copy: the environment does not depend on the caller's
+  const ThreadModel* model = &thread_model;
   double thread_radius = 0;
   int n = 0;
 
@@ -151,6 +152,7 @@ struct Environment::Impl {
   bool first_substep = true;
   EnvironmentCounters counters;
   GraspState grasp;
+  std::vector<ControlNode> step_controls;  // step(): caller's plus the environment's (reused)
 
   double skin() const { return thread_radius; }
 
@@ -494,7 +496,8 @@ void Environment::Impl::track_rings(const ThreadState& s) {
 Environment::Environment(EnvironmentDefinition definition, const ThreadModel& thread) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.def = std::move(definition);
-  m.model = &thread;
+  m.thread_model = thread;
+  m.model = &m.thread_model;
   m.n = thread.node_count;
   m.thread_radius = 0.5 * thread.diameter;
   if (m.def.instruments.size() > 2) throw std::invalid_argument("at most two instruments");
@@ -699,7 +702,8 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
 
 StepReport Environment::step(Simulator& simulator, ThreadState& s, std::span<const ControlNode> caller, double dt) {
   const GraspState& g = update(s, dt);
-  std::vector<ControlNode> all(caller.begin(), caller.end());
+  std::vector<ControlNode>& all = impl_->step_controls;
+  all.assign(caller.begin(), caller.end());
   all.insert(all.end(), g.controls.begin(), g.controls.end());
   simulator.set_environment(this);
   const StepReport report = simulator.step(s, all, dt);
