@@ -28,8 +28,9 @@ void environment_step(benchmark::State& st, bool near) {
   def.pad->centre = Vec3(0, 0, -0.005);
   Environment env(def, model);
   // Over the first jaw (4 mm up, at y = 7.5 mm) and down to the pad on both sides.
-  const std::vector<Vec3> path = {Vec3(-0.08, 7.5e-3, 0.2e-3), Vec3(-0.03, 7.5e-3, 0.2e-3), Vec3(-0.02, 7.5e-3, 5.3e-3),
-                                  Vec3(-0.01, 7.5e-3, 0.2e-3), Vec3(0.08, 7.5e-3, 0.2e-3)};
+  // Tails 0.15 mm up: inside the 0.1 mm penalty skin above the 0.1 mm radius, so they are in contact.
+  const std::vector<Vec3> path = {Vec3(-0.08, 7.5e-3, 0.15e-3), Vec3(-0.03, 7.5e-3, 0.15e-3), Vec3(-0.02, 7.5e-3, 5.3e-3),
+                                  Vec3(-0.01, 7.5e-3, 0.15e-3), Vec3(0.08, 7.5e-3, 0.15e-3)};
   ThreadState s = make_state_along(model, path);
   Simulator sim(model);
   for (int k = 0; k < 20; ++k) env.step(sim, s, {}, 1e-3);

@@ -27,12 +27,10 @@
 #include <stdexcept>
 
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
-#include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision_object.h>
-#include <fcl/narrowphase/distance.h>
 
 #include "lapknot/physics/forces.hpp"
 
@@ -82,6 +80,28 @@ struct Ring {
 
 Mat3 outer(const Vec3& n) { return n * n.transpose(); }
 
+// Closest point of triangle abc to p: the Voronoi regions of the vertices, then of the edges,
+// else the face (barycentric).
+Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = 1 / (va + vb + vc);
+  return a + (vb * denom) * ab + (vc * denom) * ac;
+}
+
 fcl::Transform3d transform_of(const Vec3& a, const Vec3& b) {
   fcl::Transform3d x = fcl::Transform3d::Identity();
   const Vec3 d = b - a;
@@ -128,10 +148,6 @@ struct Environment::Impl {
   std::vector<std::shared_ptr<fcl::Capsuled>> capsule_shapes;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects;   // capsules, then the pad
   int pad_object = -1;
-  std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> mesh_model;
-  std::unique_ptr<fcl::CollisionObjectd> mesh_object;            // for distance queries
-  std::shared_ptr<fcl::Sphered> probe_shape;
-  std::unique_ptr<fcl::CollisionObjectd> probe;
   std::vector<std::shared_ptr<fcl::Sphered>> chunk_shapes;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> chunks;
   fcl::DynamicAABBTreeCollisionManagerd object_manager, thread_manager;
@@ -193,16 +209,12 @@ void Environment::Impl::build_objects() {
     std::shared_ptr<fcl::CollisionGeometryd> geometry;
     fcl::Transform3d x = fcl::Transform3d::Identity();
     if (pad_is_mesh) {
-      mesh_model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
-      std::vector<fcl::Triangle> triangles;
-      for (const auto& t : mesh.triangles) triangles.emplace_back(t[0], t[1], t[2]);
-      mesh_model->beginModel();
-      mesh_model->addSubModel(mesh.vertices, triangles);
-      mesh_model->endModel();
-      geometry = mesh_model;
-      mesh_object = std::make_unique<fcl::CollisionObjectd>(mesh_model, x);
-      probe_shape = std::make_shared<fcl::Sphered>(1e-9);
-      probe = std::make_unique<fcl::CollisionObjectd>(probe_shape, x);
+      // Broad phase: the mesh's bounding box (inflated by the contact reach). The narrow phase is
+      // the exact closest triangle (pad meshes are small). FCL's own BVHModel is not used: in FCL
+      // 0.7 it frees with free() what it allocated with new[] (AddressSanitizer stops on it).
+      const Vec3 lo = mesh.lower(), hi = mesh.upper();
+      geometry = std::make_shared<fcl::Boxd>(hi - lo + Vec3::Constant(4 * thread_radius));
+      x.translation() = 0.5 * (lo + hi);
       for (const auto& t : mesh.triangles) {
         const Vec3 e1 = mesh.vertices[t[1]] - mesh.vertices[t[0]], e2 = mesh.vertices[t[2]] - mesh.vertices[t[0]];
         mesh_normals.push_back(e1.cross(e2).normalized());
@@ -311,22 +323,23 @@ void Environment::Impl::find_candidates() {
 
 BoxDistance Environment::Impl::pad_distance(const Vec3& p) const {
   if (!pad_is_mesh) return box_distance(def.pad->centre, def.pad->size, p);
-  // Nearest triangle through FCL; the side from that triangle's outward normal (closed mesh).
-  fcl::Transform3d x = fcl::Transform3d::Identity();
-  x.translation() = p;
-  probe->setTransform(x);
-  probe->computeAABB();
-  fcl::DistanceRequestd request(true);
-  fcl::DistanceResultd result;
-  result.clear();
-  fcl::distance(probe.get(), mesh_object.get(), request, result);
+  // Nearest triangle; the side from its outward normal (closed mesh). Where several triangles are
+  // equally near (an edge or a corner), the one facing p most squarely decides the side.
   BoxDistance out;
-  const Vec3 nearest = result.nearest_points[1];
-  const Vec3 normal = result.b2 >= 0 && result.b2 < static_cast<int>(mesh_normals.size()) ? mesh_normals[result.b2] : Vec3::UnitZ();
-  const double d = (p - nearest).norm();
-  const bool inside = (p - nearest).dot(normal) < 0;
-  out.distance = inside ? -d : d;
-  out.normal = d > 1e-12 ? Vec3((inside ? -1.0 : 1.0) * (p - nearest) / d) : normal;
+  double best = std::numeric_limits<double>::infinity(), facing = -1;
+  for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+    const auto& t = mesh.triangles[k];
+    const Vec3 q = closest_on_triangle(p, mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]);
+    const double d = (p - q).norm();
+    const double f = d > 1e-15 ? std::abs(mesh_normals[k].dot(p - q)) / d : 1.0;
+    if (d < best - 1e-12 || (d < best + 1e-12 && f > facing)) {
+      const bool inside = mesh_normals[k].dot(p - q) < 0;
+      best = std::min(best, d);
+      facing = f;
+      out.distance = inside ? -d : d;
+      out.normal = d > 1e-12 ? Vec3((inside ? -1.0 : 1.0) * (p - q) / d) : mesh_normals[k];
+    }
+  }
   return out;
 }
 
