@@ -1,7 +1,8 @@
 // One physics step of a 120-node 3-0 nylon thread with the environment: two closed instruments
-// and the pad, the thread draped over one jaw and its tails on the pad (contacts every step), and
-// the same scene with the instruments moved away (broad phase only). Compare with
-// BM_ImplicitStep/120 of bench_physics.cpp, the same thread with no environment.
+// and a pad. Near: the thread draped over one jaw, its tails towards the pad (the stiff nylon holds
+// most of them just off it). Away: the instruments 10 cm up, the whole thread lying on the pad
+// (every node in contact). Compare with BM_ImplicitStep/120 of bench_physics.cpp, the same thread
+// with no environment.
 #include <benchmark/benchmark.h>
 
 #include "lapknot/physics/environment.hpp"
@@ -26,6 +27,7 @@ void environment_step(benchmark::State& st, bool near) {
   }
   def.pad = PadDefinition{};
   def.pad->centre = Vec3(0, 0, -0.005);
+  def.pad->size = Vec3(0.2, 0.03, 0.01);  // wide enough for the whole thread to lie on it
   Environment env(def, model);
   // Over the first jaw (4 mm up, at y = 7.5 mm) and down to the pad on both sides.
   // Tails 0.15 mm up: inside the 0.1 mm penalty skin above the 0.1 mm radius, so they are in contact.
