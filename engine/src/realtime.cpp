@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "lapknot/common/content_hash.hpp"
+#include "lapknot/physics/environment.hpp"
 
 namespace lapknot::engine {
 
@@ -42,10 +43,20 @@ std::vector<InstrumentMount> default_mounts() {
   return {left, right};
 }
 
+std::vector<InstrumentMount> scene_mounts(const Scene& scene) {
+  std::vector<InstrumentMount> mounts = default_mounts();
+  if (scene.environment) {
+    const auto& defined = scene.environment->instruments;
+    for (std::size_t i = 0; i < defined.size() && i < mounts.size(); ++i) mounts[i].pivot_world = defined[i].pose.pivot;
+  }
+  return mounts;
+}
+
 RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> mounts,
                            std::vector<hw::InstrumentDevice*> devices, LoopOptions options)
     : scene_(scene), options_(options), state_(scene.initial) {
   sim_ = std::make_unique<physics::Simulator>(scene.model, scene.options);
+  if (scene.environment) environment_ = std::make_unique<physics::Environment>(*scene.environment, scene.model);
   instruments_.resize(mounts.size());
   for (std::size_t i = 0; i < mounts.size(); ++i) {
     Instrument& inst = instruments_[i];
@@ -64,16 +75,18 @@ RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> moun
   snapshot_.thread.reserve(static_cast<std::size_t>(scene.model.node_count));
 }
 
-RealtimeLoop::~RealtimeLoop() = default;
+RealtimeLoop::~RealtimeLoop() {
+  if (sim_) sim_->set_environment(nullptr);
+}
 
 const physics::ThreadState& RealtimeLoop::state() const { return state_; }
 const physics::Simulator& RealtimeLoop::simulator() const { return *sim_; }
 Vec3 RealtimeLoop::tip_world(int i) const { return instruments_[i].tip; }
-int RealtimeLoop::held_node(int i) const { return instruments_[i].held; }
+int RealtimeLoop::held_node(int i) const { return std::max(-1, instruments_[i].held); }
 const hw::ForceCommand& RealtimeLoop::force_sent(int i) const { return instruments_[i].sent; }
 const hw::DeviceSample& RealtimeLoop::sample(int i) const { return instruments_[i].sample; }
 const InstrumentMount& RealtimeLoop::mount(int i) const { return instruments_[i].mount; }
-Vec3 RealtimeLoop::thread_force(int i) const { return instruments_[i].held >= 0 ? instruments_[i].thread_force : Vec3::Zero(); }
+Vec3 RealtimeLoop::thread_force(int i) const { return instruments_[i].held != -1 ? instruments_[i].thread_force : Vec3::Zero(); }
 bool RealtimeLoop::has_device(int i) const { return instruments_[i].device != nullptr; }
 
 void RealtimeLoop::emit(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
@@ -130,6 +143,19 @@ bool RealtimeLoop::tick() {
     const Vec3 tip_velocity = inst.have_tip ? Vec3((inst.tip - inst.previous_tip) / dt) : Vec3::Zero();
     inst.have_tip = true;
     const double jaw = inst.sample.jaw_opening;
+    if (environment_) {
+      // The environment grasps; pose its instrument from the device (the held pose during a fault).
+      if (static_cast<int>(i) < environment_->instrument_count()) {
+        physics::TrocarPose pose;
+        pose.pivot = inst.mount.pivot_world;
+        pose.direction = inst.mount.R_world_D * inst.sample.direction_D;
+        pose.depth = inst.sample.insertion_depth_m;
+        pose.roll = inst.sample.roll_rad;
+        pose.jaw_opening = jaw;
+        environment_->set_instrument_pose(static_cast<int>(i), pose);
+      }
+      continue;
+    }
     if (!inst.fault) {
       if (inst.held < 0 && jaw < options_.grasp.close_below && inst.previous_jaw >= options_.grasp.close_below) {
         const Vec3 direction = inst.mount.R_world_D * inst.sample.direction_D;
@@ -190,18 +216,19 @@ bool RealtimeLoop::tick() {
     controls_.clear();
     for (const physics::ControlNode& c : scene_controls_) {
       bool held = false;
-      for (const Instrument& inst : instruments_) held = held || inst.held == c.node;
+      for (const Instrument& inst : instruments_) held = held || (!environment_ && inst.held == c.node);
       if (!held) controls_.push_back(c);
     }
     const std::size_t first_grasp = controls_.size();
     for (const Instrument& inst : instruments_) {
-      if (inst.held < 0) continue;
+      if (environment_ || inst.held < 0) continue;  // the environment adds its own grasp controls
       physics::ControlNode c;
       c.node = inst.held;
       c.position = inst.proxy_before + (static_cast<double>(s) / steps) * (inst.proxy - inst.proxy_before);
       controls_.push_back(c);
     }
-    const physics::StepReport report = sim_->step(state_, controls_, h);
+    const physics::StepReport report =
+        environment_ ? environment_->step(*sim_, state_, controls_, h) : sim_->step(state_, controls_, h);
     ++stats_.physics_steps;
     if (report.status != physics::StepStatus::Ok) {
       physics_fault = true;
@@ -218,13 +245,14 @@ bool RealtimeLoop::tick() {
       fault_streak_ = 0;
       std::size_t k = first_grasp;
       for (Instrument& inst : instruments_) {
-        if (inst.held >= 0) inst.thread_force = sim_->control_forces()[k++];
+        if (!environment_ && inst.held >= 0) inst.thread_force = sim_->control_forces()[k++];
       }
     }
   }
   if (physics_fault) {
     for (Instrument& inst : instruments_) inst.thread_force.setZero();
   }
+  if (environment_ && !physics_fault) tick_environment_instruments();
 
   // force out
   const bool watchdog_zero = options_.paced && overrun_streak_ >= options_.overrun_limit;
@@ -258,6 +286,41 @@ bool RealtimeLoop::tick() {
     stats_.stopped_because = "devices ended";
   }
   return !over_;
+}
+
+void RealtimeLoop::tick_environment_instruments() {
+  // Grasp and release events, the force fed back, punctures and avulsion, from the environment.
+  const physics::GraspState& grasp = environment_->grasp();
+  for (std::size_t i = 0; i < instruments_.size() && i < grasp.instruments.size(); ++i) {
+    Instrument& inst = instruments_[i];
+    const physics::InstrumentFeedback& fb = grasp.instruments[i];
+    const int held = fb.holds_needle ? -2 : fb.grasped_node;  // -2: the needle
+    if (held != inst.held) {
+      if (inst.held != -1) {
+        emit(hw::EventKind::release, static_cast<int>(i), static_cast<std::uint32_t>(std::max(0, inst.held)),
+             inst.held == -2 ? "needle released" : "node " + std::to_string(inst.held) + " released");
+      }
+      if (held != -1) {
+        emit(hw::EventKind::grasp, static_cast<int>(i), static_cast<std::uint32_t>(std::max(0, held)),
+             held == -2 ? "needle grasped" : "node " + std::to_string(held) + " grasped");
+      }
+      inst.held = held;
+    }
+    inst.thread_force = fb.force;
+    inst.hand_force_world = fb.force;  // the thread (or needle) pulls the instrument: the hand feels it
+  }
+  const auto& punctures = environment_->punctures();
+  for (; punctures_seen_ < punctures.size(); ++punctures_seen_) {
+    const physics::Puncture& p = punctures[punctures_seen_];
+    char text[128];
+    std::snprintf(text, sizeof text, "%s puncture %.2f mm from mark %d", p.entry ? "entry" : "exit", p.mark_distance_mm,
+                  p.nearest_mark);
+    emit(hw::EventKind::puncture, -1, static_cast<std::uint32_t>(punctures_seen_), text);
+  }
+  if (!avulsion_seen_ && environment_->pad().avulsed) {
+    avulsion_seen_ = true;
+    emit(hw::EventKind::avulsion, -1, 0, "the pad was pulled off its base");
+  }
 }
 
 const LoopStats& RealtimeLoop::run(double max_duration) {
@@ -299,7 +362,25 @@ void RealtimeLoop::fill_snapshot(Snapshot& out) const {
     v.roll = inst.sample.roll_rad;
     v.jaw_opening = inst.sample.jaw_opening;
     v.force = inst.mount.R_world_D * inst.sent.tip_force_D;
-    v.grasped_node = inst.held;
+    v.grasped_node = std::max(-1, inst.held);
+  }
+  if (environment_) {
+    const auto& def = environment_->definition();
+    if (def.pad) {
+      out.pad.present = true;
+      out.pad.centre = def.pad->centre;
+      out.pad.size = def.pad->size;
+      out.pad.marks = def.pad->marks;
+      out.pad.slit_start = def.pad->slit_start;
+      out.pad.slit_end = def.pad->slit_end;
+    }
+    if (environment_->has_needle()) {
+      out.needle.present = true;
+      out.needle.arc = environment_->needle_points();
+    }
+    for (std::size_t i = 0; i < instruments_.size() && i < out.instruments.size(); ++i) {
+      out.instruments[i].holds_needle = instruments_[i].held == -2;
+    }
   }
   out.elapsed = time();
   out.message = events_.empty() ? std::string() : events_.back().text;

@@ -187,3 +187,29 @@ TEST(Training, ARescoreThatChangesAPassUpdatesProgress) {
   EXPECT_EQ(progress->status, db::ProgressStatus::kOpen);
   std::filesystem::remove_all(dir);
 }
+
+TEST(Training, TheKnotTyingSceneRunsThroughTheLoopWithItsEnvironment) {
+  // The FCL environment in the real-time loop: the instruments are posed from the devices, the
+  // needle stays in the right instrument, the pre-made stitch reports its two punctures on the
+  // marks, and the pad's pull is tracked for the assessment.
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/knot-tying.json";
+  spec.devices = {"scripted:" + kRoot + "/data/trajectories/knot-tying-hold-left.json",
+                  "scripted:" + kRoot + "/data/trajectories/knot-tying-hold-right.json"};
+  spec.max_duration = 0.5;
+  const auto session = training::run_session(spec);
+  EXPECT_EQ(session.stats.physics_faults, 0u);
+  EXPECT_EQ(session.stats.ticks, 500u);
+  ASSERT_EQ(session.trace.puncture_positions.size(), 2u);
+  ASSERT_EQ(session.trace.target_marks.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    double d = 0;
+    for (int c = 0; c < 3; ++c) d += std::pow(session.trace.puncture_positions[k][c] - session.trace.target_marks[k][c], 2);
+    EXPECT_LT(std::sqrt(d), 0.5e-3) << "puncture " << k;
+  }
+  int punctures = 0;
+  for (const auto& e : session.trace.events) punctures += e.kind == assess::EventKind::puncture;
+  EXPECT_EQ(punctures, 2);
+  EXPECT_EQ(session.trace.tissue.size(), 500u);
+  for (const auto& p : session.final_state.position) ASSERT_TRUE(std::isfinite(p.norm()));
+}

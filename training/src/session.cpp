@@ -95,7 +95,7 @@ SessionResult run_session(const SessionSpec& spec) {
     owned.back()->open();
     devices.push_back(owned.back().get());
   }
-  engine::RealtimeLoop loop(scene, engine::default_mounts(), devices, spec.loop);
+  engine::RealtimeLoop loop(scene, engine::scene_mounts(scene), devices, spec.loop);
   if (spec.snapshots) loop.attach_snapshots(spec.snapshots);
 
   std::unique_ptr<hw::RecordingWriter> recorder;
@@ -138,6 +138,11 @@ SessionResult run_session(const SessionSpec& spec) {
       sample.thread_force = arr(-loop.thread_force(i));  // force on the thread at the grasp
       sample.grasping = loop.held_node(i) >= 0;
       trace.instruments[i].push_back(sample);
+    }
+    if (const physics::Environment* env = loop.environment(); env && env->definition().pad) {
+      const Vec3 pull = env->pad().pull;
+      trace.tissue.time.push_back(t);
+      trace.tissue.force.push_back(arr(pull));
     }
     // Thread breakage: the most stretched link's tension past the material's breaking load.
     const double tension = loop.simulator().max_strain() * scene.model.stretch_stiffness[0] * scene.model.link_rest_length[0];
@@ -182,6 +187,13 @@ SessionResult run_session(const SessionSpec& spec) {
   }
   result.events = loop.events();
 
+  // Where the needle went through the tissue, and where it should have.
+  if (const physics::Environment* env = loop.environment()) {
+    for (const auto& p : env->punctures()) trace.puncture_positions.push_back(arr(p.position));
+    if (env->definition().pad) {
+      for (const auto& m : env->definition().pad->marks) trace.target_marks.push_back(arr(m));
+    }
+  }
   // The knot as tied.
   KnotOutcome& knot = result.knot;
   knot.final = assess::classify_knot(result.final_state.position, contact_pairs(loop.simulator()));

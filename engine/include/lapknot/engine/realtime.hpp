@@ -126,6 +126,11 @@ class RealtimeLoop {
   void add_event(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
     emit(kind, instrument, code, std::move(text));
   }
+  // The scene's environment (instruments, pad, needle, stitch), or null when it has none. With an
+  // environment the instruments are posed in it from the devices, the environment grasps (thread
+  // nodes between closing jaws, the needle between both jaw faces) and its contact force on each
+  // instrument is what is fed back.
+  const physics::Environment* environment() const { return environment_.get(); }
   // The current moment as a Snapshot (what publish() hands a viewer).
   void fill_snapshot(Snapshot& out) const;
   // FNV-1a over the bytes of every node's position, velocity, torsion and rate: equal states,
@@ -140,6 +145,10 @@ class RealtimeLoop {
   const Scene& scene_;
   LoopOptions options_;
   std::unique_ptr<physics::Simulator> sim_;
+  std::unique_ptr<physics::Environment> environment_;
+  std::size_t punctures_seen_ = 0;
+  bool avulsion_seen_ = false;
+  void tick_environment_instruments();
   physics::ThreadState state_;
   std::vector<Instrument> instruments_;
   std::vector<physics::ControlNode> controls_;
@@ -163,5 +172,7 @@ class RealtimeLoop {
 // Default mounts of the two instruments for scenes that do not place them: trocars 16 cm apart,
 // 12 cm above the work area, as in an FLS box trainer.
 std::vector<InstrumentMount> default_mounts();
+// The scene's own trocar pivots when its environment places instruments, else default_mounts().
+std::vector<InstrumentMount> scene_mounts(const Scene& scene);
 
 }  // namespace lapknot::engine
