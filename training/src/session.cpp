@@ -124,6 +124,7 @@ SessionResult run_session(const SessionSpec& spec) {
   bool breakage_reported = false;
   while (loop.tick_count() < max_ticks && !(spec.stop && spec.stop->load())) {
     const bool more = loop.tick();
+    if (spec.on_tick) spec.on_tick(loop);
     const double t = loop.time();
     for (int i = 0; i < 2; ++i) {
       if (!loop.has_device(i)) continue;

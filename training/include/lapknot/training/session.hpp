@@ -7,6 +7,7 @@
 // recorded attempt can be rebuilt at any time and re-scored under a new rubric.
 #include <array>
 #include <atomic>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,6 +33,8 @@ struct SessionSpec {
   bool keep_snapshots = false;                  // a Snapshot per frame in the result (replay view)
   std::string exercise;                         // shown on the heads-up display
   const std::atomic<bool>* stop = nullptr;      // set from another thread to end the session
+  // Called after every tick (e.g. a test checking each physics step); the loop is read-only.
+  std::function<void(const engine::RealtimeLoop&)> on_tick;
 };
 
 struct KnotOutcome {

@@ -1,0 +1,246 @@
+#!/usr/bin/env python3
+"""Writes the instrument-tie scenes and trajectories (issue 9): data/scenes/instrument-tie*.json and
+data/trajectories/tie-KNOT-{left,right}.json. Run from the repository root.
+
+The scene: 3-0 nylon through a tissue bite 1 cm wide (the bite's nodes pinned: the tissue holds
+them, and the tails hang from it exactly as from a stitch), the long end rising from the left hole
+and held near its end by the right instrument (the needle driver; its jaws close on it in the first
+keyframes), the short tail rising from the right hole towards +x. Both instruments come through
+trocars 8 cm to either side, 10 cm up.
+
+One throw, the way surgeons tie intracorporeally: the left grasper holds its closed jaws still over
+the stitch, pointing across; the right carries the long end around the left jaws (a circle about
+the jaws' axis, once or twice, clockwise or anticlockwise seen from the left trocar); the left opens,
+advances its jaws to the short tail near its end, closes on it and pulls it back through the wrap,
+which slides off its jaw tips; both pull apart along the stitch line to lay the throw down. The
+geometry below is computed from the thread's nodes and the trocars, never typed in.
+
+Status (see README, "Instrument ties"): the grasp of the long end and the C-loop work (tested in
+tests/training/test_ties.cpp); the rest of the throw does not yet hold physically."""
+import json, math, os
+
+# ---------------------------------------------------------------- small vector helpers
+def add(a, b): return [a[i] + b[i] for i in range(3)]
+def sub(a, b): return [a[i] - b[i] for i in range(3)]
+def mul(a, s): return [a[i] * s for i in range(3)]
+def dot(a, b): return sum(a[i] * b[i] for i in range(3))
+def cross(a, b): return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+def norm(a): return math.sqrt(dot(a, a))
+def unit(a): return mul(a, 1.0 / norm(a))
+def lerp(a, b, f): return add(a, mul(sub(b, a), f))
+def rnd(p, digits=6): return [round(c, digits) for c in p]
+
+# ---------------------------------------------------------------- the thread
+HOLE_LONG = [-0.005, 0.0, 0.0]     # where the long end comes out of the pad
+HOLE_SHORT = [0.005, 0.0, 0.0]     # where the short tail comes out
+LONG_ANGLE = math.radians(70)      # the long end leaves the pad this steeply (towards -x)
+SHORT_ANGLE = math.radians(27)     # the short tail leaves it at this angle (towards +x)
+LONG_LENGTH = 0.040                # m from the hole to the long end
+SHORT_LENGTH = 0.022               # m from the hole to the short tail's end
+BITE_HANDLE = 0.003                # m, Bezier handles of the bite (radius of curvature >= ~3 mm)
+BITE_STRAIGHT = 0.0024             # m of straight thread under each hole
+LINK = 0.0008                      # m, link length at full resolution
+
+LONG_OUT = [0.15 / 1.0, 0.5, 0.85]               # the long end rises steeply away from the camera (+y)
+LONG_OUT = [c / math.sqrt(0.15 ** 2 + 0.5 ** 2 + 0.85 ** 2) for c in LONG_OUT]
+SHORT_OUT = [math.cos(SHORT_ANGLE), 0.0, math.sin(SHORT_ANGLE)]
+
+def bezier(p0, p1, p2, p3, f):
+    g = 1 - f
+    return [g ** 3 * p0[i] + 3 * g * g * f * p1[i] + 3 * g * f * f * p2[i] + f ** 3 * p3[i] for i in range(3)]
+
+def thread_polyline(samples=400):
+    """Node 0 is the long end; the bite is a smooth cubic under the surface; the short tail last."""
+    pts = [add(HOLE_LONG, mul(LONG_OUT, LONG_LENGTH * (1 - k / 100))) for k in range(100)]
+    # Straight for BITE_STRAIGHT under each hole: the free tails then leave a pinned straight piece
+    # (no curvature jump at the last pinned node, whose bending moment would swing the tail).
+    p0, p3 = add(HOLE_LONG, mul(LONG_OUT, -BITE_STRAIGHT)), sub(HOLE_SHORT, mul(SHORT_OUT, BITE_STRAIGHT))
+    pts += [lerp(HOLE_LONG, p0, k / 10) for k in range(10)]
+    a, d = add(p0, mul(LONG_OUT, -BITE_HANDLE)), sub(p3, mul(SHORT_OUT, BITE_HANDLE))
+    pts += [bezier(p0, a, d, p3, k / samples) for k in range(samples)]
+    pts += [lerp(p3, HOLE_SHORT, k / 10) for k in range(10)]
+    pts += [add(HOLE_SHORT, mul(SHORT_OUT, SHORT_LENGTH * k / 100)) for k in range(101)]
+    return pts
+
+def resample(pts, link):
+    """Nodes at arc-length spacing `link` along the polyline (what make_state_along does)."""
+    cum = [0.0]
+    for k in range(1, len(pts)): cum.append(cum[-1] + norm(sub(pts[k], pts[k - 1])))
+    count = int(cum[-1] / link) + 1
+    nodes, j = [], 0
+    for n in range(count):
+        s = n * link
+        while j + 1 < len(cum) - 1 and cum[j + 1] < s: j += 1
+        f = (s - cum[j]) / (cum[j + 1] - cum[j])
+        nodes.append(lerp(pts[j], pts[j + 1], f))
+    return nodes, (count - 1) * link
+
+# ---------------------------------------------------------------- instruments
+# Low side ports: the right's shaft must stay clear of the left jaws while its tip circles them
+# (the shaft passes beyond the left jaw tips when it is over their axis), and every pose must stay
+# within 1.2 rad of the trocar axis (the device workspace).
+PIVOT = {"left": [-0.12, -0.01, 0.07], "right": [0.12, -0.01, 0.09]}
+# The jaws take the node nearest their middle, so the thread is held there. They close only to HOLD:
+# fully closed jaws are one capsule on the axis, and the held node's neighbours would be inside it.
+GRIP_ALONG = {"left": 0.0075, "right": 0.0075}
+WRAP_ALONG = 0.007                 # m from the left hinge to the wrap
+WRAP_AHEAD = 0.005                 # m the wrap's plane lies ahead of the long end's hole (tension keeps the wrap towards the hinge)
+OPEN = 0.55                        # jaw opening to take the tail
+PULL = {"left": [-0.010, -0.004, 0.010], "right": [0.020, 0.004, 0.012]}  # grips when the throw is laid down
+HOLD = 0.25                        # jaw opening while holding (grasped below 0.3, released above it)
+INSTRUMENT_INDEX = {"left": 0, "right": 1}
+
+def tip_for(side, grip):
+    """Tip (hinge) that puts the jaws' grip point on `grip`: hinge, grip and pivot are on the shaft axis."""
+    p = PIVOT[side]
+    d = sub(grip, p)
+    n = norm(d)
+    return add(p, mul(d, (n - GRIP_ALONG[side]) / n))
+
+def axis_at(side, grip):
+    return unit(sub(grip, PIVOT[side]))
+
+class Track:
+    """Keyframes of one instrument: grip-point positions and jaw openings over time."""
+    def __init__(self, side, grip, jaw):
+        self.side, self.keys = side, [(0.0, grip, jaw)]
+    @property
+    def t(self): return self.keys[-1][0]
+    @property
+    def grip(self): return self.keys[-1][1]
+    @property
+    def jaw(self): return self.keys[-1][2]
+    def hold(self, duration):
+        self.keys.append((self.t + duration, self.grip, self.jaw))
+    def jaws(self, opening, duration):
+        self.keys.append((self.t + duration, self.grip, opening))
+    def move(self, target, duration, steps=3, jaw=None):
+        """Straight line in `steps` keyframes (so Catmull-Rom cannot bow it much)."""
+        start, t0 = self.grip, self.t
+        for k in range(1, steps + 1):
+            self.keys.append((t0 + duration * k / steps, lerp(start, target, k / steps), self.jaw if jaw is None else jaw))
+    def arc(self, centre, e1, e2, radius, phi0, phi1, duration, per_key=math.radians(30)):
+        steps = max(2, int(math.ceil(abs(phi1 - phi0) / per_key)))
+        t0 = self.t
+        for k in range(1, steps + 1):
+            phi = phi0 + (phi1 - phi0) * k / steps
+            p = add(centre, add(mul(e1, radius * math.cos(phi)), mul(e2, radius * math.sin(phi))))
+            self.keys.append((t0 + duration * k / steps, p, self.jaw))
+    def wait_until(self, t):
+        if t > self.t: self.keys.append((t, self.grip, self.jaw))
+    def json(self, description):
+        frames = [{"t": round(t, 4), "tip": rnd(tip_for(self.side, g)), "jaw": round(j, 3)} for t, g, j in self.keys]
+        return {"description": description, "pivot": PIVOT[self.side], "keyframes": frames}
+
+# ---------------------------------------------------------------- the tie
+def plan_tie(nodes, wraps_per_throw, senses, speed=1.0, wobble=0.0):
+    """Trajectories for a knot: one throw per entry of wraps_per_throw/senses (+1 anticlockwise about
+    the left jaws' axis seen from behind the left instrument, -1 clockwise). speed scales time."""
+    n = len(nodes)
+    long_grip = 3                                   # the right jaws hold node 3 of the long end
+    tail_grip = n - 1 - 4                           # the left takes the tail 4 links from its end
+    s = 1.0 / speed
+    right = Track("right", nodes[long_grip], 0.35)
+    # The left jaws' wrap point: over the stitch, with the long end's hole in the wrap's plane.
+    d0 = axis_at("left", [0.0, 0.0, 0.012])
+    delta = -0.012 * d0[2] / d0[0]
+    wrap_centre0 = add([HOLE_LONG[0] + delta, 0.0, 0.012], mul(d0, WRAP_AHEAD))
+    left = Track("left", add(wrap_centre0, mul(axis_at("left", wrap_centre0), GRIP_ALONG["left"] - WRAP_ALONG)), 0.0)
+    right.jaws(HOLD, 0.15 * s)                      # the right closes on the long end
+    right.hold(0.1 * s)
+    left.wait_until(right.t)
+    for throw, (wraps, sense) in enumerate(zip(wraps_per_throw, senses)):
+        # The left's jaws over the stitch, closed, pointing across.
+        grip_l = left.grip
+        d = axis_at("left", grip_l)
+        hinge = sub(grip_l, mul(d, GRIP_ALONG["left"]))
+        centre = add(hinge, mul(d, WRAP_ALONG))
+        up = unit(sub([0, 0, 1], mul(d, d[2])))
+        e2 = cross(d, up)
+        radius = 0.007
+        # Where the right starts its circle: on the side of the long end (behind the jaws: -x).
+        start_dir = unit(sub(right.grip, centre))
+        start_dir = unit(sub(start_dir, mul(d, dot(start_dir, d))))
+        phi_start = math.atan2(dot(start_dir, e2), dot(start_dir, up))
+        right.move(add(centre, add(mul(up, radius * math.cos(phi_start)), mul(e2, radius * math.sin(phi_start)))), 0.4 * s)
+        turn = sense * (2 * math.pi * wraps + math.radians(60))
+        right.arc(centre, up, e2, radius, phi_start, phi_start + turn, (0.6 + 0.5 * wraps) * s)
+        # The right stands off to keep the wrap on the jaws, a little away from them.
+        out = unit(sub(right.grip, centre))
+        right.move(add(centre, mul(out, 0.010)), 0.3 * s)
+        left.wait_until(right.t)
+        # The left opens and advances to the tail, closes on it.
+        target = nodes[tail_grip]
+        left.jaws(OPEN, 0.2 * s)
+        d_t = axis_at("left", target)
+        left.move(sub(target, mul(d_t, 0.008)), 0.35 * s, steps=2)
+        left.move(target, 0.3 * s, steps=2)
+        left.jaws(HOLD, 0.2 * s)
+        left.hold(0.1 * s)
+        right.wait_until(left.t)
+        # Back through the wrap, and both pull apart along the stitch line.
+        left.move(PULL["left"], 0.6 * s, steps=3)
+        right.move(PULL["right"], 0.6 * s, steps=3)
+        left.hold(0.3 * s)
+        right.hold(0.3 * s)
+    end = max(left.t, right.t) + 0.2
+    left.wait_until(end)
+    right.wait_until(end)
+    return left, right, long_grip, tail_grip
+
+# ---------------------------------------------------------------- scene
+def initial_pose(track):
+    t, grip, jaw = track.keys[0]
+    tip = tip_for(track.side, grip)
+    d = sub(tip, PIVOT[track.side])
+    return {"name": track.side, "pivot": PIVOT[track.side], "direction": rnd(unit(d)), "depth": round(norm(d), 6), "jaw_opening": jaw}
+
+def scene_json(name, nodes, length, description, tracks):
+    pinned = [k for k, p in enumerate(nodes) if p[2] < 2e-4]
+    pts = [rnd(p, 7) for p in thread_polyline(100)]  # the loader places the nodes along it as resample() does
+    left0, right0 = initial_pose(tracks[0]), initial_pose(tracks[1])
+    return {
+        "version": 1,
+        "name": name,
+        "description": description,
+        "thread": {"material": {"preset": "nylon-3-0", "length": round(length, 7), "nodes": len(nodes)}},
+        "shape": {"points": pts},
+        "integrator": {"method": "implicit-euler", "dt": 0.001},
+        "duration": 10.0,
+        "output_interval": 0.01,
+        "controls": [{"node": k, "kind": "pinned"} for k in pinned],
+        "environment": {
+            "friction": 0.3,
+            "instruments": [left0, right0],
+            "pad": {"centre": [0, 0, -0.005], "size": [0.06, 0.03, 0.01],
+                    "marks": [HOLE_LONG, HOLE_SHORT]},
+        },
+    }
+
+def write(path, data):
+    with open(path, "w") as f:
+        json.dump(data, f, indent=1)
+        f.write("\n")
+
+KNOTS = {
+    "single": ([1], [+1]),
+    "square": ([1, 1], [+1, -1]),
+    "granny": ([1, 1], [+1, +1]),
+    "surgeon": ([2, 1], [+1, -1]),
+    "fls": ([2, 1, 1], [+1, -1, +1]),
+}
+
+if __name__ == "__main__":
+    import sys
+    nodes, length = resample(thread_polyline(), LINK)
+    left, right, _, _ = plan_tie(nodes, [1], [+1])
+    write(os.path.join("data", "scenes", "instrument-tie.json"),
+          scene_json("instrument tie", nodes, length, "3-0 nylon through a 1 cm tissue bite (its nodes pinned), long end held by the right instrument, short tail free: for instrument ties", (left, right)))
+    # Only the single throw is written by default: it is the one the tests run. The multi-throw
+    # plans are written on request (python3 tools/make_ties.py square) and are untested.
+    only = sys.argv[1:] or ["single"]
+    for knot in only:
+        wraps, senses = KNOTS[knot]
+        left, right, _, _ = plan_tie(nodes, wraps, senses)
+        write(os.path.join("data", "trajectories", f"tie-{knot}-left.json"), left.json(f"instrument tie, {knot}: left grasper"))
+        write(os.path.join("data", "trajectories", f"tie-{knot}-right.json"), right.json(f"instrument tie, {knot}: right needle driver"))
