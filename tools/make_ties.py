@@ -33,17 +33,15 @@ def rnd(p, digits=6): return [round(c, digits) for c in p]
 # ---------------------------------------------------------------- the thread
 HOLE_LONG = [-0.005, 0.0, 0.0]     # where the long end comes out of the pad
 HOLE_SHORT = [0.005, 0.0, 0.0]     # where the short tail comes out
-LONG_ANGLE = math.radians(70)      # the long end leaves the pad this steeply (towards -x)
-SHORT_ANGLE = math.radians(27)     # the short tail leaves it at this angle (towards +x)
-LONG_LENGTH = 0.040                # m from the hole to the long end
+LONG_LENGTH = 0.044                # m from the hole to the long end
 SHORT_LENGTH = 0.022               # m from the hole to the short tail's end
-BITE_HANDLE = 0.003                # m, Bezier handles of the bite (radius of curvature >= ~3 mm)
-BITE_STRAIGHT = 0.0024             # m of straight thread under each hole
+BITE_HANDLE = 0.0035               # m, Bezier handles of the bite (radius of curvature >= ~3 mm)
+BITE_STRAIGHT = 0.0008             # m of straight thread under each hole
 LINK = 0.0008                      # m, link length at full resolution
 
-LONG_OUT = [0.15 / 1.0, 0.5, 0.85]               # the long end rises steeply away from the camera (+y)
-LONG_OUT = [c / math.sqrt(0.15 ** 2 + 0.5 ** 2 + 0.85 ** 2) for c in LONG_OUT]
-SHORT_OUT = [math.cos(SHORT_ANGLE), 0.0, math.sin(SHORT_ANGLE)]
+LONG_OUT = [0.3, 0.45, 0.84]       # the long end rises steeply, away from the camera (+y)
+SHORT_OUT = [0.89, 0.06, 0.45]     # the short tail leaves at 27 degrees towards +x: ahead of the left jaws
+LONG_OUT, SHORT_OUT = [c / math.sqrt(sum(v * v for v in LONG_OUT)) for c in LONG_OUT], [c / math.sqrt(sum(v * v for v in SHORT_OUT)) for c in SHORT_OUT]
 
 def bezier(p0, p1, p2, p3, f):
     g = 1 - f
@@ -79,14 +77,22 @@ def resample(pts, link):
 # Low side ports: the right's shaft must stay clear of the left jaws while its tip circles them
 # (the shaft passes beyond the left jaw tips when it is over their axis), and every pose must stay
 # within 1.2 rad of the trocar axis (the device workspace).
-PIVOT = {"left": [-0.12, -0.01, 0.07], "right": [0.12, -0.01, 0.09]}
+PIVOT = {"left": [-0.12, -0.01, 0.078], "right": [0.12, -0.01, 0.09]}
 # The jaws take the node nearest their middle, so the thread is held there. They close only to HOLD:
 # fully closed jaws are one capsule on the axis, and the held node's neighbours would be inside it.
-GRIP_ALONG = {"left": 0.0075, "right": 0.0075}
-WRAP_ALONG = 0.007                 # m from the left hinge to the wrap
-WRAP_AHEAD = 0.005                 # m the wrap's plane lies ahead of the long end's hole (tension keeps the wrap towards the hinge)
-OPEN = 0.55                        # jaw opening to take the tail
+GRIP_ALONG = {"left": 0.0075, "right": 0.005}
+JAW_LENGTH = {"left": 0.015, "right": 0.010}   # the right is a needle driver: short jaws, which stay
+                                               # clear of the left jaws while it circles them
+WRAP_ALONG = 0.013                 # m from the left hinge to the wrap
+WRAP_AHEAD = 0.012                 # m the wrap's plane lies ahead of the long end's hole (tension keeps the wrap towards the hinge)
+WRAP_HEIGHT = 0.022                # m above the pad of the wrap (the circle's lowest point stays above it)
+ORBIT_RADIUS = 0.012               # m, the right's circle about the left jaws (its shaft then passes beyond their tips)
+SLACK = 0.4                        # the right comes this fraction of the way in to the jaws after the wrap
+OPEN = 0.35                        # jaw opening to take the tail
 PULL = {"left": [-0.010, -0.004, 0.010], "right": [0.020, 0.004, 0.012]}  # grips when the throw is laid down
+HOLD_RIGHT = 0.29                  # short jaws are nearer their hinge at the grip: held a little wider
+TAKE_ALONG = 0.0075                # m from the left hinge where its jaws take the tail
+HOLD_TIGHT = 0.2                  # the left's jaws once the tail is held (above grasp_below, 0.15)
 HOLD = 0.25                        # jaw opening while holding (grasped below 0.3, released above it)
 INSTRUMENT_INDEX = {"left": 0, "right": 1}
 
@@ -100,36 +106,62 @@ def tip_for(side, grip):
 def axis_at(side, grip):
     return unit(sub(grip, PIVOT[side]))
 
+def roll_facing(side, grip, towards):
+    """Roll (physics convention: 0 opens the jaws along normalise(z x d)) that turns the jaws' width
+    axis w = d x u towards `towards`: a thread held at the grip and pulled that way leaves across
+    the jaws, through their gap, instead of being bent round one of them."""
+    d = axis_at(side, grip)
+    e1 = unit(cross([0, 0, 1], d))
+    e2 = cross(d, e1)
+    r = sub(towards, grip)
+    r = unit(sub(r, mul(d, dot(r, d))))
+    u = cross(r, d)                     # then d x u = r
+    return math.atan2(dot(u, e2), dot(u, e1))
+
 class Track:
-    """Keyframes of one instrument: grip-point positions and jaw openings over time."""
+    """Keyframes of one instrument: grip-point positions, jaw openings and rolls over time. With
+    `face` set to a point, each new keyframe's roll turns the jaws' width axis towards it."""
     def __init__(self, side, grip, jaw):
-        self.side, self.keys = side, [(0.0, grip, jaw)]
+        self.side, self.face = side, None
+        self.keys = [(0.0, grip, jaw, 0.0)]
     @property
     def t(self): return self.keys[-1][0]
     @property
     def grip(self): return self.keys[-1][1]
     @property
     def jaw(self): return self.keys[-1][2]
+    @property
+    def roll(self): return self.keys[-1][3]
+    def add_key(self, t, grip, jaw):
+        roll = self.roll
+        if self.face is not None:
+            target = roll_facing(self.side, grip, self.face)
+            roll += math.remainder(target - roll, math.pi)   # w and -w alike: the least turn
+        self.keys.append((t, grip, jaw, roll))
     def hold(self, duration):
-        self.keys.append((self.t + duration, self.grip, self.jaw))
+        self.add_key(self.t + duration, self.grip, self.jaw)
     def jaws(self, opening, duration):
-        self.keys.append((self.t + duration, self.grip, opening))
+        self.add_key(self.t + duration, self.grip, opening)
     def move(self, target, duration, steps=3, jaw=None):
         """Straight line in `steps` keyframes (so Catmull-Rom cannot bow it much)."""
         start, t0 = self.grip, self.t
         for k in range(1, steps + 1):
-            self.keys.append((t0 + duration * k / steps, lerp(start, target, k / steps), self.jaw if jaw is None else jaw))
+            self.add_key(t0 + duration * k / steps, lerp(start, target, k / steps), self.jaw if jaw is None else jaw)
     def arc(self, centre, e1, e2, radius, phi0, phi1, duration, per_key=math.radians(30)):
         steps = max(2, int(math.ceil(abs(phi1 - phi0) / per_key)))
         t0 = self.t
         for k in range(1, steps + 1):
             phi = phi0 + (phi1 - phi0) * k / steps
             p = add(centre, add(mul(e1, radius * math.cos(phi)), mul(e2, radius * math.sin(phi))))
-            self.keys.append((t0 + duration * k / steps, p, self.jaw))
+            self.add_key(t0 + duration * k / steps, p, self.jaw)
     def wait_until(self, t):
-        if t > self.t: self.keys.append((t, self.grip, self.jaw))
+        if t > self.t: self.add_key(t, self.grip, self.jaw)
     def json(self, description):
-        frames = [{"t": round(t, 4), "tip": rnd(tip_for(self.side, g)), "jaw": round(j, 3)} for t, g, j in self.keys]
+        for t, g, j, r in self.keys:  # the device workspace: at most 1.2 rad from the trocar axis (-z)
+            d = unit(sub(tip_for(self.side, g), PIVOT[self.side]))
+            assert math.acos(-d[2]) < 1.17, f"{self.side} at t = {t:.2f} s: {math.acos(-d[2]):.3f} rad from the trocar axis"
+        frames = [{"t": round(t, 4), "tip": rnd(tip_for(self.side, g)), "roll": round(r, 4), "jaw": round(j, 3)}
+                  for t, g, j, r in self.keys]
         return {"description": description, "pivot": PIVOT[self.side], "keyframes": frames}
 
 # ---------------------------------------------------------------- the tie
@@ -140,13 +172,14 @@ def plan_tie(nodes, wraps_per_throw, senses, speed=1.0, wobble=0.0):
     long_grip = 3                                   # the right jaws hold node 3 of the long end
     tail_grip = n - 1 - 4                           # the left takes the tail 4 links from its end
     s = 1.0 / speed
-    right = Track("right", nodes[long_grip], 0.35)
+    right = Track("right", nodes[long_grip], 0.45)
     # The left jaws' wrap point: over the stitch, with the long end's hole in the wrap's plane.
-    d0 = axis_at("left", [0.0, 0.0, 0.012])
-    delta = -0.012 * d0[2] / d0[0]
-    wrap_centre0 = add([HOLE_LONG[0] + delta, 0.0, 0.012], mul(d0, WRAP_AHEAD))
+    d0 = axis_at("left", [0.0, 0.0, WRAP_HEIGHT])
+    delta = -WRAP_HEIGHT * d0[2] / d0[0]
+    wrap_centre0 = add([HOLE_LONG[0] + delta, 0.0, WRAP_HEIGHT], mul(d0, WRAP_AHEAD))
     left = Track("left", add(wrap_centre0, mul(axis_at("left", wrap_centre0), GRIP_ALONG["left"] - WRAP_ALONG)), 0.0)
-    right.jaws(HOLD, 0.15 * s)                      # the right closes on the long end
+    right.jaws(HOLD_RIGHT, 0.15 * s)                # the right closes on the long end
+    right.hold(0.1 * s)
     right.hold(0.1 * s)
     left.wait_until(right.t)
     for throw, (wraps, sense) in enumerate(zip(wraps_per_throw, senses)):
@@ -157,30 +190,42 @@ def plan_tie(nodes, wraps_per_throw, senses, speed=1.0, wobble=0.0):
         centre = add(hinge, mul(d, WRAP_ALONG))
         up = unit(sub([0, 0, 1], mul(d, d[2])))
         e2 = cross(d, up)
-        radius = 0.007
+        radius = ORBIT_RADIUS
         # Where the right starts its circle: on the side of the long end (behind the jaws: -x).
         start_dir = unit(sub(right.grip, centre))
         start_dir = unit(sub(start_dir, mul(d, dot(start_dir, d))))
         phi_start = math.atan2(dot(start_dir, e2), dot(start_dir, up))
+        right.face = centre                          # the long end leaves the right's jaws towards the wrap
         right.move(add(centre, add(mul(up, radius * math.cos(phi_start)), mul(e2, radius * math.sin(phi_start)))), 0.4 * s)
         turn = sense * (2 * math.pi * wraps + math.radians(60))
         right.arc(centre, up, e2, radius, phi_start, phi_start + turn, (0.6 + 0.5 * wraps) * s)
-        # The right stands off to keep the wrap on the jaws, a little away from them.
-        out = unit(sub(right.grip, centre))
-        right.move(add(centre, mul(out, 0.010)), 0.3 * s)
+        # The right then comes in towards the jaws: the wrap goes slack and the stiff nylon springs
+        # open into a loose loop around them (a tight coil would grip the jaws: with mu = 0.3 a
+        # full turn holds more than the pull on its ends, so it could not slide off them later).
+        right.move(lerp(right.grip, centre, SLACK), 0.3 * s)
         left.wait_until(right.t)
-        # The left opens and advances to the tail, closes on it.
+        # The left opens a little and advances to the tail (the loose loop stays where it is, the
+        # jaws go on through it), and closes on the tail.
+        # The jaws open a little (opening spreads the wrap on them, pulling thread through it: the
+        # right comes in further meanwhile) and take the tail at their middle: the node nearest it
+        # is the one taken, not one of the wrap's. (Opened before the wrap instead, the wrap on the
+        # open jaws pulled harder and the closing jaws then pinched it.)
         target = nodes[tail_grip]
         left.jaws(OPEN, 0.2 * s)
+        right.move(lerp(right.grip, centre, SLACK), 0.2 * s, steps=1)
         d_t = axis_at("left", target)
-        left.move(sub(target, mul(d_t, 0.008)), 0.35 * s, steps=2)
-        left.move(target, 0.3 * s, steps=2)
+        grip_at = sub(target, mul(d_t, TAKE_ALONG - GRIP_ALONG["left"]))  # the tail TAKE_ALONG from the hinge
+        left.move(sub(grip_at, mul(d_t, 0.008)), 0.35 * s, steps=2)
+        left.move(grip_at, 0.3 * s, steps=2)
         left.jaws(HOLD, 0.2 * s)
         left.hold(0.1 * s)
         right.wait_until(left.t)
-        # Back through the wrap, and both pull apart along the stitch line.
-        left.move(PULL["left"], 0.6 * s, steps=3)
-        right.move(PULL["right"], 0.6 * s, steps=3)
+        # Back through the loop, which slides off the left jaw tips over the tail, the right
+        # holding still; then both pull apart along the stitch line, slowly, to lay the throw down.
+        left.jaws(HOLD_TIGHT, 0.1 * s)               # nearly parallel jaws: the wrap slips off their tips
+        left.move(PULL["left"], 0.8 * s, steps=4)
+        right.wait_until(left.t)
+        right.move(PULL["right"], 0.8 * s, steps=4)
         left.hold(0.3 * s)
         right.hold(0.3 * s)
     end = max(left.t, right.t) + 0.2
@@ -190,10 +235,11 @@ def plan_tie(nodes, wraps_per_throw, senses, speed=1.0, wobble=0.0):
 
 # ---------------------------------------------------------------- scene
 def initial_pose(track):
-    t, grip, jaw = track.keys[0]
+    t, grip, jaw, roll = track.keys[0]
     tip = tip_for(track.side, grip)
     d = sub(tip, PIVOT[track.side])
-    return {"name": track.side, "pivot": PIVOT[track.side], "direction": rnd(unit(d)), "depth": round(norm(d), 6), "jaw_opening": jaw}
+    return {"name": track.side, "pivot": PIVOT[track.side], "direction": rnd(unit(d)), "depth": round(norm(d), 6), "roll": roll, "jaw_opening": jaw,
+            "geometry": {"jaw_length": JAW_LENGTH[track.side]}}
 
 def scene_json(name, nodes, length, description, tracks):
     pinned = [k for k, p in enumerate(nodes) if p[2] < 2e-4]

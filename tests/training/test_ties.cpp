@@ -1,21 +1,28 @@
-// Instrument ties in the full simulation (issue 9), from the scene and trajectory files written by
-// tools/make_ties.py. What is tested is what works so far: the right instrument takes the long end
-// in its first keyframes and carries it around the left jaws, and the thread ends up wound on
-// them (the C-loop), with no link passing through another at any step, no physics fault and no
-// tension near the breaking load. The rest of the throw does not yet hold (see README, "Instrument
-// ties"), so it is not claimed here.
+// Instrument ties in the full simulation (issue 9), end to end from the scene and trajectory files
+// written by tools/make_ties.py: instruments with jaws, thread-instrument contact and friction,
+// grasping, the thread through a tissue bite (its nodes pinned). For each scripted knot: the type
+// the classifier gives the final state, the throws the tracker saw during the attempt, no link
+// passing through another at any physics step, no fault, no breakage, and the knot-security pull.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <set>
+#include <unistd.h>
 
 #include "lapknot/physics/environment.hpp"
-#include "lapknot/training/session.hpp"
+#include "lapknot/training/attempt.hpp"
 #include "../physics/crossing_check.hpp"
 
 using namespace lapknot;
 
 namespace {
 const std::string kRoot = LAPKNOT_SOURCE_DIR;
+
+std::array<std::string, 2> tie_devices(const std::string& knot) {
+  return {"scripted:" + kRoot + "/data/trajectories/tie-" + knot + "-left.json",
+          "scripted:" + kRoot + "/data/trajectories/tie-" + knot + "-right.json"};
+}
 
 // Winding angle (rad) of the thread about the line (origin, axis), following the nodes from
 // `from` to `to`: each link adds its signed turn about the axis, anticlockwise positive.
@@ -37,58 +44,114 @@ double winding_about(const std::vector<physics::Vec3>& x, int from, int to, cons
   }
   return total;
 }
-}  // namespace
 
-TEST(InstrumentTie, TheRightCarriesTheLongEndAroundTheLeftJawsIntoACLoop) {
+struct TieRun {
+  training::SessionResult session;
+  int pass_throughs = 0;        // physics steps in which two links passed through each other
+  double peak_tension = 0;      // N, largest link tension outside the pinned tissue bite
+  double max_wrap_turns = 0;    // turns of the long end about the left jaws (signed, largest |.|)
+};
+
+TieRun run_tie(const std::string& knot) {
   training::SessionSpec spec;
   spec.scene_path = kRoot + "/data/scenes/instrument-tie.json";
-  spec.devices[0] = "scripted:" + kRoot + "/data/trajectories/tie-single-left.json";
-  spec.devices[1] = "scripted:" + kRoot + "/data/trajectories/tie-single-right.json";
-  // The wrap is made by 2.2 s (tools/make_ties.py: grasp 0.25 s, circle 1.1 s, stand-off 0.3 s);
-  // after that the left opens to take the tail.
-  spec.max_duration = 2.2;
+  spec.devices = tie_devices(knot);
+  const engine::Scene scene = engine::load_scene(spec.scene_path);
+  std::set<int> pinned;
+  for (const auto& c : scene.controls) pinned.insert(c.node);
+  const int hole = *pinned.begin();  // the long end (node 0 side) leaves the bite here
+  TieRun run;
   std::vector<physics::Vec3> previous;
-  int pass_throughs = 0;
-  double peak_tension = 0;
-  physics::Vec3 jaw_hinge = physics::Vec3::Zero(), jaw_axis = physics::Vec3::UnitX();
   spec.on_tick = [&](const engine::RealtimeLoop& loop) {
     const auto& x = loop.state().position;
-    if (!previous.empty() && physics::testing::find_pass_through(previous, x).found()) ++pass_throughs;
+    // The scene's dt is the loop's tick: one physics step per tick, each one checked.
+    if (!previous.empty() && physics::testing::find_pass_through(previous, x).found()) ++run.pass_throughs;
     previous = x;
-    peak_tension = std::max(peak_tension, loop.thread_force(1).norm());
-    jaw_hinge = loop.environment()->instrument(0).tip();
-    jaw_axis = loop.environment()->instrument(0).direction();
+    const auto& model = loop.simulator().model();
+    for (int a = 0; a + 1 < model.node_count; ++a) {
+      if (pinned.count(a) && pinned.count(a + 1)) continue;  // the bite is held where it was laid
+      const double strain = (x[a + 1] - x[a]).norm() / model.link_rest_length[a] - 1;
+      const double tension = strain * model.stretch_stiffness[a] * model.link_rest_length[a];
+      run.peak_tension = std::max(run.peak_tension, tension);
+    }
+    const int held = loop.held_node(1);
+    if (held >= 0 && loop.tick_count() % 10 == 0) {
+      const auto& left = loop.environment()->instrument(0);
+      const double turns = winding_about(x, hole, held, left.tip(), left.direction()) / (2 * M_PI);
+      if (std::abs(turns) > std::abs(run.max_wrap_turns)) run.max_wrap_turns = turns;
+    }
   };
-  const auto r = training::run_session(spec);
-  EXPECT_EQ(pass_throughs, 0);
-  EXPECT_EQ(r.stats.physics_faults, 0u);
-  int right_grasps = 0;
-  for (const auto& e : r.events) {
-    EXPECT_NE(e.kind, hw::EventKind::breakage) << e.text;
-    if (e.kind == hw::EventKind::grasp && e.instrument == 1) {
-      ++right_grasps;
-      EXPECT_EQ(e.code, 3u);   // node 3 of the long end, the node the script puts between the jaws
-      EXPECT_LT(e.t, 0.15);    // while the jaws close (0 .. 0.15 s)
+  run.session = training::run_session(spec);
+  return run;
+}
+
+void expect_physically_sound(const TieRun& run) {
+  EXPECT_EQ(run.pass_throughs, 0);
+  EXPECT_EQ(run.session.stats.physics_faults, 0u);
+  for (const auto& e : run.session.events) EXPECT_NE(e.kind, hw::EventKind::breakage) << e.text;
+  // Below half the breaking load of 3-0 nylon (31 N).
+  EXPECT_LT(run.peak_tension, 0.5 * run.session.scene.model.breaking_load);
+}
+
+std::string temp_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("lapknot-ties-" + std::to_string(::getpid()) + "-" + name);
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+}  // namespace
+
+TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
+  const TieRun run = run_tie("single");
+  expect_physically_sound(run);
+  // The C-loop: the long end went more than once round the left jaws, anticlockwise as scripted.
+  EXPECT_GT(run.max_wrap_turns, 1.0);
+  // One grasp per hand: the right takes the long end (scripted node 3: the node nearest the jaws'
+  // middle is taken, one link either way), the left the tail.
+  int grasps[2] = {0, 0};
+  for (const auto& e : run.session.events) {
+    if (e.kind != hw::EventKind::grasp) continue;
+    ++grasps[e.instrument];
+    if (e.instrument == 1) {
+      EXPECT_NEAR(static_cast<int>(e.code), 3, 1);
+      EXPECT_LT(e.t, 0.15);  // while its jaws close (0 .. 0.15 s)
     }
   }
-  EXPECT_EQ(right_grasps, 1);
-  // Below half the 31 N breaking load of 3-0 nylon. Measured: about 10 N at the end of the circle,
-  // when the wrap tightens on the jaw; a gentler wrap (the lead's 1-2 N) is still to be scripted.
-  EXPECT_LT(peak_tension, 0.5 * r.scene.model.breaking_load);
-  // The long end, from where it leaves the tissue to the right's jaws, turns more than once about
-  // the left jaws' axis, anticlockwise as scripted (sense +1), and lies on them: some node within
-  // jaw radius + thread radius + skin (1.2 mm) plus 0.1 mm of the axis, between hinge and tip.
-  const auto& x = r.final_state.position;
-  int hole = 3;
-  while (hole + 1 < static_cast<int>(x.size()) && x[hole + 1].z() > 2e-4) ++hole;
-  const double turns = winding_about(x, hole, 3, jaw_hinge, jaw_axis) / (2 * M_PI);
-  EXPECT_GT(turns, 1.0);
-  double nearest = 1;
-  for (int i = 3; i <= hole; ++i) {
-    const physics::Vec3 rel = x[i] - jaw_hinge;
-    const double along = rel.dot(jaw_axis);
-    if (along < 0 || along > 0.015) continue;
-    nearest = std::min(nearest, (rel - along * jaw_axis).norm());
-  }
-  EXPECT_LT(nearest, 1.3e-3);
+  EXPECT_EQ(grasps[0], 1);
+  EXPECT_EQ(grasps[1], 1);
+  const auto& knot = run.session.knot;
+  EXPECT_EQ(knot.final.type, "overhand");
+  ASSERT_EQ(knot.throws.size(), 1u);
+  EXPECT_EQ(knot.throws[0].wraps, 1);
+  // Sense +1 in the script (anticlockwise about the left jaws' axis) gives positive crossings here.
+  EXPECT_EQ(knot.throws[0].sense, "right");
+  // Pulled at 2 N without the tissue, the single throw stays an overhand (it jams, it cannot untie).
+  const auto security = training::knot_security(run.session.scene, run.session.final_state);
+  EXPECT_TRUE(security.completed);
+  EXPECT_FALSE(security.untied);
+  EXPECT_EQ(security.type_after, "overhand");
+}
+
+TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
+  const std::string dir = temp_dir("train");
+  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
+  db::Database database = db::Database::open(dir + "/t.db");
+  const db::Trainee trainee = database.add_trainee({"Scripted Expert", "ties", std::nullopt});
+  training::TrainOptions options;
+  options.devices = tie_devices("single");
+  options.recordings_dir = dir + "/recordings";
+  options.exercise_id = "tie-single-throw";
+  const auto r = training::train(database, ties, trainee, options);
+  EXPECT_EQ(r.knot_type, "overhand");
+  ASSERT_TRUE(r.assessment.security);
+  EXPECT_FALSE(r.assessment.security->untied);
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee.id;
+  const auto attempts = database.list_attempts(filter);
+  ASSERT_EQ(attempts.size(), 1u);
+  EXPECT_EQ(attempts[0].record.knot_type, "overhand");
+  ASSERT_EQ(attempts[0].record.throw_sequence.size(), 1u);
+  EXPECT_EQ(attempts[0].record.throw_sequence[0]["wraps"], 1);
+  EXPECT_EQ(attempts[0].record.throw_sequence[0]["sense"], "right");
+  std::filesystem::remove_all(dir);
 }
