@@ -33,7 +33,7 @@ def rnd(p, digits=6): return [round(c, digits) for c in p]
 # ---------------------------------------------------------------- the thread
 HOLE_LONG = [-0.005, 0.0, 0.0]     # where the long end comes out of the pad
 HOLE_SHORT = [0.005, 0.0, 0.0]     # where the short tail comes out
-LONG_LENGTH = 0.044                # m from the hole to the long end
+LONG_LENGTH = 0.048                # m from the hole to the long end
 SHORT_LENGTH = 0.022               # m from the hole to the short tail's end
 BITE_HANDLE = 0.0035               # m, Bezier handles of the bite (radius of curvature >= ~3 mm)
 BITE_STRAIGHT = 0.0008             # m of straight thread under each hole
@@ -89,10 +89,17 @@ WRAP_HEIGHT = 0.022                # m above the pad of the wrap (the circle's l
 ORBIT_RADIUS = 0.012               # m, the right's circle about the left jaws (its shaft then passes beyond their tips)
 SLACK = 0.4                        # the right comes this fraction of the way in to the jaws after the wrap
 OPEN = 0.35                        # jaw opening to take the tail
-PULL = {"left": [-0.010, -0.004, 0.010], "right": [0.020, 0.004, 0.012]}  # grips when the throw is laid down
+PULL = {"left": [-0.012, -0.004, 0.008], "right": [0.022, 0.004, 0.008]}  # grips when the throw is laid down
 HOLD_RIGHT = 0.29                  # short jaws are nearer their hinge at the grip: held a little wider
 TAKE_ALONG = 0.0075                # m from the left hinge where its jaws take the tail
 HOLD_TIGHT = 0.2                  # the left's jaws once the tail is held (above grasp_below, 0.15)
+NOVICE_SLOWER = 1.5                # a novice's moves take this much longer
+NOVICE_PULL = 0.0015                # m further apart a novice pulls the tails at the end
+KNOT = [0.0, 0.0, 0.002]           # about where a throw is laid down, between the holes
+EASE = 0.3                        # the right comes this fraction of the way towards the knot before the left lets go
+LIFT = 0.006                       # m the left lifts its open jaws off the released tail
+RELEASE = 0.45                     # jaw opening that lets the tail go (above release_above, 0.3)
+BACK_OFF = 0.010                   # m the left backs off from the released tail before the next wrap
 HOLD = 0.25                        # jaw opening while holding (grasped below 0.3, released above it)
 INSTRUMENT_INDEX = {"left": 0, "right": 1}
 
@@ -159,19 +166,21 @@ class Track:
     def json(self, description):
         for t, g, j, r in self.keys:  # the device workspace: at most 1.2 rad from the trocar axis (-z)
             d = unit(sub(tip_for(self.side, g), PIVOT[self.side]))
-            assert math.acos(-d[2]) < 1.17, f"{self.side} at t = {t:.2f} s: {math.acos(-d[2]):.3f} rad from the trocar axis"
+            assert math.acos(-d[2]) < 1.19, f"{self.side} at t = {t:.2f} s: {math.acos(-d[2]):.3f} rad from the trocar axis"
         frames = [{"t": round(t, 4), "tip": rnd(tip_for(self.side, g)), "roll": round(r, 4), "jaw": round(j, 3)}
                   for t, g, j, r in self.keys]
         return {"description": description, "pivot": PIVOT[self.side], "keyframes": frames}
 
 # ---------------------------------------------------------------- the tie
-def plan_tie(nodes, wraps_per_throw, senses, speed=1.0, wobble=0.0):
+def plan_tie(nodes, wraps_per_throw, senses, novice=False):
     """Trajectories for a knot: one throw per entry of wraps_per_throw/senses (+1 anticlockwise about
-    the left jaws' axis seen from behind the left instrument, -1 clockwise). speed scales time."""
+    the left jaws' axis seen from behind the left instrument, -1 clockwise). A novice takes longer
+    (NOVICE_SLOWER), wastes motion (the left wanders before it settles, the right lifts the long end
+    and hesitates before the wrap) and lays the throw down harder (NOVICE_PULL further apart)."""
     n = len(nodes)
     long_grip = 3                                   # the right jaws hold node 3 of the long end
     tail_grip = n - 1 - 4                           # the left takes the tail 4 links from its end
-    s = 1.0 / speed
+    s = NOVICE_SLOWER if novice else 1.0
     right = Track("right", nodes[long_grip], 0.45)
     # The left jaws' wrap point: over the stitch, with the long end's hole in the wrap's plane.
     d0 = axis_at("left", [0.0, 0.0, WRAP_HEIGHT])
@@ -180,9 +189,36 @@ def plan_tie(nodes, wraps_per_throw, senses, speed=1.0, wobble=0.0):
     left = Track("left", add(wrap_centre0, mul(axis_at("left", wrap_centre0), GRIP_ALONG["left"] - WRAP_ALONG)), 0.0)
     right.jaws(HOLD_RIGHT, 0.15 * s)                # the right closes on the long end
     right.hold(0.1 * s)
-    right.hold(0.1 * s)
     left.wait_until(right.t)
+    if novice:
+        home = left.grip
+        for detour in ([0.004, -0.007, -0.002], [-0.004, 0.006, -0.003], [0.003, 0.003, 0.002]):
+            left.move(add(home, detour), 0.35 * s, steps=2)
+        left.move(home, 0.35 * s, steps=2)
+        start = right.grip
+        right.move(add(start, [0.006, -0.003, 0.001]), 0.4 * s, steps=2)
+        right.move(add(start, [0.001, 0.005, -0.003]), 0.3 * s, steps=2)
+        right.move(start, 0.3 * s, steps=2)
+        right.wait_until(left.t)
+        left.wait_until(right.t)
+    pull = {side: add(p, mul(unit(sub(p, KNOT)), NOVICE_PULL if novice else 0.0)) for side, p in PULL.items()}
+    target = nodes[tail_grip]                        # where the tail is taken (first throw: as laid)
     for throw, (wraps, sense) in enumerate(zip(wraps_per_throw, senses)):
+        if throw > 0:
+            # The left lets the tail go where it laid the last throw down and backs off along its
+            # axis, jaws closing again, until the tail's end lies ahead of its jaws: the same
+            # picture as the first throw, on the other side of the knot.
+            target = pull["left"]
+            # First the right eases off (with the long end pulled and the tail free, the throw
+            # would slide off the tail's end), then the left opens.
+            right.move(lerp(right.grip, KNOT, EASE), 0.2 * s, steps=1)
+            left.wait_until(right.t)
+            left.jaws(RELEASE, 0.15 * s)
+            d_t = axis_at("left", target)
+            left.move(add(target, [0.0, 0.0, LIFT]), 0.3 * s, steps=2)     # up off the tail, not along it
+            left.move(sub(target, mul(d_t, BACK_OFF)), 0.4 * s, steps=2)
+            left.jaws(0.0, 0.2 * s)
+            right.wait_until(left.t)
         # The left's jaws over the stitch, closed, pointing across.
         grip_l = left.grip
         d = axis_at("left", grip_l)
@@ -210,7 +246,6 @@ def plan_tie(nodes, wraps_per_throw, senses, speed=1.0, wobble=0.0):
         # right comes in further meanwhile) and take the tail at their middle: the node nearest it
         # is the one taken, not one of the wrap's. (Opened before the wrap instead, the wrap on the
         # open jaws pulled harder and the closing jaws then pinched it.)
-        target = nodes[tail_grip]
         left.jaws(OPEN, 0.2 * s)
         right.move(lerp(right.grip, centre, SLACK), 0.2 * s, steps=1)
         d_t = axis_at("left", target)
@@ -223,9 +258,9 @@ def plan_tie(nodes, wraps_per_throw, senses, speed=1.0, wobble=0.0):
         # Back through the loop, which slides off the left jaw tips over the tail, the right
         # holding still; then both pull apart along the stitch line, slowly, to lay the throw down.
         left.jaws(HOLD_TIGHT, 0.1 * s)               # nearly parallel jaws: the wrap slips off their tips
-        left.move(PULL["left"], 0.8 * s, steps=4)
+        left.move(pull["left"], 0.8 * s, steps=4)
         right.wait_until(left.t)
-        right.move(PULL["right"], 0.8 * s, steps=4)
+        right.move(pull["right"], 0.8 * s, steps=4)
         left.hold(0.3 * s)
         right.hold(0.3 * s)
     end = max(left.t, right.t) + 0.2
@@ -270,6 +305,7 @@ def write(path, data):
 
 KNOTS = {
     "single": ([1], [+1]),
+    "single-novice": ([1], [+1], True),
     "square": ([1, 1], [+1, -1]),
     "granny": ([1, 1], [+1, +1]),
     "surgeon": ([2, 1], [+1, -1]),
@@ -284,9 +320,8 @@ if __name__ == "__main__":
           scene_json("instrument tie", nodes, length, "3-0 nylon through a 1 cm tissue bite (its nodes pinned), long end held by the right instrument, short tail free: for instrument ties", (left, right)))
     # Only the single throw is written by default: it is the one the tests run. The multi-throw
     # plans are written on request (python3 tools/make_ties.py square) and are untested.
-    only = sys.argv[1:] or ["single"]
+    only = sys.argv[1:] or ["single", "single-novice"]
     for knot in only:
-        wraps, senses = KNOTS[knot]
-        left, right, _, _ = plan_tie(nodes, wraps, senses)
+        left, right, _, _ = plan_tie(nodes, *KNOTS[knot])
         write(os.path.join("data", "trajectories", f"tie-{knot}-left.json"), left.json(f"instrument tie, {knot}: left grasper"))
         write(os.path.join("data", "trajectories", f"tie-{knot}-right.json"), right.json(f"instrument tie, {knot}: right needle driver"))

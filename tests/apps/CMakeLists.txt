@@ -19,3 +19,5 @@ add_test(NAME cli.run_record_replay
 add_test(NAME cli.demo
          COMMAND sh -c "rm -rf ${work}/demo && '${lapknot_cli}' demo --out ${work}/demo --attempts 2 > ${work}/demo.txt && grep -q 'cohort report written' ${work}/demo.txt && grep -q '<svg' ${work}/demo/cohort-report.html && '${lapknot_cli}' review list --db ${work}/demo/lapknot-demo.db | grep -q 'Noa Novice'")
 set_tests_properties(cli.demo cli.run_record_replay PROPERTIES TIMEOUT 600)
+add_test(NAME cli.instrument_tie_single_throw
+         COMMAND sh -c "'${lapknot_cli}' run '${PROJECT_SOURCE_DIR}/data/scenes/instrument-tie.json' --left scripted:'${PROJECT_SOURCE_DIR}/data/trajectories/tie-single-left.json' --right scripted:'${PROJECT_SOURCE_DIR}/data/trajectories/tie-single-right.json' | grep -q 'knot: overhand (first throw single (right)'")

@@ -85,12 +85,12 @@ TieRun run_tie(const std::string& knot) {
   return run;
 }
 
-void expect_physically_sound(const TieRun& run) {
+// tension_limit: fraction of the thread's breaking load (31 N for 3-0 nylon) the peak must stay under.
+void expect_physically_sound(const TieRun& run, double tension_limit) {
   EXPECT_EQ(run.pass_throughs, 0);
   EXPECT_EQ(run.session.stats.physics_faults, 0u);
   for (const auto& e : run.session.events) EXPECT_NE(e.kind, hw::EventKind::breakage) << e.text;
-  // Below half the breaking load of 3-0 nylon (31 N).
-  EXPECT_LT(run.peak_tension, 0.5 * run.session.scene.model.breaking_load);
+  EXPECT_LT(run.peak_tension, tension_limit * run.session.scene.model.breaking_load);
 }
 
 std::string temp_dir(const std::string& name) {
@@ -103,7 +103,8 @@ std::string temp_dir(const std::string& name) {
 
 TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
   const TieRun run = run_tie("single");
-  expect_physically_sound(run);
+  // Measured peak 12.4 N, while the wrap slides off the left jaw tips over the tail.
+  expect_physically_sound(run, 0.5);
   // The C-loop: the long end went more than once round the left jaws, anticlockwise as scripted.
   EXPECT_GT(run.max_wrap_turns, 1.0);
   // One grasp per hand: the right takes the long end (scripted node 3: the node nearest the jaws'
@@ -154,4 +155,24 @@ TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
   EXPECT_EQ(attempts[0].record.throw_sequence[0]["wraps"], 1);
   EXPECT_EQ(attempts[0].record.throw_sequence[0]["sense"], "right");
   std::filesystem::remove_all(dir);
+}
+
+TEST(InstrumentTie, NoviceSingleThrowIsSlowerWithMoreMotionAndForce) {
+  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
+  const curriculum::Exercise& exercise = *ties.find("tie-single-throw");
+  TieRun expert = run_tie("single");
+  TieRun novice = run_tie("single-novice");
+  // The novice pulls harder (measured peak 20 N against the expert's 12 N), still short of breaking it.
+  expect_physically_sound(novice, 1.0);
+  EXPECT_GT(novice.peak_tension, expert.peak_tension);
+  EXPECT_EQ(novice.session.knot.final.type, "overhand");
+  ASSERT_EQ(novice.session.knot.throws.size(), 1u);
+  EXPECT_EQ(novice.session.knot.throws[0].sense, "right");
+  const auto a = training::assess_session(expert.session, exercise);
+  const auto b = training::assess_session(novice.session, exercise, &expert.session.trace);
+  // Scripted 1.5 times slower plus the wandering; measured 3.9 s against 8.0 s, and 166 against
+  // 227 (total.path_length) of instrument motion.
+  EXPECT_GT(*b.metrics.value("time"), 1.5 * *a.metrics.value("time"));
+  EXPECT_GT(*b.metrics.value("total.path_length"), 1.2 * *a.metrics.value("total.path_length"));
+  EXPECT_LT(b.score.score, a.score.score);
 }
