@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Writes the scripted instrument trajectories of the thread-handling exercise
-(data/trajectories/thread-handling-{expert,novice}-{left,right}.json). Run from the repository root.
+(data/trajectories/thread-handling-{expert,novice}-{left,right}.json) and of the knot-tying scene
+(data/trajectories/knot-tying-{hold-left,hold-right,draw-right}.json). Run from the repository root,
+after tools/make_scenes.py.
 
 The thread hangs between two pins (data/scenes/thread-handling.json); its rest positions below come
 from `lapknot simulate data/scenes/catenary.json` (the same thread). The right grasper lifts node 80
@@ -54,3 +56,30 @@ for level, scale, height, wobble, miss in (("expert", 1.0, 0.025, 0.0, False), (
     left = [(0.0, add(REST[35], (0, 0, 0.04)), 1.0)] + lift(35, left_start, scale, height, wobble, False)
     write(f"thread-handling-{level}-right.json", "right", right, f"thread handling, {level}: the right grasper lifts the thread at node 80 and sets it down")
     write(f"thread-handling-{level}-left.json", "left", left, f"thread handling, {level}: the left grasper waits, then lifts the thread at node 35 and sets it down")
+
+# The knot-tying scene (data/scenes/knot-tying.json, written by make_scenes.py): the instruments held
+# at the scene's initial poses, and the needle driver drawn back along its shaft by 15 mm over
+# 1.5 s, which draws the thread through the stitch (the short tail shortens by as much).
+def write_trocar(name, description, frames):
+    lines = ['  "description": ' + json.dumps(description) + ',', '  "keyframes": [']
+    rows = []
+    for t, pose, depth in frames:
+        rows.append('    {"t": %s, "trocar": {"direction": %s, "depth": %s}, "roll": %s, "jaw": %s}' % (
+            json.dumps(t), json.dumps(pose["direction"]), json.dumps(round(depth, 6)), json.dumps(pose["roll"]),
+            json.dumps(pose["jaw_opening"])))
+    lines.append(",\n".join(rows))
+    lines.append("  ]")
+    with open(os.path.join("data", "trajectories", name), "w") as f:
+        f.write("{\n" + "\n".join(lines) + "\n}\n")
+
+with open(os.path.join("data", "scenes", "knot-tying.json")) as f:
+    left_pose, right_pose = json.load(f)["environment"]["instruments"]
+write_trocar("knot-tying-hold-left.json",
+             "knot-tying scene: the left grasper held still at the scene's initial pose for 2 s, jaws half open",
+             [(0.0, left_pose, left_pose["depth"]), (2.0, left_pose, left_pose["depth"])])
+write_trocar("knot-tying-hold-right.json",
+             "knot-tying scene: the needle driver holds the needle still at the scene's initial pose for 2 s",
+             [(0.0, right_pose, right_pose["depth"]), (2.0, right_pose, right_pose["depth"])])
+write_trocar("knot-tying-draw-right.json",
+             "knot-tying scene: the needle driver drawn back 15 mm along its shaft over 1.5 s (10 mm/s), drawing the thread through the stitch, then held",
+             [(0.0, right_pose, right_pose["depth"]), (1.5, right_pose, right_pose["depth"] - 0.015), (2.0, right_pose, right_pose["depth"] - 0.015)])

@@ -15,9 +15,9 @@
 //     on the side it was on at the START of the step: for a capsule the side is taken against the
 //     object's previous pose, so a jaw sweeping past a link in one step pushes it along instead of
 //     jumping through it (what the self-contact does with its tetrahedron sign).
-// A stitch puncture is a ring: the closest link point is pulled onto the ring's axis by a lateral
-// spring (hard-limited to the ring radius), with friction along the thread from the lateral force
-// plus a constant tissue drag; the reactions add to the pull on the pad.
+// A stitch puncture is a ring: the thread's point passing the puncture (RingPoint) is pulled to it
+// by a spring across the thread, with friction along the thread from that force plus a constant
+// tissue drag, all soft and implicit (no hard projection); the reactions add to the pull on the pad.
 #include "lapknot/physics/environment.hpp"
 
 #include <algorithm>
@@ -70,6 +70,17 @@ struct LinkContact {     // thread link vs capsule
 
 struct NodeContact {     // thread node vs pad
   int node = 0;
+};
+
+// Where the thread passes a puncture: the point of link `link` at t whose plane across the thread
+// (normal to the tangent interpolated between the two nodes' tangents) holds the puncture centre.
+// Unlike the nearest point, it moves smoothly over a node as the thread slides (the nearest point
+// sticks at a corner of the polyline, which made the sliding stick and slip).
+struct RingPoint {
+  double t = 0;
+  Vec3 point = Vec3::Zero();
+  Vec3 tangent = Vec3::UnitX();   // unit
+  Vec3 offset = Vec3::Zero();     // point - centre, across the tangent
 };
 
 struct Ring {
@@ -186,6 +197,8 @@ struct Environment::Impl {
   Eigen::Isometry3d free_needle_pose(const Vec3& swage) const;
   void update_punctures(double time);
   void track_rings(const ThreadState& s);
+  Vec3 node_tangent(const ThreadState& s, int i) const;
+  bool ring_point(const ThreadState& s, int link, const Vec3& centre, RingPoint& out) const;
 };
 
 void Environment::Impl::build_objects() {
@@ -457,33 +470,68 @@ void Environment::Impl::update_punctures(double time) {
   last_swage = swage_now;
 }
 
+Vec3 Environment::Impl::node_tangent(const ThreadState& s, int i) const {
+  const Vec3 d = s.position[std::min(i + 1, n - 1)] - s.position[std::max(i - 1, 0)];
+  const double l = d.norm();
+  return l > 0 ? Vec3(d / l) : Vec3::UnitX();
+}
+
+bool Environment::Impl::ring_point(const ThreadState& s, int link, const Vec3& centre, RingPoint& out) const {
+  // (x(t) - centre) . u(t) = 0 with x and u linear in t: a quadratic a + b t + c t^2.
+  const Vec3 x0 = s.position[link], d = s.position[link + 1] - x0;
+  const Vec3 u0 = node_tangent(s, link), du = node_tangent(s, link + 1) - u0;
+  const Vec3 r = x0 - centre;
+  const double a = r.dot(u0), b = d.dot(u0) + r.dot(du), c = d.dot(du);
+  const double g1 = a + b + c;
+  if (a * g1 > 0) return false;  // the plane does not sweep the centre along this link
+  double t;
+  if (std::abs(c) < 1e-12 * (std::abs(b) + 1e-300)) {
+    t = std::abs(b) > 0 ? -a / b : 0.5;
+  } else {
+    const double disc = std::sqrt(std::max(0.0, b * b - 4 * a * c));
+    const double q = -0.5 * (b + std::copysign(disc, b));  // the stable pair of roots
+    const double t1 = q / c, t2 = std::abs(q) > 0 ? a / q : -1;
+    t = (t1 >= 0 && t1 <= 1) ? t1 : t2;
+  }
+  out.t = std::clamp(t, 0.0, 1.0);
+  out.point = x0 + out.t * d;
+  const Vec3 u = u0 + out.t * du;
+  out.tangent = u.norm() > 0 ? Vec3(u.normalized()) : Vec3(d.normalized());
+  out.offset = out.point - centre;
+  out.offset -= out.offset.dot(out.tangent) * out.tangent;
+  return true;
+}
+
 void Environment::Impl::track_rings(const ThreadState& s) {
+  // Each ring follows the link where the thread passes its centre (RingPoint), the nearest such
+  // within two links of the last one (the thread slides a fraction of a link per sub-step), so a
+  // part of the thread that merely passes near the puncture (a tail on the pad) never captures it.
   for (Ring& ring : rings) {
     if (!ring.active) continue;
     int lo = 0, hi = n - 2;
     if (ring.link >= 0) {
-      lo = std::max(0, ring.link - 3);
-      hi = std::min(n - 2, ring.link + 3);
+      lo = std::max(0, ring.link - 2);
+      hi = std::min(n - 2, ring.link + 2);
     }
-    // The link that crosses the ring's plane nearest its centre; a link not crossing the plane
-    // (lying in it, or beside it) only when no link crosses.
     double best = std::numeric_limits<double>::infinity();
+    int found = -1;
+    RingPoint rp;
     for (int i = lo; i <= hi; ++i) {
-      const Vec3& axis = ring.puncture.normal;
-      const double da = (s.position[i] - ring.puncture.position).dot(axis);
-      const double db = (s.position[i + 1] - ring.puncture.position).dot(axis);
-      double score;
-      if (da * db <= 0 && std::abs(da - db) > 1e-3 * model->link_rest_length[i]) {
-        const Vec3 p = s.position[i] + (da / (da - db)) * (s.position[i + 1] - s.position[i]);
-        score = (p - ring.puncture.position).norm();
-      } else {
-        const auto c = forces::closest_points(s.position[i], s.position[i + 1], ring.puncture.position, ring.puncture.position);
-        score = 1 + c.distance;  // metres: always worse than any crossing link
+      if (ring_point(s, i, ring.puncture.position, rp) && rp.offset.norm() < best) {
+        best = rp.offset.norm();
+        found = i;
       }
-      if (score < best) {
-        best = score;
-        ring.link = i;
-      }
+    }
+    if (found >= 0) {
+      ring.link = found;
+      continue;
+    }
+    // No link passes the centre: the thread's end is at the ring. A free end slips out of the
+    // tissue; node 0 carries the needle when there is one and never slips.
+    const bool low_end = lo == 0 && !has_needle, high_end = hi == n - 2;
+    if (low_end || high_end) {
+      ring.active = false;
+      ring.link = -1;
     }
   }
   // The thread in the tissue: the nodes of each ring's link, and from there every node inside the
@@ -569,6 +617,8 @@ Environment::Environment(EnvironmentDefinition definition, const ThreadModel& th
   m.correction.assign(static_cast<std::size_t>(m.n), Vec3::Zero());
   m.build_objects();
   for (std::size_t i = 0; i < m.instruments.size() && i < 2; ++i) m.grasp.instruments[i] = {};
+  // A needle the scene starts in an instrument is held like one grasped (feedback, events, release).
+  if (m.needle_holder != kHeldByNone) m.grasp.instruments[m.needle_holder].holds_needle = true;
 }
 
 Environment::~Environment() = default;
@@ -800,31 +850,30 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
     const int link = node < m.n - 1 ? node : node - 1;
     m.add_link_load(link, node < m.n - 1 ? 0.0 : 1.0, -d.normal, depth, Vec3::Zero(), s, is_control, h, implicit, &pull);
   }
-  // Stitch rings: lateral spring to the axis, friction along the thread.
+  // Stitch rings: the thread's point nearest the puncture is held to it by a spring across the
+  // thread (the tissue's grip; free along the thread), with friction along the thread from that
+  // force plus a constant tissue drag. Soft and implicit: no hard projection (a hard limit fought
+  // the link lengths and fed energy into the stiff nylon).
   for (const Ring& ring : m.rings) {
     if (!ring.active || ring.link < 0) continue;
     const int link = ring.link;
-    const Vec3 a0 = s.position[link], a1 = s.position[link + 1];
-    const Vec3 axis = ring.puncture.normal;
-    // The link point on the plane of the ring (the thread crosses it there); clamped to the link.
-    const double da = (a0 - ring.puncture.position).dot(axis), db = (a1 - ring.puncture.position).dot(axis);
-    const double t = std::abs(da - db) > 1e-12 ? std::clamp(da / (da - db), 0.0, 1.0) : 0.5;
-    const Vec3 p = a0 + t * (a1 - a0);
-    Vec3 offset = p - ring.puncture.position;
-    offset -= offset.dot(axis) * axis;
+    RingPoint rp;
+    if (!m.ring_point(s, link, ring.puncture.position, rp)) continue;  // passing to the next link
+    const double t = rp.t;
+    const Vec3 offset = rp.offset;
     const double k = m.def.contact_stiffness;
     const double lateral = k * offset.norm();
-    const Vec3 tangent = (a1 - a0).normalized();
+    const Vec3 tangent = rp.tangent;
     const Vec3 v = (1 - t) * s.velocity[link] + t * s.velocity[link + 1];
     const double v_along = v.dot(tangent);
     const double eps = m.def.friction_smoothing;
-    const double c = (m.def.puncture_friction * lateral + m.def.puncture_drag) / std::sqrt(v_along * v_along + eps * eps);
-    const Mat3 across = Mat3::Identity() - outer(axis);
+    const double friction = (m.def.puncture_friction * lateral + m.def.puncture_drag) / std::sqrt(v_along * v_along + eps * eps);
+    const Mat3 across = Mat3::Identity() - outer(tangent);
     const double w[2] = {1 - t, t};
     for (int e = 0; e < 2; ++e) {
       const int node = link + e;
       if (w[e] <= 0 || is_control[node]) continue;
-      double ce = c * w[e];
+      double ce = friction * w[e];
       if (!implicit) ce = std::min(ce, 0.5 * m.model->node_mass[node] / h);
       NodeLoad load;
       load.node = node;
@@ -869,7 +918,7 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
   (void)h;
   m.counters.projected = 0;
   const bool free_needle = m.has_needle && m.has_pad && m.needle_holder == kHeldByNone && !is_control[0];
-  if (m.link_contacts.empty() && m.node_contacts.empty() && m.rings.empty() && !free_needle) return;
+  if (m.link_contacts.empty() && m.node_contacts.empty() && !free_needle) return;
   const double r = m.thread_radius;
   const double needle_mass = m.has_needle && m.needle_holder == kHeldByNone ? m.def.needle->mass : 0.0;
   auto inv_mass = [&](int i) {
@@ -917,26 +966,6 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
       if (gap >= 0) continue;
       const int link = nc.node < m.n - 1 ? nc.node : nc.node - 1;
       push_link_point(link, nc.node < m.n - 1 ? 0.0 : 1.0, -gap * (now.distance > 0 ? now.normal : normal));
-    }
-    for (int node = m.inside_from; node <= m.inside_to; ++node) {
-      if (is_control[node]) continue;
-      const BoxDistance d = m.pad_distance(s.position[node]);
-      if (d.distance + r <= 0) continue;
-      const int link = node < m.n - 1 ? node : node - 1;
-      push_link_point(link, node < m.n - 1 ? 0.0 : 1.0, -(d.distance + r) * d.normal);
-    }
-    for (const Ring& ring : m.rings) {
-      if (!ring.active || ring.link < 0) continue;
-      const int link = ring.link;
-      const Vec3 a0 = s.position[link], a1 = s.position[link + 1];
-      const Vec3 axis = ring.puncture.normal;
-      const double da = (a0 - ring.puncture.position).dot(axis), db = (a1 - ring.puncture.position).dot(axis);
-      const double t = std::abs(da - db) > 1e-12 ? std::clamp(da / (da - db), 0.0, 1.0) : 0.5;
-      Vec3 offset = a0 + t * (a1 - a0) - ring.puncture.position;
-      offset -= offset.dot(axis) * axis;
-      const double ring_radius = m.has_needle ? 0.5 * m.def.needle->wire_diameter : 2 * r;
-      const double excess = offset.norm() - ring_radius;
-      if (excess > 0) push_link_point(link, t, -(excess / offset.norm()) * offset);
     }
   };
   auto length_pass = [&] {

@@ -341,6 +341,98 @@ TEST(Environment, ThreadSlidesThroughPunctureAgainstItsDrag) {
   for (const Vec3& p : s.position) EXPECT_LT(std::hypot(p.x(), p.y()), 1e-6);
 }
 
+TEST(Environment, ThreadDrawnRoundAPunctureFeelsCoulombFrictionOfTheRingForce) {
+  // A thread through a puncture turns a right angle there: it comes in along -z under a hanging
+  // force T and is drawn out along +x. In steady sliding the ring's force balances both straight
+  // parts, |F| = sqrt(T^2 + P^2), so the pull is P = P0 + f (mu sqrt(T^2 + P^2) + drag), where f =
+  // v / sqrt(v^2 + eps^2) is the regularised friction's share at the drawing speed and P0 the pull
+  // with a frictionless puncture: T plus the thread's own damping as the bend travels along it
+  // (viscous: it doubles with the speed, so it is measured, not assumed).
+  const ThreadModel model = nylon(49, false);
+  const int n = model.node_count, corner = 24;
+  const double hanging = 0.2, speed = 0.01, dt = 1e-3;
+  struct Outcome {
+    double pull = 0;
+    double nearest = 1;
+    Vec3 end = Vec3::Zero();
+  };
+  auto draw = [&](double mu, double drag) {
+    EnvironmentDefinition def;
+    def.stitch.push_back(PunctureDefinition{});  // at the origin
+    def.puncture_friction = mu;
+    def.puncture_drag = drag;
+    Environment env(def, model);
+    ThreadState s = make_straight_state(model, Vec3(0.03, 0, 0), Vec3(-1, 0, 0));
+    for (int i = corner; i < n; ++i) s.position[i] = Vec3(0, 0, -model.link_rest_length[0] * (i - corner));
+    Simulator sim(model);
+    Vec3 end = s.position[0];
+    Outcome out;
+    int samples = 0;
+    for (int k = 0; k < 1000; ++k) {
+      end.x() += speed * dt;
+      const ControlNode controls[2] = {pin(0, end), force_control(n - 1, Vec3(0, 0, -hanging))};
+      EXPECT_EQ(env.step(sim, s, controls, dt).status, StepStatus::Ok) << "step " << k;
+      if (k >= 400) {
+        out.pull += -sim.control_forces()[0].x();
+        ++samples;
+      }
+    }
+    out.pull /= samples;
+    out.end = s.position[n - 1];
+    for (int i = 0; i + 1 < n; ++i) {
+      const Vec3 d = s.position[i + 1] - s.position[i];
+      const double t = std::clamp(-s.position[i].dot(d) / d.squaredNorm(), 0.0, 1.0);
+      out.nearest = std::min(out.nearest, (s.position[i] + t * d).norm());
+    }
+    return out;
+  };
+  const double mu = 0.3, drag = 0.02;
+  const Outcome frictionless = draw(0, 0), held = draw(mu, drag);
+  // The frictionless pull is the hanging force plus a small viscous part (a tenth of it here).
+  EXPECT_GT(frictionless.pull, hanging);
+  EXPECT_LT(frictionless.pull, 1.15 * hanging);
+  const double share = speed / std::hypot(speed, EnvironmentDefinition{}.friction_smoothing);
+  double expected = frictionless.pull;
+  for (int it = 0; it < 50; ++it) expected = frictionless.pull + share * (mu * std::hypot(hanging, expected) + drag);
+  // 3%: the straight parts are not exactly along the axes near the corner (bending rounds it over
+  // about a millimetre), which changes |F| by a few per cent of the friction term.
+  EXPECT_NEAR(held.pull, expected, 0.03 * expected);
+  // The thread slid, not stretched: 10 mm went through the ring, and it is still at the ring.
+  for (const Outcome& o : {frictionless, held}) {
+    EXPECT_NEAR(o.end.z(), -model.link_rest_length[0] * (n - 1 - corner) + 0.01, 0.5e-3);
+    EXPECT_LT(o.nearest, 0.1e-3);
+  }
+}
+
+TEST(Environment, ThreadDrawnRightThroughAStitchLeavesBothPunctures) {
+  // Two punctures 10 mm apart on a straight thread; its short end is drawn through both and out:
+  // each ring lets go when the thread's end reaches it, and the pull falls to nothing.
+  ThreadModel model = nylon(33, false);
+  EnvironmentDefinition def;
+  PunctureDefinition a, b;
+  a.position = Vec3(0, 0, 0);
+  b.position = Vec3(0.01, 0, 0);
+  def.stitch = {a, b};
+  Environment env(def, model);
+  const int n = model.node_count;
+  ThreadState s = make_straight_state(model, Vec3(0.03, 0, 0), Vec3(-1, 0, 0));  // end 10 mm past a
+  Simulator sim(model);
+  Vec3 end = s.position[0];
+  const double speed = 0.02, dt = 1e-3;
+  double last_pull = 1;
+  for (int k = 0; k < 1500; ++k) {  // 30 mm drawn: the end passes both rings
+    end.x() += speed * dt;
+    const ControlNode controls[1] = {pin(0, end)};
+    ASSERT_EQ(env.step(sim, s, controls, dt).status, StepStatus::Ok) << "step " << k;
+    last_pull = sim.control_forces()[0].norm();
+  }
+  EXPECT_GT(s.position[n - 1].x(), 0.01 + model.diameter);  // the end is out of the second ring
+  EXPECT_LT(last_pull, 1e-3);                                // nothing holds it any more
+  for (int i = 0; i + 1 < n; ++i) {
+    EXPECT_NEAR((s.position[i + 1] - s.position[i]).norm(), model.link_rest_length[i], 1e-2 * model.link_rest_length[i]);
+  }
+}
+
 TEST(Environment, FastInstrumentSweepDoesNotPassThroughThread) {
   for (double speed : {0.5, 2.0}) {
     ThreadModel model = nylon(49, false);

@@ -188,16 +188,23 @@ TEST(Training, ARescoreThatChangesAPassUpdatesProgress) {
   std::filesystem::remove_all(dir);
 }
 
+namespace {
+// The bundled knot-tying scene with the left grasper held still and the right instrument scripted.
+training::SessionResult knot_tying_session(const std::string& right_trajectory, double duration) {
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/knot-tying.json";
+  spec.devices = {"scripted:" + kRoot + "/data/trajectories/knot-tying-hold-left.json",
+                  "scripted:" + kRoot + "/data/trajectories/" + right_trajectory};
+  spec.max_duration = duration;
+  return training::run_session(spec);
+}
+}  // namespace
+
 TEST(Training, TheKnotTyingSceneRunsThroughTheLoopWithItsEnvironment) {
   // The FCL environment in the real-time loop: the instruments are posed from the devices, the
   // needle stays in the right instrument, the pre-made stitch reports its two punctures on the
   // marks, and the pad's pull is tracked for the assessment.
-  training::SessionSpec spec;
-  spec.scene_path = kRoot + "/data/scenes/knot-tying.json";
-  spec.devices = {"scripted:" + kRoot + "/data/trajectories/knot-tying-hold-left.json",
-                  "scripted:" + kRoot + "/data/trajectories/knot-tying-hold-right.json"};
-  spec.max_duration = 0.5;
-  const auto session = training::run_session(spec);
+  const auto session = knot_tying_session("knot-tying-hold-right.json", 0.5);
   EXPECT_EQ(session.stats.physics_faults, 0u);
   EXPECT_EQ(session.stats.ticks, 500u);
   ASSERT_EQ(session.trace.puncture_positions.size(), 2u);
@@ -212,4 +219,41 @@ TEST(Training, TheKnotTyingSceneRunsThroughTheLoopWithItsEnvironment) {
   EXPECT_EQ(punctures, 2);
   EXPECT_EQ(session.trace.tissue.size(), 500u);
   for (const auto& p : session.final_state.position) ASSERT_TRUE(std::isfinite(p.norm()));
+}
+
+namespace {
+// Thread length from the puncture at `mark` to the end of the thread (the tail beyond the stitch),
+// measured from the node nearest the mark.
+double tail_beyond(const std::vector<physics::Vec3>& nodes, const physics::Vec3& mark) {
+  std::size_t at = 0;
+  for (std::size_t i = 1; i < nodes.size(); ++i) {
+    if ((nodes[i] - mark).norm() < (nodes[at] - mark).norm()) at = i;
+  }
+  double length = 0;
+  for (std::size_t i = at; i + 1 < nodes.size(); ++i) length += (nodes[i + 1] - nodes[i]).norm();
+  return length;
+}
+}  // namespace
+
+TEST(Training, DrawingTheNeedleBackPullsTheThreadThroughTheStitch) {
+  // The needle driver backs 15 mm along its shaft over 1.5 s: the long end (in line with the shaft
+  // to within 12 degrees) draws 14.7 mm of thread through both punctures, so the short tail beyond
+  // the entry shortens by as much; the pull is the punctures' friction and drag, not a stuck thread.
+  const auto session = knot_tying_session("knot-tying-draw-right.json", 2.0);
+  EXPECT_EQ(session.stats.physics_faults, 0u);
+  const auto& mark = session.trace.target_marks.at(0);
+  const physics::Vec3 entry(mark[0], mark[1], mark[2]);
+  const double before = tail_beyond(session.scene.initial.position, entry);
+  const double after = tail_beyond(session.final_state.position, entry);
+  // 2 mm: the node nearest the mark is up to half a link (0.6 mm) off the puncture at either end,
+  // and the long end's sag takes up part of a millimetre.
+  EXPECT_NEAR(before - after, 0.0147, 2e-3);
+  double peak = 0;
+  for (const auto& f : session.trace.instruments[1].thread_force) peak = std::max(peak, std::hypot(f[0], f[1], f[2]));
+  // Two punctures: 2 x 0.02 N of tissue drag plus Coulomb friction of the bends through them.
+  EXPECT_GT(peak, 0.04);
+  EXPECT_LT(peak, 0.25);
+  double tissue = 0;
+  for (const auto& f : session.trace.tissue.force) tissue = std::max(tissue, std::hypot(f[0], f[1], f[2]));
+  EXPECT_LT(tissue, 0.5);
 }
