@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "lapknot/physics/environment.hpp"
+#include "lapknot/physics/forces.hpp"
 
 using namespace lapknot::physics;
 
@@ -137,6 +138,88 @@ TEST(Environment, CapstanHoldsThenSlipsAtExpMuTheta) {
   const double frictionless = capstan_slip_ratio(0.0);
   std::printf("mu 0 slip ratio %.4f\n", frictionless);
   EXPECT_LT(frictionless, 1.12);
+}
+
+namespace {
+
+struct SlideOff {
+  int last_on_jaw = -1;         // step at which a link last touched the jaws
+  double final_clearance = 0;   // m, between the thread and the jaws at the end
+  double shaft_clearance = 0;   // m, between the thread and the shaft at the end
+  long final_contacts = 0;
+};
+
+// A thread wound once round the closed jaws (a 9 mm of 15 mm from the hinge), both ends pinned 20 mm
+// to either side, and the instrument drawn back along its axis at 20 mm/s after 0.3 s.
+SlideOff slide_off_the_jaws(double mu, double speed, int steps) {
+  EnvironmentDefinition def;
+  def.instruments.push_back(horizontal_instrument(Vec3::Zero()));  // jaws from x = 0 to 15 mm
+  def.friction = mu;
+  const InstrumentGeometry& g = def.instruments[0].geometry;
+  const double r = 0.1e-3, wrap = g.jaw_radius + r + 0.05e-3, pitch = 1.5e-3, x0 = 9e-3, tail = 0.02;
+  std::vector<Vec3> path{Vec3(x0, -tail, -wrap)};
+  for (int k = 0; k <= 96; ++k) {  // one turn from the bottom, tangent along +y at both ends
+    const double a = 2 * std::numbers::pi * k / 96;
+    path.push_back(Vec3(x0 + pitch * k / 96, wrap * std::sin(a), -wrap * std::cos(a)));
+  }
+  path.push_back(Vec3(x0 + pitch, tail, -wrap));
+  double length = 0;
+  for (std::size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
+  const ThreadModel model = nylon(static_cast<int>(length / 1.25e-3) + 1, true);
+  Environment env(def, model);
+  ThreadState s = make_state_along(model, path);
+  Simulator sim(model);
+  const int n = model.node_count;
+  const Vec3 first = s.position[0], last = s.position[n - 1];
+  const double dt = 1e-3;
+  TrocarPose pose = def.instruments[0].pose;
+  auto clearance = [&](const Segment& part) {
+    double d = 1;
+    for (int i = 0; i + 1 < n; ++i) d = std::min(d, forces::closest_points(s.position[i], s.position[i + 1], part.a, part.b).distance);
+    return d;
+  };
+  SlideOff out;
+  for (int k = 0; k < steps; ++k) {
+    if (k >= 300) pose.depth -= speed * dt;
+    env.set_instrument_pose(0, pose);
+    const ControlNode controls[2] = {pin(0, first), pin(n - 1, last)};
+    EXPECT_EQ(env.step(sim, s, controls, dt).status, StepStatus::Ok) << "step " << k;
+    const double d = clearance(env.instrument(0).jaw(0));
+    // No link inside a jaw (the hard projection keeps its centre line a thread radius out; half of
+    // that is allowed for the penalty skin).
+    EXPECT_GT(d, g.jaw_radius + 0.5 * r) << "step " << k;
+    if (d < g.jaw_radius + 2 * r) out.last_on_jaw = k;
+  }
+  out.final_clearance = clearance(env.instrument(0).jaw(0)) - g.jaw_radius - r;
+  out.shaft_clearance = clearance(env.instrument(0).shaft()) - g.shaft_radius - r;
+  out.final_contacts = env.counters().contacts;
+  return out;
+}
+
+}  // namespace
+
+TEST(Environment, ThreadWrappedOnTheJawsSlidesOffTheTipWhenTheyWithdraw) {
+  // The move of an instrument tie: a wrap round the closed jaws, its ends held (pins standing in
+  // for the tissue and the other instrument), the instrument drawn back along its axis. The wrap
+  // rides on the jaws until their end reaches it and slips off over the tip, never through a jaw,
+  // and afterwards nothing touches the instrument.
+  const double speed = 0.02;
+  // Frictionless, the pinned wrap stays where it is: it leaves when the jaw's end has passed it,
+  // 10.5 mm from the hinge (the turn's far end), 4.5 mm of travel, 225 steps after the start of
+  // the withdrawal; the turn's thickness and the end cap's round add up to 2 mm (100 steps).
+  const SlideOff frictionless = slide_off_the_jaws(0.0, speed, 1300);
+  const int passes = 300 + static_cast<int>(4.5e-3 / (speed * 1e-3));
+  EXPECT_GT(frictionless.last_on_jaw, passes - 20);
+  EXPECT_LT(frictionless.last_on_jaw, passes + 100);
+  // With friction (mu 0.3) the jaws drag the wrap back with them (the 20 mm tails give way) before
+  // it slips: it comes off later, but it does come off.
+  const SlideOff dragged = slide_off_the_jaws(0.3, speed, 1300);
+  EXPECT_GT(dragged.last_on_jaw, frictionless.last_on_jaw + 50);
+  for (const SlideOff& o : {frictionless, dragged}) {
+    EXPECT_GT(o.final_clearance, 0.0);  // off the jaws
+    EXPECT_GT(o.shaft_clearance, 0.0);
+    EXPECT_EQ(o.final_contacts, 0);
+  }
 }
 
 TEST(Environment, GraspFollowsJawsAndReleases) {
