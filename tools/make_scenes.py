@@ -151,6 +151,7 @@ depth = 0.08  # the needle driver drawn back: a long end of about 8 cm from the 
 shift = [(depth - right["depth"]) * c for c in axis]
 swage0 = stitched["shape"]["points"][0]  # the swage of the needle at the pose the file has now
 right["depth"] = depth
+env["pad"]["slit"] = [[0.0, -0.01, 0.0], [0.0, 0.01, 0.0]]  # 20 mm across the stitch, between the marks
 env["needle"]["position"] = [round(env["needle"]["position"][i] + shift[i], 6) for i in range(3)]
 swage = [round(swage0[i] + shift[i], 6) for i in range(3)]
 pts, link, bite_depth = stitch_nodes(swage, [0.005, 0.0, 0.0], [-0.005, 0.0, 0.0], 9, 0.0002, 0.025)

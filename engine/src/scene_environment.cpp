@@ -42,7 +42,8 @@ physics::InstrumentDefinition read_instrument(const Reader& r) {
 }
 
 physics::PadDefinition read_pad(const Reader& r) {
-  r.expect_object({"centre", "size", "mesh", "mesh_scale", "marks", "slit", "avulsion_force"});
+  r.expect_object({"centre", "size", "mesh", "mesh_scale", "marks", "slit", "slit_opening", "slit_closing_force",
+                   "avulsion_force"});
   physics::PadDefinition pad;
   if (r.has("mesh") == r.has("size")) r.fail("give exactly one of \"size\" (a box) or \"mesh\" (an OBJ or STL file)");
   if (r.has("size")) {
@@ -66,6 +67,8 @@ physics::PadDefinition read_pad(const Reader& r) {
     pad.slit_start = slit.at(std::size_t{0}).vector3();
     pad.slit_end = slit.at(std::size_t{1}).vector3();
   }
+  pad.slit_opening = r.number_or("slit_opening", pad.slit_opening, 0, 0.02);
+  pad.slit_closing_force = r.number_or("slit_closing_force", pad.slit_closing_force, 0, 100, true);
   pad.avulsion_force = r.number_or("avulsion_force", pad.avulsion_force, 0, 1e3, true);
   return pad;
 }

@@ -197,6 +197,7 @@ struct Environment::Impl {
   Eigen::Isometry3d free_needle_pose(const Vec3& swage) const;
   void update_punctures(double time);
   void track_rings(const ThreadState& s);
+  void measure_slit(const ThreadState& s);
   Vec3 node_tangent(const ThreadState& s, int i) const;
   bool ring_point(const ThreadState& s, int link, const Vec3& centre, RingPoint& out) const;
 };
@@ -554,6 +555,42 @@ void Environment::Impl::track_rings(const ThreadState& s) {
   inside_to = active >= 2 && has_pad && !pad_is_mesh ? hi - 1 : -1;
 }
 
+void Environment::Impl::measure_slit(const ThreadState& s) {
+  pad.slit_gap = -1;
+  pad.slit_tension = 0;
+  const PadDefinition& p = *def.pad;
+  const Vec3 along = p.slit_end - p.slit_start;
+  if (along.norm() <= 0) return;
+  // The first two active punctures on opposite sides of the slit's line (seen along their normal).
+  const Ring* a = nullptr;
+  const Ring* b = nullptr;
+  auto side = [&](const Ring& r) { return along.cross(r.puncture.position - p.slit_start).dot(r.puncture.normal); };
+  for (const Ring& r : rings) {
+    if (!r.active || r.link < 0) continue;
+    if (!a) {
+      a = &r;
+    } else if (side(*a) * side(r) < 0) {
+      b = &r;
+      break;
+    }
+  }
+  if (!b) return;
+  // The thread in the tissue: the links between the two punctures' links (or those links if they
+  // are neighbours); its tension is their mean stretch force.
+  const int lo = std::min(a->link, b->link), hi = std::max(a->link, b->link);
+  const int first = hi - lo >= 2 ? lo + 1 : lo, last = hi - lo >= 2 ? hi - 1 : hi;
+  double tension = 0;
+  for (int i = first; i <= last; ++i) {
+    tension += model->stretch_stiffness[i] * ((s.position[i + 1] - s.position[i]).norm() - model->link_rest_length[i]);
+  }
+  tension = std::max(0.0, tension / (last - first + 1));
+  const Vec3 stitch = b->puncture.position - a->puncture.position;
+  const Vec3 across = a->puncture.normal.cross(along).normalized();
+  const double cosine = stitch.norm() > 0 ? std::abs(stitch.normalized().dot(across)) : 0.0;
+  pad.slit_tension = tension * cosine;
+  pad.slit_gap = p.slit_opening * std::max(0.0, 1 - pad.slit_tension / p.slit_closing_force);
+}
+
 Environment::Environment(EnvironmentDefinition definition, const ThreadModel& thread) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.def = std::move(definition);
@@ -757,6 +794,7 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
       m.pad.avulsed = true;
       m.pad.avulsed_at = s.time;
     }
+    m.measure_slit(s);
   }
   m.pad_pull_accumulator.setZero();
   for (std::size_t i = 0; i < m.instruments.size(); ++i) m.previous_pose[i] = m.instruments[i].pose();

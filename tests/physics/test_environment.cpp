@@ -516,6 +516,48 @@ TEST(Environment, ThreadDrawnRightThroughAStitchLeavesBothPunctures) {
   }
 }
 
+TEST(Environment, StitchAcrossTheSlitClosesItAsItsTensionRises) {
+  // A straight stitch through two punctures either side of the slit, its tails pulled apart by T:
+  // the thread in the tissue carries T (a straight thread presses on no ring, so only the drag,
+  // which is static here, could take some), and the slit's gap is opening x (1 - T / closing).
+  ThreadModel model = nylon(41, false);
+  EnvironmentDefinition def;
+  PadDefinition pad;
+  pad.slit_start = Vec3(0, -0.01, 0);
+  pad.slit_end = Vec3(0, 0.01, 0);
+  pad.slit_opening = 2e-3;
+  pad.slit_closing_force = 1.0;
+  def.pad = pad;
+  PunctureDefinition entry, exit;
+  entry.position = Vec3(-0.005, 0, 0);
+  exit.position = Vec3(0.005, 0, 0);
+  exit.entry = false;
+  def.stitch = {entry, exit};
+  const int n = model.node_count;
+  for (double tension : {0.0, 0.3, 0.6, 1.5}) {
+    Environment env(def, model);
+    ThreadState s = make_straight_state(model, Vec3(-0.025, 0, -0.0003), Vec3::UnitX());
+    Simulator sim(model);
+    for (int k = 0; k < 400; ++k) {
+      const ControlNode controls[2] = {force_control(0, Vec3(-tension, 0, 0)), force_control(n - 1, Vec3(tension, 0, 0))};
+      ASSERT_EQ(env.step(sim, s, controls, 1e-3).status, StepStatus::Ok);
+    }
+    const double expected = pad.slit_opening * std::max(0.0, 1 - tension / pad.slit_closing_force);
+    // 3% of the opening: the tension in the tissue differs from T by the inertia of a thread still
+    // settling and by whatever static drag the rings keep.
+    EXPECT_NEAR(env.pad().slit_gap, expected, 0.03 * pad.slit_opening) << "T " << tension;
+    EXPECT_NEAR(env.pad().slit_tension, tension, 0.03 + 0.02 * tension) << "T " << tension;
+  }
+  // Both punctures on one side of the slit: no stitch crosses it, nothing is measured.
+  def.pad->slit_start = Vec3(0.01, -0.01, 0);
+  def.pad->slit_end = Vec3(0.01, 0.01, 0);
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, Vec3(-0.025, 0, -0.0003), Vec3::UnitX());
+  Simulator sim(model);
+  ASSERT_EQ(env.step(sim, s, {}, 1e-3).status, StepStatus::Ok);
+  EXPECT_LT(env.pad().slit_gap, 0);
+}
+
 TEST(Environment, FastInstrumentSweepDoesNotPassThroughThread) {
   for (double speed : {0.5, 2.0}) {
     ThreadModel model = nylon(49, false);

@@ -256,4 +256,8 @@ TEST(Training, DrawingTheNeedleBackPullsTheThreadThroughTheStitch) {
   double tissue = 0;
   for (const auto& f : session.trace.tissue.force) tissue = std::max(tissue, std::hypot(f[0], f[1], f[2]));
   EXPECT_LT(tissue, 0.5);
+  // No knot holds the stitch: the slit it crosses stays open by nearly its whole 2 mm (the drawn
+  // thread's tension in the tissue is a few hundredths of a newton against 1 N to close it).
+  EXPECT_GT(session.trace.slit_gap, 0.9 * 2e-3);
+  EXPECT_LE(session.trace.slit_gap, 2e-3);
 }

@@ -193,6 +193,8 @@ SessionResult run_session(const SessionSpec& spec) {
     if (env->definition().pad) {
       for (const auto& m : env->definition().pad->marks) trace.target_marks.push_back(arr(m));
     }
+    // The gap the stitch leaves in the slit as the attempt ends.
+    if (env->pad().slit_gap >= 0) trace.slit_gap = env->pad().slit_gap;
   }
   // The knot as tied.
   KnotOutcome& knot = result.knot;

@@ -87,6 +87,11 @@ struct PadStatus {
   double pull_filtered = 0;     // N, magnitude low-passed over 20 ms: what avulsion is judged on
   bool avulsed = false;
   double avulsed_at = 0;        // s
+  // Gap left in the slit (m) where a stitch crosses it: slit_opening x (1 - F / slit_closing_force),
+  // F the tension of the thread in the tissue times the cosine between the stitch and the slit's
+  // normal; -1 when there is no slit or no stitch (two active punctures) on both sides of it.
+  double slit_gap = -1;
+  double slit_tension = 0;      // N, F above
 };
 
 // One contact's contribution to a free node for the implicit solve (see Simulator).

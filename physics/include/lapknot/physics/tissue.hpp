@@ -27,7 +27,12 @@ struct PadDefinition {
   std::string mesh_file;              // non-empty: contact against this mesh instead of the box
   double mesh_scale = 1;
   std::vector<Vec3> marks;            // m, target marks on the top face
-  Vec3 slit_start = Vec3::Zero(), slit_end = Vec3::Zero();  // shown only: the slit has no contact
+  // The slit: a cut in the top face between slit_start and slit_end (equal: no slit). It has no
+  // faces of its own (the pad is rigid); its edges gape by slit_opening and a stitch across it
+  // closes them as its tension rises, linearly, shut at slit_closing_force (Environment::pad()).
+  Vec3 slit_start = Vec3::Zero(), slit_end = Vec3::Zero();
+  double slit_opening = 2e-3;         // m, gap of the edges at the stitch with no tension across
+  double slit_closing_force = 1.0;    // N, stitch tension across the slit that closes it
   double avulsion_force = 8;          // N: pulled harder than this, the pad comes off its base
 };
 
