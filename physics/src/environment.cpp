@@ -192,7 +192,7 @@ struct Environment::Impl {
   void add_link_load(int link, double t, const Vec3& normal, double depth, const Vec3& object_velocity,
                      const ThreadState& s, std::span<const char> is_control, double h, bool implicit, Vec3* reaction);
   void update_needle(double dt);
-  std::vector<PointLoad> needle_pad_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
+  std::vector<PointLoad> needle_contact_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
                                           const Vec3& angular_velocity) const;
   Eigen::Isometry3d free_needle_pose(const Vec3& swage) const;
   void update_punctures(double time);
@@ -403,28 +403,42 @@ void Environment::Impl::update_needle(double dt) {
   needle.orientation = Eigen::Quaterniond(pose.linear()).normalized();
 }
 
-std::vector<PointLoad> Environment::Impl::needle_pad_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
-                                                           const Vec3& angular_velocity) const {
-  // Penalty and regularised friction at each sample of the arc that is within a wire radius of the pad.
+std::vector<PointLoad> Environment::Impl::needle_contact_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
+                                                               const Vec3& angular_velocity) const {
+  // Penalty and regularised friction at each sample of the arc within a wire radius of the pad or
+  // of an instrument's shaft or jaws (a free needle rests on them, and is pushed by them).
   std::vector<PointLoad> out;
-  if (!has_pad) return out;
   const double k = def.needle->contact_stiffness, mu = def.needle->friction;
   const double radius = 0.5 * def.needle->wire_diameter;
   const Vec3 swage = pose * needle_shape.swage();
-  for (const Vec3& sample : needle_shape.samples) {
-    const Vec3 p = pose * sample;
-    const BoxDistance d = pad_distance(p);
-    const double depth = radius - d.distance;
-    if (depth <= 0) continue;
-    const Vec3 v = swage_velocity + angular_velocity.cross(p - swage);
-    const Vec3 v_t = v - v.dot(d.normal) * d.normal;
+  auto add = [&](const Vec3& p, const Vec3& normal, double depth, const Vec3& object_velocity) {
+    const Vec3 v = swage_velocity + angular_velocity.cross(p - swage) - object_velocity;
+    const Vec3 v_t = v - v.dot(normal) * normal;
     const double c = mu * k * depth / std::sqrt(v_t.squaredNorm() + def.friction_smoothing * def.friction_smoothing);
     PointLoad contact;
     contact.point = p;
-    contact.force = k * depth * d.normal;  // the friction is the damping term
-    contact.stiffness = k * outer(d.normal);
-    contact.damping = c * (Mat3::Identity() - outer(d.normal));
+    contact.stiffness = k * outer(normal);
+    contact.damping = c * (Mat3::Identity() - outer(normal));
+    // The friction is the damping term, against the velocity relative to the object.
+    contact.force = k * depth * normal + contact.damping * object_velocity;
     out.push_back(contact);
+  };
+  for (const Vec3& sample : needle_shape.samples) {
+    const Vec3 p = pose * sample;
+    if (has_pad) {
+      const BoxDistance d = pad_distance(p);
+      if (radius - d.distance > 0) add(p, d.normal, radius - d.distance, Vec3::Zero());
+    }
+    for (const Capsule& c : capsules) {
+      if (c.owner != Owner::Instrument) continue;
+      const Vec3 axis = c.b - c.a;
+      const double t = axis.squaredNorm() > 0 ? std::clamp((p - c.a).dot(axis) / axis.squaredNorm(), 0.0, 1.0) : 0.0;
+      const Vec3 out_of_axis = p - (c.a + t * axis);
+      const double distance = out_of_axis.norm();
+      const double depth = c.radius + radius - distance;
+      if (depth <= 0 || distance <= 1e-12) continue;
+      add(p, out_of_axis / distance, depth, capsule_velocity(c, t));
+    }
   }
   return out;
 }
@@ -781,7 +795,7 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
     const Vec3 swage_acceleration = (s.velocity[0] - m.swage_velocity_before) / dt;
     const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
     m.needle.position = pose.translation();
-    const auto contacts = m.needle_pad_loads(pose, s.velocity[0], m.needle.angular_velocity);
+    const auto contacts = m.needle_contact_loads(pose, s.velocity[0], m.needle.angular_velocity);
     rotate_needle(m.needle, m.needle_shape, m.def.needle->mass, m.def.needle->damping_rate,
                   m.model->gravity - swage_acceleration, contacts, dt);
     m.needle.velocity = s.velocity[0] + m.needle.angular_velocity.cross(m.needle.position - s.position[0]);
@@ -933,7 +947,7 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
     mass.damping = (nd.mass / h + nd.damping_rate * nd.mass) * Mat3::Identity();
     m.loads.push_back(mass);
     const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
-    for (const PointLoad& c : m.needle_pad_loads(pose, s.velocity[0], m.needle.angular_velocity)) {
+    for (const PointLoad& c : m.needle_contact_loads(pose, s.velocity[0], m.needle.angular_velocity)) {
       NodeLoad load;
       load.node = 0;
       const Vec3 v = s.velocity[0] + m.needle.angular_velocity.cross(c.point - s.position[0]);

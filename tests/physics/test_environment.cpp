@@ -326,6 +326,58 @@ TEST(Environment, NeedleFallsAndRestsOnPad) {
   EXPECT_NEAR(s.position[model.node_count - 1].z(), model.diameter, 0.02e-3);
 }
 
+TEST(Environment, ClosedJawsPushAFreeNeedleAlongThePad) {
+  // A needle lying on the pad, a closed instrument lying across the pad beside it, swept into it
+  // at 20 mm/s: the jaw pushes the needle ahead of it instead of passing through the wire.
+  ThreadModel model = nylon(21);
+  model.terms.bend = false;
+  EnvironmentDefinition def;
+  def.pad = test_pad();
+  def.needle = test_needle();
+  def.needle_start.position = Vec3(0, 0, 0.001);
+  const InstrumentGeometry geometry;
+  double right_edge = -1;
+  {
+    Environment probe(def, model);
+    for (const Vec3& p : probe.needle_points()) right_edge = std::max(right_edge, p.x());
+  }
+  // Jaws along y, resting on the pad's top face 2 mm to the right of the needle's arc; centred on
+  // the arc in y so the sweep meets it.
+  const double start_x = right_edge + 0.5 * def.needle->wire_diameter + geometry.jaw_radius + 2e-3;
+  def.instruments.push_back(horizontal_instrument(Vec3(start_x, -0.5 * geometry.jaw_length, geometry.jaw_radius), Vec3::UnitY()));
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, env.needle_swage(), Vec3(-1, 0, 0));
+  Simulator sim(model);
+  const double wire = 0.5 * def.needle->wire_diameter, speed = 0.02, dt = 1e-3;
+  auto clearance = [&] {
+    const Segment jaw = env.instrument(0).jaw(0);
+    double d = 1;
+    for (const Vec3& p : env.needle_points()) {
+      const Vec3 axis = jaw.b - jaw.a;
+      const double t = std::clamp((p - jaw.a).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
+      d = std::min(d, (p - (jaw.a + t * axis)).norm() - geometry.jaw_radius - wire);
+    }
+    return d;
+  };
+  TrocarPose pose = def.instruments[0].pose;
+  const Vec3 needle_before = env.needle().position;
+  double closest_ever = 1;
+  const int steps = 500;  // 0.2 s to settle, then 6 mm of sweep towards -x
+  for (int k = 0; k < steps; ++k) {
+    if (k >= 200) pose.pivot.x() -= speed * dt;
+    env.set_instrument_pose(0, pose);
+    ASSERT_EQ(env.step(sim, s, {}, dt).status, StepStatus::Ok) << "step " << k;
+    closest_ever = std::min(closest_ever, clearance());
+  }
+  // Never into the wire by more than the penalty layer's give (the needle's contact stiffness
+  // against the push of the thread and friction: a tenth of a millimetre).
+  EXPECT_GT(closest_ever, -0.1e-3);
+  // Pushed: the jaw travelled 6 mm, 2 mm of it to reach the wire, so the needle moved about 4 mm.
+  const double moved = needle_before.x() - env.needle().position.x();
+  EXPECT_GT(moved, 3e-3);
+  EXPECT_LT(moved, 4.5e-3);
+}
+
 TEST(Environment, NeedleDrivenThroughPadMakesTwoPuncturesAtTheMarks) {
   ThreadModel model = nylon(21);
   EnvironmentDefinition def;
