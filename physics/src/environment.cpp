@@ -704,13 +704,15 @@ const GraspState& Environment::update(const ThreadState& s, double dt) {
     // Only closing jaws take hold: closed jaws bumping into a thread or the needle push it away.
     const bool closing = opening < m.previous_opening[i];
     if (closing && fb.grasped_node < 0 && !fb.holds_needle && opening < geo.release_above) {
-      // The needle first: grasped when some part of it touches both inner jaw faces.
-      if (m.has_needle && m.needle_holder == kHeldByNone) {
+      // The needle first: grasped when some part of it touches both inner jaw faces, also out of
+      // the other instrument (a hand-off: the needle goes to the jaws that closed on it last).
+      if (m.has_needle && m.needle_holder != static_cast<int>(i)) {
         const Eigen::Isometry3d pose = m.needle.pose();
         const double wire = m.def.needle->wire_diameter;
         for (const Vec3& sample : m.needle_shape.samples) {
           const Vec3 p = pose * sample;
           if (instrument.between_jaws(p) && instrument.inner_gap_at(p) <= wire) {
+            if (m.needle_holder != kHeldByNone) g.instruments[m.needle_holder].holds_needle = false;
             fb.holds_needle = true;
             m.needle_holder = static_cast<int>(i);
             m.needle_in_tip = instrument.tip_frame().inverse() * pose;

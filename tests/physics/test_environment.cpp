@@ -378,6 +378,52 @@ TEST(Environment, ClosedJawsPushAFreeNeedleAlongThePad) {
   EXPECT_LT(moved, 4.5e-3);
 }
 
+TEST(Environment, NeedleHandedFromOneInstrumentToTheOther) {
+  // Instrument 0 holds the needle; instrument 1's open jaws come across the middle of the arc
+  // (wire along the jaws' width) and close: the needle passes to them. Instrument 0 then opens and
+  // instrument 1 carries the needle away.
+  ThreadModel model = nylon(21, false);
+  EnvironmentDefinition def;
+  def.instruments.push_back(horizontal_instrument(Vec3(0.03, 0, 0.02), Vec3::UnitX()));
+  def.instruments.push_back(horizontal_instrument(Vec3(-0.03, 0, 0.02), Vec3::UnitX()));
+  def.needle = test_needle();
+  def.needle_start.position = Vec3(0, 0, 0.02);
+  def.needle_start.held_by = 0;
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, env.needle_swage(), Vec3(-1, 0, 0));
+  Simulator sim(model);
+  ASSERT_EQ(env.needle_holder(), 0);
+  EXPECT_TRUE(env.grasp().instruments[0].holds_needle);
+  // The taker's frame at the arc's middle sample: jaws along the arc plane's normal, width along
+  // the wire's tangent, closing across the wire.
+  const std::vector<Vec3> arc = env.needle_points();
+  const std::size_t mid = arc.size() / 2;
+  const Vec3 tangent = (arc[mid + 1] - arc[mid - 1]).normalized();
+  const Vec3 normal = (arc[mid + 1] - arc[mid]).cross(arc[mid - 1] - arc[mid]).normalized();
+  Eigen::Matrix3d frame;
+  frame.col(1) = tangent;
+  frame.col(2) = normal;
+  frame.col(0) = tangent.cross(normal);
+  const double reach = 0.5 * InstrumentGeometry{}.jaw_length;
+  const Vec3 take_tip = arc[mid] - reach * normal;
+  auto step = [&](double opening1, const Vec3& offset1, double opening0) {
+    env.set_instrument_tip_pose(1, take_tip + offset1, frame, opening1);
+    TrocarPose holder = def.instruments[0].pose;
+    holder.jaw_opening = opening0;
+    env.set_instrument_pose(0, holder);
+    ASSERT_EQ(env.step(sim, s, {}, 1e-3).status, StepStatus::Ok);
+  };
+  for (int k = 0; k <= 100; ++k) step(1.0 - k / 100.0, Vec3::Zero(), 0.0);  // close over the wire
+  EXPECT_EQ(env.needle_holder(), 1);
+  EXPECT_TRUE(env.grasp().instruments[1].holds_needle);
+  EXPECT_FALSE(env.grasp().instruments[0].holds_needle);
+  for (int k = 0; k <= 50; ++k) step(0.0, Vec3::Zero(), k / 50.0);  // the giver lets go
+  const Vec3 before = env.needle().position;
+  for (int k = 1; k <= 100; ++k) step(0.0, Vec3(0, 0, 0.01 * k / 100.0), 1.0);  // lift it 10 mm
+  EXPECT_EQ(env.needle_holder(), 1);
+  EXPECT_NEAR((env.needle().position - before - Vec3(0, 0, 0.01)).norm(), 0, 1e-9);
+}
+
 TEST(Environment, NeedleDrivenThroughPadMakesTwoPuncturesAtTheMarks) {
   ThreadModel model = nylon(21);
   EnvironmentDefinition def;
