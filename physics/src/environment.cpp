@@ -15,9 +15,9 @@
 //     on the side it was on at the START of the step: for a capsule the side is taken against the
 //     object's previous pose, so a jaw sweeping past a link in one step pushes it along instead of
 //     jumping through it (what the self-contact does with its tetrahedron sign).
-// A stitch puncture is a ring: the closest link point is pulled onto the ring's axis by a lateral
-// spring (hard-limited to the ring radius), with friction along the thread from the lateral force
-// plus a constant tissue drag; the reactions add to the pull on the pad.
+// A stitch puncture is a ring: the thread's point passing the puncture (RingPoint) is pulled to it
+// by a spring across the thread, with friction along the thread from that force plus a constant
+// tissue drag, all soft and implicit (no hard projection); the reactions add to the pull on the pad.
 #include "lapknot/physics/environment.hpp"
 
 #include <algorithm>
@@ -70,6 +70,17 @@ struct LinkContact {     // thread link vs capsule
 
 struct NodeContact {     // thread node vs pad
   int node = 0;
+};
+
+// Where the thread passes a puncture: the point of link `link` at t whose plane across the thread
+// (normal to the tangent interpolated between the two nodes' tangents) holds the puncture centre.
+// Unlike the nearest point, it moves smoothly over a node as the thread slides (the nearest point
+// sticks at a corner of the polyline, which made the sliding stick and slip).
+struct RingPoint {
+  double t = 0;
+  Vec3 point = Vec3::Zero();
+  Vec3 tangent = Vec3::UnitX();   // unit
+  Vec3 offset = Vec3::Zero();     // point - centre, across the tangent
 };
 
 struct Ring {
@@ -181,11 +192,14 @@ struct Environment::Impl {
   void add_link_load(int link, double t, const Vec3& normal, double depth, const Vec3& object_velocity,
                      const ThreadState& s, std::span<const char> is_control, double h, bool implicit, Vec3* reaction);
   void update_needle(double dt);
-  std::vector<PointLoad> needle_pad_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
+  std::vector<PointLoad> needle_contact_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
                                           const Vec3& angular_velocity) const;
   Eigen::Isometry3d free_needle_pose(const Vec3& swage) const;
   void update_punctures(double time);
   void track_rings(const ThreadState& s);
+  void measure_slit(const ThreadState& s);
+  Vec3 node_tangent(const ThreadState& s, int i) const;
+  bool ring_point(const ThreadState& s, int link, const Vec3& centre, RingPoint& out) const;
 };
 
 void Environment::Impl::build_objects() {
@@ -389,28 +403,42 @@ void Environment::Impl::update_needle(double dt) {
   needle.orientation = Eigen::Quaterniond(pose.linear()).normalized();
 }
 
-std::vector<PointLoad> Environment::Impl::needle_pad_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
-                                                           const Vec3& angular_velocity) const {
-  // Penalty and regularised friction at each sample of the arc that is within a wire radius of the pad.
+std::vector<PointLoad> Environment::Impl::needle_contact_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
+                                                               const Vec3& angular_velocity) const {
+  // Penalty and regularised friction at each sample of the arc within a wire radius of the pad or
+  // of an instrument's shaft or jaws (a free needle rests on them, and is pushed by them).
   std::vector<PointLoad> out;
-  if (!has_pad) return out;
   const double k = def.needle->contact_stiffness, mu = def.needle->friction;
   const double radius = 0.5 * def.needle->wire_diameter;
   const Vec3 swage = pose * needle_shape.swage();
-  for (const Vec3& sample : needle_shape.samples) {
-    const Vec3 p = pose * sample;
-    const BoxDistance d = pad_distance(p);
-    const double depth = radius - d.distance;
-    if (depth <= 0) continue;
-    const Vec3 v = swage_velocity + angular_velocity.cross(p - swage);
-    const Vec3 v_t = v - v.dot(d.normal) * d.normal;
+  auto add = [&](const Vec3& p, const Vec3& normal, double depth, const Vec3& object_velocity) {
+    const Vec3 v = swage_velocity + angular_velocity.cross(p - swage) - object_velocity;
+    const Vec3 v_t = v - v.dot(normal) * normal;
     const double c = mu * k * depth / std::sqrt(v_t.squaredNorm() + def.friction_smoothing * def.friction_smoothing);
     PointLoad contact;
     contact.point = p;
-    contact.force = k * depth * d.normal;  // the friction is the damping term
-    contact.stiffness = k * outer(d.normal);
-    contact.damping = c * (Mat3::Identity() - outer(d.normal));
+    contact.stiffness = k * outer(normal);
+    contact.damping = c * (Mat3::Identity() - outer(normal));
+    // The friction is the damping term, against the velocity relative to the object.
+    contact.force = k * depth * normal + contact.damping * object_velocity;
     out.push_back(contact);
+  };
+  for (const Vec3& sample : needle_shape.samples) {
+    const Vec3 p = pose * sample;
+    if (has_pad) {
+      const BoxDistance d = pad_distance(p);
+      if (radius - d.distance > 0) add(p, d.normal, radius - d.distance, Vec3::Zero());
+    }
+    for (const Capsule& c : capsules) {
+      if (c.owner != Owner::Instrument) continue;
+      const Vec3 axis = c.b - c.a;
+      const double t = axis.squaredNorm() > 0 ? std::clamp((p - c.a).dot(axis) / axis.squaredNorm(), 0.0, 1.0) : 0.0;
+      const Vec3 out_of_axis = p - (c.a + t * axis);
+      const double distance = out_of_axis.norm();
+      const double depth = c.radius + radius - distance;
+      if (depth <= 0 || distance <= 1e-12) continue;
+      add(p, out_of_axis / distance, depth, capsule_velocity(c, t));
+    }
   }
   return out;
 }
@@ -457,33 +485,68 @@ void Environment::Impl::update_punctures(double time) {
   last_swage = swage_now;
 }
 
+Vec3 Environment::Impl::node_tangent(const ThreadState& s, int i) const {
+  const Vec3 d = s.position[std::min(i + 1, n - 1)] - s.position[std::max(i - 1, 0)];
+  const double l = d.norm();
+  return l > 0 ? Vec3(d / l) : Vec3::UnitX();
+}
+
+bool Environment::Impl::ring_point(const ThreadState& s, int link, const Vec3& centre, RingPoint& out) const {
+  // (x(t) - centre) . u(t) = 0 with x and u linear in t: a quadratic a + b t + c t^2.
+  const Vec3 x0 = s.position[link], d = s.position[link + 1] - x0;
+  const Vec3 u0 = node_tangent(s, link), du = node_tangent(s, link + 1) - u0;
+  const Vec3 r = x0 - centre;
+  const double a = r.dot(u0), b = d.dot(u0) + r.dot(du), c = d.dot(du);
+  const double g1 = a + b + c;
+  if (a * g1 > 0) return false;  // the plane does not sweep the centre along this link
+  double t;
+  if (std::abs(c) < 1e-12 * (std::abs(b) + 1e-300)) {
+    t = std::abs(b) > 0 ? -a / b : 0.5;
+  } else {
+    const double disc = std::sqrt(std::max(0.0, b * b - 4 * a * c));
+    const double q = -0.5 * (b + std::copysign(disc, b));  // the stable pair of roots
+    const double t1 = q / c, t2 = std::abs(q) > 0 ? a / q : -1;
+    t = (t1 >= 0 && t1 <= 1) ? t1 : t2;
+  }
+  out.t = std::clamp(t, 0.0, 1.0);
+  out.point = x0 + out.t * d;
+  const Vec3 u = u0 + out.t * du;
+  out.tangent = u.norm() > 0 ? Vec3(u.normalized()) : Vec3(d.normalized());
+  out.offset = out.point - centre;
+  out.offset -= out.offset.dot(out.tangent) * out.tangent;
+  return true;
+}
+
 void Environment::Impl::track_rings(const ThreadState& s) {
+  // Each ring follows the link where the thread passes its centre (RingPoint), the nearest such
+  // within two links of the last one (the thread slides a fraction of a link per sub-step), so a
+  // part of the thread that merely passes near the puncture (a tail on the pad) never captures it.
   for (Ring& ring : rings) {
     if (!ring.active) continue;
     int lo = 0, hi = n - 2;
     if (ring.link >= 0) {
-      lo = std::max(0, ring.link - 3);
-      hi = std::min(n - 2, ring.link + 3);
+      lo = std::max(0, ring.link - 2);
+      hi = std::min(n - 2, ring.link + 2);
     }
-    // The link that crosses the ring's plane nearest its centre; a link not crossing the plane
-    // (lying in it, or beside it) only when no link crosses.
     double best = std::numeric_limits<double>::infinity();
+    int found = -1;
+    RingPoint rp;
     for (int i = lo; i <= hi; ++i) {
-      const Vec3& axis = ring.puncture.normal;
-      const double da = (s.position[i] - ring.puncture.position).dot(axis);
-      const double db = (s.position[i + 1] - ring.puncture.position).dot(axis);
-      double score;
-      if (da * db <= 0 && std::abs(da - db) > 1e-3 * model->link_rest_length[i]) {
-        const Vec3 p = s.position[i] + (da / (da - db)) * (s.position[i + 1] - s.position[i]);
-        score = (p - ring.puncture.position).norm();
-      } else {
-        const auto c = forces::closest_points(s.position[i], s.position[i + 1], ring.puncture.position, ring.puncture.position);
-        score = 1 + c.distance;  // metres: always worse than any crossing link
+      if (ring_point(s, i, ring.puncture.position, rp) && rp.offset.norm() < best) {
+        best = rp.offset.norm();
+        found = i;
       }
-      if (score < best) {
-        best = score;
-        ring.link = i;
-      }
+    }
+    if (found >= 0) {
+      ring.link = found;
+      continue;
+    }
+    // No link passes the centre: the thread's end is at the ring. A free end slips out of the
+    // tissue; node 0 carries the needle when there is one and never slips.
+    const bool low_end = lo == 0 && !has_needle, high_end = hi == n - 2;
+    if (low_end || high_end) {
+      ring.active = false;
+      ring.link = -1;
     }
   }
   // The thread in the tissue: the nodes of each ring's link, and from there every node inside the
@@ -504,6 +567,42 @@ void Environment::Impl::track_rings(const ThreadState& s) {
   // it when the tails are pulled); the nodes next to the rings are the rings' business.
   inside_from = active >= 2 && has_pad && !pad_is_mesh ? lo + 2 : 0;
   inside_to = active >= 2 && has_pad && !pad_is_mesh ? hi - 1 : -1;
+}
+
+void Environment::Impl::measure_slit(const ThreadState& s) {
+  pad.slit_gap = -1;
+  pad.slit_tension = 0;
+  const PadDefinition& p = *def.pad;
+  const Vec3 along = p.slit_end - p.slit_start;
+  if (along.norm() <= 0) return;
+  // The first two active punctures on opposite sides of the slit's line (seen along their normal).
+  const Ring* a = nullptr;
+  const Ring* b = nullptr;
+  auto side = [&](const Ring& r) { return along.cross(r.puncture.position - p.slit_start).dot(r.puncture.normal); };
+  for (const Ring& r : rings) {
+    if (!r.active || r.link < 0) continue;
+    if (!a) {
+      a = &r;
+    } else if (side(*a) * side(r) < 0) {
+      b = &r;
+      break;
+    }
+  }
+  if (!b) return;
+  // The thread in the tissue: the links between the two punctures' links (or those links if they
+  // are neighbours); its tension is their mean stretch force.
+  const int lo = std::min(a->link, b->link), hi = std::max(a->link, b->link);
+  const int first = hi - lo >= 2 ? lo + 1 : lo, last = hi - lo >= 2 ? hi - 1 : hi;
+  double tension = 0;
+  for (int i = first; i <= last; ++i) {
+    tension += model->stretch_stiffness[i] * ((s.position[i + 1] - s.position[i]).norm() - model->link_rest_length[i]);
+  }
+  tension = std::max(0.0, tension / (last - first + 1));
+  const Vec3 stitch = b->puncture.position - a->puncture.position;
+  const Vec3 across = a->puncture.normal.cross(along).normalized();
+  const double cosine = stitch.norm() > 0 ? std::abs(stitch.normalized().dot(across)) : 0.0;
+  pad.slit_tension = tension * cosine;
+  pad.slit_gap = p.slit_opening * std::max(0.0, 1 - pad.slit_tension / p.slit_closing_force);
 }
 
 Environment::Environment(EnvironmentDefinition definition, const ThreadModel& thread) : impl_(std::make_unique<Impl>()) {
@@ -569,6 +668,8 @@ Environment::Environment(EnvironmentDefinition definition, const ThreadModel& th
   m.correction.assign(static_cast<std::size_t>(m.n), Vec3::Zero());
   m.build_objects();
   for (std::size_t i = 0; i < m.instruments.size() && i < 2; ++i) m.grasp.instruments[i] = {};
+  // A needle the scene starts in an instrument is held like one grasped (feedback, events, release).
+  if (m.needle_holder != kHeldByNone) m.grasp.instruments[m.needle_holder].holds_needle = true;
 }
 
 Environment::~Environment() = default;
@@ -603,13 +704,15 @@ const GraspState& Environment::update(const ThreadState& s, double dt) {
     // Only closing jaws take hold: closed jaws bumping into a thread or the needle push it away.
     const bool closing = opening < m.previous_opening[i];
     if (closing && fb.grasped_node < 0 && !fb.holds_needle && opening < geo.release_above) {
-      // The needle first: grasped when some part of it touches both inner jaw faces.
-      if (m.has_needle && m.needle_holder == kHeldByNone) {
+      // The needle first: grasped when some part of it touches both inner jaw faces, also out of
+      // the other instrument (a hand-off: the needle goes to the jaws that closed on it last).
+      if (m.has_needle && m.needle_holder != static_cast<int>(i)) {
         const Eigen::Isometry3d pose = m.needle.pose();
         const double wire = m.def.needle->wire_diameter;
         for (const Vec3& sample : m.needle_shape.samples) {
           const Vec3 p = pose * sample;
           if (instrument.between_jaws(p) && instrument.inner_gap_at(p) <= wire) {
+            if (m.needle_holder != kHeldByNone) g.instruments[m.needle_holder].holds_needle = false;
             fb.holds_needle = true;
             m.needle_holder = static_cast<int>(i);
             m.needle_in_tip = instrument.tip_frame().inverse() * pose;
@@ -694,7 +797,7 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
     const Vec3 swage_acceleration = (s.velocity[0] - m.swage_velocity_before) / dt;
     const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
     m.needle.position = pose.translation();
-    const auto contacts = m.needle_pad_loads(pose, s.velocity[0], m.needle.angular_velocity);
+    const auto contacts = m.needle_contact_loads(pose, s.velocity[0], m.needle.angular_velocity);
     rotate_needle(m.needle, m.needle_shape, m.def.needle->mass, m.def.needle->damping_rate,
                   m.model->gravity - swage_acceleration, contacts, dt);
     m.needle.velocity = s.velocity[0] + m.needle.angular_velocity.cross(m.needle.position - s.position[0]);
@@ -707,6 +810,7 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
       m.pad.avulsed = true;
       m.pad.avulsed_at = s.time;
     }
+    m.measure_slit(s);
   }
   m.pad_pull_accumulator.setZero();
   for (std::size_t i = 0; i < m.instruments.size(); ++i) m.previous_pose[i] = m.instruments[i].pose();
@@ -800,31 +904,30 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
     const int link = node < m.n - 1 ? node : node - 1;
     m.add_link_load(link, node < m.n - 1 ? 0.0 : 1.0, -d.normal, depth, Vec3::Zero(), s, is_control, h, implicit, &pull);
   }
-  // Stitch rings: lateral spring to the axis, friction along the thread.
+  // Stitch rings: the thread's point nearest the puncture is held to it by a spring across the
+  // thread (the tissue's grip; free along the thread), with friction along the thread from that
+  // force plus a constant tissue drag. Soft and implicit: no hard projection (a hard limit fought
+  // the link lengths and fed energy into the stiff nylon).
   for (const Ring& ring : m.rings) {
     if (!ring.active || ring.link < 0) continue;
     const int link = ring.link;
-    const Vec3 a0 = s.position[link], a1 = s.position[link + 1];
-    const Vec3 axis = ring.puncture.normal;
-    // The link point on the plane of the ring (the thread crosses it there); clamped to the link.
-    const double da = (a0 - ring.puncture.position).dot(axis), db = (a1 - ring.puncture.position).dot(axis);
-    const double t = std::abs(da - db) > 1e-12 ? std::clamp(da / (da - db), 0.0, 1.0) : 0.5;
-    const Vec3 p = a0 + t * (a1 - a0);
-    Vec3 offset = p - ring.puncture.position;
-    offset -= offset.dot(axis) * axis;
+    RingPoint rp;
+    if (!m.ring_point(s, link, ring.puncture.position, rp)) continue;  // passing to the next link
+    const double t = rp.t;
+    const Vec3 offset = rp.offset;
     const double k = m.def.contact_stiffness;
     const double lateral = k * offset.norm();
-    const Vec3 tangent = (a1 - a0).normalized();
+    const Vec3 tangent = rp.tangent;
     const Vec3 v = (1 - t) * s.velocity[link] + t * s.velocity[link + 1];
     const double v_along = v.dot(tangent);
     const double eps = m.def.friction_smoothing;
-    const double c = (m.def.puncture_friction * lateral + m.def.puncture_drag) / std::sqrt(v_along * v_along + eps * eps);
-    const Mat3 across = Mat3::Identity() - outer(axis);
+    const double friction = (m.def.puncture_friction * lateral + m.def.puncture_drag) / std::sqrt(v_along * v_along + eps * eps);
+    const Mat3 across = Mat3::Identity() - outer(tangent);
     const double w[2] = {1 - t, t};
     for (int e = 0; e < 2; ++e) {
       const int node = link + e;
       if (w[e] <= 0 || is_control[node]) continue;
-      double ce = c * w[e];
+      double ce = friction * w[e];
       if (!implicit) ce = std::min(ce, 0.5 * m.model->node_mass[node] / h);
       NodeLoad load;
       load.node = node;
@@ -846,7 +949,7 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
     mass.damping = (nd.mass / h + nd.damping_rate * nd.mass) * Mat3::Identity();
     m.loads.push_back(mass);
     const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
-    for (const PointLoad& c : m.needle_pad_loads(pose, s.velocity[0], m.needle.angular_velocity)) {
+    for (const PointLoad& c : m.needle_contact_loads(pose, s.velocity[0], m.needle.angular_velocity)) {
       NodeLoad load;
       load.node = 0;
       const Vec3 v = s.velocity[0] + m.needle.angular_velocity.cross(c.point - s.position[0]);
@@ -869,7 +972,7 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
   (void)h;
   m.counters.projected = 0;
   const bool free_needle = m.has_needle && m.has_pad && m.needle_holder == kHeldByNone && !is_control[0];
-  if (m.link_contacts.empty() && m.node_contacts.empty() && m.rings.empty() && !free_needle) return;
+  if (m.link_contacts.empty() && m.node_contacts.empty() && !free_needle) return;
   const double r = m.thread_radius;
   const double needle_mass = m.has_needle && m.needle_holder == kHeldByNone ? m.def.needle->mass : 0.0;
   auto inv_mass = [&](int i) {
@@ -917,26 +1020,6 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
       if (gap >= 0) continue;
       const int link = nc.node < m.n - 1 ? nc.node : nc.node - 1;
       push_link_point(link, nc.node < m.n - 1 ? 0.0 : 1.0, -gap * (now.distance > 0 ? now.normal : normal));
-    }
-    for (int node = m.inside_from; node <= m.inside_to; ++node) {
-      if (is_control[node]) continue;
-      const BoxDistance d = m.pad_distance(s.position[node]);
-      if (d.distance + r <= 0) continue;
-      const int link = node < m.n - 1 ? node : node - 1;
-      push_link_point(link, node < m.n - 1 ? 0.0 : 1.0, -(d.distance + r) * d.normal);
-    }
-    for (const Ring& ring : m.rings) {
-      if (!ring.active || ring.link < 0) continue;
-      const int link = ring.link;
-      const Vec3 a0 = s.position[link], a1 = s.position[link + 1];
-      const Vec3 axis = ring.puncture.normal;
-      const double da = (a0 - ring.puncture.position).dot(axis), db = (a1 - ring.puncture.position).dot(axis);
-      const double t = std::abs(da - db) > 1e-12 ? std::clamp(da / (da - db), 0.0, 1.0) : 0.5;
-      Vec3 offset = a0 + t * (a1 - a0) - ring.puncture.position;
-      offset -= offset.dot(axis) * axis;
-      const double ring_radius = m.has_needle ? 0.5 * m.def.needle->wire_diameter : 2 * r;
-      const double excess = offset.norm() - ring_radius;
-      if (excess > 0) push_link_point(link, t, -(excess / offset.norm()) * offset);
     }
   };
   auto length_pass = [&] {

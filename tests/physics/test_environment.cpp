@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "lapknot/physics/environment.hpp"
+#include "lapknot/physics/forces.hpp"
 
 using namespace lapknot::physics;
 
@@ -139,6 +140,88 @@ TEST(Environment, CapstanHoldsThenSlipsAtExpMuTheta) {
   EXPECT_LT(frictionless, 1.12);
 }
 
+namespace {
+
+struct SlideOff {
+  int last_on_jaw = -1;         // step at which a link last touched the jaws
+  double final_clearance = 0;   // m, between the thread and the jaws at the end
+  double shaft_clearance = 0;   // m, between the thread and the shaft at the end
+  long final_contacts = 0;
+};
+
+// A thread wound once round the closed jaws (a 9 mm of 15 mm from the hinge), both ends pinned 20 mm
+// to either side, and the instrument drawn back along its axis at 20 mm/s after 0.3 s.
+SlideOff slide_off_the_jaws(double mu, double speed, int steps) {
+  EnvironmentDefinition def;
+  def.instruments.push_back(horizontal_instrument(Vec3::Zero()));  // jaws from x = 0 to 15 mm
+  def.friction = mu;
+  const InstrumentGeometry& g = def.instruments[0].geometry;
+  const double r = 0.1e-3, wrap = g.jaw_radius + r + 0.05e-3, pitch = 1.5e-3, x0 = 9e-3, tail = 0.02;
+  std::vector<Vec3> path{Vec3(x0, -tail, -wrap)};
+  for (int k = 0; k <= 96; ++k) {  // one turn from the bottom, tangent along +y at both ends
+    const double a = 2 * std::numbers::pi * k / 96;
+    path.push_back(Vec3(x0 + pitch * k / 96, wrap * std::sin(a), -wrap * std::cos(a)));
+  }
+  path.push_back(Vec3(x0 + pitch, tail, -wrap));
+  double length = 0;
+  for (std::size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
+  const ThreadModel model = nylon(static_cast<int>(length / 1.25e-3) + 1, true);
+  Environment env(def, model);
+  ThreadState s = make_state_along(model, path);
+  Simulator sim(model);
+  const int n = model.node_count;
+  const Vec3 first = s.position[0], last = s.position[n - 1];
+  const double dt = 1e-3;
+  TrocarPose pose = def.instruments[0].pose;
+  auto clearance = [&](const Segment& part) {
+    double d = 1;
+    for (int i = 0; i + 1 < n; ++i) d = std::min(d, forces::closest_points(s.position[i], s.position[i + 1], part.a, part.b).distance);
+    return d;
+  };
+  SlideOff out;
+  for (int k = 0; k < steps; ++k) {
+    if (k >= 300) pose.depth -= speed * dt;
+    env.set_instrument_pose(0, pose);
+    const ControlNode controls[2] = {pin(0, first), pin(n - 1, last)};
+    EXPECT_EQ(env.step(sim, s, controls, dt).status, StepStatus::Ok) << "step " << k;
+    const double d = clearance(env.instrument(0).jaw(0));
+    // No link inside a jaw (the hard projection keeps its centre line a thread radius out; half of
+    // that is allowed for the penalty skin).
+    EXPECT_GT(d, g.jaw_radius + 0.5 * r) << "step " << k;
+    if (d < g.jaw_radius + 2 * r) out.last_on_jaw = k;
+  }
+  out.final_clearance = clearance(env.instrument(0).jaw(0)) - g.jaw_radius - r;
+  out.shaft_clearance = clearance(env.instrument(0).shaft()) - g.shaft_radius - r;
+  out.final_contacts = env.counters().contacts;
+  return out;
+}
+
+}  // namespace
+
+TEST(Environment, ThreadWrappedOnTheJawsSlidesOffTheTipWhenTheyWithdraw) {
+  // The move of an instrument tie: a wrap round the closed jaws, its ends held (pins standing in
+  // for the tissue and the other instrument), the instrument drawn back along its axis. The wrap
+  // rides on the jaws until their end reaches it and slips off over the tip, never through a jaw,
+  // and afterwards nothing touches the instrument.
+  const double speed = 0.02;
+  // Frictionless, the pinned wrap stays where it is: it leaves when the jaw's end has passed it,
+  // 10.5 mm from the hinge (the turn's far end), 4.5 mm of travel, 225 steps after the start of
+  // the withdrawal; the turn's thickness and the end cap's round add up to 2 mm (100 steps).
+  const SlideOff frictionless = slide_off_the_jaws(0.0, speed, 1300);
+  const int passes = 300 + static_cast<int>(4.5e-3 / (speed * 1e-3));
+  EXPECT_GT(frictionless.last_on_jaw, passes - 20);
+  EXPECT_LT(frictionless.last_on_jaw, passes + 100);
+  // With friction (mu 0.3) the jaws drag the wrap back with them (the 20 mm tails give way) before
+  // it slips: it comes off later, but it does come off.
+  const SlideOff dragged = slide_off_the_jaws(0.3, speed, 1300);
+  EXPECT_GT(dragged.last_on_jaw, frictionless.last_on_jaw + 50);
+  for (const SlideOff& o : {frictionless, dragged}) {
+    EXPECT_GT(o.final_clearance, 0.0);  // off the jaws
+    EXPECT_GT(o.shaft_clearance, 0.0);
+    EXPECT_EQ(o.final_contacts, 0);
+  }
+}
+
 TEST(Environment, GraspFollowsJawsAndReleases) {
   ThreadModel model = nylon(41, false);
   EnvironmentDefinition def;
@@ -243,6 +326,104 @@ TEST(Environment, NeedleFallsAndRestsOnPad) {
   EXPECT_NEAR(s.position[model.node_count - 1].z(), model.diameter, 0.02e-3);
 }
 
+TEST(Environment, ClosedJawsPushAFreeNeedleAlongThePad) {
+  // A needle lying on the pad, a closed instrument lying across the pad beside it, swept into it
+  // at 20 mm/s: the jaw pushes the needle ahead of it instead of passing through the wire.
+  ThreadModel model = nylon(21);
+  model.terms.bend = false;
+  EnvironmentDefinition def;
+  def.pad = test_pad();
+  def.needle = test_needle();
+  def.needle_start.position = Vec3(0, 0, 0.001);
+  const InstrumentGeometry geometry;
+  double right_edge = -1;
+  {
+    Environment probe(def, model);
+    for (const Vec3& p : probe.needle_points()) right_edge = std::max(right_edge, p.x());
+  }
+  // Jaws along y, resting on the pad's top face 2 mm to the right of the needle's arc; centred on
+  // the arc in y so the sweep meets it.
+  const double start_x = right_edge + 0.5 * def.needle->wire_diameter + geometry.jaw_radius + 2e-3;
+  def.instruments.push_back(horizontal_instrument(Vec3(start_x, -0.5 * geometry.jaw_length, geometry.jaw_radius), Vec3::UnitY()));
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, env.needle_swage(), Vec3(-1, 0, 0));
+  Simulator sim(model);
+  const double wire = 0.5 * def.needle->wire_diameter, speed = 0.02, dt = 1e-3;
+  auto clearance = [&] {
+    const Segment jaw = env.instrument(0).jaw(0);
+    double d = 1;
+    for (const Vec3& p : env.needle_points()) {
+      const Vec3 axis = jaw.b - jaw.a;
+      const double t = std::clamp((p - jaw.a).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
+      d = std::min(d, (p - (jaw.a + t * axis)).norm() - geometry.jaw_radius - wire);
+    }
+    return d;
+  };
+  TrocarPose pose = def.instruments[0].pose;
+  const Vec3 needle_before = env.needle().position;
+  double closest_ever = 1;
+  const int steps = 500;  // 0.2 s to settle, then 6 mm of sweep towards -x
+  for (int k = 0; k < steps; ++k) {
+    if (k >= 200) pose.pivot.x() -= speed * dt;
+    env.set_instrument_pose(0, pose);
+    ASSERT_EQ(env.step(sim, s, {}, dt).status, StepStatus::Ok) << "step " << k;
+    closest_ever = std::min(closest_ever, clearance());
+  }
+  // Never into the wire by more than the penalty layer's give (the needle's contact stiffness
+  // against the push of the thread and friction: a tenth of a millimetre).
+  EXPECT_GT(closest_ever, -0.1e-3);
+  // Pushed: the jaw travelled 6 mm, 2 mm of it to reach the wire, so the needle moved about 4 mm.
+  const double moved = needle_before.x() - env.needle().position.x();
+  EXPECT_GT(moved, 3e-3);
+  EXPECT_LT(moved, 4.5e-3);
+}
+
+TEST(Environment, NeedleHandedFromOneInstrumentToTheOther) {
+  // Instrument 0 holds the needle; instrument 1's open jaws come across the middle of the arc
+  // (wire along the jaws' width) and close: the needle passes to them. Instrument 0 then opens and
+  // instrument 1 carries the needle away.
+  ThreadModel model = nylon(21, false);
+  EnvironmentDefinition def;
+  def.instruments.push_back(horizontal_instrument(Vec3(0.03, 0, 0.02), Vec3::UnitX()));
+  def.instruments.push_back(horizontal_instrument(Vec3(-0.03, 0, 0.02), Vec3::UnitX()));
+  def.needle = test_needle();
+  def.needle_start.position = Vec3(0, 0, 0.02);
+  def.needle_start.held_by = 0;
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, env.needle_swage(), Vec3(-1, 0, 0));
+  Simulator sim(model);
+  ASSERT_EQ(env.needle_holder(), 0);
+  EXPECT_TRUE(env.grasp().instruments[0].holds_needle);
+  // The taker's frame at the arc's middle sample: jaws along the arc plane's normal, width along
+  // the wire's tangent, closing across the wire.
+  const std::vector<Vec3> arc = env.needle_points();
+  const std::size_t mid = arc.size() / 2;
+  const Vec3 tangent = (arc[mid + 1] - arc[mid - 1]).normalized();
+  const Vec3 normal = (arc[mid + 1] - arc[mid]).cross(arc[mid - 1] - arc[mid]).normalized();
+  Eigen::Matrix3d frame;
+  frame.col(1) = tangent;
+  frame.col(2) = normal;
+  frame.col(0) = tangent.cross(normal);
+  const double reach = 0.5 * InstrumentGeometry{}.jaw_length;
+  const Vec3 take_tip = arc[mid] - reach * normal;
+  auto step = [&](double opening1, const Vec3& offset1, double opening0) {
+    env.set_instrument_tip_pose(1, take_tip + offset1, frame, opening1);
+    TrocarPose holder = def.instruments[0].pose;
+    holder.jaw_opening = opening0;
+    env.set_instrument_pose(0, holder);
+    ASSERT_EQ(env.step(sim, s, {}, 1e-3).status, StepStatus::Ok);
+  };
+  for (int k = 0; k <= 100; ++k) step(1.0 - k / 100.0, Vec3::Zero(), 0.0);  // close over the wire
+  EXPECT_EQ(env.needle_holder(), 1);
+  EXPECT_TRUE(env.grasp().instruments[1].holds_needle);
+  EXPECT_FALSE(env.grasp().instruments[0].holds_needle);
+  for (int k = 0; k <= 50; ++k) step(0.0, Vec3::Zero(), k / 50.0);  // the giver lets go
+  const Vec3 before = env.needle().position;
+  for (int k = 1; k <= 100; ++k) step(0.0, Vec3(0, 0, 0.01 * k / 100.0), 1.0);  // lift it 10 mm
+  EXPECT_EQ(env.needle_holder(), 1);
+  EXPECT_NEAR((env.needle().position - before - Vec3(0, 0, 0.01)).norm(), 0, 1e-9);
+}
+
 TEST(Environment, NeedleDrivenThroughPadMakesTwoPuncturesAtTheMarks) {
   ThreadModel model = nylon(21);
   EnvironmentDefinition def;
@@ -339,6 +520,140 @@ TEST(Environment, ThreadSlidesThroughPunctureAgainstItsDrag) {
   EXPECT_GT(pull, tension + 0.9 * def.puncture_drag);
   // The thread stays on the ring's axis.
   for (const Vec3& p : s.position) EXPECT_LT(std::hypot(p.x(), p.y()), 1e-6);
+}
+
+TEST(Environment, ThreadDrawnRoundAPunctureFeelsCoulombFrictionOfTheRingForce) {
+  // A thread through a puncture turns a right angle there: it comes in along -z under a hanging
+  // force T and is drawn out along +x. In steady sliding the ring's force balances both straight
+  // parts, |F| = sqrt(T^2 + P^2), so the pull is P = P0 + f (mu sqrt(T^2 + P^2) + drag), where f =
+  // v / sqrt(v^2 + eps^2) is the regularised friction's share at the drawing speed and P0 the pull
+  // with a frictionless puncture: T plus the thread's own damping as the bend travels along it
+  // (viscous: it doubles with the speed, so it is measured, not assumed).
+  const ThreadModel model = nylon(49, false);
+  const int n = model.node_count, corner = 24;
+  const double hanging = 0.2, speed = 0.01, dt = 1e-3;
+  struct Outcome {
+    double pull = 0;
+    double nearest = 1;
+    Vec3 end = Vec3::Zero();
+  };
+  auto draw = [&](double mu, double drag) {
+    EnvironmentDefinition def;
+    def.stitch.push_back(PunctureDefinition{});  // at the origin
+    def.puncture_friction = mu;
+    def.puncture_drag = drag;
+    Environment env(def, model);
+    ThreadState s = make_straight_state(model, Vec3(0.03, 0, 0), Vec3(-1, 0, 0));
+    for (int i = corner; i < n; ++i) s.position[i] = Vec3(0, 0, -model.link_rest_length[0] * (i - corner));
+    Simulator sim(model);
+    Vec3 end = s.position[0];
+    Outcome out;
+    int samples = 0;
+    for (int k = 0; k < 1000; ++k) {
+      end.x() += speed * dt;
+      const ControlNode controls[2] = {pin(0, end), force_control(n - 1, Vec3(0, 0, -hanging))};
+      EXPECT_EQ(env.step(sim, s, controls, dt).status, StepStatus::Ok) << "step " << k;
+      if (k >= 400) {
+        out.pull += -sim.control_forces()[0].x();
+        ++samples;
+      }
+    }
+    out.pull /= samples;
+    out.end = s.position[n - 1];
+    for (int i = 0; i + 1 < n; ++i) {
+      const Vec3 d = s.position[i + 1] - s.position[i];
+      const double t = std::clamp(-s.position[i].dot(d) / d.squaredNorm(), 0.0, 1.0);
+      out.nearest = std::min(out.nearest, (s.position[i] + t * d).norm());
+    }
+    return out;
+  };
+  const double mu = 0.3, drag = 0.02;
+  const Outcome frictionless = draw(0, 0), held = draw(mu, drag);
+  // The frictionless pull is the hanging force plus a small viscous part (a tenth of it here).
+  EXPECT_GT(frictionless.pull, hanging);
+  EXPECT_LT(frictionless.pull, 1.15 * hanging);
+  const double share = speed / std::hypot(speed, EnvironmentDefinition{}.friction_smoothing);
+  double expected = frictionless.pull;
+  for (int it = 0; it < 50; ++it) expected = frictionless.pull + share * (mu * std::hypot(hanging, expected) + drag);
+  // 3%: the straight parts are not exactly along the axes near the corner (bending rounds it over
+  // about a millimetre), which changes |F| by a few per cent of the friction term.
+  EXPECT_NEAR(held.pull, expected, 0.03 * expected);
+  // The thread slid, not stretched: 10 mm went through the ring, and it is still at the ring.
+  for (const Outcome& o : {frictionless, held}) {
+    EXPECT_NEAR(o.end.z(), -model.link_rest_length[0] * (n - 1 - corner) + 0.01, 0.5e-3);
+    EXPECT_LT(o.nearest, 0.1e-3);
+  }
+}
+
+TEST(Environment, ThreadDrawnRightThroughAStitchLeavesBothPunctures) {
+  // Two punctures 10 mm apart on a straight thread; its short end is drawn through both and out:
+  // each ring lets go when the thread's end reaches it, and the pull falls to nothing.
+  ThreadModel model = nylon(33, false);
+  EnvironmentDefinition def;
+  PunctureDefinition a, b;
+  a.position = Vec3(0, 0, 0);
+  b.position = Vec3(0.01, 0, 0);
+  def.stitch = {a, b};
+  Environment env(def, model);
+  const int n = model.node_count;
+  ThreadState s = make_straight_state(model, Vec3(0.03, 0, 0), Vec3(-1, 0, 0));  // end 10 mm past a
+  Simulator sim(model);
+  Vec3 end = s.position[0];
+  const double speed = 0.02, dt = 1e-3;
+  double last_pull = 1;
+  for (int k = 0; k < 1500; ++k) {  // 30 mm drawn: the end passes both rings
+    end.x() += speed * dt;
+    const ControlNode controls[1] = {pin(0, end)};
+    ASSERT_EQ(env.step(sim, s, controls, dt).status, StepStatus::Ok) << "step " << k;
+    last_pull = sim.control_forces()[0].norm();
+  }
+  EXPECT_GT(s.position[n - 1].x(), 0.01 + model.diameter);  // the end is out of the second ring
+  EXPECT_LT(last_pull, 1e-3);                                // nothing holds it any more
+  for (int i = 0; i + 1 < n; ++i) {
+    EXPECT_NEAR((s.position[i + 1] - s.position[i]).norm(), model.link_rest_length[i], 1e-2 * model.link_rest_length[i]);
+  }
+}
+
+TEST(Environment, StitchAcrossTheSlitClosesItAsItsTensionRises) {
+  // A straight stitch through two punctures either side of the slit, its tails pulled apart by T:
+  // the thread in the tissue carries T (a straight thread presses on no ring, so only the drag,
+  // which is static here, could take some), and the slit's gap is opening x (1 - T / closing).
+  ThreadModel model = nylon(41, false);
+  EnvironmentDefinition def;
+  PadDefinition pad;
+  pad.slit_start = Vec3(0, -0.01, 0);
+  pad.slit_end = Vec3(0, 0.01, 0);
+  pad.slit_opening = 2e-3;
+  pad.slit_closing_force = 1.0;
+  def.pad = pad;
+  PunctureDefinition entry, exit;
+  entry.position = Vec3(-0.005, 0, 0);
+  exit.position = Vec3(0.005, 0, 0);
+  exit.entry = false;
+  def.stitch = {entry, exit};
+  const int n = model.node_count;
+  for (double tension : {0.0, 0.3, 0.6, 1.5}) {
+    Environment env(def, model);
+    ThreadState s = make_straight_state(model, Vec3(-0.025, 0, -0.0003), Vec3::UnitX());
+    Simulator sim(model);
+    for (int k = 0; k < 400; ++k) {
+      const ControlNode controls[2] = {force_control(0, Vec3(-tension, 0, 0)), force_control(n - 1, Vec3(tension, 0, 0))};
+      ASSERT_EQ(env.step(sim, s, controls, 1e-3).status, StepStatus::Ok);
+    }
+    const double expected = pad.slit_opening * std::max(0.0, 1 - tension / pad.slit_closing_force);
+    // 3% of the opening: the tension in the tissue differs from T by the inertia of a thread still
+    // settling and by whatever static drag the rings keep.
+    EXPECT_NEAR(env.pad().slit_gap, expected, 0.03 * pad.slit_opening) << "T " << tension;
+    EXPECT_NEAR(env.pad().slit_tension, tension, 0.03 + 0.02 * tension) << "T " << tension;
+  }
+  // Both punctures on one side of the slit: no stitch crosses it, nothing is measured.
+  def.pad->slit_start = Vec3(0.01, -0.01, 0);
+  def.pad->slit_end = Vec3(0.01, 0.01, 0);
+  Environment env(def, model);
+  ThreadState s = make_straight_state(model, Vec3(-0.025, 0, -0.0003), Vec3::UnitX());
+  Simulator sim(model);
+  ASSERT_EQ(env.step(sim, s, {}, 1e-3).status, StepStatus::Ok);
+  EXPECT_LT(env.pad().slit_gap, 0);
 }
 
 TEST(Environment, FastInstrumentSweepDoesNotPassThroughThread) {
