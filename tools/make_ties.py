@@ -1,22 +1,30 @@
 #!/usr/bin/env python3
-"""Writes the instrument-tie scenes and trajectories (issue 9): data/scenes/instrument-tie*.json and
-data/trajectories/tie-KNOT-{left,right}.json. Run from the repository root.
+"""Writes the instrument-tie scenes and trajectories (issue 9): data/scenes/instrument-tie.json (the
+tissue bite's nodes pinned), data/scenes/instrument-tie-stitch.json (the same thread held by the
+environment's stitch instead) and data/trajectories/tie-KNOT-{left,right}.json. Run from the
+repository root: `python3 tools/make_ties.py [KNOT ...]` (default: single, single-novice).
 
-The scene: 3-0 nylon through a tissue bite 1 cm wide (the bite's nodes pinned: the tissue holds
-them, and the tails hang from it exactly as from a stitch), the long end rising from the left hole
-and held near its end by the right instrument (the needle driver; its jaws close on it in the first
-keyframes), the short tail rising from the right hole towards +x. Both instruments come through
-trocars 8 cm to either side, 10 cm up.
+The scene: 3-0 nylon through a 1 cm bite, the long end rising steeply from the -x hole (away from the
+camera) and held near its end by the right needle driver (short 10 mm jaws; they close on it in the
+first keyframes), the short tail rising at 27 degrees from the +x hole, ahead of the left grasper.
+The trocars are low side ports (12 cm out, 7.8 and 9 cm up) so that the right's shaft passes beyond
+the left jaw tips while its tip circles them; every keyframe is checked against the 1.2 rad device
+workspace.
 
-One throw, the way surgeons tie intracorporeally: the left grasper holds its closed jaws still over
-the stitch, pointing across; the right carries the long end around the left jaws (a circle about
-the jaws' axis, once or twice, clockwise or anticlockwise seen from the left trocar); the left opens,
-advances its jaws to the short tail near its end, closes on it and pulls it back through the wrap,
-which slides off its jaw tips; both pull apart along the stitch line to lay the throw down. The
-geometry below is computed from the thread's nodes and the trocars, never typed in.
+One throw, the way surgeons tie intracorporeally: the left holds its closed jaws still over the
+stitch, pointing across; the right carries the long end round them (a circle about their axis in a
+plane 2 mm behind their tips, the long end's hole 12 mm further back so that the wrap's pull keeps
+it towards the hinge, the right's roll turned so that the thread leaves its jaws across them); the
+right comes in to slacken the wrap; the left opens a little, advances to the short tail, closes on
+it at its jaws' middle, closes a little more and pulls it back through the wrap, which slides off
+its jaw tips; both pull apart along the stitch line to lay the throw down. The geometry is computed
+from the thread's nodes and the trocars, never typed in.
 
-Status (see README, "Instrument ties"): the grasp of the long end and the C-loop work (tested in
-tests/training/test_ties.cpp); the rest of the throw does not yet hold physically."""
+Status (README, "Instrument ties"): the single throw works, expert and novice (tests/training/
+test_ties.cpp). Further throws (square, granny, surgeon's, FLS, written on request) do not: once the
+left lets go of the tail to take it again, the laid-down single throw of stiff nylon springs open
+and the tail slips out. The stitched scene is not tied yet: the thread slides through the punctures
+while the long end is wrapped and the tail moves away from where the scripted left expects it."""
 import json, math, os
 
 # ---------------------------------------------------------------- small vector helpers
@@ -276,11 +284,13 @@ def initial_pose(track):
     return {"name": track.side, "pivot": PIVOT[track.side], "direction": rnd(unit(d)), "depth": round(norm(d), 6), "roll": roll, "jaw_opening": jaw,
             "geometry": {"jaw_length": JAW_LENGTH[track.side]}}
 
-def scene_json(name, nodes, length, description, tracks):
-    pinned = [k for k, p in enumerate(nodes) if p[2] < 2e-4]
+def scene_json(name, nodes, length, description, tracks, stitched=False):
+    """stitched: the tissue holds the thread by the environment's stitch (a ring at each puncture,
+    the bridge kept inside the pad); otherwise the bite's nodes are pinned where they are laid."""
+    pinned = [] if stitched else [k for k, p in enumerate(nodes) if p[2] < 2e-4]
     pts = [rnd(p, 7) for p in thread_polyline(100)]  # the loader places the nodes along it as resample() does
     left0, right0 = initial_pose(tracks[0]), initial_pose(tracks[1])
-    return {
+    scene = {
         "version": 1,
         "name": name,
         "description": description,
@@ -289,7 +299,6 @@ def scene_json(name, nodes, length, description, tracks):
         "integrator": {"method": "implicit-euler", "dt": 0.001},
         "duration": 10.0,
         "output_interval": 0.01,
-        "controls": [{"node": k, "kind": "pinned"} for k in pinned],
         "environment": {
             "friction": 0.3,
             "instruments": [left0, right0],
@@ -297,6 +306,12 @@ def scene_json(name, nodes, length, description, tracks):
                     "marks": [HOLE_LONG, HOLE_SHORT]},
         },
     }
+    if pinned:
+        scene["controls"] = [{"node": k, "kind": "pinned"} for k in pinned]
+    if stitched:  # the needle went in at the short tail's hole and out at the long end's
+        scene["environment"]["stitch"] = [{"position": HOLE_LONG, "normal": [0, 0, 1], "kind": "exit"},
+                                          {"position": HOLE_SHORT, "normal": [0, 0, 1], "kind": "entry"}]
+    return scene
 
 def write(path, data):
     with open(path, "w") as f:
@@ -318,6 +333,8 @@ if __name__ == "__main__":
     left, right, _, _ = plan_tie(nodes, [1], [+1])
     write(os.path.join("data", "scenes", "instrument-tie.json"),
           scene_json("instrument tie", nodes, length, "3-0 nylon through a 1 cm tissue bite (its nodes pinned), long end held by the right instrument, short tail free: for instrument ties", (left, right)))
+    write(os.path.join("data", "scenes", "instrument-tie-stitch.json"),
+          scene_json("instrument tie, stitched", nodes, length, "3-0 nylon through a 1 cm stitch in the pad (the environment's punctures hold it), long end held by the right instrument, short tail free: for instrument ties", (left, right), stitched=True))
     # Only the single throw is written by default: it is the one the tests run. The multi-throw
     # plans are written on request (python3 tools/make_ties.py square) and are untested.
     only = sys.argv[1:] or ["single", "single-novice"]
