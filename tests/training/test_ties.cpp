@@ -93,6 +93,22 @@ void expect_physically_sound(const TieRun& run, double tension_limit) {
   EXPECT_LT(run.peak_tension, tension_limit * run.session.scene.model.breaking_load);
 }
 
+// The expert single throw, run once per test process (three tests look at it).
+const TieRun& expert_single() {
+  static const TieRun run = run_tie("single");
+  return run;
+}
+
+// Under AddressSanitizer a tie session runs about 20 times slower (27 s for the expert's 5.4 s);
+// the sanitizer build runs the expert tie through every code path these tests reach and leaves the
+// further whole sessions (the novice's 10 s, the stored attempt) to the Release build, as the CLI
+// tests do (tests/apps/CMakeLists.txt).
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitizerBuild = true;
+#else
+constexpr bool kSanitizerBuild = false;
+#endif
+
 std::string temp_dir(const std::string& name) {
   const auto p = std::filesystem::temp_directory_path() / ("lapknot-ties-" + std::to_string(::getpid()) + "-" + name);
   std::filesystem::remove_all(p);
@@ -102,7 +118,7 @@ std::string temp_dir(const std::string& name) {
 }  // namespace
 
 TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
-  const TieRun run = run_tie("single");
+  const TieRun& run = expert_single();
   // Measured peak 12.4 N, while the wrap slides off the left jaw tips over the tail.
   expect_physically_sound(run, 0.5);
   // The C-loop: the long end went more than once round the left jaws, anticlockwise as scripted.
@@ -134,6 +150,7 @@ TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
 }
 
 TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
   const std::string dir = temp_dir("train");
   const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
   db::Database database = db::Database::open(dir + "/t.db");
@@ -160,7 +177,8 @@ TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
 TEST(InstrumentTie, NoviceSingleThrowIsSlowerWithMoreMotionAndForce) {
   const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
   const curriculum::Exercise& exercise = *ties.find("tie-single-throw");
-  TieRun expert = run_tie("single");
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  TieRun expert = expert_single();  // a copy: assess_session fills in its trace
   TieRun novice = run_tie("single-novice");
   // The novice pulls harder (measured peak 20 N against the expert's 12 N), still short of breaking it.
   expect_physically_sound(novice, 1.0);
