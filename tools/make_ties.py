@@ -23,8 +23,12 @@ from the thread's nodes and the trocars, never typed in.
 Status (README, "Instrument ties"): the single throw works, expert and novice (tests/training/
 test_ties.cpp). Further throws (square, granny, surgeon's, FLS, written on request) do not: once the
 left lets go of the tail to take it again, the laid-down single throw of stiff nylon springs open
-and the tail slips out. The stitched scene is not tied yet: the thread slides through the punctures
-while the long end is wrapped and the tail moves away from where the scripted left expects it."""
+and the tail slips out. The stitched scene is not tied cleanly yet: with the default 0.02 N of
+puncture drag the wrap draws the thread through the stitch and the tail moves away from where the
+scripted left expects it; with STITCH_DRAG and STITCH_FRICTION below the single throw ties
+(overhand, one right throw, no pass-through, no fault) but laying it down pulls the pad past its
+8 N avulsion force (an avulsion event at 4.1 s), and easing the pull made links pass through each
+other or lost the throw."""
 import json, math, os
 
 # ---------------------------------------------------------------- small vector helpers
@@ -103,6 +107,8 @@ TAKE_ALONG = 0.0075                # m from the left hinge where its jaws take t
 HOLD_TIGHT = 0.2                  # the left's jaws once the tail is held (above grasp_below, 0.15)
 NOVICE_SLOWER = 1.5                # a novice's moves take this much longer
 NOVICE_PULL = 0.0015                # m further apart a novice pulls the tails at the end
+STITCH_DRAG = 3.0                  # N, puncture_drag of the stitched scene
+STITCH_FRICTION = 1.0              # puncture_friction of the stitched scene
 KNOT = [0.0, 0.0, 0.002]           # about where a throw is laid down, between the holes
 EASE = 0.3                        # the right comes this fraction of the way towards the knot before the left lets go
 LIFT = 0.006                       # m the left lifts its open jaws off the released tail
@@ -309,6 +315,10 @@ def scene_json(name, nodes, length, description, tracks, stitched=False):
     if pinned:
         scene["controls"] = [{"node": k, "kind": "pinned"} for k in pinned]
     if stitched:  # the needle went in at the short tail's hole and out at the long end's
+        # The tissue's grip on the thread (the default 0.02 N of drag lets the wrap draw the thread
+        # through the stitch, and the tail the left is to take then moves).
+        scene["environment"]["puncture_drag"] = STITCH_DRAG
+        scene["environment"]["puncture_friction"] = STITCH_FRICTION
         scene["environment"]["stitch"] = [{"position": HOLE_LONG, "normal": [0, 0, 1], "kind": "exit"},
                                           {"position": HOLE_SHORT, "normal": [0, 0, 1], "kind": "entry"}]
     return scene
