@@ -14,9 +14,11 @@ void require(bool ok, const char* field, const std::string& allowed) {
 }
 
 void finish(ThreadModel& m) {
-  // 20 / diameter: the force grows e-fold per 5% of a diameter of penetration, so it holds a
-  // knot pulled at a few newtons within the minimum gap (0.85 D: e^3 = 20 x kappa_c).
-  if (m.contact_decay <= 0) m.contact_decay = 20.0 / m.diameter;
+  // 30 / diameter: the force grows e-fold per 3.3% of a diameter of penetration: 9 N at 0.85 D
+  // (e^4.5 x kappa_c) and 800 N at the minimum gap (0.7 D), so the contact force, not the hard
+  // projection, carries a jammed knot's load up to the thread's breaking load (3-0 nylon: 31 N)
+  // with the surfaces overlapping by less than a fifth of a diameter.
+  if (m.contact_decay <= 0) m.contact_decay = 30.0 / m.diameter;
   // Beyond 15 decay lengths the force is below 1e-6 of its touching value.
   m.contact_range = 15.0 / m.contact_decay;
   double shortest = m.link_rest_length.empty() ? 1.0 : m.link_rest_length.front();

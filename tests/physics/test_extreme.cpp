@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <numbers>
 
@@ -122,16 +123,14 @@ int tighten_knot(Simulator& sim, ThreadState& state, std::vector<ControlNode>& c
 
 }  // namespace
 
-TEST(Extreme, KnotPulledAtThirtyNewtons) {
+TEST(Extreme, JammedKnotHoldsThirtyNewtons) {
   // The jammed knot: one end stays pinned and the other becomes force-controlled, its pull ramped
   // from 2 N to 30 N over 100 ms and held (3-0 nylon breaks at 31 N). At 30 N the static strain
   // is F / (E A) = 30 / (3e9 pi 1e-8) = 32%: far outside a suture's elastic range (the model has
   // no plasticity or breakage), but inside the 50% at which the simulator declares a blow-up.
-  // Outcome: long before 30 N the contact projection can no longer keep the minimum gap with the
-  // links at their lengths: steps stop with a blow-up status (state restored to the last good
-  // one), and as the force keeps rising the knot is eventually pulled apart. That is not physical
-  // (a real knot holds to the breaking load); what is asserted is what issue 8 asks of an extreme
-  // case: never a NaN, and every failure a clear blow-up status from the check stage.
+  // A real overhand knot holds to the breaking load, and so does this one: the contact force
+  // (9 N at 0.85 D, 800 N at the 0.7 D hard gap) carries the load, every step is Ok, the links stay
+  // at least the hard gap apart and the knot is still tied (links in contact).
   const auto line = knot_line();
   ThreadModel model = knot_model(static_cast<int>(polyline_length(line) / 1.25e-3) + 1);
   Simulator sim(model);
@@ -146,24 +145,25 @@ TEST(Extreme, KnotPulledAtThirtyNewtons) {
   const int hold = long_tests() ? 200 : 20;
   const Outcome out = run_case(sim, state, controls, 1e-3, 100 + hold, [&](int k, std::vector<ControlNode>& c) {
     c[1].force = -apart * (2.0 + 28.0 * std::min(1.0, (k + 1) / 100.0));
-  });
+  }, true);
   EXPECT_TRUE(out.finite);
-  EXPECT_TRUE(all_finite(state));
-  if (out.failed_steps > 0) {
-    EXPECT_EQ(out.first_failure.status, StepStatus::BlowUp);
-    EXPECT_EQ(out.first_failure.stage, "check");
-  }
-  EXPECT_LT(out.max_strain, 0.5);  // the reported strain never passes the blow-up threshold
+  EXPECT_EQ(out.failed_steps, 0) << to_string(out.first_failure.status) << " at " << out.first_failure.stage;
+  EXPECT_FALSE(out.passed_through);
+  EXPECT_GE(out.min_gap, (model.min_gap_fraction - 0.005) * model.diameter);
+  EXPECT_GE(sim.contacts().size(), 3u);
+  // The pulled side carries the 30 N (strain 30 / (E A) = 0.32) and the knot holds it against the
+  // pin: the pin feels a few newtons only, the knot gripping the thread like a capstan (the contact
+  // projection's inelastic corrections resist sliding; self-friction is not modelled as such), and
+  // it creeps at about 1 cm/s under the 30 N.
+  EXPECT_GT(out.max_strain, 0.3);
+  EXPECT_LT(out.max_strain, 0.5);
+  EXPECT_LT(sim.control_forces()[0].norm(), 30.0);
 }
 
-TEST(Extreme, KnotPulledPastItsJamHoldsOrStopsClearly) {
-  // After the knot jams at 2 N both pinned ends are pulled on at 0.02 m/s. A real overhand knot
-  // holds until the thread breaks (31 N). The model holds it to several newtons (it used to let the
-  // links pass through each other at ~2.2 N: the end of the contact projection now repeats its
-  // contact passes until none is violated); past that the projection can no longer reconcile the
-  // minimum gap with the link lengths and the step reports a blow-up (state restored) instead of
-  // letting the knot fall apart. Asserted: the knot never comes apart silently, and it holds past
-  // 4 N (above the 2.6 N mean peak force of experts suturing).
+TEST(Extreme, KnotPulledPastItsJamHolds) {
+  // After the knot jams at 2 N both pinned ends are pulled on at 0.02 m/s for 0.6 s. It holds every
+  // step (it used to let links pass through each other near 2.2 N, then to stop with a blow-up
+  // near 5 N when the old 0.85 D hard gap capped the contact force at 2 N per contact).
   const auto line = knot_line();
   ThreadModel model = knot_model(static_cast<int>(polyline_length(line) / 1.25e-3) + 1);
   Simulator sim(model);
@@ -179,12 +179,13 @@ TEST(Extreme, KnotPulledPastItsJamHoldsOrStopsClearly) {
     controls[0].position = a + apart * pulled;
     controls[1].position = b - apart * pulled;
     const auto report = sim.step(state, controls, 1e-3);
-    if (report.status != StepStatus::Ok) break;  // a clear stop: the state is the last good one
+    ASSERT_EQ(report.status, StepStatus::Ok) << "step " << k << ", end force " << sim.control_forces()[0].norm() << " N";
     ASSERT_GE(sim.contacts().size(), 3u) << "the knot came apart silently at step " << k << ", end force "
                                          << sim.control_forces()[0].norm() << " N";
     held_to = std::max(held_to, sim.control_forces()[0].norm());
   }
-  EXPECT_GT(held_to, 4.0);
+  // 12 mm of pull on a 6 cm thread of E A = 94 N: about 13 N at the ends (measured 13.5 N).
+  EXPECT_GT(held_to, 10.0);
   EXPECT_TRUE(all_finite(state));
 }
 
@@ -294,7 +295,8 @@ TEST(Extreme, VeryShortLinksOfATenthOfAMillimetre) {
 TEST(Extreme, TenfoldNodeCountInAKnot) {
   // The overhand knot with 1,200 nodes instead of ~120 (links of 0.1 mm, half the diameter), both
   // ends pulled apart at 0.2 m/s. Every step Ok, no link passes through another, and the gap
-  // between non-adjacent links stays above 0.8 diameters (the projection keeps 0.85).
+  // between non-adjacent links stays above 0.8 diameters (the hard gap is 0.7; the contact force
+  // keeps them further apart at this speed).
   const auto line = knot_line();
   ThreadModel model = knot_model(1200);
   Simulator sim(model);

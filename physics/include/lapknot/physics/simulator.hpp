@@ -86,7 +86,7 @@ struct SimulatorOptions {
   int projection_iterations = 16;  // Gauss-Seidel sweeps of the contact projection
   // Adaptive sub-steps (self-contact scenes): a step is split until no two nearby links move
   // more than max_substep_motion diameters relative to each other per sub-step, so that links at
-  // the minimum gap (0.85) cannot pass through each other within one sub-step. Control poses are interpolated
+  // the minimum gap (0.7) cannot pass through each other within one sub-step. Control poses are interpolated
   // linearly across the sub-steps. Costs nothing while the thread moves slowly.
   bool adaptive_substeps = true;
   double max_substep_motion = 0.5;

@@ -42,7 +42,7 @@ struct SpringConstants {
   double torsion_internal_damping = 0;         // kappa^rq, N m s/rad per link
   double diameter = 0.2e-3;            // m, sets contact distance
   double contact_strength = 0.1;       // kappa^c, N
-  double contact_decay = 0;            // kappa^o, 1/m; 0 = 20 / diameter
+  double contact_decay = 0;            // kappa^o, 1/m; 0 = 30 / diameter
   double breaking_load = 31;           // N
 };
 
@@ -87,7 +87,7 @@ struct ThreadModel {
   double contact_strength = 0;                 // kappa^c, N
   double contact_decay = 0;                    // kappa^o, 1/m
   double contact_range = 0;                    // m beyond touching where the force is cut off
-  double min_gap_fraction = 0.85;              // hard gap between non-adjacent links, in diameters
+  double min_gap_fraction = 0.7;               // hard gap between non-adjacent links, in diameters (see finish())
   // Link pairs closer than this along the thread are never in contact. 1 (neighbours only, the
   // paper's rule) for links longer than the diameter; more for finer threads, so that a straight
   // fine thread does not repel itself: pi/2 * (diameter + contact_range) of arc at least.
