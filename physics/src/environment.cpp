@@ -87,6 +87,7 @@ struct Ring {
   Puncture puncture;
   int link = -1;          // tracked link through the ring, -1 until the thread reaches it
   bool active = false;
+  bool swage_went_in = false;  // the swage has been inside the pad since this puncture was made
 };
 
 Mat3 outer(const Vec3& n) { return n * n.transpose(); }
@@ -472,17 +473,22 @@ void Environment::Impl::update_punctures(double time) {
     punctures.push_back(ring.puncture);
     rings.push_back(ring);
   }
-  // A ring takes the thread once the swage has followed the tip through the pad's surface there.
+  // A ring takes the thread once the swage has followed the tip through the pad's surface there:
+  // into the pad for an entry; for an exit, out of it after having been in (when the tip comes out,
+  // the swage of a needle still being driven is usually outside on the entry side: not through yet).
   const Vec3 swage_now = pose * needle_shape.swage();
+  const bool swage_in = inside_box(def.pad->centre, def.pad->size, swage_now);
   for (Ring& ring : rings) {
     if (ring.active) continue;
-    const bool swage_in = inside_box(def.pad->centre, def.pad->size, swage_now);
-    if (ring.puncture.entry == swage_in && (swage_now - ring.puncture.position).norm() < def.needle->chord) {
+    ring.swage_went_in = ring.swage_went_in || swage_in;
+    const bool through = ring.puncture.entry ? swage_in : ring.swage_went_in && !swage_in;
+    if (through && (swage_now - ring.puncture.position).norm() < def.needle->chord) {
       ring.active = true;
       ring.link = 0;
     }
   }
   last_swage = swage_now;
+  for (std::size_t k = 0; k < rings.size(); ++k) punctures[k].holds_thread = rings[k].active;
 }
 
 Vec3 Environment::Impl::node_tangent(const ThreadState& s, int i) const {
@@ -549,6 +555,7 @@ void Environment::Impl::track_rings(const ThreadState& s) {
       ring.link = -1;
     }
   }
+  for (std::size_t k = 0; k < rings.size(); ++k) punctures[k].holds_thread = rings[k].active;
   // The thread in the tissue: the nodes of each ring's link, and from there every node inside the
   // pad connected to it along the thread, have no pad contact (they are in the stitch channel).
   std::fill(pad_exempt.begin(), pad_exempt.end(), 0);
@@ -660,6 +667,7 @@ Environment::Environment(EnvironmentDefinition definition, const ThreadModel& th
         }
       }
     }
+    ring.puncture.holds_thread = true;
     m.punctures.push_back(ring.puncture);
     m.rings.push_back(ring);
   }

@@ -485,6 +485,30 @@ TEST(Environment, NeedleDrivenThroughPadMakesTwoPuncturesAtTheMarks) {
   EXPECT_EQ(p[1].nearest_mark, 1);
   EXPECT_LT(p[0].mark_distance_mm, 0.05);
   EXPECT_LT(p[1].mark_distance_mm, 0.05);
+  // The tip is out but the swage (135 degrees behind it, at 205) has not reached the entry (at
+  // 210 degrees): the thread runs through neither puncture yet.
+  EXPECT_FALSE(p[0].holds_thread);
+  EXPECT_FALSE(p[1].holds_thread);
+  // Drive on: the swage enters (the entry takes the thread), passes under the pad and comes out of
+  // the exit at 330 degrees (the exit takes it only then).
+  auto drive = [&](double from, double to, int count) {
+    for (int k = 1; k <= count; ++k) {
+      const double turn = (from - start_angle) + (to - from) * k / count;
+      const Eigen::Isometry3d about = Eigen::Translation3d(centre) * Eigen::AngleAxisd(-turn, Vec3::UnitY()) *
+                                      Eigen::Translation3d(-centre);
+      const Eigen::Isometry3d tip = about * tool_start;
+      env.set_instrument_tip_pose(0, tip.translation(), tip.linear(), 0);
+      ASSERT_EQ(env.step(sim, s, {}, 1e-3).status, StepStatus::Ok) << "turn " << turn;
+    }
+  };
+  const double degree = std::numbers::pi / 180;
+  drive(end_angle, (135 + 250) * degree, 200);  // swage at 250 degrees: inside the pad
+  EXPECT_TRUE(env.punctures()[0].holds_thread);
+  EXPECT_FALSE(env.punctures()[1].holds_thread);
+  drive((135 + 250) * degree, (135 + 345) * degree, 400);  // swage at 345 degrees: out of the exit
+  EXPECT_TRUE(env.punctures()[0].holds_thread);
+  EXPECT_TRUE(env.punctures()[1].holds_thread);
+  ASSERT_EQ(env.punctures().size(), 2u);  // the swage's own crossings make no new punctures
 }
 
 TEST(Environment, ThreadSlidesThroughPunctureAgainstItsDrag) {

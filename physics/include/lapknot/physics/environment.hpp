@@ -80,6 +80,9 @@ struct Puncture {
   double time = 0;              // s
   int nearest_mark = -1;
   double mark_distance_mm = 0;  // to the nearest target mark
+  // The thread runs through it (the swage has followed the tip through; false again once the
+  // thread's free end has slipped out).
+  bool holds_thread = false;
 };
 
 struct PadStatus {
