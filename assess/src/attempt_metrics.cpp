@@ -140,6 +140,38 @@ double add_instrument_metrics(MetricSet& set, int side, const InstrumentTrack& t
   return path;
 }
 
+struct NeedleHandling {
+  int transfers = 0;  // in the task interval
+  int drops = 0;      // in the task interval
+  int holder_at_end = -1;
+  bool seen = false;  // any needle grasp or release at all
+};
+
+// Who holds the needle, followed through the needle's grasp and release events. Events of one
+// instant are taken together: a hand-off reports the taker's grasp and the giver's release at the
+// same time, in instrument order, so one of them always comes first.
+NeedleHandling needle_handling(const AttemptTrace& trace, const TaskInterval& interval) {
+  NeedleHandling out;
+  int holder = -1;
+  for (std::size_t k = 0; k < trace.events.size();) {
+    const double time = trace.events[k].time;
+    const int before = holder;
+    for (; k < trace.events.size() && trace.events[k].time == time; ++k) {
+      const Event& e = trace.events[k];
+      if (e.object != GraspedObject::needle) continue;
+      out.seen = true;
+      if (e.kind == EventKind::grasp) holder = e.instrument;
+      if (e.kind == EventKind::release && holder == e.instrument) holder = -1;
+    }
+    if (time > interval.end) continue;  // the holder at the end is the one before this instant
+    out.holder_at_end = holder;
+    if (time < interval.start) continue;
+    if (before >= 0 && holder >= 0 && holder != before) ++out.transfers;
+    if (before >= 0 && holder < 0) ++out.drops;
+  }
+  return out;
+}
+
 }  // namespace
 
 MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& options, const AttemptTrace* expert) {
@@ -160,6 +192,13 @@ MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& option
       return e.kind == EventKind::grasp && e.instrument == side && e.time >= interval.start && e.time <= interval.end;
     }));
     set.set(prefixed(side, "grasps"), grasps, "count");
+  }
+  if (const NeedleHandling needle = needle_handling(trace, interval); needle.seen) {
+    set.set("needle.transfers", static_cast<double>(needle.transfers), "count");
+    set.set("needle.drops", static_cast<double>(needle.drops), "count");
+    for (int side = 0; side < 2; ++side) {
+      set.set(prefixed(side, "holds_needle_at_end"), needle.holder_at_end == side ? 1.0 : 0.0, "flag");
+    }
   }
   set.set("total.path_length", (paths[0] + paths[1]) * kMm, "mm");
   if (present[0] && present[1]) {
@@ -243,6 +282,9 @@ const std::vector<MetricInfo>& metric_catalog() {
       {"<side>.sparc_per_movement", "", "mean SPARC over the movements"},
       {"<side>.ldlj_per_movement", "", "mean LDLJ over the movements"},
       {"<side>.grasps", "count", "grasp events of this instrument"},
+      {"<side>.holds_needle_at_end", "flag", "this instrument holds the needle at the task end"},
+      {"needle.transfers", "count", "hand-offs of the needle from one instrument straight to the other"},
+      {"needle.drops", "count", "releases of the needle that leave it in neither instrument"},
       {"<side>.thread_force_peak", "N", "peak force on the thread at this grasp"},
       {"<side>.thread_force_rms", "N", "RMS force while grasping"},
       {"<side>.thread_force_impulse", "N s", "integral of |F| dt while grasping"},

@@ -299,10 +299,12 @@ void RealtimeLoop::tick_environment_instruments() {
       if (inst.held != -1) {
         emit(hw::EventKind::release, static_cast<int>(i), static_cast<std::uint32_t>(std::max(0, inst.held)),
              inst.held == -2 ? "needle released" : "node " + std::to_string(inst.held) + " released");
+        events_.back().needle = inst.held == -2;
       }
       if (held != -1) {
         emit(hw::EventKind::grasp, static_cast<int>(i), static_cast<std::uint32_t>(std::max(0, held)),
              held == -2 ? "needle grasped" : "node " + std::to_string(held) + " grasped");
+        events_.back().needle = held == -2;
       }
       inst.held = held;
     }
@@ -312,10 +314,14 @@ void RealtimeLoop::tick_environment_instruments() {
   const auto& punctures = environment_->punctures();
   for (; punctures_seen_ < punctures.size(); ++punctures_seen_) {
     const physics::Puncture& p = punctures[punctures_seen_];
+    // The scene's own stitch (time 0) is reported too, marked, so that a reader can tell it from
+    // the trainee's punctures.
+    const bool premade = p.time <= 0;
     char text[128];
-    std::snprintf(text, sizeof text, "%s puncture %.2f mm from mark %d", p.entry ? "entry" : "exit", p.mark_distance_mm,
-                  p.nearest_mark);
+    std::snprintf(text, sizeof text, "%s%s puncture %.2f mm from mark %d", premade ? "pre-made " : "",
+                  p.entry ? "entry" : "exit", p.mark_distance_mm, p.nearest_mark);
     emit(hw::EventKind::puncture, -1, static_cast<std::uint32_t>(punctures_seen_), text);
+    events_.back().premade = premade;
   }
   if (!avulsion_seen_ && environment_->pad().avulsed) {
     avulsion_seen_ = true;

@@ -227,5 +227,55 @@ TEST(MetricCatalog, NamesEveryMetricComputed) {
   EXPECT_FALSE(is_known_metric("tme"));
 }
 
+// Needle events as the real-time loop reports them: at a hand-off the taker's grasp and the
+// giver's release share one instant, in instrument order (left first).
+Event needle_event(double time, EventKind kind, int instrument) {
+  Event e{time, kind, instrument, {}, kind == EventKind::grasp ? "needle grasped" : "needle released"};
+  e.object = GraspedObject::needle;
+  return e;
+}
+
+TEST(NeedleMetrics, HandOffsAreCountedWhicheverOrderAnInstantReportsThem) {
+  AttemptTrace trace;
+  trace.events = {needle_event(0.0, EventKind::grasp, 1),                                       // the scene's hold
+                  needle_event(1.0, EventKind::grasp, 0), needle_event(1.0, EventKind::release, 1),  // right -> left
+                  needle_event(2.0, EventKind::release, 0), needle_event(2.0, EventKind::grasp, 1)}; // left -> right
+  const MetricSet m = compute_metrics(trace, {});
+  EXPECT_EQ(*m.value("needle.transfers"), 2.0);
+  EXPECT_EQ(*m.value("needle.drops"), 0.0);
+  EXPECT_EQ(*m.value("right.holds_needle_at_end"), 1.0);
+  EXPECT_EQ(*m.value("left.holds_needle_at_end"), 0.0);
+  EXPECT_EQ(m.find("needle.transfers")->unit, "count");
+  for (const Metric& metric : m.metrics()) EXPECT_TRUE(is_known_metric(metric.name)) << metric.name;
+}
+
+TEST(NeedleMetrics, ADroppedNeedlePickedUpByTheOtherHandIsNoHandOff) {
+  AttemptTrace trace;
+  trace.events = {needle_event(0.0, EventKind::grasp, 1), needle_event(1.0, EventKind::release, 1),
+                  needle_event(1.5, EventKind::grasp, 0)};
+  MetricOptions options;
+  options.task_end = TaskEnd::last_event;
+  const MetricSet m = compute_metrics(trace, options);
+  EXPECT_EQ(*m.value("needle.transfers"), 0.0);
+  EXPECT_EQ(*m.value("needle.drops"), 1.0);
+  EXPECT_EQ(*m.value("left.holds_needle_at_end"), 1.0);
+  // Thread grasps and releases are no needle hand-offs.
+  AttemptTrace thread;
+  thread.events = {{0.0, EventKind::grasp, 1, {}, "node 3 grasped"}, {1.0, EventKind::grasp, 0, {}, "node 9 grasped"}};
+  for (Event& e : thread.events) e.object = GraspedObject::thread;
+  EXPECT_EQ(compute_metrics(thread, {}).find("needle.transfers"), nullptr);  // no needle: not measured
+}
+
+TEST(NeedleMetrics, OnlyHandOffsInTheTaskIntervalCountAndTheHolderIsTakenAtItsEnd) {
+  AttemptTrace trace;
+  trace.events = {needle_event(0.0, EventKind::grasp, 1), needle_event(1.0, EventKind::grasp, 0),
+                  needle_event(1.0, EventKind::release, 1), {2.0, EventKind::knot_complete, -1, {}, ""},
+                  needle_event(3.0, EventKind::grasp, 1), needle_event(3.0, EventKind::release, 0)};
+  const MetricSet m = compute_metrics(trace, {});  // first grasp .. knot complete: 0 .. 2 s
+  EXPECT_EQ(*m.value("needle.transfers"), 1.0);
+  EXPECT_EQ(*m.value("left.holds_needle_at_end"), 1.0);
+  EXPECT_EQ(*m.value("right.holds_needle_at_end"), 0.0);
+}
+
 }  // namespace
 }  // namespace lapknot::assess

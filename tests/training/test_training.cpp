@@ -203,19 +203,20 @@ training::SessionResult knot_tying_session(const std::string& right_trajectory, 
 TEST(Training, TheKnotTyingSceneRunsThroughTheLoopWithItsEnvironment) {
   // The FCL environment in the real-time loop: the instruments are posed from the devices, the
   // needle stays in the right instrument, the pre-made stitch reports its two punctures on the
-  // marks, and the pad's pull is tracked for the assessment.
+  // marks (as pre-made events: they are not the trainee's punctures), and the pad's pull is
+  // tracked for the assessment.
   const auto session = knot_tying_session("knot-tying-hold-right.json", 0.5);
   EXPECT_EQ(session.stats.physics_faults, 0u);
   EXPECT_EQ(session.stats.ticks, 500u);
-  ASSERT_EQ(session.trace.puncture_positions.size(), 2u);
+  EXPECT_TRUE(session.trace.puncture_positions.empty());
   ASSERT_EQ(session.trace.target_marks.size(), 2u);
-  for (int k = 0; k < 2; ++k) {
-    double d = 0;
-    for (int c = 0; c < 3; ++c) d += std::pow(session.trace.puncture_positions[k][c] - session.trace.target_marks[k][c], 2);
-    EXPECT_LT(std::sqrt(d), 0.5e-3) << "puncture " << k;
-  }
   int punctures = 0;
-  for (const auto& e : session.trace.events) punctures += e.kind == assess::EventKind::puncture;
+  for (const auto& e : session.trace.events) {
+    if (e.kind != assess::EventKind::puncture) continue;
+    ++punctures;
+    EXPECT_TRUE(e.premade);
+    EXPECT_NE(e.detail.find("0.00 mm from mark"), std::string::npos) << e.detail;  // on the mark (< 5 um)
+  }
   EXPECT_EQ(punctures, 2);
   EXPECT_EQ(session.trace.tissue.size(), 500u);
   for (const auto& p : session.final_state.position) ASSERT_TRUE(std::isfinite(p.norm()));

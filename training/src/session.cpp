@@ -189,7 +189,10 @@ SessionResult run_session(const SessionSpec& spec) {
 
   // Where the needle went through the tissue, and where it should have.
   if (const physics::Environment* env = loop.environment()) {
-    for (const auto& p : env->punctures()) trace.puncture_positions.push_back(arr(p.position));
+    // Only the attempt's own punctures: the scene's pre-made stitch (time 0) is not the trainee's.
+    for (const auto& p : env->punctures()) {
+      if (p.time > 0) trace.puncture_positions.push_back(arr(p.position));
+    }
     if (env->definition().pad) {
       for (const auto& m : env->definition().pad->marks) trace.target_marks.push_back(arr(m));
     }
@@ -221,6 +224,10 @@ SessionResult run_session(const SessionSpec& spec) {
       a.position = track.tip_position[k];
     }
     a.detail = e.text;
+    if (e.kind == hw::EventKind::grasp || e.kind == hw::EventKind::release) {
+      a.object = e.needle ? assess::GraspedObject::needle : assess::GraspedObject::thread;
+    }
+    a.premade = e.premade;
     trace.events.push_back(a);
   }
   if (knot.complete_time >= 0) {

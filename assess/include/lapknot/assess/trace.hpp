@@ -55,6 +55,9 @@ struct TissueTrack {
 
 enum class EventKind { grasp, release, puncture, avulsion, thread_breakage, fault, knot_complete };
 
+// What a grasp or release took or let go (none for other kinds, and for traces that do not say).
+enum class GraspedObject { none, thread, needle };
+
 // Discrete things that happened, in time order.
 struct Event {
   double time = 0.0;                 // s
@@ -62,6 +65,8 @@ struct Event {
   int instrument = -1;               // 0 left, 1 right, -1 none
   Vec3 position{0.0, 0.0, 0.0};      // m, where it happened (puncture point, grasp point)
   std::string detail;                // free text, e.g. the fault reason
+  GraspedObject object = GraspedObject::none;  // grasp/release: the thread or the needle
+  bool premade = false;              // puncture: of the scene's own stitch, there before the attempt
 };
 
 // One throw of the tied knot, as plain data (the knot-topology layer's view, copied).
@@ -75,7 +80,8 @@ struct AttemptTrace {
   TissueTrack tissue;
   std::vector<Event> events;                   // sorted by time
 
-  std::vector<Vec3> puncture_positions;        // [p] m, where the needle entered/exited the tissue
+  std::vector<Vec3> puncture_positions;        // [p] m, where the needle entered/exited the tissue in
+                                               // the attempt (not the scene's pre-made stitch)
   std::vector<Vec3> target_marks;              // [q] m, the marks the trainee aimed for
 
   double slit_gap = kNotMeasured;              // m, gap left in the slit after tying

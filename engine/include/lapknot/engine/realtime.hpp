@@ -73,6 +73,8 @@ struct LoopEvent {
   int instrument = -1;
   std::uint32_t code = 0;
   std::string text;
+  bool needle = false;   // grasp/release: of the needle (code is then 0), not of a thread node
+  bool premade = false;  // puncture: of the scene's own stitch (made before the attempt, time 0)
 };
 
 struct TickTimes {

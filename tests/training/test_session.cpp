@@ -1,0 +1,111 @@
+// The needle exercises of the bundled curriculum end to end: scene and scripted trajectory files
+// through run_session and assess_session, scored under the exercises' own rubrics. An attempt that
+// does nothing must fail for what the exercise asks (no hand-off, no new punctures), not pass on
+// time alone; the scene's pre-made stitch must not count as the trainee's punctures.
+#include "lapknot/training/attempt.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+using namespace lapknot;
+
+namespace {
+const std::string kRoot = LAPKNOT_SOURCE_DIR;
+
+const curriculum::Curriculum& fls() {
+  static const curriculum::Curriculum c = curriculum::load_curriculum(kRoot + "/data/curricula/fls-knot-tying.json");
+  return c;
+}
+
+training::SessionResult attempt(const std::string& scene, const std::string& left, const std::string& right) {
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/" + scene;
+  spec.devices = {"scripted:" + kRoot + "/data/trajectories/" + left, "scripted:" + kRoot + "/data/trajectories/" + right};
+  spec.max_duration = 20;
+  return training::run_session(spec);
+}
+
+training::SessionResult handoff(const std::string& level) {
+  return attempt("needle-handoff.json", "needle-handoff-" + level + "-left.json", "needle-handoff-" + level + "-right.json");
+}
+
+// The scene's instruments held where the scene puts them (the stitched scenes share their poses).
+training::SessionResult do_nothing(const std::string& scene) {
+  return attempt(scene, "knot-tying-hold-left.json", "knot-tying-hold-right.json");
+}
+
+const assess::CriterionResult& criterion(const assess::ScoreResult& score, const std::string& metric) {
+  const auto it = std::find_if(score.criteria.begin(), score.criteria.end(),
+                               [&](const assess::CriterionResult& c) { return c.criterion.metric == metric; });
+  if (it == score.criteria.end()) throw std::runtime_error("the rubric has no criterion on " + metric);
+  return *it;
+}
+
+int needle_grasps(const assess::AttemptTrace& trace, int instrument) {
+  return static_cast<int>(std::count_if(trace.events.begin(), trace.events.end(), [&](const assess::Event& e) {
+    return e.kind == assess::EventKind::grasp && e.object == assess::GraspedObject::needle && e.instrument == instrument;
+  }));
+}
+}  // namespace
+
+TEST(NeedleHandoff, TheExpertHandsTheNeedleLeftAndBackAndPasses) {
+  const curriculum::Exercise& exercise = *fls().find("needle-handoff");
+  auto session = handoff("expert");
+  EXPECT_EQ(session.stats.physics_faults, 0u);
+  // The scene's own hold counts as the right's first grasp; then one grasp by each hand.
+  EXPECT_EQ(needle_grasps(session.trace, 0), 1);
+  EXPECT_EQ(needle_grasps(session.trace, 1), 2);
+  const auto a = training::assess_session(session, exercise);
+  EXPECT_EQ(*a.metrics.value("needle.transfers"), 2.0);
+  EXPECT_EQ(*a.metrics.value("needle.drops"), 0.0);
+  EXPECT_EQ(*a.metrics.value("right.holds_needle_at_end"), 1.0);
+  EXPECT_TRUE(a.score.passed) << assess::to_json_text(a.score);
+}
+
+TEST(NeedleHandoff, DoingNothingFailsForWantOfHandOffsNotForTime) {
+  const curriculum::Exercise& exercise = *fls().find("needle-handoff");
+  auto session = do_nothing("needle-handoff.json");
+  const auto a = training::assess_session(session, exercise);
+  EXPECT_FALSE(a.score.passed);
+  EXPECT_EQ(*a.metrics.value("needle.transfers"), 0.0);
+  EXPECT_FALSE(criterion(a.score, "needle.transfers").passed);
+  EXPECT_TRUE(criterion(a.score, "time").passed);                      // what the old rubric checked alone
+  EXPECT_TRUE(criterion(a.score, "right.holds_needle_at_end").passed);  // it never left the driver
+}
+
+TEST(NeedleHandoff, TheNoviceIsSlowerAndTravelsFurtherThanTheExpert) {
+  const curriculum::Exercise& exercise = *fls().find("needle-handoff");
+  auto expert = handoff("expert");
+  auto novice = handoff("novice");
+  EXPECT_EQ(novice.stats.physics_faults, 0u);
+  const auto a = training::assess_session(expert, exercise);
+  const auto b = training::assess_session(novice, exercise, &expert.trace);
+  // The missed close took nothing: still one needle grasp by the left and two hand-offs.
+  EXPECT_EQ(needle_grasps(novice.trace, 0), 1);
+  EXPECT_EQ(*b.metrics.value("needle.transfers"), 2.0);
+  // Twice as slow by script; the wobble and the missed close add path on top of the same moves.
+  EXPECT_GT(*b.metrics.value("time"), 1.5 * *a.metrics.value("time"));
+  EXPECT_GT(*b.metrics.value("total.path_length"), *a.metrics.value("total.path_length"));
+  EXPECT_GT(*b.metrics.value("economy.time"), 1.5);
+  EXPECT_GT(a.score.score, b.score.score);
+}
+
+TEST(NeedlePass, DoingNothingFailsForWantOfPuncturesAndThePreMadeStitchIsNotCounted) {
+  const curriculum::Exercise& exercise = *fls().find("needle-pass");
+  auto session = do_nothing("needle-pass.json");
+  // The loop still reports the scene's stitch, marked as pre-made; the trace's punctures omit it.
+  int premade = 0, punctures = 0;
+  for (const auto& e : session.trace.events) {
+    punctures += e.kind == assess::EventKind::puncture;
+    premade += e.kind == assess::EventKind::puncture && e.premade;
+  }
+  EXPECT_EQ(punctures, 2);
+  EXPECT_EQ(premade, 2);
+  EXPECT_TRUE(session.trace.puncture_positions.empty());
+  const auto a = training::assess_session(session, exercise);
+  EXPECT_FALSE(a.score.passed);
+  EXPECT_EQ(*a.metrics.value("puncture.count"), 0.0);
+  EXPECT_FALSE(criterion(a.score, "puncture.count").passed);
+  EXPECT_FALSE(criterion(a.score, "puncture.error_max").measured);
+}
