@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Writes the scripted attempts of the needle exercises of the bundled curriculum:
-data/trajectories/needle-handoff-{expert,novice}-{left,right}.json. Run from the repository root,
-after tools/make_scenes.py (the poses are computed from data/scenes/needle-handoff.json).
+data/trajectories/needle-handoff-{expert,novice}-{left,right}.json and
+data/trajectories/needle-pass-expert-right.json (the left grasper then holds still:
+knot-tying-hold-left.json). Run from the repository root, after tools/make_scenes.py (the poses
+are computed from data/scenes/needle-handoff.json and needle-pass.json).
 
 Hand-off (the scene starts with the needle in the right needle driver): the driver advances 3 cm
 along its shaft to bring the needle within the left grasper's reach; the grasper turns to
@@ -180,15 +182,24 @@ handoff("expert", 1.0, 0.0, False)
 handoff("novice", 2.0, 0.004, True)
 
 
-# Needle pass (data/scenes/needle-pass.json, the same scene): the right driver holds the needle as the
-# scene does; the left grasper stays where the scene puts it. The needle's tip is to follow the
-# needle's own circle through both marks, in the vertical plane through them: in at the entry mark,
-# about 1 mm under the surface, out at the exit mark. The driver has four degrees of freedom (two of
-# direction through its trocar, depth, roll), so every pose along the pass is solved for by damped
-# Gauss-Newton: the needle's tip exactly on the path, and, as well as the grip allows, the needle's
-# tangent at its tip along the path and its plane the plane of the pass (a needle that follows its
-# own curve through the tissue). The solved poses differ from one another mostly in roll: the drive
-# is a turn of the driver about its shaft with small corrections of direction and depth.
+
+# Needle pass (data/scenes/needle-pass.json): the right driver holds the needle as the scene does
+# (gripped at the jaws' hinge); the left grasper stays where the scene puts it
+# (knot-tying-hold-left.json). The needle's tip is to follow the needle's own circle through both
+# marks, in the vertical plane through them: in at the entry mark, about 1 mm under the surface, out
+# at the exit mark. The driver has four degrees of freedom (two of direction through its trocar,
+# depth, roll). Its pivot is not on the circle's axis, so no driver pose sequence turns the needle
+# along its own curve (that needs the pivot on the axis through the circle's centre); instead each
+# pose is solved for (damped Gauss-Newton): the tip exactly on the path, the swage half of the arc
+# kept 1 mm above the surface with the one degree of freedom left. The tip's path, and so where
+# the punctures are, is what the assessment sees; the needle's body is carried kinematically.
+# The pass runs half a millimetre beside the marks: the scene's first stitch already runs through
+# them, and a wire driven into that thread pushes it through its puncture (8 N on the pad in a run
+# straight through the marks, against 0.9 N half a millimetre beside them).
+
+PASS_CLEARANCE = 0.001   # m: the swage half of the arc stays this far above the pad
+PASS_OFFSET = 0.0005    # m beside the marks (+y): the scene's thread already runs through them
+
 
 def solve(a, b):
     """x with a x = b, by Gaussian elimination with partial pivoting (a small dense system)."""
@@ -225,31 +236,78 @@ def pose_of(x, base):
     d0 = base["direction"]
     p1 = unit(cross(d0, [0, 0, 1]))
     p2 = cross(d0, p1)
-    return {"pivot": base["pivot"], "direction": unit(add(d0, add(mul(x[0], p1), mul(x[1], p2)))), "depth": x[2], "roll": x[3]}
+    return {"pivot": base["pivot"], "direction": unit(add(d0, add(mul(x[0], p1), mul(x[1], p2)))), "depth": x[2],
+            "roll": x[3], "jaw": 0.0}
 
 
-def pass_residual(x, base, held, target, along, normal):
+def pass_residual(x, base, held, target, pad_top):
     arc = carried(pose_of(x, base), held)
-    tangent = unit(sub(arc[-1], arc[-2]))
-    plane = unit(cross(sub(arc[SAMPLES // 2], arc[0]), sub(arc[-1], arc[0])))
-    tip_error = mul(1e4, sub(arc[-1], target))                  # 0.1 mm: nearly exact
-    return tip_error + mul(2.0, sub(tangent, along)) + mul(2.0, cross(plane, normal))
+    r = mul(1e4, sub(arc[-1], target))   # in 0.1 mm: the tip on its path
+    r += [3e3 * max(0.0, pad_top + PASS_CLEARANCE - p[2]) for p in arc[:SAMPLES // 2 + 1]]
+    return r
 
 
-def fit_pose(x, base, held, target, along, normal):
-    damping = 1e-3
-    for _ in range(60):
-        r = pass_residual(x, base, held, target, along, normal)
+def fit_pose(x, base, held, target, pad_top):
+    for _ in range(80):
+        r = pass_residual(x, base, held, target, pad_top)
         jac = []
         for k in range(4):
-            h = 1e-6 if k != 2 else 1e-7
             xp = list(x)
-            xp[k] += h
-            jac.append([(a - b) / h for a, b in zip(pass_residual(xp, base, held, target, along, normal), r)])
-        jtj = [[sum(jac[i][m] * jac[j][m] for m in range(len(r))) + (damping if i == j else 0.0) for j in range(4)] for i in range(4)]
+            xp[k] += 1e-7
+            jac.append([(a - b) / 1e-7 for a, b in zip(pass_residual(xp, base, held, target, pad_top), r)])
+        jtj = [[sum(jac[i][m] * jac[j][m] for m in range(len(r))) + (1e-3 if i == j else 0.0) for j in range(4)] for i in range(4)]
         jtr = [-sum(jac[i][m] * r[m] for m in range(len(r))) for i in range(4)]
         step = solve(jtj, jtr)
         x = [x[i] + step[i] for i in range(4)]
-        if max(abs(s) for s in step) < 1e-10:
+        if max(abs(s) for s in step) < 1e-11:
             break
-    return x, pass_residual(x, base, held, target, along, normal)
+    return x, pass_residual(x, base, held, target, pad_top)
+
+
+def needle_pass():
+    with open(os.path.join("data", "scenes", "needle-pass.json")) as f:
+        environment = json.load(f)["environment"]
+    _, right0 = instrument_poses(environment)
+    held = local_arc(right0, needle_points(environment["needle"]))
+    pad = environment["pad"]
+    pad_top = pad["centre"][2] + 0.5 * pad["size"][2]
+    entry, exit_mark = pad["marks"]
+    fraction = {"3/8": 0.375, "1/2": 0.5}[environment["needle"].get("type", "3/8")]
+    radius = environment["needle"]["chord"] / (2 * math.sin(math.pi * fraction))
+    along = unit(sub(exit_mark, entry))
+    half = 0.5 * math.dist(entry, exit_mark)
+    centre = add(mul(0.5, add(entry, exit_mark)), [0.0, PASS_OFFSET, math.sqrt(radius * radius - half * half)])
+    bite = math.asin(half / radius)   # the angle from the downward vertical to either mark
+
+    def on_circle(angle):
+        return add(centre, add(mul(radius * math.sin(angle), along), [0.0, 0.0, -radius * math.cos(angle)]))
+
+    # A pose to start from: the best of a few rolls and depths, for the tip above the entry mark.
+    start = -bite - 0.4
+    above = add(on_circle(start), [0.0, 0.0, 0.008])
+    tries = [fit_pose([0.0, 0.0, depth, roll * math.pi / 6], right0, held, above, pad_top)
+             for roll in range(-6, 6) for depth in (0.12, 0.15, 0.18)]
+    x, _ = min(tries, key=lambda xr: sum(c * c for c in xr[1]))
+    frames = [(0.0, right0, 0.0)]
+    poses = []
+    x, r = fit_pose(x, right0, held, above, pad_top)
+    poses.append((x, r, above))
+    steps = 24
+    for k in range(steps + 1):
+        angle = start + (2 * bite + 0.9) * k / steps
+        x, r = fit_pose(x, right0, held, on_circle(angle), pad_top)
+        poses.append((x, r, on_circle(angle)))
+    for x, r, target in poses:
+        pose = pose_of(x, right0)
+        tip = carried(pose, held)[-1]
+        assert math.dist(tip, target) < 1e-5, "the needle's tip on its path within 10 um"
+        assert min(p[2] for p in carried(pose, held)[:SAMPLES // 2 + 1]) > pad_top + 0.5 * PASS_CLEARANCE
+        assert math.acos(-pose["direction"][2]) < MAX_TILT, "within the device's workspace"
+    frames.append((1.5, pose_of(poses[0][0], right0), 0.0))
+    for k, (x, _, _) in enumerate(poses[1:]):
+        frames.append((2.0 + 2.0 * k / steps, pose_of(x, right0), 0.0))
+    write("needle-pass-expert-right.json", "needle pass, expert: the right driver brings the needle over the entry "
+          "mark and drives its tip along the needle's own circle in at the entry mark and out at the exit mark", frames)
+
+
+needle_pass()

@@ -109,3 +109,30 @@ TEST(NeedlePass, DoingNothingFailsForWantOfPuncturesAndThePreMadeStitchIsNotCoun
   EXPECT_FALSE(criterion(a.score, "puncture.count").passed);
   EXPECT_FALSE(criterion(a.score, "puncture.error_max").measured);
 }
+
+// DISABLED until the environment's exit ring waits for the swage: today an exit puncture's ring
+// takes the thread as soon as the swage is outside the pad within a chord of it, which is always so
+// when a tip comes out (the swage has not yet gone in); the ring then pulls the thread at the
+// swage to the exit point and the physics blows up at the exit (50 faults). With activation on the
+// swage's own crossing of the surface (the fix proposed to the lead) this test passes.
+TEST(NeedlePass, DISABLED_TheScriptedPassPuncturesNearBothMarksAndPasses) {
+  const curriculum::Exercise& exercise = *fls().find("needle-pass");
+  auto session = attempt("needle-pass.json", "knot-tying-hold-left.json", "needle-pass-expert-right.json");
+  EXPECT_EQ(session.stats.physics_faults, 0u);
+  // In at the entry mark, out at the exit mark: two new punctures besides the scene's two.
+  ASSERT_EQ(session.trace.puncture_positions.size(), 2u);
+  std::vector<bool> entry;
+  for (const auto& e : session.trace.events) {
+    if (e.kind == assess::EventKind::puncture && !e.premade) entry.push_back(e.detail.starts_with("entry"));
+  }
+  EXPECT_EQ(entry, (std::vector<bool>{true, false}));
+  const auto a = training::assess_session(session, exercise);
+  EXPECT_EQ(*a.metrics.value("puncture.count"), 2.0);
+  // The tip's path is scripted 0.5 mm beside the marks (the scene's thread runs through them),
+  // to 10 um; 0.05 mm is left for the crossing found between two 1 ms tip positions and for the
+  // keyframes' interpolation (each puncture is a few microns off the path in a run).
+  EXPECT_NEAR(*a.metrics.value("puncture.error_max"), 0.5, 0.05);
+  EXPECT_NEAR(*a.metrics.value("puncture.error_mean"), 0.5, 0.05);
+  EXPECT_LT(*a.metrics.value("tissue.force_peak"), 2.5);
+  EXPECT_TRUE(a.score.passed) << assess::to_json_text(a.score);
+}
