@@ -47,6 +47,12 @@ int needle_grasps(const assess::AttemptTrace& trace, int instrument) {
     return e.kind == assess::EventKind::grasp && e.object == assess::GraspedObject::needle && e.instrument == instrument;
   }));
 }
+// Times the jaws closed (opening down through 0.1) in a track.
+int closings(const assess::InstrumentTrack& track) {
+  int count = 0;
+  for (std::size_t k = 1; k < track.size(); ++k) count += track.jaw_opening[k - 1] >= 0.1 && track.jaw_opening[k] < 0.1;
+  return count;
+}
 }  // namespace
 
 TEST(NeedleHandoff, TheExpertHandsTheNeedleLeftAndBackAndPasses) {
@@ -81,7 +87,10 @@ TEST(NeedleHandoff, TheNoviceIsSlowerAndTravelsFurtherThanTheExpert) {
   EXPECT_EQ(novice.stats.physics_faults, 0u);
   const auto a = training::assess_session(expert, exercise);
   const auto b = training::assess_session(novice, exercise, &expert.trace);
-  // The missed close took nothing: still one needle grasp by the left and two hand-offs.
+  // The novice's left jaws closed twice, the expert's once; the missed close took nothing: still
+  // one needle grasp by the left and two hand-offs.
+  EXPECT_EQ(closings(novice.trace.instruments[0]), 2);
+  EXPECT_EQ(closings(expert.trace.instruments[0]), 1);
   EXPECT_EQ(needle_grasps(novice.trace, 0), 1);
   EXPECT_EQ(*b.metrics.value("needle.transfers"), 2.0);
   // Twice as slow by script; the wobble and the missed close add path on top of the same moves.
