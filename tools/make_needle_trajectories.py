@@ -193,6 +193,11 @@ handoff("novice", 2.0, 0.004, True)
 # pose is solved for (damped Gauss-Newton): the tip exactly on the path, the swage half of the arc
 # kept 1 mm above the surface with the one degree of freedom left. The tip's path, and so where
 # the punctures are, is what the assessment sees; the needle's body is carried kinematically.
+# The solved poses keep the roll nearly constant (1.54 rad): with the needle held at the hinge,
+# its plane at 43 degrees to the shaft, the pass is a sweep of direction and depth, not a roll. The
+# closed jaws' ends dip up to 0.9 mm under the pad's surface mid-pass (instruments have no pad
+# contact in the physics, so nothing feels it); asking them to stay out as well leaves no pose with
+# the tip on its path. A scene that loads the needle at mid-jaw would allow a truer drive.
 # The pass runs half a millimetre beside the marks: the scene's first stitch already runs through
 # them, and a wire driven into that thread pushes it through its puncture (8 N on the pad in a run
 # straight through the marks, against 0.9 N half a millimetre beside them).
