@@ -30,6 +30,12 @@ training::SessionResult handoff(const std::string& level) {
   return attempt("needle-handoff.json", "needle-handoff-" + level + "-left.json", "needle-handoff-" + level + "-right.json");
 }
 
+// The expert's hand-off, run once for the tests that need it (a copy each: assessing may add to it).
+training::SessionResult expert_handoff() {
+  static const training::SessionResult session = handoff("expert");
+  return session;
+}
+
 // The scene's instruments held where the scene puts them (the stitched scenes share their poses).
 training::SessionResult do_nothing(const std::string& scene) {
   return attempt(scene, "knot-tying-hold-left.json", "knot-tying-hold-right.json");
@@ -57,7 +63,7 @@ int closings(const assess::InstrumentTrack& track) {
 
 TEST(NeedleHandoff, TheExpertHandsTheNeedleLeftAndBackAndPasses) {
   const curriculum::Exercise& exercise = *fls().find("needle-handoff");
-  auto session = handoff("expert");
+  auto session = expert_handoff();
   EXPECT_EQ(session.stats.physics_faults, 0u);
   // The scene's own hold counts as the right's first grasp; then one grasp by each hand.
   EXPECT_EQ(needle_grasps(session.trace, 0), 1);
@@ -82,7 +88,7 @@ TEST(NeedleHandoff, DoingNothingFailsForWantOfHandOffsNotForTime) {
 
 TEST(NeedleHandoff, TheNoviceIsSlowerAndTravelsFurtherThanTheExpert) {
   const curriculum::Exercise& exercise = *fls().find("needle-handoff");
-  auto expert = handoff("expert");
+  auto expert = expert_handoff();
   auto novice = handoff("novice");
   EXPECT_EQ(novice.stats.physics_faults, 0u);
   const auto a = training::assess_session(expert, exercise);
