@@ -125,12 +125,10 @@ TEST(NeedlePass, DoingNothingFailsForWantOfPuncturesAndThePreMadeStitchIsNotCoun
   EXPECT_FALSE(criterion(a.score, "puncture.error_max").measured);
 }
 
-// DISABLED until the environment's exit ring waits for the swage: today an exit puncture's ring
-// takes the thread as soon as the swage is outside the pad within a chord of it, which is always so
-// when a tip comes out (the swage has not yet gone in); the ring then pulls the thread at the
-// swage to the exit point and the physics blows up at the exit (50 faults). With activation on the
-// swage's own crossing of the surface (the fix proposed to the lead) this test passes.
-TEST(NeedlePass, DISABLED_TheScriptedPassPuncturesNearBothMarksAndPasses) {
+// The scripted pass (tools/make_needle_trajectories.py) through the full environment: the exit
+// puncture takes the thread only when the swage comes out through it (before the environment fixed
+// that, the exit took the thread at the swage as soon as the tip was out, and the step blew up).
+TEST(NeedlePass, TheScriptedPassPuncturesNearBothMarksAndPasses) {
   const curriculum::Exercise& exercise = *fls().find("needle-pass");
   auto session = attempt("needle-pass.json", "knot-tying-hold-left.json", "needle-pass-expert-right.json");
   EXPECT_EQ(session.stats.physics_faults, 0u);
