@@ -169,3 +169,22 @@ for name, title, text in (
     scene = json.loads(json.dumps(stitched))
     scene["name"], scene["description"] = title, text
     write(name, scene)
+
+# The whole FLS intracorporeal suture (data/scenes/fls-suture.json): the same pad, instruments and
+# needle, but no stitch yet: the thread falls from the swage onto the pad 6 mm beside the marks (a
+# smooth curve, one link apart) and lies there along -x; the trainee drives the needle through both
+# marks, then ties.
+suture = json.loads(json.dumps(stitched))
+del suture["environment"]["stitch"]
+landing = [0.012, 0.006, 0.0002]
+p0, p3 = swage, landing
+p1 = [swage[0] + 0.3 * (landing[0] - swage[0]), swage[1] + 0.3 * (landing[1] - swage[1]), swage[2] - 0.02]
+p2 = [landing[0] + 0.012, landing[1], landing[2]]
+fall = [bezier(p0, p1, p2, p3, k / 4000) for k in range(4001)]
+nodes = [list(swage)] + walk(fall, list(swage), link, len(pts) - 1)  # same thread: as many links
+suture["shape"]["points"] = [[round(c, 9) for c in p] for p in nodes]
+suture["name"] = "FLS intracorporeal suture"
+suture["description"] = ("FLS intracorporeal suture: 3-0 nylon from the needle in the right instrument lying on the pad beside "
+                         "the marks; drive the needle through both marks, then tie the knot (double throw, single, single)")
+suture["duration"] = 600.0
+write("fls-suture.json", suture)

@@ -324,7 +324,7 @@ TEST(BundledCurriculum, LoadsCleanlyWithTheFlsTargets) {
   EXPECT_EQ(c.find("square-knot")->required_knot, "square");
   EXPECT_EQ(c.find("surgeons-knot")->required_knot, "surgeon");
   for (const Exercise& e : c.exercises) EXPECT_TRUE(fs::is_regular_file(e.scene_path)) << e.id;
-  EXPECT_EQ(c.find("fls-intracorporeal")->scene_path.filename(), "knot-tying.json");
+  EXPECT_EQ(c.find("fls-intracorporeal")->scene_path.filename(), "fls-suture.json");  // the whole task: pass, then tie
 
   std::ifstream in(file, std::ios::binary);
   std::ostringstream bytes;
