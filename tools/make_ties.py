@@ -101,7 +101,7 @@ WRAP_HEIGHT = 0.022                # m above the pad of the wrap (the circle's l
 ORBIT_RADIUS = 0.012               # m, the right's circle about the left jaws (its shaft then passes beyond their tips)
 SLACK = 0.4                        # the right comes this fraction of the way in to the jaws after the wrap
 OPEN = 0.35                        # jaw opening to take the tail
-PULL = {"left": [-0.012, -0.004, 0.008], "right": [0.022, 0.004, 0.008]}  # grips when the throw is laid down
+PULL = {"left": [-0.0105, -0.004, 0.008], "right": [0.022, 0.004, 0.008]}  # grips when the throw is laid down
 HOLD_RIGHT = 0.29                  # short jaws are nearer their hinge at the grip: held a little wider
 TAKE_ALONG = 0.0075                # m from the left hinge where its jaws take the tail
 HOLD_TIGHT = 0.2                  # the left's jaws once the tail is held (above grasp_below, 0.15)
@@ -193,7 +193,7 @@ def plan_tie(nodes, wraps_per_throw, senses, novice=False):
     and hesitates before the wrap) and lays the throw down harder (NOVICE_PULL further apart)."""
     n = len(nodes)
     long_grip = 3                                   # the right jaws hold node 3 of the long end
-    tail_grip = n - 1 - 4                           # the left takes the tail 4 links from its end
+    tail_grip = n - 1 - 5                           # the left takes the tail 5 links from its end
     s = NOVICE_SLOWER if novice else 1.0
     right = Track("right", nodes[long_grip], 0.45)
     # The left jaws' wrap point: over the stitch, with the long end's hole in the wrap's plane.
@@ -272,9 +272,9 @@ def plan_tie(nodes, wraps_per_throw, senses, novice=False):
         # Back through the loop, which slides off the left jaw tips over the tail, the right
         # holding still; then both pull apart along the stitch line, slowly, to lay the throw down.
         left.jaws(HOLD_TIGHT, 0.1 * s)               # nearly parallel jaws: the wrap slips off their tips
-        left.move(pull["left"], 0.8 * s, steps=4)
+        left.move(pull["left"], 1.2 * s, steps=4)
         right.wait_until(left.t)
-        right.move(pull["right"], 0.8 * s, steps=4)
+        right.move(pull["right"], 1.2 * s, steps=4)
         left.hold(0.3 * s)
         right.hold(0.3 * s)
     end = max(left.t, right.t) + 0.2

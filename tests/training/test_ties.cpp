@@ -119,7 +119,7 @@ std::string temp_dir(const std::string& name) {
 
 TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
   const TieRun& run = expert_single();
-  // Measured peak 12.4 N, while the wrap slides off the left jaw tips over the tail.
+  // Measured peak 9.2 N, while the wrap slides off the left jaw tips over the tail.
   expect_physically_sound(run, 0.5);
   // The C-loop: the long end went more than once round the left jaws, anticlockwise as scripted.
   EXPECT_GT(run.max_wrap_turns, 1.0);
@@ -180,7 +180,7 @@ TEST(InstrumentTie, NoviceSingleThrowIsSlowerWithMoreMotionAndForce) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
   TieRun expert = expert_single();  // a copy: assess_session fills in its trace
   TieRun novice = run_tie("single-novice");
-  // The novice pulls harder (measured peak 20 N against the expert's 12 N), still short of breaking it.
+  // The novice pulls harder (measured peak 17 N against the expert's 9 N), still short of breaking it.
   expect_physically_sound(novice, 1.0);
   EXPECT_GT(novice.peak_tension, expert.peak_tension);
   EXPECT_EQ(novice.session.knot.final.type, "overhand");
@@ -188,8 +188,8 @@ TEST(InstrumentTie, NoviceSingleThrowIsSlowerWithMoreMotionAndForce) {
   EXPECT_EQ(novice.session.knot.throws[0].sense, "right");
   const auto a = training::assess_session(expert.session, exercise);
   const auto b = training::assess_session(novice.session, exercise, &expert.session.trace);
-  // Scripted 1.5 times slower plus the wandering; measured 3.9 s against 8.0 s, and 166 against
-  // 227 (total.path_length) of instrument motion.
+  // Scripted 1.5 times slower plus the wandering; measured 4.4 s against 8.7 s, and 165 against
+  // 228 (total.path_length) of instrument motion.
   EXPECT_GT(*b.metrics.value("time"), 1.5 * *a.metrics.value("time"));
   EXPECT_GT(*b.metrics.value("total.path_length"), 1.2 * *a.metrics.value("total.path_length"));
   EXPECT_LT(b.score.score, a.score.score);
