@@ -23,12 +23,12 @@ from the thread's nodes and the trocars, never typed in.
 Status (README, "Instrument ties"): the single throw works, expert and novice (tests/training/
 test_ties.cpp). Further throws (square, granny, surgeon's, FLS, written on request) do not: once the
 left lets go of the tail to take it again, the laid-down single throw of stiff nylon springs open
-and the tail slips out. The stitched scene is not tied cleanly yet: with the default 0.02 N of
-puncture drag the wrap draws the thread through the stitch and the tail moves away from where the
-scripted left expects it; with STITCH_DRAG and STITCH_FRICTION below the single throw ties
-(overhand, one right throw, no pass-through, no fault) but laying it down pulls the pad past its
-8 N avulsion force (an avulsion event at 4.1 s), and easing the pull made links pass through each
-other or lost the throw."""
+and the tail slips out. The stitched scene is not tied yet. With the default 0.02 N of puncture drag
+the wrap draws the thread through the stitch and the tail moves away from where the scripted left
+expects it; with STITCH_DRAG and STITCH_FRICTION below, an earlier version of these scripts tied
+the single throw there (overhand, no pass-through) but laying it down pulled the pad past its 8 N
+avulsion force, and the present ones stretch the thread past its breaking load at 3.8 s. The
+scripts are open loop: tied on a stitch that gives, they would need to follow the thread."""
 import json, math, os
 
 # ---------------------------------------------------------------- small vector helpers
