@@ -102,7 +102,7 @@ TEST(Study, ExplicitSchemeIsFarMoreAccurateButDearerThanTheImplicitAtHapticRate)
   EXPECT_GT(explicit_cost, 2 * implicit_cost) << "explicit " << explicit_cost << " s/s, implicit " << implicit_cost << " s/s";
 }
 
-TEST(Study, CsvParsesBackWithOneRowPerRun) {
+static void csv_parses_back_with_one_row_per_run() {
   const StudyResult& result = quick_result();
   std::istringstream csv(study_csv(result));
   std::string line;
@@ -126,7 +126,7 @@ TEST(Study, CsvParsesBackWithOneRowPerRun) {
   EXPECT_EQ(rows, result.rows.size());
 }
 
-TEST(Study, SvgHasOnePolylinePerMethodAndMaterial) {
+static void svg_has_one_polyline_per_method_and_material() {
   const StudyResult& result = quick_result();
   const std::string svg = study_svg(result, "swing");
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
@@ -142,7 +142,7 @@ TEST(Study, SvgHasOnePolylinePerMethodAndMaterial) {
   EXPECT_NE(study_svg(result, "knot").find("no successful runs"), std::string::npos);
 }
 
-TEST(Study, MarkdownHasATableRowPerRunAndTheBudgetTable) {
+static void markdown_has_a_table_row_per_run_and_the_budget_table() {
   const StudyResult& result = quick_result();
   const std::string md = study_markdown(result);
   EXPECT_NE(md.find("### swing"), std::string::npos);
@@ -154,7 +154,7 @@ TEST(Study, MarkdownHasATableRowPerRunAndTheBudgetTable) {
   EXPECT_NE(md.find("Fastest run within an RMS error budget"), std::string::npos);
 }
 
-TEST(Study, FilesAreWrittenAndReadBack) {
+static void files_are_written_and_read_back() {
   const auto dir = std::filesystem::temp_directory_path() / "lapknot_test_study";
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "study.csv").string();
@@ -165,6 +165,15 @@ TEST(Study, FilesAreWrittenAndReadBack) {
   EXPECT_EQ(back, text);
   std::filesystem::remove_all(dir);
   EXPECT_THROW(write_file((dir / "missing" / "x.csv").string(), text), lapknot::InputError);
+}
+
+// The result files, checked together on one study run (each TEST is its own process under ctest,
+// and the study is the expensive part: one run instead of four keeps the ASan build in budget).
+TEST(Study, ResultFilesParseBackAndDescribeEveryRun) {
+  csv_parses_back_with_one_row_per_run();
+  svg_has_one_polyline_per_method_and_material();
+  markdown_has_a_table_row_per_run_and_the_budget_table();
+  files_are_written_and_read_back();
 }
 
 TEST(Study, UnknownSceneIsAnInputErrorListingTheScenes) {

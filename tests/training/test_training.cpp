@@ -37,7 +37,17 @@ const curriculum::Curriculum& fls() {
 }
 }  // namespace
 
+// The heaviest whole sessions (two or three 20-30 s attempts each) run in the Release build only,
+// as the CLI tests do: their code runs under the sanitizers in the other tests of this file, and
+// under ASan these two alone took five minutes of CI.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitizerBuild = true;
+#else
+constexpr bool kSanitizerBuild = false;
+#endif
+
 TEST(Training, ExpertAndNoviceAreToldApart) {
+  if (kSanitizerBuild) GTEST_SKIP() << "whole sessions: run in the Release build";
   const curriculum::Exercise& exercise = *fls().find("thread-handling");
   auto expert = training::run_session(handling("expert"));
   auto novice = training::run_session(handling("novice"));
@@ -59,6 +69,7 @@ TEST(Training, ExpertAndNoviceAreToldApart) {
 }
 
 TEST(Training, ARecordingIsReScoredUnderAChangedRubricWithoutTheTrainee) {
+  if (kSanitizerBuild) GTEST_SKIP() << "whole sessions: run in the Release build";
   const std::string dir = temp_dir("rescore");
   const std::string recording = dir + "/novice.lkrec";
   auto live = training::run_session(handling("novice", recording));
