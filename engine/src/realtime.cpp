@@ -309,7 +309,9 @@ void RealtimeLoop::tick_environment_instruments() {
       inst.held = held;
     }
     inst.thread_force = fb.force;
-    inst.hand_force_world = fb.force;  // the thread (or needle) pulls the instrument: the hand feels it
+    // The thread (or needle) pulls the instrument where it is held, and presses on it where it lies
+    // on the shaft or jaws: the hand feels both.
+    inst.hand_force_world = fb.force + fb.contact_force;
   }
   const auto& punctures = environment_->punctures();
   for (; punctures_seen_ < punctures.size(); ++punctures_seen_) {

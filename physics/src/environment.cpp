@@ -154,6 +154,7 @@ struct Environment::Impl {
   std::vector<Vec3> mesh_normals;
   PadStatus pad;
   Vec3 pad_pull_accumulator = Vec3::Zero();
+  std::array<Vec3, 2> instrument_contact = {Vec3::Zero(), Vec3::Zero()};  // first sub-step's reactions
 
   // Objects and FCL.
   std::vector<Capsule> capsules;
@@ -821,6 +822,10 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
     m.measure_slit(s);
   }
   m.pad_pull_accumulator.setZero();
+  for (std::size_t i = 0; i < m.instruments.size(); ++i) {
+    g.instruments[i].contact_force = m.instrument_contact[i];
+    m.instrument_contact[i].setZero();
+  }
   for (std::size_t i = 0; i < m.instruments.size(); ++i) m.previous_pose[i] = m.instruments[i].pose();
   m.place_capsules(true);  // the next step's start poses
 }
@@ -851,6 +856,7 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
   const double r = m.thread_radius, skin = m.skin();
   const double reach_extra = 1e-3;  // candidates a little beyond the skin: the projection may need them
   Vec3 pull = Vec3::Zero();
+  std::array<Vec3, 2> on_instrument = {Vec3::Zero(), Vec3::Zero()};
   for (const auto& [chunk, object] : m.candidates) {
     const int first = chunk * kChunkLinks, last = std::min(m.n - 2, first + kChunkLinks - 1);
     if (object == m.pad_object) {
@@ -901,7 +907,8 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
       }
       const double depth = skin - gap;
       if (depth <= 0) continue;
-      m.add_link_load(link, now.s, normal, depth, m.capsule_velocity(c, now.t), s, is_control, h, implicit, nullptr);
+      m.add_link_load(link, now.s, normal, depth, m.capsule_velocity(c, now.t), s, is_control, h, implicit,
+                      c.owner == Owner::Instrument ? &on_instrument[c.index] : nullptr);
     }
   }
   for (int node = m.inside_from; node <= m.inside_to; ++node) {
@@ -968,7 +975,10 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
       m.loads.push_back(load);
     }
   }
-  if (m.first_substep) m.pad_pull_accumulator += pull;  // one sub-step's worth per step
+  if (m.first_substep) {  // one sub-step's worth per step
+    m.pad_pull_accumulator += pull;
+    m.instrument_contact = on_instrument;
+  }
   m.first_substep = false;
   m.counters.contacts = static_cast<long>(m.loads.size());
 }

@@ -80,6 +80,13 @@ TEST(Environment, ThreadDrapedOverJawHangsSymmetrically) {
   EXPECT_LT(s.position[0].z(), -0.015);
   EXPECT_LT(s.position[n - 1].z(), -0.015);
   for (const Vec3& p : s.position) EXPECT_GT(std::hypot(p.y(), p.z()), jaw_radius + 0.5 * r);
+  // The jaw carries the whole thread: the instrument feels its weight, straight down (1%: the
+  // thread still swings a little after 1.5 s).
+  double mass = 0;
+  for (double node : model.node_mass) mass += node;
+  const Vec3 felt = env.grasp().instruments[0].contact_force;
+  EXPECT_NEAR(felt.z(), -mass * 9.81, 0.01 * mass * 9.81);
+  EXPECT_LT(std::hypot(felt.x(), felt.y()), 0.01 * mass * 9.81);
 }
 
 namespace {

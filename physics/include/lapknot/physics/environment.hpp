@@ -66,6 +66,9 @@ struct InstrumentFeedback {
   bool holds_needle = false;
   Vec3 force = Vec3::Zero();    // N on the instrument, world frame (from the last finished step)
   Vec3 torque = Vec3::Zero();   // N m about the tip
+  // N on the instrument from the thread pressing on its shaft and jaws (contact and friction, not
+  // a grasp): a thread wrapped round the jaws pulls on them. World frame, last finished step.
+  Vec3 contact_force = Vec3::Zero();
 };
 
 struct GraspState {
