@@ -83,6 +83,7 @@ const physics::ThreadState& RealtimeLoop::state() const { return state_; }
 const physics::Simulator& RealtimeLoop::simulator() const { return *sim_; }
 Vec3 RealtimeLoop::tip_world(int i) const { return instruments_[i].tip; }
 int RealtimeLoop::held_node(int i) const { return std::max(-1, instruments_[i].held); }
+bool RealtimeLoop::holds_needle(int i) const { return instruments_[i].held == -2; }
 const hw::ForceCommand& RealtimeLoop::force_sent(int i) const { return instruments_[i].sent; }
 const hw::DeviceSample& RealtimeLoop::sample(int i) const { return instruments_[i].sample; }
 const InstrumentMount& RealtimeLoop::mount(int i) const { return instruments_[i].mount; }

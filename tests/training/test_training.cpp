@@ -262,6 +262,9 @@ TEST(Training, DrawingTheNeedleBackPullsTheThreadThroughTheStitch) {
   EXPECT_NEAR(before - after, 0.0147, 2e-3);
   double peak = 0;
   for (const auto& f : session.trace.instruments[1].thread_force) peak = std::max(peak, std::hypot(f[0], f[1], f[2]));
+  // The driver holds the needle the whole attempt: the trace counts that as grasping (the force
+  // statistics are taken while grasping).
+  for (auto g : session.trace.instruments[1].grasping) ASSERT_EQ(g, 1);
   // Two punctures: 2 x 0.02 N of tissue drag plus Coulomb friction of the bends through them.
   EXPECT_GT(peak, 0.04);
   EXPECT_LT(peak, 0.25);

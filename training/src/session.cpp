@@ -137,7 +137,7 @@ SessionResult run_session(const SessionSpec& spec) {
       sample.roll = s.roll_rad;
       sample.jaw_opening = s.jaw_opening;
       sample.thread_force = arr(-loop.thread_force(i));  // force on the thread at the grasp
-      sample.grasping = loop.held_node(i) >= 0;
+      sample.grasping = loop.held_node(i) >= 0 || loop.holds_needle(i);  // the thread, or the needle on it
       trace.instruments[i].push_back(sample);
     }
     if (const physics::Environment* env = loop.environment(); env && env->definition().pad) {

@@ -119,6 +119,7 @@ class RealtimeLoop {
   // Per instrument this tick: world tip, held node (-1), force sent (device frame).
   Vec3 tip_world(int instrument) const;
   int held_node(int instrument) const;
+  bool holds_needle(int instrument) const;  // the environment's needle is in its jaws
   const hw::ForceCommand& force_sent(int instrument) const;
   const hw::DeviceSample& sample(int instrument) const;  // after the guard
   const InstrumentMount& mount(int instrument) const;
