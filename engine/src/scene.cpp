@@ -34,7 +34,7 @@ physics::ThreadModel read_thread(const Reader& thread) {
       const Reader m = thread.at("material");
       m.expect_object({"preset", "length", "nodes", "diameter", "density", "youngs_modulus", "poisson_ratio",
                        "environment_damping_rate", "internal_damping_rate", "torsion_environment_damping_rate",
-                       "torsion_internal_damping_rate", "contact_strength", "breaking_load", "stiffness_scale",
+                       "torsion_internal_damping_rate", "contact_strength", "self_friction", "breaking_load", "stiffness_scale",
                        "mass_scale"});
       physics::ThreadMaterial t = m.has("preset") ? preset(m.at("preset")) : physics::ThreadMaterial{};
       constexpr double inf = std::numeric_limits<double>::infinity();
@@ -50,6 +50,7 @@ physics::ThreadModel read_thread(const Reader& thread) {
           m.number_or("torsion_environment_damping_rate", t.torsion_environment_damping_rate, 0, 1e6);
       t.torsion_internal_damping_rate = m.number_or("torsion_internal_damping_rate", t.torsion_internal_damping_rate, 0, 1e6);
       t.contact_strength = m.number_or("contact_strength", t.contact_strength, 0, 1e3);
+      t.self_friction = m.number_or("self_friction", t.self_friction, 0, 2);
       t.breaking_load = m.number_or("breaking_load", t.breaking_load, 0, inf, true);
       t.stiffness_scale = m.number_or("stiffness_scale", t.stiffness_scale, 0, 1e3, true);
       t.mass_scale = m.number_or("mass_scale", t.mass_scale, 0, 1e6, true);
@@ -59,7 +60,7 @@ physics::ThreadModel read_thread(const Reader& thread) {
     s.expect_object({"node_count", "link_rest_length", "node_mass", "node_inertia", "stretch_stiffness", "bend_stiffness",
                      "torsion_stiffness", "twist_coupling_stiffness", "environment_damping", "internal_damping",
                      "torsion_environment_damping", "torsion_internal_damping", "diameter", "contact_strength",
-                     "contact_decay", "breaking_load"});
+                     "contact_decay", "self_friction", "breaking_load"});
     physics::SpringConstants c;
     constexpr double inf = std::numeric_limits<double>::infinity();
     c.node_count = s.at("node_count").integer_in(2, 1000000);
@@ -77,6 +78,7 @@ physics::ThreadModel read_thread(const Reader& thread) {
     c.diameter = s.number_or("diameter", c.diameter, 0, 0.01, true);
     c.contact_strength = s.number_or("contact_strength", c.contact_strength, 0, 1e3);
     c.contact_decay = s.number_or("contact_decay", c.contact_decay, 0, inf);
+    c.self_friction = s.number_or("self_friction", c.self_friction, 0, 2);
     c.breaking_load = s.number_or("breaking_load", c.breaking_load, 0, inf, true);
     return physics::make_model(c);
   } catch (const std::invalid_argument& e) {

@@ -118,6 +118,10 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
     StageTimer t(profile_, kSolve);
     if (!stage_solve(s, controls, h)) return restore({StepStatus::SolverFailed, "solve", -1});
   }
+  if (model_.terms.self_contact && model_.self_friction > 0) {
+    StageTimer t(profile_, kSolve);
+    stage_friction(s, h);
+  }
   { StageTimer t(profile_, kIntegrate); stage_integrate(s, h); }
   if (model_.terms.self_contact && model_.terms.contact_projection) {
     StageTimer t(profile_, kProject);
@@ -355,8 +359,9 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
   }
   contact_energy_ = 0;
   if (m.terms.self_contact) {
-    for (const Contact& c : contacts_) {
+    for (Contact& c : contacts_) {
       const auto r = forces::contact(c.distance, m.diameter, m.contact_strength, m.contact_decay);
+      c.force = r.magnitude;
       contact_energy_ += r.energy;
       const Vec3 f = r.magnitude * c.normal;  // on link b, away from link a
       force_[c.link_a] -= (1 - c.s) * f;
@@ -505,6 +510,98 @@ bool Simulator::newton_refine(ThreadState& s, std::span<const ControlNode> contr
   }
   std::copy(x0.begin(), x0.end(), s.position.begin());
   return ok;
+}
+
+void Simulator::stage_friction(ThreadState& s, double h) {
+  // Coulomb friction between touching links, as impulses on the solved velocities before they move
+  // the nodes. Each contact k may apply a tangential impulse lambda_k (|lambda_k| <= mu F_n h, F_n
+  // its normal force at the step's start) between its two contact points; the thread answers an
+  // impulse through the step's own system matrix (A dv = U lambda), so stopping a contact point
+  // moves the stiff thread around it as the solve would, instead of tearing a node away from its
+  // neighbours. With W = U^T A^-1 U (the contacts' Delassus matrix, one solve per contact and
+  // tangent direction), projected Gauss-Seidel finds the impulses that stop every contact's slip
+  // within its friction cone; one last solve applies them. Impulses come in opposite pairs on the
+  // two links, so momentum is kept, and they only reduce slip, so they remove energy. The penalty
+  // force's banded majorant cannot be used here: it would damp the knot's motion as a whole, not
+  // only the slip.
+  const double mu = model_.self_friction;
+  friction_.clear();
+  const double smallest = 1e-3 * model_.contact_strength;
+  for (const Contact& c : contacts_) {
+    if (c.force <= smallest) continue;
+    FrictionContact f;
+    f.nodes = {c.link_a, c.link_a + 1, c.link_b, c.link_b + 1};
+    f.w = {-(1 - c.s), -c.s, 1 - c.t, c.t};
+    bool free = false;
+    for (int j = 0; j < 4; ++j) free = free || !is_control_[f.nodes[j]];
+    if (!free) continue;
+    const Vec3 helper = std::abs(c.normal.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+    f.tangent[0] = c.normal.cross(helper).normalized();
+    f.tangent[1] = c.normal.cross(f.tangent[0]);
+    f.limit = mu * c.force * h;
+    friction_.push_back(f);
+  }
+  const int k_count = static_cast<int>(friction_.size());
+  if (k_count == 0) return;
+  const int dim = 2 * k_count;
+  const bool implicit = options_.integrator == Integrator::ImplicitEuler;
+  // rhs_ = A^-1 rhs_ (free nodes; control nodes do not move).
+  auto respond = [&] {
+    for (int i = 0; i < n_; ++i) {
+      if (is_control_[i]) rhs_[i].setZero();
+    }
+    if (implicit) {
+      system_.solve(rhs_.data());
+    } else {
+      for (int i = 0; i < n_; ++i) rhs_[i] /= model_.node_mass[i];
+    }
+  };
+  auto apply = [&](const FrictionContact& f, int d, double amount) {
+    for (int j = 0; j < 4; ++j) rhs_[f.nodes[j]] += (amount * f.w[j]) * f.tangent[d];
+  };
+  auto measure = [&](const FrictionContact& f, int d, const std::vector<Vec3>& v) {
+    double slip = 0;
+    for (int j = 0; j < 4; ++j) slip += f.w[j] * f.tangent[d].dot(v[f.nodes[j]]);
+    return slip;
+  };
+  delassus_.assign(static_cast<std::size_t>(dim) * dim, 0.0);
+  for (int col = 0; col < dim; ++col) {
+    std::fill(rhs_.begin(), rhs_.end(), Vec3::Zero());
+    apply(friction_[col / 2], col % 2, 1.0);
+    respond();
+    for (int row = 0; row < dim; ++row) delassus_[static_cast<std::size_t>(row) * dim + col] = measure(friction_[row / 2], row % 2, rhs_);
+  }
+  slip_.resize(dim);
+  impulse_.assign(dim, 0.0);
+  for (int row = 0; row < dim; ++row) slip_[row] = measure(friction_[row / 2], row % 2, s.velocity);
+  for (int sweep = 0; sweep < options_.friction_iterations; ++sweep) {
+    for (int k = 0; k < k_count; ++k) {
+      const int r = 2 * k;
+      double residual[2];
+      for (int d = 0; d < 2; ++d) {
+        const double* row = &delassus_[static_cast<std::size_t>(r + d) * dim];
+        double sum = slip_[r + d];
+        for (int col = 0; col < dim; ++col) sum += row[col] * impulse_[col];
+        residual[d] = sum;
+      }
+      const double a = delassus_[static_cast<std::size_t>(r) * dim + r], b = delassus_[static_cast<std::size_t>(r) * dim + r + 1];
+      const double c = delassus_[static_cast<std::size_t>(r + 1) * dim + r], d = delassus_[static_cast<std::size_t>(r + 1) * dim + r + 1];
+      const double det = a * d - b * c;
+      if (!(det > 0)) continue;
+      double x = impulse_[r] - (d * residual[0] - b * residual[1]) / det;
+      double y = impulse_[r + 1] - (a * residual[1] - c * residual[0]) / det;
+      const double size = std::hypot(x, y), limit = friction_[k].limit;
+      if (size > limit) x *= limit / size, y *= limit / size;
+      impulse_[r] = x;
+      impulse_[r + 1] = y;
+    }
+  }
+  std::fill(rhs_.begin(), rhs_.end(), Vec3::Zero());
+  for (int row = 0; row < dim; ++row) apply(friction_[row / 2], row % 2, impulse_[row]);
+  respond();
+  for (int i = 0; i < n_; ++i) {
+    if (!is_control_[i]) s.velocity[i] += rhs_[i];
+  }
 }
 
 void Simulator::stage_integrate(ThreadState& s, double h) {

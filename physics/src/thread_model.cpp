@@ -47,6 +47,7 @@ ThreadModel make_model(const SpringConstants& s) {
   require(s.diameter > 0, "diameter", "> 0 m");
   require(s.contact_strength >= 0, "contact_strength", ">= 0 N");
   require(s.contact_decay >= 0, "contact_decay", ">= 0 1/m");
+  require(s.self_friction >= 0 && s.self_friction <= 2, "self_friction", "in [0, 2]");
   ThreadModel m;
   m.node_count = s.node_count;
   const auto links = static_cast<std::size_t>(s.node_count - 1);
@@ -72,6 +73,7 @@ ThreadModel make_model(const SpringConstants& s) {
   m.diameter = s.diameter;
   m.contact_strength = s.contact_strength;
   m.contact_decay = s.contact_decay;
+  m.self_friction = s.self_friction;
   m.breaking_load = s.breaking_load;
   finish(m);
   return m;
@@ -112,6 +114,7 @@ ThreadModel make_model(const ThreadMaterial& t) {
   s.torsion_internal_damping = t.torsion_internal_damping_rate * s.node_inertia;
   s.diameter = t.diameter;
   s.contact_strength = t.contact_strength;
+  s.self_friction = t.self_friction;
   s.breaking_load = t.breaking_load;
   ThreadModel m = make_model(s);
   if (t.stiffness_scale != 1 || t.mass_scale != 1) {

@@ -84,6 +84,7 @@ struct SimulatorOptions {
   // residual is undone and ends the solve.
   int newton_iterations = 1;
   int projection_iterations = 16;  // Gauss-Seidel sweeps of the contact projection
+  int friction_iterations = 20;    // projected Gauss-Seidel sweeps of the self-friction impulses
   // Adaptive sub-steps (self-contact scenes): a step is split until no two nearby links move
   // more than max_substep_motion diameters relative to each other per sub-step, so that links at
   // the minimum gap (0.7) cannot pass through each other within one sub-step. Control poses are interpolated
@@ -112,6 +113,7 @@ struct Contact {
   double s = 0, t = 0;      // closest-point parameters on each link
   Vec3 normal = Vec3::Zero();  // unit, from link a towards link b
   double distance = 0;      // m, between the links' centre lines
+  double force = 0;         // N, normal contact force at the start of the step
 };
 
 enum Stage : int { kControls, kRefit, kCollide, kForces, kSolve, kIntegrate, kProject, kCheck, kStageCount };
@@ -164,6 +166,7 @@ class Simulator {
   void stage_forces(const ThreadState& s, std::span<const ControlNode> controls, double h);
   Vec3 node_force(const ThreadState& s, int node) const;
   bool stage_solve(ThreadState& s, std::span<const ControlNode> controls, double h);
+  void stage_friction(ThreadState& s, double h);
   void stage_integrate(ThreadState& s, double h);
   void stage_project(ThreadState& s, double h);
   StepReport stage_check(const ThreadState& s);
@@ -192,6 +195,15 @@ class Simulator {
   std::vector<LinkPair> pairs_;
   std::vector<LinkPair> swept_pairs_;
   std::vector<Contact> contacts_;
+  struct FrictionContact {
+    std::array<int, 4> nodes;     // link a's nodes, then link b's
+    std::array<double, 4> w;      // contact point b minus contact point a, per node
+    std::array<Vec3, 2> tangent;  // unit, across the contact normal
+    double limit;                 // N s: mu F_n h
+  };
+  std::vector<FrictionContact> friction_;
+  std::vector<double> delassus_;  // (2K)^2, row-major: tangential slip per unit impulse
+  std::vector<double> slip_, impulse_;  // 2K each
   struct ProjectionPair {
     int link_a, link_b;
     double side;  // +1 / -1: which side of link a link b was on at the start of the step

@@ -44,6 +44,9 @@ struct SpringConstants {
   double contact_strength = 0.1;       // kappa^c, N
   double contact_decay = 0;            // kappa^o, 1/m; 0 = 30 / diameter
   double breaking_load = 31;           // N
+  // Coulomb friction between touching links (not in the paper): what holds a laid-down throw when
+  // its ends are let go. 0 = frictionless.
+  double self_friction = 0;
 };
 
 // Material values (SI). Real USP 3-0 nylon: the defaults.
@@ -62,6 +65,10 @@ struct ThreadMaterial {
   double torsion_internal_damping_rate = 0;
   double contact_strength = 0.1;    // N
   double breaking_load = 31;        // N (3-0 nylon, straight pull)
+  // Coulomb friction of the thread on itself (docs/physics.md, "Self-friction"). 0 by default:
+  // scenes that need it (knots whose throws must hold when let go) say so; 0.2 is monofilament
+  // nylon on itself.
+  double self_friction = 0;
   // Softening for the paper's explicit scheme: stiffness times stiffness_scale, mass times mass_scale.
   // Both 1 for real material. A scene that uses them says so in its stats.
   double stiffness_scale = 1;
@@ -87,6 +94,7 @@ struct ThreadModel {
   double contact_strength = 0;                 // kappa^c, N
   double contact_decay = 0;                    // kappa^o, 1/m
   double contact_range = 0;                    // m beyond touching where the force is cut off
+  double self_friction = 0;                    // Coulomb coefficient between touching links
   double min_gap_fraction = 0.7;               // hard gap between non-adjacent links, in diameters (see finish())
   // Link pairs closer than this along the thread are never in contact. 1 (neighbours only, the
   // paper's rule) for links longer than the diameter; more for finer threads, so that a straight
