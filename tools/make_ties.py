@@ -21,9 +21,13 @@ its jaw tips; both pull apart along the stitch line to lay the throw down. The g
 from the thread's nodes and the trocars, never typed in.
 
 Status (README, "Instrument ties"): the single throw works, expert and novice (tests/training/
-test_ties.cpp). Further throws (square, granny, surgeon's, FLS, written on request) do not: once the
-left lets go of the tail to take it again, the laid-down single throw of stiff nylon springs open
-and the tail slips out. The stitched scene is not tied yet. With the default 0.02 N of puncture drag
+test_ties.cpp). Further throws (square, granny, surgeon's, FLS, written on request) do not yet. With
+the scene's self-friction the laid-down first throw now holds once the left lets the tail go (the
+square plan's first 8 s are tested), but during the second wrap the long end, carried 25 mm from
+the knot to the left jaws, drags the throw along the short tail (about 5 mm of it is left beyond the
+knot) and off it: the plan needs a longer tail left after the first throw or the second wrap made
+nearer the knot. (A longer tail beyond the left's grip, or a longer long end, break the first throw
+as tuned.) The stitched scene is not tied yet. With the default 0.02 N of puncture drag
 the wrap draws the thread through the stitch and the tail moves away from where the scripted left
 expects it; with STITCH_DRAG and STITCH_FRICTION below, an earlier version of these scripts tied
 the single throw there (overhand, no pass-through) but laying it down pulled the pad past its 8 N
@@ -99,6 +103,8 @@ WRAP_ALONG = 0.013                 # m from the left hinge to the wrap
 WRAP_AHEAD = 0.012                 # m the wrap's plane lies ahead of the long end's hole (tension keeps the wrap towards the hinge)
 WRAP_HEIGHT = 0.022                # m above the pad of the wrap (the circle's lowest point stays above it)
 ORBIT_RADIUS = 0.012               # m, the right's circle about the left jaws (its shaft then passes beyond their tips)
+LATER_WRAP_HEIGHT = 0.022          # m: the wrap of the second and later throws
+LATER_ORBIT_RADIUS = 0.012
 SLACK = 0.4                        # the right comes this fraction of the way in to the jaws after the wrap
 OPEN = 0.35                        # jaw opening to take the tail
 PULL = {"left": [-0.0105, -0.004, 0.008], "right": [0.022, 0.004, 0.008]}  # grips when the throw is laid down
@@ -115,6 +121,7 @@ LIFT = 0.006                       # m the left lifts its open jaws off the rele
 RELEASE = 0.45                     # jaw opening that lets the tail go (above release_above, 0.3)
 BACK_OFF = 0.010                   # m the left backs off from the released tail before the next wrap
 HOLD = 0.25                        # jaw opening while holding (grasped below 0.3, released above it)
+SELF_FRICTION = 0.2                # monofilament nylon on itself
 INSTRUMENT_INDEX = {"left": 0, "right": 1}
 
 def tip_for(side, grip):
@@ -232,6 +239,10 @@ def plan_tie(nodes, wraps_per_throw, senses, novice=False):
             left.move(add(target, [0.0, 0.0, LIFT]), 0.3 * s, steps=2)     # up off the tail, not along it
             left.move(sub(target, mul(d_t, BACK_OFF)), 0.4 * s, steps=2)
             left.jaws(0.0, 0.2 * s)
+            # Up to the first throw's wrap height: circled lower, the right's jaws would reach the pad.
+            g = left.grip
+            centre_z = g[2] + axis_at("left", g)[2] * (WRAP_ALONG - GRIP_ALONG["left"])
+            left.move(add(g, [0.0, 0.0, LATER_WRAP_HEIGHT - centre_z]), 0.3 * s, steps=2)
             right.wait_until(left.t)
         # The left's jaws over the stitch, closed, pointing across.
         grip_l = left.grip
@@ -240,7 +251,7 @@ def plan_tie(nodes, wraps_per_throw, senses, novice=False):
         centre = add(hinge, mul(d, WRAP_ALONG))
         up = unit(sub([0, 0, 1], mul(d, d[2])))
         e2 = cross(d, up)
-        radius = ORBIT_RADIUS
+        radius = ORBIT_RADIUS if throw == 0 else LATER_ORBIT_RADIUS
         # Where the right starts its circle: on the side of the long end (behind the jaws: -x).
         start_dir = unit(sub(right.grip, centre))
         start_dir = unit(sub(start_dir, mul(d, dot(start_dir, d))))
@@ -300,7 +311,8 @@ def scene_json(name, nodes, length, description, tracks, stitched=False):
         "version": 1,
         "name": name,
         "description": description,
-        "thread": {"material": {"preset": "nylon-3-0", "length": round(length, 7), "nodes": len(nodes)}},
+        # Nylon on itself: friction is what holds a laid-down throw once its ends are let go.
+        "thread": {"material": {"preset": "nylon-3-0", "length": round(length, 7), "nodes": len(nodes), "self_friction": SELF_FRICTION}},
         "shape": {"points": pts},
         "integrator": {"method": "implicit-euler", "dt": 0.001},
         "duration": 10.0,

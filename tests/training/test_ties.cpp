@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <unistd.h>
 
@@ -52,9 +54,11 @@ struct TieRun {
   double max_wrap_turns = 0;    // turns of the long end about the left jaws (signed, largest |.|)
 };
 
-TieRun run_tie(const std::string& knot) {
+TieRun run_tie(const std::string& knot, const std::string& scene_path = kRoot + "/data/scenes/instrument-tie.json",
+             double max_duration = 600) {
   training::SessionSpec spec;
-  spec.scene_path = kRoot + "/data/scenes/instrument-tie.json";
+  spec.scene_path = scene_path;
+  spec.max_duration = max_duration;
   spec.devices = tie_devices(knot);
   const engine::Scene scene = engine::load_scene(spec.scene_path);
   std::set<int> pinned;
@@ -193,4 +197,31 @@ TEST(InstrumentTie, NoviceSingleThrowIsSlowerWithMoreMotionAndForce) {
   EXPECT_GT(*b.metrics.value("time"), 1.5 * *a.metrics.value("time"));
   EXPECT_GT(*b.metrics.value("total.path_length"), 1.2 * *a.metrics.value("total.path_length"));
   EXPECT_LT(b.score.score, a.score.score);
+}
+
+TEST(InstrumentTie, SelfFrictionHoldsTheLaidDownFirstThrowOnceTheTailIsLetGo) {
+  // The first throw of tools/make_ties.py's square-knot plan, laid down, then the left lets the
+  // tail go (6.27 s) and backs off, and the right starts its second wrap (from 7.65 s). With the
+  // scene's nylon-on-nylon friction (0.2) the throw holds; without it, it springs open as the
+  // long end starts to move (measured: unknot from 7.7 s). The second throw itself is not tied
+  // yet: the right's wrap then drags the throw along the short tail and off it (8.7 s).
+  if (kSanitizerBuild) GTEST_SKIP() << "two whole sessions: run in the Release build";
+  const std::string dir = temp_dir("friction");
+  std::ifstream in(kRoot + "/data/scenes/instrument-tie.json");
+  nlohmann::json scene = nlohmann::json::parse(in);
+  ASSERT_EQ(scene["thread"]["material"]["self_friction"], 0.2);
+  scene["thread"]["material"]["self_friction"] = 0.0;
+  const std::string frictionless = dir + "/frictionless.json";
+  std::ofstream(frictionless) << scene.dump();
+  const TieRun with = run_tie("square", kRoot + "/data/scenes/instrument-tie.json", 8.1);
+  const TieRun without = run_tie("square", frictionless, 8.1);
+  for (const TieRun* run : {&with, &without}) {
+    bool released = false;
+    for (const auto& e : run->session.events) released = released || (e.kind == hw::EventKind::release && e.instrument == 0);
+    EXPECT_TRUE(released);  // the left let the tail go
+    expect_physically_sound(*run, 0.5);
+  }
+  EXPECT_EQ(with.session.knot.final.type, "overhand");
+  EXPECT_EQ(without.session.knot.final.type, "unknot");
+  std::filesystem::remove_all(dir);
 }
