@@ -3,8 +3,10 @@
 // into a loose overhand knot with straight tails, so that the tree and the contact passes have work).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "lapknot/physics/simulator.hpp"
 #include "../tests/physics/physics_scenes.hpp"  // the overhand-knot shape the tests use
@@ -20,7 +22,7 @@ struct Bench {
   double dt = 1e-3;
 };
 
-Bench make(int nodes, bool implicit, bool contact) {
+Bench make(int nodes, bool implicit, bool contact, double self_friction = 0) {
   ThreadMaterial m;
   m.length = 1.25e-3 * (nodes - 1);  // the paper's link length at every size: cost per node comparable
   m.node_count = nodes;
@@ -28,6 +30,7 @@ Bench make(int nodes, bool implicit, bool contact) {
   b.model = make_model(m);
   b.model.terms.self_contact = contact;
   b.model.terms.contact_projection = contact;
+  b.model.self_friction = self_friction;
   if (contact) {
     // A loose overhand knot (a trefoil cut open, 5 mm per unit, about 100 links) with straight
     // tails making up the rest of the length: the tree, the narrow phase and the gap projection
@@ -77,6 +80,34 @@ void step_benchmark(benchmark::State& st, bool implicit, bool contact) {
 
 void BM_ImplicitStep(benchmark::State& st) { step_benchmark(st, true, false); }
 void BM_ImplicitStepSelfCollision(benchmark::State& st) { step_benchmark(st, true, true); }
+// A jammed knot, held: the overhand above (120 nodes) pulled tight by its ends at 0.1 m/s until
+// its ends pull with 1 N, then held still and stepped; range(0) is self_friction x 10, so the
+// friction stage's cost (2K + 1 banded solves for K contacts) shows against the frictionless step.
+void BM_JammedKnotStep(benchmark::State& st) {
+  const double mu = 0.1 * static_cast<double>(st.range(0));
+  Bench b = make(120, true, true, mu);
+  Simulator sim(b.model, {});
+  // Each end along its own tail, outwards.
+  const auto& x = b.state.position;
+  const Vec3 out0 = (x[0] - x[1]).normalized() * (0.1 * b.dt), out1 = (x[119] - x[118]).normalized() * (0.1 * b.dt);
+  for (int k = 0; k < 2000; ++k) {
+    b.controls[0].position += out0;
+    b.controls[1].position += out1;
+    if (sim.step(b.state, b.controls, b.dt).status != StepStatus::Ok) {
+      st.SkipWithError(("tightening failed at step " + std::to_string(k)).c_str());
+      return;
+    }
+    if (k > 100 && sim.control_forces()[1].norm() > 1.0) break;  // jammed
+  }
+  for (auto _ : st) {
+    if (sim.step(b.state, b.controls, b.dt).status != StepStatus::Ok) {
+      st.SkipWithError("step failed");
+      break;
+    }
+  }
+  st.counters["contacts"] = static_cast<double>(sim.contacts().size());
+  st.counters["substeps"] = sim.last_substeps();
+}
 void BM_ExplicitStep(benchmark::State& st) { step_benchmark(st, false, false); }
 void BM_ExplicitStepSelfCollision(benchmark::State& st) { step_benchmark(st, false, true); }
 
@@ -84,5 +115,6 @@ void BM_ExplicitStepSelfCollision(benchmark::State& st) { step_benchmark(st, fal
 
 BENCHMARK(BM_ImplicitStep)->Arg(120)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ImplicitStepSelfCollision)->Arg(120)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_JammedKnotStep)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ExplicitStep)->Arg(120)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ExplicitStepSelfCollision)->Arg(120)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
