@@ -23,11 +23,17 @@ from the thread's nodes and the trocars, never typed in.
 Status (README, "Instrument ties"): the single throw works, expert and novice (tests/training/
 test_ties.cpp). Further throws (square, granny, surgeon's, FLS, written on request) do not yet. With
 the scene's self-friction the laid-down first throw now holds once the left lets the tail go (the
-square plan's first 8 s are tested), but during the second wrap the long end, carried 25 mm from
-the knot to the left jaws, drags the throw along the short tail (about 5 mm of it is left beyond the
-knot) and off it: the plan needs a longer tail left after the first throw or the second wrap made
-nearer the knot. (A longer tail beyond the left's grip, or a longer long end, break the first throw
-as tuned.) The stitched scene is not tied yet. With the default 0.02 N of puncture drag
+square plan's first 8 s are tested), but the long end is too short for a second wrap: after the
+first throw about 26 mm of it is free (the tail has 20 mm), and a wrap round the left jaws where
+they can reach the tail needs about 50 mm (25 mm from the knot to the jaws, 15 mm for the turn, the
+12 mm orbit), so the right drags the throw along the tail and off it (8.7 s). The double wrap of a
+surgeon's throw is short of thread for the same reason (the wrap pulls tight and breaks the thread).
+Tried and not enough: a long end of 64 mm (leaned towards the right trocar to stay in its
+workspace, the right laying the throw down 38 mm out): the first throw is loose and opens at
+release; 14-18 mm high second wraps with 9-10 mm orbits; a longer tail beyond the left's grip
+(it catches the wrap as it slides off the jaw tips). Next: a long end of about 80 mm with the first
+throw retuned for it, or the second throw mirrored (the right takes the tail, which lies ahead of
+its jaws, after handing the long end to the left), which needs about 37 mm. The stitched scene is not tied yet. With the default 0.02 N of puncture drag
 the wrap draws the thread through the stitch and the tail moves away from where the scripted left
 expects it; with STITCH_DRAG and STITCH_FRICTION below, an earlier version of these scripts tied
 the single throw there (overhand, no pass-through) but laying it down pulled the pad past its 8 N
