@@ -225,3 +225,34 @@ TEST(InstrumentTie, SelfFrictionHoldsTheLaidDownFirstThrowOnceTheTailIsLetGo) {
   EXPECT_EQ(without.session.knot.final.type, "unknot");
   std::filesystem::remove_all(dir);
 }
+
+TEST(InstrumentTie, TheUntiedSquareKnotPlanIsStoredAsTheFailedAttemptItIs) {
+  // The scripted square-knot plan does not tie a square knot yet (its second wrap drags the first
+  // throw off the tail: see tools/make_ties.py). Run as the square-knot exercise, it must be stored
+  // and scored as a failure that says why, not passed or dropped.
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  const std::string dir = temp_dir("square");
+  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
+  db::Database database = db::Database::open(dir + "/t.db");
+  const db::Trainee trainee = database.add_trainee({"Scripted Square", "ties", std::nullopt});
+  training::TrainOptions options;
+  options.devices = tie_devices("square");
+  options.recordings_dir = dir + "/recordings";
+  options.exercise_id = "tie-square-knot";
+  const auto r = training::train(database, ties, trainee, options);
+  EXPECT_NE(r.knot_type, "square");
+  EXPECT_EQ(r.assessment.score.score, 0.0);
+  EXPECT_TRUE(r.assessment.score.zeroed);
+  EXPECT_FALSE(r.assessment.score.knot_type_correct);
+  bool says_why = false;
+  for (const auto& reason : r.assessment.score.reasons) says_why = says_why || reason.find("square required") != std::string::npos;
+  EXPECT_TRUE(says_why);
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee.id;
+  const auto attempts = database.list_attempts(filter);
+  ASSERT_EQ(attempts.size(), 1u);
+  // The database says "none" where the classifier says "unknot".
+  EXPECT_EQ(attempts[0].record.knot_type, r.knot_type == "unknot" ? "none" : r.knot_type);
+  EXPECT_EQ(attempts[0].record.score, 0.0);
+  std::filesystem::remove_all(dir);
+}
