@@ -119,6 +119,31 @@ std::string temp_dir(const std::string& name) {
   std::filesystem::create_directories(p);
   return p.string();
 }
+// A scripted tie stored through training::train as an attempt at `exercise` by a new trainee, in a
+// fresh database; the attempts the database then lists for that trainee.
+struct StoredTie {
+  training::TrainResult result;
+  std::vector<db::Attempt> attempts;
+};
+StoredTie train_tie(const std::string& knot, const std::string& exercise) {
+  const std::string dir = temp_dir("train-" + knot);
+  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
+  StoredTie out;
+  {
+    db::Database database = db::Database::open(dir + "/t.db");
+    const db::Trainee trainee = database.add_trainee({"Scripted " + knot, "ties", std::nullopt});
+    training::TrainOptions options;
+    options.devices = tie_devices(knot);
+    options.recordings_dir = dir + "/recordings";
+    options.exercise_id = exercise;
+    out.result = training::train(database, ties, trainee, options);
+    db::AttemptFilter filter;
+    filter.trainee_id = trainee.id;
+    out.attempts = database.list_attempts(filter);
+  }
+  std::filesystem::remove_all(dir);
+  return out;
+}
 }  // namespace
 
 TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
@@ -155,27 +180,17 @@ TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
 
 TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const std::string dir = temp_dir("train");
-  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
-  db::Database database = db::Database::open(dir + "/t.db");
-  const db::Trainee trainee = database.add_trainee({"Scripted Expert", "ties", std::nullopt});
-  training::TrainOptions options;
-  options.devices = tie_devices("single");
-  options.recordings_dir = dir + "/recordings";
-  options.exercise_id = "tie-single-throw";
-  const auto r = training::train(database, ties, trainee, options);
+  const StoredTie stored = train_tie("single", "tie-single-throw");
+  const auto& r = stored.result;
   EXPECT_EQ(r.knot_type, "overhand");
   ASSERT_TRUE(r.assessment.security);
   EXPECT_FALSE(r.assessment.security->untied);
-  db::AttemptFilter filter;
-  filter.trainee_id = trainee.id;
-  const auto attempts = database.list_attempts(filter);
+  const auto& attempts = stored.attempts;
   ASSERT_EQ(attempts.size(), 1u);
   EXPECT_EQ(attempts[0].record.knot_type, "overhand");
   ASSERT_EQ(attempts[0].record.throw_sequence.size(), 1u);
   EXPECT_EQ(attempts[0].record.throw_sequence[0]["wraps"], 1);
   EXPECT_EQ(attempts[0].record.throw_sequence[0]["sense"], "right");
-  std::filesystem::remove_all(dir);
 }
 
 TEST(InstrumentTie, NoviceSingleThrowIsSlowerWithMoreMotionAndForce) {
@@ -231,15 +246,8 @@ TEST(InstrumentTie, TheUntiedSquareKnotPlanIsStoredAsTheFailedAttemptItIs) {
   // throw off the tail: see tools/make_ties.py). Run as the square-knot exercise, it must be stored
   // and scored as a failure that says why, not passed or dropped.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const std::string dir = temp_dir("square");
-  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
-  db::Database database = db::Database::open(dir + "/t.db");
-  const db::Trainee trainee = database.add_trainee({"Scripted Square", "ties", std::nullopt});
-  training::TrainOptions options;
-  options.devices = tie_devices("square");
-  options.recordings_dir = dir + "/recordings";
-  options.exercise_id = "tie-square-knot";
-  const auto r = training::train(database, ties, trainee, options);
+  const StoredTie stored = train_tie("square", "tie-square-knot");
+  const auto& r = stored.result;
   EXPECT_NE(r.knot_type, "square");
   EXPECT_EQ(r.assessment.score.score, 0.0);
   EXPECT_TRUE(r.assessment.score.zeroed);
@@ -247,12 +255,8 @@ TEST(InstrumentTie, TheUntiedSquareKnotPlanIsStoredAsTheFailedAttemptItIs) {
   bool says_why = false;
   for (const auto& reason : r.assessment.score.reasons) says_why = says_why || reason.find("square required") != std::string::npos;
   EXPECT_TRUE(says_why);
-  db::AttemptFilter filter;
-  filter.trainee_id = trainee.id;
-  const auto attempts = database.list_attempts(filter);
-  ASSERT_EQ(attempts.size(), 1u);
+  ASSERT_EQ(stored.attempts.size(), 1u);
   // The database says "none" where the classifier says "unknot".
-  EXPECT_EQ(attempts[0].record.knot_type, r.knot_type == "unknot" ? "none" : r.knot_type);
-  EXPECT_EQ(attempts[0].record.score, 0.0);
-  std::filesystem::remove_all(dir);
+  EXPECT_EQ(stored.attempts[0].record.knot_type, r.knot_type == "unknot" ? "none" : r.knot_type);
+  EXPECT_EQ(stored.attempts[0].record.score, 0.0);
 }
