@@ -28,12 +28,18 @@ first throw about 26 mm of it is free (the tail has 20 mm), and a wrap round the
 they can reach the tail needs about 50 mm (25 mm from the knot to the jaws, 15 mm for the turn, the
 12 mm orbit), so the right drags the throw along the tail and off it (8.7 s). The double wrap of a
 surgeon's throw is short of thread for the same reason (the wrap pulls tight and breaks the thread).
-Tried and not enough: a long end of 64 mm (leaned towards the right trocar to stay in its
-workspace, the right laying the throw down 38 mm out): the first throw is loose and opens at
-release; 14-18 mm high second wraps with 9-10 mm orbits; a longer tail beyond the left's grip
-(it catches the wrap as it slides off the jaw tips). Next: a long end of about 80 mm with the first
-throw retuned for it, or the second throw mirrored (the right takes the tail, which lies ahead of
-its jaws, after handing the long end to the left), which needs about 37 mm. The stitched scene is not tied yet. With the default 0.02 N of puncture drag
+Tried and not enough: an 80 mm long end leaned towards the right trocar (to stay in its workspace)
+with the right laying the first throw down 52 mm out: the first throw still forms (49 mm of long end
+free), but it is loose and opens at release, or (the right easing off 10% instead of 30% first) as
+soon as the right lifts the long end for the second wrap, however slowly; 64 mm: the same; 14-18 mm
+high second wraps with 9-10 mm orbits; a longer tail beyond the left's grip (it catches the wrap
+as it slides off the jaw tips). What a second throw needs next: the first throw cinched down snug
+on the tissue (it holds by friction only if its loop grips the tail), then a long end of about
+80 mm; or the second throw mirrored (the right takes the tail, which lies ahead of its jaws, after
+handing the long end to the left), which needs about 37 mm of long end. Note for the tests'
+per-tick pass-through check: a tick of 50-60 sub-steps (a released tail springing back) can be
+flagged by the straight-line check though no sub-step has a pass-through (checked sub-step by
+sub-step). The stitched scene is not tied yet. With the default 0.02 N of puncture drag
 the wrap draws the thread through the stitch and the tail moves away from where the scripted left
 expects it; with STITCH_DRAG and STITCH_FRICTION below, an earlier version of these scripts tied
 the single throw there (overhand, no pass-through) but laying it down pulled the pad past its 8 N
