@@ -120,7 +120,7 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
   }
   if (model_.terms.self_contact && model_.self_friction > 0) {
     StageTimer t(profile_, kSolve);
-    stage_friction(s, h);
+    if (!stage_friction(s, h)) return restore({StepStatus::SolverFailed, "friction", -1});
   }
   { StageTimer t(profile_, kIntegrate); stage_integrate(s, h); }
   if (model_.terms.self_contact && model_.terms.contact_projection) {
@@ -259,6 +259,7 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
   std::fill(force_.begin(), force_.end(), Vec3::Zero());
   if (implicit) {
     system_.set_zero();
+    system_factorized_ = false;
     std::fill(stiff_times_v_.begin(), stiff_times_v_.end(), Vec3::Zero());
     for (int i = 0; i < n_; ++i) system_.add_diagonal(i, m.node_mass[i]);
   }
@@ -423,7 +424,7 @@ bool Simulator::stage_solve(ThreadState& s, std::span<const ControlNode> control
       rhs_[i] = h * force_[i] - h * h * stiff_times_v_[i];
     }
   }
-  if (!system_.factorize()) return false;
+  if (!(system_factorized_ = system_.factorize())) return false;
   system_.solve(rhs_.data());
   for (int i = 0; i < n_; ++i) {
     if (!is_control_[i]) s.velocity[i] += rhs_[i];
@@ -498,7 +499,7 @@ bool Simulator::newton_refine(ThreadState& s, std::span<const ControlNode> contr
     }
     previous_residual = residual;
     if (iteration == options_.newton_iterations) break;
-    if (!system_.factorize()) {
+    if (!(system_factorized_ = system_.factorize())) {
       ok = false;
       break;
     }
@@ -512,7 +513,7 @@ bool Simulator::newton_refine(ThreadState& s, std::span<const ControlNode> contr
   return ok;
 }
 
-void Simulator::stage_friction(ThreadState& s, double h) {
+bool Simulator::stage_friction(ThreadState& s, double h) {
   // Coulomb friction between touching links, as impulses on the solved velocities before they move
   // the nodes. Each contact k may apply a tangential impulse lambda_k (|lambda_k| <= mu F_n h, F_n
   // its normal force at the step's start) between its two contact points; the thread answers an
@@ -542,9 +543,14 @@ void Simulator::stage_friction(ThreadState& s, double h) {
     friction_.push_back(f);
   }
   const int k_count = static_cast<int>(friction_.size());
-  if (k_count == 0) return;
+  if (k_count == 0) return true;
   const int dim = 2 * k_count;
   const bool implicit = options_.integrator == Integrator::ImplicitEuler;
+  // After Newton iterations system_ holds the matrix of their last iterate, assembled but not
+  // factorised: solving with it would answer the impulses through stale factors mixed with raw
+  // entries (a drape held by mu = 0.4 then slid 5-9 times further than allowed). Its factors
+  // are the step's own system at the velocities friction corrects.
+  if (implicit && !system_factorized_ && !(system_factorized_ = system_.factorize())) return false;
   // rhs_ = A^-1 rhs_ (free nodes; control nodes do not move).
   auto respond = [&] {
     for (int i = 0; i < n_; ++i) {
@@ -602,6 +608,7 @@ void Simulator::stage_friction(ThreadState& s, double h) {
   for (int i = 0; i < n_; ++i) {
     if (!is_control_[i]) s.velocity[i] += rhs_[i];
   }
+  return true;
 }
 
 void Simulator::stage_integrate(ThreadState& s, double h) {

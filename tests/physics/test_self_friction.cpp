@@ -85,7 +85,8 @@ Drape make_drape(double mu) {
 }
 
 // Hangs w_minus on the -y end and w_plus on the +y end for `seconds`; returns how far the -y end rose.
-double rise(double mu, double w_minus, double w_plus, double seconds, const Drape** out = nullptr) {
+double rise(double mu, double w_minus, double w_plus, double seconds, const Drape** out = nullptr,
+            const SimulatorOptions& options = {}) {
   static Drape d;
   d = make_drape(mu);
   std::vector<ControlNode> controls;
@@ -97,7 +98,7 @@ double rise(double mu, double w_minus, double w_plus, double seconds, const Drap
     load.force = Vec3(0, 0, -w);
     controls.push_back(load);
   }
-  Simulator sim(d.model, {});
+  Simulator sim(d.model, options);
   const double start = d.state.position[0].z();
   const int steps = static_cast<int>(std::lround(seconds / 1e-3));
   for (int k = 0; k < steps; ++k) {
@@ -141,4 +142,19 @@ TEST(SelfFriction, SlidingSlowsWithFrictionAsTheCapstanEquationOrdersIt) {
   EXPECT_GT(d0, d2);
   EXPECT_GT(d2, d4);
   EXPECT_GT(d4, 0);
+}
+
+// Friction runs after the solve on the step's own factorised matrix. With Newton iterations the
+// refinement re-assembles that matrix at its last iterate; friction must not answer impulses
+// through an assembled but unfactorised matrix (it did: the drape then slid through its contact).
+TEST(SelfFriction, TheDrapeHoldsTheSameWithNewtonIterations) {
+  const double w = 0.2, t = 0.02;
+  SimulatorOptions newton;
+  newton.newton_iterations = 2;
+  const double free_run = rise(0.0, w, 2 * w, t, nullptr, newton);
+  EXPECT_GT(free_run, 0.5e-3);
+  // The same 10% bounds as with the linearised step (the drape settling, not slip).
+  EXPECT_LT(std::abs(rise(0.4, w, 2 * w, t, nullptr, newton)), 0.1 * free_run);
+  EXPECT_LT(std::abs(rise(0.4, 2 * w, w, t, nullptr, newton)), 0.1 * free_run);
+  EXPECT_GT(rise(0.4, w, 5 * w, t, nullptr, newton), 0.25 * free_run);
 }

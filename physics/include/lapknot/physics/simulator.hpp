@@ -166,7 +166,7 @@ class Simulator {
   void stage_forces(const ThreadState& s, std::span<const ControlNode> controls, double h);
   Vec3 node_force(const ThreadState& s, int node) const;
   bool stage_solve(ThreadState& s, std::span<const ControlNode> controls, double h);
-  void stage_friction(ThreadState& s, double h);
+  bool stage_friction(ThreadState& s, double h);  // false when the system cannot be factorised
   void stage_integrate(ThreadState& s, double h);
   void stage_project(ThreadState& s, double h);
   StepReport stage_check(const ThreadState& s);
@@ -183,6 +183,10 @@ class Simulator {
   std::vector<Vec3> rhs_;            // n: right-hand side, then the velocity change
   std::vector<double> torsion_rhs_;  // n
   BlockBandedSpd system_;            // n x n blocks of 3x3, block half-bandwidth 2
+  // Whether system_ holds the factors of the matrix last assembled. Newton iterations re-assemble it
+  // at their last iterate without factorising (the iterate may be rejected), and friction needs the
+  // factors.
+  bool system_factorized_ = false;
   BandedSpd torsion_system_;         // n x n, tridiagonal
   std::vector<char> is_control_;     // n
   std::vector<char> torsion_driven_; // n
