@@ -9,7 +9,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <memory>
 #include <numbers>
+
+#include <nlohmann/json.hpp>
 
 #include "lapknot/physics/simulator.hpp"
 #include "physics_scenes.hpp"
@@ -157,4 +161,81 @@ TEST(SelfFriction, TheDrapeHoldsTheSameWithNewtonIterations) {
   EXPECT_LT(std::abs(rise(0.4, w, 2 * w, t, nullptr, newton)), 0.1 * free_run);
   EXPECT_LT(std::abs(rise(0.4, 2 * w, w, t, nullptr, newton)), 0.1 * free_run);
   EXPECT_GT(rise(0.4, w, 5 * w, t, nullptr, newton), 0.25 * free_run);
+}
+
+namespace {
+
+// The bundled scene data/scenes/overhand-tighten.json rebuilt here from its own points (3-0 nylon,
+// 1.25 mm links; both ends drawn 70 mm apart each along the scene's keyframe offsets over 0.28 s,
+// with the scene runner's rest-to-rest Hermite ramp), its two straight tails lengthened by
+// `extra_tail` each. Returns the final state; *out_sim (valid until the next call) keeps the last
+// step's contacts and control forces.
+struct PulledOverhand {
+  ThreadModel model;
+  ThreadState state;
+};
+
+PulledOverhand pull_bundled_overhand(double mu, double extra_tail, Simulator** out_sim = nullptr) {
+  std::ifstream file(std::string(LAPKNOT_SOURCE_DIR) + "/data/scenes/overhand-tighten.json");
+  const nlohmann::json scene = nlohmann::json::parse(file);
+  std::vector<Vec3> points;
+  for (const auto& p : scene.at("shape").at("points")) points.emplace_back(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+  const auto lengthen = [&](std::size_t end, std::size_t inner) {
+    points[end] += extra_tail * (points[end] - points[inner]).normalized();
+  };
+  lengthen(0, 1);
+  lengthen(points.size() - 1, points.size() - 2);
+  const double bundled_length = scene.at("thread").at("material").at("length").get<double>();
+  const int bundled_nodes = scene.at("thread").at("material").at("nodes").get<int>();
+  const double link = bundled_length / (bundled_nodes - 1);
+  PulledOverhand run;
+  const double length = bundled_length + 2 * extra_tail;
+  run.model = make_model(nylon(length, static_cast<int>(std::lround(length / link)) + 1));
+  run.model.self_friction = mu;
+  run.model.terms.twist = run.model.terms.twist_coupling = false;  // as the scene runner: no torsion driven
+  run.state = make_state_along(run.model, points);
+  const int last = run.model.node_count - 1;
+  const auto& offsets = scene.at("controls");
+  auto offset_of = [&](int k) {
+    const auto& o = offsets[k].at("keyframes")[1].at("offset");
+    return Vec3(o[0].get<double>(), o[1].get<double>(), o[2].get<double>());
+  };
+  const Vec3 start[2] = {run.state.position[0], run.state.position[last]};
+  const Vec3 offset[2] = {offset_of(0), offset_of(1)};
+  std::vector<ControlNode> controls = {pin(0, start[0]), pin(last, start[1])};
+  static std::unique_ptr<Simulator> sim;
+  sim = std::make_unique<Simulator>(run.model);
+  const double dt = 1e-3, ramp = 0.28;
+  for (int k = 1; k <= 300; ++k) {
+    const double u = std::min(1.0, k * dt / ramp), w = u * u * (3 - 2 * u);
+    for (int e = 0; e < 2; ++e) controls[e].position = start[e] + w * offset[e];
+    const StepReport report = sim->step(run.state, controls, dt);
+    EXPECT_EQ(report.status, StepStatus::Ok) << "step " << k << " " << report.stage << " node " << report.node;
+    if (report.status != StepStatus::Ok) break;
+  }
+  if (out_sim) *out_sim = sim.get();
+  return run;
+}
+
+}  // namespace
+
+// Why the bundled overhand-tighten scene comes apart with friction on (docs/physics.md,
+// "Self-friction"): not friction. Released from its loose shape (1.7e-4 J of bending stored) the knot's 134 mm
+// loop springs about at up to 5 m/s (the ends move at 0.25 m/s) and at t = 0.037-0.041 s swings
+// round the tip of end 0, whose tail is only 30 mm long. Whether it clears the tip is a near thing:
+// with mu = 0 at the nominal speed it passes 5.8 mm from the tail's continuation, with mu = 0 and
+// the ends pulled 5 times slower, or with mu = 0.1-0.4, it crosses that continuation 2-10 mm beyond
+// the control node, and no link ever passes through another (checked at every sub-step). Nothing
+// models the instrument holding the end, so the loop slips off it and the knot is gone. With each
+// tail 30 mm longer the loop cannot reach a tip, and the knot tightens with friction as without.
+TEST(SelfFriction, AnOverhandWhoseLoopCannotReachAFreeTipTightensWithFriction) {
+  for (const double mu : {0.0, 0.2}) {
+    Simulator* sim = nullptr;
+    pull_bundled_overhand(mu, 0.03, &sim);
+    // Still knotted: a tightened overhand holds links in contact (9-10 here; the bundled scene
+    // with mu = 0.2, its loop slipped off end 0, ends with none), and the ends feel it: 18-34 mN
+    // on end 0, where the pulled-out thread, slack between the ends, has 2 mN.
+    EXPECT_GT(sim->contacts().size(), 4u) << "mu " << mu;
+    EXPECT_GT(sim->control_forces()[0].norm(), 0.01) << "mu " << mu;
+  }
 }
