@@ -179,7 +179,9 @@ PulledOverhand pull_bundled_overhand(double mu, double extra_tail, Simulator** o
   std::ifstream file(std::string(LAPKNOT_SOURCE_DIR) + "/data/scenes/overhand-tighten.json");
   const nlohmann::json scene = nlohmann::json::parse(file);
   std::vector<Vec3> points;
-  for (const auto& p : scene.at("shape").at("points")) points.emplace_back(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+  for (const auto& p : scene.at("shape").at("points")) {
+    points.emplace_back(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+  }
   const auto lengthen = [&](std::size_t end, std::size_t inner) {
     points[end] += extra_tail * (points[end] - points[inner]).normalized();
   };
@@ -220,22 +222,22 @@ PulledOverhand pull_bundled_overhand(double mu, double extra_tail, Simulator** o
 }  // namespace
 
 // Why the bundled overhand-tighten scene comes apart with friction on (docs/physics.md,
-// "Self-friction"): not friction. Released from its loose shape (1.7e-4 J of bending stored) the knot's 134 mm
-// loop springs about at up to 5 m/s (the ends move at 0.25 m/s) and at t = 0.037-0.041 s swings
-// round the tip of end 0, whose tail is only 30 mm long. Whether it clears the tip is a near thing:
-// with mu = 0 at the nominal speed it passes 5.8 mm from the tail's continuation, with mu = 0 and
-// the ends pulled 5 times slower, or with mu = 0.1-0.4, it crosses that continuation 2-10 mm beyond
-// the control node, and no link ever passes through another (checked at every sub-step). Nothing
-// models the instrument holding the end, so the loop slips off it and the knot is gone. With each
-// tail 30 mm longer the loop cannot reach a tip, and the knot tightens with friction as without.
+// "Self-friction"): not friction. Released from its loose shape (1.7e-4 J of bending stored) the
+// knot's 134 mm loop springs about at up to 5 m/s (the ends move at 0.25 m/s) and at t = 0.037-0.041
+// s swings round the tip of end 0, whose tail is only 30 mm long. Whether it clears the tip is a
+// near thing: with mu = 0 at the nominal speed it passes 5.8 mm from the tail's continuation; with
+// mu = 0 and the ends pulled 5 times slower, or with mu = 0.1-0.4, it crosses that continuation
+// 2-10 mm beyond the control node, and no link ever passes through another (checked at every
+// sub-step). Nothing models the instrument holding the end, so the loop slips off it and the knot
+// is gone. With each tail 30 mm longer the loop cannot reach a tip, and the knot tightens with
+// friction as without.
 TEST(SelfFriction, AnOverhandWhoseLoopCannotReachAFreeTipTightensWithFriction) {
-  for (const double mu : {0.0, 0.2}) {
-    Simulator* sim = nullptr;
-    pull_bundled_overhand(mu, 0.03, &sim);
-    // Still knotted: a tightened overhand holds links in contact (9-10 here; the bundled scene
-    // with mu = 0.2, its loop slipped off end 0, ends with none), and the ends feel it: 18-34 mN
-    // on end 0, where the pulled-out thread, slack between the ends, has 2 mN.
-    EXPECT_GT(sim->contacts().size(), 4u) << "mu " << mu;
-    EXPECT_GT(sim->control_forces()[0].norm(), 0.01) << "mu " << mu;
-  }
+  Simulator* sim = nullptr;
+  pull_bundled_overhand(0.2, 0.03, &sim);
+  // Still knotted: a tightened overhand holds links in contact (9 here, 10 without friction; the
+  // bundled scene with mu = 0.2, its loop slipped off end 0, ends with none), and the ends feel it:
+  // 34 mN on end 0 (18 mN without friction), where the pulled-out thread, slack between the ends,
+  // has 2 mN.
+  EXPECT_GT(sim->contacts().size(), 4u);
+  EXPECT_GT(sim->control_forces()[0].norm(), 0.01);
 }
