@@ -153,7 +153,9 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
   const bool adaptive = options_.adaptive_substeps && model_.terms.self_contact;
   if (!adaptive && !explicit_capped) {
     last_substeps_ = 1;
-    return substep(s, controls, dt);
+    const StepReport report = substep(s, controls, dt);
+    if (substep_observer_ && report.status == StepStatus::Ok) substep_observer_(s);
+    return report;
   }
   // Keep the step's start: control poses are interpolated from it, and a sub-step that moves too
   // far is undone from the copy substep() keeps of its own start.
@@ -195,6 +197,7 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
     if (report.status != StepStatus::Ok) return report;
     done += h;
     ++taken;
+    if (substep_observer_) substep_observer_(s);
     if (adaptive && motion < 0.25 * allowed) h *= 2;
   }
   last_substeps_ = taken;

@@ -356,3 +356,79 @@ TEST(Simulator, OverhandKnotPulledTightAtHalfAMetrePerSecondKeepsItsTopology) {
   // Still knotted: the tight knot has links in contact.
   EXPECT_GT(sim.contacts().size(), 4u);
 }
+
+TEST(Simulator, SubstepObserverSeesEveryAcceptedSubstepAndChangesNothing) {
+  // An overhand knot whose ends are pulled apart at 1 m/s: 1 mm per 1 ms step, about three
+  // diameters, so the adaptive sub-stepping must split the steps (max_substep_motion is half a
+  // diameter) and undo the trial sub-steps that moved too far. The observer must see exactly the
+  // accepted ones, in time order, end on the state step() returns, and leave the physics bit for
+  // bit as a twin simulator without an observer computes it.
+  const auto polyline = overhand_polyline(0.005, 0.03);
+  const double length = polyline_length(polyline);
+  const ThreadModel model = make_model(nylon(length, static_cast<int>(length / 1.25e-3) + 1));
+  Simulator watched(model), plain(model);
+  const ThreadState initial = make_state_along(model, polyline);
+  ThreadState state = initial, twin = initial;
+  const int last = model.node_count - 1;
+  const Vec3 a = initial.position.front(), b = initial.position.back();
+  const Vec3 apart = (a - b).normalized();
+  std::vector<ControlNode> controls = {pin(0, a), pin(last, b)};
+  std::vector<ThreadState> seen;
+  watched.set_substep_observer([&](const ThreadState& s) { seen.push_back(s); });
+  int steps_split_after_a_rejection = 0;
+  for (int k = 1; k <= 30; ++k) {
+    controls[0].position = a + apart * (1e-3 * k);
+    controls[1].position = b - apart * (1e-3 * k);
+    seen.clear();
+    const double start_time = state.time;
+    const long substeps_before = watched.profile().substeps, rejected_before = watched.profile().rejected;
+    ASSERT_EQ(watched.step(state, controls, 1e-3).status, StepStatus::Ok) << "step " << k;
+    ASSERT_EQ(plain.step(twin, controls, 1e-3).status, StepStatus::Ok) << "step " << k;
+    // No sub-step fails in this scene, so the profile's count is the accepted sub-steps too.
+    ASSERT_EQ(static_cast<int>(seen.size()), watched.last_substeps()) << "step " << k;
+    EXPECT_EQ(static_cast<long>(seen.size()), watched.profile().substeps - substeps_before) << "step " << k;
+    if (watched.last_substeps() > 1 && watched.profile().rejected > rejected_before) ++steps_split_after_a_rejection;
+    double previous_time = start_time;
+    for (const ThreadState& s : seen) {
+      EXPECT_GT(s.time, previous_time) << "step " << k;
+      previous_time = s.time;
+    }
+    const ThreadState& end = seen.back();
+    EXPECT_EQ(end.time, state.time);
+    const std::size_t bytes = state.position.size() * sizeof(Vec3);
+    EXPECT_EQ(std::memcmp(end.position.data(), state.position.data(), bytes), 0) << "step " << k;
+    EXPECT_EQ(std::memcmp(end.velocity.data(), state.velocity.data(), bytes), 0) << "step " << k;
+    ASSERT_EQ(std::memcmp(twin.position.data(), state.position.data(), bytes), 0) << "step " << k;
+    ASSERT_EQ(std::memcmp(twin.velocity.data(), state.velocity.data(), bytes), 0) << "step " << k;
+    ASSERT_EQ(std::memcmp(twin.torsion.data(), state.torsion.data(), state.torsion.size() * sizeof(double)), 0);
+    ASSERT_EQ(std::memcmp(twin.torsion_rate.data(), state.torsion_rate.data(), state.torsion_rate.size() * sizeof(double)), 0);
+  }
+  // The scene did what it is here for: steps split after undoing a sub-step that moved too far.
+  EXPECT_GT(steps_split_after_a_rejection, 0);
+  EXPECT_EQ(watched.profile().rejected, plain.profile().rejected);
+}
+
+TEST(Simulator, SubstepObserverSeesTheOneSubstepOfAnUnsplitStep) {
+  // Without self-contact a step is one sub-step: one call per step, with the step's end state.
+  ThreadModel model = chain_model(0.15, 40, true);
+  Simulator sim(model);
+  ThreadState state = make_straight_state(model, Vec3::Zero(), Vec3(1, 0, 0));
+  std::vector<ControlNode> controls = {pin(0, Vec3::Zero())};
+  int calls = 0;
+  std::vector<Vec3> last_seen;
+  sim.set_substep_observer([&](const ThreadState& s) {
+    ++calls;
+    last_seen = s.position;
+  });
+  ASSERT_TRUE(run(sim, state, controls, 1e-3, 10));
+  EXPECT_EQ(calls, 10);
+  EXPECT_EQ(std::memcmp(last_seen.data(), state.position.data(), state.position.size() * sizeof(Vec3)), 0);
+  // A failed step (a non-finite control) is not reported; removing the observer stops the calls.
+  controls[0].position = Vec3(std::nan(""), 0, 0);
+  EXPECT_NE(sim.step(state, controls, 1e-3).status, StepStatus::Ok);
+  EXPECT_EQ(calls, 10);
+  controls[0].position = Vec3::Zero();
+  sim.set_substep_observer({});
+  ASSERT_TRUE(run(sim, state, controls, 1e-3, 3));
+  EXPECT_EQ(calls, 10);
+}

@@ -42,8 +42,10 @@
 // with it, the push spreads along the thread as it would in a real inextensible suture.
 #include <array>
 #include <chrono>
+#include <functional>
 #include <span>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "lapknot/physics/banded_solver.hpp"
@@ -137,6 +139,14 @@ class Simulator {
   // Optional: objects the thread touches (not owned; nullptr = none, which costs nothing). The
   // environment's hooks run in the collide, forces and project stages of every sub-step.
   void set_environment(Environment* environment) { environment_ = environment; }
+  // Optional: called after every accepted sub-step with the state at its end (s.time included), in
+  // order; the last call of a step sees the state step() returns. A sub-step that is undone and
+  // split, or that fails, is not reported; sub-steps accepted before a failure in the same step
+  // are. The observer sees the state read-only, so the physics runs bit for bit as without one;
+  // unset (the default) it costs one test per sub-step. For checks finer than a step (no link
+  // passing through another between consecutive sub-steps).
+  using SubstepObserver = std::function<void(const ThreadState&)>;
+  void set_substep_observer(SubstepObserver observer) { substep_observer_ = std::move(observer); }
 
   // Advances state by dt. controls may change between steps (the node set too). On failure the
   // state is left as it was at the start of the step and the report says why.
@@ -227,6 +237,7 @@ class Simulator {
   int last_substeps_ = 0;
   double explicit_dt_max_ = 0;
   Environment* environment_ = nullptr;
+  SubstepObserver substep_observer_;
 };
 
 }  // namespace lapknot::physics
