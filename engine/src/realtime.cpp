@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <thread>
+#include <utility>
 
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/physics/environment.hpp"
@@ -77,6 +78,10 @@ RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> moun
 
 RealtimeLoop::~RealtimeLoop() {
   if (sim_) sim_->set_environment(nullptr);
+}
+
+void RealtimeLoop::set_substep_observer(physics::Simulator::SubstepObserver observer) {
+  sim_->set_substep_observer(std::move(observer));
 }
 
 const physics::ThreadState& RealtimeLoop::state() const { return state_; }

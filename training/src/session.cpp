@@ -97,6 +97,7 @@ SessionResult run_session(const SessionSpec& spec) {
   }
   engine::RealtimeLoop loop(scene, engine::scene_mounts(scene), devices, spec.loop);
   if (spec.snapshots) loop.attach_snapshots(spec.snapshots);
+  if (spec.on_substep) loop.set_substep_observer(spec.on_substep);
 
   std::unique_ptr<hw::RecordingWriter> recorder;
   if (!spec.record_path.empty()) {

@@ -102,6 +102,10 @@ class RealtimeLoop {
 
   void attach_recorder(hw::RecordingWriter* recorder) { recorder_ = recorder; }
   void attach_snapshots(SnapshotBuffer* buffer) { snapshots_ = buffer; }
+  // Called after every accepted physics sub-step of every tick with the thread's state at its end
+  // (physics::Simulator::set_substep_observer); read-only, so the physics is unchanged by it.
+  // An empty function removes it.
+  void set_substep_observer(physics::Simulator::SubstepObserver observer);
 
   // One tick. Returns false when the session is over (every device ended, or the fault limit).
   bool tick();

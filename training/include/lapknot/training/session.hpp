@@ -35,6 +35,9 @@ struct SessionSpec {
   const std::atomic<bool>* stop = nullptr;      // set from another thread to end the session
   // Called after every tick (e.g. a test checking each physics step); the loop is read-only.
   std::function<void(const engine::RealtimeLoop&)> on_tick;
+  // Called after every accepted physics sub-step (a tick may take many: the simulator's adaptive
+  // sub-steps) with the thread's state at its end, before that tick's on_tick; read-only.
+  std::function<void(const physics::ThreadState&)> on_substep;
 };
 
 struct KnotOutcome {
