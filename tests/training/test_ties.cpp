@@ -49,7 +49,7 @@ double winding_about(const std::vector<physics::Vec3>& x, int from, int to, cons
 
 struct TieRun {
   training::SessionResult session;
-  int pass_throughs = 0;        // physics steps in which two links passed through each other
+  int pass_throughs = 0;        // physics sub-steps in which two links passed through each other
   double peak_tension = 0;      // N, largest link tension outside the pinned tissue bite
   double max_wrap_turns = 0;    // turns of the long end about the left jaws (signed, largest |.|)
 };
@@ -65,12 +65,16 @@ TieRun run_tie(const std::string& knot, const std::string& scene_path = kRoot + 
   for (const auto& c : scene.controls) pinned.insert(c.node);
   const int hole = *pinned.begin();  // the long end (node 0 side) leaves the bite here
   TieRun run;
-  std::vector<physics::Vec3> previous;
+  // Each accepted sub-step against the one before it: a tick may take up to 64 adaptive sub-steps
+  // (a released tail springing back), and a straight line between whole ticks then crosses links
+  // that no sub-step passed through.
+  std::vector<physics::Vec3> previous = scene.initial.position;
+  spec.on_substep = [&](const physics::ThreadState& s) {
+    if (physics::testing::find_pass_through(previous, s.position).found()) ++run.pass_throughs;
+    previous = s.position;
+  };
   spec.on_tick = [&](const engine::RealtimeLoop& loop) {
     const auto& x = loop.state().position;
-    // The scene's dt is the loop's tick: one physics step per tick, each one checked.
-    if (!previous.empty() && physics::testing::find_pass_through(previous, x).found()) ++run.pass_throughs;
-    previous = x;
     const auto& model = loop.simulator().model();
     for (int a = 0; a + 1 < model.node_count; ++a) {
       if (pinned.count(a) && pinned.count(a + 1)) continue;  // the bite is held where it was laid
