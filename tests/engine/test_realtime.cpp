@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <atomic>
 #include <random>
@@ -221,4 +222,34 @@ TEST(RealtimeLoop, SnapshotsReachAReaderWithoutBlockingTheLoop) {
   buffer.latest(last);
   EXPECT_TRUE(last.instruments[0].present);
   EXPECT_NEAR(last.t, 0.496, 0.02);
+}
+
+TEST(RealtimeLoop, SubstepObserverSeesEveryTicksSubstepsAndLeavesThePhysicsAlone) {
+  // 0.75 s of the lift (its script ends at 0.8 s). The scene's dt is the tick, so each tick is one
+  // physics step of last_substeps() sub-steps; the observer's last call in a tick sees the state
+  // the tick ends with, and the run ends on the same bits as a run without an observer.
+  const engine::Scene scene = hanging_scene();
+  hw::ScriptedDevice device(hw::parse_trajectory(kLift, "lift"));
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  long calls = 0;
+  std::vector<Vec3> last_seen;
+  loop.set_substep_observer([&](const physics::ThreadState& s) {
+    ++calls;
+    last_seen = s.position;
+  });
+  long total = 0;
+  const std::size_t bytes = loop.state().position.size() * sizeof(Vec3);
+  while (loop.tick_count() < 750) {
+    calls = 0;
+    ASSERT_TRUE(loop.tick());
+    ASSERT_EQ(calls, loop.simulator().last_substeps()) << "tick " << loop.tick_count();
+    ASSERT_EQ(std::memcmp(last_seen.data(), loop.state().position.data(), bytes), 0) << "tick " << loop.tick_count();
+    total += calls;
+  }
+  EXPECT_EQ(total, loop.simulator().profile().substeps);
+  EXPECT_EQ(loop.stats().physics_faults, 0u);
+  hw::ScriptedDevice again_device(hw::parse_trajectory(kLift, "lift"));
+  engine::RealtimeLoop again(scene, {mount_above_end()}, {&again_device});
+  while (again.tick_count() < 750) ASSERT_TRUE(again.tick());
+  EXPECT_EQ(again.state_hash(), loop.state_hash());
 }

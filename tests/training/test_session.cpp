@@ -149,3 +149,36 @@ TEST(NeedlePass, TheScriptedPassPuncturesNearBothMarksAndPasses) {
   EXPECT_LT(*a.metrics.value("tissue.force_peak"), 2.5);
   EXPECT_TRUE(a.score.passed) << assess::to_json_text(a.score);
 }
+
+TEST(Session, OnSubstepSeesEverySubstepBeforeTheTicksOnTickAndChangesNothing) {
+  // The knot-tying scene (environment, self-contact, adaptive sub-steps) for half a second: the
+  // sub-steps reported between two on_tick calls are the ones the simulator took in that tick, the
+  // last of them is the tick's state, and the session ends on the same bits as without on_substep.
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/knot-tying.json";
+  spec.devices = {"scripted:" + kRoot + "/data/trajectories/knot-tying-hold-left.json",
+                  "scripted:" + kRoot + "/data/trajectories/knot-tying-hold-right.json"};
+  spec.max_duration = 0.5;
+  const training::SessionResult plain = training::run_session(spec);
+  long calls = 0, accounted = 0, ticks = 0, mismatched_ticks = 0;
+  std::vector<physics::Vec3> last_seen;
+  spec.on_substep = [&](const physics::ThreadState& s) {
+    ++calls;
+    last_seen = s.position;
+  };
+  spec.on_tick = [&](const engine::RealtimeLoop& loop) {
+    ++ticks;
+    const long taken = loop.simulator().profile().substeps;  // cumulative, no faults here
+    const auto& x = loop.state().position;
+    const bool same = last_seen.size() == x.size() && std::equal(x.begin(), x.end(), last_seen.begin());
+    if (calls != taken || !same) ++mismatched_ticks;
+    accounted = taken;
+  };
+  const training::SessionResult watched = training::run_session(spec);
+  EXPECT_EQ(watched.stats.physics_faults, 0u);
+  EXPECT_EQ(ticks, 500);
+  EXPECT_EQ(mismatched_ticks, 0);
+  EXPECT_EQ(calls, accounted);
+  EXPECT_GE(calls, ticks);  // at least one sub-step per tick
+  EXPECT_EQ(watched.state_hash, plain.state_hash);
+}
