@@ -25,12 +25,15 @@ inline PassThrough find_pass_through(const std::vector<Vec3>& before, const std:
     const Vec3 b0 = at(before, after, b, f), b1 = at(before, after, b + 1, f);
     return (a1 - a0).cross(b0 - a0).dot(b1 - a0);
   };
+  // Link lengths and node motions once per call, not once per pair: the instrument ties check
+  // every sub-step of a session (about 10^4 calls of 5,000 pairs each).
+  std::vector<double> link_length(static_cast<std::size_t>(links > 0 ? links : 0)), motion(before.size());
+  for (int i = 0; i < links; ++i) link_length[i] = (before[i] - before[i + 1]).norm();
+  for (std::size_t i = 0; i < before.size(); ++i) motion[i] = (after[i] - before[i]).norm();
   for (int a = 0; a < links; ++a) {
     for (int b = a + 2; b < links; ++b) {
       // Cheap reject: far apart at both ends of the step.
-      const double reach = (before[a] - before[a + 1]).norm() + (before[b] - before[b + 1]).norm() +
-                           (after[a] - before[a]).norm() + (after[b] - before[b]).norm() + (after[a + 1] - before[a + 1]).norm() +
-                           (after[b + 1] - before[b + 1]).norm();
+      const double reach = link_length[a] + link_length[b] + motion[a] + motion[b] + motion[a + 1] + motion[b + 1];
       if ((before[a] - before[b]).norm() > reach) continue;
       // Only a net change of side counts: passing through and back within one step (possible
       // only under the straight-line interpolation this check assumes) changes nothing.
