@@ -20,31 +20,14 @@ it at its jaws' middle, closes a little more and pulls it back through the wrap,
 its jaw tips; both pull apart along the stitch line to lay the throw down. The geometry is computed
 from the thread's nodes and the trocars, never typed in.
 
-Status (README, "Instrument ties"): the single throw works, expert and novice (tests/training/
-test_ties.cpp). Further throws (square, granny, surgeon's, FLS, written on request) do not yet. With
-the scene's self-friction the laid-down first throw now holds once the left lets the tail go (the
-square plan's first 8 s are tested), but the long end is too short for a second wrap: after the
-first throw about 26 mm of it is free (the tail has 20 mm), and a wrap round the left jaws where
-they can reach the tail needs about 50 mm (25 mm from the knot to the jaws, 15 mm for the turn, the
-12 mm orbit), so the right drags the throw along the tail and off it (8.7 s). The double wrap of a
-surgeon's throw is short of thread for the same reason (the wrap pulls tight and breaks the thread).
-Tried and not enough: an 80 mm long end leaned towards the right trocar (to stay in its workspace)
-with the right laying the first throw down 52 mm out: the first throw still forms (49 mm of long end
-free), but it is loose and opens at release, or (the right easing off 10% instead of 30% first) as
-soon as the right lifts the long end for the second wrap, however slowly; 64 mm: the same; 14-18 mm
-high second wraps with 9-10 mm orbits; a longer tail beyond the left's grip (it catches the wrap
-as it slides off the jaw tips). What a second throw needs next: the first throw cinched down snug
-on the tissue (it holds by friction only if its loop grips the tail), then a long end of about
-80 mm; or the second throw mirrored (the right takes the tail, which lies ahead of its jaws, after
-handing the long end to the left), which needs about 37 mm of long end. Note for the tests'
-per-tick pass-through check: a tick of 50-60 sub-steps (a released tail springing back) can be
-flagged by the straight-line check though no sub-step has a pass-through (checked sub-step by
-sub-step). The stitched scene is not tied yet. With the default 0.02 N of puncture drag
-the wrap draws the thread through the stitch and the tail moves away from where the scripted left
-expects it; with STITCH_DRAG and STITCH_FRICTION below, an earlier version of these scripts tied
-the single throw there (overhand, no pass-through) but laying it down pulled the pad past its 8 N
-avulsion force, and the present ones stretch the thread past its breaking load at 3.8 s. The
-scripts are open loop: tied on a stitch that gives, they would need to follow the thread."""
+Status (docs/ties.md): the single throw works, expert and novice, on data/scenes/instrument-tie.json
+and on data/scenes/instrument-tie-long.json (40 mm more long end, bent towards the right trocar;
+the right lays the throw down PULL_RIGHT_LONG out and 62 mm of long end stay free). Later throws
+(square, granny, surgeon's, FLS: written on request, `python3 tools/make_ties.py square`) are not
+tied yet: on the first scene the long end is too short for a second wrap, and on the long one the
+released tail flips back to its own side under the second wrap, or the wrap hooks the knot
+(docs/ties.md lists what was measured). The stitched scene is not tied either: the open-loop
+scripts lose the tail or overstretch the thread as the stitch gives."""
 import json, math, os
 
 # ---------------------------------------------------------------- small vector helpers
@@ -61,7 +44,11 @@ def rnd(p, digits=6): return [round(c, digits) for c in p]
 # ---------------------------------------------------------------- the thread
 HOLE_LONG = [-0.005, 0.0, 0.0]     # where the long end comes out of the pad
 HOLE_SHORT = [0.005, 0.0, 0.0]     # where the short tail comes out
-LONG_LENGTH = 0.048                # m from the hole to the long end
+LONG_LENGTH = 0.048                # m from the hole to where the right holds the long end
+LONG_EXTRA = 0.0                   # m of long end beyond that, bent along LONG_BEND (see below)
+LONG_BEND = [1.0, 0.0, 0.0]        # direction of the extra long end: towards the right trocar
+BEND_HANDLE = 0.006                # m, handles of the smooth corner between the two
+LONG_EXTRA_LONG = 0.040            # m, the extra of data/scenes/instrument-tie-long.json
 SHORT_LENGTH = 0.022               # m from the hole to the short tail's end
 BITE_HANDLE = 0.0035               # m, Bezier handles of the bite (radius of curvature >= ~3 mm)
 BITE_STRAIGHT = 0.0008             # m of straight thread under each hole
@@ -77,7 +64,20 @@ def bezier(p0, p1, p2, p3, f):
 
 def thread_polyline(samples=400):
     """Node 0 is the long end; the bite is a smooth cubic under the surface; the short tail last."""
-    pts = [add(HOLE_LONG, mul(LONG_OUT, LONG_LENGTH * (1 - k / 100))) for k in range(100)]
+    if LONG_EXTRA <= 0:
+        pts = [add(HOLE_LONG, mul(LONG_OUT, LONG_LENGTH * (1 - k / 100))) for k in range(100)]
+    else:
+        # A longer long end (for later throws, which need more of it free): it rises LONG_LENGTH
+        # along LONG_OUT, turns in a smooth corner and runs LONG_EXTRA on along LONG_BEND, so that
+        # its end, where the right holds it, stays within the right's workspace.
+        corner = add(HOLE_LONG, mul(LONG_OUT, LONG_LENGTH))
+        bend = unit(LONG_BEND)
+        c = min(BEND_HANDLE, 0.5 * LONG_EXTRA)
+        a_pt, b_pt = sub(corner, mul(LONG_OUT, c)), add(corner, mul(bend, c))
+        pts = [lerp(add(corner, mul(bend, LONG_EXTRA)), b_pt, k / 50) for k in range(50)]
+        pts += [[(1 - f) ** 2 * b_pt[i] + 2 * f * (1 - f) * corner[i] + f * f * a_pt[i] for i in range(3)]
+                for f in (k / 100 for k in range(100))]
+        pts += [lerp(a_pt, HOLE_LONG, k / 100) for k in range(100)]
     # Straight for BITE_STRAIGHT under each hole: the free tails then leave a pinned straight piece
     # (no curvature jump at the last pinned node, whose bending moment would swing the tail).
     p0, p3 = add(HOLE_LONG, mul(LONG_OUT, -BITE_STRAIGHT)), sub(HOLE_SHORT, mul(SHORT_OUT, BITE_STRAIGHT))
@@ -120,6 +120,7 @@ LATER_ORBIT_RADIUS = 0.012
 SLACK = 0.4                        # the right comes this fraction of the way in to the jaws after the wrap
 OPEN = 0.35                        # jaw opening to take the tail
 PULL = {"left": [-0.0105, -0.004, 0.008], "right": [0.022, 0.004, 0.008]}  # grips when the throw is laid down
+PULL_RIGHT_LONG = [0.062, 0.004, 0.008]  # the right's, with the long-end scene's LONG_EXTRA_LONG more long end
 HOLD_RIGHT = 0.29                  # short jaws are nearer their hinge at the grip: held a little wider
 TAKE_ALONG = 0.0075                # m from the left hinge where its jaws take the tail
 HOLD_TIGHT = 0.2                  # the left's jaws once the tail is held (above grasp_below, 0.15)
@@ -179,7 +180,7 @@ class Track:
             roll += math.remainder(target - roll, math.pi)   # w and -w alike: the least turn
         self.keys.append((t, grip, jaw, roll))
     def hold(self, duration):
-        self.add_key(self.t + duration, self.grip, self.jaw)
+        if duration > 0: self.add_key(self.t + duration, self.grip, self.jaw)
     def jaws(self, opening, duration):
         self.add_key(self.t + duration, self.grip, opening)
     def move(self, target, duration, steps=3, jaw=None):
@@ -376,3 +377,13 @@ if __name__ == "__main__":
         left, right, _, _ = plan_tie(nodes, *KNOTS[knot])
         write(os.path.join("data", "trajectories", f"tie-{knot}-left.json"), left.json(f"instrument tie, {knot}: left grasper"))
         write(os.path.join("data", "trajectories", f"tie-{knot}-right.json"), right.json(f"instrument tie, {knot}: right needle driver"))
+    # The long-end scene: LONG_EXTRA_LONG more long end, bent towards the right trocar, and the
+    # single throw laid down with the right that much further out (PULL_RIGHT_LONG), so that the
+    # long end left free is what a second wrap needs.
+    LONG_EXTRA, PULL["right"] = LONG_EXTRA_LONG, PULL_RIGHT_LONG
+    nodes, length = resample(thread_polyline(), LINK)
+    left, right, _, _ = plan_tie(nodes, [1], [+1])
+    write(os.path.join("data", "scenes", "instrument-tie-long.json"),
+          scene_json("instrument tie, long end", nodes, length, "3-0 nylon through a 1 cm tissue bite (its nodes pinned), an 88 mm long end held at its end by the right instrument, short tail free: for instrument ties of more than one throw", (left, right)))
+    write(os.path.join("data", "trajectories", "tie-single-long-left.json"), left.json("instrument tie on the long end, single: left grasper"))
+    write(os.path.join("data", "trajectories", "tie-single-long-right.json"), right.json("instrument tie on the long end, single: right needle driver"))
