@@ -161,6 +161,9 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
   // far is undone from the copy substep() keeps of its own start.
   std::copy(s.position.begin(), s.position.end(), step_position_.begin());
   std::copy(s.torsion.begin(), s.torsion.end(), step_torsion_.begin());
+  std::copy(s.velocity.begin(), s.velocity.end(), step_velocity_.begin());
+  std::copy(s.torsion_rate.begin(), s.torsion_rate.end(), step_torsion_rate_.begin());
+  const double step_time = s.time;
   double h_cap = dt;
   if (explicit_capped) h_cap = std::min(h_cap, 0.8 * explicit_dt_max_);
   const double h_min = dt / options_.max_substeps;
@@ -194,7 +197,17 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
       h = std::max(h_min, 0.5 * h);
       continue;
     }
-    if (report.status != StepStatus::Ok) return report;
+    if (report.status != StepStatus::Ok) {
+      // Failed at the smallest sub-step: the whole step is undone, also the sub-steps it had
+      // already taken (the state is as it was when step() was called, as the header says).
+      std::copy(step_position_.begin(), step_position_.end(), s.position.begin());
+      std::copy(step_velocity_.begin(), step_velocity_.end(), s.velocity.begin());
+      std::copy(step_torsion_.begin(), step_torsion_.end(), s.torsion.begin());
+      std::copy(step_torsion_rate_.begin(), step_torsion_rate_.end(), s.torsion_rate.begin());
+      s.time = step_time;
+      last_substeps_ = taken;
+      return report;
+    }
     done += h;
     ++taken;
     if (substep_observer_) substep_observer_(s);

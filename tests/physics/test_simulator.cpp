@@ -432,3 +432,33 @@ TEST(Simulator, SubstepObserverSeesTheOneSubstepOfAnUnsplitStep) {
   ASSERT_TRUE(run(sim, state, controls, 1e-3, 3));
   EXPECT_EQ(calls, 10);
 }
+
+TEST(Simulator, AStepThatFailsPartwayLeavesTheStateAsItWasAtTheStart) {
+  // With self-contact a step is taken in adaptive sub-steps, the controls interpolated across it.
+  // Here the second node is dragged 3 links along the chain in one step, so the first link's
+  // strain grows with the step's fraction f (3 f): the early sub-steps pass the blow-up check
+  // (strain 0.5), a later one fails even at the smallest sub-step. The whole step must then be
+  // undone, the sub-steps already taken too: same bits and same time as before the call.
+  ThreadModel model = chain_model(0.15, 40, true);
+  model.terms.self_contact = true;
+  Simulator sim(model);
+  ThreadState state = make_straight_state(model, Vec3::Zero(), Vec3(1, 0, 0));
+  const double link = model.link_rest_length[0];
+  std::vector<ControlNode> controls = {pin(0, Vec3::Zero()), pin(1, Vec3(link, 0, 0))};
+  ASSERT_TRUE(run(sim, state, controls, 1e-3, 3));
+  int observed = 0;
+  sim.set_substep_observer([&](const ThreadState&) { ++observed; });
+  const ThreadState before = state;
+  controls[1].position = Vec3(4 * link, 0, 0);
+  const StepReport report = sim.step(state, controls, 1e-3);
+  EXPECT_EQ(report.status, StepStatus::BlowUp);
+  EXPECT_GT(observed, 0);  // it did get partway: some sub-steps were accepted first
+  EXPECT_EQ(state.time, before.time);
+  auto same = [](const auto& a, const auto& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+  };
+  EXPECT_TRUE(same(state.position, before.position));
+  EXPECT_TRUE(same(state.velocity, before.velocity));
+  EXPECT_TRUE(same(state.torsion, before.torsion));
+  EXPECT_TRUE(same(state.torsion_rate, before.torsion_rate));
+}

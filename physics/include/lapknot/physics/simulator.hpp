@@ -142,7 +142,7 @@ class Simulator {
   // Optional: called after every accepted sub-step with the state at its end (s.time included), in
   // order; the last call of a step sees the state step() returns. A sub-step that is undone and
   // split, or that fails, is not reported; sub-steps accepted before a failure in the same step
-  // are. The observer sees the state read-only, so the physics runs bit for bit as without one;
+  // are, although step() then undoes them with the rest of the step. The observer sees the state read-only, so the physics runs bit for bit as without one;
   // unset (the default) it costs one test per sub-step. For checks finer than a step (no link
   // passing through another between consecutive sub-steps).
   using SubstepObserver = std::function<void(const ThreadState&)>;
