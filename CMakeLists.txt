@@ -24,6 +24,16 @@ endif()
 option(LAPKNOT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(LAPKNOT_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(LAPKNOT_WITH_XITACT "Build the Xitact IHP driver (needs the vendor SDK)" OFF)
+# A unity build compiles each target as a few batches of its .cpp files, so the Eigen, JSON and
+# GoogleTest headers are parsed once per batch instead of once per file: a clean build takes about
+# half the CPU time. The Makefile (and so CI) turns it on; it stays off by default because an
+# incremental build then recompiles a whole batch for one edited file. In a batch, file-local
+# names (anonymous namespaces, statics) of different .cpp files meet: a clash is fixed by a
+# rename or by marking the file SKIP_UNITY_BUILD_INCLUSION next to its target (see physics/).
+option(LAPKNOT_UNITY_BUILD "Compile each target in batches of source files (faster clean builds)" OFF)
+if(LAPKNOT_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+endif()
 
 include(cmake/lapknot.cmake)
 

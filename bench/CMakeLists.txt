@@ -5,4 +5,7 @@ if(bench_sources)
   target_link_libraries(lapknot_bench PRIVATE lapknot::physics lapknot::assess lapknot::engine
                                               lapknot::hw benchmark::benchmark benchmark::benchmark_main)
   target_compile_definitions(lapknot_bench PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Benchmark files share helper names (scene builders, fixtures) and take ten seconds to compile:
+  # not worth batching.
+  set_target_properties(lapknot_bench PROPERTIES UNITY_BUILD OFF)
 endif()
