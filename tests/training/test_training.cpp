@@ -93,7 +93,11 @@ TEST(Training, ARecordingIsReScoredUnderAChangedRubricWithoutTheTrainee) {
   std::filesystem::remove_all(dir);
 }
 
+// Five identical expert sessions to reach proficiency: 49 s of the sanitizer run for the same code
+// path five times. Under the sanitizers train() runs once (ARescoreThatChangesAPassUpdatesProgress)
+// and the proficiency rule in the curriculum and db tests; the Release build runs all five.
 TEST(Training, TrainStoresAttemptsAndUnlocksTheNextExercise) {
+  if (kSanitizerBuild) GTEST_SKIP() << "five whole sessions: run in the Release build";
   const std::string dir = temp_dir("train");
   db::Database database = db::Database::open(dir + "/t.db");
   const db::Trainee trainee = database.add_trainee({"Test Trainee", "c1", std::nullopt});
