@@ -3,8 +3,8 @@
 tissue bite's nodes pinned), data/scenes/instrument-tie-stitch.json (the same thread held by the
 environment's stitch instead), data/scenes/instrument-tie-long.json and
 data/trajectories/tie-KNOT-{left,right}.json. Run from the repository root after a build:
-`python3 tools/make_ties.py [KNOT ...]` (KNOT: single, single-novice, square, square-novice, granny;
-default all; single-long is always written with its scene).
+`python3 tools/make_ties.py [KNOT ...]` (KNOT: single, single-novice, square, square-novice, granny,
+square-dropped; default all; single-long is always written with its scene).
 
 The scene: 3-0 nylon through a 1 cm bite, the long end rising steeply from the -x hole (away from the
 camera) and held near its end by the right needle driver (short 10 mm jaws; they close on it in the
@@ -381,6 +381,7 @@ RELEASE_BACK = 0.012               # m the left backs off along its axis from th
 RELEASE_LIFT = 0.005               # m it then lifts its open jaws
 RELEASE_DWELL = 0.5                # s both hold still after the release
 TAKE_BACK_OFF = 0.006              # m short of the tail, along the left's axis, where its approach starts
+DROPPED = 0.6                      # jaw opening of a tail dropped as the left backs out (above release_above, 0.3)
 SECOND_THROW = {
     # ease: fraction of the way the right comes towards the knot before the left lets the tail go;
     # wrap_off: wrap centre from LATER_KNOT; wrap_along: m from the left hinge to the wrap;
@@ -460,10 +461,11 @@ def later_wrap(left, right, p, s=1.0, novice=False):
     left.hold(0.2)
     right.hold(0.2)
 
-def take_tail_and_lay_down(left, right, p, nodes_now, s=1.0, novice=False):
+def take_tail_and_lay_down(left, right, p, nodes_now, s=1.0, novice=False, drop=False):
     """The left comes down onto tail node p["take"] where it lies in nodes_now, takes it and backs
     out along its axis through the wrap; both pull apart to lay the throw down (a novice s times
-    slower, and NOVICE_PULL further apart)."""
+    slower, and NOVICE_PULL further apart). drop: the left's jaws slip open once it has the tail,
+    so that it backs out without it (a failed throw, for the assessment to score as one)."""
     node = nodes_now[p["take"]]
     grip_at = [node[0], node[1], node[2] + p["take_dz"]]
     d = axis_at("left", grip_at)
@@ -473,7 +475,7 @@ def take_tail_and_lay_down(left, right, p, nodes_now, s=1.0, novice=False):
     left.jaws(HOLD, 0.2 * s)
     left.hold(0.1 * s)
     right.wait_until(left.t)
-    left.jaws(HOLD_TIGHT, 0.1)
+    left.jaws(DROPPED if drop else HOLD_TIGHT, 0.1)
     left.move(sub(left.grip, mul(d, p["back"])), 0.8 * s, steps=3)
     right.wait_until(left.t)
     pull = {side: add(q, mul(unit(sub(q, LATER_KNOT)), NOVICE_PULL if novice else 0.0))
@@ -485,16 +487,17 @@ def take_tail_and_lay_down(left, right, p, nodes_now, s=1.0, novice=False):
     right.hold(0.3)
     left.wait_until(right.t)
 
-def plan_later_throws(scene_path, nodes, throws, novice=False):
+def plan_later_throws(scene_path, nodes, throws, novice=False, drop_last=False):
     """The long-end scene's first throw (plan_tie), then each entry of `throws` (a SECOND_THROW
     parameter set), each tail taken where the simulation of the plan so far puts it. A novice is
-    NOVICE_SLOWER throughout, wanders and hesitates, and pulls harder."""
+    NOVICE_SLOWER throughout, wanders and hesitates, and pulls harder. drop_last: the last throw's
+    tail slips out of the left's jaws as it backs out."""
     s = NOVICE_SLOWER if novice else 1.0
     left, right, _, _ = plan_tie(nodes, [1], [+1], novice=novice)
-    for p in throws:
+    for k, p in enumerate(throws):
         release_tail(left, right, p, s)
         later_wrap(left, right, p, s, novice)
-        take_tail_and_lay_down(left, right, p, simulate(scene_path, left, right), s, novice)
+        take_tail_and_lay_down(left, right, p, simulate(scene_path, left, right), s, novice, drop_last and k == len(throws) - 1)
     return left, right
 
 
@@ -502,10 +505,11 @@ KNOTS = {  # on data/scenes/instrument-tie.json: (wraps per throw, senses[, novi
     "single": ([1], [+1]),
     "single-novice": ([1], [+1], True),
 }
-LATER_KNOTS = {  # on data/scenes/instrument-tie-long.json: the first throw, then these SECOND_THROW sets[, novice]
+LATER_KNOTS = {  # on data/scenes/instrument-tie-long.json: the first throw, then these SECOND_THROW sets[, novice[, drop_last]]
     "square": (["square"],),
     "square-novice": (["square"], True),
     "granny": (["granny"],),
+    "square-dropped": (["square"], False, True),  # the square's second throw, its tail dropped
 }
 
 if __name__ == "__main__":

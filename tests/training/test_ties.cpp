@@ -321,22 +321,42 @@ TEST(InstrumentTie, TrainingStoresTheScriptedSquareKnotAsAPassingAttempt) {
   EXPECT_EQ(stored.attempts[0].record.throw_sequence[1]["sense"], "left");
 }
 
-TEST(InstrumentTie, AGrannyTiedForTheSquareKnotIsStoredAsTheFailedAttemptItIs) {
-  // A trainee who ties a granny where the exercise asks for a square knot fails the attempt: it is
-  // stored and scored 0 with the reason, not passed or dropped.
-  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const StoredTie stored = train_tie("granny", "tie-square-knot");
+// A scripted tie stored for the square-knot exercise that tied `tied` instead: stored, scored 0
+// with the reason, and the exercise not made proficient. Returns the stored attempt's record.
+db::AttemptRecord expect_stored_as_failed_square(const std::string& knot, const std::string& tied) {
+  const StoredTie stored = train_tie(knot, "tie-square-knot");
   const auto& r = stored.result;
-  EXPECT_EQ(r.knot_type, "granny");
+  EXPECT_EQ(r.knot_type, tied);
   EXPECT_EQ(r.assessment.score.score, 0.0);
   EXPECT_TRUE(r.assessment.score.zeroed);
   EXPECT_FALSE(r.assessment.score.knot_type_correct);
   bool says_why = false;
-  for (const auto& reason : r.assessment.score.reasons) says_why = says_why || reason.find("granny tied, square required") != std::string::npos;
+  for (const auto& reason : r.assessment.score.reasons) says_why = says_why || reason.find(tied + " tied, square required") != std::string::npos;
   EXPECT_TRUE(says_why);
-  ASSERT_EQ(stored.attempts.size(), 1u);
-  EXPECT_EQ(stored.attempts[0].record.knot_type, "granny");
+  EXPECT_NE(r.status, curriculum::ExerciseStatus::proficient);
+  EXPECT_EQ(stored.attempts.size(), 1u);
+  if (stored.attempts.empty()) return {};
+  EXPECT_EQ(stored.attempts[0].record.knot_type, tied);
   EXPECT_EQ(stored.attempts[0].record.score, 0.0);
+  return stored.attempts[0].record;
+}
+
+TEST(InstrumentTie, AGrannyTiedForTheSquareKnotIsStoredAsTheFailedAttemptItIs) {
+  // A trainee who ties a granny where the exercise asks for a square knot fails the attempt: it is
+  // stored and scored 0 with the reason, not passed or dropped.
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  EXPECT_EQ(expect_stored_as_failed_square("granny", "granny").throw_sequence.size(), 2u);
+}
+
+TEST(InstrumentTie, ATailDroppedInTheSecondThrowIsStoredAsTheFailedAttemptItIs) {
+  // tools/make_ties.py square-dropped: the square knot's script, except that the left's jaws slip
+  // open as soon as they have the tail in the second throw, so the left backs out without it and
+  // the second wrap comes off its jaws empty. Only the first throw is left, and the attempt is
+  // stored as the failure it is, not passed or hidden.
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  const db::AttemptRecord record = expect_stored_as_failed_square("square-dropped", "overhand");
+  ASSERT_EQ(record.throw_sequence.size(), 1u);
+  EXPECT_EQ(record.throw_sequence[0]["sense"], "right");
 }
 
 TEST(InstrumentTie, TheLongEndSceneLeavesWhatASecondWrapNeedsFree) {
