@@ -4,7 +4,7 @@ tissue bite's nodes pinned), data/scenes/instrument-tie-stitch.json (the same th
 environment's stitch instead), data/scenes/instrument-tie-long.json and
 data/trajectories/tie-KNOT-{left,right}.json. Run from the repository root after a build:
 `python3 tools/make_ties.py [KNOT ...]` (KNOT: single, single-novice, square, square-novice, granny,
-square-dropped; default all; single-long is always written with its scene).
+square-dropped, surgeon; default all; single-long is always written with its scene).
 
 The scene: 3-0 nylon through a 1 cm bite, the long end rising steeply from the -x hole (away from the
 camera) and held near its end by the right needle driver (short 10 mm jaws; they close on it in the
@@ -26,9 +26,10 @@ Later throws (square, granny; an expert and a novice square) are on data/scenes/
 (40 mm more long end, bent towards the right trocar, and a 32 mm tail, with the wrap of LONG_SCENE):
 after the first throw the left lets the tail go on its own side, the right wraps the left's jaws
 held up over the knot, and the left takes the tail where a simulation of the plan so far puts it
-(plan_later_throws(); this needs the built lapknot, LAPKNOT). The surgeon's and FLS knots, which
-start with a double throw, are not tied yet, nor is the stitched scene (docs/ties.md lists what was
-measured)."""
+(plan_later_throws(); this needs the built lapknot, LAPKNOT). The surgeon's knot starts with a
+double throw, which that C-loop does not tie: plan_double_first_throw() has the left wait at the
+tail while the right wraps its jaws. The FLS knot (a double, then two singles) is not tied yet, nor
+is the stitched scene (docs/ties.md lists what was measured)."""
 import json, math, os
 
 # ---------------------------------------------------------------- small vector helpers
@@ -398,6 +399,12 @@ SECOND_THROW = {
                "sense": +1, "over": 47.46, "slack": 0.12905, "open": 0.48884, "take": 157, "take_dz": 0.00045,
                "approach_dz": 0.00684, "feed": 0.38876, "back": 0.00895,
                "pull_left": [-0.01697, -0.0037, 0.0086], "pull_right": [0.05769, 0.00484, 0.0072]},
+    # The surgeon's knot's second throw, after the double first throw (DOUBLE_FIRST): the other sense.
+    "surgeon": {"ease": 0.2826510500495375, "wrap_off": [0.0018830953230400023, 0.001603023828827127, 0.022215205343862968],
+                "wrap_along": 0.010512572126683578, "orbit": 0.011559145098637476, "sense": -1, "over": 219.05447376885607,
+                "slack": 0.2953540778233697, "open": 0.4343338972768761, "take": 162, "take_dz": 0.0005263428463458631,
+                "approach_dz": 0.00021472502291943529, "feed": 0.10853307780710447, "back": 0.008566230674764037,
+                "pull_left": [-0.019843371695788703, -0.0031391532809107066, 0.01599320985419597], "pull_right": [0.05287922022887889, 0.0035619223149437884, 0.007093081424901338]},
 }
 
 def simulate(scene_path, left, right):
@@ -426,6 +433,23 @@ def release_tail(left, right, p, s=1.0):
     left.hold(RELEASE_DWELL)
     right.wait_until(left.t)
 
+def circle_left_jaws(left, right, along, radius, turn, approach, duration):
+    """The right carries the long end round the left's axis: to its circle of `radius` about the
+    point `along` m from the left hinge (starting on the right's own side), then `turn` rad round it
+    (positive anticlockwise seen from behind the left), the thread leaving its jaws towards the
+    centre. Returns the centre."""
+    d = axis_at("left", left.grip)
+    centre = add(sub(left.grip, mul(d, GRIP_ALONG["left"])), mul(d, along))
+    up = unit(sub([0, 0, 1], mul(d, d[2])))
+    e2 = cross(d, up)
+    start_dir = unit(sub(right.grip, centre))
+    start_dir = unit(sub(start_dir, mul(d, dot(start_dir, d))))
+    phi = math.atan2(dot(start_dir, e2), dot(start_dir, up))
+    right.face = centre
+    right.move(add(centre, add(mul(up, radius * math.cos(phi)), mul(e2, radius * math.sin(phi)))), approach)
+    right.arc(centre, up, e2, radius, phi, phi + turn, duration)
+    return centre
+
 def later_wrap(left, right, p, s=1.0, novice=False):
     """The left's closed jaws up over the knot; the right circles them (sense, one turn and `over`
     more), comes in; the left opens; both hold (the state the tail is then taken from). A novice
@@ -443,17 +467,7 @@ def later_wrap(left, right, p, s=1.0, novice=False):
         left.wait_until(right.t)
     left.move(target, 0.5 * s, steps=2)
     right.wait_until(left.t)
-    d = axis_at("left", left.grip)
-    centre = add(sub(left.grip, mul(d, GRIP_ALONG["left"])), mul(d, p["wrap_along"]))
-    up = unit(sub([0, 0, 1], mul(d, d[2])))
-    e2 = cross(d, up)
-    start_dir = unit(sub(right.grip, centre))
-    start_dir = unit(sub(start_dir, mul(d, dot(start_dir, d))))
-    phi = math.atan2(dot(start_dir, e2), dot(start_dir, up))
-    radius = p["orbit"]
-    right.face = centre
-    right.move(add(centre, add(mul(up, radius * math.cos(phi)), mul(e2, radius * math.sin(phi)))), 0.5 * s)
-    right.arc(centre, up, e2, radius, phi, phi + p["sense"] * (2 * math.pi + math.radians(p["over"])), 1.1 * s)
+    centre = circle_left_jaws(left, right, p["wrap_along"], p["orbit"], p["sense"] * (2 * math.pi + math.radians(p["over"])), 0.5 * s, 1.1 * s)
     right.move(lerp(right.grip, centre, p["slack"]), 0.3 * s)
     left.wait_until(right.t)
     left.jaws(p["open"], 0.2 * s)
@@ -487,13 +501,87 @@ def take_tail_and_lay_down(left, right, p, nodes_now, s=1.0, novice=False, drop=
     right.hold(0.3)
     left.wait_until(right.t)
 
-def plan_later_throws(scene_path, nodes, throws, novice=False, drop_last=False):
-    """The long-end scene's first throw (plan_tie), then each entry of `throws` (a SECOND_THROW
-    parameter set), each tail taken where the simulation of the plan so far puts it. A novice is
-    NOVICE_SLOWER throughout, wanders and hesitates, and pulls harder. drop_last: the last throw's
-    tail slips out of the left's jaws as it backs out."""
+# ---------------------------------------------------------------- the double first throw
+# The surgeon's and FLS knots start with a double throw. plan_tie()'s C-loop does not tie one: its
+# left advances some 26 mm through the wrap to reach the tail, and through two turns that pulls
+# the thread past its breaking load (docs/ties.md). Here the left goes to the tail first, with its
+# jaws closed, just short of where it will take it; the right then winds the long end twice round
+# its jaws there, near the hinge, where the tail does not cross the circle. The left then opens,
+# advances the last few millimetres onto the tail, takes it near its end and backs out, and the
+# double wrap slides off its jaw tips over the tail. The values were found by random search
+# (docs/ties.md, "The double first throw"). The outcome is chaotic in them (rounded to a
+# micrometre, the same plan broke the thread), so they are kept as the search drew them.
+DOUBLE_FIRST = {
+    # pre_back, pre_up: m short of the take along the left's axis, and above it, where the left
+    # waits with closed jaws during the wrap; wrap_at: m from the left hinge to the wrap's centre;
+    # orbit: m, the right's circle; over: degrees beyond the whole turns; slack: fraction of the way
+    # the right comes in after the wrap; open: the left's jaws as it advances onto the tail;
+    # take_along: m from the hinge where the jaws take it; stub: links of tail beyond them;
+    # hold_tight: the jaws as the left backs out; feed: fraction of the way the right comes towards
+    # the long end's hole meanwhile; pull_left_x, pull_right_x: where the throw is laid down.
+    "pre_back": 0.003402224691248139, "pre_up": 0.0008141964480255592, "wrap_at": 0.0014915471392760058,
+    "orbit": 0.008547582550867346, "over": 258.50734139274044, "slack": 0.2606207709688385,
+    "open": 0.45632761498211455, "take_along": 0.007011631920735397, "stub": 2,
+    "hold_tight": 0.21589468423006902, "feed": 0.2853663223948003, "pull_left_x": -0.02376999776685427,
+    "pull_right_x": 0.050901478885115245,
+}
+
+def plan_double_first_throw(nodes, p, wraps=2, sense=+1):
+    """The long-end scene's first throw with `wraps` turns (a DOUBLE_FIRST set): the left waits at
+    the tail while the right wraps its jaws. Returns the two tracks."""
+    tail_grip = len(nodes) - 1 - p["stub"]
+    right = Track("right", nodes[3], 0.45)
+    # The scene's start pose of the left, as plan_tie()'s: its wrap point over the stitch.
+    d0 = axis_at("left", [0.0, 0.0, WRAP_HEIGHT])
+    delta = -WRAP_HEIGHT * d0[2] / d0[0]
+    wrap_centre0 = add([HOLE_LONG[0] + delta, 0.0, WRAP_HEIGHT], mul(d0, WRAP_AHEAD))
+    left = Track("left", add(wrap_centre0, mul(axis_at("left", wrap_centre0), GRIP_ALONG["left"] - WRAP_ALONG)), 0.0)
+    right.jaws(HOLD_RIGHT, 0.15)
+    right.hold(0.1)
+    left.wait_until(right.t)
+    target = nodes[tail_grip]
+    d = axis_at("left", target)
+    grip_at = sub(target, mul(d, p["take_along"] - GRIP_ALONG["left"]))
+    up = unit(sub([0, 0, 1], mul(d, d[2])))
+    left.move(add(sub(grip_at, mul(d, p["pre_back"])), mul(up, p["pre_up"])), 0.6, steps=2)
+    right.wait_until(left.t)
+    # The right's circle round the left's axis, wrap_at from its hinge.
+    turn = sense * (2 * math.pi * wraps + math.radians(p["over"]))
+    centre = circle_left_jaws(left, right, p["wrap_at"], p["orbit"], turn, 0.4, 0.6 + 0.5 * wraps)
+    right.move(lerp(right.grip, centre, p["slack"]), 0.3)
+    left.wait_until(right.t)
+    # The left opens, advances onto the tail and takes it; then it backs out through the wrap while
+    # the right feeds long end towards its hole, and both lay the throw down.
+    left.jaws(p["open"], 0.2)
+    left.move(grip_at, 0.4, steps=2)
+    left.jaws(HOLD, 0.2)
+    left.hold(0.1)
+    right.wait_until(left.t)
+    left.jaws(p["hold_tight"], 0.1)
+    t_out = left.t
+    left.move([p["pull_left_x"], -0.004, 0.008], 1.2, steps=4)
+    right.wait_until(t_out)
+    right.move(lerp(right.grip, HOLE_LONG, p["feed"]), 0.6, steps=2)
+    right.wait_until(left.t)
+    right.move([p["pull_right_x"], 0.004, 0.008], 1.2, steps=4)
+    left.hold(0.3)
+    right.hold(0.3)
+    end = max(left.t, right.t) + 0.2
+    left.wait_until(end)
+    right.wait_until(end)
+    return left, right
+
+def plan_later_throws(scene_path, nodes, throws, novice=False, drop_last=False, double_first=False):
+    """The long-end scene's first throw (plan_tie, or with double_first plan_double_first_throw),
+    then each entry of `throws` (a SECOND_THROW parameter set), each tail taken where the
+    simulation of the plan so far puts it. A novice is NOVICE_SLOWER throughout, wanders and
+    hesitates, and pulls harder. drop_last: the last throw's tail slips out of the left's jaws as
+    it backs out."""
     s = NOVICE_SLOWER if novice else 1.0
-    left, right, _, _ = plan_tie(nodes, [1], [+1], novice=novice)
+    if double_first:
+        left, right = plan_double_first_throw(nodes, DOUBLE_FIRST)
+    else:
+        left, right, _, _ = plan_tie(nodes, [1], [+1], novice=novice)
     for k, p in enumerate(throws):
         release_tail(left, right, p, s)
         later_wrap(left, right, p, s, novice)
@@ -505,11 +593,12 @@ KNOTS = {  # on data/scenes/instrument-tie.json: (wraps per throw, senses[, novi
     "single": ([1], [+1]),
     "single-novice": ([1], [+1], True),
 }
-LATER_KNOTS = {  # on data/scenes/instrument-tie-long.json: the first throw, then these SECOND_THROW sets[, novice[, drop_last]]
+LATER_KNOTS = {  # on data/scenes/instrument-tie-long.json: the first throw, then these SECOND_THROW sets[, novice[, drop_last[, double_first]]]
     "square": (["square"],),
     "square-novice": (["square"], True),
     "granny": (["granny"],),
     "square-dropped": (["square"], False, True),  # the square's second throw, its tail dropped
+    "surgeon": (["surgeon"], False, False, True),  # a double first throw, then a single of the other sense
 }
 
 if __name__ == "__main__":

@@ -246,15 +246,15 @@ TEST(InstrumentTie, SelfFrictionHoldsTheLaidDownFirstThrowOnceTheTailIsLetGo) {
   std::filesystem::remove_all(dir);
 }
 
-// A knot of two single throws on the long-end scene (tools/make_ties.py: the second throw taken
-// with the tail where the simulation put it): sound, the classified type, the tracker's two throws
-// with the given senses, and the knot-security pull.
-void expect_two_throw_knot(const TieRun& run, const std::string& type, const std::string& second_sense) {
+// A knot of two throws on the long-end scene (tools/make_ties.py: the second throw taken with the
+// tail where the simulation put it): sound, the classified type, the tracker's two throws (the
+// first of first_wraps wraps, the second single) with the given senses, and the knot-security pull.
+void expect_two_throw_knot(const TieRun& run, const std::string& type, const std::string& second_sense, int first_wraps = 1) {
   expect_physically_sound(run, 0.5);
   const auto& knot = run.session.knot;
   EXPECT_EQ(knot.final.type, type);
   ASSERT_EQ(knot.throws.size(), 2u);
-  EXPECT_EQ(knot.throws[0].wraps, 1);
+  EXPECT_EQ(knot.throws[0].wraps, first_wraps);
   EXPECT_EQ(knot.throws[1].wraps, 1);
   EXPECT_EQ(knot.throws[0].sense, "right");
   EXPECT_EQ(knot.throws[1].sense, second_sense);
@@ -284,6 +284,21 @@ TEST(InstrumentTie, GrannyKnotIsTwoThrowsOfTheSameSense) {
   expect_two_throw_knot(run_tie("granny", kLongScene), "granny", "right");
 }
 
+TEST(InstrumentTie, SurgeonsKnotIsADoubleThrowThenASingleOfTheOtherSense) {
+  // tools/make_ties.py surgeon: the left waits at the tail, jaws closed, while the right winds the
+  // long end twice round them near the hinge; the left then takes the tail and backs out, and the
+  // double wrap slides off its jaw tips over it (plan_double_first_throw). The second throw is the
+  // later throws' plan, wrapped the other way. Measured peak tension 15.2 N (49% of the breaking
+  // load), in the two-turn orbit, where the long end is pulled round the jaws.
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  const TieRun run = run_tie("surgeon", kLongScene);
+  expect_two_throw_knot(run, "surgeon", "left", 2);
+  // The long end went twice round the left jaws in the first throw (the tracker counts the wraps
+  // from the crossings; this counts the turns about the jaws while the left held the tail).
+  EXPECT_GT(run.max_wrap_turns, 2.0);
+}
+
+
 TEST(InstrumentTie, NoviceSquareKnotIsSlowerWithMoreMotionAndForce) {
   // The novice's square knot (tools/make_ties.py square-novice): every move 1.5 times slower, the
   // left wandering and the right lifting the long end and hesitating before each wrap, both throws
@@ -306,19 +321,38 @@ TEST(InstrumentTie, NoviceSquareKnotIsSlowerWithMoreMotionAndForce) {
   EXPECT_LT(b.score.score, a.score.score);
 }
 
-TEST(InstrumentTie, TrainingStoresTheScriptedSquareKnotAsAPassingAttempt) {
-  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const StoredTie stored = train_tie("square", "tie-square-knot");
+
+// A scripted tie stored for `exercise`, which asks for the knot it ties (`tied`): a passing
+// attempt, stored with two throws. Returns the stored attempt's record.
+db::AttemptRecord expect_stored_as_passing(const std::string& knot, const std::string& exercise, const std::string& tied) {
+  const StoredTie stored = train_tie(knot, exercise);
   const auto& r = stored.result;
-  EXPECT_EQ(r.knot_type, "square");
+  EXPECT_EQ(r.knot_type, tied);
   EXPECT_TRUE(r.assessment.score.knot_type_correct);
   EXPECT_FALSE(r.assessment.score.zeroed);
   EXPECT_GT(r.assessment.score.score, 0.0);
-  ASSERT_EQ(stored.attempts.size(), 1u);
-  EXPECT_EQ(stored.attempts[0].record.knot_type, "square");
-  ASSERT_EQ(stored.attempts[0].record.throw_sequence.size(), 2u);
-  EXPECT_EQ(stored.attempts[0].record.throw_sequence[0]["sense"], "right");
-  EXPECT_EQ(stored.attempts[0].record.throw_sequence[1]["sense"], "left");
+  EXPECT_EQ(stored.attempts.size(), 1u);
+  if (stored.attempts.empty()) return {};
+  EXPECT_EQ(stored.attempts[0].record.knot_type, tied);
+  EXPECT_EQ(stored.attempts[0].record.throw_sequence.size(), 2u);
+  return stored.attempts[0].record;
+}
+
+TEST(InstrumentTie, TrainingStoresTheScriptedSquareKnotAsAPassingAttempt) {
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  const db::AttemptRecord record = expect_stored_as_passing("square", "tie-square-knot", "square");
+  ASSERT_EQ(record.throw_sequence.size(), 2u);
+  EXPECT_EQ(record.throw_sequence[0]["sense"], "right");
+  EXPECT_EQ(record.throw_sequence[1]["sense"], "left");
+}
+
+TEST(InstrumentTie, TrainingStoresTheScriptedSurgeonsKnotAsAPassingAttempt) {
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  const db::AttemptRecord record = expect_stored_as_passing("surgeon", "tie-surgeons-knot", "surgeon");
+  ASSERT_EQ(record.throw_sequence.size(), 2u);
+  EXPECT_EQ(record.throw_sequence[0]["wraps"], 2);
+  EXPECT_EQ(record.throw_sequence[1]["wraps"], 1);
+  EXPECT_EQ(record.throw_sequence[1]["alternates"], true);
 }
 
 // A scripted tie stored for the square-knot exercise that tied `tied` instead: stored, scored 0
