@@ -4,7 +4,7 @@ tissue bite's nodes pinned), data/scenes/instrument-tie-stitch.json (the same th
 environment's stitch instead), data/scenes/instrument-tie-long.json and
 data/trajectories/tie-KNOT-{left,right}.json. Run from the repository root after a build:
 `python3 tools/make_ties.py [KNOT ...]` (KNOT: single, single-novice, square, square-novice, granny,
-square-dropped, surgeon; default all; single-long is always written with its scene).
+square-dropped, surgeon, fls; default all; single-long is always written with its scene).
 
 The scene: 3-0 nylon through a 1 cm bite, the long end rising steeply from the -x hole (away from the
 camera) and held near its end by the right needle driver (short 10 mm jaws; they close on it in the
@@ -28,8 +28,8 @@ after the first throw the left lets the tail go on its own side, the right wraps
 held up over the knot, and the left takes the tail where a simulation of the plan so far puts it
 (plan_later_throws(); this needs the built lapknot, LAPKNOT). The surgeon's knot starts with a
 double throw, which that C-loop does not tie: plan_double_first_throw() has the left wait at the
-tail while the right wraps its jaws. The FLS knot (a double, then two singles) is not tied yet, nor
-is the stitched scene (docs/ties.md lists what was measured)."""
+tail while the right wraps its jaws. The FLS knot adds a third throw to it, of the first throw's sense.
+The stitched scene is not tied yet (docs/ties.md lists what was measured)."""
 import json, math, os
 
 # ---------------------------------------------------------------- small vector helpers
@@ -405,6 +405,14 @@ SECOND_THROW = {
                 "slack": 0.2953540778233697, "open": 0.4343338972768761, "take": 162, "take_dz": 0.0005263428463458631,
                 "approach_dz": 0.00021472502291943529, "feed": 0.10853307780710447, "back": 0.008566230674764037,
                 "pull_left": [-0.019843371695788703, -0.0031391532809107066, 0.01599320985419597], "pull_right": [0.05287922022887889, 0.0035619223149437884, 0.007093081424901338]},
+    # The FLS knot's third throw, after the surgeon's two: the first throw's sense again (so it
+    # alternates with the second). Its lay-down grips are 20% nearer LATER_KNOT than the search's
+    # draw, which broke the thread as the throw was laid down.
+    "fls-third": {"ease": 0.12147799097573415, "wrap_off": [-0.007586415286408924, -0.005964238210954274, 0.024442912333718217],
+                "wrap_along": 0.007178974086444496, "orbit": 0.011906962220994355, "sense": 1, "over": 129.21815579224278,
+                "slack": 0.22234894143896008, "open": 0.5106570370043018, "take": 158, "take_dz": 0.00044685074804142854,
+                "approach_dz": 0.002810926626317858, "feed": 0.04959145378912838, "back": 0.014152009915075175,
+                "pull_left": [-0.01543656790211971, 0.00046252545996457314, 0.013117761321757761], "pull_right": [0.0417641122262474, 0.0009359287638742095, 0.008956177036735982]},
 }
 
 def simulate(scene_path, left, right):
@@ -599,6 +607,7 @@ LATER_KNOTS = {  # on data/scenes/instrument-tie-long.json: the first throw, the
     "granny": (["granny"],),
     "square-dropped": (["square"], False, True),  # the square's second throw, its tail dropped
     "surgeon": (["surgeon"], False, False, True),  # a double first throw, then a single of the other sense
+    "fls": (["surgeon", "fls-third"], False, False, True),  # the FLS intracorporeal knot: double, single, single, alternating
 }
 
 if __name__ == "__main__":

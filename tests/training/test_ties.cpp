@@ -246,24 +246,35 @@ TEST(InstrumentTie, SelfFrictionHoldsTheLaidDownFirstThrowOnceTheTailIsLetGo) {
   std::filesystem::remove_all(dir);
 }
 
-// A knot of two throws on the long-end scene (tools/make_ties.py: the second throw taken with the
-// tail where the simulation put it): sound, the classified type, the tracker's two throws (the
-// first of first_wraps wraps, the second single) with the given senses, and the knot-security pull.
-void expect_two_throw_knot(const TieRun& run, const std::string& type, const std::string& second_sense, int first_wraps = 1) {
-  expect_physically_sound(run, 0.5);
+// One throw as the script ties it: its wraps round the left jaws and its sense.
+struct ScriptedThrow {
+  int wraps;
+  std::string sense;
+};
+
+// A knot of several throws on the long-end scene (tools/make_ties.py: each later throw taken with
+// the tail where the simulation put it): sound (the peak under tension_limit of the breaking load),
+// the classified type, the tracker's throws as scripted (each alternating when its sense differs
+// from the one before), one grasp of the tail per throw, and the knot-security pull.
+void expect_tied_as_scripted(const TieRun& run, const std::string& type, const std::vector<ScriptedThrow>& script,
+                             double tension_limit = 0.5) {
+  expect_physically_sound(run, tension_limit);
   const auto& knot = run.session.knot;
   EXPECT_EQ(knot.final.type, type);
-  ASSERT_EQ(knot.throws.size(), 2u);
-  EXPECT_EQ(knot.throws[0].wraps, first_wraps);
-  EXPECT_EQ(knot.throws[1].wraps, 1);
-  EXPECT_EQ(knot.throws[0].sense, "right");
-  EXPECT_EQ(knot.throws[1].sense, second_sense);
-  EXPECT_EQ(knot.throws[1].alternates, second_sense != "right");
+  ASSERT_EQ(knot.throws.size(), script.size());
+  for (std::size_t i = 0; i < script.size(); ++i) {
+    SCOPED_TRACE("throw " + std::to_string(i + 1));
+    EXPECT_EQ(knot.throws[i].wraps, script[i].wraps);
+    EXPECT_EQ(knot.throws[i].sense, script[i].sense);
+    if (i > 0) {
+      EXPECT_EQ(knot.throws[i].alternates, script[i].sense != script[i - 1].sense);
+    }
+  }
   // One grasp of the tail per throw by the left, and the right's one of the long end.
   int grasps[2] = {0, 0};
   for (const auto& e : run.session.events)
     if (e.kind == hw::EventKind::grasp) ++grasps[e.instrument];
-  EXPECT_EQ(grasps[0], 2);
+  EXPECT_EQ(grasps[0], static_cast<int>(script.size()));
   EXPECT_EQ(grasps[1], 1);
   const auto security = training::knot_security(run.session.scene, run.session.final_state);
   EXPECT_TRUE(security.completed);
@@ -276,12 +287,12 @@ TEST(InstrumentTie, SquareKnotIsTwoThrowsOfOppositeSense) {
   // half a turn round them when it starts); the hands do not cross, so the knot is square.
   // Measured peak tension 6.5 N (granny 7.7 N).
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  expect_two_throw_knot(run_tie("square", kLongScene), "square", "left");
+  expect_tied_as_scripted(run_tie("square", kLongScene), "square", {{1, "right"}, {1, "left"}});
 }
 
 TEST(InstrumentTie, GrannyKnotIsTwoThrowsOfTheSameSense) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  expect_two_throw_knot(run_tie("granny", kLongScene), "granny", "right");
+  expect_tied_as_scripted(run_tie("granny", kLongScene), "granny", {{1, "right"}, {1, "right"}});
 }
 
 TEST(InstrumentTie, SurgeonsKnotIsADoubleThrowThenASingleOfTheOtherSense) {
@@ -292,12 +303,20 @@ TEST(InstrumentTie, SurgeonsKnotIsADoubleThrowThenASingleOfTheOtherSense) {
   // load), in the two-turn orbit, where the long end is pulled round the jaws.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
   const TieRun run = run_tie("surgeon", kLongScene);
-  expect_two_throw_knot(run, "surgeon", "left", 2);
+  expect_tied_as_scripted(run, "surgeon", {{2, "right"}, {1, "left"}});
   // The long end went twice round the left jaws in the first throw (the tracker counts the wraps
   // from the crossings; this counts the turns about the jaws while the left held the tail).
   EXPECT_GT(run.max_wrap_turns, 2.0);
 }
 
+
+TEST(InstrumentTie, FlsKnotIsADoubleThrowThenTwoSinglesEachOfTheOtherSense) {
+  // tools/make_ties.py fls: the surgeon's knot's two throws, then a third of the first throw's
+  // sense, planned the same way. Measured peak tension 22.5 N (73% of the breaking load), on the
+  // tail beside the left's jaws as it backs out with it in the third throw.
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  expect_tied_as_scripted(run_tie("fls", kLongScene), "fls-intracorporeal", {{2, "right"}, {1, "left"}, {1, "right"}}, 0.8);
+}
 
 TEST(InstrumentTie, NoviceSquareKnotIsSlowerWithMoreMotionAndForce) {
   // The novice's square knot (tools/make_ties.py square-novice): every move 1.5 times slower, the
@@ -309,7 +328,7 @@ TEST(InstrumentTie, NoviceSquareKnotIsSlowerWithMoreMotionAndForce) {
   const curriculum::Exercise& exercise = *ties.find("tie-square-knot");
   TieRun expert = run_tie("square", kLongScene);
   TieRun novice = run_tie("square-novice", kLongScene);
-  expect_two_throw_knot(novice, "square", "left");
+  expect_tied_as_scripted(novice, "square", {{1, "right"}, {1, "left"}});
   EXPECT_GT(novice.peak_tension, expert.peak_tension);
   const auto a = training::assess_session(expert.session, exercise);
   const auto b = training::assess_session(novice.session, exercise, &expert.session.trace);
@@ -323,8 +342,9 @@ TEST(InstrumentTie, NoviceSquareKnotIsSlowerWithMoreMotionAndForce) {
 
 
 // A scripted tie stored for `exercise`, which asks for the knot it ties (`tied`): a passing
-// attempt, stored with two throws. Returns the stored attempt's record.
-db::AttemptRecord expect_stored_as_passing(const std::string& knot, const std::string& exercise, const std::string& tied) {
+// attempt, stored with its `throws` throws. Returns the stored attempt's record.
+db::AttemptRecord expect_stored_as_passing(const std::string& knot, const std::string& exercise, const std::string& tied,
+                                           std::size_t throws) {
   const StoredTie stored = train_tie(knot, exercise);
   const auto& r = stored.result;
   EXPECT_EQ(r.knot_type, tied);
@@ -334,13 +354,13 @@ db::AttemptRecord expect_stored_as_passing(const std::string& knot, const std::s
   EXPECT_EQ(stored.attempts.size(), 1u);
   if (stored.attempts.empty()) return {};
   EXPECT_EQ(stored.attempts[0].record.knot_type, tied);
-  EXPECT_EQ(stored.attempts[0].record.throw_sequence.size(), 2u);
+  EXPECT_EQ(stored.attempts[0].record.throw_sequence.size(), throws);
   return stored.attempts[0].record;
 }
 
 TEST(InstrumentTie, TrainingStoresTheScriptedSquareKnotAsAPassingAttempt) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const db::AttemptRecord record = expect_stored_as_passing("square", "tie-square-knot", "square");
+  const db::AttemptRecord record = expect_stored_as_passing("square", "tie-square-knot", "square", 2);
   ASSERT_EQ(record.throw_sequence.size(), 2u);
   EXPECT_EQ(record.throw_sequence[0]["sense"], "right");
   EXPECT_EQ(record.throw_sequence[1]["sense"], "left");
@@ -348,11 +368,24 @@ TEST(InstrumentTie, TrainingStoresTheScriptedSquareKnotAsAPassingAttempt) {
 
 TEST(InstrumentTie, TrainingStoresTheScriptedSurgeonsKnotAsAPassingAttempt) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const db::AttemptRecord record = expect_stored_as_passing("surgeon", "tie-surgeons-knot", "surgeon");
+  const db::AttemptRecord record = expect_stored_as_passing("surgeon", "tie-surgeons-knot", "surgeon", 2);
   ASSERT_EQ(record.throw_sequence.size(), 2u);
   EXPECT_EQ(record.throw_sequence[0]["wraps"], 2);
   EXPECT_EQ(record.throw_sequence[1]["wraps"], 1);
   EXPECT_EQ(record.throw_sequence[1]["alternates"], true);
+}
+
+TEST(InstrumentTie, TrainingStoresTheScriptedFlsKnotAsAPassingAttempt) {
+  // The tie-fls-knot exercise asks for the FLS task's knot, which must also hold under the
+  // security pull (knot.secure); the scripted tie passes it within the task's 112 s.
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  const db::AttemptRecord record = expect_stored_as_passing("fls", "tie-fls-knot", "fls-intracorporeal", 3);
+  ASSERT_EQ(record.throw_sequence.size(), 3u);
+  EXPECT_EQ(record.throw_sequence[0]["wraps"], 2);
+  for (int i : {1, 2}) {
+    EXPECT_EQ(record.throw_sequence[i]["wraps"], 1);
+    EXPECT_EQ(record.throw_sequence[i]["alternates"], true);
+  }
 }
 
 // A scripted tie stored for the square-knot exercise that tied `tied` instead: stored, scored 0
