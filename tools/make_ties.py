@@ -4,7 +4,7 @@ tissue bite's nodes pinned), data/scenes/instrument-tie-stitch.json (the same th
 environment's stitch instead), data/scenes/instrument-tie-long.json and
 data/trajectories/tie-KNOT-{left,right}.json. Run from the repository root after a build:
 `python3 tools/make_ties.py [KNOT ...]` (KNOT: single, single-novice, square, square-novice, granny,
-square-dropped, surgeon, fls; default all; single-long is always written with its scene).
+square-dropped, surgeon, fls, surgeon-tangled; default all; single-long is always written with its scene).
 
 The scene: 3-0 nylon through a 1 cm bite, the long end rising steeply from the -x hole (away from the
 camera) and held near its end by the right needle driver (short 10 mm jaws; they close on it in the
@@ -399,7 +399,7 @@ SECOND_THROW = {
                "sense": +1, "over": 47.46, "slack": 0.12905, "open": 0.48884, "take": 157, "take_dz": 0.00045,
                "approach_dz": 0.00684, "feed": 0.38876, "back": 0.00895,
                "pull_left": [-0.01697, -0.0037, 0.0086], "pull_right": [0.05769, 0.00484, 0.0072]},
-    # The surgeon's knot's second throw, after the double first throw (DOUBLE_FIRST): the other sense.
+    # The surgeon's knot's second throw, after the double first throw (DOUBLE_FIRST["surgeon"]): the other sense.
     "surgeon": {"ease": 0.2826510500495375, "wrap_off": [0.0018830953230400023, 0.001603023828827127, 0.022215205343862968],
                 "wrap_along": 0.010512572126683578, "orbit": 0.011559145098637476, "sense": -1, "over": 219.05447376885607,
                 "slack": 0.2953540778233697, "open": 0.4343338972768761, "take": 162, "take_dz": 0.0005263428463458631,
@@ -519,7 +519,7 @@ def take_tail_and_lay_down(left, right, p, nodes_now, s=1.0, novice=False, drop=
 # double wrap slides off its jaw tips over the tail. The values were found by random search
 # (docs/ties.md, "The double first throw"). The outcome is chaotic in them (rounded to a
 # micrometre, the same plan broke the thread), so they are kept as the search drew them.
-DOUBLE_FIRST = {
+DOUBLE_FIRST = {  # parameter sets of plan_double_first_throw()
     # pre_back, pre_up: m short of the take along the left's axis, and above it, where the left
     # waits with closed jaws during the wrap; wrap_at: m from the left hinge to the wrap's centre;
     # orbit: m, the right's circle; over: degrees beyond the whole turns; slack: fraction of the way
@@ -527,15 +527,28 @@ DOUBLE_FIRST = {
     # take_along: m from the hinge where the jaws take it; stub: links of tail beyond them;
     # hold_tight: the jaws as the left backs out; feed: fraction of the way the right comes towards
     # the long end's hole meanwhile; pull_left_x, pull_right_x: where the throw is laid down.
-    "pre_back": 0.003402224691248139, "pre_up": 0.0008141964480255592, "wrap_at": 0.0014915471392760058,
-    "orbit": 0.008547582550867346, "over": 258.50734139274044, "slack": 0.2606207709688385,
-    "open": 0.45632761498211455, "take_along": 0.007011631920735397, "stub": 2,
-    "hold_tight": 0.21589468423006902, "feed": 0.2853663223948003, "pull_left_x": -0.02376999776685427,
-    "pull_right_x": 0.050901478885115245,
+    "surgeon": {
+        "pre_back": 0.003402224691248139, "pre_up": 0.0008141964480255592, "wrap_at": 0.0014915471392760058,
+        "orbit": 0.008547582550867346, "over": 258.50734139274044, "slack": 0.2606207709688385,
+        "open": 0.45632761498211455, "take_along": 0.007011631920735397, "stub": 2,
+        "hold_tight": 0.21589468423006902, "feed": 0.2853663223948003, "pull_left_x": -0.02376999776685427,
+        "pull_right_x": 0.050901478885115245,
+    },
+    # A double throw that tangles, for the assessment to score as the failed attempt it is (a draw
+    # of the same search): a smaller circle about a point just behind the hinge, and the right
+    # feeding more long end in as the left backs out. The thread ends in a 7_1 knot, the two
+    # strands twisted seven half-turns round each other: none of the surgical knots ("other").
+    "tangled": {
+        "pre_back": 0.001257218103906662, "pre_up": 0.003894635490777075, "wrap_at": -0.000913342651534651,
+        "orbit": 0.006536004919314421, "over": 269.66122351781553, "slack": 0.1804847895532508,
+        "open": 0.5701344203353795, "take_along": 0.007562003192865029, "stub": 4,
+        "hold_tight": 0.2026345921982345, "feed": 0.4978620014895498, "pull_left_x": -0.021453160257447115,
+        "pull_right_x": 0.05189403340067329,
+    },
 }
 
 def plan_double_first_throw(nodes, p, wraps=2, sense=+1):
-    """The long-end scene's first throw with `wraps` turns (a DOUBLE_FIRST set): the left waits at
+    """The long-end scene's first throw with `wraps` turns (p: a DOUBLE_FIRST set): the left waits at
     the tail while the right wraps its jaws. Returns the two tracks."""
     tail_grip = len(nodes) - 1 - p["stub"]
     right = Track("right", nodes[3], 0.45)
@@ -579,15 +592,16 @@ def plan_double_first_throw(nodes, p, wraps=2, sense=+1):
     right.wait_until(end)
     return left, right
 
-def plan_later_throws(scene_path, nodes, throws, novice=False, drop_last=False, double_first=False):
-    """The long-end scene's first throw (plan_tie, or with double_first plan_double_first_throw),
+def plan_later_throws(scene_path, nodes, throws, novice=False, drop_last=False, double_first=None):
+    """The long-end scene's first throw (plan_tie, or plan_double_first_throw with the DOUBLE_FIRST
+    set named double_first),
     then each entry of `throws` (a SECOND_THROW parameter set), each tail taken where the
     simulation of the plan so far puts it. A novice is NOVICE_SLOWER throughout, wanders and
     hesitates, and pulls harder. drop_last: the last throw's tail slips out of the left's jaws as
     it backs out."""
     s = NOVICE_SLOWER if novice else 1.0
     if double_first:
-        left, right = plan_double_first_throw(nodes, DOUBLE_FIRST)
+        left, right = plan_double_first_throw(nodes, DOUBLE_FIRST[double_first])
     else:
         left, right, _, _ = plan_tie(nodes, [1], [+1], novice=novice)
     for k, p in enumerate(throws):
@@ -601,13 +615,14 @@ KNOTS = {  # on data/scenes/instrument-tie.json: (wraps per throw, senses[, novi
     "single": ([1], [+1]),
     "single-novice": ([1], [+1], True),
 }
-LATER_KNOTS = {  # on data/scenes/instrument-tie-long.json: the first throw, then these SECOND_THROW sets[, novice[, drop_last[, double_first]]]
+LATER_KNOTS = {  # on data/scenes/instrument-tie-long.json: the first throw, then these SECOND_THROW sets[, novice[, drop_last[, DOUBLE_FIRST set]]]
     "square": (["square"],),
     "square-novice": (["square"], True),
     "granny": (["granny"],),
     "square-dropped": (["square"], False, True),  # the square's second throw, its tail dropped
-    "surgeon": (["surgeon"], False, False, True),  # a double first throw, then a single of the other sense
-    "fls": (["surgeon", "fls-third"], False, False, True),  # the FLS intracorporeal knot: double, single, single, alternating
+    "surgeon": (["surgeon"], False, False, "surgeon"),  # a double first throw, then a single of the other sense
+    "fls": (["surgeon", "fls-third"], False, False, "surgeon"),  # the FLS intracorporeal knot: double, single, single, alternating
+    "surgeon-tangled": ([], False, False, "tangled"),  # a double first throw that tangles, and nothing more
 }
 
 if __name__ == "__main__":

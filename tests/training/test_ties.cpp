@@ -388,17 +388,19 @@ TEST(InstrumentTie, TrainingStoresTheScriptedFlsKnotAsAPassingAttempt) {
   }
 }
 
-// A scripted tie stored for the square-knot exercise that tied `tied` instead: stored, scored 0
-// with the reason, and the exercise not made proficient. Returns the stored attempt's record.
-db::AttemptRecord expect_stored_as_failed_square(const std::string& knot, const std::string& tied) {
-  const StoredTie stored = train_tie(knot, "tie-square-knot");
+// A scripted tie stored for `exercise`, which requires `required`, that tied `tied` instead:
+// stored, scored 0 with the reason, and the exercise not made proficient. Returns the stored
+// attempt's record.
+db::AttemptRecord expect_stored_as_failed(const std::string& knot, const std::string& exercise, const std::string& required,
+                                          const std::string& tied) {
+  const StoredTie stored = train_tie(knot, exercise);
   const auto& r = stored.result;
   EXPECT_EQ(r.knot_type, tied);
   EXPECT_EQ(r.assessment.score.score, 0.0);
   EXPECT_TRUE(r.assessment.score.zeroed);
   EXPECT_FALSE(r.assessment.score.knot_type_correct);
   bool says_why = false;
-  for (const auto& reason : r.assessment.score.reasons) says_why = says_why || reason.find(tied + " tied, square required") != std::string::npos;
+  for (const auto& reason : r.assessment.score.reasons) says_why = says_why || reason.find(tied + " tied, " + required + " required") != std::string::npos;
   EXPECT_TRUE(says_why);
   EXPECT_NE(r.status, curriculum::ExerciseStatus::proficient);
   EXPECT_EQ(stored.attempts.size(), 1u);
@@ -412,7 +414,7 @@ TEST(InstrumentTie, AGrannyTiedForTheSquareKnotIsStoredAsTheFailedAttemptItIs) {
   // A trainee who ties a granny where the exercise asks for a square knot fails the attempt: it is
   // stored and scored 0 with the reason, not passed or dropped.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  EXPECT_EQ(expect_stored_as_failed_square("granny", "granny").throw_sequence.size(), 2u);
+  EXPECT_EQ(expect_stored_as_failed("granny", "tie-square-knot", "square", "granny").throw_sequence.size(), 2u);
 }
 
 TEST(InstrumentTie, ATailDroppedInTheSecondThrowIsStoredAsTheFailedAttemptItIs) {
@@ -421,9 +423,22 @@ TEST(InstrumentTie, ATailDroppedInTheSecondThrowIsStoredAsTheFailedAttemptItIs) 
   // the second wrap comes off its jaws empty. Only the first throw is left, and the attempt is
   // stored as the failure it is, not passed or hidden.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const db::AttemptRecord record = expect_stored_as_failed_square("square-dropped", "overhand");
+  const db::AttemptRecord record = expect_stored_as_failed("square-dropped", "tie-square-knot", "square", "overhand");
   ASSERT_EQ(record.throw_sequence.size(), 1u);
   EXPECT_EQ(record.throw_sequence[0]["sense"], "right");
+}
+
+TEST(InstrumentTie, ATangledDoubleThrowIsStoredAsTheFailedAttemptItIs) {
+  // tools/make_ties.py surgeon-tangled: a double first throw that goes wrong (a smaller circle just
+  // behind the left's hinge), and the trainee stops there. The thread ends twisted into a 7_1 knot,
+  // none of the surgical knots; stored for the surgeon's knot, the attempt fails and says why.
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  const TieRun run = run_tie("surgeon-tangled", kLongScene);
+  expect_physically_sound(run, 1.0);  // a tangle, not a break: measured peak 24.4 N
+  EXPECT_EQ(run.session.knot.final.type, "other");
+  EXPECT_TRUE(run.session.knot.throws.empty());
+  const db::AttemptRecord record = expect_stored_as_failed("surgeon-tangled", "tie-surgeons-knot", "surgeon", "other");
+  EXPECT_TRUE(record.throw_sequence.empty());
 }
 
 TEST(InstrumentTie, TheLongEndSceneLeavesWhatASecondWrapNeedsFree) {
