@@ -24,3 +24,8 @@ add_test(NAME cli.demo
 set_tests_properties(cli.demo cli.run_record_replay PROPERTIES TIMEOUT 600)
 add_test(NAME cli.instrument_tie_single_throw
          COMMAND sh -c "'${lapknot_cli}' run '${PROJECT_SOURCE_DIR}/data/scenes/instrument-tie.json' --left scripted:'${PROJECT_SOURCE_DIR}/data/trajectories/tie-single-left.json' --right scripted:'${PROJECT_SOURCE_DIR}/data/trajectories/tie-single-right.json' | grep -q 'knot: overhand (first throw single (right)'")
+# `lapknot knot classify` on the simulated frames of the FLS tie (double, single, single): the type
+# and, from the frames, the throw sequence.
+add_test(NAME cli.instrument_tie_fls_classify
+         COMMAND sh -c "mkdir -p ${work} && d='${PROJECT_SOURCE_DIR}/data' && '${lapknot_cli}' run $d/scenes/instrument-tie-long.json --left scripted:$d/trajectories/tie-fls-left.json --right scripted:$d/trajectories/tie-fls-right.json --out ${work}/fls.json > /dev/null && '${lapknot_cli}' knot classify ${work}/fls.json > ${work}/fls-knot.json && grep -q '\"type\": *\"fls-intracorporeal\"' ${work}/fls-knot.json && grep -q 'first throw double (right); second throw single, alternating; third throw single, alternating' ${work}/fls-knot.json")
+set_tests_properties(cli.instrument_tie_fls_classify PROPERTIES TIMEOUT 600)
