@@ -1,6 +1,8 @@
 // lapknot demo: the README's main command. A demo database in a local file, two demo trainees, the
 // first exercise of the bundled curriculum trained with scripted instruments (an expert and a
-// novice trajectory), and the cohort HTML report.
+// novice trajectory), then the square knot tied in the full simulation by each (the expert's tie
+// the novice's economy-of-motion reference), and the cohort HTML report.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -14,8 +16,20 @@
 namespace lapknot::cli {
 namespace {
 
-std::string trajectory(const std::string& exercise, const std::string& level, const char* side) {
-  return "scripted:" + std::string(LAPKNOT_SOURCE_DIR) + "/data/trajectories/" + exercise + "-" + level + "-" + side + ".json";
+std::string trajectory(const std::string& name, const char* side) {
+  return "scripted:" + std::string(LAPKNOT_SOURCE_DIR) + "/data/trajectories/" + name + "-" + side + ".json";
+}
+
+void print_attempt(const db::Trainee& trainee, int k, const training::TrainResult& r) {
+  std::printf("demo: %-20s attempt %d of %s: score %5.1f %s", trainee.display_name.c_str(), k, r.exercise_id.c_str(),
+              r.assessment.score.score, r.assessment.score.passed ? "passed" : "not passed");
+  if (r.knot_type != "unknot" && !r.knot_type.empty()) std::printf(", %s tied", r.knot_type.c_str());
+  if (const auto economy = r.assessment.metrics.value("economy.path_length"); economy && std::isfinite(*economy)) {
+    std::printf(", path %.2f times the expert's", *economy);
+  }
+  for (const auto& reason : r.assessment.score.reasons) std::printf("; %s", reason.c_str());
+  for (const auto& u : r.unlocked) std::printf("; unlocked %s", u.c_str());
+  std::printf("\n");
 }
 
 int demo(const Args& input) {
@@ -39,16 +53,26 @@ int demo(const Args& input) {
     for (const auto& [trainee, level] : {std::pair{expert, "expert"}, std::pair{novice, "novice"}}) {
       for (int k = 0; k < repeats; ++k) {
         training::TrainOptions options;
-        options.devices = {trajectory(exercise, level, "left"), trajectory(exercise, level, "right")};
+        const std::string name = exercise + "-" + level;
+        options.devices = {trajectory(name, "left"), trajectory(name, "right")};
         options.recordings_dir = recordings_dir(db_path);
         options.exercise_id = exercise;
-        const auto r = training::train(database, c, trainee, options);
-        std::printf("demo: %-20s attempt %d of %s: score %5.1f %s", trainee.display_name.c_str(), k + 1, exercise.c_str(),
-                    r.assessment.score.score, r.assessment.score.passed ? "passed" : "not passed");
-        for (const auto& reason : r.assessment.score.reasons) std::printf("; %s", reason.c_str());
-        for (const auto& u : r.unlocked) std::printf("; unlocked %s", u.c_str());
-        std::printf("\n");
+        print_attempt(trainee, k + 1, training::train(database, c, trainee, options));
       }
+    }
+    // The square knot, tied by instruments in the full simulation (data/curricula/instrument-ties.json,
+    // tools/make_ties.py): once by each; the expert's tie is the novice's economy-of-motion reference.
+    const curriculum::Curriculum ties = curriculum::load_curriculum(std::string(LAPKNOT_SOURCE_DIR) + "/data/curricula/instrument-ties.json");
+    training::TrainResult expert_tie;
+    for (const auto& [trainee, name] : {std::pair{expert, "tie-square"}, std::pair{novice, "tie-square-novice"}}) {
+      training::TrainOptions options;
+      options.devices = {trajectory(name, "left"), trajectory(name, "right")};
+      options.recordings_dir = recordings_dir(db_path);
+      options.exercise_id = "tie-square-knot";
+      if (trainee.id == novice.id) options.expert = &expert_tie.session.trace;
+      training::TrainResult r = training::train(database, ties, trainee, options);
+      print_attempt(trainee, 1, r);
+      if (trainee.id == expert.id) expert_tie = std::move(r);
     }
     const std::string report_path = out_dir + "/cohort-report.html";
     std::ofstream report(report_path);
@@ -65,7 +89,8 @@ const Registrar registrar({"demo", "the demo: two trainees train the first exerc
                            "usage: lapknot demo [--out DIR] [--attempts N]\n\n"
                            "Creates DIR/lapknot-demo.db (default DIR: ./demo-output), adds an expert and a novice demo\n"
                            "trainee, has each train the curriculum's first exercise N times (default 5) with scripted\n"
-                           "instruments, and writes DIR/cohort-report.html.",
+                           "instruments, then tie the square knot once (data/curricula/instrument-ties.json, the\n"
+                           "expert's tie the novice's economy-of-motion reference), and writes DIR/cohort-report.html.",
                            demo});
 
 }  // namespace

@@ -128,6 +128,8 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   spec.devices = options.devices;
   spec.record_path = result.recording_path;
   spec.paced = options.paced;
+  spec.on_tick = options.on_tick;
+  spec.on_substep = options.on_substep;
   SessionResult session = run_session(spec);
   result.assessment = assess_session(session, exercise, options.expert);
   result.knot_type = session.knot.final.type;
@@ -168,6 +170,7 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.knot_type = session.knot.final.type == "unknot" ? "none" : session.knot.final.type;
   record.throw_sequence = summary["knot"]["throws"];
   result.attempt_id = database.insert_attempt(record, progress);
+  result.session = std::move(session);
   return result;
 }
 

@@ -3,6 +3,7 @@
 // rubric), and train: run the trainee's next open exercise, store the attempt and the progress
 // it makes in the database, all in one transaction.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,6 +45,9 @@ struct TrainOptions {
   std::string exercise_id;                    // "" = the next open exercise
   const assess::AttemptTrace* expert = nullptr;
   bool paced = false;
+  // Passed on to the session (SessionSpec): e.g. a test checking every physics step of the attempt.
+  std::function<void(const engine::RealtimeLoop&)> on_tick;
+  std::function<void(const physics::ThreadState&)> on_substep;
 };
 
 struct TrainResult {
@@ -54,6 +58,8 @@ struct TrainResult {
   std::vector<std::string> unlocked;          // exercises newly opened by this attempt
   curriculum::ExerciseStatus status = curriculum::ExerciseStatus::open;
   std::string knot_type;
+  SessionResult session;                      // the attempt as run: its trace (e.g. the expert reference of a later
+                                              // attempt), knot, events and final state
 };
 
 // Throws InputError when nothing is open or the exercise is locked; the attempt is stored only
