@@ -48,20 +48,31 @@ double winding_about(const std::vector<physics::Vec3>& x, int from, int to, cons
   return total;
 }
 
+std::string temp_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("lapknot-ties-" + std::to_string(::getpid()) + "-" + name);
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+
 struct TieRun {
   training::SessionResult session;
   int pass_throughs = 0;        // physics sub-steps in which two links passed through each other
   double peak_tension = 0;      // N, largest link tension outside the pinned tissue bite
   double max_wrap_turns = 0;    // turns of the long end about the left jaws (signed, largest |.|)
+  // Run as an attempt at an exercise: what training::train returned, and the attempts the
+  // database then lists for the trainee.
+  training::TrainResult trained;
+  std::vector<db::Attempt> attempts;
 };
 
+// A scripted tie, measured at every physics sub-step and tick. With `exercise` (of
+// data/curricula/instrument-ties.json, whose scene must be scene_path) it runs through
+// training::train as an attempt by a new trainee in a fresh database, so that one session gives
+// both the physics checks and the stored attempt.
 TieRun run_tie(const std::string& knot, const std::string& scene_path = kRoot + "/data/scenes/instrument-tie.json",
-             double max_duration = 600) {
-  training::SessionSpec spec;
-  spec.scene_path = scene_path;
-  spec.max_duration = max_duration;
-  spec.devices = tie_devices(knot);
-  const engine::Scene scene = engine::load_scene(spec.scene_path);
+               double max_duration = 600, const std::string& exercise = "") {
+  const engine::Scene scene = engine::load_scene(scene_path);
   std::set<int> pinned;
   for (const auto& c : scene.controls) pinned.insert(c.node);
   const int hole = *pinned.begin();  // the long end (node 0 side) leaves the bite here
@@ -70,11 +81,11 @@ TieRun run_tie(const std::string& knot, const std::string& scene_path = kRoot + 
   // (a released tail springing back), and a straight line between whole ticks then crosses links
   // that no sub-step passed through.
   std::vector<physics::Vec3> previous = scene.initial.position;
-  spec.on_substep = [&](const physics::ThreadState& s) {
+  const auto on_substep = [&](const physics::ThreadState& s) {
     if (physics::testing::find_pass_through(previous, s.position).found()) ++run.pass_throughs;
     previous = s.position;
   };
-  spec.on_tick = [&](const engine::RealtimeLoop& loop) {
+  const auto on_tick = [&](const engine::RealtimeLoop& loop) {
     const auto& x = loop.state().position;
     const auto& model = loop.simulator().model();
     // From the second tick: the long-end scene starts with its end link 1% stretched (7 N; its shape
@@ -92,7 +103,35 @@ TieRun run_tie(const std::string& knot, const std::string& scene_path = kRoot + 
       if (std::abs(turns) > std::abs(run.max_wrap_turns)) run.max_wrap_turns = turns;
     }
   };
-  run.session = training::run_session(spec);
+  if (exercise.empty()) {
+    training::SessionSpec spec;
+    spec.scene_path = scene_path;
+    spec.max_duration = max_duration;
+    spec.devices = tie_devices(knot);
+    spec.on_substep = on_substep;
+    spec.on_tick = on_tick;
+    run.session = training::run_session(spec);
+    return run;
+  }
+  const std::string dir = temp_dir("train-" + knot);
+  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
+  EXPECT_TRUE(std::filesystem::equivalent(ties.find(exercise)->scene_path, scene_path)) << exercise;
+  {
+    db::Database database = db::Database::open(dir + "/t.db");
+    const db::Trainee trainee = database.add_trainee({"Scripted " + knot, "ties", std::nullopt});
+    training::TrainOptions options;
+    options.devices = tie_devices(knot);
+    options.recordings_dir = dir + "/recordings";
+    options.exercise_id = exercise;
+    options.on_substep = on_substep;
+    options.on_tick = on_tick;
+    run.trained = training::train(database, ties, trainee, options);
+    run.session = std::move(run.trained.session);
+    db::AttemptFilter filter;
+    filter.trainee_id = trainee.id;
+    run.attempts = database.list_attempts(filter);
+  }
+  std::filesystem::remove_all(dir);
   return run;
 }
 
@@ -120,37 +159,6 @@ constexpr bool kSanitizerBuild = true;
 constexpr bool kSanitizerBuild = false;
 #endif
 
-std::string temp_dir(const std::string& name) {
-  const auto p = std::filesystem::temp_directory_path() / ("lapknot-ties-" + std::to_string(::getpid()) + "-" + name);
-  std::filesystem::remove_all(p);
-  std::filesystem::create_directories(p);
-  return p.string();
-}
-// A scripted tie stored through training::train as an attempt at `exercise` by a new trainee, in a
-// fresh database; the attempts the database then lists for that trainee.
-struct StoredTie {
-  training::TrainResult result;
-  std::vector<db::Attempt> attempts;
-};
-StoredTie train_tie(const std::string& knot, const std::string& exercise) {
-  const std::string dir = temp_dir("train-" + knot);
-  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
-  StoredTie out;
-  {
-    db::Database database = db::Database::open(dir + "/t.db");
-    const db::Trainee trainee = database.add_trainee({"Scripted " + knot, "ties", std::nullopt});
-    training::TrainOptions options;
-    options.devices = tie_devices(knot);
-    options.recordings_dir = dir + "/recordings";
-    options.exercise_id = exercise;
-    out.result = training::train(database, ties, trainee, options);
-    db::AttemptFilter filter;
-    filter.trainee_id = trainee.id;
-    out.attempts = database.list_attempts(filter);
-  }
-  std::filesystem::remove_all(dir);
-  return out;
-}
 }  // namespace
 
 TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
@@ -187,8 +195,8 @@ TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
 
 TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const StoredTie stored = train_tie("single", "tie-single-throw");
-  const auto& r = stored.result;
+  const TieRun stored = run_tie("single", kRoot + "/data/scenes/instrument-tie.json", 600, "tie-single-throw");
+  const auto& r = stored.trained;
   EXPECT_EQ(r.knot_type, "overhand");
   ASSERT_TRUE(r.assessment.security);
   EXPECT_FALSE(r.assessment.security->untied);
@@ -282,40 +290,101 @@ void expect_tied_as_scripted(const TieRun& run, const std::string& type, const s
   EXPECT_EQ(security.type_after, type);
 }
 
-TEST(InstrumentTie, SquareKnotIsTwoThrowsOfOppositeSense) {
+// A tie run as an attempt at an exercise that asks for the knot it ties (`tied`): a passing
+// attempt, stored with its `throws` throws. Returns the stored attempt's record.
+db::AttemptRecord expect_stored_as_passing(const TieRun& run, const std::string& tied, std::size_t throws) {
+  const auto& r = run.trained;
+  EXPECT_EQ(r.knot_type, tied);
+  EXPECT_TRUE(r.assessment.score.knot_type_correct);
+  EXPECT_FALSE(r.assessment.score.zeroed);
+  EXPECT_GT(r.assessment.score.score, 0.0);
+  EXPECT_EQ(run.attempts.size(), 1u);
+  if (run.attempts.empty()) return {};
+  EXPECT_EQ(run.attempts[0].record.knot_type, tied);
+  EXPECT_EQ(run.attempts[0].record.throw_sequence.size(), throws);
+  return run.attempts[0].record;
+}
+
+// A tie run as an attempt at an exercise that requires `required`, which tied `tied` instead:
+// stored, scored 0 with the reason, and the exercise not made proficient. Returns the stored
+// attempt's record.
+db::AttemptRecord expect_stored_as_failed(const TieRun& run, const std::string& required, const std::string& tied) {
+  const auto& r = run.trained;
+  EXPECT_EQ(r.knot_type, tied);
+  EXPECT_EQ(r.assessment.score.score, 0.0);
+  EXPECT_TRUE(r.assessment.score.zeroed);
+  EXPECT_FALSE(r.assessment.score.knot_type_correct);
+  bool says_why = false;
+  for (const auto& reason : r.assessment.score.reasons) says_why = says_why || reason.find(tied + " tied, " + required + " required") != std::string::npos;
+  EXPECT_TRUE(says_why);
+  EXPECT_NE(r.status, curriculum::ExerciseStatus::proficient);
+  EXPECT_EQ(run.attempts.size(), 1u);
+  if (run.attempts.empty()) return {};
+  EXPECT_EQ(run.attempts[0].record.knot_type, tied);
+  EXPECT_EQ(run.attempts[0].record.score, 0.0);
+  return run.attempts[0].record;
+}
+
+// Each knot below is one session, run as an attempt at its exercise: the physics checks, the
+// classified type and throws, and the stored attempt.
+
+TEST(InstrumentTie, SquareKnotIsTwoThrowsOfOppositeSenseStoredAsAPassingAttempt) {
   // The second wrap goes round the left jaws the other way (1.5 turns: the long end already lies
   // half a turn round them when it starts); the hands do not cross, so the knot is square.
   // Measured peak tension 6.5 N (granny 7.7 N).
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  expect_tied_as_scripted(run_tie("square", kLongScene), "square", {{1, "right"}, {1, "left"}});
+  const TieRun run = run_tie("square", kLongScene, 600, "tie-square-knot");
+  expect_tied_as_scripted(run, "square", {{1, "right"}, {1, "left"}});
+  const db::AttemptRecord record = expect_stored_as_passing(run, "square", 2);
+  ASSERT_EQ(record.throw_sequence.size(), 2u);
+  EXPECT_EQ(record.throw_sequence[0]["sense"], "right");
+  EXPECT_EQ(record.throw_sequence[1]["sense"], "left");
 }
 
-TEST(InstrumentTie, GrannyKnotIsTwoThrowsOfTheSameSense) {
+TEST(InstrumentTie, GrannyKnotIsTwoThrowsOfTheSameSenseAndFailsTheSquareKnot) {
+  // A trainee who ties a granny where the exercise asks for a square knot fails the attempt: it is
+  // stored and scored 0 with the reason, not passed or dropped.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  expect_tied_as_scripted(run_tie("granny", kLongScene), "granny", {{1, "right"}, {1, "right"}});
+  const TieRun run = run_tie("granny", kLongScene, 600, "tie-square-knot");
+  expect_tied_as_scripted(run, "granny", {{1, "right"}, {1, "right"}});
+  EXPECT_EQ(expect_stored_as_failed(run, "square", "granny").throw_sequence.size(), 2u);
 }
 
-TEST(InstrumentTie, SurgeonsKnotIsADoubleThrowThenASingleOfTheOtherSense) {
+TEST(InstrumentTie, SurgeonsKnotIsADoubleThrowThenASingleOfTheOtherSenseStoredAsAPassingAttempt) {
   // tools/make_ties.py surgeon: the left waits at the tail, jaws closed, while the right winds the
   // long end twice round them near the hinge; the left then takes the tail and backs out, and the
   // double wrap slides off its jaw tips over it (plan_double_first_throw). The second throw is the
   // later throws' plan, wrapped the other way. Measured peak tension 15.2 N (49% of the breaking
   // load), in the two-turn orbit, where the long end is pulled round the jaws.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const TieRun run = run_tie("surgeon", kLongScene);
+  const TieRun run = run_tie("surgeon", kLongScene, 600, "tie-surgeons-knot");
   expect_tied_as_scripted(run, "surgeon", {{2, "right"}, {1, "left"}});
   // The long end went twice round the left jaws in the first throw (the tracker counts the wraps
   // from the crossings; this counts the turns about the jaws while the left held the tail).
   EXPECT_GT(run.max_wrap_turns, 2.0);
+  const db::AttemptRecord record = expect_stored_as_passing(run, "surgeon", 2);
+  ASSERT_EQ(record.throw_sequence.size(), 2u);
+  EXPECT_EQ(record.throw_sequence[0]["wraps"], 2);
+  EXPECT_EQ(record.throw_sequence[1]["wraps"], 1);
+  EXPECT_EQ(record.throw_sequence[1]["alternates"], true);
 }
 
-
-TEST(InstrumentTie, FlsKnotIsADoubleThrowThenTwoSinglesEachOfTheOtherSense) {
+TEST(InstrumentTie, FlsKnotIsADoubleThrowThenTwoSinglesEachOfTheOtherSenseStoredAsAPassingAttempt) {
   // tools/make_ties.py fls: the surgeon's knot's two throws, then a third of the first throw's
   // sense, planned the same way. Measured peak tension 22.5 N (73% of the breaking load), on the
-  // tail beside the left's jaws as it backs out with it in the third throw.
+  // tail beside the left's jaws as it backs out with it in the third throw. The tie-fls-knot
+  // exercise asks for the FLS task's knot, which must also hold under the security pull
+  // (knot.secure); the scripted tie passes it within the task's 112 s.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  expect_tied_as_scripted(run_tie("fls", kLongScene), "fls-intracorporeal", {{2, "right"}, {1, "left"}, {1, "right"}}, 0.8);
+  const TieRun run = run_tie("fls", kLongScene, 600, "tie-fls-knot");
+  expect_tied_as_scripted(run, "fls-intracorporeal", {{2, "right"}, {1, "left"}, {1, "right"}}, 0.8);
+  const db::AttemptRecord record = expect_stored_as_passing(run, "fls-intracorporeal", 3);
+  ASSERT_EQ(record.throw_sequence.size(), 3u);
+  EXPECT_EQ(record.throw_sequence[0]["wraps"], 2);
+  for (int i : {1, 2}) {
+    EXPECT_EQ(record.throw_sequence[i]["wraps"], 1);
+    EXPECT_EQ(record.throw_sequence[i]["alternates"], true);
+  }
 }
 
 TEST(InstrumentTie, NoviceSquareKnotIsSlowerWithMoreMotionAndForce) {
@@ -340,90 +409,15 @@ TEST(InstrumentTie, NoviceSquareKnotIsSlowerWithMoreMotionAndForce) {
   EXPECT_LT(b.score.score, a.score.score);
 }
 
-
-// A scripted tie stored for `exercise`, which asks for the knot it ties (`tied`): a passing
-// attempt, stored with its `throws` throws. Returns the stored attempt's record.
-db::AttemptRecord expect_stored_as_passing(const std::string& knot, const std::string& exercise, const std::string& tied,
-                                           std::size_t throws) {
-  const StoredTie stored = train_tie(knot, exercise);
-  const auto& r = stored.result;
-  EXPECT_EQ(r.knot_type, tied);
-  EXPECT_TRUE(r.assessment.score.knot_type_correct);
-  EXPECT_FALSE(r.assessment.score.zeroed);
-  EXPECT_GT(r.assessment.score.score, 0.0);
-  EXPECT_EQ(stored.attempts.size(), 1u);
-  if (stored.attempts.empty()) return {};
-  EXPECT_EQ(stored.attempts[0].record.knot_type, tied);
-  EXPECT_EQ(stored.attempts[0].record.throw_sequence.size(), throws);
-  return stored.attempts[0].record;
-}
-
-TEST(InstrumentTie, TrainingStoresTheScriptedSquareKnotAsAPassingAttempt) {
-  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const db::AttemptRecord record = expect_stored_as_passing("square", "tie-square-knot", "square", 2);
-  ASSERT_EQ(record.throw_sequence.size(), 2u);
-  EXPECT_EQ(record.throw_sequence[0]["sense"], "right");
-  EXPECT_EQ(record.throw_sequence[1]["sense"], "left");
-}
-
-TEST(InstrumentTie, TrainingStoresTheScriptedSurgeonsKnotAsAPassingAttempt) {
-  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const db::AttemptRecord record = expect_stored_as_passing("surgeon", "tie-surgeons-knot", "surgeon", 2);
-  ASSERT_EQ(record.throw_sequence.size(), 2u);
-  EXPECT_EQ(record.throw_sequence[0]["wraps"], 2);
-  EXPECT_EQ(record.throw_sequence[1]["wraps"], 1);
-  EXPECT_EQ(record.throw_sequence[1]["alternates"], true);
-}
-
-TEST(InstrumentTie, TrainingStoresTheScriptedFlsKnotAsAPassingAttempt) {
-  // The tie-fls-knot exercise asks for the FLS task's knot, which must also hold under the
-  // security pull (knot.secure); the scripted tie passes it within the task's 112 s.
-  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const db::AttemptRecord record = expect_stored_as_passing("fls", "tie-fls-knot", "fls-intracorporeal", 3);
-  ASSERT_EQ(record.throw_sequence.size(), 3u);
-  EXPECT_EQ(record.throw_sequence[0]["wraps"], 2);
-  for (int i : {1, 2}) {
-    EXPECT_EQ(record.throw_sequence[i]["wraps"], 1);
-    EXPECT_EQ(record.throw_sequence[i]["alternates"], true);
-  }
-}
-
-// A scripted tie stored for `exercise`, which requires `required`, that tied `tied` instead:
-// stored, scored 0 with the reason, and the exercise not made proficient. Returns the stored
-// attempt's record.
-db::AttemptRecord expect_stored_as_failed(const std::string& knot, const std::string& exercise, const std::string& required,
-                                          const std::string& tied) {
-  const StoredTie stored = train_tie(knot, exercise);
-  const auto& r = stored.result;
-  EXPECT_EQ(r.knot_type, tied);
-  EXPECT_EQ(r.assessment.score.score, 0.0);
-  EXPECT_TRUE(r.assessment.score.zeroed);
-  EXPECT_FALSE(r.assessment.score.knot_type_correct);
-  bool says_why = false;
-  for (const auto& reason : r.assessment.score.reasons) says_why = says_why || reason.find(tied + " tied, " + required + " required") != std::string::npos;
-  EXPECT_TRUE(says_why);
-  EXPECT_NE(r.status, curriculum::ExerciseStatus::proficient);
-  EXPECT_EQ(stored.attempts.size(), 1u);
-  if (stored.attempts.empty()) return {};
-  EXPECT_EQ(stored.attempts[0].record.knot_type, tied);
-  EXPECT_EQ(stored.attempts[0].record.score, 0.0);
-  return stored.attempts[0].record;
-}
-
-TEST(InstrumentTie, AGrannyTiedForTheSquareKnotIsStoredAsTheFailedAttemptItIs) {
-  // A trainee who ties a granny where the exercise asks for a square knot fails the attempt: it is
-  // stored and scored 0 with the reason, not passed or dropped.
-  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  EXPECT_EQ(expect_stored_as_failed("granny", "tie-square-knot", "square", "granny").throw_sequence.size(), 2u);
-}
-
 TEST(InstrumentTie, ATailDroppedInTheSecondThrowIsStoredAsTheFailedAttemptItIs) {
   // tools/make_ties.py square-dropped: the square knot's script, except that the left's jaws slip
   // open as soon as they have the tail in the second throw, so the left backs out without it and
   // the second wrap comes off its jaws empty. Only the first throw is left, and the attempt is
   // stored as the failure it is, not passed or hidden.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const db::AttemptRecord record = expect_stored_as_failed("square-dropped", "tie-square-knot", "square", "overhand");
+  const TieRun run = run_tie("square-dropped", kLongScene, 600, "tie-square-knot");
+  expect_physically_sound(run, 0.5);
+  const db::AttemptRecord record = expect_stored_as_failed(run, "square", "overhand");
   ASSERT_EQ(record.throw_sequence.size(), 1u);
   EXPECT_EQ(record.throw_sequence[0]["sense"], "right");
 }
@@ -433,12 +427,11 @@ TEST(InstrumentTie, ATangledDoubleThrowIsStoredAsTheFailedAttemptItIs) {
   // behind the left's hinge), and the trainee stops there. The thread ends twisted into a 7_1 knot,
   // none of the surgical knots; stored for the surgeon's knot, the attempt fails and says why.
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const TieRun run = run_tie("surgeon-tangled", kLongScene);
+  const TieRun run = run_tie("surgeon-tangled", kLongScene, 600, "tie-surgeons-knot");
   expect_physically_sound(run, 1.0);  // a tangle, not a break: measured peak 24.4 N
   EXPECT_EQ(run.session.knot.final.type, "other");
   EXPECT_TRUE(run.session.knot.throws.empty());
-  const db::AttemptRecord record = expect_stored_as_failed("surgeon-tangled", "tie-surgeons-knot", "surgeon", "other");
-  EXPECT_TRUE(record.throw_sequence.empty());
+  EXPECT_TRUE(expect_stored_as_failed(run, "surgeon", "other").throw_sequence.empty());
 }
 
 TEST(InstrumentTie, TheLongEndSceneLeavesWhatASecondWrapNeedsFree) {
