@@ -6,8 +6,8 @@ target_link_libraries(lapknot PRIVATE lapknot::training lapknot::engine lapknot:
 target_compile_definitions(lapknot PRIVATE LAPKNOT_VERSION="${PROJECT_VERSION}"
                                            LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Every cmd_*.cpp names its file-local pieces alike (registrar, run, kHelp, kUsage), which is the
-# point of the pattern, so the command is never a unity build: batched, those names would clash.
-set_target_properties(lapknot PROPERTIES UNITY_BUILD OFF)
+# point of the pattern; each keeps them in its own namespace (lapknot::cli::NAME_command), so that
+# a unity build, which batches the files, does not see them clash.
 # No test runs the program under the sanitizers (tests/apps returns there), so the sanitizer build
 # does not compile it; its code is compiled (with warnings) by the normal build and its libraries
 # run under ASan through the unit tests.

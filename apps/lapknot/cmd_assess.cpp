@@ -6,7 +6,7 @@
 #include "lapknot/training/attempt.hpp"
 #include "training_cli.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::assess_command {
 namespace {
 
 int assess_command(const Args& input) {
@@ -36,4 +36,4 @@ const Registrar registrar({"assess", "metrics and score of a recorded attempt, a
                            assess_command});
 
 }  // namespace
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::assess_command

@@ -13,7 +13,7 @@
 #include "lapknot/training/attempt.hpp"
 #include "training_cli.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::demo_command {
 namespace {
 
 std::string trajectory(const std::string& name, const char* side) {
@@ -85,7 +85,7 @@ int demo(const Args& input) {
   });
 }
 
-const Registrar registrar({"demo", "the demo: two trainees train the first exercise; cohort report",
+const Registrar registrar({"demo", "the demo: two trainees train the first exercise and tie the square knot; cohort report",
                            "usage: lapknot demo [--out DIR] [--attempts N]\n\n"
                            "Creates DIR/lapknot-demo.db (default DIR: ./demo-output), adds an expert and a novice demo\n"
                            "trainee, has each train the curriculum's first exercise N times (default 5) with scripted\n"
@@ -94,4 +94,4 @@ const Registrar registrar({"demo", "the demo: two trainees train the first exerc
                            demo});
 
 }  // namespace
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::demo_command

@@ -6,7 +6,7 @@
 #include "command.hpp"
 #include "db_cli.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::progress_command {
 namespace {
 
 const std::string kHelp = std::string(
@@ -73,4 +73,4 @@ int run(const Args& all) {
 
 static Registrar progress_command({"progress", "a trainee's status per exercise", kHelp, run});
 
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::progress_command

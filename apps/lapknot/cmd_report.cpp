@@ -10,7 +10,7 @@
 #include "lapknot/db/report.hpp"
 #include "lapknot/db/xapi.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::report_command {
 namespace {
 
 const std::string kHelp =
@@ -93,4 +93,4 @@ int run(const Args& all) { return run_subcommand(all, kHelp, {{"cohort", cohort_
 
 static Registrar report_command({"report", "cohort reports: csv, json, html, xapi (program directors)", kHelp, run});
 
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::report_command

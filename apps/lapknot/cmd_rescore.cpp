@@ -8,7 +8,7 @@
 #include "lapknot/training/attempt.hpp"
 #include "training_cli.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::rescore_command {
 namespace {
 
 int rescore_command(const Args& input) {
@@ -64,4 +64,4 @@ const Registrar registrar({"rescore", "re-score recorded attempts under the curr
                            rescore_command});
 
 }  // namespace
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::rescore_command

@@ -7,7 +7,7 @@
 #include "db_cli.hpp"
 #include "pictures.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::review_command {
 namespace {
 
 const std::string kHelp =
@@ -209,4 +209,4 @@ int run(const Args& all) {
 
 static Registrar review_command({"review", "list, inspect and annotate attempts (instructors)", kHelp, run});
 
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::review_command

@@ -14,7 +14,7 @@
 #include <mutex>
 #include <thread>
 
-namespace lapknot::cli {
+namespace lapknot::cli::run_command {
 namespace {
 
 void print_session(const training::SessionResult& r) {
@@ -205,4 +205,4 @@ const Registrar replay_registrar({"replay", "re-run a recorded session and check
                                   replay});
 
 }  // namespace
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::run_command

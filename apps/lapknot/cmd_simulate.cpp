@@ -6,7 +6,7 @@
 #include "lapknot/common/error.hpp"
 #include "lapknot/engine/scene.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::simulate_command {
 namespace {
 
 int simulate(const Args& input) {
@@ -40,4 +40,4 @@ const Registrar registrar({"simulate", "run a scene headless and write its frame
                            simulate});
 
 }  // namespace
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::simulate_command

@@ -6,7 +6,7 @@
 #include "lapknot/common/error.hpp"
 #include "lapknot/engine/study.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::study_command {
 namespace {
 
 namespace study = engine::study;
@@ -73,4 +73,4 @@ const Registrar registrar({"study", "work-precision study and stability map of t
                            run_study_command});
 
 }  // namespace
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::study_command

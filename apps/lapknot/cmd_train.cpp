@@ -7,7 +7,7 @@
 #include "lapknot/training/attempt.hpp"
 #include "training_cli.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::train_command {
 namespace {
 
 void print_result(const training::TrainResult& r, const curriculum::Curriculum& c) {
@@ -57,4 +57,4 @@ const Registrar registrar({"train", "run a trainee's next open exercise and stor
                            train_command});
 
 }  // namespace
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::train_command

@@ -5,7 +5,7 @@
 #include "command.hpp"
 #include "db_cli.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::trainee_command {
 namespace {
 
 const std::string kHelp = std::string(
@@ -65,4 +65,4 @@ int run(const Args& all) { return run_subcommand(all, kHelp, {{"add", add}, {"li
 
 static Registrar trainee_command({"trainee", "add or list trainees", kHelp, run});
 
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::trainee_command

@@ -14,7 +14,7 @@
 #include "lapknot/viewer/scene_mesh.hpp"
 #include "lapknot/viewer/window.hpp"
 
-namespace lapknot::cli {
+namespace lapknot::cli::view_command {
 namespace {
 
 const char* const kUsage =
@@ -215,4 +215,4 @@ int view(const Args& input) {
 const Registrar registrar({"view", "look at a simulate result: a replay window, or a PNG of one frame", kUsage, view});
 
 }  // namespace
-}  // namespace lapknot::cli
+}  // namespace lapknot::cli::view_command
