@@ -28,11 +28,13 @@ function(lapknot_library name)
   add_library(lapknot::${name} ALIAS lapknot_${name})
 endfunction()
 
-# lapknot_test(NAME SOURCES... LIBS ...): one GoogleTest executable, its tests discovered by ctest.
+# lapknot_test(NAME SOURCES... LIBS ... [LABELS ...]): one GoogleTest executable, its tests
+# discovered by ctest (with the labels, e.g. `slow`: `ctest -LE slow` leaves them out).
 function(lapknot_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "LAPKNOT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "LAPKNOT_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+                       LABELS "${ARG_LABELS}")
 endfunction()

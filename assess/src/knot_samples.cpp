@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 
 #include <Eigen/Geometry>
 
@@ -174,6 +175,103 @@ std::vector<Eigen::Vector3d> tied_along_line(const std::vector<std::vector<Eigen
       placed = target;
     }
     out.push_back(route[i].p);
+  }
+  return out;
+}
+
+namespace {
+
+// The braid's strands traced as one curve from angle `from` on the outermost strand round to
+// `from` + strands * 2 pi - (from - to): the closed curve when to == from, else an open one with
+// the arc between `to` and `from` of sector 0 left out.
+std::vector<Eigen::Vector3d> trace_braid(const std::vector<int>& word, int strands, const BraidLayout& layout, double from,
+                                         double to) {
+  if (strands < 1) throw std::invalid_argument("braid: at least one strand");
+  for (int g : word) {
+    if (g == 0 || std::abs(g) >= strands) throw std::invalid_argument("braid: generator out of range");
+  }
+  const int sectors = static_cast<int>(word.size()) + 1;  // sector 0 is free of crossings
+  const double sector_angle = 2.0 * std::numbers::pi / sectors;
+  auto radius = [&](double position) { return layout.inner_radius + position * layout.spacing; };
+  auto at = [](double angle, double r, double z) { return Eigen::Vector3d(r * std::cos(angle), r * std::sin(angle), z); };
+  const int fine = 24;  // samples per sector
+  std::vector<Eigen::Vector3d> out;
+  auto arc = [&](double a0, double a1, double r, bool last) {
+    const int samples = std::max(2, static_cast<int>(std::ceil(fine * (a1 - a0) / sector_angle)));
+    for (int k = 0; k < samples + (last ? 1 : 0); ++k) out.push_back(at(a0 + (a1 - a0) * k / samples, r, 0.0));
+  };
+  const int start = strands - 1;  // the outermost strand: the cut lies on the hull
+  int position = start;
+  arc(from, 0.5 * sector_angle, radius(position), false);
+  for (int turn = 0; turn < strands; ++turn) {
+    for (int sector = 1; sector < sectors; ++sector) {
+      const double a0 = (sector - 0.5) * sector_angle + turn * 2.0 * std::numbers::pi;
+      const int g = word[static_cast<std::size_t>(sector - 1)];
+      const int low = std::abs(g) - 1;  // positions low and low + 1 swap
+      if (position != low && position != low + 1) {
+        arc(a0, a0 + sector_angle, radius(position), false);
+        continue;
+      }
+      const int next = position == low ? low + 1 : low;
+      const double over = ((next > position) == (g > 0)) ? layout.height : -layout.height;
+      if (layout.sharp) {
+        // Straight across on a short diagonal, over or under the other strand at its middle: corners
+        // of about 70 degrees at the link scale, as a diagram drawn by hand has.
+        const double mid = a0 + 0.5 * sector_angle, w = 0.04 * sector_angle;
+        arc(a0, mid - w, radius(position), true);
+        out.push_back(at(mid, radius(0.5 * (position + next)), over));
+        arc(mid + w, a0 + sector_angle, radius(next), false);
+      } else {
+        for (int k = 0; k < fine; ++k) {
+          const double u = static_cast<double>(k) / fine;
+          const double blend = 0.5 * (1.0 - std::cos(std::numbers::pi * u));
+          out.push_back(at(a0 + u * sector_angle, radius(position + blend * (next - position)), over * std::sin(std::numbers::pi * u)));
+        }
+      }
+      position = next;
+    }
+    const double a0 = turn * 2.0 * std::numbers::pi + 2.0 * std::numbers::pi - 0.5 * sector_angle;
+    const bool closing = position == start;
+    if (closing && turn + 1 != strands) break;
+    if (turn + 1 == strands) {
+      if (!closing) break;
+      arc(a0, a0 + 0.5 * sector_angle + to, radius(position), to != from);
+      if (to == from) out.pop_back();  // the closed curve does not repeat its first point
+      return out;
+    }
+    arc(a0, a0 + sector_angle, radius(position), false);
+  }
+  throw std::invalid_argument("braid: the closure has several components (not a knot)");
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> braid_closure(const std::vector<int>& word, int strands, const BraidLayout& layout) {
+  return trace_braid(word, strands, layout, 0.0, 0.0);
+}
+
+std::vector<Eigen::Vector3d> braid_long_knot(const std::vector<int>& word, int strands, const BraidLayout& layout,
+                                             double tail_length) {
+  const double sector_angle = 2.0 * std::numbers::pi / (static_cast<double>(word.size()) + 1);
+  const double half_gap = 0.3 * sector_angle;
+  const std::vector<Eigen::Vector3d> body = trace_braid(word, strands, layout, half_gap, -half_gap);
+  // Each end goes on along its tangent; the two tails cross once, just outside the cut (one
+  // above, one below: a curl that closing at infinity removes), and point apart.
+  const Eigen::Vector3d first = body.front(), last = body.back();
+  const Eigen::Vector3d into_first = (body[1] - body[0]).normalized();
+  const Eigen::Vector3d out_of_last = (body[body.size() - 1] - body[body.size() - 2]).normalized();
+  const double crossing = (first - last).norm();  // about where the tails cross, from each end
+  const int tail_samples = std::max(8, static_cast<int>(tail_length / (0.1 * crossing)));
+  auto lift = [&](double d) { return layout.height * std::min(1.0, d / crossing); };
+  std::vector<Eigen::Vector3d> out;
+  for (int k = tail_samples; k > 0; --k) {
+    const double d = tail_length * k / tail_samples;
+    out.push_back(first - into_first * d + Eigen::Vector3d(0, 0, lift(d)));
+  }
+  out.insert(out.end(), body.begin(), body.end());
+  for (int k = 1; k <= tail_samples; ++k) {
+    const double d = tail_length * k / tail_samples;
+    out.push_back(last + out_of_last * d - Eigen::Vector3d(0, 0, lift(d)));
   }
   return out;
 }

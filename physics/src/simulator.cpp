@@ -131,6 +131,10 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
     StageTimer t(profile_, kProject);
     environment_->project(s, start_position_, is_control_, h);
   }
+  if (model_.terms.self_contact && model_.terms.contact_projection && options_.pass_through_guard) {
+    StageTimer t(profile_, kCheck);
+    passed_through_ = any_pass_through(s);
+  }
   s.time = start_time + h;
   StepReport report;
   {
@@ -149,6 +153,22 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
 
 StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls, double dt) {
   ++profile_.steps;
+  newton_iterations_ = options_.newton_iterations;
+  StepReport report = advance(s, controls, dt);
+  const bool can_retry = options_.integrator == Integrator::ImplicitEuler && environment_ == nullptr &&
+                         options_.retry_newton_iterations > options_.newton_iterations;
+  if (report.status == StepStatus::Ok || !can_retry) return report;
+  // advance() left the state as it was at the step's start: the retry starts from there.
+  ++profile_.retries;
+  newton_iterations_ = options_.retry_newton_iterations;
+  substeps_hint_ = 1;
+  report = advance(s, controls, dt);
+  newton_iterations_ = options_.newton_iterations;
+  if (report.status == StepStatus::Ok) ++profile_.recovered;
+  return report;
+}
+
+StepReport Simulator::advance(ThreadState& s, std::span<const ControlNode> controls, double dt) {
   const bool explicit_capped = options_.integrator == Integrator::SemiImplicitEuler && options_.explicit_auto_substeps;
   const bool adaptive = options_.adaptive_substeps && model_.terms.self_contact;
   if (!adaptive && !explicit_capped) {
@@ -167,6 +187,7 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
   double h_cap = dt;
   if (explicit_capped) h_cap = std::min(h_cap, 0.8 * explicit_dt_max_);
   const double h_min = dt / options_.max_substeps;
+  const double h_floor = h_min / std::max(1, options_.pass_through_splits);
   double h = std::min(h_cap, dt / std::max(1, substeps_hint_));
   const double allowed = options_.max_substep_motion * model_.diameter;
   double done = 0;
@@ -180,10 +201,13 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
       c.position = step_position_[c.node] + f * (c.position - step_position_[c.node]);
       if (c.drives_torsion) c.torsion = step_torsion_[c.node] + f * (c.torsion - step_torsion_[c.node]);
     }
+    passed_through_ = false;
     const StepReport report = substep(s, substep_controls_, h);
-    const double motion = adaptive && report.status == StepStatus::Ok ? pair_motion_ : 0.0;
+    const bool ok = report.status == StepStatus::Ok;
+    const double motion = adaptive && ok ? pair_motion_ : 0.0;
     const bool too_far = adaptive && motion > allowed;
-    if ((report.status != StepStatus::Ok || too_far) && h > h_min * (1 + 1e-9)) {
+    const bool crossed = adaptive && ok && passed_through_;
+    if (((!ok || too_far) && h > h_min * (1 + 1e-9)) || (crossed && h > h_floor * (1 + 1e-9))) {
       // Undo and split (substep() restored the state itself on failure).
       if (report.status == StepStatus::Ok) {
         std::copy(start_position_.begin(), start_position_.end(), s.position.begin());
@@ -194,9 +218,10 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
         --profile_.substeps;
       }
       ++profile_.rejected;
-      h = std::max(h_min, 0.5 * h);
+      h = std::max(crossed && h <= h_min * (1 + 1e-9) ? h_floor : h_min, 0.5 * h);
       continue;
     }
+    if (crossed) ++profile_.pass_throughs;
     if (report.status != StepStatus::Ok) {
       // Failed at the smallest sub-step: the whole step is undone, also the sub-steps it had
       // already taken (the state is as it was when step() was called, as the header says).
@@ -377,7 +402,7 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
   contact_energy_ = 0;
   if (m.terms.self_contact) {
     for (Contact& c : contacts_) {
-      const auto r = forces::contact(c.distance, m.diameter, m.contact_strength, m.contact_decay);
+      const auto r = forces::capped_contact(c.distance, m.diameter, m.contact_strength, m.contact_decay, m.min_gap_fraction * m.diameter);
       c.force = r.magnitude;
       contact_energy_ += r.energy;
       const Vec3 f = r.magnitude * c.normal;  // on link b, away from link a
@@ -445,7 +470,7 @@ bool Simulator::stage_solve(ThreadState& s, std::span<const ControlNode> control
   for (int i = 0; i < n_; ++i) {
     if (!is_control_[i]) s.velocity[i] += rhs_[i];
   }
-  if (options_.newton_iterations > 1 && !newton_refine(s, controls, h)) return false;
+  if (newton_iterations_ > 1 && !newton_refine(s, controls, h)) return false;
 
   if (m.terms.twist) {
     // Torsion springs are linear, so one backward Euler solve is exact.
@@ -492,7 +517,7 @@ bool Simulator::newton_refine(ThreadState& s, std::span<const ControlNode> contr
   double previous_residual = std::numeric_limits<double>::infinity();
   bool ok = true;
   // Each pass evaluates the residual at the iterate; the last pass only checks the last update.
-  for (int iteration = 1; iteration <= options_.newton_iterations; ++iteration) {
+  for (int iteration = 1; iteration <= newton_iterations_; ++iteration) {
     for (int i = 0; i < n_; ++i) {
       if (!is_control_[i]) s.position[i] = x0[i] + h * s.velocity[i];
     }
@@ -514,7 +539,7 @@ bool Simulator::newton_refine(ThreadState& s, std::span<const ControlNode> contr
       break;
     }
     previous_residual = residual;
-    if (iteration == options_.newton_iterations) break;
+    if (iteration == newton_iterations_) break;
     if (!(system_factorized_ = system_.factorize())) {
       ok = false;
       break;
@@ -638,6 +663,24 @@ void Simulator::stage_integrate(ThreadState& s, double h) {
   }
 }
 
+LinkMotion Simulator::pair_motion(const ThreadState& s, int a, int b) const {
+  return {{start_position_[a], start_position_[a + 1], start_position_[b], start_position_[b + 1]},
+          {s.position[a], s.position[a + 1], s.position[b], s.position[b + 1]}};
+}
+
+bool Simulator::any_pass_through(const ThreadState& s) {
+  // The candidates of the whole motion, projection included: a correction can move a node further
+  // than the swept leaves' margin, next to a link that was not a candidate before it.
+  fit_leaves(s, true);
+  tree_.refit();
+  swept_pairs_.clear();
+  tree_.find_self_pairs(swept_pairs_, model_.contact_skip);
+  for (const LinkPair& p : swept_pairs_) {
+    if (first_crossing(pair_motion(s, p.a, p.b), meet_distance()).crossed) return true;
+  }
+  return false;
+}
+
 void Simulator::stage_project(ThreadState& s, double h) {
   fit_leaves(s, true);
   tree_.refit();
@@ -656,11 +699,20 @@ void Simulator::stage_project(ThreadState& s, double h) {
     }
   }
   pair_motion_ = std::sqrt(pair_motion_);
+  // The side each pair must end on: the side just before its links first met during the
+  // integrated motion, or, when they did not meet, the side they are on now (which may differ from
+  // the start's: the lines can pass each other beyond the links' ends). segment_motion.hpp.
   for (const LinkPair& p : swept_pairs_) {
-    const Vec3 da = start_position_[p.a + 1] - start_position_[p.a];
-    const Vec3 db = start_position_[p.b + 1] - start_position_[p.b];
-    const double volume = da.cross(db).dot(start_position_[p.b] - start_position_[p.a]);
-    projection_pairs_.push_back({p.a, p.b, volume >= 0 ? 1.0 : -1.0});
+    const int a = p.a, b = p.b;
+    if (!options_.pass_through_guard) {
+      const double start = link_orientation(start_position_[a], start_position_[a + 1], start_position_[b], start_position_[b + 1]);
+      projection_pairs_.push_back({a, b, start >= 0 ? 1.0 : -1.0, false});
+      continue;
+    }
+    const LinkCrossing crossing = first_crossing(pair_motion(s, a, b), meet_distance());
+    double side = crossing.crossed ? crossing.side_before : 0.0;
+    if (side == 0) side = link_orientation(s.position[a], s.position[a + 1], s.position[b], s.position[b + 1]) >= 0 ? 1.0 : -1.0;
+    projection_pairs_.push_back({a, b, side, crossing.crossed});
   }
   const double gap = model_.min_gap_fraction * model_.diameter;
   auto inv_mass = [&](int i) { return is_control_[i] ? 0.0 : 1.0 / model_.node_mass[i]; };
@@ -695,7 +747,7 @@ void Simulator::stage_project(ThreadState& s, double h) {
           const double s_line = (bb * ff - cc * ee) / denom, t_line = (aa * ff - bb * cc) / denom;
           use_side = s_line > -0.5 && s_line < 1.5 && t_line > -0.5 && t_line < 1.5;
         }
-        use_side = use_side || interior;
+        use_side = use_side || interior || pair.crossed;
       }
       if (use_side) {
         normal = (pair.side / cross_norm) * cross;  // points from a to b on the start side
@@ -802,7 +854,8 @@ Vec3 Simulator::node_force(const ThreadState& s, int i) const {
       const auto now = forces::closest_points(s.position[c.link_a], s.position[c.link_a + 1], s.position[c.link_b],
                                               s.position[c.link_b + 1]);
       if (now.distance <= 0) continue;
-      const double magnitude = forces::contact(now.distance, m.diameter, m.contact_strength, m.contact_decay).magnitude;
+      const double magnitude =
+          forces::capped_contact(now.distance, m.diameter, m.contact_strength, m.contact_decay, m.min_gap_fraction * m.diameter).magnitude;
       const Vec3 push = magnitude * (now.q - now.p) / now.distance;
       if (on_a) f -= (c.link_a == i ? 1 - now.s : now.s) * push;
       if (on_b) f += (c.link_b == i ? 1 - now.t : now.t) * push;

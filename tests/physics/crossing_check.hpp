@@ -35,11 +35,12 @@ inline PassThrough find_pass_through(const std::vector<Vec3>& before, const std:
       // Cheap reject: far apart at both ends of the step.
       const double reach = link_length[a] + link_length[b] + motion[a] + motion[b] + motion[a + 1] + motion[b + 1];
       if ((before[a] - before[b]).norm() > reach) continue;
-      // Only a net change of side counts: passing through and back within one step (possible
-      // only under the straight-line interpolation this check assumes) changes nothing.
-      if ((volume(a, b, 0) > 0) == (volume(a, b, 1) > 0)) continue;
-      // Sample the motion: a sign change of the volume brackets a moment of coplanarity.
-      const int samples = 16;
+      // Every moment of coplanarity counts, not only a net change of side: the lines can also pass
+      // each other beyond the links' ends (a legitimate change of side), so a real pass-through
+      // and such a change in one step leave the side as it was. The volume is a cubic in f;
+      // sampling it finely brackets each of its roots (two roots closer than 1/64 of the step,
+      // a graze, could hide).
+      const int samples = 64;
       double previous = volume(a, b, 0);
       for (int k = 1; k <= samples; ++k) {
         double lo = (k - 1.0) / samples, hi = static_cast<double>(k) / samples;

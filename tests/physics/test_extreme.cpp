@@ -48,10 +48,20 @@ struct Outcome {
 Outcome run_case(Simulator& sim, ThreadState& state, std::vector<ControlNode>& controls, double dt, int steps,
                  const std::function<void(int, std::vector<ControlNode>&)>& update = {}, bool check_crossings = false) {
   Outcome out;
-  std::vector<Vec3> before;
+  std::vector<Vec3> before, previous;
+  long retries_seen = sim.profile().retries;
+  if (check_crossings) {
+    // Checked between consecutive accepted sub-steps (a whole step's straight-line interpolation is
+    // not the motion the thread made); a retried step starts again from the step's start.
+    sim.set_substep_observer([&](const ThreadState& s) {
+      if (sim.profile().retries != retries_seen) retries_seen = sim.profile().retries, previous = before;
+      if (find_pass_through(previous, s.position).found()) out.passed_through = true;
+      previous = s.position;
+    });
+  }
   for (int k = 0; k < steps; ++k) {
     if (update) update(k, controls);
-    before = state.position;
+    before = previous = state.position;
     const StepReport report = sim.step(state, controls, dt);
     out.finite = out.finite && all_finite(state);
     if (report.status != StepStatus::Ok) {
@@ -62,8 +72,8 @@ Outcome run_case(Simulator& sim, ThreadState& state, std::vector<ControlNode>& c
     ++out.ok_steps;
     out.max_strain = std::max(out.max_strain, sim.max_strain());
     out.min_gap = std::min(out.min_gap, sim.min_link_distance());
-    if (check_crossings && find_pass_through(before, state.position).found()) out.passed_through = true;
   }
+  sim.set_substep_observer({});
   return out;
 }
 

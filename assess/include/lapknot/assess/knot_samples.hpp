@@ -41,6 +41,32 @@ struct LineLayout {
 std::vector<Eigen::Vector3d> tied_along_line(const std::vector<std::vector<Eigen::Vector3d>>& knots,
                                              const LineLayout& layout = {});
 
+// The closure of a braid on `strands` strands, laid flat as a compact closed-braid diagram: strand
+// position p runs round the centre at radius inner_radius + p * spacing, and a generator +i / -i
+// (1-based) swaps positions i-1 and i, the strand moving outwards passing over (+i) or under (-i)
+// the other by `height`. One crossing-free sector at angle 0 holds the outermost point, where
+// braid_long_knot cuts the curve. Smooth: each swap is a half-cosine in radius and a half-sine
+// in height, sampled finely. Sharp: the swap is one short straight diagonal with a corner of about
+// 70 degrees at each end and one at its middle (over or under), the corners of a diagram drawn by
+// hand. Every word whose closure is one component
+// gives one closed curve; a link (several components) is refused with std::invalid_argument.
+// Trefoil: {1, 1, 1} on 2 strands; figure-eight: {1, -2, 1, -2}; 5_2: {1, 1, 1, 2, -1, 2}; connected
+// sums append a word shifted onto the next strands (square: {1, 1, 1, -2, -2, -2}).
+struct BraidLayout {
+  double inner_radius = 5.0;
+  double spacing = 2.5;
+  double height = 1.5;
+  bool sharp = false;
+};
+std::vector<Eigen::Vector3d> braid_closure(const std::vector<int>& word, int strands, const BraidLayout& layout = {});
+
+// The same braid as an open thread, pulled-knot style: the closure cut in its crossing-free
+// sector (on the hull), each end led on straight along its tangent for tail_length. The tails
+// cross once just outside the cut, one above the other (a curl that closing the thread at
+// infinity removes), so the thread is the braid closure's knot.
+std::vector<Eigen::Vector3d> braid_long_knot(const std::vector<int>& word, int strands, const BraidLayout& layout,
+                                             double tail_length);
+
 // An unknotted open thread whose projections cross themselves many times: a random walk in a
 // disc whose height rises monotonically from the first node (at the disc centre, lowest) to the
 // last (at the centre, highest). Deterministic for a seed.

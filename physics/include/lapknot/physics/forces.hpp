@@ -130,4 +130,17 @@ inline ContactResult contact(double distance, double contact_distance, double k_
   return {f, k_o * f, f / k_o};
 }
 
+// The contact force as the simulator applies it: (10) down to floor_distance (the hard gap that the
+// projection keeps), constant below it. The exponential grows without bound into a penetration
+// (10^12 N at zero distance for 3-0 nylon), and a pair left inside the gap by a projection that could
+// not meet every constraint of a jammed knot would otherwise get a force that throws its nodes
+// apart within one sub-step (issue 30). Energy continues linearly below the floor, so the force is
+// still its exact gradient; stiffness there is the floor's, a majorant of the exact zero, which
+// the implicit solve uses to keep the constant push stable.
+inline ContactResult capped_contact(double distance, double contact_distance, double k_c, double k_o, double floor_distance) {
+  if (distance >= floor_distance) return contact(distance, contact_distance, k_c, k_o);
+  const ContactResult at_floor = contact(floor_distance, contact_distance, k_c, k_o);
+  return {at_floor.magnitude, at_floor.stiffness, at_floor.energy + at_floor.magnitude * (floor_distance - distance)};
+}
+
 }  // namespace lapknot::physics::forces

@@ -50,6 +50,7 @@
 
 #include "lapknot/physics/banded_solver.hpp"
 #include "lapknot/physics/block_banded_solver.hpp"
+#include "lapknot/physics/segment_motion.hpp"
 #include "lapknot/physics/sphere_tree.hpp"
 #include "lapknot/physics/thread_model.hpp"
 #include "lapknot/physics/thread_state.hpp"
@@ -85,6 +86,12 @@ struct SimulatorOptions {
   // where a sharp bend straightens within one step. An iteration that does not reduce the
   // residual is undone and ends the solve.
   int newton_iterations = 1;
+  // A step that fails even at its smallest sub-steps is retried once from its start with this many
+  // Newton iterations before it is reported (implicit only; 0 or <= newton_iterations: no retry).
+  // A jammed knot with a sharp corner can grow a velocity mode that the linearised step leaves
+  // undamped at small sub-steps (issue 30); the nonlinear solve damps it. Not with an
+  // environment attached: its grasps and punctures are not restored with the thread (yet).
+  int retry_newton_iterations = 4;
   int projection_iterations = 16;  // Gauss-Seidel sweeps of the contact projection
   int friction_iterations = 20;    // projected Gauss-Seidel sweeps of the self-friction impulses
   // Adaptive sub-steps (self-contact scenes): a step is split until no two nearby links move
@@ -94,6 +101,15 @@ struct SimulatorOptions {
   bool adaptive_substeps = true;
   double max_substep_motion = 0.5;
   int max_substeps = 64;
+  // A sub-step whose motion takes two links through each other (segment_motion.hpp) is undone and
+  // split like one that moves too far, and may go this many times finer than dt / max_substeps.
+  int pass_through_splits = 16;
+  // The continuous pass-through guard (issue 30; segment_motion.hpp): each candidate pair's side is
+  // the one it had before its links first met in the sub-step's motion, and a sub-step whose
+  // motion, projection included, still takes two links through each other is split. Off: the
+  // side of the start of the sub-step and no check after the projection (what lapknot did before;
+  // kept for the benchmark and for the test that shows what the guard prevents).
+  bool pass_through_guard = true;
   // The explicit scheme: when true, sub-steps of at most 0.8 x the stability limit are taken;
   // when false a dt above the limit is the caller's responsibility (the engine refuses it).
   bool explicit_auto_substeps = false;
@@ -126,7 +142,13 @@ struct StageProfile {
   std::array<double, kStageCount> seconds{};  // accumulated wall time per stage
   long steps = 0;       // calls of step()
   long substeps = 0;    // sub-steps taken (>= steps)
-  long rejected = 0;    // sub-steps undone and split because they moved too far
+  long rejected = 0;    // sub-steps undone and split because they moved too far or passed through
+  // Sub-steps accepted although two links passed through each other in them: at the smallest
+  // sub-step (SimulatorOptions::max_substeps x pass_through_splits) the split gives up. 0 in every
+  // tested case (tests/knots).
+  long pass_throughs = 0;
+  long retries = 0;     // steps retried with retry_newton_iterations after a failure
+  long recovered = 0;   // of those, the ones the retry completed
 };
 
 class Simulator {
@@ -144,7 +166,10 @@ class Simulator {
   // split, or that fails, is not reported; sub-steps accepted before a failure in the same step
   // are, although step() then undoes them with the rest of the step. The observer sees the state read-only, so the physics runs bit for bit as without one;
   // unset (the default) it costs one test per sub-step. For checks finer than a step (no link
-  // passing through another between consecutive sub-steps).
+  // passing through another between consecutive sub-steps). A step retried after a failure
+  // (SimulatorOptions::retry_newton_iterations) starts again from the step's start, and
+  // profile().retries has grown when the retry's first sub-step is reported: an observer that
+  // compares consecutive states compares that one with the step's start.
   using SubstepObserver = std::function<void(const ThreadState&)>;
   void set_substep_observer(SubstepObserver observer) { substep_observer_ = std::move(observer); }
 
@@ -169,6 +194,7 @@ class Simulator {
   void reset_profile() { profile_ = {}; }
 
  private:
+  StepReport advance(ThreadState& s, std::span<const ControlNode> controls, double dt);
   StepReport substep(ThreadState& s, std::span<const ControlNode> controls, double h);
   void stage_controls(ThreadState& s, std::span<const ControlNode> controls, double h);
   void fit_leaves(const ThreadState& s, bool swept);
@@ -220,7 +246,8 @@ class Simulator {
   std::vector<double> slip_, impulse_;  // 2K each
   struct ProjectionPair {
     int link_a, link_b;
-    double side;  // +1 / -1: which side of link a link b was on at the start of the step
+    double side;   // +1 / -1: the side of link a that link b must end on (stage_project)
+    bool crossed;  // the integrated motion took the links through each other
   };
   std::vector<ProjectionPair> projection_pairs_;
   std::vector<Vec3> control_forces_;
@@ -228,12 +255,19 @@ class Simulator {
   double max_strain_ = 0;
   double contact_energy_ = 0;
   double pair_motion_ = 0;   // largest relative motion of a candidate pair in the last sub-step
+  // Whether the last sub-step, from its start to its end, took two links through each other (the
+  // check after every projection): such a sub-step is undone and split.
+  bool passed_through_ = false;
+  LinkMotion pair_motion(const ThreadState& s, int link_a, int link_b) const;
+  double meet_distance() const { return 1e-3 * model_.diameter; }
+  bool any_pass_through(const ThreadState& s);
   StageProfile profile_;
   // Adaptive sub-stepping.
   std::vector<Vec3> step_position_, step_velocity_;  // state at the start of step()
   std::vector<double> step_torsion_, step_torsion_rate_;
   std::vector<ControlNode> substep_controls_;
   int substeps_hint_ = 1;
+  int newton_iterations_ = 1;  // of this attempt at the step (options_.newton_iterations, or the retry's)
   int last_substeps_ = 0;
   double explicit_dt_max_ = 0;
   Environment* environment_ = nullptr;
