@@ -478,6 +478,10 @@ std::optional<Curriculum> Database::find_curriculum(const std::string& content_h
 // ---- attempts --------------------------------------------------------------------------------
 
 Id Database::insert_attempt(const AttemptRecord& a, const std::vector<ProgressRecord>& progress_updates) {
+  return insert_attempt_with_progress(a, [&](Database&, Id) { return progress_updates; });
+}
+
+Id Database::insert_attempt_with_progress(const AttemptRecord& a, const ProgressFromStored& progress_from_stored) {
   validate_metrics(a.metrics);
   validate_score(a.score, "attempt", "score");
   if (a.exercise_id.empty()) throw InputError("attempt", "exercise_id", "must not be empty");
@@ -514,7 +518,7 @@ Id Database::insert_attempt(const AttemptRecord& a, const std::vector<ProgressRe
       .bind(16, a.throw_sequence.dump())
       .run();
   const Id id = connection_->last_insert_id();
-  for (const auto& record : progress_updates) write_progress(record);
+  for (const auto& record : progress_from_stored(*this, id)) write_progress(record);
   transaction.commit();
   return id;
 }

@@ -354,5 +354,53 @@ TEST_F(DatabaseTest, SecondProcessReadsConsistentSnapshotsWhileAWriterWrites) {
   expect_consistent(reader, trainee);
 }
 
+// Issue 28.1, at the database: writer processes with their own connections store attempts for one
+// trainee at once; each computes the progress row inside its write transaction from the stored
+// attempts, so the row counts every attempt however the writers interleave.
+TEST_F(DatabaseTest, ConcurrentWritersComputingProgressInTheTransactionCountEveryAttempt) {
+  Id trainee = 0;
+  {
+    auto db = Database::open(path_);
+    trainee = db.add_trainee({"Ada", "c1", std::nullopt}).id;
+    db.register_curriculum(kTestCurriculum);
+  }
+  constexpr int kWriters = 4, kAttemptsEach = 25;
+  std::vector<pid_t> children;
+  for (int w = 0; w < kWriters; ++w) {
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      int code = 0;
+      try {
+        auto db = Database::open(path_, OpenOptions{.create_if_missing = false});
+        for (int k = 0; k < kAttemptsEach; ++k) {
+          db.insert_attempt_with_progress(make_attempt(trainee, "square-knot", 1000 * w + k), [&](Database& stored, Id) {
+            const std::int64_t attempts = scalar(stored, "SELECT count(*) FROM attempts WHERE exercise_id = 'square-knot'");
+            const std::int64_t passes = scalar(stored, "SELECT count(*) FROM attempts WHERE exercise_id = 'square-knot' AND passed");
+            return std::vector<ProgressRecord>{progress_row(trainee, "square-knot", ProgressStatus::kOpen, 0,
+                                                            static_cast<int>(passes), static_cast<int>(attempts))};
+          });
+        }
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "writer %d: %s\n", w, e.what());
+        code = 1;
+      }
+      _exit(code);
+    }
+    children.push_back(child);
+  }
+  for (const pid_t child : children) {
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "writer failed: " << status;
+  }
+  auto db = Database::open(path_, OpenOptions{.create_if_missing = false});
+  ASSERT_EQ(scalar(db, "SELECT count(*) FROM attempts"), kWriters * kAttemptsEach);
+  const auto progress = db.get_progress(trainee, "square-knot");
+  ASSERT_TRUE(progress);
+  EXPECT_EQ(progress->attempts, kWriters * kAttemptsEach);
+  EXPECT_EQ(progress->total_passes, scalar(db, "SELECT count(*) FROM attempts WHERE passed"));
+}
+
 }  // namespace
 }  // namespace lapknot::db

@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <condition_variable>
 #include <filesystem>
+#include <mutex>
+#include <thread>
 #include <unistd.h>
 
 #include "../physics/physics_scenes.hpp"
@@ -127,6 +130,66 @@ TEST(Training, TrainStoresAttemptsAndUnlocksTheNextExercise) {
   ASSERT_EQ(attempts.size(), 5u);
   EXPECT_TRUE(attempts[0].record.metrics.contains("time"));
   EXPECT_EQ(attempts[0].record.curriculum_hash, fls().content_hash);
+  std::filesystem::remove_all(dir);
+}
+
+// Issue 28.1: three `lapknot train` for one trainee at once, each with its own connection to the
+// same file. Every session waits at its first tick until all three have started, so each has read
+// the trainee's progress before any stores its attempt: progress computed before the session would
+// count 1 attempt for 3 stored.
+TEST(Training, ConcurrentTrainsForOneTraineeCountEveryStoredAttempt) {
+  if (kSanitizerBuild) GTEST_SKIP() << "three whole sessions: run in the Release build";
+  const std::string dir = temp_dir("concurrent");
+  const std::string path = dir + "/t.db";
+  const db::Id trainee_id = db::Database::open(path).add_trainee({"Concurrent", "c1", std::nullopt}).id;
+  constexpr int kWriters = 3;
+  std::mutex mutex;
+  std::condition_variable all_started;
+  int started = 0;
+  std::vector<std::string> errors(kWriters);
+  std::vector<std::thread> writers;
+  for (int w = 0; w < kWriters; ++w) {
+    writers.emplace_back([&, w] {
+      try {
+        db::Database database = db::Database::open(path);
+        const db::Trainee trainee = *database.find_trainee(trainee_id);
+        training::TrainOptions options;
+        options.devices = handling("expert").devices;
+        options.recordings_dir = dir + "/recordings-" + std::to_string(w);
+        bool first_tick = true;
+        options.on_tick = [&](const engine::RealtimeLoop&) {
+          if (!first_tick) return;
+          first_tick = false;
+          std::unique_lock lock(mutex);
+          ++started;
+          all_started.notify_all();
+          all_started.wait_for(lock, std::chrono::seconds(120), [&] { return started == kWriters; });
+        };
+        training::train(database, fls(), trainee, options);
+      } catch (const std::exception& e) {
+        errors[static_cast<std::size_t>(w)] = e.what();
+      }
+    });
+  }
+  for (auto& t : writers) t.join();
+  for (const auto& e : errors) EXPECT_EQ(e, "");
+  db::Database database = db::Database::open(path);
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee_id;
+  const auto attempts = database.list_attempts(filter);
+  ASSERT_EQ(attempts.size(), static_cast<std::size_t>(kWriters));
+  int passes = 0;
+  for (const auto& a : attempts) passes += a.effective_passed();
+  const auto progress = database.get_progress(trainee_id, "thread-handling");
+  ASSERT_TRUE(progress);
+  EXPECT_EQ(progress->attempts, kWriters);
+  EXPECT_EQ(progress->total_passes, passes);
+  EXPECT_EQ(passes, kWriters);  // the expert passes every time
+  // And the whole row is what recomputing from the stored attempts gives.
+  training::refresh_progress(database, fls(), trainee_id);
+  const auto recomputed = database.get_progress(trainee_id, "thread-handling");
+  EXPECT_EQ(progress->consecutive_passes, recomputed->consecutive_passes);
+  EXPECT_EQ(progress->status, recomputed->status);
   std::filesystem::remove_all(dir);
 }
 

@@ -44,15 +44,24 @@ nlohmann::json assessment_json(const Assessment& a, const SessionResult& session
           {"score", nlohmann::json::parse(assess::to_json_text(a.score, -1))}};
 }
 
-std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
-                                                      const curriculum::Curriculum& curriculum) {
+namespace {
+// pass_history, leaving out one attempt (0: none).
+std::map<std::string, std::vector<bool>> pass_history_without(db::Database& database, db::Id trainee_id,
+                                                              const curriculum::Curriculum& curriculum, db::Id left_out) {
   std::map<std::string, std::vector<bool>> history;
   db::AttemptFilter filter;
   filter.trainee_id = trainee_id;
   for (const db::Attempt& attempt : database.list_attempts(filter)) {
+    if (attempt.id == left_out) continue;
     if (curriculum.find(attempt.record.exercise_id)) history[attempt.record.exercise_id].push_back(attempt.effective_passed());
   }
   return history;
+}
+}  // namespace
+
+std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
+                                                      const curriculum::Curriculum& curriculum) {
+  return pass_history_without(database, trainee_id, curriculum, 0);
 }
 
 db::Curriculum register_curriculum(db::Database& database, const curriculum::Curriculum& c) {
@@ -101,7 +110,7 @@ void refresh_progress(db::Database& database, const curriculum::Curriculum& curr
 TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
                   const TrainOptions& options) {
   register_curriculum(database, curriculum);
-  auto history = pass_history(database, trainee.id, curriculum);
+  const auto history = pass_history(database, trainee.id, curriculum);
   const auto before = curriculum::evaluate_curriculum(curriculum, history);
   const curriculum::ExerciseState* target = nullptr;
   if (options.exercise_id.empty()) {
@@ -134,19 +143,6 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   result.assessment = assess_session(session, exercise, options.expert);
   result.knot_type = session.knot.final.type;
 
-  // Progress after this attempt.
-  history[exercise.id].push_back(result.assessment.score.passed);
-  const auto after = curriculum::evaluate_curriculum(curriculum, history);
-  result.unlocked = curriculum::newly_unlocked(before, after);
-  std::vector<db::ProgressRecord> progress;
-  for (const auto& s : after) {
-    const bool touched = s.exercise_id == exercise.id ||
-                         std::find(result.unlocked.begin(), result.unlocked.end(), s.exercise_id) != result.unlocked.end();
-    if (!touched) continue;
-    progress.push_back(progress_record(trainee.id, s, history[s.exercise_id]));
-    if (s.exercise_id == exercise.id) result.status = s.status;
-  }
-
   db::AttemptRecord record;
   record.trainee_id = trainee.id;
   record.exercise_id = exercise.id;
@@ -169,7 +165,24 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.score_breakdown = summary["score"];
   record.knot_type = session.knot.final.type == "unknot" ? "none" : session.knot.final.type;
   record.throw_sequence = summary["knot"]["throws"];
-  result.attempt_id = database.insert_attempt(record, progress);
+  // Progress after this attempt, from the attempts as stored when it is committed: other sessions
+  // of this trainee (other processes) may have stored theirs since `before` was read.
+  const auto progress_from_stored = [&](db::Database& stored, db::Id attempt_id) {
+    auto with = pass_history(stored, trainee.id, curriculum);
+    const auto without = curriculum::evaluate_curriculum(curriculum, pass_history_without(stored, trainee.id, curriculum, attempt_id));
+    const auto after = curriculum::evaluate_curriculum(curriculum, with);
+    result.unlocked = curriculum::newly_unlocked(without, after);
+    std::vector<db::ProgressRecord> progress;
+    for (const auto& s : after) {
+      const bool touched = s.exercise_id == exercise.id ||
+                           std::find(result.unlocked.begin(), result.unlocked.end(), s.exercise_id) != result.unlocked.end();
+      if (!touched) continue;
+      progress.push_back(progress_record(trainee.id, s, with[s.exercise_id]));
+      if (s.exercise_id == exercise.id) result.status = s.status;
+    }
+    return progress;
+  };
+  result.attempt_id = database.insert_attempt_with_progress(record, progress_from_stored);
   result.session = std::move(session);
   return result;
 }

@@ -15,6 +15,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -196,6 +197,13 @@ class Database {
   // Writes the attempt and the given progress rows (usually the exercise's own row plus any the
   // curriculum unlocked) in one transaction. Returns the attempt id.
   Id insert_attempt(const AttemptRecord& attempt, const std::vector<ProgressRecord>& progress_updates);
+  // The same, with the progress rows computed inside the write transaction (BEGIN IMMEDIATE: no other
+  // writer can come in between) by `progress_from_stored`, which reads the attempts as stored,
+  // including the new one (its id is passed). Rows computed before the transaction would count
+  // without the attempts other processes stored meanwhile. The callback may read through `database`
+  // but must not write (no set_progress: transactions do not nest).
+  using ProgressFromStored = std::function<std::vector<ProgressRecord>(Database& database, Id new_attempt_id)>;
+  Id insert_attempt_with_progress(const AttemptRecord& attempt, const ProgressFromStored& progress_from_stored);
   std::optional<Attempt> get_attempt(Id id);
   // Ordered by trainee, then exercise, then end time.
   std::vector<Attempt> list_attempts(const AttemptFilter& filter = {});
