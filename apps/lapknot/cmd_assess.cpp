@@ -17,6 +17,7 @@ int assess_command(const Args& input) {
   expect_positionals(args, 1, "one recording file");
   const curriculum::Exercise& exercise = exercise_option(c, exercise_id);
   const auto info = training::recording_info(args[0]);
+  if (!info.complete) throw InputError(args[0], "end record", info.incomplete_reason() + "; an attempt cut short is not scored");
   training::SessionResult session = training::run_session(training::replay_spec(args[0], scene));
   const training::Assessment a = training::assess_session(session, exercise);
   nlohmann::json out = training::assessment_json(a, session, exercise);
@@ -32,7 +33,7 @@ const Registrar registrar({"assess", "metrics and score of a recorded attempt, a
                            "Replays the recording through the same physics (bit for bit), measures every metric\n"
                            "(docs/metrics.md), pulls the knot to test its security, and scores the attempt under the\n"
                            "exercise's rubric as it is now in the curriculum file: change the rubric and assess again\n"
-                           "to re-score without the trainee.",
+                           "to re-score without the trainee. A recording cut short (no end record) is refused (exit 3).",
                            assess_command});
 
 }  // namespace

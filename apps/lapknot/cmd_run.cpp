@@ -178,6 +178,12 @@ int replay(const Args& input) {
               << result.scene_hash << " now): the replay need not match\n";
   }
   print_session(result);
+  if (!info.complete) {
+    // Replayed as far as it goes, but there is no recorded end state to compare with.
+    std::cerr << "warning: " << path << ": " << info.incomplete_reason() << "; replayed what it holds\n";
+    write_frames(result, out);
+    return kFailed;
+  }
   if (info.final_state_hash) {
     const bool same = *info.final_state_hash == result.state_hash;
     std::cout << "replay " << (same ? "matches" : "DIFFERS FROM") << " the recorded final state bit for bit\n";
@@ -201,7 +207,8 @@ const Registrar replay_registrar({"replay", "re-run a recorded session and check
                                   "usage: lapknot replay RECORDING [--scene SCENE.json] [--out RESULT.json] [--view]\n\n"
                                   "--view then plays it in a window with pause, scrub and speed (docs/viewer.md).\n"
                                   "Replays every recorded device sample through the same loop and physics. Exit 0 when the\n"
-                                  "final state matches the recorded one bit for bit, 1 when it differs.",
+                                  "final state matches the recorded one bit for bit, 1 when it differs or the recording is\n"
+                                  "incomplete (cut short: no end record; replayed as far as it goes, with a warning).",
                                   replay});
 
 }  // namespace

@@ -29,3 +29,21 @@ add_test(NAME cli.instrument_tie_single_throw
 add_test(NAME cli.instrument_tie_fls_classify
          COMMAND sh -c "mkdir -p ${work} && d='${PROJECT_SOURCE_DIR}/data' && '${lapknot_cli}' run $d/scenes/instrument-tie-long.json --left scripted:$d/trajectories/tie-fls-left.json --right scripted:$d/trajectories/tie-fls-right.json --out ${work}/fls.json > /dev/null && '${lapknot_cli}' knot classify ${work}/fls.json > ${work}/fls-knot.json && grep -q '\"type\": *\"fls-intracorporeal\"' ${work}/fls-knot.json && grep -q 'first throw double (right); second throw single, alternating; third throw single, alternating' ${work}/fls-knot.json")
 set_tests_properties(cli.instrument_tie_fls_classify PROPERTIES TIMEOUT 600)
+# Issue 28.2: a recording cut short (here to 62% of its bytes, as by a power cut) has no end record.
+# `replay` warns and exits 1; `assess` refuses to score it (exit 3) and never prints a pass.
+set(handling_devices "--left scripted:'${PROJECT_SOURCE_DIR}/data/trajectories/thread-handling-expert-left.json' --right scripted:'${PROJECT_SOURCE_DIR}/data/trajectories/thread-handling-expert-right.json'")
+set(cut_recording "mkdir -p ${work} && '${lapknot_cli}' run '${PROJECT_SOURCE_DIR}/data/scenes/thread-handling.json' ${handling_devices} --record ${work}/whole.lkrec > /dev/null && head -c $(( $(stat -c %s ${work}/whole.lkrec) * 62 / 100 )) ${work}/whole.lkrec > ${work}/cut.lkrec")
+add_test(NAME cli.replay_of_a_cut_recording_warns_and_fails
+         COMMAND sh -c "${cut_recording} && '${lapknot_cli}' replay ${work}/cut.lkrec > ${work}/cut-replay.txt 2>&1; test $? -eq 1 && grep -q 'incomplete' ${work}/cut-replay.txt")
+add_test(NAME cli.assess_refuses_a_cut_recording
+         COMMAND sh -c "${cut_recording} && '${lapknot_cli}' assess ${work}/cut.lkrec --exercise thread-handling > ${work}/cut-assess.json 2> ${work}/cut-assess.txt; test $? -eq 3 && grep -q 'cut.lkrec: end record: .*incomplete' ${work}/cut-assess.txt && ! grep -q 'passed\": true' ${work}/cut-assess.json")
+# Issue 28.2 and 28.12: `rescore` under an unchanged rubric skips the attempt (it aborted); a stored
+# recording that no longer matches its checksum is refused by name (exit 3), the others rescored.
+set(trained "rm -rf ${work}/rs && mkdir -p ${work}/rs && '${lapknot_cli}' trainee add --name T --cohort c --db ${work}/rs/t.db > /dev/null && '${lapknot_cli}' train --trainee 1 ${handling_devices} --db ${work}/rs/t.db > /dev/null")
+add_test(NAME cli.rescore_under_an_unchanged_rubric_skips
+         COMMAND sh -c "${trained} && '${lapknot_cli}' rescore --db ${work}/rs/t.db > ${work}/rs/out.txt 2>&1 && grep -q '1 already scored under the current rubric' ${work}/rs/out.txt")
+add_test(NAME cli.rescore_refuses_a_recording_that_fails_its_checksum
+         COMMAND sh -c "${trained} && for f in ${work}/rs/t.db.recordings/*.lkrec; do truncate -s -9 $f; done && '${lapknot_cli}' rescore --db ${work}/rs/t.db > ${work}/rs/out.txt 2>&1; test $? -eq 3 && grep -q 'attempt 1: .*does not match the checksum stored' ${work}/rs/out.txt")
+set_tests_properties(cli.replay_of_a_cut_recording_warns_and_fails cli.assess_refuses_a_cut_recording
+                     cli.rescore_under_an_unchanged_rubric_skips cli.rescore_refuses_a_recording_that_fails_its_checksum
+                     PROPERTIES RESOURCE_LOCK cli_work)

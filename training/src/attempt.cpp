@@ -6,6 +6,7 @@
 
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
+#include "lapknot/common/input_file.hpp"
 
 namespace lapknot::training {
 
@@ -89,14 +90,11 @@ db::ProgressRecord progress_record(db::Id trainee, const curriculum::ExerciseSta
   if (s.progress.proficient) p.attempts_to_proficiency = s.progress.attempts_to_proficiency;
   return p;
 }
-
-std::string file_checksum(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return content_hash(s.str());
-}
 }  // namespace
+
+std::string recording_checksum(const std::string& recording_path) {
+  return content_hash(read_input_file(recording_path, "recording"));
+}
 
 void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id) {
   auto history = pass_history(database, trainee_id, curriculum);
@@ -153,7 +151,7 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.device_left = options.devices[0];
   record.device_right = options.devices[1];
   record.recording_path = result.recording_path;
-  record.recording_checksum = file_checksum(result.recording_path);
+  record.recording_checksum = recording_checksum(result.recording_path);
   const nlohmann::json summary = assessment_json(result.assessment, session, exercise);
   record.metrics = summary["metrics"];
   for (auto& [name, m] : record.metrics.items()) {

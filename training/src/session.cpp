@@ -63,7 +63,16 @@ RecordingInfo recording_info(const std::string& recording_path) {
   if (info.scene_path.empty()) {
     throw InputError(recording_path, "events", "names no scene (not a lapknot session recording); give --scene");
   }
+  info.complete = !recording.truncated;
+  info.valid_bytes = recording.valid_bytes;
+  info.tick_records = recording.ticks.size();
   return info;
+}
+
+std::string RecordingInfo::incomplete_reason() const {
+  if (complete) return "";
+  return "the recording is incomplete: it has no end record (cut short after " + std::to_string(tick_records) +
+         " ticks, good data up to byte " + std::to_string(valid_bytes) + "), so the attempt did not finish recording";
 }
 
 SessionSpec replay_spec(const std::string& recording_path, const std::string& scene_override) {

@@ -71,6 +71,10 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
 // pass/fail (after rescores), e.g. when a rescore changed a pass.
 void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id);
 
+// The checksum stored with an attempt (attempts.recording_checksum): the content hash of the
+// recording's bytes. Throws InputError when the file cannot be read.
+std::string recording_checksum(const std::string& recording_path);
+
 // The database's curriculum row for a loaded curriculum (registered on first use).
 db::Curriculum register_curriculum(db::Database& database, const curriculum::Curriculum& curriculum);
 

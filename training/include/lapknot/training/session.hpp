@@ -70,6 +70,14 @@ struct RecordingInfo {
   std::string scene_hash;
   std::optional<std::uint64_t> final_state_hash;
   std::vector<std::string> instrument_names;
+  // Complete: the file ends with the end record the writer adds at close. Without it the attempt
+  // was cut short (crash, power cut, a copy stopped early): replayable up to valid_bytes, never
+  // to be scored as if whole.
+  bool complete = false;
+  std::size_t valid_bytes = 0;
+  std::size_t tick_records = 0;
+  // "the recording is incomplete: ..." for messages; empty when complete.
+  std::string incomplete_reason() const;
 };
 RecordingInfo recording_info(const std::string& recording_path);
 // The spec that replays a recording: its scene (or scene_override) and a replay device per

@@ -1,0 +1,28 @@
+#pragma once
+// Reading an input file whole, with the errors a user can act on: a directory, a missing or
+// unreadable file is InputError(path, "", what it is), never an empty text that a parser then
+// reports as "unexpected end of input".
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "lapknot/common/error.hpp"
+
+namespace lapknot {
+
+// The bytes of an input file. `what` names it in the message ("file", "trajectory file", ...).
+inline std::string read_input_file(const std::string& path, const std::string& what = "file") {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw InputError(path, "", "is a directory, not a " + what);
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open the " + what);
+  std::stringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path, "", "cannot read the " + what);
+  return text.str();
+}
+
+}  // namespace lapknot
