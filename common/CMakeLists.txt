@@ -1,2 +1,3 @@
-# common: the few types every layer shares (input errors). Header-only, no dependencies.
+# common: the few things every layer shares (input errors, reading an input file, strict JSON text).
+# Header-only, no dependencies of its own: json_text.hpp needs nlohmann_json from whoever includes it.
 lapknot_library(common)

@@ -1,12 +1,12 @@
 #include "lapknot/assess/knot_io.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "lapknot/common/error.hpp"
+#include "lapknot/common/json_text.hpp"
 
 namespace lapknot::assess {
 
@@ -72,12 +72,7 @@ json report_object(const KnotReport& report) {
 }  // namespace
 
 std::vector<ThreadFrame> parse_thread_frames(const std::string& text, const std::string& source) {
-  json root;
-  try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(source, "", std::string("not valid JSON: ") + e.what());
-  }
+  const json root = parse_json_text(text, source);
   if (!root.is_object()) throw InputError(source, "", "expected a JSON object with \"points\" or \"frames\"");
   std::vector<ThreadFrame> frames;
   if (root.contains("frames")) {
@@ -107,11 +102,7 @@ std::vector<ThreadFrame> parse_thread_frames(const std::string& text, const std:
 }
 
 std::vector<ThreadFrame> load_thread_frames(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open the file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse_thread_frames(buffer.str(), path);
+  return parse_thread_frames(read_input_file(path), path);
 }
 
 std::string knot_report_json(const KnotReport& report, int indent) { return report_object(report).dump(indent); }

@@ -5,7 +5,6 @@
 #include "lapknot/curriculum/curriculum.hpp"
 
 #include <algorithm>
-#include <fstream>
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -13,6 +12,7 @@
 #include <sstream>
 
 #include "lapknot/common/content_hash.hpp"
+#include "lapknot/common/json_text.hpp"
 #include "lapknot/curriculum/json_lines.hpp"
 
 namespace lapknot::curriculum {
@@ -65,10 +65,10 @@ class Validator {
     result.curriculum.content_hash = content_hash(text_);
     json doc;
     try {
-      doc = json::parse(text_);
-    } catch (const json::parse_error& e) {
-      problems_.push_back({file_, "", line_of_offset(text_, e.byte == 0 ? 0 : e.byte - 1),
-                           std::string("not valid JSON: ") + e.what()});
+      doc = parse_json_text(text_, file_);
+    } catch (const JsonTextError& e) {
+      const std::string& path = e.json_path();
+      problems_.push_back({file_, path, path.empty() ? e.line() : lines_.line_of(path), e.detail()});
       result.problems = std::move(problems_);
       return result;
     }
@@ -499,11 +499,7 @@ ValidationResult validate_curriculum_text(std::string_view text, const std::stri
 }
 
 Curriculum load_curriculum(const std::filesystem::path& file, const LoadOptions& options) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string(), "", "cannot read the curriculum file (does it exist?)");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  const std::string text = read_input_file(file.string(), "curriculum file");
   ValidationResult result = validate_curriculum_text(text, file.string(), file.parent_path(), options);
   if (!result.problems.empty()) throw CurriculumError(std::move(result.problems));
   return std::move(result.curriculum);

@@ -1,8 +1,9 @@
 #include "lapknot/engine/json_reader.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <sstream>
+
+#include "lapknot/common/json_text.hpp"
 
 namespace lapknot::engine {
 
@@ -15,25 +16,7 @@ std::string format(double v) {
 }
 }  // namespace
 
-nlohmann::json Reader::parse_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open the file");
-  std::stringstream text;
-  text << in.rdbuf();
-  try {
-    return nlohmann::json::parse(text.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    // byte offset -> line and column
-    const std::string s = text.str();
-    std::size_t line = 1, column = 1;
-    for (std::size_t i = 0; i < std::min(e.byte, s.size()) && i + 1 < e.byte; ++i) {
-      if (s[i] == '\n') ++line, column = 1;
-      else ++column;
-    }
-    throw InputError(path, "line " + std::to_string(line) + ", column " + std::to_string(column),
-                     "not valid JSON: " + std::string(e.what()));
-  }
-}
+nlohmann::json Reader::parse_file(const std::string& path) { return read_json_file(path); }
 
 Reader Reader::at(const std::string& key) const {
   if (!value_.is_object()) fail("must be an object, not " + type_name(value_));

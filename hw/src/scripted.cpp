@@ -1,5 +1,6 @@
 // Scripted trajectories: JSON keyframes -> trocar coordinates -> C1 cubic Hermite in time.
 #include <lapknot/common/error.hpp>
+#include <lapknot/common/json_text.hpp>
 #include <lapknot/hw/scripted.hpp>
 
 #include <nlohmann/json.hpp>
@@ -7,7 +8,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -215,12 +215,7 @@ DeviceSample ScriptedTrajectory::evaluate(double t_s) const {
 
 ScriptedTrajectory parse_trajectory(const std::string& json_text, const std::string& source) {
   const Checker check{source};
-  json root;
-  try {
-    root = json::parse(json_text);
-  } catch (const json::exception& error) {  // parse_error, and out_of_range for 1e999
-    throw InputError(source, "", std::string("not valid JSON: ") + error.what());
-  }
+  const json root = parse_json_text(json_text, source);
   check.only_keys(root, "", {"description", "pivot", "keyframes"});
   std::string description;
   if (root.contains("description")) {
@@ -252,11 +247,7 @@ ScriptedTrajectory parse_trajectory(const std::string& json_text, const std::str
 }
 
 ScriptedTrajectory load_trajectory(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open the trajectory file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_trajectory(text.str(), path);
+  return parse_trajectory(read_input_file(path, "trajectory file"), path);
 }
 
 ScriptedDevice::ScriptedDevice(ScriptedTrajectory trajectory, DeviceLimits limits)

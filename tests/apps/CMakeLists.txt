@@ -47,3 +47,7 @@ add_test(NAME cli.rescore_refuses_a_recording_that_fails_its_checksum
 set_tests_properties(cli.replay_of_a_cut_recording_warns_and_fails cli.assess_refuses_a_cut_recording
                      cli.rescore_under_an_unchanged_rubric_skips cli.rescore_refuses_a_recording_that_fails_its_checksum
                      PROPERTIES RESOURCE_LOCK cli_work)
+# Issue 28.5 and 28.12: 1e999 in a scene, a thread-frames file and a curriculum is bad input (exit 3)
+# naming the file and field (it was exit 4); a directory given as a JSON file is named as one.
+add_test(NAME cli.out_of_range_numbers_are_bad_input
+         COMMAND sh -c "mkdir -p ${work}/big && cd ${work}/big && sed 's/\"length\": *[0-9.e-]*/\"length\": 1e999/' '${PROJECT_SOURCE_DIR}/data/scenes/overhand-tighten.json' > scene.json && '${lapknot_cli}' simulate scene.json --out o.json 2> e1.txt; test $? -eq 3 && grep -q 'scene.json: thread.material.length: number out of range' e1.txt && echo '{\"points\": [[0,0,0],[1e999,0,0]]}' > knot.json && '${lapknot_cli}' knot classify knot.json 2> e2.txt; test $? -eq 3 && grep -q 'knot.json: points\\[1\\]\\[0\\]: number out of range' e2.txt && sed '0,/\"version\": 1/s//\"version\": 1e999/' '${PROJECT_SOURCE_DIR}/data/curricula/fls-knot-tying.json' > c.json && '${lapknot_cli}' assess x.lkrec --exercise thread-handling --curriculum c.json 2> e3.txt; test $? -eq 3 && grep -q 'c.json:[0-9]*: .*rubric.version: number out of range' e3.txt && '${lapknot_cli}' simulate . --out o.json 2> e4.txt; test $? -eq 3 && grep -q 'is a directory' e4.txt")

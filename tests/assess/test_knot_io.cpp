@@ -35,7 +35,7 @@ TEST(KnotIo, ReadsBarePointsAndResultFiles) {
 }
 
 TEST(KnotIo, NamesTheBadField) {
-  EXPECT_EQ(field_of("not json"), "");
+  EXPECT_EQ(field_of("not json"), "line 1, column 2");
   EXPECT_EQ(field_of("[1, 2]"), "");
   EXPECT_EQ(field_of(R"({"stats": {}})"), "points");
   EXPECT_EQ(field_of(R"({"points": [[0,0,0]]})"), "points");
@@ -48,6 +48,22 @@ TEST(KnotIo, NamesTheBadField) {
   EXPECT_EQ(field_of(R"({"frames": [{"t": "soon", "points": [[0,0,0],[1,0,0]]}]})"), "frames[0].t");
   EXPECT_EQ(field_of(R"({"frames": [{"points": [[0,0,0],[1,0,0]]}, 3]})"), "frames[1]");
   EXPECT_THROW(load_thread_frames("/nonexistent/thread.json"), InputError);
+}
+
+// Issue 28.5: a number no double holds is bad input naming its field, not an internal error.
+TEST(KnotIo, OutOfRangeNumbersAreBadInputNamingTheField) {
+  EXPECT_EQ(field_of(R"({"points": [[0,0,0],[1,1e999,0]]})"), "points[1][1]");
+  EXPECT_EQ(field_of(R"({"frames": [{"points": [[0,0,0],[1,0,0]]}, {"t": -1e999, "points": []}]})"), "frames[1].t");
+}
+
+// Issue 28.12: a directory given as the file says so (it said "unexpected end of input").
+TEST(KnotIo, ADirectoryIsNamedAsOne) {
+  try {
+    load_thread_frames("/tmp");
+    ADD_FAILURE() << "read a directory";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/tmp: is a directory"), std::string::npos) << e.what();
+  }
 }
 
 TEST(KnotIo, ClassificationJsonCarriesTheRequiredFields) {

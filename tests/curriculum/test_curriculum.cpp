@@ -233,6 +233,15 @@ TEST_F(CurriculumFiles, SyntaxErrorGivesItsLine) {
   EXPECT_NE(problems[0].message.find("not valid JSON"), std::string::npos);
 }
 
+// Issue 28.5: a number no double holds is a problem naming its field and line (it was exit 4).
+TEST_F(CurriculumFiles, OutOfRangeNumberIsAProblemNamingTheField) {
+  const auto problems = problems_of("{\n  \"schema_version\": 1,\n  \"id\": \"x\",\n  \"modules\": [1e999]\n}\n");
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].path, "modules[0]");
+  EXPECT_EQ(problems[0].line, 4);
+  EXPECT_NE(problems[0].message.find("out of range"), std::string::npos) << problems[0].message;
+}
+
 TEST_F(CurriculumFiles, DuplicateKeysAreReported) {
   const std::string text = replaced(kValid, "\"title\": \"Mini\",", "\"title\": \"Mini\", \"id\": \"again\",");
   const auto problems = problems_of(text);

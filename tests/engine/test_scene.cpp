@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
 
 #include "lapknot/common/error.hpp"
 
@@ -85,6 +88,32 @@ TEST(Scene, RefusesBadFieldsNamingThemAndTheirRange) {
   s = minimal();
   s["shape"] = nlohmann::json::parse(R"({"points": [[0, 0, 0], [0.01, 0, 0]]})");
   expect_refused(s, "shape", "shorter than the thread");
+}
+
+// Issue 28.5: 1e999 in a scene file is bad input naming the file and the field (it was exit 4).
+TEST(Scene, OutOfRangeNumberInTheFileNamesItsField) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("lapknot-scene-" + std::to_string(::getpid()) + ".json")).string();
+  std::string text = minimal().dump(2);
+  const std::string length = "\"length\": ";
+  const std::size_t at = text.find(length);
+  ASSERT_NE(at, std::string::npos) << text;
+  text.replace(at + length.size(), text.find_first_of(",\n}", at + length.size()) - at - length.size(), "1e999");
+  std::ofstream(path) << text;
+  try {
+    engine::load_scene(path);
+    ADD_FAILURE() << "accepted 1e999";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), path);
+    EXPECT_EQ(e.field(), "thread.material.length") << e.what();
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+  try {
+    engine::load_scene(std::filesystem::temp_directory_path().string());
+    ADD_FAILURE() << "read a directory";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Scene, SilkPresetAndBendingFractionAreRead) {

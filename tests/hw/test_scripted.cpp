@@ -159,9 +159,11 @@ TEST_P(ScriptedValidation, ErrorNamesFileFieldAndRange) {
 INSTANTIATE_TEST_SUITE_P(
     Cases, ScriptedValidation,
     ::testing::Values(
-        BadTrajectory{"{not json", "", "not valid JSON"},
+        BadTrajectory{"{not json", "line 1, column 3", "not valid JSON"},
         BadTrajectory{"[1, 2]", "(root)", "must be a JSON object"},
-        BadTrajectory{KEY(R"({"t": 1e999, )" AXIS R"(})"), "", "not valid JSON"},  // overflows a double
+        BadTrajectory{KEY(R"({"t": 1e999, )" AXIS R"(})"), "keyframes[0].t", "number out of range"},  // overflows a double
+        BadTrajectory{KEY(R"({"t": 0, "trocar": {"pitch": 0, "yaw": -1e400, "depth": 0.1}})"), "keyframes[0].trocar.yaw",
+                      "number out of range"},
         BadTrajectory{R"({"keyframe": []})", "keyframe", "unknown key; allowed keys: description, pivot, keyframes"},
         BadTrajectory{R"({"keyframes": []})", "keyframes", "non-empty array"},
         BadTrajectory{KEY(R"({"t": 0, )" AXIS R"(, "jwa": 1})"), "keyframes[0].jwa", "unknown key"},

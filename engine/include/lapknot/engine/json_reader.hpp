@@ -16,7 +16,8 @@ class Reader {
   Reader(const nlohmann::json& value, std::string source, std::string path = "")
       : value_(value), source_(std::move(source)), path_(std::move(path)) {}
 
-  // Parses a file; a syntax error names the file, line and column.
+  // Parses a file (lapknot/common/json_text.hpp): a syntax error names the file, line and column;
+  // a number out of the double range names the field.
   static nlohmann::json parse_file(const std::string& path);
 
   const nlohmann::json& value() const { return value_; }
