@@ -1,8 +1,11 @@
 // Per-sample plausibility checks and force shaping (design in guard.hpp).
+#include <lapknot/common/error.hpp>
 #include <lapknot/hw/guard.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 
 namespace lapknot::hw {
 
@@ -95,19 +98,50 @@ GuardVerdict SampleGuard::check(ReadStatus status, DeviceSample& sample, double 
   return verdict;
 }
 
+namespace {
+struct ForceLimitField {
+  double DeviceLimits::*field;
+  const char* name;
+  double safe_max;
+};
+constexpr std::array<ForceLimitField, 3> kForceLimitFields = {{
+    {&DeviceLimits::max_force_per_axis_N, "max_force_per_axis_N", kSafeMaxForceN},
+    {&DeviceLimits::max_force_norm_N, "max_force_norm_N", kSafeMaxForceN},
+    {&DeviceLimits::max_roll_torque_Nm, "max_roll_torque_Nm", kSafeMaxRollTorqueNm},
+}};
+
+// A limit as the clamp uses it: NaN or negative is no force at all, more than safe is safe.
+double safe_limit(double limit, double safe_max) { return limit >= 0.0 ? std::min(limit, safe_max) : 0.0; }
+}  // namespace
+
+void validate_force_limits(const DeviceLimits& limits, const std::string& source) {
+  for (const ForceLimitField& f : kForceLimitFields) {
+    const double value = limits.*(f.field);
+    if (!(value >= 0.0 && value <= f.safe_max)) {  // false for NaN
+      char allowed[96];
+      std::snprintf(allowed, sizeof allowed, "is %g; allowed: a number from 0 to %g (the safe maximum)", value, f.safe_max);
+      throw InputError(source, f.name, allowed);
+    }
+  }
+}
+
 ForceCommand clamp_to_limits(const ForceCommand& command, const DeviceLimits& limits) {
   ForceCommand out;
-  const double axis = limits.max_force_per_axis_N;
+  const double axis = safe_limit(limits.max_force_per_axis_N, kSafeMaxForceN);
+  const double ball = safe_limit(limits.max_force_norm_N, kSafeMaxForceN);
+  const double torque = safe_limit(limits.max_roll_torque_Nm, kSafeMaxRollTorqueNm);
   out.tip_force_D = command.tip_force_D.cwiseMax(-axis).cwiseMin(axis);
   const double norm = out.tip_force_D.norm();
   // The box and the ball are both convex and contain 0: scaling towards 0 keeps the box.
-  if (norm > limits.max_force_norm_N) out.tip_force_D *= limits.max_force_norm_N / norm;
-  out.roll_torque_Nm = std::clamp(command.roll_torque_Nm, -limits.max_roll_torque_Nm, limits.max_roll_torque_Nm);
+  if (norm > ball) out.tip_force_D *= ball / norm;
+  out.roll_torque_Nm = std::clamp(command.roll_torque_Nm, -torque, torque);
   return out;
 }
 
 ForceOutput::ForceOutput(const DeviceLimits& limits, const ForceOutputConfig& config)
-    : limits_(limits), config_(config) {}
+    : limits_(limits), config_(config) {
+  validate_force_limits(limits, "device limits");
+}
 
 const ForceCommand& ForceOutput::shape(const ForceCommand& desired, bool fault, double dt_s) {
   const bool finite = desired.tip_force_D.allFinite() && std::isfinite(desired.roll_torque_Nm);

@@ -1,5 +1,6 @@
 // Recording writer and reader (format in recording.hpp and docs/recording.md).
 #include <lapknot/common/error.hpp>
+#include <lapknot/hw/guard.hpp>
 #include <lapknot/hw/recording.hpp>
 
 #include <algorithm>
@@ -295,9 +296,16 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
       need(n);
       *s = d.text(n);
     }
+    const std::size_t limits_offset = d.pos;
     for (double* field : limit_fields(instrument.limits)) {
       need(8);
       *field = d.f64();
+    }
+    // A replay clamps with these limits: no recording may switch the clamp off.
+    try {
+      validate_force_limits(instrument.limits, "instrument '" + instrument.name + "'");
+    } catch (const InputError& e) {
+      damaged(path, limits_offset, e.what());
     }
     header.instruments.push_back(instrument);
   }

@@ -1,5 +1,6 @@
 // Sample guard and force shaping: every injected fault ends with zero force and an event; the
 // force never leaves the device's limits; the rate limit holds; the per-tick path never allocates.
+#include <lapknot/common/error.hpp>
 #include <lapknot/hw/guard.hpp>
 #include <lapknot/hw/scripted.hpp>
 
@@ -184,6 +185,41 @@ TEST(ClampToLimits, BoxThenBall) {
   EXPECT_NEAR(clamped.norm(), 30.0, 1e-12);
   c.roll_torque_Nm = -1.0;
   EXPECT_EQ(clamp_to_limits(c, limits).roll_torque_Nm, -limits.max_roll_torque_Nm);
+}
+
+// Issue 28.6: a NaN or huge force limit from a driver switched the clamp off (a pull sent 66 N).
+TEST(ForceOutput, ForceLimitsFromDataCanNeverSwitchTheClampOff) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const double bad : {nan, 1e308, std::numeric_limits<double>::infinity(), -1.0, 30.5}) {
+    for (double DeviceLimits::*field : {&DeviceLimits::max_force_per_axis_N, &DeviceLimits::max_force_norm_N,
+                                        &DeviceLimits::max_roll_torque_Nm}) {
+      DeviceLimits limits;
+      limits.*field = bad;
+      // Refused where limits enter: a device's or a recording's limits are checked before use.
+      EXPECT_THROW(ForceOutput{limits}, InputError) << bad;
+      // And the clamp itself never lets more than the safe maximum through.
+      ForceCommand pull;
+      pull.tip_force_D = Eigen::Vector3d(66.0, 0.0, 0.0);
+      pull.roll_torque_Nm = 5.0;
+      const ForceCommand clamped = clamp_to_limits(pull, limits);
+      EXPECT_LE(clamped.tip_force_D.norm(), kSafeMaxForceN) << bad;
+      EXPECT_LE(std::abs(clamped.roll_torque_Nm), kSafeMaxRollTorqueNm) << bad;
+      EXPECT_TRUE(clamped.tip_force_D.allFinite());
+    }
+  }
+  DeviceLimits tracker;  // a tracker with no force feedback: zero limits are allowed
+  tracker.max_force_per_axis_N = tracker.max_force_norm_N = tracker.max_roll_torque_Nm = 0.0;
+  EXPECT_NO_THROW(ForceOutput{tracker});
+  try {
+    DeviceLimits limits;
+    limits.max_force_norm_N = nan;
+    validate_force_limits(limits, "xitact:0");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "xitact:0");
+    EXPECT_EQ(e.field(), "max_force_norm_N");
+    EXPECT_NE(std::string(e.what()).find("from 0 to 30"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ForceOutput, NeverExceedsLimitsAndRespectsTheRateUnderRandomInput) {

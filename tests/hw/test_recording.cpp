@@ -251,6 +251,27 @@ TEST(Recording, WrongMagicOrVersionIsRefusedClearly) {
   fs::remove(path);
 }
 
+// Issue 28.6: a replay uses the recorded limits, so a header's force limit must not switch the
+// clamp off: NaN or 1e308 there is refused naming the instrument, the field and the byte.
+TEST(Recording, ForceLimitsOutsideTheSafeRangeAreRefused) {
+  const std::string path = temp_path("limits.lkrec");
+  for (const double bad : {std::numeric_limits<double>::quiet_NaN(), 1e308, -2.0}) {
+    RecordingHeader header = two_instrument_header();
+    header.instruments[0].limits.max_force_norm_N = bad;
+    { RecordingWriter writer(path, header); }
+    try {
+      read_recording(path);
+      ADD_FAILURE() << "accepted a force limit of " << bad;
+    } catch (const InputError& error) {
+      EXPECT_EQ(error.source(), path);
+      EXPECT_EQ(error.field().rfind("byte ", 0), 0u) << error.what();
+      EXPECT_NE(std::string(error.what()).find("instrument 'left': max_force_norm_N"), std::string::npos) << error.what();
+      EXPECT_NE(std::string(error.what()).find("from 0 to 30"), std::string::npos) << error.what();
+    }
+  }
+  fs::remove(path);
+}
+
 TEST(RecordingWriter, FlushesEveryNRecords) {
   const std::string path = temp_path("flush.lkrec");
   RecordingWriterConfig config;

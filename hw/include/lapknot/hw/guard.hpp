@@ -18,6 +18,7 @@
 #include <lapknot/hw/device.hpp>
 
 #include <cstdint>
+#include <string>
 #include <string_view>
 
 namespace lapknot::hw {
@@ -84,6 +85,7 @@ struct ForceOutputConfig {
 
 class ForceOutput {
  public:
+  // Throws InputError (validate_force_limits) for limits that would switch the clamp off.
   explicit ForceOutput(const DeviceLimits& limits, const ForceOutputConfig& config = {});
 
   // desired: what the physics computed; fault: ramp to zero; dt_s: tick length (> 0).
@@ -106,7 +108,19 @@ class ForceOutput {
   std::uint64_t clamped_ = 0;
 };
 
-// Clamps a force command to the device's box (per axis), ball (norm) and torque limits.
+// The most any instrument is ever sent, whatever limits a driver, a recording or a file states:
+// the defaults of DeviceLimits (the Xitact IHP's 30 N).
+inline constexpr double kSafeMaxForceN = 30.0;
+inline constexpr double kSafeMaxRollTorqueNm = 0.2;
+
+// Throws InputError(source, field, ...) unless each force limit (max_force_per_axis_N,
+// max_force_norm_N, max_roll_torque_Nm) is finite, >= 0 and at most the safe maximum. 0 is a
+// device without force feedback.
+void validate_force_limits(const DeviceLimits& limits, const std::string& source);
+
+// Clamps a force command to the device's box (per axis), ball (norm) and torque limits; a limit
+// that is not a number from 0 to the safe maximum counts as 0 (no force), or as the maximum when
+// larger, so no limit can switch the clamp off.
 ForceCommand clamp_to_limits(const ForceCommand& command, const DeviceLimits& limits);
 
 }  // namespace lapknot::hw
