@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <map>
 #include <ostream>
+#include <string_view>
 
 #include "lapknot/common/error.hpp"
 
@@ -14,8 +15,9 @@ namespace {
 
 std::string csv_field(const std::string& text) {
   std::string value = text;
-  // Spreadsheets execute cells starting with these as formulas (CSV injection).
-  if (!value.empty() && (value[0] == '=' || value[0] == '+' || value[0] == '-' || value[0] == '@')) {
+  // Spreadsheets execute cells starting with these as formulas (CSV injection), also after a
+  // leading TAB or CR, which they skip.
+  if (!value.empty() && std::string_view("=+-@\t\r").find(value[0]) != std::string_view::npos) {
     value.insert(value.begin(), '\'');
   }
   if (value.find_first_of(",\"\r\n") == std::string::npos) return value;

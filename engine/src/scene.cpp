@@ -94,6 +94,7 @@ Scene parse_scene(const nlohmann::json& document, const std::string& source) {
   Scene scene;
   scene.source = source;
   scene.name = root.has("name") ? root.at("name").string() : source;
+  if (root.has("description")) root.at("description").string();  // text for people; must be text
   scene.model = read_thread(root.at("thread"));
   physics::ThreadModel& model = scene.model;
   const int n = model.node_count;

@@ -147,6 +147,21 @@ TEST_F(ReportTest, CsvHasOneRowPerTraineeAndExerciseWithMatchingNumbers) {
   EXPECT_EQ(rows, 3u * 2u);
 }
 
+// Issue 28.12: spreadsheets also run a formula after a leading TAB or CR (OWASP's list).
+TEST_F(ReportTest, CsvDefusesFormulasAfterALeadingTabOrCarriageReturn) {
+  const std::vector<std::string> names = {"\t=HYPERLINK(1)", "\r=1+1", "=1+1", "+1", "-1", "@SUM(A1)"};
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const Trainee t = db_->add_trainee({names[i], "formulas", std::nullopt});
+    db_->insert_attempt(testing::make_attempt(t.id, "single-throw", 500 + static_cast<int>(i)), {});
+  }
+  std::ostringstream out;
+  write_csv(build_cohort_report(*db_, "formulas"), out);
+  const std::string text = out.str();
+  for (const auto& name : names) {
+    EXPECT_NE(text.find("'" + name), std::string::npos) << "not defused: " << name;
+  }
+}
+
 TEST_F(ReportTest, JsonCarriesTheSameNumbersAndVerbatimNames) {
   const auto report = build_cohort_report(*db_, "2026-spring");
   const auto json = to_json(report);

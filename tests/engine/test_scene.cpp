@@ -116,6 +116,15 @@ TEST(Scene, OutOfRangeNumberInTheFileNamesItsField) {
   }
 }
 
+// Issue 28.12: a description that is not text was accepted unread.
+TEST(Scene, DescriptionMustBeText) {
+  auto s = minimal();
+  s["description"] = 5;
+  expect_refused(s, "description", "must be a string");
+  s["description"] = "a thread";
+  EXPECT_NO_THROW(parse_scene(s, "scene.json"));
+}
+
 TEST(Scene, SilkPresetAndBendingFractionAreRead) {
   auto s = minimal();
   s["thread"]["material"]["preset"] = "nylon-3-0";
