@@ -406,13 +406,19 @@ SECOND_THROW = {
                 "approach_dz": 0.00021472502291943529, "feed": 0.10853307780710447, "back": 0.008566230674764037,
                 "pull_left": [-0.019843371695788703, -0.0031391532809107066, 0.01599320985419597], "pull_right": [0.05287922022887889, 0.0035619223149437884, 0.007093081424901338]},
     # The FLS knot's third throw, after the surgeon's two: the first throw's sense again (so it
-    # alternates with the second). Its lay-down grips are 20% nearer LATER_KNOT than the search's
-    # draw, which broke the thread as the throw was laid down.
-    "fls-third": {"ease": 0.12147799097573415, "wrap_off": [-0.007586415286408924, -0.005964238210954274, 0.024442912333718217],
-                "wrap_along": 0.007178974086444496, "orbit": 0.011906962220994355, "sense": 1, "over": 129.21815579224278,
-                "slack": 0.22234894143896008, "open": 0.5106570370043018, "take": 158, "take_dz": 0.00044685074804142854,
-                "approach_dz": 0.002810926626317858, "feed": 0.04959145378912838, "back": 0.014152009915075175,
-                "pull_left": [-0.01543656790211971, 0.00046252545996457314, 0.013117761321757761], "pull_right": [0.0417641122262474, 0.0009359287638742095, 0.008956177036735982]},
+    # alternates with the second). Re-found after the pass-through guard changed the physics
+    # (issue 30): `search_ties.py --after surgeon --around fls-third --spread 0.05`, its first draw,
+    # the tail taken 2 links nearer its end (node 160, not 158: every clean draw taking 158 peaked
+    # at 29-30 N as the left backed out with the tail; 162 breaks the thread).
+    "fls-third": {"ease": 0.1175921522092553, "wrap_along": 0.007258071123643608,
+                 "orbit": 0.012058769889686112, "over": 138.19816455709233, "slack": 0.2030285934822251,
+                 "open": 0.5227652791700049, "take": 160, "take_dz": 0.0003792892959843802,
+                 "approach_dz": 0.0028113124037571864, "feed": 0.07327006651312619,
+                 "back": 0.013891083380674324,
+                 "wrap_off": [-0.00721057306992067, -0.0061228844555719876, 0.024445665657858346],
+                 "pull_left": [-0.015208490687345703, 0.0005881136007273779, 0.013180667945209829],
+                 "pull_right": [0.042615597945915164, 0.0003900358036265112, 0.009001306259067485],
+                 "sense": 1},
 }
 
 def simulate(scene_path, left, right):
@@ -518,7 +524,9 @@ def take_tail_and_lay_down(left, right, p, nodes_now, s=1.0, novice=False, drop=
 # advances the last few millimetres onto the tail, takes it near its end and backs out, and the
 # double wrap slides off its jaw tips over the tail. The values were found by random search
 # (docs/ties.md, "The double first throw"). The outcome is chaotic in them (rounded to a
-# micrometre, the same plan broke the thread), so they are kept as the search drew them.
+# micrometre, the same plan broke the thread), so they are kept as the search drew them. The
+# surgeon's set was re-found after the pass-through guard (issue 30) with
+# `search_ties.py --double surgeon --spread 0.01` (docs/ties.md, "After the pass-through guard").
 DOUBLE_FIRST = {  # parameter sets of plan_double_first_throw()
     # pre_back, pre_up: m short of the take along the left's axis, and above it, where the left
     # waits with closed jaws during the wrap; wrap_at: m from the left hinge to the wrap's centre;
@@ -528,11 +536,11 @@ DOUBLE_FIRST = {  # parameter sets of plan_double_first_throw()
     # hold_tight: the jaws as the left backs out; feed: fraction of the way the right comes towards
     # the long end's hole meanwhile; pull_left_x, pull_right_x: where the throw is laid down.
     "surgeon": {
-        "pre_back": 0.003402224691248139, "pre_up": 0.0008141964480255592, "wrap_at": 0.0014915471392760058,
-        "orbit": 0.008547582550867346, "over": 258.50734139274044, "slack": 0.2606207709688385,
-        "open": 0.45632761498211455, "take_along": 0.007011631920735397, "stub": 2,
-        "hold_tight": 0.21589468423006902, "feed": 0.2853663223948003, "pull_left_x": -0.02376999776685427,
-        "pull_right_x": 0.050901478885115245,
+        "pre_back": 0.0034280885419379647, "pre_up": 0.0008148290582144052,
+        "wrap_at": 0.0014910109047410463, "orbit": 0.008510497654154023, "over": 260.7653691588565,
+        "slack": 0.2629191429509434, "open": 0.4572508649139298, "take_along": 0.007012665332658093,
+        "stub": 2, "hold_tight": 0.21683824142486494, "feed": 0.2860532733815829,
+        "pull_left_x": -0.023533045401449317, "pull_right_x": 0.0512283713037422,
     },
     # A double throw that tangles, for the assessment to score as the failed attempt it is (a draw
     # of the same search): a smaller circle about a point just behind the hinge, and the right

@@ -6,6 +6,12 @@ set, its tail taken where the simulation puts it. Prints one JSON line per sampl
 knot `lapknot run` reports and whether the thread broke. Run from the repository root after a build:
 
   python3 tools/search_ties.py --samples 100 [--sense -1] [--around square --spread 0.05] [--jobs 2]
+  python3 tools/search_ties.py --double surgeon --spread 0.02 --samples 40
+  python3 tools/search_ties.py --after surgeon --around fls-third --spread 0.05 --samples 40
+
+With --double, the sample is the double first throw alone (a DOUBLE_FIRST set of make_ties.py, each
+value moved by up to --spread of itself), simulated without later throws: how the surgeon's and
+FLS knots' first throw is re-found after a change to the physics.
 
 Without --around, sets are drawn uniformly from RANGES; with it, each value of that SECOND_THROW
 set moves by up to --spread of its range. A sample whose poses leave the device workspace is
@@ -40,8 +46,14 @@ def draw(rng, args):
     p["sense"] = args.sense if args.sense else (base["sense"] if base else rng.choice([-1, 1]))
     return p
 
-def simulate_tie(p, nodes):
-    left, right = T.plan_later_throws(SCENE, nodes, [p])
+def simulate_tie(p, nodes, after=None):
+    # after: a LATER_KNOTS name whose throws (and double first throw) come before the sampled one.
+    throws, double_first = [], None
+    if after:
+        names, *rest = T.LATER_KNOTS[after]
+        throws = [T.SECOND_THROW[n] for n in names]
+        double_first = rest[2] if len(rest) > 2 else None
+    left, right = T.plan_later_throws(SCENE, nodes, throws + [p], double_first=double_first)
     with tempfile.TemporaryDirectory() as d:
         paths = [os.path.join(d, "left.json"), os.path.join(d, "right.json")]
         T.write(paths[0], left.json("search"))
@@ -51,14 +63,39 @@ def simulate_tie(p, nodes):
     knot = next((line[5:].strip() for line in run.stdout.splitlines() if line.startswith("knot:")), "")
     return {"knot": knot, "broke": "breakage" in run.stdout}
 
+def draw_double(rng, args):
+    base = T.DOUBLE_FIRST[args.double]
+    return {name: value if name == "stub" else value * (1 + rng.uniform(-1, 1) * args.spread) for name, value in base.items()}
+
+def simulate_double(p, nodes):
+    T.DOUBLE_FIRST["search"] = p
+    left, right = T.plan_later_throws(SCENE, nodes, [], double_first="search")
+    with tempfile.TemporaryDirectory() as d:
+        paths = [os.path.join(d, "left.json"), os.path.join(d, "right.json")]
+        T.write(paths[0], left.json("search"))
+        T.write(paths[1], right.json("search"))
+        run = subprocess.run([T.LAPKNOT, "run", SCENE, "--left", "scripted:" + paths[0], "--right", "scripted:" + paths[1]],
+                             capture_output=True, text=True)
+    knot = next((line[5:].strip() for line in run.stdout.splitlines() if line.startswith("knot:")), "")
+    faults = next((line.split(" physics faults")[0].rsplit(" ", 1)[-1] for line in run.stdout.splitlines() if " physics faults" in line), "?")
+    return {"knot": knot, "broke": "breakage" in run.stdout, "physics_faults": faults}
+
 def sample(job):
     index, args = job
     T.__dict__.update(T.LONG_SCENE)
     nodes, _ = T.resample(T.thread_polyline(), T.LINK)
+    if args.double:
+        p = draw_double(random.Random(args.seed * 100003 + index), args)
+        out = {"sample": index, "double": p}
+        try:
+            out.update(simulate_double(p, nodes))
+        except AssertionError as e:
+            out["outside_workspace"] = str(e)
+        return out
     p = draw(random.Random(args.seed * 100003 + index), args)
     out = {"sample": index, "set": p}
     try:
-        out.update(simulate_tie(p, nodes))
+        out.update(simulate_tie(p, nodes, args.after))
     except AssertionError as e:  # Track.json(): a pose outside the device workspace
         out["outside_workspace"] = str(e)
     except subprocess.CalledProcessError as e:
@@ -72,6 +109,8 @@ def main():
     parser.add_argument("--sense", type=int, choices=[-1, 1], help="the wrap's sense (default: the base set's, else random)")
     parser.add_argument("--around", choices=sorted(T.SECOND_THROW), help="perturb this SECOND_THROW set instead of drawing from RANGES")
     parser.add_argument("--spread", type=float, default=0.05, help="with --around: the fraction of each range a value may move")
+    parser.add_argument("--after", choices=sorted(T.LATER_KNOTS), help="tie this knot's throws first, then the sampled one (the FLS knot's third throw: --after surgeon --around fls-third)")
+    parser.add_argument("--double", choices=sorted(T.DOUBLE_FIRST), help="search the double first throw around this DOUBLE_FIRST set")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
     if not os.path.exists(T.LAPKNOT):
