@@ -55,10 +55,11 @@ Bench make(int nodes, bool implicit, bool contact, double self_friction = 0) {
   return b;
 }
 
-void step_benchmark(benchmark::State& st, bool implicit, bool contact) {
+void step_benchmark(benchmark::State& st, bool implicit, bool contact, bool guard = true) {
   const int nodes = static_cast<int>(st.range(0));
   Bench b = make(nodes, implicit, contact);
   SimulatorOptions options;
+  options.pass_through_guard = guard;
   options.integrator = implicit ? Integrator::ImplicitEuler : Integrator::SemiImplicitEuler;
   // One physics step as timed here is one call without sub-step splitting: the adaptive splitting
   // multiplies it by the number of sub-steps a fast motion needs (reported by the study).
@@ -80,13 +81,19 @@ void step_benchmark(benchmark::State& st, bool implicit, bool contact) {
 
 void BM_ImplicitStep(benchmark::State& st) { step_benchmark(st, true, false); }
 void BM_ImplicitStepSelfCollision(benchmark::State& st) { step_benchmark(st, true, true); }
+// The same without the continuous pass-through guard (SimulatorOptions::pass_through_guard): what
+// the guard costs a step.
+void BM_ImplicitStepSelfCollisionNoGuard(benchmark::State& st) { step_benchmark(st, true, true, false); }
 // A jammed knot, held: the overhand above (120 nodes) pulled tight by its ends at 0.1 m/s until
 // its ends pull with 1 N, then held still and stepped; range(0) is self_friction x 10, so the
-// friction stage's cost (2K + 1 banded solves for K contacts) shows against the frictionless step.
+// friction stage's cost (2K + 1 banded solves for K contacts) shows against the frictionless step;
+// range(1) is 1 with the pass-through guard, 0 without.
 void BM_JammedKnotStep(benchmark::State& st) {
   const double mu = 0.1 * static_cast<double>(st.range(0));
   Bench b = make(120, true, true, mu);
-  Simulator sim(b.model, {});
+  SimulatorOptions options;
+  options.pass_through_guard = st.range(1) != 0;
+  Simulator sim(b.model, options);
   // Each end along its own tail, outwards.
   const auto& x = b.state.position;
   const Vec3 out0 = (x[0] - x[1]).normalized() * (0.1 * b.dt), out1 = (x[119] - x[118]).normalized() * (0.1 * b.dt);
@@ -115,6 +122,7 @@ void BM_ExplicitStepSelfCollision(benchmark::State& st) { step_benchmark(st, fal
 
 BENCHMARK(BM_ImplicitStep)->Arg(120)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ImplicitStepSelfCollision)->Arg(120)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_JammedKnotStep)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ImplicitStepSelfCollisionNoGuard)->Arg(120)->Arg(1000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_JammedKnotStep)->Args({0, 1})->Args({0, 0})->Args({2, 1})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ExplicitStep)->Arg(120)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ExplicitStepSelfCollision)->Arg(120)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
