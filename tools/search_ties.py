@@ -53,23 +53,10 @@ def simulate_tie(p, nodes, after=None):
         names, *rest = T.LATER_KNOTS[after]
         throws = [T.SECOND_THROW[n] for n in names]
         double_first = rest[2] if len(rest) > 2 else None
-    left, right = T.plan_later_throws(SCENE, nodes, throws + [p], double_first=double_first)
-    with tempfile.TemporaryDirectory() as d:
-        paths = [os.path.join(d, "left.json"), os.path.join(d, "right.json")]
-        T.write(paths[0], left.json("search"))
-        T.write(paths[1], right.json("search"))
-        run = subprocess.run([T.LAPKNOT, "run", SCENE, "--left", "scripted:" + paths[0], "--right", "scripted:" + paths[1]],
-                             capture_output=True, text=True)
-    knot = next((line[5:].strip() for line in run.stdout.splitlines() if line.startswith("knot:")), "")
-    return {"knot": knot, "broke": "breakage" in run.stdout}
+    return run_plan(*T.plan_later_throws(SCENE, nodes, throws + [p], double_first=double_first))
 
-def draw_double(rng, args):
-    base = T.DOUBLE_FIRST[args.double]
-    return {name: value if name == "stub" else value * (1 + rng.uniform(-1, 1) * args.spread) for name, value in base.items()}
-
-def simulate_double(p, nodes):
-    T.DOUBLE_FIRST["search"] = p
-    left, right = T.plan_later_throws(SCENE, nodes, [], double_first="search")
+def run_plan(left, right):
+    """Simulates the two tracks on SCENE: the knot `lapknot run` reports, breakage, physics faults."""
     with tempfile.TemporaryDirectory() as d:
         paths = [os.path.join(d, "left.json"), os.path.join(d, "right.json")]
         T.write(paths[0], left.json("search"))
@@ -79,6 +66,14 @@ def simulate_double(p, nodes):
     knot = next((line[5:].strip() for line in run.stdout.splitlines() if line.startswith("knot:")), "")
     faults = next((line.split(" physics faults")[0].rsplit(" ", 1)[-1] for line in run.stdout.splitlines() if " physics faults" in line), "?")
     return {"knot": knot, "broke": "breakage" in run.stdout, "physics_faults": faults}
+
+def draw_double(rng, args):
+    base = T.DOUBLE_FIRST[args.double]
+    return {name: value if name == "stub" else value * (1 + rng.uniform(-1, 1) * args.spread) for name, value in base.items()}
+
+def simulate_double(p, nodes):
+    T.DOUBLE_FIRST["search"] = p
+    return run_plan(*T.plan_later_throws(SCENE, nodes, [], double_first="search"))
 
 def sample(job):
     index, args = job
