@@ -16,6 +16,13 @@ int simulate(const Args& input) {
   expect_positionals(args, 1, "one scene file");
   if (out.empty()) throw InputError("command line", "--out", "is required (where to write RESULT.json)");
   const engine::Scene scene = engine::load_scene(args[0]);
+  if (scene.environment) {
+    // The headless runner steps the thread alone: running such a scene would drop its pad, needle and
+    // instruments silently (the knot-tying thread fell 7.4 m through the pad, issue 28.3).
+    throw InputError(args[0], "environment",
+                     "lapknot simulate runs the thread alone; a scene with instruments, pad or needle runs with "
+                     "`lapknot run SCENE --left DEVICE --right DEVICE`");
+  }
   const engine::RunResult result = engine::run_scene(scene);
   std::ofstream file(out);
   if (!file) throw InputError(out, "", "cannot write the result file");
@@ -36,6 +43,7 @@ const Registrar registrar({"simulate", "run a scene headless and write its frame
                            "Runs the scene (docs/scenes.md) for its duration and writes RESULT.json:\n"
                            "  frames: [{t, points: [[x,y,z]...] (m), twist: [...], forces: {node: [fx,fy,fz]}, contacts}]\n"
                            "  stats: steps, wall_seconds, stage_seconds, max_strain, min_gap, energy, warnings\n"
+                           "A scene with an \"environment\" (instruments, pad, needle) is refused: it runs with `lapknot run`.\n"
                            "Exit 0 when the run completed, 1 when a numerical fault stopped it, 3 for a bad scene.",
                            simulate});
 

@@ -133,6 +133,36 @@ TEST(Training, TrainStoresAttemptsAndUnlocksTheNextExercise) {
   std::filesystem::remove_all(dir);
 }
 
+// Issue 28.12: an exercise id is free text in a curriculum; one with a '/' used to make train fail
+// (the recording's file name pointed into a folder that does not exist).
+TEST(Training, AnExerciseIdWithASlashStillRecordsInTheRecordingsFolder) {
+  if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
+  const std::string dir = temp_dir("id-slash");
+  db::Database database = db::Database::open(dir + "/t.db");
+  const db::Trainee trainee = database.add_trainee({"Test Trainee", "c1", std::nullopt});
+  curriculum::Curriculum renamed = fls();
+  const std::string id = "module 1/../thread handling";
+  for (auto& e : renamed.exercises) {
+    if (e.id == "thread-handling") e.id = id;
+    for (auto& p : e.prerequisites) {
+      if (p == "thread-handling") p = id;
+    }
+  }
+  training::TrainOptions options;
+  options.devices = handling("expert").devices;
+  options.recordings_dir = dir + "/recordings";
+  const auto r = training::train(database, renamed, trainee, options);
+  EXPECT_EQ(r.exercise_id, id);
+  EXPECT_TRUE(std::filesystem::exists(r.recording_path));
+  EXPECT_EQ(std::filesystem::path(r.recording_path).parent_path(), std::filesystem::path(options.recordings_dir));
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee.id;
+  const auto attempts = database.list_attempts(filter);
+  ASSERT_EQ(attempts.size(), 1u);
+  EXPECT_EQ(attempts[0].record.exercise_id, id);
+  std::filesystem::remove_all(dir);
+}
+
 // Issue 28.1: three `lapknot train` for one trainee at once, each with its own connection to the
 // same file. Every session waits at its first tick until all three have started, so each has read
 // the trainee's progress before any stores its attempt: progress computed before the session would

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
@@ -46,6 +47,20 @@ nlohmann::json assessment_json(const Assessment& a, const SessionResult& session
 }
 
 namespace {
+
+// An exercise id as part of a file name: letters, digits, '.', '_' and '-' kept, anything else
+// (a '/', a space, a quote) as '_', so an id can never leave the recordings folder or fail to open
+// (issue 28.12). The id itself is stored unchanged with the attempt.
+std::string file_name_part(std::string_view id) {
+  std::string out;
+  for (const char c : id) {
+    const bool safe = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' || c == '_' || c == '-';
+    out += safe ? c : '_';
+  }
+  if (out.empty() || out.front() == '.') out.insert(out.begin(), '_');
+  return out;
+}
+
 // pass_history, leaving out one attempt (0: none).
 std::map<std::string, std::vector<bool>> pass_history_without(db::Database& database, db::Id trainee_id,
                                                               const curriculum::Curriculum& curriculum, db::Id left_out) {
@@ -128,8 +143,8 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   std::filesystem::create_directories(options.recordings_dir);
   const auto started = std::chrono::system_clock::now();
   const auto stamp = std::chrono::duration_cast<std::chrono::milliseconds>(started.time_since_epoch()).count();
-  result.recording_path = (options.recordings_dir / ("trainee-" + std::to_string(trainee.id) + "-" + exercise.id + "-" +
-                                                     std::to_string(stamp) + ".lkrec")).string();
+  result.recording_path = (options.recordings_dir / ("trainee-" + std::to_string(trainee.id) + "-" + file_name_part(exercise.id) +
+                                                     "-" + std::to_string(stamp) + ".lkrec")).string();
   SessionSpec spec;
   spec.scene_path = exercise.scene_path.string();
   spec.devices = options.devices;
