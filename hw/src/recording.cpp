@@ -1,5 +1,6 @@
 // Recording writer and reader (format in recording.hpp and docs/recording.md).
 #include <lapknot/common/error.hpp>
+#include <lapknot/common/input_file.hpp>
 #include <lapknot/hw/guard.hpp>
 #include <lapknot/hw/recording.hpp>
 
@@ -235,9 +236,9 @@ void RecordingWriter::close() {
 // --- reader -------------------------------------------------------------------------------------
 
 Recording read_recording(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open the recording");
-  const std::vector<unsigned char> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // A directory, device or pipe is named as such (issue 28.9: a directory was an internal error).
+  const std::string bytes = read_input_file(path, "recording");
+  const std::span<const unsigned char> file(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
   return parse_recording(file, path);
 }
 

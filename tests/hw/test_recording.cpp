@@ -316,5 +316,25 @@ TEST(RecordingWriter, WritingTicksAndEventsDoesNotAllocate) {
   fs::remove(path);
 }
 
+TEST(Recording, ADirectoryOrADeviceIsNamedAsOneNotRead) {
+  // Issue 28.9: a directory given as the recording was an internal error (exit 4); a device such as
+  // /dev/zero would be read until memory runs out.
+  const std::string dir = temp_path("a-directory.lkrec");
+  fs::create_directories(dir);
+  try {
+    read_recording(dir);
+    ADD_FAILURE() << "a directory was read as a recording";
+  } catch (const lapknot::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory, not a recording"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+  try {
+    read_recording("/dev/zero");
+    ADD_FAILURE() << "/dev/zero was read as a recording";
+  } catch (const lapknot::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not a regular file"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace lapknot::hw

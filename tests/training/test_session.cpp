@@ -2,11 +2,17 @@
 // through run_session and assess_session, scored under the exercises' own rubrics. An attempt that
 // does nothing must fail for what the exercise asks (no hand-off, no new punctures), not pass on
 // time alone; the scene's pre-made stitch must not count as the trainee's punctures.
+// Also what replay makes of crafted recordings (issue 28.9).
 #include "lapknot/training/attempt.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
+
+#include "lapknot/common/error.hpp"
+#include "lapknot/hw/recording.hpp"
+#include "lapknot/training/session.hpp"
 
 using namespace lapknot;
 
@@ -181,4 +187,52 @@ TEST(Session, OnSubstepSeesEverySubstepBeforeTheTicksOnTickAndChangesNothing) {
   EXPECT_EQ(calls, accounted);
   EXPECT_GE(calls, ticks);  // at least one sub-step per tick
   EXPECT_EQ(watched.state_hash, plain.state_hash);
+}
+
+namespace {
+
+// A session recording as run_session writes its custom events (scene, final state hash), with
+// instruments of the given names and `ticks` ticks at 1 kHz.
+std::string crafted_recording(const std::string& name, const std::string& state_hash, const std::string& instrument_name,
+                              int ticks) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("lapknot-crafted-" + name + ".lkrec")).string();
+  hw::RecordingHeader header;
+  header.instruments = {{instrument_name, "none", hw::DeviceLimits{}}, {instrument_name, "none", hw::DeviceLimits{}}};
+  hw::RecordingWriter writer(path, header);
+  writer.write_event({0, hw::EventKind::custom, hw::kNoInstrument, 1, std::string(LAPKNOT_SOURCE_DIR) + "/data/scenes/thread-handling.json"});
+  for (int k = 0; k < ticks; ++k) {
+    const hw::DeviceSample samples[2] = {};
+    const hw::ReadStatus statuses[2] = {hw::ReadStatus::ok, hw::ReadStatus::ok};
+    const hw::ForceCommand forces[2] = {};
+    writer.write_tick(static_cast<std::uint64_t>(k), samples, statuses, forces);
+  }
+  writer.write_event({static_cast<std::uint64_t>(ticks), hw::EventKind::custom, hw::kNoInstrument, 3, state_hash});
+  writer.close();
+  return path;
+}
+
+}  // namespace
+
+TEST(Replay, AStateHashThatIsNotHexadecimalIsBadInputNamingTheField) {
+  // Issue 28.9: it was an internal error (std::stoull threw).
+  const std::string path = crafted_recording("bad-hash", "not-a-hash", "left", 10);
+  try {
+    training::recording_info(path);
+    ADD_FAILURE() << "a non-hexadecimal state hash was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("events: final state hash"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+  const std::string good = crafted_recording("good-hash", "00000000deadbeef", "left", 10);
+  EXPECT_EQ(training::recording_info(good).final_state_hash, 0xdeadbeefull);
+  std::filesystem::remove(good);
+}
+
+TEST(Replay, InstrumentsNamedNoneAreReplayedForTheRecordedTimeNotTheDefault600Seconds) {
+  // Issue 28.9: with no device to replay, the session ran until the default 600 s.
+  const std::string path = crafted_recording("none", "0000000000000000", "none", 200);
+  const training::SessionSpec spec = training::replay_spec(path);
+  EXPECT_TRUE(spec.devices[0].empty());
+  EXPECT_LE(spec.max_duration, 0.2 + 1.0 + 1e-9);
+  std::filesystem::remove(path);
 }

@@ -1,5 +1,6 @@
 #include "lapknot/training/session.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -10,6 +11,7 @@
 
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
+#include "lapknot/common/input_file.hpp"
 #include "lapknot/hw/recording.hpp"
 
 namespace lapknot::training {
@@ -21,12 +23,17 @@ namespace {
 // Session-level events in a recording (EventKind::custom): which scene, its hash, the end state.
 constexpr std::uint32_t kSceneEvent = 1, kSceneHashEvent = 2, kStateHashEvent = 3;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open the file");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+std::string read_file(const std::string& path) { return read_input_file(path, "scene file"); }
+
+// The final state hash a recording stores: exactly 16 hexadecimal digits (as written by
+// run_session), else the recording is bad input (issue 28.9: it was an internal error).
+std::uint64_t parse_state_hash(const std::string& text, const std::string& recording_path) {
+  std::uint64_t value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value, 16);
+  if (text.size() != 16 || error != std::errc() || end != text.data() + text.size()) {
+    throw InputError(recording_path, "events: final state hash", "'" + text + "' is not 16 hexadecimal digits");
+  }
+  return value;
 }
 
 assess::Vec3 arr(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
@@ -58,7 +65,7 @@ RecordingInfo recording_info(const std::string& recording_path) {
     if (e.kind != hw::EventKind::custom) continue;
     if (e.code == kSceneEvent) info.scene_path = e.text;
     if (e.code == kSceneHashEvent) info.scene_hash = e.text;
-    if (e.code == kStateHashEvent) info.final_state_hash = std::stoull(e.text, nullptr, 16);
+    if (e.code == kStateHashEvent) info.final_state_hash = parse_state_hash(e.text, recording_path);
   }
   if (info.scene_path.empty()) {
     throw InputError(recording_path, "events", "names no scene (not a lapknot session recording); give --scene");
@@ -66,6 +73,9 @@ RecordingInfo recording_info(const std::string& recording_path) {
   info.complete = !recording.truncated;
   info.valid_bytes = recording.valid_bytes;
   info.tick_records = recording.ticks.size();
+  if (std::isfinite(recording.header.tick_rate_hz) && recording.header.tick_rate_hz > 0) {
+    info.recorded_seconds = static_cast<double>(info.tick_records) / recording.header.tick_rate_hz;
+  }
   return info;
 }
 
@@ -82,6 +92,10 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
   for (std::size_t i = 0; i < info.instrument_names.size() && i < spec.devices.size(); ++i) {
     if (info.instrument_names[i] != "none") spec.devices[i] = "replay:" + recording_path + "#" + info.instrument_names[i];
   }
+  // A replay ends with its devices; one with none to replay (instruments named "none") would
+  // otherwise run the default 600 s (issue 28.9). A second past the recording is kept so that the
+  // devices, not the bound, end an ordinary replay.
+  if (info.recorded_seconds) spec.max_duration = std::min(spec.max_duration, *info.recorded_seconds + 1.0);
   return spec;
 }
 

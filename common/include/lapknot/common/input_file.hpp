@@ -1,7 +1,7 @@
 #pragma once
 // Reading an input file whole, with the errors a user can act on: a directory, a missing or
 // unreadable file is InputError(path, "", what it is), never an empty text that a parser then
-// reports as "unexpected end of input".
+// reports as "unexpected end of input"; a device or pipe is refused rather than read forever.
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -16,6 +16,11 @@ inline std::string read_input_file(const std::string& path, const std::string& w
   std::error_code error;
   if (std::filesystem::is_directory(path, error)) {
     throw InputError(path, "", "is a directory, not a " + what);
+  }
+  // A device or a pipe (/dev/zero, /dev/stdin) would be read until memory runs out, or forever
+  // (issue 28.9, 28.10): only regular files are input files.
+  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
+    throw InputError(path, "", "is not a regular file (a device, pipe or socket), not a " + what);
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the " + what);

@@ -76,12 +76,13 @@ struct RecordingInfo {
   bool complete = false;
   std::size_t valid_bytes = 0;
   std::size_t tick_records = 0;
+  std::optional<double> recorded_seconds;  // tick_records at the header's tick rate
   // "the recording is incomplete: ..." for messages; empty when complete.
   std::string incomplete_reason() const;
 };
 RecordingInfo recording_info(const std::string& recording_path);
-// The spec that replays a recording: its scene (or scene_override) and a replay device per
-// recorded instrument.
+// The spec that replays a recording: its scene (or scene_override), a replay device per recorded
+// instrument, and at most the recorded time plus a second (bad input: InputError naming the field).
 SessionSpec replay_spec(const std::string& recording_path, const std::string& scene_override = "");
 
 // Knot security by physics: from the final state, the two free tails are pulled apart with
