@@ -9,7 +9,8 @@
 //   solve     semi-implicit Euler (paper eq. 2) or linearised backward Euler (below)
 //   integrate positions and torsion angles from the new velocities
 //   project   hard non-penetration of non-adjacent links (below)
-//   check     NaN / blow-up detection (on trouble the state is restored to the step's start), and
+//   check     the continuous pass-through check of the sub-step's whole motion (segment_motion.hpp),
+//             NaN / blow-up detection (on trouble the state is restored to the step's start), and
 //             the force on each control node at the end of the step (the feedback force)
 //
 // Why two integrators. The paper's semi-implicit Euler is stable only for h * omega_max < 2. Real
@@ -31,10 +32,13 @@
 // at 0.5 m/s (0.5 mm per step: 2.5 diameters). After integration the `project` stage therefore
 // enforces a minimum gap (min_gap_fraction * diameter) between every candidate pair of links (the
 // candidates come from a sphere tree refit over the links swept through the step). Two crossing
-// links are kept on the side they were on at the START of the step: the sign of the tetrahedron
-// (a0, a1, b0, b1) flips exactly when the two lines pass through each other, so the separation is
-// measured along the links' common normal with that start-of-step sign; a link that would tunnel
-// through another in one step has a negative separation and is pushed back. Where the closest
+// links are kept on the side they must be on: the side just before they first met in the
+// sub-step's straight-line motion, or, when they did not meet, the side they are on after the
+// integration (segment_motion.hpp; not the start of the sub-step's side, which is wrong once the
+// lines have passed each other beyond the links' ends). The separation is measured along the
+// links' common normal with that sign, so a link that tunnelled through another has a negative
+// separation and is pushed back. After the projection the whole sub-step is checked again, and
+// one that still takes two links through each other is undone and split (issue 30). Where the closest
 // points are at a link end (or the links are parallel) the plain distance is used. Corrections are
 // mass-weighted; a corrected node loses its velocity against the correction (an inelastic contact). The same Gauss-Seidel
 // sweeps also hold every link at the length the solve gave it: without that, a contact correction
