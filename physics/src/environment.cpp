@@ -124,22 +124,19 @@ fcl::Transform3d transform_of(const Vec3& a, const Vec3& b) {
 
 }  // namespace
 
-struct Environment::Impl {
-  EnvironmentDefinition def;
-  ThreadModel thread_model;                // a copy: the environment does not depend on the caller's
-  const ThreadModel* model = &thread_model;
-  double thread_radius = 0;
-  int n = 0;
-
+// Everything in the environment that a step changes, beside the thread's own state: instrument
+// poses, grasps, the needle, the punctures and their rings, the pad's status, the capsules' poses
+// at the step's start. What every sub-step rebuilds from these (contacts, loads, the broad phase,
+// the stitch's exempt nodes) is not in it. Saving and restoring it is one assignment each
+// (Environment::save and restore), so a failed or rejected sub-step, or a failed step, leaves the
+// whole world as it was, and the simulator can retry it.
+struct EnvironmentDynamics {
   std::vector<Instrument> instruments;
   std::vector<double> previous_opening;
   std::vector<TrocarPose> previous_pose;
-  std::vector<Eigen::Isometry3d> grasp_offset;   // needle or node in the tip frame
-  std::vector<Vec3> node_offset;
+  std::vector<Vec3> node_offset;                 // grasped node in the tip frame
 
   // Needle.
-  bool has_needle = false;
-  NeedleShape needle_shape;
   NeedleState needle;
   int needle_holder = kHeldByNone;
   Eigen::Isometry3d needle_in_tip = Eigen::Isometry3d::Identity();
@@ -149,15 +146,34 @@ struct Environment::Impl {
   int node0_control = -1;                  // index in grasp.controls
 
   // Pad.
-  bool has_pad = false, pad_is_mesh = false;
-  TriangleMesh mesh;
-  std::vector<Vec3> mesh_normals;
   PadStatus pad;
   Vec3 pad_pull_accumulator = Vec3::Zero();
   std::array<Vec3, 2> instrument_contact = {Vec3::Zero(), Vec3::Zero()};  // first sub-step's reactions
 
-  // Objects and FCL.
-  std::vector<Capsule> capsules;
+  std::vector<Capsule> capsules;           // axes now and at the step's start
+  std::vector<Ring> rings;
+  std::vector<Puncture> punctures;
+  double step_dt = 1e-3;
+  bool first_substep = true;
+  EnvironmentCounters counters;
+  GraspState grasp;
+};
+
+struct Environment::Impl : EnvironmentDynamics {
+  EnvironmentDefinition def;
+  ThreadModel thread_model;                // a copy: the environment does not depend on the caller's
+  const ThreadModel* model = &thread_model;
+  double thread_radius = 0;
+  int n = 0;
+
+  bool has_needle = false;
+  NeedleShape needle_shape;
+
+  bool has_pad = false, pad_is_mesh = false;
+  TriangleMesh mesh;
+  std::vector<Vec3> mesh_normals;
+
+  // FCL (its objects are placed from the capsules in every sub-step).
   std::vector<std::shared_ptr<fcl::Capsuled>> capsule_shapes;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects;   // capsules, then the pad
   int pad_object = -1;
@@ -167,21 +183,20 @@ struct Environment::Impl {
   bool managers_ready = false;
   std::vector<std::pair<int, int>> candidates;                   // (chunk, object)
 
-  // Per sub-step.
+  // Rebuilt by every sub-step.
   std::vector<LinkContact> link_contacts;
   std::vector<NodeContact> node_contacts;
   std::vector<char> pad_exempt;           // nodes inside the stitch: no pad contact
   int inside_from = 0, inside_to = -1;    // nodes held inside the pad (between two rings)
   std::vector<NodeLoad> loads;
-  std::vector<Ring> rings;
-  std::vector<Puncture> punctures;
   std::vector<double> link_length;
   std::vector<Vec3> correction;
-  double step_dt = 1e-3;
-  bool first_substep = true;
-  EnvironmentCounters counters;
-  GraspState grasp;
   std::vector<ControlNode> step_controls;  // step(): caller's plus the environment's (reused)
+
+  // Checkpoints (Environment::save): copies reuse their buffers, so saving allocates only when a
+  // vector has grown (a new puncture).
+  std::array<EnvironmentDynamics, 3> saved;
+  EnvironmentDynamics& dynamics() { return *this; }
 
   double skin() const { return thread_radius; }
 
@@ -629,7 +644,6 @@ Environment::Environment(EnvironmentDefinition definition, const ThreadModel& th
     m.previous_opening.push_back(d.pose.jaw_opening);
     m.previous_pose.push_back(d.pose);
   }
-  m.grasp_offset.assign(m.instruments.size(), Eigen::Isometry3d::Identity());
   m.node_offset.assign(m.instruments.size(), Vec3::Zero());
   if (m.def.needle) {
     m.has_needle = true;
@@ -830,13 +844,22 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
   m.place_capsules(true);  // the next step's start poses
 }
 
+void Environment::save(Checkpoint which) { impl_->saved[static_cast<int>(which)] = impl_->dynamics(); }
+
+void Environment::restore(Checkpoint which) { impl_->dynamics() = impl_->saved[static_cast<int>(which)]; }
+
 StepReport Environment::step(Simulator& simulator, ThreadState& s, std::span<const ControlNode> caller, double dt) {
+  save(Checkpoint::Tick);
   const GraspState& g = update(s, dt);
   std::vector<ControlNode>& all = impl_->step_controls;
   all.assign(caller.begin(), caller.end());
   all.insert(all.end(), g.controls.begin(), g.controls.end());
   simulator.set_environment(this);
   const StepReport report = simulator.step(s, all, dt);
+  if (report.status != StepStatus::Ok) {
+    restore(Checkpoint::Tick);
+    return report;
+  }
   const auto forces = simulator.control_forces();
   finish_step(s, forces.size() >= caller.size() ? forces.subspan(caller.size()) : std::span<const Vec3>{}, dt);
   return report;

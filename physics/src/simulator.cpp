@@ -88,8 +88,10 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
   std::copy(s.torsion.begin(), s.torsion.end(), start_torsion_.begin());
   std::copy(s.torsion_rate.begin(), s.torsion_rate.end(), start_torsion_rate_.begin());
   const double start_time = s.time;
+  if (environment_) environment_->save(Environment::Checkpoint::Substep);
 
   auto restore = [&](StepReport report) {
+    if (environment_) environment_->restore(Environment::Checkpoint::Substep);
     std::copy(start_position_.begin(), start_position_.end(), s.position.begin());
     std::copy(start_velocity_.begin(), start_velocity_.end(), s.velocity.begin());
     std::copy(start_torsion_.begin(), start_torsion_.end(), s.torsion.begin());
@@ -154,24 +156,35 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
 StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls, double dt) {
   ++profile_.steps;
   newton_iterations_ = options_.newton_iterations;
+  if (environment_) environment_->save(Environment::Checkpoint::Step);
   StepReport report = advance(s, controls, dt);
-  const bool can_retry = options_.integrator == Integrator::ImplicitEuler && environment_ == nullptr &&
+  if (report.status == StepStatus::Ok) return report;
+  // advance() left the thread as it was at the step's start; the environment goes back with it.
+  if (environment_) environment_->restore(Environment::Checkpoint::Step);
+  const bool can_retry = options_.integrator == Integrator::ImplicitEuler &&
                          options_.retry_newton_iterations > options_.newton_iterations;
-  if (report.status == StepStatus::Ok || !can_retry) return report;
-  // advance() left the state as it was at the step's start: the retry starts from there.
+  if (!can_retry) return report;
+  // The retry: the nonlinear solve, from the smallest sub-step up (advance() doubles it again
+  // while the motion allows), still split on failure down to dt / max_substeps.
   ++profile_.retries;
   newton_iterations_ = options_.retry_newton_iterations;
-  substeps_hint_ = 1;
+  substeps_hint_ = std::max(1, options_.max_substeps);
+  retrying_ = true;
   report = advance(s, controls, dt);
+  retrying_ = false;
   newton_iterations_ = options_.newton_iterations;
-  if (report.status == StepStatus::Ok) ++profile_.recovered;
+  if (report.status == StepStatus::Ok) {
+    ++profile_.recovered;
+  } else if (environment_) {
+    environment_->restore(Environment::Checkpoint::Step);
+  }
   return report;
 }
 
 StepReport Simulator::advance(ThreadState& s, std::span<const ControlNode> controls, double dt) {
   const bool explicit_capped = options_.integrator == Integrator::SemiImplicitEuler && options_.explicit_auto_substeps;
   const bool adaptive = options_.adaptive_substeps && model_.terms.self_contact;
-  if (!adaptive && !explicit_capped) {
+  if (!adaptive && !explicit_capped && !retrying_) {
     last_substeps_ = 1;
     const StepReport report = substep(s, controls, dt);
     if (substep_observer_ && report.status == StepStatus::Ok) substep_observer_(s);
@@ -210,6 +223,7 @@ StepReport Simulator::advance(ThreadState& s, std::span<const ControlNode> contr
     if (((!ok || too_far) && h > h_min * (1 + 1e-9)) || (crossed && h > h_floor * (1 + 1e-9))) {
       // Undo and split (substep() restored the state itself on failure).
       if (report.status == StepStatus::Ok) {
+        if (environment_) environment_->restore(Environment::Checkpoint::Substep);
         std::copy(start_position_.begin(), start_position_.end(), s.position.begin());
         std::copy(start_velocity_.begin(), start_velocity_.end(), s.velocity.begin());
         std::copy(start_torsion_.begin(), start_torsion_.end(), s.torsion.begin());

@@ -133,7 +133,18 @@ class Environment {
   // Step 4: forces_on_controls are the simulator's control_forces() for the controls update() gave.
   void finish_step(const ThreadState& thread, std::span<const Vec3> forces_on_controls, double dt);
   // Steps 2-4 around one simulator step. caller_controls must not name nodes the environment holds.
+  // When the simulator reports a failure (after its own retry), the environment is restored to
+  // what it was before update(): the failed tick changed nothing in the world.
   StepReport step(Simulator& simulator, ThreadState& thread, std::span<const ControlNode> caller_controls, double dt);
+
+  // Checkpoints of the environment's own state (everything a step changes beside the thread:
+  // instrument poses, grasps, the needle, punctures and rings, the pad's status). The simulator
+  // saves at the start of each step and sub-step and restores when it undoes one, so a rejected
+  // sub-step or a failed step leaves the whole world as it was and can be retried; step() keeps a
+  // third for the whole tick (grasps and punctures made in update() included).
+  enum class Checkpoint { Step, Substep, Tick };
+  void save(Checkpoint which);
+  void restore(Checkpoint which);
 
   // Simulator hooks (called by Simulator::step when this environment is set on it).
   void collide(const ThreadState& thread, std::span<const char> is_control, double h, bool implicit);

@@ -91,10 +91,12 @@ struct SimulatorOptions {
   // residual is undone and ends the solve.
   int newton_iterations = 1;
   // A step that fails even at its smallest sub-steps is retried once from its start with this many
-  // Newton iterations before it is reported (implicit only; 0 or <= newton_iterations: no retry).
-  // A jammed knot with a sharp corner can grow a velocity mode that the linearised step leaves
-  // undamped at small sub-steps (issue 30); the nonlinear solve damps it. Not with an
-  // environment attached: its grasps and punctures are not restored with the thread (yet).
+  // Newton iterations, starting at the smallest sub-step (dt / max_substeps, doubled again while
+  // the motion allows; in every scene, also one without self-contact), before it is reported
+  // (implicit only; 0 or <= newton_iterations: no retry). A jammed knot with a sharp corner can
+  // grow a velocity mode that the linearised step leaves undamped at small sub-steps (issue 30);
+  // the nonlinear solve damps it. With an environment attached, its state (grasps, needle,
+  // punctures) is restored with the thread's before the retry (Environment::save / restore).
   int retry_newton_iterations = 4;
   int projection_iterations = 16;  // Gauss-Seidel sweeps of the contact projection
   int friction_iterations = 20;    // projected Gauss-Seidel sweeps of the self-friction impulses
@@ -272,6 +274,7 @@ class Simulator {
   std::vector<ControlNode> substep_controls_;
   int substeps_hint_ = 1;
   int newton_iterations_ = 1;  // of this attempt at the step (options_.newton_iterations, or the retry's)
+  bool retrying_ = false;      // the retry of a failed step: split into sub-steps in every scene
   int last_substeps_ = 0;
   double explicit_dt_max_ = 0;
   Environment* environment_ = nullptr;
