@@ -168,6 +168,7 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
   // while the motion allows), still split on failure down to dt / max_substeps.
   ++profile_.retries;
   newton_iterations_ = options_.retry_newton_iterations;
+  const int hint = substeps_hint_;
   substeps_hint_ = std::max(1, options_.max_substeps);
   retrying_ = true;
   report = advance(s, controls, dt);
@@ -175,8 +176,9 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
   newton_iterations_ = options_.newton_iterations;
   if (report.status == StepStatus::Ok) {
     ++profile_.recovered;
-  } else if (environment_) {
-    environment_->restore(Environment::Checkpoint::Step);
+  } else {
+    substeps_hint_ = hint;  // a failed step changes nothing
+    if (environment_) environment_->restore(Environment::Checkpoint::Step);
   }
   return report;
 }

@@ -276,6 +276,67 @@ TEST(Environment, GraspFollowsJawsAndReleases) {
   EXPECT_LT(s.position[held].z(), 2.5e-3);
 }
 
+// A failed tick changes nothing in the world (issue 19): the grasp it made is undone, the thread is
+// as before it (the instrument keeps the pose its caller set), and the run goes on bit for bit as if it had never been tried.
+TEST(Environment, FailedTickLeavesTheWholeWorldAsItWas) {
+  ThreadModel model = nylon(41, false);
+  EnvironmentDefinition def;
+  InstrumentDefinition tool;
+  tool.pose.pivot = Vec3(0, 0, 0.1);
+  tool.pose.direction = Vec3(0, 0, -1);
+  tool.pose.depth = 0.1 - 7e-3;
+  tool.pose.jaw_opening = 1;
+  def.instruments.push_back(tool);
+  Environment tried(def, model), twin(def, model);
+  ThreadState s = make_straight_state(model, Vec3(-0.025, 0, 0), Vec3::UnitX());
+  ThreadState s_twin = s;
+  Simulator sim(model), sim_twin(model);
+  const int n = model.node_count;
+  const ControlNode ends[2] = {pin(0, s.position[0]), pin(n - 1, s.position[n - 1])};
+  TrocarPose pose = tool.pose;
+  auto both = [&](const TrocarPose& p) {
+    tried.set_instrument_pose(0, p);
+    twin.set_instrument_pose(0, p);
+    ASSERT_EQ(tried.step(sim, s, ends, 1e-3).status, StepStatus::Ok);
+    ASSERT_EQ(twin.step(sim_twin, s_twin, ends, 1e-3).status, StepStatus::Ok);
+  };
+  for (int k = 0; k < 40; ++k) {  // the jaws half close
+    pose.jaw_opening = 1 - k / 80.0;
+    both(pose);
+  }
+  ASSERT_EQ(tried.grasp().instruments[0].grasped_node, -1);
+  // The tick that closes the jaws (they grasp) also jerks one pinned end 30 mm out of line: its
+  // link would be stretched 24 times (the blow-up limit is 50%), in every retry.
+  const ThreadState before = s;
+  TrocarPose closed = pose;
+  closed.jaw_opening = 0;
+  tried.set_instrument_pose(0, closed);
+  const ControlNode jerked[2] = {pin(0, s.position[0] + Vec3(0, 0.03, 0)), ends[1]};
+  const StepReport failed = tried.step(sim, s, jerked, 1e-3);
+  ASSERT_NE(failed.status, StepStatus::Ok);
+  EXPECT_GE(sim.profile().retries, 1);
+  EXPECT_EQ(sim.profile().recovered, 0);
+  EXPECT_EQ(tried.grasp().instruments[0].grasped_node, -1);  // the grasp it made is undone
+  EXPECT_TRUE(tried.grasp().controls.empty());
+  for (int i = 0; i < n; ++i) ASSERT_EQ(s.position[i], before.position[i]) << i;
+  // From here on the two runs are one: grasp, lift, release, bit for bit.
+  pose.jaw_opening = 0;
+  for (int k = 0; k < 100; ++k) {
+    if (k == 60) {
+      ASSERT_EQ(tried.grasp().instruments[0].grasped_node, n / 2);
+      EXPECT_GT(s.position[n / 2].z(), 4e-3);  // grasped and lifted
+      pose.jaw_opening = 1;
+    }
+    pose.depth -= k < 60 ? 5e-3 / 60 : 0.0;
+    both(pose);
+  }
+  EXPECT_EQ(tried.grasp().instruments[0].grasped_node, twin.grasp().instruments[0].grasped_node);
+  for (int i = 0; i < n; ++i) {
+    ASSERT_EQ(s.position[i], s_twin.position[i]) << i;
+    ASSERT_EQ(s.velocity[i], s_twin.velocity[i]) << i;
+  }
+}
+
 namespace {
 
 NeedleDefinition test_needle() { return NeedleDefinition{}; }
