@@ -229,14 +229,22 @@ TEST(Environment, ThreadWrappedOnTheJawsSlidesOffTheTipWhenTheyWithdraw) {
   }
 }
 
-TEST(Environment, GraspFollowsJawsAndReleases) {
-  ThreadModel model = nylon(41, false);
-  EnvironmentDefinition def;
+namespace {
+// Open jaws pointing down at a thread along x at z = 0, which lies 7 mm along the jaws.
+InstrumentDefinition jaws_over_thread() {
   InstrumentDefinition tool;
   tool.pose.pivot = Vec3(0, 0, 0.1);
   tool.pose.direction = Vec3(0, 0, -1);
-  tool.pose.depth = 0.1 - 7e-3;  // the thread (z = 0) lies 7 mm along the jaws
+  tool.pose.depth = 0.1 - 7e-3;
   tool.pose.jaw_opening = 1;
+  return tool;
+}
+}  // namespace
+
+TEST(Environment, GraspFollowsJawsAndReleases) {
+  ThreadModel model = nylon(41, false);
+  EnvironmentDefinition def;
+  const InstrumentDefinition tool = jaws_over_thread();
   def.instruments.push_back(tool);
   Environment env(def, model);
   ThreadState s = make_straight_state(model, Vec3(-0.025, 0, 0), Vec3::UnitX());
@@ -277,15 +285,12 @@ TEST(Environment, GraspFollowsJawsAndReleases) {
 }
 
 // A failed tick changes nothing in the world (issue 19): the grasp it made is undone, the thread is
-// as before it (the instrument keeps the pose its caller set), and the run goes on bit for bit as if it had never been tried.
+// as before it (the instrument keeps the pose its caller set), and the run goes on bit for bit as
+// if it had never been tried.
 TEST(Environment, FailedTickLeavesTheWholeWorldAsItWas) {
   ThreadModel model = nylon(41, false);
   EnvironmentDefinition def;
-  InstrumentDefinition tool;
-  tool.pose.pivot = Vec3(0, 0, 0.1);
-  tool.pose.direction = Vec3(0, 0, -1);
-  tool.pose.depth = 0.1 - 7e-3;
-  tool.pose.jaw_opening = 1;
+  const InstrumentDefinition tool = jaws_over_thread();
   def.instruments.push_back(tool);
   Environment tried(def, model), twin(def, model);
   ThreadState s = make_straight_state(model, Vec3(-0.025, 0, 0), Vec3::UnitX());
