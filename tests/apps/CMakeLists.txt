@@ -55,3 +55,10 @@ add_test(NAME cli.out_of_range_numbers_are_bad_input
 # with the reason (exit 3), not run with its pad and instruments dropped.
 add_test(NAME cli.simulate_refuses_a_scene_with_an_environment
          COMMAND sh -c "mkdir -p '${work}' && '${lapknot_cli}' simulate '${PROJECT_SOURCE_DIR}/data/scenes/knot-tying.json' --out '${work}/env.json' 2> '${work}/env-err.txt'; test $? -eq 3 && grep -q 'knot-tying.json: environment: lapknot simulate runs the thread alone' '${work}/env-err.txt' && test ! -e '${work}/env.json'")
+# lapknot vary (issue 19.7): an unknown exercise names data/experts.json and the exercises it has;
+# --count 0 is refused by option; both are usage errors (exit 2) before any session runs. One varied
+# hand-off prints its row and the summary table.
+add_test(NAME cli.vary_refuses_an_unknown_exercise_and_a_zero_count
+         COMMAND sh -c "mkdir -p '${work}' && '${lapknot_cli}' vary tie-granny 2> '${work}/vary-err.txt'; test $? -eq 2 && grep -q 'EXERCISE: no expert run .tie-granny. in .*data/experts.json (there are: thread-handling, .*tie-fls-knot)' '${work}/vary-err.txt' && '${lapknot_cli}' vary needle-handoff --count 0 2> '${work}/vary-err.txt'; test $? -eq 2 && grep -q -- '--count: expects a number from 1' '${work}/vary-err.txt'")
+add_test(NAME cli.vary_prints_a_row_per_run_and_a_summary
+         COMMAND sh -c "mkdir -p '${work}' && '${lapknot_cli}' vary needle-handoff --count 1 --seed 7 > '${work}/vary.md' && grep -q '^| needle-handoff | 7 | left: tempo ' '${work}/vary.md' && grep -q '^| needle-handoff | 1 | [01]/1 | - |$' '${work}/vary.md'")
