@@ -66,7 +66,7 @@ void print_summary(const std::vector<const training::ExpertRun*>& chosen, const 
 // Runs every job on `threads` threads; rows are printed in job order as soon as each is ready.
 // run_session keeps all its state in the call (no shared mutable globals), so sessions may run side
 // by side; each is deterministic, so the rows do not depend on the thread count.
-std::vector<std::optional<training::VariedRun>> run_jobs(const std::vector<Job>& jobs, int threads) {
+std::vector<std::optional<training::VariedRun>> run_jobs(const std::vector<Job>& jobs, int threads, bool coupled) {
   std::vector<std::optional<training::VariedRun>> results(jobs.size());
   std::mutex lock;
   std::condition_variable ready;
@@ -81,7 +81,7 @@ std::vector<std::optional<training::VariedRun>> run_jobs(const std::vector<Job>&
         k = next++;
       }
       try {
-        training::VariedRun r = training::run_varied(*jobs[k].expert, jobs[k].seed);
+        training::VariedRun r = training::run_varied(*jobs[k].expert, jobs[k].seed, {}, coupled);
         std::lock_guard<std::mutex> guard(lock);
         results[k] = std::move(r);
       } catch (...) {
@@ -133,6 +133,7 @@ int vary(const Args& input) {
   if (!seed) throw InputError("command line", "--seed", "expects a whole number >= 0, got '" + seed_text + "'");
   const std::string file = take_option(args, "--experts", std::string(LAPKNOT_SOURCE_DIR) + "/data/experts.json");
   const int threads = static_cast<int>(parse_number(take_option(args, "--jobs", "1"), "--jobs", 1, 256));
+  const bool coupled = take_flag(args, "--coupled");
   for (const auto& a : args) {
     if (a.rfind("--", 0) == 0) throw InputError("command line", a, "unknown option");
   }
@@ -144,19 +145,20 @@ int vary(const Args& input) {
   }
   std::printf("| exercise | seed | variation | physics faults | breakage | stopped | knot | wall s |\n"
               "|---|---|---|---|---|---|---|---|\n");
-  const auto results = run_jobs(jobs, threads);
+  const auto results = run_jobs(jobs, threads, coupled);
   print_summary(chosen, jobs, results);
   return kOk;
 }
 
 const Registrar registrar({"vary", "the expert runs played by seeded varied hands: faults, breakage, knots tied",
-                           "usage: lapknot vary [EXERCISE ...] [--count N] [--seed S] [--experts FILE] [--jobs J]\n\n"
+                           "usage: lapknot vary [EXERCISE ...] [--count N] [--seed S] [--experts FILE] [--jobs J] [--coupled]\n\n"
                            "Plays each expert run of FILE (default data/experts.json; all of them when no EXERCISE is\n"
                            "given) N times (default 12), by the people of seeds S, S+1, ... (default S = 1): each\n"
                            "person's tempo, delay and pause are shared by both hands, the tip offset and tremor phase\n"
                            "are each hand's own (docs/devices.md, \"Varied hands\"). Prints a Markdown row per run and a\n"
                            "table per exercise: runs, clean (no physics fault, no breakage, not stopped by the fault\n"
-                           "limit) and knots tied. --jobs runs J sessions at once. Exit 0: it is a measurement.",
+                           "limit) and knots tied. --jobs runs J sessions at once. --coupled uses the coupled\n"
+                           "instrument model (docs/robustness.md). Exit 0: it is a measurement.",
                            vary});
 
 }  // namespace

@@ -15,6 +15,14 @@ namespace lapknot::engine {
 namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// An upper bound of the thread's stiffness at a node: its links' stretch stiffness.
+double node_stretch_stiffness(const physics::ThreadModel& model, int node) {
+  double k = 0;
+  if (node > 0) k += model.stretch_stiffness[node - 1];
+  if (node + 1 < model.node_count) k += model.stretch_stiffness[node];
+  return k;
+}
 }  // namespace
 
 struct RealtimeLoop::Instrument {
@@ -27,8 +35,11 @@ struct RealtimeLoop::Instrument {
   bool have_tip = false;
   double previous_jaw = 1;
   bool fault = false, ended = false;
-  int held = -1;                // thread node held
-  Vec3 proxy = Vec3::Zero(), proxy_velocity = Vec3::Zero(), proxy_before = Vec3::Zero();
+  int held = -1;                // thread node held (-2: the environment's needle)
+  // The simulated point coupled to the device: the held node's proxy (thread-only scenes) or the
+  // instrument's tip (scenes with an environment).
+  physics::Coupling coupling;
+  bool coupled = false;         // environment scenes: the tip's coupling has started
   Vec3 thread_force = Vec3::Zero();  // force of the thread on the held node, last step
   Vec3 grip_offset_T = Vec3::Zero();  // held node relative to the tip at grasp, tool frame
   Vec3 hand_force_world = Vec3::Zero();
@@ -57,13 +68,18 @@ RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> moun
                            std::vector<hw::InstrumentDevice*> devices, LoopOptions options)
     : scene_(scene), options_(options), state_(scene.initial) {
   sim_ = std::make_unique<physics::Simulator>(scene.model, scene.options);
-  if (scene.environment) environment_ = std::make_unique<physics::Environment>(*scene.environment, scene.model);
+  if (scene.environment) {
+    physics::EnvironmentDefinition definition = *scene.environment;
+    definition.jaws_hold_pinched_thread = definition.jaws_hold_pinched_thread || options_.couple_instruments;
+    environment_ = std::make_unique<physics::Environment>(std::move(definition), scene.model);
+  }
   instruments_.resize(mounts.size());
   for (std::size_t i = 0; i < mounts.size(); ++i) {
     Instrument& inst = instruments_[i];
     inst.mount = mounts[i];
     inst.device = i < devices.size() ? devices[i] : nullptr;
     const hw::DeviceLimits limits = inst.device ? inst.device->limits() : hw::DeviceLimits{};
+    inst.coupling = physics::Coupling(environment_ ? options_.instrument_coupling : options_.coupling);
     inst.guard = std::make_unique<hw::SampleGuard>(limits, options_.guard);
     inst.output = std::make_unique<hw::ForceOutput>(limits, options_.force);
   }
@@ -150,16 +166,7 @@ bool RealtimeLoop::tick() {
     inst.have_tip = true;
     const double jaw = inst.sample.jaw_opening;
     if (environment_) {
-      // The environment grasps; pose its instrument from the device (the held pose during a fault).
-      if (static_cast<int>(i) < environment_->instrument_count()) {
-        physics::TrocarPose pose;
-        pose.pivot = inst.mount.pivot_world;
-        pose.direction = inst.mount.R_world_D * inst.sample.direction_D;
-        pose.depth = inst.sample.insertion_depth_m;
-        pose.roll = inst.sample.roll_rad;
-        pose.jaw_opening = jaw;
-        environment_->set_instrument_pose(static_cast<int>(i), pose);
-      }
+      if (static_cast<int>(i) < environment_->instrument_count()) pose_environment_instrument(inst, static_cast<int>(i), tip_velocity);
       continue;
     }
     if (!inst.fault) {
@@ -178,8 +185,7 @@ bool RealtimeLoop::tick() {
           inst.held = best;
           // The node is held where it was taken (no jump): its offset from the tip turns with the tool.
           inst.grip_offset_T = R_world_tool.transpose() * (state_.position[best] - inst.tip);
-          inst.proxy = inst.proxy_before = state_.position[best];
-          inst.proxy_velocity.setZero();
+          inst.coupling.reset(state_.position[best]);
           inst.thread_force.setZero();
           emit(hw::EventKind::grasp, static_cast<int>(i), static_cast<std::uint32_t>(best),
                "node " + std::to_string(best) + " grasped");
@@ -193,23 +199,11 @@ bool RealtimeLoop::tick() {
     }
     inst.hand_force_world.setZero();
     if (inst.held >= 0) {
-      // Proxy: a point mass pulled by the coupling and by the thread. Implicit in the coupling and
-      // in an upper bound of the thread's stiffness at the node (its two links' stretch
-      // stiffness), so a taut thread cannot make the proxy oscillate.
-      const CouplingParams& c = options_.coupling;
-      double thread_stiffness = 0;
-      if (inst.held > 0) thread_stiffness += model.stretch_stiffness[inst.held - 1];
-      if (inst.held + 1 < model.node_count) thread_stiffness += model.stretch_stiffness[inst.held];
-      const double k = c.stiffness + thread_stiffness;
+      // The held node's proxy, pulled by the coupling and by the thread (its stiffness bounded by
+      // the node's two links' stretch stiffness).
       const Vec3 grip = inst.tip + R_world_tool * inst.grip_offset_T;
-      const Vec3 coupling = c.stiffness * (grip - inst.proxy) + c.damping * (tip_velocity - inst.proxy_velocity);
-      const Vec3 force = coupling + inst.thread_force;
-      const Vec3 dv = (dt * force - dt * dt * k * inst.proxy_velocity) / (c.proxy_mass + dt * c.damping + dt * dt * k);
-      inst.proxy_before = inst.proxy;
-      inst.proxy_velocity += dv;
-      inst.proxy += dt * inst.proxy_velocity;
-      // The hand feels the coupling spring pulling it towards the proxy.
-      inst.hand_force_world = c.stiffness * (inst.proxy - grip) + c.damping * (inst.proxy_velocity - tip_velocity);
+      inst.coupling.advance(grip, tip_velocity, inst.thread_force, node_stretch_stiffness(model, inst.held), dt);
+      inst.hand_force_world = inst.coupling.force_on_handle(grip, tip_velocity);
     }
   }
 
@@ -230,7 +224,8 @@ bool RealtimeLoop::tick() {
       if (environment_ || inst.held < 0) continue;  // the environment adds its own grasp controls
       physics::ControlNode c;
       c.node = inst.held;
-      c.position = inst.proxy_before + (static_cast<double>(s) / steps) * (inst.proxy - inst.proxy_before);
+      const physics::Coupling& proxy = inst.coupling;
+      c.position = proxy.before() + (static_cast<double>(s) / steps) * (proxy.position() - proxy.before());
       controls_.push_back(c);
     }
     const physics::StepReport report =
@@ -256,7 +251,12 @@ bool RealtimeLoop::tick() {
     }
   }
   if (physics_fault) {
-    for (Instrument& inst : instruments_) inst.thread_force.setZero();
+    for (Instrument& inst : instruments_) {
+      inst.thread_force.setZero();
+      // The world did not take the step: an instrument's tip stays where the world has it (the
+      // hand moves on; the coupling stretches and takes the tip there once the world can follow).
+      if (environment_ && options_.couple_instruments && inst.coupled) inst.coupling.undo();
+    }
   }
   if (environment_ && !physics_fault) tick_environment_instruments();
 
@@ -294,6 +294,40 @@ bool RealtimeLoop::tick() {
   return !over_;
 }
 
+void RealtimeLoop::pose_environment_instrument(Instrument& inst, int i, const Vec3& tip_velocity) {
+  // The environment grasps; its instrument is posed from the device (the held pose during a
+  // fault), with the device's roll and jaws.
+  const physics::InstrumentFeedback& fb = environment_->grasp().instruments[i];
+  physics::TrocarPose pose;
+  pose.pivot = inst.mount.pivot_world;
+  pose.direction = inst.mount.R_world_D * inst.sample.direction_D;
+  pose.depth = inst.sample.insertion_depth_m;
+  pose.roll = inst.sample.roll_rad;
+  pose.jaw_opening = inst.sample.jaw_opening;
+  if (!options_.couple_instruments) {
+    // Rigid: the tip is where the device is; the hand feels the thread (or needle) pulling where it
+    // is held and pressing where it lies on the shaft or jaws.
+    environment_->set_instrument_pose(i, pose);
+    inst.hand_force_world = fb.force + fb.contact_force;
+    return;
+  }
+  // Coupled: the tip follows the device's through the coupling, pulled back by what the
+  // instrument holds and touches (their stiffness bounded by the held node's links, the needle's
+  // first link and the contacts' penalty stiffness); the shaft goes from the trocar to that tip.
+  if (!inst.coupled) inst.coupling.reset(inst.tip);
+  inst.coupled = true;
+  const physics::ThreadModel& model = scene_.model;
+  double load_stiffness = fb.contact_stiffness;
+  if (fb.grasped_node >= 0) load_stiffness += node_stretch_stiffness(model, fb.grasped_node);
+  if (fb.holds_needle) load_stiffness += node_stretch_stiffness(model, 0);
+  inst.coupling.advance(inst.tip, tip_velocity, fb.force + fb.contact_force, load_stiffness, options_.tick);
+  const Vec3 shaft = inst.coupling.position() - inst.mount.pivot_world;
+  pose.direction = shaft.normalized();
+  pose.depth = shaft.norm();
+  environment_->set_instrument_pose(i, pose);
+  inst.hand_force_world = inst.coupling.force_on_handle(inst.tip, tip_velocity);
+}
+
 void RealtimeLoop::tick_environment_instruments() {
   // Grasp and release events, the force fed back, punctures and avulsion, from the environment.
   const physics::GraspState& grasp = environment_->grasp();
@@ -315,9 +349,6 @@ void RealtimeLoop::tick_environment_instruments() {
       inst.held = held;
     }
     inst.thread_force = fb.force;
-    // The thread (or needle) pulls the instrument where it is held, and presses on it where it lies
-    // on the shaft or jaws: the hand feels both.
-    inst.hand_force_world = fb.force + fb.contact_force;
   }
   const auto& punctures = environment_->punctures();
   for (; punctures_seen_ < punctures.size(); ++punctures_seen_) {
@@ -373,6 +404,11 @@ void RealtimeLoop::fill_snapshot(Snapshot& out) const {
     v.pivot = inst.mount.pivot_world;
     v.tip = inst.tip;
     v.direction = inst.mount.R_world_D * inst.sample.direction_D;
+    if (environment_ && options_.couple_instruments && static_cast<int>(i) < environment_->instrument_count()) {
+      // The simulated instrument (it follows the device through the coupling): what holds the thread.
+      v.tip = environment_->instrument(static_cast<int>(i)).tip();
+      v.direction = environment_->instrument(static_cast<int>(i)).direction();
+    }
     v.roll = inst.sample.roll_rad;
     v.jaw_opening = inst.sample.jaw_opening;
     v.force = inst.mount.R_world_D * inst.sent.tip_force_D;

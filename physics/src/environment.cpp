@@ -149,6 +149,7 @@ struct EnvironmentDynamics {
   PadStatus pad;
   Vec3 pad_pull_accumulator = Vec3::Zero();
   std::array<Vec3, 2> instrument_contact = {Vec3::Zero(), Vec3::Zero()};  // first sub-step's reactions
+  std::array<double, 2> instrument_contact_stiffness = {0, 0};             // and their stiffness
 
   std::vector<Capsule> capsules;           // axes now and at the step's start
   std::vector<Ring> rings;
@@ -209,6 +210,7 @@ struct Environment::Impl : EnvironmentDynamics {
   void add_link_load(int link, double t, const Vec3& normal, double depth, const Vec3& object_velocity,
                      const ThreadState& s, std::span<const char> is_control, double h, bool implicit, Vec3* reaction);
   void update_needle(double dt);
+  Vec3 link_side(const ThreadState& s, int link, const Capsule& c) const;
   std::vector<PointLoad> needle_contact_loads(const Eigen::Isometry3d& pose, const Vec3& swage_velocity,
                                           const Vec3& angular_velocity) const;
   Eigen::Isometry3d free_needle_pose(const Vec3& swage) const;
@@ -405,6 +407,20 @@ void Environment::Impl::add_link_load(int link, double t, const Vec3& normal, do
     loads.push_back(load);
   }
   if (reaction) *reaction -= total;
+}
+
+Vec3 Environment::Impl::link_side(const ThreadState& s, int link, const Capsule& c) const {
+  // The side a link is kept on: against the capsule's pose at the step's start on the first
+  // sub-step, later against its current pose (the previous sub-steps already kept the thread on
+  // its side of it). A link that was inside the capsule at the start (a released grasp) has no
+  // side: it goes out the nearest way. Unit, from the capsule's axis towards the link.
+  const Vec3& p0 = s.position[link];
+  const Vec3& p1 = s.position[link + 1];
+  const auto now = forces::closest_points(p0, p1, c.a, c.b);
+  const auto before = first_substep ? forces::closest_points(p0, p1, c.prev_a, c.prev_b) : now;
+  Vec3 side = before.distance > c.radius ? before.p - before.q : now.p - now.q;
+  if (side.norm() < 1e-12) side = Vec3(c.b - c.a).unitOrthogonal();
+  return side.normalized();
 }
 
 void Environment::Impl::update_needle(double dt) {
@@ -838,7 +854,9 @@ void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces
   m.pad_pull_accumulator.setZero();
   for (std::size_t i = 0; i < m.instruments.size(); ++i) {
     g.instruments[i].contact_force = m.instrument_contact[i];
+    g.instruments[i].contact_stiffness = m.instrument_contact_stiffness[i];
     m.instrument_contact[i].setZero();
+    m.instrument_contact_stiffness[i] = 0;
   }
   for (std::size_t i = 0; i < m.instruments.size(); ++i) m.previous_pose[i] = m.instruments[i].pose();
   m.place_capsules(true);  // the next step's start poses
@@ -880,6 +898,7 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
   const double reach_extra = 1e-3;  // candidates a little beyond the skin: the projection may need them
   Vec3 pull = Vec3::Zero();
   std::array<Vec3, 2> on_instrument = {Vec3::Zero(), Vec3::Zero()};
+  std::array<double, 2> on_instrument_stiffness = {0, 0};
   for (const auto& [chunk, object] : m.candidates) {
     const int first = chunk * kChunkLinks, last = std::min(m.n - 2, first + kChunkLinks - 1);
     if (object == m.pad_object) {
@@ -904,20 +923,27 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
         // The links at a node this instrument holds lie in its jaws by construction.
         const int held = m.grasp.instruments[c.index].grasped_node;
         if (held >= 0 && (link == held || link + 1 == held)) continue;
+        // Jaws that hold something (a node, the needle) are closed on it: a link in the skin of
+        // both jaws, on the inner side of each (between them), is pinched, held by their grip,
+        // and not pushed out by both faces (that squeezed the thread between two hard layers
+        // closer than its diameter and stretched it to a tear). A wrap round the closed jaws lies
+        // on the outer side of both and keeps its contacts.
+        if (m.def.jaws_hold_pinched_thread && object % 3 != 0 && (held >= 0 || m.needle_holder == c.index)) {
+          const int jaw0 = object - object % 3 + 1;
+          const double reach = m.capsules[jaw0].radius + r + skin;
+          const Vec3 side0 = m.link_side(s, link, m.capsules[jaw0]), side1 = m.link_side(s, link, m.capsules[jaw0 + 1]);
+          auto near = [&](const Capsule& k) {
+            return forces::closest_points(s.position[link], s.position[link + 1], k.a, k.b).distance < reach;
+          };
+          if (side0.dot(side1) < 0 && near(m.capsules[jaw0]) && near(m.capsules[jaw0 + 1])) continue;
+        }
       }
       const Vec3& p0 = s.position[link];
       const Vec3& p1 = s.position[link + 1];
       const auto now = forces::closest_points(p0, p1, c.a, c.b);
       const double sweep = std::max((c.a - c.prev_a).norm(), (c.b - c.prev_b).norm());
       if (now.distance - c.radius - r > skin + sweep + reach_extra) continue;
-      // The side: against the pose at the step's start on the first sub-step, later against the
-      // current pose (the previous sub-steps already kept the thread on its side of it).
-      // A link that was inside the capsule at the start (a released grasp) has no side: it goes out
-      // the nearest way.
-      const auto before = m.first_substep ? forces::closest_points(p0, p1, c.prev_a, c.prev_b) : now;
-      Vec3 side = before.distance > c.radius ? before.p - before.q : now.p - now.q;
-      if (side.norm() < 1e-12) side = Vec3(c.b - c.a).unitOrthogonal();
-      side.normalize();
+      const Vec3 side = m.link_side(s, link, c);
       m.link_contacts.push_back({link, object, side});
       Vec3 normal = now.p - now.q;
       double gap = normal.dot(side) - c.radius - r;
@@ -932,6 +958,7 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
       if (depth <= 0) continue;
       m.add_link_load(link, now.s, normal, depth, m.capsule_velocity(c, now.t), s, is_control, h, implicit,
                       c.owner == Owner::Instrument ? &on_instrument[c.index] : nullptr);
+      if (c.owner == Owner::Instrument) on_instrument_stiffness[c.index] += m.def.contact_stiffness;
     }
   }
   for (int node = m.inside_from; node <= m.inside_to; ++node) {
@@ -1001,6 +1028,7 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
   if (m.first_substep) {  // one sub-step's worth per step
     m.pad_pull_accumulator += pull;
     m.instrument_contact = on_instrument;
+    m.instrument_contact_stiffness = on_instrument_stiffness;
   }
   m.first_substep = false;
   m.counters.contacts = static_cast<long>(m.loads.size());

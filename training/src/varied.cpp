@@ -44,7 +44,7 @@ double varied_duration(const ExpertRun& expert, const hw::HandVariation& person)
   return expert.duration_s / person.tempo + person.delay_s + person.pause_s;
 }
 
-VariedRun run_varied(const ExpertRun& expert, std::uint64_t seed, const hw::VariationRanges& ranges) {
+VariedRun run_varied(const ExpertRun& expert, std::uint64_t seed, const hw::VariationRanges& ranges, bool coupled) {
   std::array<hw::ScriptedTrajectory, 2> scripts = {hw::load_trajectory(expert.trajectory_paths[0]),
                                                    hw::load_trajectory(expert.trajectory_paths[1])};
   hw::VariationRanges person_ranges = ranges;
@@ -61,6 +61,7 @@ VariedRun run_varied(const ExpertRun& expert, std::uint64_t seed, const hw::Vari
     spec.device_objects[i] = devices[i].get();
   }
   spec.max_duration = varied_duration(expert, run.hands[0]);
+  spec.loop.couple_instruments = coupled;
   const SessionResult session = run_session(spec);
   run.physics_faults = session.stats.physics_faults;
   run.breakage = std::any_of(session.events.begin(), session.events.end(),

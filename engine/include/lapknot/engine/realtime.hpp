@@ -3,8 +3,9 @@
 //
 //   read      each device's sample, checked by its SampleGuard (bad data: hold the last good pose)
 //   grasp     a closing jaw takes the nearest thread node within reach; opening releases it
-//   couple    a virtual coupling (spring-damper) ties each held node's proxy to the instrument tip,
-//             so the loop stays passive however stiff the thread: the node follows the proxy, the
+//   couple    a virtual coupling (spring-damper, physics/coupling.hpp) ties the simulated point to
+//             the device's: each held node's proxy in a thread-only scene, each instrument's tip in
+//             a scene with an environment. The loop stays passive however stiff the thread; the
 //             hand feels the coupling spring, never the raw thread stiffness
 //   step      the physics, as many steps as the scene's dt asks per tick (plus its own sub-steps)
 //   force out the coupling force in the device frame, shaped by ForceOutput (clamped to the device
@@ -27,6 +28,7 @@
 
 #include "lapknot/engine/scene.hpp"
 #include "lapknot/engine/snapshot.hpp"
+#include "lapknot/physics/coupling.hpp"
 #include "lapknot/hw/device.hpp"
 #include "lapknot/hw/guard.hpp"
 #include "lapknot/hw/recording.hpp"
@@ -40,11 +42,19 @@ struct InstrumentMount {
   Eigen::Matrix3d R_world_D = Eigen::Matrix3d::Identity();
 };
 
-struct CouplingParams {
-  double stiffness = 300;    // N/m between the instrument tip and the held node's proxy
-  double damping = 6;        // N s/m (about critical for the proxy mass)
-  double proxy_mass = 0.03;  // kg: the inertia the coupling moves
-};
+// Virtual coupling (physics/coupling.hpp; docs/devices.md, "Coupling"). Two kinds of scene, two
+// simulated points the hand is coupled to:
+//   thread-only scenes: the held node's proxy (a point of 30 g), 300 N/m and 6 N s/m (about
+//     critical): soft, because the proxy moves the node itself and a thread-only scene has
+//     nothing else to stop the hand;
+//   scenes with an environment: the instrument's tip (the whole instrument follows it about its
+//     trocar; what it holds follows it rigidly), 50 g, 3000 N/m and 25 N s/m (critical: 2 sqrt(k
+//     m) = 24.5). Stiff enough that the tip lags the hand by only F / k (1 mm at a 3 N pull), soft
+//     enough for a grounded haptic device at 1 kHz ("a few hundred to a few thousand N/m",
+//     ../shared/docs/domain.md section 7), and implicit, so stable with any thread stiffness.
+using CouplingParams = physics::CouplingParams;
+inline constexpr CouplingParams kNodeCoupling{300, 6, 0.03};
+inline constexpr CouplingParams kInstrumentCoupling{3000, 25, 0.05};
 
 struct GraspParams {
   double close_below = 0.2;   // jaw opening at which a grasp is attempted
@@ -60,7 +70,13 @@ struct LoopOptions {
   int overrun_limit = 20;      // overruns in a row that zero the force (paced runs)
   int fault_limit = 50;        // physics faults in a row that end the session
   int snapshot_every = 16;     // ticks between published snapshots
-  CouplingParams coupling;
+  CouplingParams coupling = kNodeCoupling;                   // thread-only scenes
+  // Scenes with an environment: the coupled instrument model (each instrument's tip coupled to
+  // the device's with instrument_coupling, and jaws that hold pinched thread,
+  // physics::EnvironmentDefinition::jaws_hold_pinched_thread). Off: the instruments are posed
+  // rigidly from the devices, as the bundled tie scripts were tuned (docs/robustness.md).
+  bool couple_instruments = false;
+  CouplingParams instrument_coupling = kInstrumentCoupling;
   GraspParams grasp;
   hw::SampleGuardConfig guard;
   hw::ForceOutputConfig force;
@@ -156,6 +172,7 @@ class RealtimeLoop {
   std::size_t punctures_seen_ = 0;
   bool avulsion_seen_ = false;
   void tick_environment_instruments();
+  void pose_environment_instrument(Instrument& inst, int index, const Vec3& tip_velocity);
   physics::ThreadState state_;
   std::vector<Instrument> instruments_;
   std::vector<physics::ControlNode> controls_;

@@ -58,6 +58,12 @@ struct EnvironmentDefinition {
   double contact_stiffness = 2e4;    // N/m of the penalty layer (one thread radius thick)
   double puncture_friction = 0.3;    // Coulomb, thread against the puncture's ring
   double puncture_drag = 0.02;       // N, tissue grip on the thread in a puncture
+  // Jaws that hold something (a node, the needle) hold a thread link pinched between their inner
+  // faces too, instead of pushing it out of both at once (which squeezes it between two hard
+  // layers closer than its diameter and stretches it to a tear). Part of the coupled instrument
+  // model (engine::LoopOptions::couple_instruments); off by default, like it, because the bundled
+  // tie scripts were tuned without it (docs/robustness.md).
+  bool jaws_hold_pinched_thread = false;
 };
 
 // What the environment adds to a step, and the force feedback per instrument.
@@ -69,6 +75,9 @@ struct InstrumentFeedback {
   // N on the instrument from the thread pressing on its shaft and jaws (contact and friction, not
   // a grasp): a thread wrapped round the jaws pulls on them. World frame, last finished step.
   Vec3 contact_force = Vec3::Zero();
+  // N/m: the summed penalty stiffness of those contacts (what a coupling driving the instrument
+  // needs to stay implicit in them), last finished step.
+  double contact_stiffness = 0;
 };
 
 struct GraspState {

@@ -47,6 +47,8 @@ double varied_duration(const ExpertRun& expert, const hw::HandVariation& person)
 
 // Plays `expert` with the hands of person `seed` (draw_variation with `ranges`, whose
 // script_duration_s is set here from the trajectories). Throws InputError for bad files.
-VariedRun run_varied(const ExpertRun& expert, std::uint64_t seed, const hw::VariationRanges& ranges = {});
+// coupled: the coupled instrument model (engine::LoopOptions::couple_instruments).
+VariedRun run_varied(const ExpertRun& expert, std::uint64_t seed, const hw::VariationRanges& ranges = {},
+                     bool coupled = false);
 
 }  // namespace lapknot::training
