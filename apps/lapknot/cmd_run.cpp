@@ -129,6 +129,7 @@ int run(const Args& input) {
   const std::string out = take_option(args, "--out");
   const std::string duration = take_option(args, "--duration", "600");
   spec.paced = take_flag(args, "--realtime");
+  spec.loop.couple_instruments = take_flag(args, "--coupled");
   const bool view = take_flag(args, "--view");
   expect_positionals(args, 1, "one scene file");
   try {
@@ -195,12 +196,13 @@ int replay(const Args& input) {
 }
 
 const Registrar run_registrar({"run", "run a scene with instrument devices (real-time loop)",
-                               "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE] [--realtime]\n"
+                               "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE] [--realtime] [--coupled]\n"
                                "                  [--duration S] [--out RESULT.json] [--view]\n\n"
                                "--view opens a 3-D window (docs/viewer.md) and paces the session to the wall clock; with --view and\n"
                                "no devices, the keyboard and mouse drive both instruments.\n"
                                "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT or xitact:N (docs/devices.md).\n"
                                "--realtime paces the loop to the wall clock (1 kHz); otherwise it runs as fast as it can.\n"
+                               "--coupled uses the coupled instrument model (docs/devices.md, \"Coupling\"; docs/robustness.md).\n"
                                "The session ends when every device's stream ends, or after --duration (default 600 s).",
                                run});
 const Registrar replay_registrar({"replay", "re-run a recorded session and check it reproduces bit for bit",
