@@ -320,20 +320,7 @@ void RealtimeLoop::pose_environment_instrument(Instrument& inst, int i, const Ve
   double load_stiffness = fb.contact_stiffness;
   if (fb.grasped_node >= 0) load_stiffness += node_stretch_stiffness(model, fb.grasped_node);
   if (fb.holds_needle) load_stiffness += node_stretch_stiffness(model, 0);
-  // What the load is anchored to: the thread beside the held node, or beside the needle's swage.
-  Vec3 anchor = Vec3::Zero();
-  const int n = model.node_count;
-  if (fb.grasped_node >= 0) {
-    const int g = fb.grasped_node;
-    int count = 0;
-    for (int node : {g - 1, g + 1}) {
-      if (node >= 0 && node < n) anchor += state_.velocity[node], ++count;
-    }
-    if (count > 0) anchor /= count;
-  } else if (fb.holds_needle && n > 1) {
-    anchor = state_.velocity[1];
-  }
-  inst.coupling.advance(inst.tip, tip_velocity, fb.force + fb.contact_force, load_stiffness, options_.tick, anchor);
+  inst.coupling.advance(inst.tip, tip_velocity, fb.force + fb.contact_force, load_stiffness, options_.tick);
   const Vec3 shaft = inst.coupling.position() - inst.mount.pivot_world;
   pose.direction = shaft.normalized();
   pose.depth = shaft.norm();

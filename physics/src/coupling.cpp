@@ -9,12 +9,11 @@ void Coupling::reset(const Vec3& position) {
 }
 
 void Coupling::advance(const Vec3& handle, const Vec3& handle_velocity, const Vec3& load, double load_stiffness,
-                       double dt, const Vec3& load_velocity) {
+                       double dt) {
   const CouplingParams& c = params_;
   const double k = c.stiffness + load_stiffness;
   const Vec3 force = c.stiffness * (handle - position_) + c.damping * (handle_velocity - velocity_) + load;
-  const Vec3 relative = velocity_ - (load_stiffness / k) * load_velocity;
-  const Vec3 dv = (dt * force - dt * dt * k * relative) / (c.mass + dt * c.damping + dt * dt * k);
+  const Vec3 dv = (dt * force - dt * dt * k * velocity_) / (c.mass + dt * c.damping + dt * dt * k);
   before_ = position_;
   velocity_before_ = velocity_;
   velocity_ += dv;

@@ -65,25 +65,6 @@ TEST(Coupling, AStiffLoadIsStableOnlyWithItsStiffnessInTheImplicitStep) {
   EXPECT_GT(against_wall(1e6, 0), 10 * equilibrium);
 }
 
-TEST(Coupling, ALoadCarriedAlongDoesNotDragThePoint) {
-  // A held needle moved through the air at 8 cm/s: its thread's stiffness bound (1.16e5 N/m) is
-  // in the implicit step, but the thread moves with the point. Given the velocity of what the
-  // load is anchored to, the point keeps up with the handle; taken as anchored at rest it lags by
-  // dt k_load v / k = 3.1 mm (a 9 N drag in the hand).
-  auto lag = [](bool anchored_to_the_thread) {
-    Coupling c(kTool);
-    c.reset(Vec3::Zero());
-    const Vec3 v(0.08, 0, 0);
-    for (int k = 1; k <= 500; ++k) {
-      const Vec3 handle = v * (k * 1e-3);
-      c.advance(handle, v, Vec3::Zero(), 1.16e5, 1e-3, anchored_to_the_thread ? c.velocity() : Vec3::Zero());
-    }
-    return (v * 0.5 - c.position()).norm();
-  };
-  EXPECT_LT(lag(true), 0.05e-3);
-  EXPECT_NEAR(lag(false), 1e-3 * 1.16e5 * 0.08 / kTool.stiffness, 0.2e-3);
-}
-
 TEST(Coupling, UndoReturnsToTheStartOfTheLastStep) {
   Coupling c(kTool);
   c.reset(Vec3(1, 2, 3));

@@ -9,14 +9,10 @@
 //
 // One step (dt) of the point, mass m, pulled by the coupling k (x_h - x) + c (v_h - v) and by the
 // load F the world put on it in the last step:
-//   (m + dt c + dt^2 K) dv = dt (k (x_h - x) + c (v_h - v) + F) - dt^2 (k v + k_load (v - v_load)),
-//   x += dt (v + dv)
+//   (m + dt c + dt^2 K) dv = dt (k (x_h - x) + c (v_h - v) + F) - dt^2 K v,   x += dt (v + dv)
 // K = k + k_load, with k_load an upper bound of the load's stiffness: linearly implicit in the
 // coupling and in the load, so a taut thread cannot make the point oscillate (the load itself is
-// from the last step: the world and the point are a step apart). v_load is the velocity of what
-// the load is anchored to (the thread next to a held node): the load changes with the point's
-// motion relative to it, not with motion the thread shares. Without it (v_load = 0) a thread
-// carried along drags the point with dt k_load v: 116 N s/m, 10 N at 8 cm/s, for a held needle.
+// from the last step: the world and the point are a step apart).
 #include "lapknot/physics/thread_model.hpp"
 
 namespace lapknot::physics {
@@ -34,8 +30,7 @@ class Coupling {
   const CouplingParams& params() const { return params_; }
   // At rest at `position` (a grasp, the first pose of a device).
   void reset(const Vec3& position);
-  void advance(const Vec3& handle, const Vec3& handle_velocity, const Vec3& load, double load_stiffness, double dt,
-               const Vec3& load_velocity = Vec3::Zero());
+  void advance(const Vec3& handle, const Vec3& handle_velocity, const Vec3& load, double load_stiffness, double dt);
   // Back to where the last advance() started (the world did not take the step).
   void undo();
 
