@@ -305,10 +305,9 @@ void RealtimeLoop::pose_environment_instrument(Instrument& inst, int i, const Ve
   pose.roll = inst.sample.roll_rad;
   pose.jaw_opening = inst.sample.jaw_opening;
   if (!options_.couple_instruments) {
-    // Rigid: the tip is where the device is; the hand feels the thread (or needle) pulling where it
-    // is held and pressing where it lies on the shaft or jaws.
+    // Rigid: the tip is where the device is (the hand's force comes from this tick's step:
+    // tick_environment_instruments).
     environment_->set_instrument_pose(i, pose);
-    inst.hand_force_world = fb.force + fb.contact_force;
     return;
   }
   // Coupled: the tip follows the device's through the coupling, pulled back by what the
@@ -349,6 +348,10 @@ void RealtimeLoop::tick_environment_instruments() {
       inst.held = held;
     }
     inst.thread_force = fb.force;
+    // Rigid instruments: the thread (or needle) pulls the instrument where it is held, and presses
+    // on it where it lies on the shaft or jaws; the hand feels both. (Coupled: the coupling force,
+    // set when the tip was posed.)
+    if (!options_.couple_instruments) inst.hand_force_world = fb.force + fb.contact_force;
   }
   const auto& punctures = environment_->punctures();
   for (; punctures_seen_ < punctures.size(); ++punctures_seen_) {
