@@ -31,6 +31,8 @@ struct JamPull {
   double max_time = 6;              // s of simulated time, a bound in case the knot never jams
   double frame_interval = 2e-3;     // s between knot classifications
   double self_friction = 0;
+  // Free: nothing holds the ends; the knot is left to spring open from its start for max_time.
+  bool free = false;
   physics::SimulatorOptions options{};
 };
 
@@ -98,11 +100,13 @@ inline JamOutcome pull_into_jam(const JamPull& spec) {
 
   const Vec3 start0 = state.position[0], start1 = state.position[n - 1];
   const Vec3 apart = (start0 - start1).normalized();  // end 0 moves along +apart, end n-1 along -apart
-  std::vector<physics::ControlNode> controls(2);
-  controls[0].node = 0;
-  controls[0].position = start0;
-  controls[1].node = n - 1;
-  controls[1].position = start1;
+  std::vector<physics::ControlNode> controls(spec.free ? 0 : 2);
+  if (!spec.free) {
+    controls[0].node = 0;
+    controls[0].position = start0;
+    controls[1].node = n - 1;
+    controls[1].position = start1;
+  }
 
   const double dt = 1e-3;
   const double fast = 0.5;
@@ -112,7 +116,7 @@ inline JamOutcome pull_into_jam(const JamPull& spec) {
   const auto wall_start = std::chrono::steady_clock::now();
   while (state.time < spec.max_time) {
     const bool holding = hold_until >= 0;
-    if (!holding) {
+    if (!holding && !spec.free) {
       const double speed = length - separation > spec.approach_slack ? fast : spec.speed;
       separation += speed * dt;
       controls[0].position += (0.5 * speed * dt) * apart;
@@ -130,9 +134,9 @@ inline JamOutcome pull_into_jam(const JamPull& spec) {
     out.max_strain = std::max(out.max_strain, sim.max_strain());
     out.min_gap = std::min(out.min_gap, sim.min_link_distance());
     const auto forces = sim.control_forces();
-    const double tension = 0.5 * (-forces[0].dot(apart) + forces[1].dot(apart));
+    const double tension = spec.free ? 0.0 : 0.5 * (-forces[0].dot(apart) + forces[1].dot(apart));
     out.peak_tension = std::max(out.peak_tension, tension);
-    if (!holding && tension >= spec.target_tension) {
+    if (!holding && !spec.free && tension >= spec.target_tension) {
       out.reached_target = true;
       out.slack_at_target = length - separation;
       hold_until = state.time + spec.hold;
