@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <thread>
 #include <utility>
@@ -244,6 +245,11 @@ bool RealtimeLoop::tick() {
       }
     } else {
       fault_streak_ = 0;
+      if (const physics::LinkBreak& b = sim_->last_break(); b.link >= 0) {
+        char text[128];
+        std::snprintf(text, sizeof text, "suture broken at %.3f s, link %d, tension %.1f N", b.time, b.link, b.tension);
+        emit(hw::EventKind::breakage, -1, static_cast<std::uint32_t>(b.link), text);
+      }
       std::size_t k = first_grasp;
       for (Instrument& inst : instruments_) {
         if (!environment_ && inst.held >= 0) inst.thread_force = sim_->control_forces()[k++];
@@ -399,6 +405,7 @@ void RealtimeLoop::finish(double wall_seconds) {
 void RealtimeLoop::fill_snapshot(Snapshot& out) const {
   out.t = time();
   out.thread.assign(state_.position.begin(), state_.position.end());
+  out.thread_parted = state_.parted;
   out.thread_diameter = scene_.model.diameter;
   for (std::size_t i = 0; i < instruments_.size() && i < out.instruments.size(); ++i) {
     const Instrument& inst = instruments_[i];
@@ -451,6 +458,7 @@ std::uint64_t RealtimeLoop::state_hash() const {
   add(state_.velocity.data(), state_.velocity.size() * sizeof(Vec3));
   add(state_.torsion.data(), state_.torsion.size() * sizeof(double));
   add(state_.torsion_rate.data(), state_.torsion_rate.size() * sizeof(double));
+  if (!state_.parted.empty()) add(state_.parted.data(), state_.parted.size() * sizeof(int));
   return fnv1a64(bytes);
 }
 

@@ -569,7 +569,12 @@ void Environment::Impl::track_rings(const ThreadState& s) {
     double best = std::numeric_limits<double>::infinity();
     int found = -1;
     RingPoint rp;
+    bool cut = false;  // a parted link in the window: the end of a piece is at the ring
     for (int i = lo; i <= hi; ++i) {
+      if (!s.intact(i)) {
+        cut = true;
+        continue;
+      }
       if (ring_point(s, i, ring.puncture.position, rp) && rp.offset.norm() < best) {
         best = rp.offset.norm();
         found = i;
@@ -582,7 +587,7 @@ void Environment::Impl::track_rings(const ThreadState& s) {
     // No link passes the centre: the thread's end is at the ring. A free end slips out of the
     // tissue; node 0 carries the needle when there is one and never slips.
     const bool low_end = lo == 0 && !has_needle, high_end = hi == n - 2;
-    if (low_end || high_end) {
+    if (low_end || high_end || cut) {
       ring.active = false;
       ring.link = -1;
     }
@@ -919,6 +924,7 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
     const Capsule& c = m.capsules[object];
     for (int link = first; link <= last; ++link) {
       if (c.owner == Owner::Needle && link < kNeedleSkipLinks) continue;
+      if (!s.intact(link)) continue;  // a parted link joins nothing: its two ends touch for themselves
       if (c.owner == Owner::Instrument) {
         // The links at a node this instrument holds lie in its jaws by construction.
         const int held = m.grasp.instruments[c.index].grasped_node;
@@ -1097,7 +1103,7 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
       const double wa = inv_mass(i), wb = inv_mass(i + 1);
       const Vec3 u = s.position[i + 1] - s.position[i];
       const double length = u.norm();
-      if (wa + wb == 0 || length == 0) continue;
+      if (wa + wb == 0 || length == 0 || !s.intact(i)) continue;
       const Vec3 shift = ((length - m.link_length[i]) / (length * (wa + wb))) * u;
       s.position[i] += wa * shift;
       s.position[i + 1] -= wb * shift;

@@ -155,10 +155,14 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
 
 StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls, double dt) {
   ++profile_.steps;
+  last_break_ = {};
   newton_iterations_ = options_.newton_iterations;
   if (environment_) environment_->save(Environment::Checkpoint::Step);
   StepReport report = advance(s, controls, dt);
-  if (report.status == StepStatus::Ok) return report;
+  if (report.status == StepStatus::Ok) {
+    part_overloaded_link(s);
+    return report;
+  }
   // advance() left the thread as it was at the step's start; the environment goes back with it.
   if (environment_) environment_->restore(Environment::Checkpoint::Step);
   const bool can_retry = options_.integrator == Integrator::ImplicitEuler &&
@@ -176,6 +180,7 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
   newton_iterations_ = options_.newton_iterations;
   if (report.status == StepStatus::Ok) {
     ++profile_.recovered;
+    part_overloaded_link(s);
   } else {
     substeps_hint_ = hint;  // a failed step changes nothing
     if (environment_) environment_->restore(Environment::Checkpoint::Step);
@@ -286,6 +291,10 @@ void Simulator::fit_leaves(const ThreadState& s, bool swept) {
   for (int i = 0; i < model_.link_count(); ++i) {
     const Vec3& a = s.position[i];
     const Vec3& b = s.position[i + 1];
+    if (!s.intact(i)) {
+      tree_.set_leaf(i, a, pad);  // joins nothing; its pairs are dropped (drop_parted_pairs)
+      continue;
+    }
     const Vec3 centre = 0.5 * (a + b);
     double radius = 0.5 * (b - a).norm();
     if (swept) {
@@ -299,6 +308,7 @@ void Simulator::stage_collide(const ThreadState& s) {
   pairs_.clear();
   contacts_.clear();
   tree_.find_self_pairs(pairs_, model_.contact_skip);
+  drop_parted_pairs(s, pairs_);
   min_link_distance_ = std::numeric_limits<double>::infinity();
   const double reach = model_.diameter + model_.contact_range;
   for (const LinkPair& p : pairs_) {
@@ -334,6 +344,7 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
   }
   if (m.terms.stretch) {
     for (int i = 0; i + 1 < n_; ++i) {
+      if (!s.intact(i)) continue;
       const auto r = forces::stretch(s.position[i], s.position[i + 1], m.link_rest_length[i], m.stretch_stiffness[i]);
       force_[i + 1] += r.force_on_b;
       force_[i] -= r.force_on_b;
@@ -347,7 +358,7 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
   if (m.terms.bend) {
     for (int i = 1; i + 1 < n_; ++i) {
       const double kb = m.bend_stiffness[i];
-      if (kb == 0) continue;
+      if (kb == 0 || !s.intact(i - 1) || !s.intact(i)) continue;
       const auto r = forces::bend(s.position[i - 1], s.position[i], s.position[i + 1], kb);
       for (int a = 0; a < 3; ++a) force_[i - 1 + a] += r.force[a];
       if (implicit) {
@@ -367,12 +378,14 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
   if (m.terms.twist) {
     std::fill(torque_.begin(), torque_.end(), 0.0);
     for (int i = 0; i + 1 < n_; ++i) {
+      if (!s.intact(i)) continue;
       const double tau = forces::torsion_torque_on_a(s.torsion[i], s.torsion[i + 1], m.torsion_stiffness[i]);
       torque_[i] += tau;
       torque_[i + 1] -= tau;
     }
     if (m.terms.twist_coupling) {
       for (int i = 1; i + 1 < n_; ++i) {
+        if (!s.intact(i - 1) || !s.intact(i)) continue;
         const Vec3 f = forces::twist_coupling(s.position[i] - s.position[i - 1], s.position[i + 1] - s.position[i],
                                               s.torsion[i + 1] - s.torsion[i], m.twist_coupling_stiffness[i],
                                               m.link_rest_length[i]);
@@ -389,6 +402,7 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
     }
     if (m.internal_damping > 0) {
       for (int i = 0; i + 1 < n_; ++i) {
+        if (!s.intact(i)) continue;
         // Relative-velocity damping between linked nodes. The paper's eq. (9) writes the internal
         // term with the two neighbours' velocities only (v_i - v_{i-2} on node i-1), which is
         // skew-symmetric and dissipates nothing; the Laplacian form here is dissipative.
@@ -407,6 +421,7 @@ void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> 
       for (int i = 0; i < n_; ++i) torque_[i] -= m.torsion_environment_damping * m.node_inertia[i] * s.torsion_rate[i];
       if (m.torsion_internal_damping > 0) {
         for (int i = 0; i + 1 < n_; ++i) {
+          if (!s.intact(i)) continue;
           const double c = m.torsion_internal_damping * 0.5 * (m.node_inertia[i] + m.node_inertia[i + 1]);
           const double t = c * (s.torsion_rate[i + 1] - s.torsion_rate[i]);
           torque_[i] += t;
@@ -498,6 +513,7 @@ bool Simulator::stage_solve(ThreadState& s, std::span<const ControlNode> control
       torsion_rhs_[i] = h * torque_[i];
     }
     for (int i = 0; i + 1 < n_; ++i) {
+      if (!s.intact(i)) continue;
       const double k = h * h * m.torsion_stiffness[i];
       const double c = h * ci * 0.5 * (m.node_inertia[i] + m.node_inertia[i + 1]);
       torsion_system_.add(i, i, k + c);
@@ -691,6 +707,7 @@ bool Simulator::any_pass_through(const ThreadState& s) {
   tree_.refit();
   swept_pairs_.clear();
   tree_.find_self_pairs(swept_pairs_, model_.contact_skip);
+  drop_parted_pairs(s, swept_pairs_);
   for (const LinkPair& p : swept_pairs_) {
     if (first_crossing(pair_motion(s, p.a, p.b), meet_distance()).crossed) return true;
   }
@@ -702,6 +719,7 @@ void Simulator::stage_project(ThreadState& s, double h) {
   tree_.refit();
   swept_pairs_.clear();
   tree_.find_self_pairs(swept_pairs_, model_.contact_skip);
+  drop_parted_pairs(s, swept_pairs_);
   projection_pairs_.clear();
   // How far the links of each candidate pair moved relative to each other (what can make them
   // pass through one another; a rigid motion of the whole thread cannot).
@@ -788,7 +806,7 @@ void Simulator::stage_project(ThreadState& s, double h) {
     // Restores the link lengths the contact corrections disturbed.
     for (int i = 0; i + 1 < n_; ++i) {
       const double wa = inv_mass(i), wb = inv_mass(i + 1);
-      if (wa + wb == 0) continue;
+      if (wa + wb == 0 || !s.intact(i)) continue;
       const Vec3 u = s.position[i + 1] - s.position[i];
       const double length = u.norm();
       const double error = length - link_target_[i];
@@ -839,17 +857,18 @@ Vec3 Simulator::node_force(const ThreadState& s, int i) const {
   Vec3 f = Vec3::Zero();
   if (m.terms.gravity) f += m.node_mass[i] * m.gravity;
   if (m.terms.stretch) {
-    if (i > 0) f += forces::stretch(s.position[i - 1], s.position[i], m.link_rest_length[i - 1], m.stretch_stiffness[i - 1]).force_on_b;
-    if (i + 1 < n_) f -= forces::stretch(s.position[i], s.position[i + 1], m.link_rest_length[i], m.stretch_stiffness[i]).force_on_b;
+    if (i > 0 && s.intact(i - 1)) f += forces::stretch(s.position[i - 1], s.position[i], m.link_rest_length[i - 1], m.stretch_stiffness[i - 1]).force_on_b;
+    if (i + 1 < n_ && s.intact(i)) f -= forces::stretch(s.position[i], s.position[i + 1], m.link_rest_length[i], m.stretch_stiffness[i]).force_on_b;
   }
   if (m.terms.bend) {
     for (int v = std::max(1, i - 1); v <= std::min(n_ - 2, i + 1); ++v) {
-      if (m.bend_stiffness[v] == 0) continue;
+      if (m.bend_stiffness[v] == 0 || !s.intact(v - 1) || !s.intact(v)) continue;
       f += forces::bend(s.position[v - 1], s.position[v], s.position[v + 1], m.bend_stiffness[v]).force[i - v + 1];
     }
   }
   if (m.terms.twist && m.terms.twist_coupling) {
     for (int v = std::max(1, i); v <= std::min(n_ - 2, i + 1); ++v) {
+      if (!s.intact(v - 1) || !s.intact(v)) continue;
       const Vec3 t = forces::twist_coupling(s.position[v] - s.position[v - 1], s.position[v + 1] - s.position[v],
                                             s.torsion[v + 1] - s.torsion[v], m.twist_coupling_stiffness[v],
                                             m.link_rest_length[v]);
@@ -859,8 +878,8 @@ Vec3 Simulator::node_force(const ThreadState& s, int i) const {
   if (m.terms.damping) {
     f -= m.environment_damping * m.node_mass[i] * s.velocity[i];
     if (m.internal_damping > 0) {
-      if (i > 0) f -= m.internal_damping * 0.5 * (m.node_mass[i - 1] + m.node_mass[i]) * (s.velocity[i] - s.velocity[i - 1]);
-      if (i + 1 < n_) f -= m.internal_damping * 0.5 * (m.node_mass[i] + m.node_mass[i + 1]) * (s.velocity[i] - s.velocity[i + 1]);
+      if (i > 0 && s.intact(i - 1)) f -= m.internal_damping * 0.5 * (m.node_mass[i - 1] + m.node_mass[i]) * (s.velocity[i] - s.velocity[i - 1]);
+      if (i + 1 < n_ && s.intact(i)) f -= m.internal_damping * 0.5 * (m.node_mass[i] + m.node_mass[i + 1]) * (s.velocity[i] - s.velocity[i + 1]);
     }
   }
   if (m.terms.self_contact) {
@@ -890,11 +909,40 @@ StepReport Simulator::stage_check(const ThreadState& s) {
     if (s.velocity[i].norm() > options_.blowup_speed) return {StepStatus::BlowUp, "check", i};
   }
   for (int i = 0; i + 1 < n_; ++i) {
+    if (!s.intact(i)) continue;
     const double strain = (s.position[i + 1] - s.position[i]).norm() / model_.link_rest_length[i] - 1;
     max_strain_ = std::max(max_strain_, std::abs(strain));
     if (std::abs(strain) > options_.blowup_strain) return {StepStatus::BlowUp, "check", i};
   }
   return {};
+}
+
+void Simulator::part_overloaded_link(ThreadState& s) {
+  if (!options_.breakage || !(model_.breaking_load > 0) || !model_.terms.stretch) return;
+  int worst = -1;
+  double highest = model_.breaking_load;
+  for (int i = 0; i + 1 < n_; ++i) {
+    if (!s.intact(i)) continue;
+    const double tension = link_tension(model_, s, i);
+    if (tension > highest) {
+      highest = tension;
+      worst = i;
+    }
+  }
+  if (worst < 0) return;
+  s.parted.insert(std::upper_bound(s.parted.begin(), s.parted.end(), worst), worst);
+  last_break_ = {worst, highest, s.time};
+}
+
+void Simulator::drop_parted_pairs(const ThreadState& s, std::vector<LinkPair>& pairs) const {
+  if (s.parted.empty()) return;
+  pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const LinkPair& p) { return !s.intact(p.a) || !s.intact(p.b); }),
+              pairs.end());
+}
+
+double link_tension(const ThreadModel& model, const ThreadState& state, int link) {
+  const double length = (state.position[link + 1] - state.position[link]).norm();
+  return model.stretch_stiffness[link] * (length - model.link_rest_length[link]);
 }
 
 }  // namespace lapknot::physics

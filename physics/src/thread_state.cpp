@@ -76,6 +76,17 @@ ThreadState make_state_along(const ThreadModel& model, std::span<const Vec3> pol
   return s;
 }
 
+std::vector<std::pair<int, int>> ThreadState::pieces() const {
+  std::vector<std::pair<int, int>> out;
+  int first = 0;
+  for (const int link : parted) {
+    out.emplace_back(first, link);
+    first = link + 1;
+  }
+  if (node_count() > 0) out.emplace_back(first, node_count() - 1);
+  return out;
+}
+
 EnergyBreakdown compute_energy(const ThreadModel& m, const ThreadState& s) {
   EnergyBreakdown e;
   const int n = m.node_count;
@@ -85,6 +96,7 @@ EnergyBreakdown compute_energy(const ThreadModel& m, const ThreadState& s) {
     if (m.terms.gravity) e.gravity -= m.node_mass[i] * m.gravity.dot(s.position[i]);
   }
   for (int i = 0; i + 1 < n; ++i) {
+    if (!s.intact(i)) continue;
     if (m.terms.stretch) {
       e.stretch += forces::stretch(s.position[i], s.position[i + 1], m.link_rest_length[i], m.stretch_stiffness[i]).energy;
     }
@@ -95,6 +107,7 @@ EnergyBreakdown compute_energy(const ThreadModel& m, const ThreadState& s) {
   }
   if (m.terms.bend) {
     for (int i = 1; i + 1 < n; ++i) {
+      if (!s.intact(i - 1) || !s.intact(i)) continue;
       e.bend += forces::bend(s.position[i - 1], s.position[i], s.position[i + 1], m.bend_stiffness[i]).energy;
     }
   }

@@ -9,6 +9,8 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <unistd.h>
 
 #include "lapknot/common/error.hpp"
 #include "lapknot/hw/recording.hpp"
@@ -235,4 +237,61 @@ TEST(Replay, InstrumentsNamedNoneAreReplayedForTheRecordedTimeNotTheDefault600Se
   EXPECT_TRUE(spec.devices[0].empty());
   EXPECT_LE(spec.max_duration, 0.2 + 1.0 + 1e-9);
   std::filesystem::remove(path);
+}
+
+TEST(Breakage, ASuturePulledPastItsBreakingLoadPartsAndTheAttemptFailsSayingWhereAndHow) {
+  // 15 cm of 3-0 nylon pinned at one end; the left grasper takes the other end and draws it 25 cm
+  // away along the thread in 2 s: far past its breaking extension (5 cm, plus the coupling's
+  // stretch at 31 N: 10 cm). The thread parts in the physics; the session goes on to the
+  // script's end with no fault, the grasper still holding its piece; the attempt fails with the
+  // physics' own record of the tear first among its reasons.
+  const auto dir = std::filesystem::temp_directory_path() / ("lapknot-breakage-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string scene = (dir / "pinned.json").string(), pull = (dir / "pull.json").string();
+  std::ofstream(scene) << R"({"version": 1, "name": "pinned end",
+    "thread": {"material": {"preset": "nylon-3-0", "length": 0.15, "nodes": 60}},
+    "shape": {"straight": {"start": [0.07, 0, 0], "direction": [-1, 0, 0]}},
+    "integrator": {"method": "implicit-euler", "dt": 0.001}, "duration": 3,
+    "controls": [{"node": 0, "kind": "pinned"}]})";
+  // The left trocar (the scene's default mount) stands above the free end; the jaws' middle, half
+  // a jaw length past the tip, is on the end node when they close.
+  std::ofstream(pull) << R"({"pivot": [-0.08, 0, 0.12], "keyframes": [
+    {"t": 0.0, "tip": [-0.08, 0, 0.0075], "jaw": 1.0},
+    {"t": 0.02, "tip": [-0.08, 0, 0.0075], "jaw": 0.0},
+    {"t": 2.02, "tip": [-0.32324, 0, 0.00325], "jaw": 0.0},
+    {"t": 2.5, "tip": [-0.32324, 0, 0.00325], "jaw": 0.0}]})";
+  training::SessionSpec spec;
+  spec.scene_path = scene;
+  spec.devices = {"scripted:" + pull, ""};
+  spec.max_duration = 3;
+  training::SessionResult session = training::run_session(spec);
+  std::filesystem::remove_all(dir);
+
+  const auto tear = std::find_if(session.events.begin(), session.events.end(),
+                                 [](const engine::LoopEvent& e) { return e.kind == hw::EventKind::breakage; });
+  ASSERT_NE(tear, session.events.end()) << "the suture never parted";
+  EXPECT_EQ(std::count_if(session.events.begin(), session.events.end(),
+                          [](const engine::LoopEvent& e) { return e.kind == hw::EventKind::breakage; }),
+            1);
+  EXPECT_EQ(tear->text.rfind("suture broken at ", 0), 0u) << tear->text;
+  EXPECT_NE(tear->text.find(", link " + std::to_string(tear->code) + ", tension 31."), std::string::npos) << tear->text;
+  EXPECT_GT(tear->t, 0.5);  // not before the thread was taut
+  EXPECT_LT(tear->t, 2.02);
+  ASSERT_EQ(session.final_state.parted, std::vector<int>{static_cast<int>(tear->code)});
+  EXPECT_EQ(session.stats.physics_faults, 0u);
+  EXPECT_EQ(session.stats.stopped_because, "devices ended");
+  // The grasper still holds the end node, which left with its piece: drawn with the hand, far past
+  // where the whole thread could reach (15 cm, 20 cm at the breaking strain).
+  const int last = session.scene.model.node_count - 1;
+  EXPECT_LT(session.final_state.position[last].x(), 0.07 - 0.35);
+  // The pinned piece hangs from its pin (its free end fell back from where the tear left it).
+  EXPECT_GT(session.final_state.position[tear->code].x(), 0.07 - 0.15);
+
+  const curriculum::Exercise& exercise = *fls().find("thread-handling");
+  const training::Assessment a = training::assess_session(session, exercise, nullptr);
+  EXPECT_EQ(*a.metrics.value("thread.breakage"), 1.0);
+  EXPECT_TRUE(a.score.zeroed);
+  EXPECT_FALSE(a.score.passed);
+  ASSERT_FALSE(a.score.reasons.empty());
+  EXPECT_EQ(a.score.reasons.front(), tear->text);
 }

@@ -22,6 +22,13 @@ Assessment assess_session(SessionResult& session, const curriculum::Exercise& ex
   const assess::MetricOptions options = curriculum::metric_options(exercise);
   a.metrics = assess::compute_metrics(trace, options, expert);
   a.score = assess::score_attempt(exercise.rubric, a.metrics, trace.knot_type);
+  // A torn suture says where and how: the physics' own record ("suture broken at t, link k,
+  // tension T") first among the reasons, stored with the attempt's score breakdown.
+  for (const assess::Event& e : trace.events) {
+    if (e.kind != assess::EventKind::thread_breakage || e.detail.empty()) continue;
+    a.score.reasons.insert(a.score.reasons.begin(), e.detail);
+    break;
+  }
   return a;
 }
 

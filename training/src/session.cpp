@@ -55,6 +55,25 @@ std::vector<std::pair<int, int>> contact_pairs(const physics::Simulator& sim) {
   return pairs;
 }
 
+// The knot in a thread that may have parted: each piece is classified on its own (its own contact
+// pairs, numbered from its first link), and the piece with the most crossings is the knot reported.
+// A whole thread is one piece, classified as it is.
+assess::KnotReport classify_pieces(const physics::ThreadState& state, const std::vector<std::pair<int, int>>& pairs) {
+  if (state.parted.empty()) return assess::classify_knot(state.position, pairs);
+  assess::KnotReport best;
+  for (const auto& [first, last] : state.pieces()) {
+    if (last - first < 2) continue;
+    const std::span<const Vec3> points(state.position.data() + first, static_cast<std::size_t>(last - first + 1));
+    std::vector<std::pair<int, int>> own;
+    for (const auto& [a, b] : pairs) {
+      if (a >= first && a < last && b >= first && b < last) own.emplace_back(a - first, b - first);
+    }
+    assess::KnotReport report = assess::classify_knot(points, own);
+    if (report.crossings > best.crossings) best = std::move(report);
+  }
+  return best;  // unknot when no piece is long enough to hold one
+}
+
 }  // namespace
 
 RecordingInfo recording_info(const std::string& recording_path) {
@@ -145,7 +164,6 @@ SessionResult run_session(const SessionSpec& spec) {
   assess::AttemptTrace& trace = result.trace;
   trace.thread_breaking_load = scene.model.breaking_load;
   const auto start = std::chrono::steady_clock::now();
-  bool breakage_reported = false;
   while (loop.tick_count() < max_ticks && !(spec.stop && spec.stop->load())) {
     const bool more = loop.tick();
     if (spec.on_tick) spec.on_tick(loop);
@@ -169,19 +187,14 @@ SessionResult run_session(const SessionSpec& spec) {
       trace.tissue.time.push_back(t);
       trace.tissue.force.push_back(arr(pull));
     }
-    // Thread breakage: the most stretched link's tension past the material's breaking load.
-    const double tension = loop.simulator().max_strain() * scene.model.stretch_stiffness[0] * scene.model.link_rest_length[0];
-    if (!breakage_reported && tension > scene.model.breaking_load) {
-      breakage_reported = true;
-      loop.add_event(hw::EventKind::breakage, -1, 0, "thread tension " + std::to_string(tension) + " N above its breaking load");
-    }
     if (loop.tick_count() % frame_every == 0) {
       engine::Frame f;
       f.t = t;
       f.points = loop.state().position;
       for (const auto& c : loop.simulator().contacts()) f.contacts.push_back({c.link_a, c.link_b});
-      const auto pairs = contact_pairs(loop.simulator());
-      tracker.add_frame(t, f.points, pairs);
+      // Throws are tracked on the whole suture; after a tear the attempt has failed, and the
+      // pieces' ends are no longer one curve (the final knot is read piece by piece).
+      if (loop.state().parted.empty()) tracker.add_frame(t, f.points, contact_pairs(loop.simulator()));
       result.frames.push_back(std::move(f));
       if (spec.keep_snapshots) {
         engine::Snapshot s;
@@ -226,7 +239,7 @@ SessionResult run_session(const SessionSpec& spec) {
   }
   // The knot as tied.
   KnotOutcome& knot = result.knot;
-  knot.final = assess::classify_knot(result.final_state.position, contact_pairs(loop.simulator()));
+  knot.final = classify_pieces(result.final_state, contact_pairs(loop.simulator()));
   knot.throws = tracker.throws();
   knot.summary = tracker.summary();
   if (knot.final.type != "unknot" && knot.final.type != "too-complex") {

@@ -57,8 +57,25 @@ void append_pad(Mesh& mesh, const engine::PadView& pad, const SceneMeshOptions& 
 void build_scene_mesh(const engine::Snapshot& snapshot, Mesh& mesh, const SceneMeshOptions& options) {
   mesh.clear();
   if (snapshot.pad.present) append_pad(mesh, snapshot.pad, options);
-  append_tube(mesh, snapshot.thread, snapshot.thread_diameter / 2 * options.thread_radius_scale, options.thread_sides,
-              options.palette.thread);
+  // One tube per piece: a broken suture shows its two ends.
+  std::size_t first = 0;
+  auto piece = [&](std::size_t last) {
+    const std::vector<Eigen::Vector3d> points(snapshot.thread.begin() + static_cast<std::ptrdiff_t>(first),
+                                              snapshot.thread.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+    append_tube(mesh, points, snapshot.thread_diameter / 2 * options.thread_radius_scale, options.thread_sides,
+                options.palette.thread);
+  };
+  if (snapshot.thread_parted.empty()) {
+    append_tube(mesh, snapshot.thread, snapshot.thread_diameter / 2 * options.thread_radius_scale, options.thread_sides,
+                options.palette.thread);
+  } else {
+    for (const int link : snapshot.thread_parted) {
+      if (link < 0 || static_cast<std::size_t>(link) + 1 >= snapshot.thread.size()) continue;
+      piece(static_cast<std::size_t>(link));
+      first = static_cast<std::size_t>(link) + 1;
+    }
+    if (first < snapshot.thread.size()) piece(snapshot.thread.size() - 1);
+  }
   if (snapshot.needle.present)
     append_tube(mesh, snapshot.needle.arc, snapshot.needle.wire_diameter / 2, options.thread_sides,
                 options.palette.needle);

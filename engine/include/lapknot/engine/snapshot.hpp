@@ -41,6 +41,7 @@ struct NeedleView {
 struct Snapshot {
   double t = 0;                                         // s, simulated
   std::vector<Eigen::Vector3d> thread;                  // node positions (m)
+  std::vector<int> thread_parted;                       // links that have broken (drawn as a gap)
   double thread_diameter = 0.2e-3;                      // m
   std::array<InstrumentView, 2> instruments;            // left, right
   PadView pad;

@@ -119,6 +119,11 @@ struct SimulatorOptions {
   // The explicit scheme: when true, sub-steps of at most 0.8 x the stability limit are taken;
   // when false a dt above the limit is the caller's responsibility (the engine refuses it).
   bool explicit_auto_substeps = false;
+  // Real breakage: after every completed step, the link whose own tension (its stretch force) is
+  // highest parts if that tension is past the model's breaking_load (0: never). One link per step;
+  // ThreadState::parted lists the parted links, and last_break() says which parted and at what
+  // tension. Off: the thread never parts (a study that pulls past the breaking load on purpose).
+  bool breakage = true;
   double blowup_strain = 0.5;      // a link stretched past 50% is a numerical blow-up
   double blowup_speed = 1000;      // m/s
 };
@@ -131,6 +136,16 @@ struct StepReport {
   std::string_view stage;  // where the trouble was seen
   int node = -1;           // first offending node
 };
+
+// A link that parted in a step (Simulator::last_break()).
+struct LinkBreak {
+  int link = -1;       // -1: none parted in the last step
+  double tension = 0;  // N, the link's stretch force when it parted
+  double time = 0;     // s, the state's time at the end of the step
+};
+
+// Tension of one link (its stretch force, N; negative in compression).
+double link_tension(const ThreadModel& model, const ThreadState& state, int link);
 
 struct Contact {
   int link_a = 0, link_b = 0;
@@ -194,7 +209,10 @@ class Simulator {
   // Smallest distance between non-adjacent links found this step (infinity when none is near),
   // in metres between centre lines.
   double min_link_distance() const { return min_link_distance_; }
+  // Largest |strain| over the links that are whole, at the end of the last sub-step.
   double max_strain() const { return max_strain_; }
+  // The link that parted in the last step (link -1 when none did).
+  const LinkBreak& last_break() const { return last_break_; }
   double contact_energy() const { return contact_energy_; }
   const StageProfile& profile() const { return profile_; }
   void reset_profile() { profile_ = {}; }
@@ -212,6 +230,8 @@ class Simulator {
   void stage_integrate(ThreadState& s, double h);
   void stage_project(ThreadState& s, double h);
   StepReport stage_check(const ThreadState& s);
+  void part_overloaded_link(ThreadState& s);
+  void drop_parted_pairs(const ThreadState& s, std::vector<LinkPair>& pairs) const;
   bool newton_refine(ThreadState& s, std::span<const ControlNode> controls, double h);
 
   ThreadModel model_;
@@ -259,6 +279,7 @@ class Simulator {
   std::vector<Vec3> control_forces_;
   double min_link_distance_ = 0;
   double max_strain_ = 0;
+  LinkBreak last_break_;
   double contact_energy_ = 0;
   double pair_motion_ = 0;   // largest relative motion of a candidate pair in the last sub-step
   // Whether the last sub-step, from its start to its end, took two links through each other (the

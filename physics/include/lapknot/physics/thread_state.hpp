@@ -1,7 +1,9 @@
 #pragma once
 // Per-step state of a thread: what changes in time (MuJoCo's mjData role, without the scratch).
 #include <Eigen/Core>
+#include <algorithm>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "lapknot/physics/thread_model.hpp"
@@ -14,8 +16,15 @@ struct ThreadState {
   std::vector<Vec3> velocity;       // node_count, m/s
   std::vector<double> torsion;      // node_count, rad (q_i of the paper)
   std::vector<double> torsion_rate; // node_count, rad/s
+  // Links that have parted (Simulator: a link pulled past the thread's breaking load), ascending;
+  // empty while the thread is whole. A parted link joins nothing: no stretch, bend, twist, damping
+  // or contact acts across it, so the thread is two (or more) pieces, each simulated on.
+  std::vector<int> parted;
 
   int node_count() const { return static_cast<int>(position.size()); }
+  bool intact(int link) const { return parted.empty() || !std::binary_search(parted.begin(), parted.end(), link); }
+  // The pieces as node ranges [first, last], in order along the thread.
+  std::vector<std::pair<int, int>> pieces() const;
 };
 
 // Nodes placed along a straight segment from `start` in direction `direction` at the rest lengths.
