@@ -25,6 +25,28 @@ TEST(SceneMesh, ThreadTubeUsesTheScaledRadius) {
   EXPECT_NEAR(Eigen::Vector2d(v.position[1], v.position[2]).norm(), radius, 1e-8);
 }
 
+TEST(SceneMesh, APartedThreadIsTwoTubesWithNoTriangleAcrossTheCut) {
+  // Ten nodes along x, link 4 parted (nodes 0-4 and 5-9): two capped tubes of five rings each, and
+  // no triangle joins a vertex left of the cut (x <= 4 mm) to one right of it (x >= 5 mm).
+  std::vector<Eigen::Vector3d> points;
+  for (int k = 0; k < 10; ++k) points.emplace_back(0.001 * k, 0, 0);
+  engine::Snapshot snapshot = snapshot_from_points(points, 0.4e-3);
+  snapshot.thread_parted = {4};
+  Mesh mesh;
+  SceneMeshOptions options;
+  build_scene_mesh(snapshot, mesh, options);
+  ASSERT_EQ(mesh.vertices.size(), 2 * (5u * options.thread_sides + 2 * (1 + options.thread_sides)));
+  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    bool left = false, right = false;
+    for (std::size_t k = t; k < t + 3; ++k) {
+      const double x = mesh.vertices[mesh.indices[k]].position[0];
+      left = left || x < 0.0045;
+      right = right || x > 0.0045;
+    }
+    EXPECT_FALSE(left && right) << "triangle " << t / 3 << " spans the cut";
+  }
+}
+
 TEST(SceneMesh, AbsentPartsAddNothingAndPresentPartsShowInTheirColours) {
   Mesh mesh;
   const ScenePalette palette;
