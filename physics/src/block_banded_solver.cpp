@@ -79,6 +79,43 @@ void BlockBandedSpd::solve(Vec* b) const {
   }
 }
 
+void BlockBandedSpd::solve_window(Vec* b, int first, int lowest) const {
+  first = std::max(0, first);
+  lowest = std::max(0, lowest);
+  for (int i = first; i < n_; ++i) {
+    Vec s = b[i];
+    for (int d = 1; d <= kBandwidth && i - d >= first; ++d) s.noalias() -= blocks_[index(i, d)] * b[i - d];
+    b[i].noalias() = inverse_[i] * s;
+  }
+  for (int i = n_ - 1; i >= lowest; --i) {
+    Vec s = b[i];
+    for (int d = 1; d <= kBandwidth && i + d < n_; ++d) s.noalias() -= blocks_[index(i + d, d)].transpose() * b[i + d];
+    b[i].noalias() = inverse_[i].transpose() * s;
+  }
+}
+
+void BlockBandedSpd::solve_window(Vec* const* b, int count, int first, int lowest) const {
+  first = std::max(0, first);
+  lowest = std::max(0, lowest);
+  count = std::min(count, kMaxColumns);
+  for (int i = first; i < n_; ++i) {
+    const int reach = std::min(kBandwidth, i - first);
+    for (int r = 0; r < count; ++r) {
+      Vec s = b[r][i];
+      for (int d = 1; d <= reach; ++d) s.noalias() -= blocks_[index(i, d)] * b[r][i - d];
+      b[r][i].noalias() = inverse_[i] * s;
+    }
+  }
+  for (int i = n_ - 1; i >= lowest; --i) {
+    const int reach = std::min(kBandwidth, n_ - 1 - i);
+    for (int r = 0; r < count; ++r) {
+      Vec s = b[r][i];
+      for (int d = 1; d <= reach; ++d) s.noalias() -= blocks_[index(i + d, d)].transpose() * b[r][i + d];
+      b[r][i].noalias() = inverse_[i].transpose() * s;
+    }
+  }
+}
+
 void BlockBandedSpd::multiply(const Vec* x, Vec* y) const {
   for (int i = 0; i < n_; ++i) y[i] = blocks_[index(i, 0)] * x[i];
   for (int i = 0; i < n_; ++i) {

@@ -644,11 +644,51 @@ bool Simulator::stage_friction(ThreadState& s, double h) {
     return slip;
   };
   delassus_.assign(static_cast<std::size_t>(dim) * dim, 0.0);
-  for (int col = 0; col < dim; ++col) {
-    std::fill(rhs_.begin(), rhs_.end(), Vec3::Zero());
-    apply(friction_[col / 2], col % 2, 1.0);
-    respond();
-    for (int row = 0; row < dim; ++row) delassus_[static_cast<std::size_t>(row) * dim + col] = measure(friction_[row / 2], row % 2, rhs_);
+  // Each column answers a unit impulse at one contact's four nodes, and is read at every contact's
+  // nodes: its solve starts at the first of its own nodes and stops at the lowest node read
+  // (BlockBandedSpd::solve_window; the same bits as a whole solve there).
+  int lowest = n_;
+  for (const FrictionContact& f : friction_) lowest = std::min(lowest, *std::min_element(f.nodes.begin(), f.nodes.end()));
+  if (implicit) {
+    // kMaxColumns columns at a time, through one pass over the factors.
+    constexpr int kBatch = BlockBandedSpd::kMaxColumns;
+    delassus_columns_.resize(static_cast<std::size_t>(kBatch) * n_);
+    std::array<Vec3*, kBatch> columns;
+    for (int r = 0; r < kBatch; ++r) columns[r] = delassus_columns_.data() + static_cast<std::size_t>(r) * n_;
+    for (int col0 = 0; col0 < dim; col0 += kBatch) {
+      const int count = std::min(kBatch, dim - col0);
+      int first = n_;
+      for (int r = 0; r < count; ++r) {
+        const FrictionContact& f = friction_[(col0 + r) / 2];
+        first = std::min(first, *std::min_element(f.nodes.begin(), f.nodes.end()));
+      }
+      for (int r = 0; r < count; ++r) {
+        Vec3* column = columns[r];
+        std::fill(column + lowest, column + n_, Vec3::Zero());  // the forward pass leaves [lowest, first) zero
+        const FrictionContact& f = friction_[(col0 + r) / 2];
+        for (int j = 0; j < 4; ++j) column[f.nodes[j]] += f.w[j] * f.tangent[(col0 + r) % 2];
+        for (int j = 0; j < 4; ++j) {
+          if (is_control_[f.nodes[j]]) column[f.nodes[j]].setZero();
+        }
+      }
+      system_.solve_window(columns.data(), count, first, lowest);
+      for (int r = 0; r < count; ++r) {
+        const Vec3* column = columns[r];
+        for (int row = 0; row < dim; ++row) {
+          const FrictionContact& g = friction_[row / 2];
+          double slip = 0;
+          for (int j = 0; j < 4; ++j) slip += g.w[j] * g.tangent[row % 2].dot(column[g.nodes[j]]);
+          delassus_[static_cast<std::size_t>(row) * dim + col0 + r] = slip;
+        }
+      }
+    }
+  } else {
+    for (int col = 0; col < dim; ++col) {
+      std::fill(rhs_.begin(), rhs_.end(), Vec3::Zero());
+      apply(friction_[col / 2], col % 2, 1.0);
+      respond();
+      for (int row = 0; row < dim; ++row) delassus_[static_cast<std::size_t>(row) * dim + col] = measure(friction_[row / 2], row % 2, rhs_);
+    }
   }
   slip_.resize(dim);
   impulse_.assign(dim, 0.0);

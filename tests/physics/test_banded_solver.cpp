@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <random>
 
 using lapknot::physics::BandedSpd;
@@ -106,4 +107,49 @@ TEST(BlockBandedSpd, SolvesLikeADenseCholeskyAndPinsRows) {
   pinned.pin(1);
   EXPECT_TRUE(pinned.block(1, 0).isIdentity());
   EXPECT_TRUE(pinned.block(2, 1).isZero());
+}
+
+TEST(BlockBandedSpd, WindowedSolvesGiveTheWholeSolvesBitsWhereTheyAreWanted) {
+  // The friction stage's Delassus columns (simulator.cpp): right-hand sides zero before block
+  // `first`, wanted from block `lowest` up. One at a time and four at once, the windowed solve
+  // must give exactly (==, not nearly) what the whole solve gives there: the physics' bits, and so
+  // every scripted tie, depend on it.
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int n = 40;
+  BlockBandedSpd band(n);
+  for (int e = 0; e + 2 < n; ++e) {
+    Eigen::Matrix<double, 9, 9> r;
+    for (int i = 0; i < 81; ++i) r(i / 9, i % 9) = u(rng);
+    const Eigen::Matrix<double, 9, 9> k = r * r.transpose();
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b <= a; ++b) band.add(e + a, e + b, k.block<3, 3>(3 * a, 3 * b));
+  }
+  for (int i = 0; i < n; ++i) band.add_diagonal(i, 1e-3);
+  band.pin(7);
+  ASSERT_TRUE(band.factorize());
+  const int lowest = 5;
+  std::vector<std::vector<Eigen::Vector3d>> whole, windowed;
+  std::vector<int> firsts = {5, 12, 20, 33};
+  for (const int first : firsts) {
+    std::vector<Eigen::Vector3d> b(n, Eigen::Vector3d::Zero());
+    for (int j = first; j < first + 4 && j < n; ++j) b[j] = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    std::vector<Eigen::Vector3d> w = b;
+    for (int i = 0; i < lowest; ++i) w[i] = Eigen::Vector3d::Constant(std::nan(""));  // never read
+    whole.push_back(b);
+    windowed.push_back(w);
+  }
+  std::vector<std::vector<Eigen::Vector3d>> alone = windowed;
+  for (std::size_t c = 0; c < firsts.size(); ++c) {
+    band.solve(whole[c].data());
+    band.solve_window(alone[c].data(), firsts[c], lowest);
+  }
+  Eigen::Vector3d* columns[4] = {windowed[0].data(), windowed[1].data(), windowed[2].data(), windowed[3].data()};
+  band.solve_window(columns, 4, lowest, lowest);
+  for (std::size_t c = 0; c < firsts.size(); ++c) {
+    for (int i = lowest; i < n; ++i) {
+      EXPECT_TRUE(alone[c][i] == whole[c][i]) << "column " << c << " block " << i;
+      EXPECT_TRUE(windowed[c][i] == whole[c][i]) << "column " << c << " block " << i << " (four at once)";
+    }
+  }
 }

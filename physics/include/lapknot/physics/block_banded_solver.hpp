@@ -35,6 +35,15 @@ class BlockBandedSpd {
 
   bool factorize();               // false when a pivot block is not positive definite
   void solve(Vec* b) const;       // in place, after factorize()
+  // The same solve for a right-hand side that is zero before block `first`, when only blocks
+  // `lowest` and above of the answer are wanted: the forward pass starts at `first` and the
+  // backward pass stops at `lowest` (blocks below it are left unsolved). Bit for bit what solve()
+  // gives for those blocks: the skipped terms are products with zeros.
+  void solve_window(Vec* b, int first, int lowest) const;
+  // solve_window for `count` right-hand sides at once (each bit for bit as alone): one pass over
+  // the factors, with independent chains of work for the processor to overlap.
+  static constexpr int kMaxColumns = 4;
+  void solve_window(Vec* const* b, int count, int first, int lowest) const;
   void multiply(const Vec* x, Vec* y) const;  // y = A x, before factorize()
 
  private:

@@ -269,6 +269,7 @@ class Simulator {
   };
   std::vector<FrictionContact> friction_;
   std::vector<double> delassus_;  // (2K)^2, row-major: tangential slip per unit impulse
+  std::vector<Vec3> delassus_columns_;  // BlockBandedSpd::kMaxColumns x n: columns solved together
   std::vector<double> slip_, impulse_;  // 2K each
   struct ProjectionPair {
     int link_a, link_b;
