@@ -16,6 +16,19 @@ inline ThreadMaterial nylon(double length, int nodes) {
   return m;
 }
 
+// 3-0 nylon at 1.25 mm links for environment scenes: no self-contact (nothing touches itself in
+// them) and no torsion, optionally without gravity.
+inline ThreadModel environment_nylon(int nodes, bool gravity = true) {
+  ThreadMaterial m;
+  m.node_count = nodes;
+  m.length = 1.25e-3 * (nodes - 1);
+  ThreadModel model = make_model(m);
+  model.terms.self_contact = model.terms.contact_projection = false;
+  model.terms.twist = model.terms.twist_coupling = false;
+  model.terms.gravity = gravity;
+  return model;
+}
+
 inline ControlNode pin(int node, const Vec3& at) {
   ControlNode c;
   c.node = node;

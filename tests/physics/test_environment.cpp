@@ -8,21 +8,13 @@
 
 #include "lapknot/physics/environment.hpp"
 #include "lapknot/physics/forces.hpp"
+#include "physics_scenes.hpp"
 
 using namespace lapknot::physics;
 
 namespace {
 
-ThreadModel nylon(int nodes, bool gravity = true) {
-  ThreadMaterial m;
-  m.node_count = nodes;
-  m.length = 1.25e-3 * (nodes - 1);
-  ThreadModel model = make_model(m);
-  model.terms.self_contact = model.terms.contact_projection = false;
-  model.terms.twist = model.terms.twist_coupling = false;
-  model.terms.gravity = gravity;
-  return model;
-}
+ThreadModel nylon(int nodes, bool gravity = true) { return lapknot::physics::testing::environment_nylon(nodes, gravity); }
 
 // A closed instrument lying along +x with its tip at `tip` (jaws from tip to tip + 15 mm x).
 InstrumentDefinition horizontal_instrument(const Vec3& tip, const Vec3& direction = Vec3::UnitX()) {

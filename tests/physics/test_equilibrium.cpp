@@ -17,17 +17,9 @@ using namespace lapknot::physics;
 
 namespace {
 
-ThreadModel stitched_nylon(int nodes) {
-  ThreadMaterial m;
-  m.node_count = nodes;
-  m.length = 1.25e-3 * (nodes - 1);
-  ThreadModel model = make_model(m);
-  // No self-contact (nothing touches itself here) and no torsion: the static balance is of
-  // stretch, bending, weight and the environment's loads.
-  model.terms.self_contact = model.terms.contact_projection = false;
-  model.terms.twist = model.terms.twist_coupling = false;
-  return model;
-}
+// No self-contact (nothing touches itself here) and no torsion: the static balance is of stretch,
+// bending, weight and the environment's loads.
+ThreadModel stitched_nylon(int nodes) { return lapknot::physics::testing::environment_nylon(nodes); }
 
 struct Balance {
   double worst_residual = 0;  // N, the largest net force on a free node
