@@ -934,7 +934,8 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
         // and not pushed out by both faces (that squeezed the thread between two hard layers
         // closer than its diameter and stretched it to a tear). A wrap round the closed jaws lies
         // on the outer side of both and keeps its contacts.
-        if (m.def.jaws_hold_pinched_thread && object % 3 != 0 && (held >= 0 || m.needle_holder == c.index)) {
+        const bool pinching = m.needle_holder == c.index || (m.def.jaws_hold_pinched_thread && held >= 0);
+        if (pinching && object % 3 != 0) {
           const int jaw0 = object - object % 3 + 1;
           const double reach = m.capsules[jaw0].radius + r + skin;
           const Vec3 side0 = m.link_side(s, link, m.capsules[jaw0]), side1 = m.link_side(s, link, m.capsules[jaw0 + 1]);

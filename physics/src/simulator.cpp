@@ -969,7 +969,12 @@ void Simulator::part_overloaded_link(ThreadState& s) {
       worst = i;
     }
   }
-  if (worst < 0) return;
+  if (worst < 0) {
+    s.overload_steps = 0;
+    return;
+  }
+  if (++s.overload_steps < std::max(1, options_.breakage_steps)) return;
+  s.overload_steps = 0;
   s.parted.insert(std::upper_bound(s.parted.begin(), s.parted.end(), worst), worst);
   last_break_ = {worst, highest, s.time};
 }

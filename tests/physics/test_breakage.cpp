@@ -58,9 +58,10 @@ Pull pull_until_it_parts(Simulator& sim, ThreadState& s, double speed, int steps
 TEST(Breakage, AStraightPullPartsTheThreadWhereItsTensionReachesTheBreakingLoad) {
   // Quasi-static (2 cm/s against a wave speed of 1.6 km/s): every link carries T = E A e / L, so
   // the thread parts when its extension reaches e_b = T_b L / (E A): 31 N x 50 mm / 94.2 N =
-  // 16.4 mm for 3-0 nylon. The parting tension is past T_b by at most one step's growth
-  // (E A v dt / L = 0.04 N); the extension agrees within 1% (the end nodes' half masses and the
-  // thread's damping lag a little behind the pull).
+  // 16.4 mm for 3-0 nylon. The overload must last SimulatorOptions::breakage_steps (3) steps, so
+  // the parting tension is past T_b by at most three steps' growth (E A v dt / L = 0.04 N each);
+  // the extension agrees within 1% (the end nodes' half masses and the thread's damping lag a
+  // little behind the pull, and the three steps add 0.06 mm).
   const ThreadModel model = five_centimetres(false);
   Simulator sim(model);
   ThreadState s = make_straight_state(model, Vec3::Zero(), Vec3::UnitX());
@@ -70,7 +71,7 @@ TEST(Breakage, AStraightPullPartsTheThreadWhereItsTensionReachesTheBreakingLoad)
   ASSERT_GE(pull.breaks_at_step, 0) << "never parted";
   EXPECT_NEAR(pull.extension, expected, 0.01 * expected);
   EXPECT_GT(pull.parted.tension, model.breaking_load);
-  EXPECT_LT(pull.parted.tension, model.breaking_load + 0.1);
+  EXPECT_LT(pull.parted.tension, model.breaking_load + 0.15);
   EXPECT_NEAR(pull.parted.time, s.time, 1e-12);
   ASSERT_EQ(s.parted, std::vector<int>{pull.parted.link});
   const auto pieces = s.pieces();
@@ -166,6 +167,37 @@ TEST(Breakage, AThreadWithAPartedLinkMovesExactlyAsItsTwoPiecesWould) {
   // Energy: the parted link stores none.
   EXPECT_NEAR(compute_energy(whole, s).stretch, compute_energy(left, a).stretch + compute_energy(right, b).stretch,
               1e-12);
+}
+
+TEST(Breakage, AnOverloadShorterThanTheBreakageStepsDoesNotPart) {
+  // Drawn until the first step ends past the breaking load, then let back 1 mm: the overload lasted
+  // one step, fewer than breakage_steps (3), and the thread stays whole. With breakage_steps = 1
+  // the same motion parts it at that step.
+  for (const int steps : {3, 1}) {
+    const ThreadModel model = five_centimetres(false);
+    SimulatorOptions options;
+    options.breakage_steps = steps;
+    Simulator sim(model, options);
+    ThreadState s = make_straight_state(model, Vec3::Zero(), Vec3::UnitX());
+    const int last = model.node_count - 1;
+    const Vec3 end = s.position[last];
+    std::vector<ControlNode> controls = {pin(0, s.position[0]), pin(last, end)};
+    double extension = 0;
+    for (int k = 0; k < 1500 && link_tension(model, s, last - 1) <= model.breaking_load; ++k) {
+      extension += 0.02e-3;
+      controls[1].position = end + Vec3(extension, 0, 0);
+      ASSERT_EQ(sim.step(s, controls, 1e-3).status, StepStatus::Ok);
+    }
+    ASSERT_GT(link_tension(model, s, last - 1), model.breaking_load);
+    controls[1].position = end + Vec3(extension - 1e-3, 0, 0);
+    for (int k = 0; k < 20; ++k) ASSERT_EQ(sim.step(s, controls, 1e-3).status, StepStatus::Ok);
+    if (steps == 3) {
+      EXPECT_TRUE(s.parted.empty()) << "parted after an overload of one step";
+      EXPECT_EQ(s.overload_steps, 0);
+    } else {
+      EXPECT_EQ(s.parted.size(), 1u);
+    }
+  }
 }
 
 TEST(Breakage, WithBreakageOffOrNoBreakingLoadTheThreadHolds) {

@@ -124,6 +124,11 @@ struct SimulatorOptions {
   // ThreadState::parted lists the parted links, and last_break() says which parted and at what
   // tension. Off: the thread never parts (a study that pulls past the breaking load on purpose).
   bool breakage = true;
+  // The overload must last this many completed steps in a row (ThreadState::overload_steps): a
+  // real suture parts under a load it carries, while the environment's contact projection can
+  // leave one step's geometric peak (one Gauss-Seidel sweep halving a correction link by link
+  // along the thread, 31-15-8-4 N) that the next solve relaxes. 3 steps are 3 ms at 1 kHz.
+  int breakage_steps = 3;
   double blowup_strain = 0.5;      // a link stretched past 50% is a numerical blow-up
   double blowup_speed = 1000;      // m/s
 };

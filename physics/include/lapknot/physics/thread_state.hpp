@@ -20,6 +20,9 @@ struct ThreadState {
   // empty while the thread is whole. A parted link joins nothing: no stretch, bend, twist, damping
   // or contact acts across it, so the thread is two (or more) pieces, each simulated on.
   std::vector<int> parted;
+  // Completed steps in a row that ended with some whole link past the breaking load (Simulator:
+  // a link parts when this reaches SimulatorOptions::breakage_steps).
+  int overload_steps = 0;
 
   int node_count() const { return static_cast<int>(position.size()); }
   bool intact(int link) const { return parted.empty() || !std::binary_search(parted.begin(), parted.end(), link); }
