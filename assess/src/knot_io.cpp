@@ -78,6 +78,10 @@ std::vector<ThreadFrame> parse_thread_frames(const std::string& text, const std:
   if (root.contains("frames")) {
     const json& list = root["frames"];
     if (!list.is_array() || list.empty()) throw InputError(source, "frames", "must be a non-empty array of frames");
+    if (list.size() > kMaxThreadFrames) {
+      throw InputError(source, "frames",
+                       "has " + std::to_string(list.size()) + " frames; allowed 1 to " + std::to_string(kMaxThreadFrames));
+    }
     for (std::size_t i = 0; i < list.size(); ++i) {
       const std::string here = "frames[" + std::to_string(i) + "]";
       const json& frame = list[i];

@@ -237,7 +237,7 @@ void RecordingWriter::close() {
 
 Recording read_recording(const std::string& path) {
   // A directory, device or pipe is named as such (issue 28.9: a directory was an internal error).
-  const std::string bytes = read_input_file(path, "recording");
+  const std::string bytes = read_input_file(path, "recording", kMaxRecordingBytes);
   const std::span<const unsigned char> file(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
   return parse_recording(file, path);
 }

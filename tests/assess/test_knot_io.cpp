@@ -2,11 +2,16 @@
 #include "lapknot/assess/knot_io.hpp"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 
 #include <nlohmann/json.hpp>
 
 #include "lapknot/assess/knot_samples.hpp"
 #include "lapknot/common/error.hpp"
+#include "lapknot/common/input_file.hpp"
 
 namespace lapknot::assess {
 namespace {
@@ -63,6 +68,39 @@ TEST(KnotIo, ADirectoryIsNamedAsOne) {
     ADD_FAILURE() << "read a directory";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("/tmp: is a directory"), std::string::npos) << e.what();
+  }
+}
+
+// Issue 28.10: every JSON reader read /dev/zero until memory ran out, and a file's size and frame
+// count were unbounded. A file over 64 MiB is refused before it is read; so are too many frames.
+TEST(KnotIo, RefusesFilesAndFrameCountsPastTheLimits) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("lapknot-big-" + std::to_string(::getpid()) + ".json")).string();
+  std::ofstream(path) << "{}";
+  std::filesystem::resize_file(path, kMaxInputFileBytes + 1);  // sparse: costs no disk
+  try {
+    load_thread_frames(path);
+    ADD_FAILURE() << "read a file over the size limit";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), path);
+    EXPECT_NE(std::string(e.what()).find("may have at most 67108864 bytes (64 MiB)"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+  try {
+    load_thread_frames("/dev/zero");
+    ADD_FAILURE() << "read /dev/zero";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not a regular file"), std::string::npos) << e.what();
+  }
+  std::string frames = R"({"frames": [)";
+  for (std::size_t i = 0; i <= kMaxThreadFrames; ++i) frames += std::string(i ? "," : "") + R"({"points": [[0,0,0],[1,0,0]]})";
+  frames += "]}";
+  try {
+    parse_thread_frames(frames, "thread.json");
+    ADD_FAILURE() << "read more frames than the limit";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "frames");
+    EXPECT_NE(std::string(e.what()).find("has 100001 frames; allowed 1 to 100000"), std::string::npos) << e.what();
   }
 }
 

@@ -8,6 +8,7 @@
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
+#include "lapknot/hw/recording.hpp"
 
 namespace lapknot::training {
 
@@ -115,7 +116,7 @@ db::ProgressRecord progress_record(db::Id trainee, const curriculum::ExerciseSta
 }  // namespace
 
 std::string recording_checksum(const std::string& recording_path) {
-  return content_hash(read_input_file(recording_path, "recording"));
+  return content_hash(read_input_file(recording_path, "recording", hw::kMaxRecordingBytes));
 }
 
 void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id) {

@@ -17,8 +17,13 @@ struct ThreadFrame {
   std::vector<Eigen::Vector3d> points;
 };
 
-// Parses `text`; `source` names it in errors. At least one frame; every frame has at least 2
-// distinct, finite points.
+// The most frames a thread file may hold (issue 28.10; docs/scenes.md, "Limits"): the throw
+// tracker classifies each, so the work is bounded by this, the file size cap and
+// KnotOptions::max_nodes.
+inline constexpr std::size_t kMaxThreadFrames = 100000;
+
+// Parses `text`; `source` names it in errors. 1 to kMaxThreadFrames frames; every frame has at
+// least 2 distinct, finite points.
 std::vector<ThreadFrame> parse_thread_frames(const std::string& text, const std::string& source);
 std::vector<ThreadFrame> load_thread_frames(const std::string& path);
 

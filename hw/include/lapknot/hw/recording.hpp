@@ -24,6 +24,9 @@ namespace lapknot::hw {
 
 inline constexpr char kRecordingMagic[8] = {'L', 'A', 'P', 'K', 'R', 'E', 'C', '\n'};
 inline constexpr std::uint16_t kRecordingVersion = 1;
+// The largest recording read (docs/scenes.md, "Limits"): 2 GiB, about 2.8 hours at 1 kHz with
+// two instruments (12 MB per minute); other input files are capped at kMaxInputFileBytes.
+inline constexpr std::uintmax_t kMaxRecordingBytes = std::uintmax_t{2} << 30;
 
 // CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320), the zlib/PNG one. Continue a running CRC by
 // passing the previous value.
