@@ -29,7 +29,7 @@ physics::ThreadModel read_thread(const Reader& thread) {
       physics::ThreadMaterial t = m.has("preset") ? preset(m.at("preset")) : physics::ThreadMaterial{};
       constexpr double inf = std::numeric_limits<double>::infinity();
       t.length = m.number_or("length", t.length, 0, 10, true);
-      if (m.has("nodes")) t.node_count = m.at("nodes").integer_in(2, 1000000);
+      if (m.has("nodes")) t.node_count = m.at("nodes").integer_in(2, kMaxSceneNodes);
       t.diameter = m.number_or("diameter", t.diameter, 0, 0.01, true);
       t.density = m.number_or("density", t.density, 0, 1e5, true);
       t.youngs_modulus = m.number_or("youngs_modulus", t.youngs_modulus, 0, 1e12, true);
@@ -54,7 +54,7 @@ physics::ThreadModel read_thread(const Reader& thread) {
                      "contact_decay", "self_friction", "breaking_load"});
     physics::SpringConstants c;
     constexpr double inf = std::numeric_limits<double>::infinity();
-    c.node_count = s.at("node_count").integer_in(2, 1000000);
+    c.node_count = s.at("node_count").integer_in(2, kMaxSceneNodes);
     c.link_rest_length = s.at("link_rest_length").number_in(0, 1, true);
     c.node_mass = s.at("node_mass").number_in(0, inf, true);
     c.node_inertia = s.number_or("node_inertia", c.node_inertia, 0, inf, true);
@@ -80,6 +80,27 @@ physics::ThreadModel read_thread(const Reader& thread) {
 int resolve_node(const Reader& r, int node_count) {
   const int index = r.integer_in(-node_count, node_count - 1);
   return index < 0 ? node_count + index : index;
+}
+
+// The steps and frames a run of the scene takes (run_scene's counts), against the limits.
+void check_run_size(const Reader& root, const Scene& scene) {
+  const double steps = std::round(scene.duration / scene.dt);
+  if (steps > static_cast<double>(kMaxSceneSteps)) {
+    std::ostringstream message;
+    message << "is " << scene.duration << " s at dt = " << scene.dt << " s, " << steps << " steps; allowed at most "
+            << kMaxSceneSteps << " steps (duration / integrator.dt): shorten the duration or lengthen dt";
+    root.at("duration").fail(message.str());
+  }
+  const long frame_every = std::max(1L, std::lround(scene.output_interval / scene.dt));
+  const long frames = 1 + (static_cast<long>(steps) + frame_every - 1) / frame_every;
+  const long points = frames * scene.model.node_count;
+  if (frames > kMaxSceneFrames || points > kMaxSceneFramePoints) {
+    std::ostringstream message;
+    message << "gives " << frames << " frames of " << scene.model.node_count << " nodes; allowed at most " << kMaxSceneFrames
+            << " frames and " << kMaxSceneFramePoints << " frames x nodes: lengthen output_interval";
+    const Reader field = root.has("output_interval") ? root.at("output_interval") : root.at("duration");
+    field.fail(message.str());
+  }
 }
 
 }  // namespace
@@ -179,6 +200,7 @@ Scene parse_scene(const nlohmann::json& document, const std::string& source) {
   scene.options.adaptive_substeps = substeps == "auto";
   scene.duration = root.at("duration").number_in(0, 1e5, true);
   scene.output_interval = root.has("output_interval") ? root.at("output_interval").number_in(0, 1e5, true) : scene.duration / 100;
+  check_run_size(root, scene);
 
   // Switches: defaults derived from what the scene contains, then the file's own.
   physics::TermSwitches& terms = model.terms;

@@ -116,6 +116,32 @@ TEST(Scene, OutOfRangeNumberInTheFileNamesItsField) {
   }
 }
 
+// Issue 28.10: a scene could ask for a million nodes, 1e10 steps or a frame per step; past the
+// limits (docs/scenes.md, "Limits") it is refused with the allowed range.
+TEST(Scene, RefusesUnboundedWorkNamingTheLimit) {
+  auto s = minimal();
+  s["thread"]["material"]["nodes"] = engine::kMaxSceneNodes + 1;
+  expect_refused(s, "thread.material.nodes", "allowed 2 to 10000");
+  s = minimal();
+  s["thread"] = nlohmann::json::parse(R"({"springs": {"node_count": 1000000, "link_rest_length": 0.001,
+                                          "node_mass": 1e-6, "stretch_stiffness": 1}})");
+  expect_refused(s, "thread.springs.node_count", "allowed 2 to 10000");
+  s = minimal();
+  s["duration"] = 1e4;
+  s["integrator"]["dt"] = 1e-6;  // 1e10 steps
+  expect_refused(s, "duration", "allowed at most 10000000 steps");
+  s = minimal();
+  s["duration"] = 1e4;  // 1e7 steps: allowed, with the default 100 frames
+  EXPECT_NO_THROW(parse_scene(s, "scene.json"));
+  s["output_interval"] = 0.001;  // a frame per step: 1e7 frames
+  expect_refused(s, "output_interval", "allowed at most 100000 frames");
+  s = minimal();
+  s["thread"]["material"]["nodes"] = engine::kMaxSceneNodes;
+  s["duration"] = 50;
+  s["output_interval"] = 0.01;  // 5001 frames of 10000 nodes
+  expect_refused(s, "output_interval", "frames x nodes");
+}
+
 // Issue 28.12: a description that is not text was accepted unread.
 TEST(Scene, DescriptionMustBeText) {
   auto s = minimal();

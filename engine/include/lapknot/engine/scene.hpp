@@ -44,6 +44,14 @@ struct Scene {
   std::optional<physics::EnvironmentDefinition> environment;  // "environment" section, if any
 };
 
+// What one scene may ask for (issue 28.10; docs/scenes.md, "Limits"): the work of a run and the
+// size of its result are bounded, so a scene cannot ask for hours of computing or more memory than
+// the machine has. The bundled scenes use at most 165 nodes, 6e5 steps and 3e4 frames.
+inline constexpr int kMaxSceneNodes = 10000;
+inline constexpr long kMaxSceneSteps = 10000000;           // duration / dt
+inline constexpr long kMaxSceneFrames = 100000;            // frames in the result
+inline constexpr long kMaxSceneFramePoints = 10000000;     // frames x nodes (the result's size)
+
 // Throws lapknot::InputError naming the file, the field and the allowed range.
 Scene load_scene(const std::string& path);
 Scene parse_scene(const nlohmann::json& document, const std::string& source);
