@@ -6,6 +6,7 @@
 
 #include "lapknot/assess/knot_diagram.hpp"
 #include "lapknot/assess/knot_projection.hpp"
+#include "lapknot/assess/knot_samples.hpp"
 #include "lapknot/common/error.hpp"
 
 namespace lapknot::assess {
@@ -52,6 +53,27 @@ struct Attempt {
   std::optional<LaurentPolynomial> jones;
 };
 
+// Resamples the thread to `count` nodes evenly along its arc (the ends kept), and moves each
+// contact pair onto the new links that hold the middles of its old links.
+void bound_node_count(std::vector<Eigen::Vector3d>& nodes, std::vector<std::pair<int, int>>& contacts, int count) {
+  std::vector<double> along(nodes.size(), 0.0);
+  for (std::size_t i = 1; i < nodes.size(); ++i) along[i] = along[i - 1] + (nodes[i] - nodes[i - 1]).norm();
+  const double spacing = along.back() / (count - 1);
+  auto new_link = [&](int link) {
+    const double middle = 0.5 * (along[static_cast<std::size_t>(link)] + along[static_cast<std::size_t>(link) + 1]);
+    return std::clamp(static_cast<int>(middle / spacing), 0, count - 2);
+  };
+  std::vector<std::pair<int, int>> moved;
+  for (const auto& [a, b] : contacts) {
+    const int na = new_link(a), nb = new_link(b);
+    if (std::abs(na - nb) > 1) moved.emplace_back(std::min(na, nb), std::max(na, nb));
+  }
+  std::sort(moved.begin(), moved.end());
+  moved.erase(std::unique(moved.begin(), moved.end()), moved.end());
+  contacts = std::move(moved);
+  nodes = resampled(nodes, count, false);
+}
+
 }  // namespace
 
 KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<const std::pair<int, int>> contact_pairs,
@@ -81,6 +103,9 @@ KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<cons
     // A link that collapsed onto a duplicate node has no segment any more.
     if (la == node_of_input[static_cast<std::size_t>(a) + 1] || lb == node_of_input[static_cast<std::size_t>(b) + 1]) continue;
     contacts.emplace_back(la, lb);
+  }
+  if (options.max_nodes >= 2 && nodes.size() > static_cast<std::size_t>(options.max_nodes)) {
+    bound_node_count(nodes, contacts, options.max_nodes);
   }
 
   JonesOptions jones_options;

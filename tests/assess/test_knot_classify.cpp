@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include "knot_test_support.hpp"
 #include "lapknot/assess/knot_samples.hpp"
 #include "lapknot/assess/knot_strands.hpp"
@@ -183,6 +185,36 @@ TEST(KnotClassify, TangledUnknotsWithManyCrossings) {
     most_crossings = std::max(most_crossings, report.raw_crossings);
   }
   EXPECT_GT(most_crossings, 100);  // the projections really are tangled
+}
+
+// Issue 28.10: the cost grew without bound with the node count (a random walk of 10,000 nodes took
+// 95 s, 100,000 over 120 s). A thread of more than KnotOptions::max_nodes is resampled along its arc
+// first; a fine curve keeps its knot type, and the simulator's threads (at most 300 nodes here) are
+// classified as they are.
+TEST(KnotClassify, ALongThreadIsResampledSoTheCostIsBounded) {
+  std::mt19937 random(28);
+  std::uniform_real_distribution<double> step(-1.0, 1.0);
+  std::vector<Eigen::Vector3d> walk{Eigen::Vector3d::Zero()};
+  while (walk.size() < 10000) {
+    const Eigen::Vector3d next = walk.back() + Eigen::Vector3d(step(random), step(random), step(random));
+    walk.push_back(next.cwiseMax(-5.0).cwiseMin(5.0));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const KnotReport tangle = classify_knot(walk);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(seconds, 30.0) << tangle.type << ", " << tangle.raw_crossings << " crossings";  // ~2.5 s in Release
+
+  const auto square = tied_along_line({right_throw(), left_throw()}, LineLayout{300, 40, 3.0});
+  const KnotReport as_is = classify_knot(square);
+  EXPECT_EQ(as_is.type, "square");
+  KnotOptions unbounded;
+  unbounded.max_nodes = 0;
+  const KnotReport whole = classify_knot(square, {}, unbounded);
+  EXPECT_EQ(whole.raw_crossings, as_is.raw_crossings);
+  EXPECT_EQ(whole.jones, as_is.jones);
+  const KnotReport fine = classify_knot(resampled(square, 20000, false));
+  EXPECT_EQ(fine.type, "square");
+  EXPECT_EQ(factor_names(fine), (Names{"3_1", "3_1*"}));
 }
 
 TEST(KnotClassify, StraightAndWavyThreadsAreUnknots) {

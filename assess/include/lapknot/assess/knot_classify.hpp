@@ -28,6 +28,11 @@ struct KnotOptions {
   double good_margin = 0.05;
   std::size_t max_boundary_states = 1u << 15;  // see JonesOptions
   int max_factors = 6;
+  // A thread of more nodes is first resampled to this many, evenly along its arc, so the cost is
+  // bounded (issue 28.10: 10,000 points took 18 s). Threads of the simulator (94-300 nodes) are
+  // classified as they are; a finer curve keeps its knot type as long as no two strands come
+  // closer than about its length / max_nodes (docs/knots.md, "Limits"). Below 2: no resampling.
+  int max_nodes = 1000;
 };
 
 struct KnotFactorReport {
