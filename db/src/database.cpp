@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "lapknot/common/error.hpp"
+#include "lapknot/common/utf8.hpp"
 #include "lapknot/db/schema.hpp"
 
 namespace lapknot::db {
@@ -376,6 +377,9 @@ Trainee Database::add_trainee(const TraineeDef& def) {
   if (def.display_name.empty()) throw InputError("trainee", "name", "must not be empty");
   if (def.cohort.empty()) throw InputError("trainee", "cohort", "must not be empty");
   if (def.external_id && def.external_id->empty()) throw InputError("trainee", "id", "must not be empty when given");
+  require_utf8("trainee", "name", def.display_name);
+  require_utf8("trainee", "cohort", def.cohort);
+  if (def.external_id) require_utf8("trainee", "id", *def.external_id);
   Transaction transaction(*connection_);
   if (def.external_id && find_trainee_by_external_id(*def.external_id)) {
     throw InputError(path(), "trainees.external_id", "a trainee with id " + quoted(*def.external_id) + " already exists");
@@ -417,6 +421,7 @@ std::vector<Trainee> Database::list_trainees(const std::optional<std::string>& c
 
 Instructor Database::add_instructor(const std::string& name) {
   if (name.empty()) throw InputError("instructor", "name", "must not be empty");
+  require_utf8("instructor", "name", name);
   Transaction transaction(*connection_);
   if (find_instructor_by_name(name)) {
     throw InputError(path(), "instructors.name", "an instructor named " + quoted(name) + " already exists");
@@ -453,6 +458,9 @@ Instructor Database::find_or_add_instructor(const std::string& name) {
 
 Curriculum Database::register_curriculum(const CurriculumDef& def) {
   if (def.content_hash.empty()) throw InputError("curriculum", "content_hash", "must not be empty");
+  require_utf8("curriculum", "name", def.name);
+  require_utf8("curriculum", "version", def.version);
+  require_utf8("curriculum", "path", def.path);
   Transaction transaction(*connection_);
   if (auto existing = find_curriculum(def.content_hash)) return *existing;  // rolls back nothing
   connection_->prepare("INSERT INTO curricula (name, version, content_hash, path, loaded_at) VALUES (?1, ?2, ?3, ?4, ?5)")
@@ -486,6 +494,10 @@ Id Database::insert_attempt_with_progress(const AttemptRecord& a, const Progress
   validate_score(a.score, "attempt", "score");
   if (a.exercise_id.empty()) throw InputError("attempt", "exercise_id", "must not be empty");
   if (a.ended_at < a.started_at) throw InputError("attempt", "ended_at", "is before started_at");
+  require_utf8("attempt", "exercise_id", a.exercise_id);
+  require_utf8("attempt", "device_left", a.device_left);
+  require_utf8("attempt", "device_right", a.device_right);
+  require_utf8("attempt", "recording_path", a.recording_path);
   Transaction transaction(*connection_);
   if (!find_trainee(a.trainee_id)) {
     throw InputError(path(), "attempt.trainee_id", "no trainee " + std::to_string(a.trainee_id));
@@ -590,6 +602,7 @@ Review Database::add_review(const ReviewDef& def) {
     }
   }
   if (def.override_score) validate_score(*def.override_score, "review", "override");
+  require_utf8("review", "comment", def.comment);
   Transaction transaction(*connection_);
   if (!get_attempt(def.attempt_id)) {
     throw InputError(path(), "attempt", "no attempt " + std::to_string(def.attempt_id));

@@ -79,6 +79,41 @@ TEST_F(DatabaseTest, TraineeNamesThatLookLikeSqlAreStoredVerbatimAndHarmless) {
   EXPECT_EQ(db.find_instructor_by_name("O'Brien\"; DROP TABLE reviews;--")->id, instructor.id);
 }
 
+// Issue 28.7: a name with a byte that is not UTF-8 was stored, then broke every JSON and xAPI
+// export of its cohort. Text is refused where it is stored, naming the field and the byte.
+TEST_F(DatabaseTest, TextThatIsNotUtf8IsRefusedNamingTheField) {
+  auto db = Database::open(path_);
+  auto expect_refused = [](const auto& write, const std::string& source, const std::string& field) {
+    try {
+      write();
+      ADD_FAILURE() << "stored text that is not UTF-8 as " << source << " " << field;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.source(), source);
+      EXPECT_EQ(e.field(), field);
+      EXPECT_NE(std::string(e.what()).find("is not valid UTF-8 text (byte 0xFF at offset 4)"), std::string::npos) << e.what();
+    }
+  };
+  expect_refused([&] { db.add_trainee({"Ada \xFF", "c1", std::nullopt}); }, "trainee", "name");
+  expect_refused([&] { db.add_trainee({"Ada", "c-1 \xFF", std::nullopt}); }, "trainee", "cohort");
+  expect_refused([&] { db.add_instructor("Dr. \xFF"); }, "instructor", "name");
+  EXPECT_EQ(db.list_trainees().size(), 0u);
+  // Valid UTF-8 of every length is kept; overlong forms and surrogates are not UTF-8.
+  const std::string names = "Zo\xC3\xAB \xE5\xB1\xB1\xE7\x94\xB0 \xF0\x9F\xA7\xB5";
+  EXPECT_EQ(db.add_trainee({names, "c1", std::nullopt}).display_name, names);
+  EXPECT_THROW(db.add_trainee({"\xC0\xAF", "c1", std::nullopt}), InputError);
+  EXPECT_THROW(db.add_trainee({"\xED\xA0\x80", "c1", std::nullopt}), InputError);
+  EXPECT_THROW(db.add_trainee({"\xF4\x90\x80\x80", "c1", std::nullopt}), InputError);
+  EXPECT_THROW(db.add_trainee({"Zo\xC3", "c1", std::nullopt}), InputError);  // cut inside a character
+  const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  const Id attempt = db.insert_attempt(make_attempt(t.id, "e", 1), {});
+  const Id reviewer = db.add_instructor("Dr. O").id;
+  expect_refused([&] { db.add_review({attempt, reviewer, std::nullopt, "ok, \xFF", std::nullopt}); }, "review", "comment");
+  auto bad_exercise = make_attempt(t.id, "e-1\xFF", 2);
+  EXPECT_THROW(db.insert_attempt(bad_exercise, {}), InputError);
+  EXPECT_EQ(scalar(db, "SELECT count(*) FROM attempts"), 1);
+}
+
 TEST_F(DatabaseTest, AttemptRoundTripsEveryField) {
   auto db = Database::open(path_);
   const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
