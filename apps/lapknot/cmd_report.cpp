@@ -69,12 +69,12 @@ int cohort_report(Args args) {
   if (format == "xapi") {
     const auto statements = db::xapi_statements(database, cohort, xapi);
     items = statements.size();
-    text << statements.dump(2) << "\n";
+    text << db::export_json_text(statements) << "\n";
   } else {
     const auto report = db::build_cohort_report(database, cohort);
     items = report.trainees.size();
     if (format == "csv") db::write_csv(report, text);
-    if (format == "json") text << db::to_json(report).dump(2) << "\n";
+    if (format == "json") text << db::export_json_text(db::to_json(report)) << "\n";
     if (format == "html") db::write_html(report, text);
   }
   if (out_path.empty()) {

@@ -132,6 +132,10 @@ void write_csv(const CohortReport& report, std::ostream& out) {
   }
 }
 
+std::string export_json_text(const nlohmann::json& document, int indent) {
+  return document.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 nlohmann::json to_json(const CohortReport& report) {
   nlohmann::json trainees = nlohmann::json::array();
   for (const auto& trainee : report.trainees) {

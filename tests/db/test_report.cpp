@@ -8,6 +8,7 @@
 
 #include "db_test_support.hpp"
 #include "lapknot/common/error.hpp"
+#include "lapknot/db/xapi.hpp"
 
 namespace lapknot::db {
 namespace {
@@ -179,6 +180,28 @@ TEST_F(ReportTest, JsonCarriesTheSameNumbersAndVerbatimNames) {
       EXPECT_EQ(je["learning_curve"].back()["score"].get<double>(), *row.latest_score);
     }
   }
+}
+
+// Issue 28.7: text stored before invalid UTF-8 was refused (here written into the file directly)
+// made the JSON and xAPI exports of the whole cohort fail; they now carry U+FFFD in its place.
+TEST_F(ReportTest, ExportsAreValidJsonWhateverTextIsStored) {
+  const Id ada = cohort_.spring.front().id;
+  db_->connection()
+      .prepare("UPDATE trainees SET display_name = ?1 WHERE id = ?2")
+      .bind(1, std::string_view("Ada \xFF"))
+      .bind(2, ada)
+      .run();
+  db_->connection().prepare("UPDATE instructors SET name = ?1").bind(1, std::string_view("Dr. \xFE")).run();
+  const auto report = to_json(build_cohort_report(*db_, "2026-spring"));
+  EXPECT_THROW((void)report.dump(), nlohmann::json::type_error) << "the strict writer refuses the stored text";
+  const auto json = nlohmann::json::parse(export_json_text(report));
+  EXPECT_NE(json.dump().find("\"Ada \xEF\xBF\xBD\""), std::string::npos) << json.dump();
+  EXPECT_EQ(json["trainees"].size(), 3u);
+  const auto statements = xapi_statements(*db_, "2026-spring");
+  const auto xapi = nlohmann::json::parse(export_json_text(statements));
+  ASSERT_EQ(xapi.size(), statements.size());
+  EXPECT_NE(xapi.dump().find("Ada \xEF\xBF\xBD"), std::string::npos);
+  EXPECT_NE(xapi.dump().find("Dr. \xEF\xBF\xBD"), std::string::npos);
 }
 
 TEST(HtmlEscape, EscapesEveryMarkupCharacter) {

@@ -61,6 +61,10 @@ void write_csv(const CohortReport& report, std::ostream& out);
 nlohmann::json to_json(const CohortReport& report);
 void write_html(const CohortReport& report, std::ostream& out);
 
+// The text of a JSON export (the cohort report, xAPI statements). Text stored before the database
+// refused invalid UTF-8 (issue 28.7) made the whole export fail; its invalid bytes become U+FFFD.
+std::string export_json_text(const nlohmann::json& document, int indent = 2);
+
 // &, <, >, " and ' as entities: safe in element text and in quoted attributes.
 std::string html_escape(const std::string& text);
 
