@@ -156,6 +156,7 @@ KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<cons
   report.projection_direction = chosen->projection.direction;
   report.projection_margin = chosen->projection.margin;
   report.raw_crossings = chosen->projection.code.crossing_count();
+  report.nodes_classified = static_cast<int>(nodes.size());
   report.crossings = chosen->simplified.crossing_count();
   report.writhe = writhe(chosen->simplified);
   if (!chosen->jones) {

@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 
 #include "knot_test_support.hpp"
 #include "lapknot/assess/knot_samples.hpp"
@@ -199,14 +198,15 @@ TEST(KnotClassify, ALongThreadIsResampledSoTheCostIsBounded) {
     const Eigen::Vector3d next = walk.back() + Eigen::Vector3d(step(random), step(random), step(random));
     walk.push_back(next.cwiseMax(-5.0).cwiseMin(5.0));
   }
-  const auto start = std::chrono::steady_clock::now();
+  // The work is that of a curve of max_nodes nodes (2.3 s in Release for this tangle, against 95 s
+  // unbounded; asserted by the count, not by a clock on a shared machine).
   const KnotReport tangle = classify_knot(walk);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_LT(seconds, 30.0) << tangle.type << ", " << tangle.raw_crossings << " crossings";  // ~2.5 s in Release
+  EXPECT_EQ(tangle.nodes_classified, KnotOptions{}.max_nodes);
 
   const auto square = tied_along_line({right_throw(), left_throw()}, LineLayout{300, 40, 3.0});
   const KnotReport as_is = classify_knot(square);
   EXPECT_EQ(as_is.type, "square");
+  EXPECT_EQ(as_is.nodes_classified, static_cast<int>(square.size()));  // below the bound: as it is
   KnotOptions unbounded;
   unbounded.max_nodes = 0;
   const KnotReport whole = classify_knot(square, {}, unbounded);

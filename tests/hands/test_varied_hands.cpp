@@ -28,7 +28,6 @@ const std::vector<training::ExpertRun>& experts() {
 // (docs/robustness.md): each of these is skipped, by name and with its figure, never passed. An
 // exercise comes off this list when its rate is met; one that is met must stay met.
 const std::map<std::string, std::string> kNotYetMet = {
-    {"needle-handoff", "7 of 12 people clean: a thread link caught in the closing jaws tears"},
     {"tie-square-knot", "1 of 12 clean, 0 tied: the open-loop script pulls the jammed second throw past the thread"},
     {"tie-surgeons-knot", "1 of 12 clean, 0 tied: as the square knot"},
     {"tie-fls-knot", "0 of 12 clean, 0 tied: as the square knot"},

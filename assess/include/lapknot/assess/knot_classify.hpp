@@ -51,6 +51,7 @@ struct KnotReport {
   std::vector<KnotFactorReport> factors;   // empty for the unknot
   int crossings = 0;                       // left after Reidemeister I/II simplification
   int raw_crossings = 0;                   // of the projection, before simplification
+  int nodes_classified = 0;                // nodes of the curve projected (after KnotOptions::max_nodes)
   int writhe = 0;                          // of the simplified diagram
   LaurentPolynomial jones;                 // V(t); zero when too complex
   std::string jones_text;
