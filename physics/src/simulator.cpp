@@ -184,6 +184,21 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
   } else {
     substeps_hint_ = hint;  // a failed step changes nothing
     if (environment_) environment_->restore(Environment::Checkpoint::Step);
+    if (options_.breakage && options_.tear_on_blowup && model_.breaking_load > 0 && report.status == StepStatus::BlowUp &&
+        report.link >= 0 && report.tension > model_.breaking_load && s.intact(report.link)) {
+      // Torn by the jerk: the link parts at the step's start, and the step is taken again.
+      s.parted.insert(std::upper_bound(s.parted.begin(), s.parted.end(), report.link), report.link);
+      StepReport torn = advance(s, controls, dt);
+      if (torn.status == StepStatus::Ok) {
+        s.overload_steps = 0;
+        last_break_ = {report.link, report.tension, s.time};
+        return torn;
+      }
+      // Not even torn: the step changes nothing.
+      s.parted.erase(std::find(s.parted.begin(), s.parted.end(), report.link));
+      substeps_hint_ = hint;
+      if (environment_) environment_->restore(Environment::Checkpoint::Step);
+    }
   }
   return report;
 }
@@ -952,7 +967,9 @@ StepReport Simulator::stage_check(const ThreadState& s) {
     if (!s.intact(i)) continue;
     const double strain = (s.position[i + 1] - s.position[i]).norm() / model_.link_rest_length[i] - 1;
     max_strain_ = std::max(max_strain_, std::abs(strain));
-    if (std::abs(strain) > options_.blowup_strain) return {StepStatus::BlowUp, "check", i};
+    if (std::abs(strain) > options_.blowup_strain) {
+      return {StepStatus::BlowUp, "check", i, i, model_.stretch_stiffness[i] * model_.link_rest_length[i] * strain};
+    }
   }
   return {};
 }

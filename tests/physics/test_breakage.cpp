@@ -200,6 +200,40 @@ TEST(Breakage, AnOverloadShorterThanTheBreakageStepsDoesNotPart) {
   }
 }
 
+TEST(Breakage, AJerkTooFastForTheSolverTearsTheSutureInsteadOfFaulting) {
+  // The far pin jumps 25 mm along the thread in one 1 ms step: the 5 cm thread would have to
+  // stretch by 50% at once, past the blow-up strain, in every retry. With breakage the step tears
+  // a link instead (the tension it would have carried is far past the breaking load) and is taken
+  // again, torn: Ok, and the thread goes on in two pieces. Without tear_on_blowup, or without
+  // breakage, the same step is a fault and changes nothing.
+  for (const int mode : {0, 1, 2}) {
+    const ThreadModel model = five_centimetres(false);
+    SimulatorOptions options;
+    options.tear_on_blowup = mode != 1;
+    options.breakage = mode != 2;
+    Simulator sim(model, options);
+    ThreadState s = make_straight_state(model, Vec3::Zero(), Vec3::UnitX());
+    const ThreadState before = s;
+    const int last = model.node_count - 1;
+    const std::vector<ControlNode> controls = {pin(0, s.position[0]), pin(last, s.position[last] + Vec3(0.025, 0, 0))};
+    const StepReport report = sim.step(s, controls, 1e-3);
+    if (mode == 0) {
+      ASSERT_EQ(report.status, StepStatus::Ok);
+      ASSERT_EQ(s.parted.size(), 1u);
+      EXPECT_EQ(sim.last_break().link, s.parted[0]);
+      EXPECT_GT(sim.last_break().tension, 1.5 * model.breaking_load);  // a 50% strain: 47 N
+      for (int k = 0; k < 500; ++k) ASSERT_EQ(sim.step(s, controls, 1e-3).status, StepStatus::Ok) << "step " << k;
+      EXPECT_EQ(s.parted.size(), 1u);
+      EXPECT_LT(sim.max_strain(), 1e-3);
+    } else {
+      EXPECT_EQ(report.status, StepStatus::BlowUp);
+      EXPECT_GE(report.link, 0);
+      EXPECT_TRUE(s.parted.empty());
+      EXPECT_EQ(s.position, before.position);
+    }
+  }
+}
+
 TEST(Breakage, WithBreakageOffOrNoBreakingLoadTheThreadHolds) {
   // The same pull taken 20% past the breaking extension (strain 40%, inside the 50% blow-up
   // limit): unbreakable, the thread stays whole and carries 1.2 T_b.

@@ -287,7 +287,11 @@ TEST(Environment, FailedTickLeavesTheWholeWorldAsItWas) {
   Environment tried(def, model), twin(def, model);
   ThreadState s = make_straight_state(model, Vec3(-0.025, 0, 0), Vec3::UnitX());
   ThreadState s_twin = s;
-  Simulator sim(model), sim_twin(model);
+  // The failing tick below would tear the jerked link with tear_on_blowup (and then succeed):
+  // off, so that the tick fails.
+  SimulatorOptions options;
+  options.tear_on_blowup = false;
+  Simulator sim(model, options), sim_twin(model, options);
   const int n = model.node_count;
   const ControlNode ends[2] = {pin(0, s.position[0]), pin(n - 1, s.position[n - 1])};
   TrocarPose pose = tool.pose;

@@ -471,10 +471,13 @@ TEST(Simulator, AStepThatFailsPartwayLeavesTheStateAsItWasAtTheStart) {
   // Here the second node is dragged 3 links along the chain in one step, so the first link's
   // strain grows with the step's fraction f (3 f): the early sub-steps pass the blow-up check
   // (strain 0.5), a later one fails even at the smallest sub-step. The whole step must then be
-  // undone, the sub-steps already taken too: same bits and same time as before the call.
+  // undone, the sub-steps already taken too: same bits and same time as before the call. (With
+  // tear_on_blowup the overstretched link would part instead and the step succeed: off here.)
   ThreadModel model = chain_model(0.15, 40, true);
   model.terms.self_contact = true;
-  Simulator sim(model);
+  SimulatorOptions options;
+  options.tear_on_blowup = false;
+  Simulator sim(model, options);
   ThreadState state = make_straight_state(model, Vec3::Zero(), Vec3(1, 0, 0));
   const double link = model.link_rest_length[0];
   std::vector<ControlNode> controls = {pin(0, Vec3::Zero()), pin(1, Vec3(link, 0, 0))};

@@ -129,6 +129,11 @@ struct SimulatorOptions {
   // leave one step's geometric peak (one Gauss-Seidel sweep halving a correction link by link
   // along the thread, 31-15-8-4 N) that the next solve relaxes. 3 steps are 3 ms at 1 kHz.
   int breakage_steps = 3;
+  // A step that fails, retry included, because the motion stretches a whole link past
+  // blowup_strain (50%, beyond any suture's breaking strain: 33% for 3-0 nylon) while breakage
+  // is on: that link parts at the step's start and the step is taken again. A jerk too fast for
+  // the solver tears the suture, as it would a real one, instead of ending in faults.
+  bool tear_on_blowup = true;
   double blowup_strain = 0.5;      // a link stretched past 50% is a numerical blow-up
   double blowup_speed = 1000;      // m/s
 };
@@ -140,6 +145,8 @@ struct StepReport {
   StepStatus status = StepStatus::Ok;
   std::string_view stage;  // where the trouble was seen
   int node = -1;           // first offending node
+  int link = -1;           // a blow-up by strain: the link stretched past blowup_strain
+  double tension = 0;      // N, that link's tension then
 };
 
 // A link that parted in a step (Simulator::last_break()).
