@@ -28,9 +28,9 @@ const std::vector<training::ExpertRun>& experts() {
 // (docs/robustness.md): each of these is skipped, by name and with its figure, never passed. An
 // exercise comes off this list when its rate is met; one that is met must stay met.
 const std::map<std::string, std::string> kNotYetMet = {
-    {"tie-square-knot", "1 of 12 clean, 0 tied: the open-loop script pulls the jammed second throw past the thread"},
-    {"tie-surgeons-knot", "1 of 12 clean, 0 tied: as the square knot"},
-    {"tie-fls-knot", "0 of 12 clean, 0 tied: as the square knot"},
+    {"tie-square-knot", "1 of 12 clean, 0 tied: the open-loop script pulls the jammed second throw on, and the suture tears (11 of 12)"},
+    {"tie-surgeons-knot", "1 of 12 clean, 0 tied: as the square knot (11 of 12 torn)"},
+    {"tie-fls-knot", "0 of 12 clean, 0 tied: as the square knot (12 of 12 torn)"},
 };
 
 class VariedHands : public testing::TestWithParam<std::string> {};
