@@ -137,7 +137,14 @@ int run(const Args& input) {
   } catch (...) {
     throw InputError("command line", "--duration", "must be a number of seconds, got '" + duration + "'");
   }
-  if (!(spec.max_duration > 0)) throw InputError("command line", "--duration", "must be > 0 s");
+  // A two-instrument recording grows by about 12 MB a minute, and a recording may have 2 GiB
+  // (docs/scenes.md, "Limits"): two hours keep every session's recording readable.
+  constexpr double kMaxDuration = 7200;
+  if (!(spec.max_duration > 0) || spec.max_duration > kMaxDuration) {
+    throw InputError("command line", "--duration",
+                     "must be in (0, 7200] s (a longer recording would pass the 2 GiB a recording may have), got '" +
+                         duration + "'");
+  }
   if (spec.devices[0].empty() && spec.devices[1].empty() && !view) {
     throw InputError("command line", "--left/--right",
                      "give at least one device (e.g. --right scripted:data/trajectories/circle.json), or --view to "

@@ -66,6 +66,10 @@ add_test(NAME cli.vary_prints_a_row_per_run_and_a_summary
 # limit; before, the scene was accepted and every JSON reader read /dev/zero until memory ran out.
 add_test(NAME cli.unbounded_work_is_bad_input
          COMMAND sh -c "mkdir -p '${work}/limits' && cd '${work}/limits' && sed 's/\"duration\": *[0-9.e-]*/\"duration\": 1e5/; s/\"dt\": *[0-9.e-]*/\"dt\": 1e-5/' '${PROJECT_SOURCE_DIR}/data/scenes/overhand-tighten.json' > steps.json && '${lapknot_cli}' simulate steps.json --out o.json 2> e1.txt; test $? -eq 3 && grep -q 'steps.json: duration: .*allowed at most 10000000 steps' e1.txt && echo '{}' > big.json && truncate -s 65M big.json && '${lapknot_cli}' knot classify big.json 2> e2.txt; test $? -eq 3 && grep -q 'big.json: is 68157440 bytes; a file may have at most 67108864 bytes (64 MiB)' e2.txt && '${lapknot_cli}' simulate /dev/zero --out o.json 2> e3.txt; test $? -eq 3 && grep -q '/dev/zero: is not a regular file' e3.txt && rm -f big.json")
+# Issue 28.10: a session longer than its recording could hold (two hours) is refused as a bad
+# command line (exit 2), naming the option and its range.
+add_test(NAME cli.run_duration_is_bounded
+         COMMAND sh -c "'${lapknot_cli}' run '${PROJECT_SOURCE_DIR}/data/scenes/thread-handling.json' --right 'scripted:${PROJECT_SOURCE_DIR}/data/trajectories/circle.json' --duration 7201 2> '${work}/duration.txt'; test $? -eq 2 && grep -qF -- '--duration: must be in (0, 7200] s' '${work}/duration.txt'")
 # Issue 28.7: a trainee name or review comment that is not UTF-8 (byte 0xFF) is refused naming the
 # field (exit 3); before, it was stored and broke the cohort's JSON and xAPI exports (exit 4).
 add_test(NAME cli.text_that_is_not_utf8_is_refused
