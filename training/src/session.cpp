@@ -22,6 +22,9 @@ namespace {
 
 // Session-level events in a recording (EventKind::custom): which scene, its hash, the end state.
 constexpr std::uint32_t kSceneEvent = 1, kSceneHashEvent = 2, kStateHashEvent = 3;
+// The instrument model the loop ran (engine::LoopOptions::couple_instruments): a replay must run
+// the same one to reproduce the physics.
+constexpr std::uint32_t kInstrumentModelEvent = 4;
 
 std::string read_file(const std::string& path) { return read_input_file(path, "scene file"); }
 
@@ -85,6 +88,7 @@ RecordingInfo recording_info(const std::string& recording_path) {
     if (e.code == kSceneEvent) info.scene_path = e.text;
     if (e.code == kSceneHashEvent) info.scene_hash = e.text;
     if (e.code == kStateHashEvent) info.final_state_hash = parse_state_hash(e.text, recording_path);
+    if (e.code == kInstrumentModelEvent) info.coupled_instruments = e.text == "coupled";
   }
   if (info.scene_path.empty()) {
     throw InputError(recording_path, "events", "names no scene (not a lapknot session recording); give --scene");
@@ -108,13 +112,15 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
   const RecordingInfo info = recording_info(recording_path);
   SessionSpec spec;
   spec.scene_path = scene_override.empty() ? info.scene_path : scene_override;
+  spec.loop.couple_instruments = info.coupled_instruments;
   for (std::size_t i = 0; i < info.instrument_names.size() && i < spec.devices.size(); ++i) {
     if (info.instrument_names[i] != "none") spec.devices[i] = "replay:" + recording_path + "#" + info.instrument_names[i];
   }
-  // A replay ends with its devices; one with none to replay (instruments named "none") would
-  // otherwise run the default 600 s (issue 28.9). A second past the recording is kept so that the
-  // devices, not the bound, end an ordinary replay.
-  if (info.recorded_seconds) spec.max_duration = std::min(spec.max_duration, *info.recorded_seconds + 1.0);
+  // A replay runs the recorded ticks, no more: one with no devices to replay (instruments named
+  // "none") would otherwise run the default 600 s (issue 28.9), and a session the clock ended
+  // (--duration, an exercise's cutoff) would run on with its devices holding their last pose and
+  // end in another state.
+  if (info.recorded_seconds) spec.max_duration = std::min(spec.max_duration, *info.recorded_seconds);
   return spec;
 }
 
@@ -157,6 +163,7 @@ SessionResult run_session(const SessionSpec& spec) {
   }
   loop.add_event(hw::EventKind::custom, -1, kSceneEvent, spec.scene_path);
   loop.add_event(hw::EventKind::custom, -1, kSceneHashEvent, result.scene_hash);
+  loop.add_event(hw::EventKind::custom, -1, kInstrumentModelEvent, spec.loop.couple_instruments ? "coupled" : "rigid");
 
   assess::ThrowTracker tracker;
   const auto frame_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.frame_interval / spec.loop.tick)));

@@ -70,6 +70,7 @@ struct RecordingInfo {
   std::string scene_hash;
   std::optional<std::uint64_t> final_state_hash;
   std::vector<std::string> instrument_names;
+  bool coupled_instruments = false;  // the session ran the coupled instrument model (replayed with it)
   // Complete: the file ends with the end record the writer adds at close. Without it the attempt
   // was cut short (crash, power cut, a copy stopped early): replayable up to valid_bytes, never
   // to be scored as if whole.
