@@ -2,16 +2,12 @@
 // (hw/variation.hpp), one session per exercise and seed, printed as Markdown tables: one row per
 // run, then per exercise the rate of clean runs and of knots tied. A measurement: it exits 0
 // whatever the rates are.
-#include <condition_variable>
 #include <cstdio>
-#include <exception>
 #include <iostream>
-#include <mutex>
-#include <optional>
-#include <thread>
 
 #include "command.hpp"
 #include "db_cli.hpp"
+#include "parallel.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/training/varied.hpp"
 
@@ -47,15 +43,15 @@ void print_run(const Job& job, const training::VariedRun& r) {
 }
 
 void print_summary(const std::vector<const training::ExpertRun*>& chosen, const std::vector<Job>& jobs,
-                   const std::vector<std::optional<training::VariedRun>>& results) {
+                   const std::vector<training::VariedRun>& results) {
   std::printf("\n| exercise | runs | clean | knot tied |\n|---|---|---|---|\n");
   for (const training::ExpertRun* expert : chosen) {
     int runs = 0, clean = 0, tied = 0;
     for (std::size_t k = 0; k < jobs.size(); ++k) {
       if (jobs[k].expert != expert) continue;
       ++runs;
-      clean += results[k]->clean();
-      tied += results[k]->knot_tied;
+      clean += results[k].clean();
+      tied += results[k].knot_tied;
     }
     const std::string tied_text =
         expert->knot.empty() ? "-" : std::to_string(tied) + "/" + std::to_string(runs) + " " + expert->knot;
@@ -63,46 +59,10 @@ void print_summary(const std::vector<const training::ExpertRun*>& chosen, const 
   }
 }
 
-// Runs every job on `threads` threads; rows are printed in job order as soon as each is ready.
-// run_session keeps all its state in the call (no shared mutable globals), so sessions may run side
-// by side; each is deterministic, so the rows do not depend on the thread count.
-std::vector<std::optional<training::VariedRun>> run_jobs(const std::vector<Job>& jobs, int threads, bool coupled) {
-  std::vector<std::optional<training::VariedRun>> results(jobs.size());
-  std::mutex lock;
-  std::condition_variable ready;
-  std::size_t next = 0;
-  std::exception_ptr failure;
-  const auto worker = [&] {
-    for (;;) {
-      std::size_t k;
-      {
-        std::lock_guard<std::mutex> guard(lock);
-        if (next >= jobs.size() || failure) return;
-        k = next++;
-      }
-      try {
-        training::VariedRun r = training::run_varied(*jobs[k].expert, jobs[k].seed, {}, coupled);
-        std::lock_guard<std::mutex> guard(lock);
-        results[k] = std::move(r);
-      } catch (...) {
-        std::lock_guard<std::mutex> guard(lock);
-        if (!failure) failure = std::current_exception();
-      }
-      ready.notify_all();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 0; i < threads; ++i) pool.emplace_back(worker);
-  for (std::size_t printed = 0; printed < jobs.size(); ++printed) {
-    std::unique_lock<std::mutex> guard(lock);
-    ready.wait(guard, [&] { return results[printed].has_value() || failure; });
-    if (failure) break;
-    guard.unlock();
-    print_run(jobs[printed], *results[printed]);
-  }
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
-  return results;
+std::vector<training::VariedRun> run_jobs(const std::vector<Job>& jobs, int threads, bool coupled) {
+  return run_in_order<training::VariedRun>(
+      jobs.size(), threads, [&](std::size_t k) { return training::run_varied(*jobs[k].expert, jobs[k].seed, {}, coupled); },
+      [&](std::size_t k, const training::VariedRun& r) { print_run(jobs[k], r); });
 }
 
 std::vector<const training::ExpertRun*> choose(const std::vector<training::ExpertRun>& experts, const Args& names,
@@ -128,9 +88,7 @@ std::vector<const training::ExpertRun*> choose(const std::vector<training::Exper
 int vary(const Args& input) {
   Args args = input;
   const int count = static_cast<int>(parse_number(take_option(args, "--count", "12"), "--count", 1, 100000));
-  const auto seed_text = take_option(args, "--seed", "1");
-  const auto seed = parse_whole_number(seed_text);
-  if (!seed) throw InputError("command line", "--seed", "expects a whole number >= 0, got '" + seed_text + "'");
+  const std::uint64_t seed = parse_seed_option(take_option(args, "--seed", "1"));
   const std::string file = take_option(args, "--experts", std::string(LAPKNOT_SOURCE_DIR) + "/data/experts.json");
   const int threads = static_cast<int>(parse_number(take_option(args, "--jobs", "1"), "--jobs", 1, 256));
   const bool coupled = take_flag(args, "--coupled");
@@ -141,7 +99,7 @@ int vary(const Args& input) {
   const std::vector<const training::ExpertRun*> chosen = choose(experts, args, file);
   std::vector<Job> jobs;
   for (const training::ExpertRun* expert : chosen) {
-    for (int k = 0; k < count; ++k) jobs.push_back({expert, *seed + static_cast<std::uint64_t>(k)});
+    for (int k = 0; k < count; ++k) jobs.push_back({expert, seed + static_cast<std::uint64_t>(k)});
   }
   std::printf("| exercise | seed | variation | physics faults | breakage | stopped | knot | wall s |\n"
               "|---|---|---|---|---|---|---|---|\n");

@@ -1,6 +1,7 @@
 #pragma once
 // The lapknot command line: every subcommand is a function registered from its own cmd_*.cpp, so
 // that adding a command touches one file. Exit codes are shared by all commands.
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <string_view>
@@ -37,6 +38,8 @@ bool wants_help(const Args& args);
 // Removes `--name VALUE` from args and returns VALUE, or fallback when absent.
 std::string take_option(Args& args, std::string_view name, std::string fallback = {});
 bool take_flag(Args& args, std::string_view name);
+// A --seed value: a whole number in [0, 2^64 - 1]; 1 when empty.
+std::uint64_t parse_seed_option(const std::string& text, std::string_view name = "--seed");
 // After options are taken: exactly `count` positional arguments remain, none starting with "--".
 void expect_positionals(const Args& args, std::size_t count, std::string_view what);
 

@@ -49,6 +49,21 @@ std::string take_option(Args& args, std::string_view name, std::string fallback)
   return fallback;
 }
 
+std::uint64_t parse_seed_option(const std::string& text, std::string_view name) {
+  if (text.empty()) return 1;
+  std::size_t used = 0;
+  unsigned long long value = 0;
+  try {
+    value = std::stoull(text, &used);
+  } catch (...) {
+    used = 0;
+  }
+  if (used != text.size() || text[0] == '-' || text[0] == '+' || text[0] == ' ') {
+    throw InputError("command line", std::string(name), "must be a whole number in [0, 18446744073709551615], got '" + text + "'");
+  }
+  return value;
+}
+
 bool take_flag(Args& args, std::string_view name) {
   auto it = std::find(args.begin(), args.end(), name);
   if (it == args.end()) return false;

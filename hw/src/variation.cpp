@@ -4,33 +4,16 @@
 #include <cmath>
 #include <cstdio>
 
+#include "lapknot/common/splitmix.hpp"
+
 namespace lapknot::hw {
 
 namespace {
 
-// splitmix64 (Steele, Lea & Flood 2014): a 64-bit state stepped by a constant and finalised by a
-// mix; every seed, 0 included, gives a good stream.
-class SplitMix64 {
- public:
-  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t next() {
-    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  // Uniform in [0, 1): the top 53 bits as a double's mantissa, exact on every build.
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-
- private:
-  std::uint64_t state_;
-};
-
 // A seed scrambled into a generator's starting state. Consecutive seeds used as states directly
 // give correlated streams (seeds 1, 2, 5 and 9 drew nearly the same second number, the delay),
 // so every stream starts from a hash of its seed.
-std::uint64_t scrambled(std::uint64_t seed) { return SplitMix64(seed).next(); }
+std::uint64_t scrambled(std::uint64_t seed) { return scrambled_seed(seed); }
 
 // The person's stream, and each hand's: the person's seed and the hand mixed so that neighbouring
 // seeds and hands give unrelated streams, none equal to the person's.
