@@ -5,6 +5,7 @@
 #include "command.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/training/session.hpp"
+#include "lapknot/training/tying.hpp"
 #include "lapknot/viewer/camera.hpp"
 #include "lapknot/viewer/input.hpp"
 #include "lapknot/viewer/offscreen.hpp"
@@ -34,6 +35,14 @@ void print_session(const training::SessionResult& r) {
   char hex[32];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(r.state_hash));
   std::cout << "\nfinal state hash " << hex << "\n";
+}
+
+void print_policy(const training::TyingPolicy& policy, const training::SessionResult& r) {
+  const auto& log = policy.log();
+  std::cout << "virtual trainee: " << policy.skill().name << ", plan " << policy.plan().text << " (" << policy.plan().knot
+            << "): tied " << r.knot.final.type << (r.knot.final.type == policy.plan().knot ? ", as planned" : ", NOT as planned")
+            << "; errors: " << log.describe() << "; peak force felt " << log.peak_felt_N << " N\n";
+  for (const auto& p : log.phases) std::cout << "  " << p << "\n";
 }
 
 void write_frames(const training::SessionResult& r, const std::string& out) {
@@ -89,7 +98,7 @@ training::SessionResult run_with_view(training::SessionSpec spec) {
   } catch (const viewer::DisplayUnavailable& e) {
     throw InputError("command line", "--view", std::string("no display to open a window on (") + e.what() + "); run without --view");
   }
-  const bool keyboard = spec.devices[0].empty() && spec.devices[1].empty();
+  const bool keyboard = spec.devices[0].empty() && spec.devices[1].empty() && !spec.device_objects[0] && !spec.device_objects[1];
   KeyboardHandoff handoff;
   viewer::InstrumentKeyboardInput input;
   for (int i = 0; i < 2; ++i) handoff.samples[i] = input.sample(i);
@@ -131,6 +140,9 @@ int run(const Args& input) {
   spec.paced = take_flag(args, "--realtime");
   spec.loop.couple_instruments = take_flag(args, "--coupled");
   const bool view = take_flag(args, "--view");
+  const std::string tie = take_option(args, "--tie");
+  const std::string skill = take_option(args, "--skill");
+  const std::string seed = take_option(args, "--seed");
   expect_positionals(args, 1, "one scene file");
   try {
     spec.max_duration = std::stod(duration);
@@ -145,14 +157,29 @@ int run(const Args& input) {
                      "must be in (0, 7200] s (a longer recording would pass the 2 GiB a recording may have), got '" +
                          duration + "'");
   }
-  if (spec.devices[0].empty() && spec.devices[1].empty() && !view) {
+  if (tie.empty() && (!skill.empty() || !seed.empty())) {
+    throw InputError("command line", skill.empty() ? "--seed" : "--skill", "goes with --tie (the virtual trainee's plan)");
+  }
+  if (!tie.empty() && !(spec.devices[0].empty() && spec.devices[1].empty())) {
+    throw InputError("command line", "--tie", "drives both instruments: give it without --left/--right");
+  }
+  if (spec.devices[0].empty() && spec.devices[1].empty() && !view && tie.empty()) {
     throw InputError("command line", "--left/--right",
                      "give at least one device (e.g. --right scripted:data/trajectories/circle.json), or --view to "
                      "drive the instruments with the keyboard and mouse");
   }
   spec.scene_path = args[0];
+  std::unique_ptr<training::TyingPolicy> policy;
+  if (!tie.empty()) {
+    const engine::Scene scene = engine::load_scene(spec.scene_path);
+    policy = std::make_unique<training::TyingPolicy>(scene, training::parse_throw_plan(tie),
+                                                     training::skill_profile(skill.empty() ? "expert" : skill),
+                                                     parse_seed_option(seed));
+    training::attach_policy(spec, *policy);
+  }
   const auto result = view ? run_with_view(spec) : training::run_session(spec);
   print_session(result);
+  if (policy) print_policy(*policy, result);
   if (!spec.record_path.empty()) std::cout << "recording: " << spec.record_path << "\n";
   write_frames(result, out);
   return result.stats.stopped_because == "fault limit" ? kFailed : kOk;

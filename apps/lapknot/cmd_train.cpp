@@ -32,10 +32,24 @@ int train_command(const Args& input) {
   options.devices[1] = take_option(args, "--right");
   options.exercise_id = take_option(args, "--exercise");
   options.paced = take_flag(args, "--realtime");
+  const std::string plan = take_option(args, "--tie");
+  const std::string skill = take_option(args, "--skill");
+  const std::string seed = take_option(args, "--seed");
   expect_positionals(args, 0, "no positional arguments");
-  if (options.devices[0].empty() && options.devices[1].empty()) {
+  if (!plan.empty() || !skill.empty() || !seed.empty()) {
+    if (!options.devices[0].empty() || !options.devices[1].empty()) {
+      throw InputError("command line", "--tie", "the virtual trainee drives both instruments: give --tie/--skill/--seed without --left/--right");
+    }
+    training::VirtualTrainee v;
+    v.plan = plan == "exercise" ? "" : plan;
+    if (!v.plan.empty()) training::parse_throw_plan(v.plan);  // a bad plan is refused before the session
+    v.skill = training::skill_profile(skill.empty() ? "expert" : skill);
+    v.seed = parse_seed_option(seed);
+    options.virtual_trainee = v;
+  } else if (options.devices[0].empty() && options.devices[1].empty()) {
     throw InputError("command line", "--left/--right",
-                     "give the instruments (e.g. --left scripted:data/trajectories/thread-handling-expert-left.json)");
+                     "give the instruments (e.g. --left scripted:data/trajectories/thread-handling-expert-left.json), or "
+                     "--tie for the virtual trainee");
   }
   return run_with_database_errors([&] {
     db::Database database = open_database(db_path, false);
@@ -49,7 +63,11 @@ int train_command(const Args& input) {
 
 const Registrar registrar({"train", "run a trainee's next open exercise and store the attempt",
                            std::string("usage: lapknot train --trainee ID --left DEVICE --right DEVICE [--exercise ID]\n"
-                                       "                    [--curriculum FILE] [--realtime] [--db PATH]\n\n"
+                                       "                    [--curriculum FILE] [--realtime] [--db PATH]\n"
+                                       "       lapknot train --trainee ID --tie PLAN|exercise [--skill PROFILE] [--seed N] ...\n\n"
+                                       "--tie: the virtual trainee ties the exercise's knot (PLAN \"exercise\") or PLAN (single, square,\n"
+                                       "granny, surgeon, fls, or throws such as 2R,1L,1R) with the skill PROFILE (expert, intermediate,\n"
+                                       "novice or a JSON file) and seed N (docs/ties.md, \"The virtual trainee\").\n"
                                        "Runs the next open exercise of the curriculum (or --exercise, if open), keeps the\n"
                                        "recording beside the database, scores the attempt, stores it with the progress it\n"
                                        "makes, and prints the score, its reasons and what unlocked.\n") +

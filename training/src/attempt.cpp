@@ -160,6 +160,18 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   spec.paced = options.paced;
   spec.on_tick = options.on_tick;
   spec.on_substep = options.on_substep;
+  std::unique_ptr<TyingPolicy> policy;
+  std::array<std::string, 2> device_names = options.devices;
+  if (options.virtual_trainee) {
+    const VirtualTrainee& v = *options.virtual_trainee;
+    const std::string plan_text = v.plan.empty() ? plan_for_knot(exercise.required_knot, exercise.id) : v.plan;
+    const engine::Scene scene = engine::load_scene(spec.scene_path);
+    policy = std::make_unique<TyingPolicy>(scene, parse_throw_plan(plan_text), v.skill, v.seed);
+    attach_policy(spec, *policy);
+    spec.max_duration = std::min(spec.max_duration, exercise.rubric.cutoff_s > 0 ? exercise.rubric.cutoff_s : spec.max_duration);
+    const std::string name = "policy:" + plan_text + ":" + v.skill.name + ":" + std::to_string(v.seed);
+    device_names = {name, name};
+  }
   SessionResult session = run_session(spec);
   result.assessment = assess_session(session, exercise, options.expert);
   result.knot_type = session.knot.final.type;
@@ -171,8 +183,8 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.started_at = std::chrono::time_point_cast<db::TimePoint::duration>(started);
   record.ended_at = std::chrono::time_point_cast<db::TimePoint::duration>(started + std::chrono::duration_cast<std::chrono::system_clock::duration>(
                                                                                        std::chrono::duration<double>(session.stats.ticks * spec.loop.tick)));
-  record.device_left = options.devices[0];
-  record.device_right = options.devices[1];
+  record.device_left = device_names[0];
+  record.device_right = device_names[1];
   record.recording_path = result.recording_path;
   record.recording_checksum = recording_checksum(result.recording_path);
   const nlohmann::json summary = assessment_json(result.assessment, session, exercise);

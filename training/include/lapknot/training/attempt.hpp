@@ -16,6 +16,7 @@
 #include "lapknot/curriculum/proficiency.hpp"
 #include "lapknot/db/database.hpp"
 #include "lapknot/training/session.hpp"
+#include "lapknot/training/tying.hpp"
 
 namespace lapknot::training {
 
@@ -39,8 +40,16 @@ nlohmann::json assessment_json(const Assessment& assessment, const SessionResult
 std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
                                                       const curriculum::Curriculum& curriculum);
 
+// The virtual trainee in place of devices (issue 21; training/tying.hpp).
+struct VirtualTrainee {
+  std::string plan;                           // a throw plan; "" = the exercise's required knot
+  SkillProfile skill;
+  std::uint64_t seed = 1;
+};
+
 struct TrainOptions {
-  std::array<std::string, 2> devices;         // device specs; required
+  std::array<std::string, 2> devices;         // device specs; required unless `virtual_trainee`
+  std::optional<VirtualTrainee> virtual_trainee;
   std::filesystem::path recordings_dir;       // where the attempt's recording is kept
   std::string exercise_id;                    // "" = the next open exercise
   const assess::AttemptTrace* expert = nullptr;
