@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/utf8.hpp"
@@ -41,56 +42,136 @@ int read_application_id(Connection& connection) {
   return static_cast<int>(statement.column_int(0));
 }
 
-// Checks that CHECK constraints should already guarantee, for files written by other tools or with
-// PRAGMA ignore_check_constraints: readers rely on these columns holding only known values.
-void check_content(Connection& connection) {
+// What to do about a stored value that is out of its range.
+constexpr const char* kContentRemedy =
+    "correct the row with the sqlite3 shell or restore the file from a copy (a migration leaves PATH.v<N>.bak)";
+
+// One rule a stored column must satisfy. CHECK constraints stop most bad values, but a file written
+// by another tool, with PRAGMA ignore_check_constraints, or before a constraint existed can hold
+// them, and readers rely on these columns holding only what the rule allows (a review overriding
+// with 500 would show in every report). The SQL is built from the constants below only, never from
+// user text.
+struct ContentRule {
+  int since_version;    // the schema version that has the column
+  std::string table;
+  std::string column;   // named in the error as table.column
+  std::string row;      // SQL naming the row, e.g. 'review ' || id
+  std::string ok;       // SQL true for a good value (NULL counts as bad)
+  std::string value;    // SQL showing the bad value
+  std::string allowed;  // for the message
+};
+
+const std::vector<ContentRule>& content_rules() {
+  static const std::vector<ContentRule> rules = [] {
+    const std::string progress_row = "'row (trainee ' || trainee_id || ', exercise ' || quote(exercise_id) || ')'";
+    const std::string rescore_row = "'rescore of attempt ' || attempt_id || ' under ' || quote(rubric_version)";
+    const std::string not_json = "'text that is not JSON'";
+    std::vector<ContentRule> r = {
+        {1, "progress", "status", progress_row, "status IN ('locked', 'open', 'proficient')", "quote(status)",
+         kStatusValues},
+        {1, "progress", "consecutive_passes", progress_row,
+         "typeof(consecutive_passes) = 'integer' AND consecutive_passes >= 0", "quote(consecutive_passes)",
+         "a whole number from 0"},
+        {1, "progress", "attempts", progress_row, "typeof(attempts) = 'integer' AND attempts >= 0",
+         "quote(attempts)", "a whole number from 0"},
+        {1, "progress", "total_passes", progress_row,
+         "typeof(total_passes) = 'integer' AND total_passes BETWEEN consecutive_passes AND attempts",
+         "quote(total_passes) || ' with consecutive_passes ' || consecutive_passes || ' and attempts ' || attempts",
+         "a whole number from the row's consecutive_passes to its attempts"},
+        {1, "progress", "attempts_to_proficiency", progress_row,
+         "attempts_to_proficiency IS NULL OR (typeof(attempts_to_proficiency) = 'integer' "
+         "AND attempts_to_proficiency BETWEEN 1 AND attempts)",
+         "quote(attempts_to_proficiency) || ' with attempts ' || attempts",
+         "none, or a whole number from 1 to the row's attempts"},
+        {1, "attempts", "score", "'attempt ' || id", "typeof(score) IN ('real', 'integer') AND score BETWEEN 0 AND 100",
+         "quote(score)", "a number from 0 to 100"},
+        {1, "attempts", "passed", "'attempt ' || id", "typeof(passed) = 'integer' AND passed IN (0, 1)",
+         "quote(passed)", "0 or 1"},
+        {2, "attempt_scores", "score", rescore_row, "typeof(score) IN ('real', 'integer') AND score BETWEEN 0 AND 100",
+         "quote(score)", "a number from 0 to 100"},
+        {2, "attempt_scores", "passed", rescore_row, "typeof(passed) = 'integer' AND passed IN (0, 1)",
+         "quote(passed)", "0 or 1"},
+        {2, "attempt_scores", "score_breakdown_json", rescore_row, "json_valid(score_breakdown_json)", not_json,
+         "valid JSON text"},
+        // Version 1 allowed some OSATS items without the others; migration 2 refuses such a file.
+        {2, "reviews", "osats_1..osats_7", "'review ' || id",
+         "(osats_1 IS NULL) + (osats_2 IS NULL) + (osats_3 IS NULL) + (osats_4 IS NULL) + (osats_5 IS NULL) "
+         "+ (osats_6 IS NULL) + (osats_7 IS NULL) IN (0, 7)",
+         "(7 - (osats_1 IS NULL) - (osats_2 IS NULL) - (osats_3 IS NULL) - (osats_4 IS NULL) - (osats_5 IS NULL) "
+         "- (osats_6 IS NULL) - (osats_7 IS NULL)) || ' of 7 items'",
+         "all seven items or none"},
+        {2, "reviews", "override_score", "'review ' || id",
+         "override_score IS NULL OR (typeof(override_score) IN ('real', 'integer') AND override_score BETWEEN 0 AND 100)",
+         "quote(override_score)", "a number from 0 to 100, or none"},
+        {2, "reviews", "override_instructor_id", "'review ' || id",
+         "(override_score IS NULL) = (override_instructor_id IS NULL) AND (override_score IS NULL) = (override_at IS NULL)",
+         "'override_score ' || quote(override_score) || ', override_instructor_id ' || quote(override_instructor_id) "
+         "|| ', override_at ' || quote(override_at)",
+         "an override with who and when (override_instructor_id, override_at), or none of the three"},
+    };
+    for (const char* json_column : {"metrics_json", "score_breakdown_json", "throw_sequence_json"}) {
+      r.push_back({1, "attempts", json_column, "'attempt ' || id", std::string("json_valid(") + json_column + ")",
+                   not_json, "valid JSON text"});
+    }
+    for (int item = 1; item <= kOsatsItems; ++item) {
+      const std::string column = "osats_" + std::to_string(item);
+      r.push_back({1, "reviews", column, "'review ' || id",
+                   column + " IS NULL OR (typeof(" + column + ") = 'integer' AND " + column + " BETWEEN 1 AND 5)",
+                   "quote(" + column + ")", "a whole number from 1 to 5, or none"});
+    }
+    return r;
+  }();
+  return rules;
+}
+
+// Every rule of the file's schema version over every row, then the foreign keys; the first bad
+// value is an InputError naming the file, table.column, the row, the value and what is allowed.
+void check_content(Connection& connection, int version) {
   const std::string& path = connection.path();
-  {
-    auto bad = connection.prepare(
-        "SELECT trainee_id, exercise_id, status FROM progress "
-        "WHERE status NOT IN ('locked', 'open', 'proficient') LIMIT 1");
+  for (const ContentRule& rule : content_rules()) {
+    if (rule.since_version > version) continue;
+    auto bad = connection.prepare("SELECT " + rule.row + ", " + rule.value + " FROM " + rule.table + " WHERE (" +
+                                  rule.ok + ") IS NOT 1 LIMIT 1");
     if (bad.step()) {
-      throw InputError(path, "progress.status",
-                       "row (trainee " + std::to_string(bad.column_int(0)) + ", exercise " +
-                           quoted(bad.column_text(1)) + ") has " + quoted(bad.column_text(2)) +
-                           "; allowed: " + kStatusValues);
+      throw InputError(path, rule.table + "." + rule.column,
+                       bad.column_text(0) + " has " + bad.column_text(1) + "; allowed: " + rule.allowed + "; " +
+                           kContentRemedy);
     }
   }
-  {
-    auto bad = connection.prepare(
-        "SELECT id, CASE WHEN passed NOT IN (0, 1) THEN 'passed' "
-        "WHEN NOT json_valid(metrics_json) THEN 'metrics_json' "
-        "WHEN NOT json_valid(score_breakdown_json) THEN 'score_breakdown_json' "
-        "WHEN NOT json_valid(throw_sequence_json) THEN 'throw_sequence_json' "
-        "ELSE 'score' END FROM attempts "
-        "WHERE passed NOT IN (0, 1) OR NOT json_valid(metrics_json) OR NOT json_valid(score_breakdown_json) "
-        "OR NOT json_valid(throw_sequence_json) OR typeof(score) NOT IN ('real', 'integer') "
-        "OR score < 0 OR score > 100 LIMIT 1");
-    if (bad.step()) {
-      const std::string column = bad.column_text(1);
-      const std::string allowed = column == "passed"  ? "0 or 1"
-                                  : column == "score" ? "a number from 0 to 100"
-                                                      : "valid JSON text";
-      throw InputError(path, "attempts." + column,
-                       "attempt " + std::to_string(bad.column_int(0)) + " holds a bad value; allowed: " + allowed);
-    }
-  }
-  {
-    auto orphan = connection.prepare("PRAGMA foreign_key_check");
-    if (orphan.step()) {
-      throw InputError(path, orphan.column_text(0),
-                       "row " + std::to_string(orphan.column_int(1)) + " refers to a missing row of " +
-                           orphan.column_text(2) + " (foreign key check failed)");
-    }
+  auto orphan = connection.prepare("PRAGMA foreign_key_check");
+  if (orphan.step()) {
+    throw InputError(path, orphan.column_text(0),
+                     "row " + std::to_string(orphan.column_int(1)) + " refers to a missing row of " +
+                         orphan.column_text(2) + " (foreign key check failed); " + kContentRemedy);
   }
 }
 
-void run_quick_check(Connection& connection) {
-  auto check = connection.prepare("PRAGMA quick_check");
-  while (check.step()) {
-    const std::string line = check.column_text(0);
-    if (line != "ok") throw InputError(connection.path(), "PRAGMA quick_check", "database is damaged: " + line);
+// A writer never adds to a damaged file: a new attempt written next to a broken index page could
+// be lost with it, or hide the damage until the file no longer opens. quick_check also reports
+// rows that fail a CHECK constraint; those are returned (the first one), for check_content to name
+// the row and column first.
+std::string run_quick_check(Connection& connection) {
+  const std::string remedy =
+      "; the file is damaged and lapknot writes nothing into it: restore it from a copy (a migration leaves "
+      "PATH.v<N>.bak); commands that only read (review list, report) may still show what is readable";
+  std::string failed_check;
+  try {
+    auto check = connection.prepare("PRAGMA quick_check");
+    while (check.step()) {
+      const std::string line = check.column_text(0);
+      if (line == "ok") continue;
+      if (line.rfind("CHECK constraint failed", 0) == 0) {
+        if (failed_check.empty()) failed_check = line;
+        continue;
+      }
+      throw InputError(connection.path(), "PRAGMA quick_check", "reports \"" + line + "\"" + remedy);
+    }
+  } catch (const SqliteError& e) {
+    const int code = e.code() & 0xff;
+    if (code != SQLITE_CORRUPT && code != SQLITE_NOTADB) throw;
+    throw InputError(connection.path(), "PRAGMA quick_check", std::string("fails: ") + e.what() + remedy);
   }
+  return failed_check;
 }
 
 void validate_metrics(const nlohmann::json& metrics) {
@@ -116,6 +197,49 @@ nlohmann::json parse_json_column(const Statement& row, int column, const std::st
   auto parsed = nlohmann::json::parse(row.column_text(column), nullptr, /*allow_exceptions=*/false);
   if (parsed.is_discarded()) throw InputError(path, field, "is not valid JSON");
   return parsed;
+}
+
+// Values read back are checked again against their rules (check_content ran at open; another tool
+// may have written since): a report never shows a score of 500.
+std::string stored_text(const Statement& row, int column) {
+  switch (row.column_type(column)) {
+    case SQLITE_NULL: return "NULL";
+    case SQLITE_INTEGER: return std::to_string(row.column_int(column));
+    case SQLITE_FLOAT: {
+      char text[32];
+      std::snprintf(text, sizeof text, "%g", row.column_double(column));
+      return text;
+    }
+    default: return quoted(row.column_text(column));
+  }
+}
+
+[[noreturn]] void bad_stored_value(const Statement& row, int column, const std::string& path, const std::string& field,
+                                   const std::string& which_row, const std::string& allowed) {
+  throw InputError(path, field,
+                   which_row + " has " + stored_text(row, column) + "; allowed: " + allowed + "; " + kContentRemedy);
+}
+
+double stored_number(const Statement& row, int column, double min, double max, const std::string& path,
+                     const std::string& field, const std::string& which_row) {
+  const int type = row.column_type(column);
+  const double value = row.column_double(column);
+  if ((type != SQLITE_FLOAT && type != SQLITE_INTEGER) || !(value >= min && value <= max)) {
+    char allowed[64];
+    std::snprintf(allowed, sizeof allowed, "a number from %g to %g", min, max);
+    bad_stored_value(row, column, path, field, which_row, allowed);
+  }
+  return value;
+}
+
+std::int64_t stored_whole_number(const Statement& row, int column, std::int64_t min, std::int64_t max,
+                                 const std::string& path, const std::string& field, const std::string& which_row) {
+  const std::int64_t value = row.column_int(column);
+  if (row.column_type(column) != SQLITE_INTEGER || value < min || value > max) {
+    bad_stored_value(row, column, path, field, which_row,
+                     "a whole number from " + std::to_string(min) + " to " + std::to_string(max));
+  }
+  return value;
 }
 
 constexpr const char* kTraineeColumns = "id, external_id, display_name, cohort, created_at";
@@ -153,8 +277,9 @@ Attempt read_attempt_row(const Statement& row, const std::string& path) {
   r.recording_path = row.column_text(8);
   r.recording_checksum = row.column_text(9);
   r.metrics = parse_json_column(row, 10, path, "attempts.metrics_json");
-  r.score = row.column_double(11);
-  r.passed = row.column_int(12) != 0;
+  const std::string which = "attempt " + std::to_string(attempt.id);
+  r.score = stored_number(row, 11, 0.0, 100.0, path, "attempts.score", which);
+  r.passed = stored_whole_number(row, 12, 0, 1, path, "attempts.passed", which) != 0;
   r.rubric_version = row.column_text(13);
   r.score_breakdown = parse_json_column(row, 14, path, "attempts.score_breakdown_json");
   r.knot_type = row.column_text(15);
@@ -179,8 +304,10 @@ struct AttemptDetailQueries {
     rescores.reset();
     rescores.bind(1, attempt.id);
     while (rescores.step()) {
-      attempt.rescores.push_back(ScoreVersion{rescores.column_text(0), rescores.column_double(1),
-                                              rescores.column_int(2) != 0,
+      const std::string which = "rescore of attempt " + std::to_string(attempt.id);
+      attempt.rescores.push_back(ScoreVersion{rescores.column_text(0),
+                                              stored_number(rescores, 1, 0.0, 100.0, path, "attempt_scores.score", which),
+                                              stored_whole_number(rescores, 2, 0, 1, path, "attempt_scores.passed", which) != 0,
                                               parse_json_column(rescores, 3, path, "attempt_scores.score_breakdown_json"),
                                               parse_timestamp(rescores.column_text(4), path, "attempt_scores.scored_at")});
     }
@@ -190,7 +317,8 @@ struct AttemptDetailQueries {
     latest_override.reset();
     latest_override.bind(1, attempt.id);
     if (latest_override.step()) {
-      attempt.override_score = latest_override.column_double(0);
+      attempt.override_score = stored_number(latest_override, 0, 0.0, 100.0, path, "reviews.override_score",
+                                             "a review of attempt " + std::to_string(attempt.id));
       attempt.override_instructor_id = latest_override.column_int(1);
     }
   }
@@ -206,10 +334,18 @@ ProgressRecord read_progress(const Statement& row, const std::string& path) {
   record.trainee_id = row.column_int(0);
   record.exercise_id = row.column_text(1);
   record.status = parse_progress_status(row.column_text(2), path, "progress.status");
-  record.consecutive_passes = static_cast<int>(row.column_int(3));
-  record.total_passes = static_cast<int>(row.column_int(4));
-  record.attempts = static_cast<int>(row.column_int(5));
-  if (auto n = row.column_optional_int(6)) record.attempts_to_proficiency = static_cast<int>(*n);
+  const std::string which =
+      "row (trainee " + std::to_string(record.trainee_id) + ", exercise '" + record.exercise_id + "')";
+  constexpr std::int64_t kMaxCount = std::numeric_limits<int>::max();
+  record.attempts = static_cast<int>(stored_whole_number(row, 5, 0, kMaxCount, path, "progress.attempts", which));
+  record.total_passes =
+      static_cast<int>(stored_whole_number(row, 4, 0, record.attempts, path, "progress.total_passes", which));
+  record.consecutive_passes = static_cast<int>(
+      stored_whole_number(row, 3, 0, record.total_passes, path, "progress.consecutive_passes", which));
+  if (!row.is_null(6)) {
+    record.attempts_to_proficiency = static_cast<int>(
+        stored_whole_number(row, 6, 1, record.attempts, path, "progress.attempts_to_proficiency", which));
+  }
   record.updated_at = parse_timestamp(row.column_text(7), path, "progress.updated_at");
   return record;
 }
@@ -305,12 +441,12 @@ int Review::osats_total() const {
 
 Database Database::open(const std::string& path, const OpenOptions& options) {
   const bool exists = path == ":memory:" || std::filesystem::exists(path);
-  if (!exists && !options.create_if_missing) {
-    throw InputError(path, "", "no lapknot database here; create one with `lapknot trainee add` or `lapknot demo`, "
-                               "or pass --db PATH");
-  }
-  auto connection = std::make_unique<Connection>(
-      path, options.create_if_missing ? Connection::Mode::kReadWriteCreate : Connection::Mode::kReadWrite);
+  const char* kNoDatabase = "no lapknot database here; create one with `lapknot trainee add` or `lapknot demo`, "
+                            "or pass --db PATH";
+  if (!exists && (options.read_only || !options.create_if_missing)) throw InputError(path, "", kNoDatabase);
+  Connection::Mode mode = Connection::Mode::kReadOnly;
+  if (!options.read_only) mode = options.create_if_missing ? Connection::Mode::kReadWriteCreate : Connection::Mode::kReadWrite;
+  auto connection = std::make_unique<Connection>(path, mode);
   sqlite3_busy_timeout(connection->handle(), options.busy_timeout_ms);
 
   int version = 0;
@@ -335,6 +471,29 @@ Database Database::open(const std::string& path, const OpenOptions& options) {
                      "schema version " + std::to_string(version) + " is newer than this lapknot supports (" +
                          std::to_string(kSchemaVersion) + "); use a newer lapknot or another --db");
   }
+  // An empty file (0 bytes, or SQLite's header only) becomes a database only by a command that adds.
+  if (options.read_only && version == 0) throw InputError(path, "", std::string("is empty: ") + kNoDatabase);
+
+  // Everything is checked before anything is written: a writer never builds on a damaged file, and
+  // a bad stored value is named here rather than failing a migration's CHECK later.
+  const std::string failed_check = !options.read_only && options.quick_check ? run_quick_check(*connection) : "";
+  if (version > 0) {
+    check_schema(*connection, version);
+    check_content(*connection, version);
+  }
+  if (!failed_check.empty()) {  // a CHECK that check_content has no rule for
+    throw InputError(path, "PRAGMA quick_check", "reports \"" + failed_check + "\"; " + kContentRemedy);
+  }
+
+  if (options.read_only) {
+    // A reader changes no file: an older file is migrated in a copy in memory, which refuses writes.
+    if (version < kSchemaVersion) {
+      connection = connection->copy_to_memory();
+      apply_migrations(*connection, version, kSchemaVersion);
+      connection->execute_script("PRAGMA foreign_keys = ON; PRAGMA query_only = ON");
+    }
+    return Database(std::move(connection));
+  }
 
   // The backup comes first, so that it is the file exactly as the older lapknot left it (switching
   // to WAL already rewrites two header bytes).
@@ -345,9 +504,9 @@ Database Database::open(const std::string& path, const OpenOptions& options) {
   }
   // WAL: readers (an instructor's `review list`) never block the writer, nor it them.
   {
-    auto mode = connection->prepare("PRAGMA journal_mode = WAL");
-    mode.step();
-    const std::string journal = mode.column_text(0);
+    auto journal_mode = connection->prepare("PRAGMA journal_mode = WAL");
+    journal_mode.step();
+    const std::string journal = journal_mode.column_text(0);
     if (journal != "wal" && journal != "memory") {
       throw InputError(path, "PRAGMA journal_mode", "cannot switch to WAL (got " + journal + ")");
     }
@@ -364,8 +523,6 @@ Database Database::open(const std::string& path, const OpenOptions& options) {
                            (backup.empty() ? std::string() : "; a copy of the original is at " + backup));
     }
   }
-  if (options.quick_check) run_quick_check(*connection);
-  check_content(*connection);
   return Database(std::move(connection));
 }
 
@@ -651,13 +808,17 @@ std::vector<Review> Database::reviews_for_attempt(Id attempt_id) {
     review.attempt_id = row.column_int(1);
     review.instructor_id = row.column_int(2);
     review.instructor_name = row.column_text(3);
+    const std::string which = "review " + std::to_string(review.id);
     if (!row.is_null(4)) {
       std::array<int, kOsatsItems> items{};
-      for (int i = 0; i < kOsatsItems; ++i) items[static_cast<std::size_t>(i)] = static_cast<int>(row.column_int(4 + i));
+      for (int i = 0; i < kOsatsItems; ++i) {
+        items[static_cast<std::size_t>(i)] = static_cast<int>(
+            stored_whole_number(row, 4 + i, 1, 5, path(), "reviews.osats_" + std::to_string(i + 1), which));
+      }
       review.osats = items;
     }
     review.comment = row.column_text(11);
-    review.override_score = row.column_optional_double(12);
+    if (!row.is_null(12)) review.override_score = stored_number(row, 12, 0.0, 100.0, path(), "reviews.override_score", which);
     if (auto at = row.column_optional_text(13)) review.override_at = parse_timestamp(*at, path(), "reviews.override_at");
     review.created_at = parse_timestamp(row.column_text(14), path(), "reviews.created_at");
     reviews.push_back(std::move(review));
@@ -695,6 +856,12 @@ void Database::write_progress(const ProgressRecord& r) {
       r.consecutive_passes > r.total_passes) {
     throw InputError("progress", r.exercise_id,
                      "counts must satisfy 0 <= consecutive passes <= total passes <= attempts");
+  }
+  if (r.attempts_to_proficiency && (*r.attempts_to_proficiency < 1 || *r.attempts_to_proficiency > r.attempts)) {
+    throw InputError("progress", r.exercise_id, "attempts to proficiency must be from 1 to the attempts");
+  }
+  if (r.status == ProgressStatus::kProficient && r.attempts == 0) {
+    throw InputError("progress", r.exercise_id, "a proficient exercise has at least one attempt");
   }
   const TimePoint updated = r.updated_at == TimePoint{} ? std::chrono::system_clock::now() : r.updated_at;
   // attempts_to_proficiency: the caller's value if given; else kept from the first time the status

@@ -3,9 +3,14 @@
 // readers would misinterpret; Database::open re-checks them for files written with checks disabled.
 #include "lapknot/db/schema.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cassert>
+#include <map>
 #include <string>
+#include <vector>
+
+#include "lapknot/common/error.hpp"
 
 namespace lapknot::db {
 
@@ -110,7 +115,53 @@ CREATE TABLE attempt_scores (
 );
 )sql";
 
-constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2};
+// Version 3 (issue 28.8). A progress row's counts are consistent (consecutive passes <= total passes
+// <= attempts, whole numbers) and attempts_to_proficiency is 1..attempts: a table CHECK, which SQLite
+// can only add by rebuilding the table. Database::open checks the stored rows before migrating, so
+// a row that would fail here is reported by name instead of as a failed migration.
+constexpr const char* kMigration3 = R"sql(
+CREATE TABLE progress_v3 (
+  trainee_id              INTEGER NOT NULL REFERENCES trainees (id),
+  exercise_id             TEXT NOT NULL,
+  status                  TEXT NOT NULL CHECK (status IN ('locked', 'open', 'proficient')),
+  consecutive_passes      INTEGER NOT NULL,
+  total_passes            INTEGER NOT NULL,
+  attempts                INTEGER NOT NULL,
+  attempts_to_proficiency INTEGER,
+  updated_at              TEXT NOT NULL,
+  PRIMARY KEY (trainee_id, exercise_id),
+  CHECK (typeof(consecutive_passes) = 'integer' AND typeof(total_passes) = 'integer'
+         AND typeof(attempts) = 'integer'
+         AND 0 <= consecutive_passes AND consecutive_passes <= total_passes AND total_passes <= attempts),
+  CHECK (attempts_to_proficiency IS NULL
+         OR (typeof(attempts_to_proficiency) = 'integer' AND attempts_to_proficiency BETWEEN 1 AND attempts))
+);
+INSERT INTO progress_v3 (trainee_id, exercise_id, status, consecutive_passes, total_passes, attempts,
+                         attempts_to_proficiency, updated_at)
+  SELECT trainee_id, exercise_id, status, consecutive_passes, total_passes, attempts, attempts_to_proficiency,
+         updated_at FROM progress;
+DROP TABLE progress;
+ALTER TABLE progress_v3 RENAME TO progress;
+)sql";
+
+constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2, kMigration3};
+
+// Table -> column names, as sqlite_master and PRAGMA table_info report them.
+using Columns = std::map<std::string, std::vector<std::string>>;
+
+Columns read_columns(Connection& connection) {
+  Columns columns;
+  auto tables = connection.prepare(
+      "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' ORDER BY name");
+  while (tables.step()) {
+    const std::string table = tables.column_text(0);
+    auto info = connection.prepare("SELECT name FROM pragma_table_info(?1) ORDER BY cid");
+    info.bind(1, table);
+    auto& names = columns[table];
+    while (info.step()) names.push_back(info.column_text(0));
+  }
+  return columns;
+}
 
 }  // namespace
 
@@ -132,6 +183,26 @@ void apply_migrations(Connection& connection, int from_version, int to_version) 
                                 "; PRAGMA application_id = " + std::to_string(kApplicationId) + ";";
     connection.execute_script(pragmas.c_str());
     transaction.commit();
+  }
+}
+
+void check_schema(Connection& connection, int version) {
+  assert(version >= 1 && version <= kSchemaVersion);
+  // The tables and columns migrations 1..version make, built afresh: one definition of the schema.
+  Connection expected_database(":memory:", Connection::Mode::kReadWriteCreate);
+  apply_migrations(expected_database, 0, version);
+  const Columns expected = read_columns(expected_database);
+  const Columns actual = read_columns(connection);
+  const std::string remedy = "the file is not as lapknot (schema version " + std::to_string(version) +
+                             ") wrote it; restore it from a copy (a migration leaves PATH.v<N>.bak) or pass another --db";
+  for (const auto& [table, columns] : expected) {
+    const auto found = actual.find(table);
+    if (found == actual.end()) throw InputError(connection.path(), "table " + table, "is missing; " + remedy);
+    for (const auto& column : columns) {
+      if (std::find(found->second.begin(), found->second.end(), column) == found->second.end()) {
+        throw InputError(connection.path(), table + "." + column, "column is missing; " + remedy);
+      }
+    }
   }
 }
 

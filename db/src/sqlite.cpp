@@ -28,8 +28,8 @@ std::string SqliteError::remedy() const {
 
 // ---- Connection ------------------------------------------------------------------------------
 
-Connection::Connection(const std::string& path, Mode mode) : path_(path) {
-  int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX;
+Connection::Connection(const std::string& path, Mode mode) : path_(path), mode_(mode) {
+  int flags = (mode == Mode::kReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE) | SQLITE_OPEN_NOMUTEX;
   if (mode == Mode::kReadWriteCreate) flags |= SQLITE_OPEN_CREATE;
   const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) {
@@ -64,15 +64,30 @@ std::int64_t Connection::last_insert_id() const { return sqlite3_last_insert_row
 
 int Connection::changes() const { return sqlite3_changes(db_); }
 
-void Connection::backup_to(const std::string& destination_path) {
-  Connection destination(destination_path, Mode::kReadWriteCreate);
-  sqlite3_backup* backup = sqlite3_backup_init(destination.db_, "main", db_, "main");
-  if (!backup) destination.fail("cannot start backup of " + path_, sqlite3_errcode(destination.db_));
+namespace {
+
+void copy_database(sqlite3* source, const std::string& source_path, Connection& destination) {
+  sqlite3_backup* backup = sqlite3_backup_init(destination.handle(), "main", source, "main");
+  if (!backup) destination.fail("cannot start backup of " + source_path, sqlite3_errcode(destination.handle()));
   // -1 copies every page in one step; our databases are small and we hold no other lock here.
   int rc = sqlite3_backup_step(backup, -1);
   const int finish_rc = sqlite3_backup_finish(backup);
   if (rc == SQLITE_DONE) rc = finish_rc;
-  if (rc != SQLITE_OK) destination.fail("backup of " + path_ + " failed", rc);
+  if (rc != SQLITE_OK) destination.fail("backup of " + source_path + " failed", rc);
+}
+
+}  // namespace
+
+void Connection::backup_to(const std::string& destination_path) {
+  Connection destination(destination_path, Mode::kReadWriteCreate);
+  copy_database(db_, path_, destination);
+}
+
+std::unique_ptr<Connection> Connection::copy_to_memory() const {
+  auto memory = std::make_unique<Connection>(":memory:", Mode::kReadWriteCreate);
+  copy_database(db_, path_, *memory);
+  memory->path_ = path_;
+  return memory;
 }
 
 // ---- Statement -------------------------------------------------------------------------------
@@ -130,6 +145,8 @@ void Statement::reset() {
 }
 
 bool Statement::is_null(int column) const { return sqlite3_column_type(statement_, column) == SQLITE_NULL; }
+
+int Statement::column_type(int column) const { return sqlite3_column_type(statement_, column); }
 
 std::int64_t Statement::column_int(int column) const { return sqlite3_column_int64(statement_, column); }
 

@@ -161,15 +161,19 @@ struct AttemptFilter {
 };
 
 struct OpenOptions {
-  bool create_if_missing = true;
-  bool quick_check = false;  // PRAGMA quick_check on open (O(size); off for the CLI's fast path)
+  bool create_if_missing = true;  // ignored when read_only
+  bool quick_check = true;        // writers: PRAGMA quick_check on open, refusing a damaged file (O(size))
   int busy_timeout_ms = 5000;
+  // Never creates, migrates or writes the file (an older schema is migrated in a copy in memory);
+  // an empty file is refused. Writes through such a Database fail.
+  bool read_only = false;
 };
 
 class Database {
  public:
-  // Opens (creating if allowed), migrates older schemas after a backup to PATH.v<N>.bak, refuses
-  // newer ones, and checks content; bad files give lapknot::InputError naming the file.
+  // Opens (creating if allowed), checks the file (quick_check for writers, every table and column
+  // of its schema version, every stored value against its rule), migrates older schemas after a
+  // backup to PATH.v<N>.bak, refuses newer ones; bad files give lapknot::InputError naming the file.
   static Database open(const std::string& path, const OpenOptions& options = {});
 
   Database(Database&&) noexcept = default;

@@ -6,13 +6,14 @@
 // append-only: once released, a migration's SQL never changes (old files depend on it).
 //   1: trainees, instructors, curricula, attempts, reviews (OSATS), progress.
 //   2: attempt devices (left/right), review score overrides (who, when), attempt_scores (rescores).
+//   3: progress rebuilt with CHECKs that its counts agree (issue 28.8).
 #include <string>
 
 #include "lapknot/db/sqlite.hpp"
 
 namespace lapknot::db {
 
-constexpr int kSchemaVersion = 2;
+constexpr int kSchemaVersion = 3;
 // PRAGMA application_id marks a file as a lapknot database ("LKNT"), so that opening somebody
 // else's SQLite file gives a clear refusal instead of a confusing missing-table error.
 constexpr int kApplicationId = 0x4C4B4E54;
@@ -21,5 +22,10 @@ int read_user_version(Connection& connection);
 
 // Applies migrations from+1 .. to, each in its own transaction. Precondition: from < to <= kSchemaVersion.
 void apply_migrations(Connection& connection, int from_version, int to_version);
+
+// Throws lapknot::InputError naming the file and the first table or column that migrations
+// 1..version create and the file lacks (a table dropped or rebuilt by another tool). Extra tables
+// and columns are allowed. Precondition: 1 <= version <= kSchemaVersion.
+void check_schema(Connection& connection, int version);
 
 }  // namespace lapknot::db

@@ -5,6 +5,7 @@
 // from user text. Errors from SQLite become SqliteError carrying the file and the SQLite message;
 // content problems found by callers are lapknot::InputError.
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -60,6 +61,8 @@ class Statement {
   void reset();
 
   bool is_null(int column) const;
+  // SQLITE_INTEGER, SQLITE_FLOAT, SQLITE_TEXT, SQLITE_BLOB or SQLITE_NULL: what is stored, before conversion.
+  int column_type(int column) const;
   std::int64_t column_int(int column) const;
   double column_double(int column) const;
   std::string column_text(int column) const;
@@ -75,7 +78,9 @@ class Statement {
 
 class Connection {
  public:
-  enum class Mode { kReadWriteCreate, kReadWrite };
+  // kReadOnly never writes the file (SQLite may still make the -wal and -shm files a reader of a
+  // WAL database needs).
+  enum class Mode { kReadWriteCreate, kReadWrite, kReadOnly };
   Connection(const std::string& path, Mode mode);
   ~Connection();
   Connection(const Connection&) = delete;
@@ -89,14 +94,19 @@ class Connection {
 
   // Copies the whole database, consistently, to another file with the online backup API.
   void backup_to(const std::string& destination_path);
+  // The same copy into a new in-memory database, which reports this connection's path in errors:
+  // a reader can migrate the copy of an older file without touching the file.
+  std::unique_ptr<Connection> copy_to_memory() const;
 
   const std::string& path() const { return path_; }
+  bool read_only() const { return mode_ == Mode::kReadOnly; }
   sqlite3* handle() const { return db_; }
   // The current SQLite error message, for composing SqliteError.
   [[noreturn]] void fail(const std::string& context, int rc) const;
 
  private:
   std::string path_;
+  Mode mode_;
   sqlite3* db_ = nullptr;
 };
 
