@@ -45,7 +45,7 @@ int demo(const Args& input) {
 
   const curriculum::Curriculum c = curriculum::load_curriculum(default_curriculum());
   return run_with_database_errors([&] {
-    db::Database database = open_database(db_path, true);
+    db::Database database = open_database(db_path, DatabaseUse::kCreate);
     const db::Trainee expert = database.add_trainee({"Alex Expert (demo)", "demo-cohort", std::string("demo-expert")});
     const db::Trainee novice = database.add_trainee({"Noa Novice (demo)", "demo-cohort", std::string("demo-novice")});
     std::cout << "demo: database " << db_path << ", curriculum '" << c.title << "'\n";

@@ -28,7 +28,7 @@ int show_progress(const Args& all) {
   const std::string reference = take_option(args, "--trainee");
   expect_positionals(args, 0, "no positional arguments");
   if (reference.empty()) throw InputError("command line", "--trainee", "is required; see `lapknot trainee list`");
-  auto database = open_database(path, /*create=*/false);
+  auto database = open_database(path, DatabaseUse::kRead);
   const auto trainee = resolve_trainee(database, reference);
   const auto progress = database.list_progress(trainee.id);
 

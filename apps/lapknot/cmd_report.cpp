@@ -63,7 +63,7 @@ int cohort_report(Args args) {
   }
   while (!xapi.activity_base.empty() && xapi.activity_base.back() == '/') xapi.activity_base.pop_back();
 
-  auto database = open_database(path, /*create=*/false);
+  auto database = open_database(path, DatabaseUse::kRead);
   std::ostringstream text;
   std::size_t items = 0;
   if (format == "xapi") {

@@ -44,7 +44,7 @@ int rescore_command(const Args& input) {
   const std::string exercise_id = take_option(args, "--exercise");
   expect_positionals(args, 0, "no positional arguments");
   return run_with_database_errors([&] {
-    db::Database database = open_database(db_path, false);
+    db::Database database = open_database(db_path, DatabaseUse::kWrite);
     db::AttemptFilter filter;
     if (!trainee_ref.empty()) filter.trainee_id = resolve_trainee(database, trainee_ref).id;
     if (!exercise_id.empty()) filter.exercise_id = exercise_id;

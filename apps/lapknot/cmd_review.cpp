@@ -41,7 +41,7 @@ int list(Args args) {
   if (!trainee_ref.empty() && !cohort.empty()) {
     throw InputError("command line", "--trainee", "give --trainee or --cohort, not both");
   }
-  auto database = open_database(path, /*create=*/false);
+  auto database = open_database(path, DatabaseUse::kRead);
   db::AttemptFilter filter;
   if (!trainee_ref.empty()) filter.trainee_id = resolve_trainee(database, trainee_ref).id;
   if (!cohort.empty()) filter.cohort = cohort;
@@ -97,7 +97,7 @@ int show(Args args) {
   const std::string path = take_database_path(args);
   const std::string pictures = take_option(args, "--pictures");
   expect_positionals(args, 1, "ATTEMPT (an attempt number from `lapknot review list`)");
-  auto database = open_database(path, /*create=*/false);
+  auto database = open_database(path, DatabaseUse::kRead);
   const auto a = resolve_attempt(database, args[0]);
   const auto& r = a.record;
   const auto trainee = database.find_trainee(r.trainee_id);
@@ -185,7 +185,7 @@ int annotate(Args args) {
   if (!osats.empty()) def.osats = parse_osats(osats);
   if (!override_text.empty()) def.override_score = parse_number(override_text, "--override", 0.0, 100.0);
   def.comment = comment;
-  auto database = open_database(path, /*create=*/false);
+  auto database = open_database(path, DatabaseUse::kWrite);
   def.attempt_id = resolve_attempt(database, args[0]).id;
   def.instructor_id = database.find_or_add_instructor(instructor).id;
   const auto review = database.add_review(def);

@@ -38,7 +38,7 @@ int train_command(const Args& input) {
                      "give the instruments (e.g. --left scripted:data/trajectories/thread-handling-expert-left.json)");
   }
   return run_with_database_errors([&] {
-    db::Database database = open_database(db_path, false);
+    db::Database database = open_database(db_path, DatabaseUse::kWrite);
     const db::Trainee trainee = resolve_trainee(database, trainee_ref);
     options.recordings_dir = recordings_dir(db_path);
     const auto result = training::train(database, c, trainee, options);

@@ -32,7 +32,7 @@ int add(Args args) {
     // A numeric external id would shadow database ids in --trainee references.
     throw InputError("command line", "--id", "must not be a plain number (it would be confused with trainee numbers)");
   }
-  auto database = open_database(path, /*create=*/true);
+  auto database = open_database(path, DatabaseUse::kCreate);
   const auto trainee = database.add_trainee(def);
   std::cout << "added trainee " << trainee.id << ": " << trainee.display_name << " (cohort " << trainee.cohort
             << (trainee.external_id ? ", id " + *trainee.external_id : std::string()) << ") to " << database.path()
@@ -44,7 +44,7 @@ int list(Args args) {
   const std::string path = take_database_path(args);
   const std::string cohort = take_option(args, "--cohort");
   expect_positionals(args, 0, "no positional arguments");
-  auto database = open_database(path, /*create=*/false);
+  auto database = open_database(path, DatabaseUse::kRead);
   const auto trainees = database.list_trainees(cohort.empty() ? std::nullopt : std::optional<std::string>(cohort));
   if (trainees.empty()) {
     std::cout << (cohort.empty() ? std::string("no trainees") : "no trainees in cohort " + cohort) << " in "

@@ -24,12 +24,16 @@ inline constexpr const char* kDbOptionHelp =
 // Removes --db PATH from args (take it before expect_positionals).
 inline std::string take_database_path(Args& args) { return take_option(args, "--db", kDefaultDatabase); }
 
-// Commands that only read pass create = false, so a typo in the path is reported instead of
-// silently creating an empty database. Open after the arguments are checked, so a usage error
-// never leaves a new file behind.
-inline db::Database open_database(const std::string& path, bool create) {
+// How a command uses the database. Commands that only read open it read-only: a typo in the path
+// is reported instead of creating an empty database, and no file is created, migrated or changed.
+// Writers check the file with PRAGMA quick_check first. Open after the arguments are checked, so a
+// usage error never leaves a new file behind.
+enum class DatabaseUse { kRead, kWrite, kCreate };
+
+inline db::Database open_database(const std::string& path, DatabaseUse use) {
   db::OpenOptions options;
-  options.create_if_missing = create;
+  options.read_only = use == DatabaseUse::kRead;
+  options.create_if_missing = use == DatabaseUse::kCreate;
   return db::Database::open(path, options);
 }
 

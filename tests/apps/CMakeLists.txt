@@ -74,3 +74,12 @@ add_test(NAME cli.run_duration_is_bounded
 # field (exit 3); before, it was stored and broke the cohort's JSON and xAPI exports (exit 4).
 add_test(NAME cli.text_that_is_not_utf8_is_refused
          COMMAND sh -c "rm -rf '${work}/utf8' && mkdir -p '${work}/utf8' && cd '${work}/utf8' && '${lapknot_cli}' trainee add --name \"$(printf 'Ada \\377')\" --cohort c --db t.db 2> e1.txt; test $? -eq 3 && grep -q 'trainee: name: is not valid UTF-8 text (byte 0xFF at offset 4)' e1.txt && '${lapknot_cli}' trainee add --name 'Zoë' --cohort c --db t.db > /dev/null && '${lapknot_cli}' report cohort --cohort c --format json --db t.db | grep -q '\"Zoë\"'")
+# Issue 28.8: a damaged database (a table or column missing, a review with OSATS 9 or an override
+# of 500, progress counts that disagree, a zeroed index page, a 0-byte file) is refused naming the
+# file and the table or column (exit 3): before, exit 4, a report showing 500, `train` storing into
+# the damaged file, or a reader turning the empty file into a database. One ctest entry per case.
+foreach(damage missing_table missing_column review_out_of_range progress_counts damaged_index empty_file
+               readers_change_nothing)
+  add_test(NAME cli.damaged_database.${damage}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/damaged_database.sh ${lapknot_cli} ${PROJECT_SOURCE_DIR}/data ${work} ${damage})
+endforeach()
