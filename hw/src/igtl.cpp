@@ -127,8 +127,8 @@ std::vector<unsigned char> encode_string(const std::string& device_name, const s
 
 namespace {
 
-constexpr std::size_t kBufferBytes = 1u << 16;
-constexpr int kMaxReceivesPerRead = 16;  // bounds the time a read() can spend draining
+constexpr std::size_t kBufferBytes = igtl::kMaxBytesPerRead;  // one read() receives at most one fill
+constexpr int kMaxReceivesPerRead = 16;  // recv() calls to fill it (loopback gives all at once)
 constexpr std::uint64_t kMaxBodyBytes = 1ull << 30;  // larger than any real message: garbage
 
 bool set_non_blocking(int fd) {
@@ -157,6 +157,19 @@ void apply_string_message(std::string_view text, DeviceSample& sample) {
     if (end == std::string_view::npos) break;
     text.remove_prefix(end + 1);
   }
+}
+
+// Strips a protocol v3 body (header version 2) to its content: extended header (its size first),
+// content, metadata header and metadata. False if the sizes do not fit.
+bool content_of(const unsigned char* header, const unsigned char*& body, std::size_t& body_size) {
+  if (igtl::get_be(header, 2) < 2) return true;
+  if (body_size < 12) return false;
+  const std::size_t extended = igtl::get_be(body, 2);
+  const std::size_t metadata = igtl::get_be(body + 2, 2) + igtl::get_be(body + 4, 4);
+  if (extended < 12 || extended + metadata > body_size) return false;
+  body += extended;
+  body_size -= extended + metadata;
+  return true;
 }
 
 }  // namespace
@@ -234,41 +247,36 @@ void IgtlDevice::close() {
   address_length_ = 0;
 }
 
-void IgtlDevice::handle_message(const unsigned char* header, const unsigned char* body, std::size_t body_size) {
-  ++messages_;
-  if (igtl::crc64(body, body_size) != igtl::get_be(header + 50, 8)) {
-    ++crc_errors_;
-    crc_error_this_read_ = true;
-    return;
+bool IgtlDevice::crc_ok(const unsigned char* header, const unsigned char* body, std::size_t body_size) {
+  ++work_.messages_decoded;
+  if (igtl::crc64(body, body_size) == igtl::get_be(header + 50, 8)) return true;
+  ++crc_errors_;
+  crc_error_this_read_ = true;
+  return false;
+}
+
+void IgtlDevice::decode_transform(const unsigned char* header, const unsigned char* body, std::size_t body_size) {
+  if (!crc_ok(header, body, body_size) || !content_of(header, body, body_size) || body_size < 48) return;
+  Eigen::Matrix3d R;
+  Eigen::Vector3d p_mm;
+  for (int column = 0; column < 3; ++column) {
+    for (int row = 0; row < 3; ++row) R(row, column) = igtl::get_be_float(body + 4 * (3 * column + row));
   }
-  const std::string_view type = igtl::fixed_text(header + 2, 12);
-  const std::string_view name = igtl::fixed_text(header + 14, 20);
-  if (!config_.device_name.empty() && name != config_.device_name) return;
-  if (igtl::get_be(header, 2) >= 2) {
-    // Protocol v3: extended header (its size first), content, metadata header and metadata.
-    if (body_size < 12) return;
-    const std::size_t extended = igtl::get_be(body, 2);
-    const std::size_t metadata = igtl::get_be(body + 2, 2) + igtl::get_be(body + 4, 4);
-    if (extended < 12 || extended + metadata > body_size) return;
-    body += extended;
-    body_size -= extended + metadata;
-  }
-  if (type == "TRANSFORM" && body_size >= 48) {
-    Eigen::Matrix3d R;
-    Eigen::Vector3d p_mm;
-    for (int column = 0; column < 3; ++column) {
-      for (int row = 0; row < 3; ++row) R(row, column) = igtl::get_be_float(body + 4 * (3 * column + row));
-    }
-    for (int k = 0; k < 3; ++k) p_mm[k] = igtl::get_be_float(body + 36 + 4 * k);
-    // Non-finite values pass through on purpose: the guard reports them as not_finite.
-    const Eigen::Vector3d axis = R * kTrocarAxis_D;
-    const double norm = axis.norm();
-    current_.direction_D = norm > 0.0 ? Eigen::Vector3d(axis / norm) : axis;
-    current_.insertion_depth_m = 1e-3 * p_mm.dot(current_.direction_D);
-    current_.roll_rad = roll_from_rotation_D(R);
-    have_transform_ = true;
-    new_sample_ = true;
-  } else if (type == "STRING" && body_size >= 4) {
+  for (int k = 0; k < 3; ++k) p_mm[k] = igtl::get_be_float(body + 36 + 4 * k);
+  // Non-finite values pass through on purpose: the guard reports them as not_finite.
+  const Eigen::Vector3d axis = R * kTrocarAxis_D;
+  const double norm = axis.norm();
+  current_.direction_D = norm > 0.0 ? Eigen::Vector3d(axis / norm) : axis;
+  current_.insertion_depth_m = 1e-3 * p_mm.dot(current_.direction_D);
+  current_.roll_rad = roll_from_rotation_D(R);
+  have_transform_ = true;
+  new_sample_ = true;
+}
+
+void IgtlDevice::decode_other(std::string_view type, const unsigned char* header, const unsigned char* body,
+                              std::size_t body_size) {
+  if (!crc_ok(header, body, body_size) || !content_of(header, body, body_size)) return;
+  if (type == "STRING" && body_size >= 4) {
     const std::size_t length = std::min<std::size_t>(igtl::get_be(body + 2, 2), body_size - 4);
     apply_string_message({reinterpret_cast<const char*>(body + 4), length}, current_);
     new_sample_ = new_sample_ || have_transform_;
@@ -280,7 +288,72 @@ void IgtlDevice::handle_message(const unsigned char* header, const unsigned char
   }
 }
 
+bool IgtlDevice::receive() {
+  for (int attempt = 0; attempt < kMaxReceivesPerRead && buffered_ < buffer_.size(); ++attempt) {
+    const ssize_t got = ::recv(socket_, buffer_.data() + buffered_, buffer_.size() - buffered_, MSG_DONTWAIT);
+    if (got == 0 || (got < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) return false;
+    if (got < 0) break;  // drained
+    buffered_ += static_cast<std::size_t>(got);
+    work_.bytes_received += static_cast<std::size_t>(got);
+  }
+  return true;
+}
+
+bool IgtlDevice::frame_messages() {
+  std::size_t at = 0;
+  const unsigned char* newest_transform = nullptr;
+  std::size_t newest_transform_body = 0;
+  // One decode is kept for the newest TRANSFORM; STRING and STATUS are decoded in order with the
+  // rest, and past the budget the remaining messages wait in the buffer for the next read().
+  while (work_.messages_decoded < igtl::kMaxDecodedPerRead - 1) {
+    if (skip_bytes_ > 0) {
+      const std::size_t skipped = static_cast<std::size_t>(std::min<std::uint64_t>(skip_bytes_, buffered_ - at));
+      at += skipped;
+      skip_bytes_ -= skipped;
+      if (skip_bytes_ > 0) break;
+    }
+    if (buffered_ - at < igtl::kHeaderBytes) break;
+    const unsigned char* header = buffer_.data() + at;
+    const std::uint64_t version = igtl::get_be(header, 2);
+    const std::uint64_t body_size = igtl::get_be(header + 42, 8);
+    if (version < 1 || version > 2 || body_size > kMaxBodyBytes) {
+      // Not OpenIGTLink, or a version we cannot frame: the stream cannot be resynchronised.
+      crc_error_this_read_ = true;
+      return false;
+    }
+    if (body_size > buffer_.size() - igtl::kHeaderBytes) {  // an IMAGE or similar: not for us
+      ++messages_;
+      ++work_.messages_framed;
+      at += igtl::kHeaderBytes;
+      skip_bytes_ = body_size;
+      continue;
+    }
+    if (buffered_ - at < igtl::kHeaderBytes + body_size) break;
+    ++messages_;
+    ++work_.messages_framed;
+    at += igtl::kHeaderBytes + static_cast<std::size_t>(body_size);
+    const std::string_view type = igtl::fixed_text(header + 2, 12);
+    const std::string_view name = igtl::fixed_text(header + 14, 20);
+    if (!config_.device_name.empty() && name != config_.device_name) continue;
+    if (type == "TRANSFORM") {
+      if (newest_transform != nullptr) ++stale_transforms_;
+      newest_transform = header;
+      newest_transform_body = static_cast<std::size_t>(body_size);
+    } else if (type == "STRING" || type == "STATUS") {
+      decode_other(type, header, header + igtl::kHeaderBytes, static_cast<std::size_t>(body_size));
+    }
+  }
+  if (newest_transform != nullptr) {
+    decode_transform(newest_transform, newest_transform + igtl::kHeaderBytes, newest_transform_body);
+  }
+  // Keep the partial rest (and what the budget left) at the front.
+  std::memmove(buffer_.data(), buffer_.data() + at, buffered_ - at);
+  buffered_ -= at;
+  return true;
+}
+
 ReadStatus IgtlDevice::read(double t_now_s, DeviceSample& sample) {
+  work_ = {};
   if (address_length_ == 0) return ReadStatus::disconnected;  // never opened, or closed
   if (state_ == State::closed) {
     if (t_now_s - last_attempt_s_ < config_.reconnect_interval_s) return ReadStatus::disconnected;
@@ -302,54 +375,14 @@ ReadStatus IgtlDevice::read(double t_now_s, DeviceSample& sample) {
 
   new_sample_ = false;
   crc_error_this_read_ = false;
-  bool peer_gone = false;
-  for (int attempt = 0; attempt < kMaxReceivesPerRead && !peer_gone; ++attempt) {
-    if (buffered_ == buffer_.size()) break;  // cannot happen (messages fit), but never recv 0 bytes
-    const ssize_t got = ::recv(socket_, buffer_.data() + buffered_, buffer_.size() - buffered_, MSG_DONTWAIT);
-    if (got == 0 || (got < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
-      peer_gone = true;
-      break;
-    }
-    if (got < 0) break;  // drained
-    buffered_ += static_cast<std::size_t>(got);
-
-    // Parse every complete message in the buffer, then keep the partial rest at the front.
-    std::size_t at = 0;
-    while (true) {
-      if (skip_bytes_ > 0) {
-        const std::size_t skipped = static_cast<std::size_t>(std::min<std::uint64_t>(skip_bytes_, buffered_ - at));
-        at += skipped;
-        skip_bytes_ -= skipped;
-        if (skip_bytes_ > 0) break;
-      }
-      if (buffered_ - at < igtl::kHeaderBytes) break;
-      const unsigned char* header = buffer_.data() + at;
-      const std::uint64_t version = igtl::get_be(header, 2);
-      const std::uint64_t body_size = igtl::get_be(header + 42, 8);
-      if (version < 1 || version > 2 || body_size > kMaxBodyBytes) {
-        // Not OpenIGTLink, or a version we cannot frame: the stream cannot be resynchronised.
-        crc_error_this_read_ = true;
-        peer_gone = true;
-        break;
-      }
-      if (body_size > buffer_.size() - igtl::kHeaderBytes) {  // an IMAGE or similar: not for us
-        ++messages_;
-        at += igtl::kHeaderBytes;
-        skip_bytes_ = body_size;
-        continue;
-      }
-      if (buffered_ - at < igtl::kHeaderBytes + body_size) break;
-      handle_message(header, header + igtl::kHeaderBytes, static_cast<std::size_t>(body_size));
-      at += igtl::kHeaderBytes + static_cast<std::size_t>(body_size);
-    }
-    std::memmove(buffer_.data(), buffer_.data() + at, buffered_ - at);
-    buffered_ -= at;
-  }
+  // Messages already received are framed even when the peer has gone since.
+  const bool peer_there = receive();
+  const bool stream_ok = frame_messages();
 
   if (new_sample_) {
     current_.timestamp_s = t_now_s;  // the session clock: device clocks are not ours
   }
-  if (peer_gone) {
+  if (!peer_there || !stream_ok) {
     drop_connection();
     last_attempt_s_ = t_now_s;
     return ReadStatus::disconnected;

@@ -274,6 +274,76 @@ TEST_F(IgtlConnected, GarbageDropsTheConnectionInsteadOfStallingIt) {
   EXPECT_NEAR(sample.insertion_depth_m, 0.12, 1e-6);  // nothing was served from the garbage
 }
 
+// Issue 28.11: a peer floods transforms (a thread sends 20,000, 2.1 MB, as fast as loopback takes
+// them). Each read() receives at most one buffer's worth and decodes one transform, the newest it
+// has; the older ones are counted as stale. Before, one read() parsed every message of up to 1 MiB.
+TEST_F(IgtlConnected, AFloodIsReadInBoundedStepsAndTheNewestTransformWins) {
+  constexpr int kMessages = 20000;
+  const auto depth_of = [](int i) { return 0.05 + 1e-5 * i; };  // the depth names the message
+  std::vector<unsigned char> flood;
+  for (int i = 0; i < kMessages; ++i) {
+    const auto m = transform_for(depth_of(i), 0.0);
+    flood.insert(flood.end(), m.begin(), m.end());
+  }
+  std::thread sender([&] { server.send(flood); });
+  DeviceSample sample;
+  int reads = 0, served = 0;
+  const double deadline = now_s() + kTimeout;
+  while (device.message_count() < static_cast<std::uint64_t>(kMessages) && now_s() < deadline) {
+    const ReadStatus status = device.read(now_s(), sample);
+    ++reads;
+    const auto& work = device.last_read_work();
+    ASSERT_LE(work.bytes_received, igtl::kMaxBytesPerRead);
+    ASSERT_LE(work.messages_decoded, 1) << "only the newest transform of a read is decoded";
+    if (status == ReadStatus::ok) {
+      ++served;
+      // The newest message framed so far is the one served.
+      ASSERT_NEAR(sample.insertion_depth_m, depth_of(static_cast<int>(device.message_count()) - 1), 2e-6);
+    } else {
+      ASSERT_EQ(status, ReadStatus::no_data);
+    }
+  }
+  sender.join();
+  ASSERT_EQ(device.message_count(), static_cast<std::uint64_t>(kMessages));
+  EXPECT_NEAR(sample.insertion_depth_m, depth_of(kMessages - 1), 2e-6);
+  EXPECT_EQ(device.stale_transform_count(), static_cast<std::uint64_t>(kMessages - served));
+  EXPECT_GE(reads, static_cast<int>(flood.size() / igtl::kMaxBytesPerRead)) << "more than a buffer per read";
+  EXPECT_EQ(device.crc_error_count(), 0u);
+}
+
+// STRING and STATUS are decoded in order within the budget; past it they wait for the next read(),
+// so the last jaw opening and a fault at the end of a flood of them are not lost.
+TEST_F(IgtlConnected, AFloodOfStringsIsDecodedWithinTheBudgetAndAFaultAtItsEndIsKept) {
+  std::vector<unsigned char> flood = transform_for(0.12, 0.0);
+  constexpr int kStrings = 2000;
+  for (int i = 1; i <= kStrings; ++i) {
+    const auto m = igtl::encode_string("Tool", "jaw=" + std::to_string(i / double(kStrings)) + ";buttons=" + std::to_string(i));
+    flood.insert(flood.end(), m.begin(), m.end());
+  }
+  const auto fault = igtl::encode_status("Tool", 8, "flooded");
+  flood.insert(flood.end(), fault.begin(), fault.end());
+  std::thread sender([&] { server.send(flood); });
+  DeviceSample sample;
+  ReadStatus status = ReadStatus::no_data;
+  int reads = 0;
+  const double deadline = now_s() + kTimeout;
+  while (status != ReadStatus::fault && now_s() < deadline) {
+    status = device.read(now_s(), sample);
+    ++reads;
+    ASSERT_LE(device.last_read_work().messages_decoded, igtl::kMaxDecodedPerRead);
+    ASSERT_LE(device.last_read_work().bytes_received, igtl::kMaxBytesPerRead);
+  }
+  sender.join();
+  ASSERT_EQ(status, ReadStatus::fault);
+  EXPECT_EQ(device.last_status_message(), "flooded");
+  EXPECT_EQ(device.message_count(), static_cast<std::uint64_t>(kStrings + 2));
+  EXPECT_GE(reads, (kStrings + 2) / igtl::kMaxDecodedPerRead) << "the budget held";
+  server.send(concat({igtl::encode_status("Tool", 1, ""), transform_for(0.13, 0.0)}));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  EXPECT_EQ(sample.buttons, static_cast<std::uint32_t>(kStrings)) << "every string was applied, in order";
+  EXPECT_EQ(sample.jaw_opening, 1.0);
+}
+
 TEST(IgtlDevice, FiltersByDeviceNameAndSkipsOtherTypesAndVersion2Headers) {
   LoopbackServer server;
   IgtlConfig config = config_for(server);

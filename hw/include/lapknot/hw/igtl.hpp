@@ -16,10 +16,19 @@
 //              convention; standard OpenIGTLink has no jaw.
 //   STATUS     code u16 (1 = OK), subcode i64, error name char[20], message: any code other than
 //              1 latches a fault until a STATUS with code 1 arrives.
-// Other message types are skipped. A message with a bad CRC is dropped and that read() returns
-// fault. read() never blocks: it drains the socket without waiting, parses in a fixed buffer, and
-// when the connection drops returns disconnected and retries connect() (non-blocking) every
-// reconnect_interval_s. write() sends nothing: a tracker has no motors, so limits() allows 0 N.
+// Other message types, and messages for another device name, are skipped. A decoded message with
+// a bad CRC is dropped and that read() returns fault. read() never blocks: it receives what the
+// socket holds without waiting, parses in a fixed buffer, and when the connection drops returns
+// disconnected and retries connect() (non-blocking) every reconnect_interval_s. write() sends
+// nothing: a tracker has no motors, so limits() allows 0 N.
+//
+// Bounded work (issue 28.11: a peer flooding TRANSFORMs made every read() parse some 10,000
+// messages, and the 1 kHz loop ran at 1/8 real time). One read() receives at most kMaxBytesPerRead
+// bytes (one fill of the buffer) and walks the headers of the complete messages in them, but
+// CRC-checks and decodes at most kMaxDecodedPerRead: of the TRANSFORMs only the newest, the older
+// ones being stale (dropped unchecked, counted in stale_transform_count()); STRING and STATUS in
+// order, and once the budget is spent the rest waits in the buffer for the next read(), so no
+// fault is lost. TCP flow control slows a peer that sends faster than that.
 #include <lapknot/hw/device.hpp>
 
 #include <sys/socket.h>
@@ -27,6 +36,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace lapknot::hw {
@@ -34,6 +44,9 @@ namespace lapknot::hw {
 namespace igtl {
 
 inline constexpr std::size_t kHeaderBytes = 58;
+// The work of one read() (see above): bytes received, and messages CRC-checked and decoded.
+inline constexpr std::size_t kMaxBytesPerRead = 1u << 16;
+inline constexpr int kMaxDecodedPerRead = 16;
 
 // CRC-64/ECMA-182: polynomial 0x42F0E1EBA9EA3693, MSB first, initial value 0, no final xor.
 std::uint64_t crc64(const void* data, std::size_t size);
@@ -82,9 +95,20 @@ class IgtlDevice final : public InstrumentDevice {
   const DeviceLimits& limits() const override { return config_.limits; }
   void close() override;
 
+  // What the last read() did: bytes received, message headers walked, messages CRC-checked and
+  // decoded (at most igtl::kMaxBytesPerRead and igtl::kMaxDecodedPerRead).
+  struct ReadWork {
+    std::size_t bytes_received = 0;
+    int messages_framed = 0;
+    int messages_decoded = 0;
+  };
+
   bool connected() const { return state_ == State::connected; }
   std::uint64_t crc_error_count() const { return crc_errors_; }
-  std::uint64_t message_count() const { return messages_; }
+  std::uint64_t message_count() const { return messages_; }  // every message framed, decoded or not
+  // TRANSFORMs dropped undecoded because a newer one came in the same read().
+  std::uint64_t stale_transform_count() const { return stale_transforms_; }
+  const ReadWork& last_read_work() const { return work_; }
   std::uint64_t reconnect_count() const { return reconnects_; }
   // The last STATUS error text (fixed buffer, no allocation in read()).
   std::string last_status_message() const { return std::string(status_message_.data()); }
@@ -93,7 +117,12 @@ class IgtlDevice final : public InstrumentDevice {
   enum class State { closed, connecting, connected };
   void drop_connection();
   bool start_connect();  // false if the attempt failed at once
-  void handle_message(const unsigned char* header, const unsigned char* body, std::size_t body_size);
+  bool receive();         // false if the peer has gone
+  bool frame_messages();  // false if the stream is not OpenIGTLink
+  bool crc_ok(const unsigned char* header, const unsigned char* body, std::size_t body_size);
+  void decode_transform(const unsigned char* header, const unsigned char* body, std::size_t body_size);
+  void decode_other(std::string_view type, const unsigned char* header, const unsigned char* body,
+                    std::size_t body_size);
   std::string source() const;
 
   IgtlConfig config_;
@@ -114,6 +143,8 @@ class IgtlDevice final : public InstrumentDevice {
   std::uint64_t crc_errors_ = 0;
   std::uint64_t messages_ = 0;
   std::uint64_t reconnects_ = 0;
+  std::uint64_t stale_transforms_ = 0;
+  ReadWork work_;
 };
 
 }  // namespace lapknot::hw
