@@ -319,6 +319,7 @@ struct TyingPolicy::Impl {
   std::array<Hand, 2> hands;
   std::array<std::unique_ptr<PolicyDevice>, 2> devices;
   int nodes = 0;
+  int hole_node = 0;                // the tail's hole in the pad: the tail is the thread beyond it
   Vec3 origin = Vec3::Zero();       // between the pad's marks: where the knot is laid down
   Vec3 hole_long = Vec3(-0.005, 0, 0);
   CLoop cloop;
@@ -371,7 +372,6 @@ struct TyingPolicy::Impl {
     // The tail: the thread beyond the node nearest the short tail's hole (the second mark).
     const Vec3 hole_short = scene.environment->pad && scene.environment->pad->marks.size() >= 2
                                 ? scene.environment->pad->marks[1] : Vec3(0.005, 0, 0);
-    int hole_node = 0;
     for (int n = 0; n < nodes; ++n) {
       if ((thread[n] - hole_short).norm() < (thread[hole_node] - hole_short).norm()) hole_node = n;
     }
@@ -603,14 +603,17 @@ struct TyingPolicy::Impl {
       // in, too little tail comes through the loop and the throw does not form (seen in the
       // single throw: 4 of 5 grasps two links in tied nothing).
       const int aimed = nodes - 1 - from_end;
-      const int held_node = held[0];
+      int held_node = held[0];
       if (held_node >= aimed - 1) return;
+      // Anything but the tail (the long end, the wrap) is let go and the tail taken afresh.
+      const bool tail = held_node > hole_node + 4;
+      if (!tail) held_node = -1;
       if (log.retried_grasps >= kMaxGraspRetries * (k + 1)) {
         note("throw " + std::to_string(k + 1) + ": the tail is not taken where aimed; goes on");
         return;
       }
       ++log.retried_grasps;
-      note("throw " + std::to_string(k + 1) + (held_node < 0 ? ": missed the tail" : ": took the tail too far in") +
+      note("throw " + std::to_string(k + 1) + (held[0] < 0 ? ": missed the tail" : !tail ? ": took the long end, not the tail" : ": took the tail too far in") +
            "; takes it again");
       Hand& l = hands[0];
       if (held_node >= 0) {
@@ -629,8 +632,8 @@ struct TyingPolicy::Impl {
         });
         return;
       }
-      jaws(0, kHold + 0.25, 0.15);
-      line(0, l.grip - l.axis_at(l.grip) * approach_back + Vec3(0, 0, 0.002), 0.3);
+      jaws(0, kHold + 0.35, 0.15);  // past release_above: what it holds is let go
+      line(0, l.grip - l.axis_at(l.grip) * std::max(approach_back, 0.004) + Vec3(0, 0, 0.002), 0.3);
       phase_next("take the tail again", [this, from_end, take_along, approach_back, approach_up, approach_s, k] {
         take_tail(from_end, take_along, approach_back, approach_up, approach_s, k, false);
       });
@@ -801,7 +804,7 @@ struct TyingPolicy::Impl {
     phase("wrap", [this, t, k, p, centre] {
       hesitate();
       const double turn = orbit_sense(t, k) * (2 * M_PI * t.wraps + p.over_deg * M_PI / 180);
-      *centre = circle_left_jaws(p.wrap_along, p.orbit, turn, 0.5, 1.1 + 0.5 * (t.wraps - 1));
+      *centre = circle_left_jaws(p.wrap_along, p.orbit, turn, 0.5, 1.8 + 0.6 * (t.wraps - 1));
     });
     phase("slack", [this, p, centre] { line(1, grip_after(1) + p.slack * (*centre - grip_after(1)), 0.3); });
     phase("open", [this, p] {
