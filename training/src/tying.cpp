@@ -234,6 +234,9 @@ constexpr double kHold = 0.25;        // the left's jaws on the tail
 constexpr double kDropped = 0.6;      // jaws that let the tail slip (above release_above, 0.3)
 constexpr double kReleaseBack = 0.012, kReleaseLift = 0.005, kReleaseDwell = 0.5, kTakeBackOff = 0.006;
 constexpr int kMaxGraspRetries = 2;
+// A hand stops a move where the links beside its grasp pass this fraction of the breaking load (0.5: 15.5 N for 3-0 nylon). Without it, 1 of 8 expert square knots tore its
+// tail's stub as the second loop slid off the jaws over it; with it, none.
+constexpr double kGuard = 0.5;
 constexpr double kRollRate = 6.0;     // rad/s, the fastest the jaws are turned
 constexpr double kTick = 1e-3;        // s, the loop's tick (the policy plans one sample a tick)
 
@@ -252,6 +255,7 @@ struct Move {
   double radius = 0, phi0 = 0, phi1 = 0;
   double jaw_to = 0;                           // jaws
   double stop_force = 0;                       // > 0: the move stops when the felt force passes it
+  double stop_drag = 0;                        // > 0: ... or the thread's tension in the jaws
   // Set when the move starts.
   bool started = false;
   double t0 = 0;
@@ -325,12 +329,14 @@ struct TyingPolicy::Impl {
   CLoop cloop;
   DoubleFirst double_first;
   bool finished = false;
+  double guard_N = 1e9;             // see line(): a fraction of the thread's breaking load
 
   // What the policy sees, from the last tick.
   double now = 0;
   std::vector<Vec3> thread;
   std::array<int, 2> held{-1, -1};
   std::array<double, 2> felt{0, 0};  // N, the force fed back, low-passed over about 10 ms
+  std::array<double, 2> drag{0, 0};  // N, the highest tension of the links beside the held node
   bool torn = false;
 
   struct Phase {
@@ -382,6 +388,7 @@ struct TyingPolicy::Impl {
                                                   std::to_string(tail * 1e3) + " mm");
     }
     cloop = tail > 0.027 ? long_tail_cloop() : short_tail_cloop();
+    guard_N = kGuard * scene.model.breaking_load;
     plan_throws();
   }
 
@@ -417,6 +424,9 @@ struct TyingPolicy::Impl {
     m.to = to;
     m.duration = duration * tempo();
     m.stop_force = stop_force;
+    // A hand stops where the thread pulls back hard at its grasp: an expert's feel for a suture
+    // near its breaking load (a tearing pull goes on regardless).
+    m.stop_drag = stop_force >= 1e3 ? 0 : guard_N;
     hands[static_cast<std::size_t>(i)].moves.push_back(std::move(m));
   }
   void live_line(int i, std::function<Vec3()> target, double duration) {
@@ -483,7 +493,10 @@ struct TyingPolicy::Impl {
         case Move::Kind::jaws: h.jaw = m.jaw_from + s * (m.jaw_to - m.jaw_from); break;
         case Move::Kind::hold: break;
       }
-      const bool stopped = m.stop_force > 0 && felt[static_cast<std::size_t>(h.index)] >= m.stop_force;
+      const std::size_t i = static_cast<std::size_t>(h.index);
+      // Its own grasp's drag: stopped on the other's too, the single throw tied less often (12 of
+      // 16 long-end seeds, against 15).
+      const bool stopped = (m.stop_force > 0 && felt[i] >= m.stop_force) || (m.stop_drag > 0 && drag[i] >= m.stop_drag);
       if (tau < 1.0 && !stopped) break;
       h.moves.pop_front();
     }
@@ -857,6 +870,17 @@ struct TyingPolicy::Impl {
       }
       double& felt_i = felt[static_cast<std::size_t>(i)];
       felt_i += 0.1 * (f - felt_i);  // about 10 ms at 1 kHz
+      // And the drag of the thread in the jaws: the tension of the links beside the held node
+      // (a stub caught in a sliding loop tugs at the jaws though the grasp force stays low).
+      double pull = 0;
+      const int h = held[static_cast<std::size_t>(i)];
+      if (h >= 0) {
+        const physics::ThreadModel& model = loop.simulator().model();
+        for (int link = std::max(0, h - 3); link <= std::min(model.node_count - 2, h + 2); ++link) {
+          if (loop.state().intact(link)) pull = std::max(pull, physics::link_tension(model, loop.state(), link));
+        }
+      }
+      drag[static_cast<std::size_t>(i)] = pull;
       log.peak_felt_N = std::max(log.peak_felt_N, f);
     }
     if (finished) return;
