@@ -1,5 +1,6 @@
 #include "lapknot/training/attempt.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <sstream>
@@ -113,6 +114,21 @@ db::ProgressRecord progress_record(db::Id trainee, const curriculum::ExerciseSta
   if (s.progress.proficient) p.attempts_to_proficiency = s.progress.attempts_to_proficiency;
   return p;
 }
+// When an attempt starts: now, or when the trainee's latest attempt ended if that is later. A
+// session run faster than real time (the virtual trainee, an unpaced script) ends, by its
+// simulated length, after the wall clock has moved on less; without this a short attempt made
+// after a long one was stored as ending first, and every list ordered by end time (pass history,
+// proficiency, learning curves) had the two the wrong way round. One person makes one attempt
+// after another, so the attempts of a trainee follow one another in time.
+std::chrono::system_clock::time_point attempt_start(db::Database& database, db::Id trainee_id) {
+  auto start = std::chrono::system_clock::now();
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee_id;
+  for (const db::Attempt& attempt : database.list_attempts(filter)) {
+    start = std::max(start, attempt.record.ended_at);
+  }
+  return start;
+}
 }  // namespace
 
 std::string recording_checksum(const std::string& recording_path) {
@@ -149,7 +165,7 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   TrainResult result;
   result.exercise_id = exercise.id;
   std::filesystem::create_directories(options.recordings_dir);
-  const auto started = std::chrono::system_clock::now();
+  const auto started = attempt_start(database, trainee.id);
   const auto stamp = std::chrono::duration_cast<std::chrono::milliseconds>(started.time_since_epoch()).count();
   result.recording_path = (options.recordings_dir / ("trainee-" + std::to_string(trainee.id) + "-" + file_name_part(exercise.id) +
                                                      "-" + std::to_string(stamp) + ".lkrec")).string();
