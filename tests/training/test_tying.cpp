@@ -7,6 +7,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "input_error_of.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/training/tying.hpp"
 
@@ -28,17 +29,7 @@ std::string write_file(const std::string& name, const std::string& text) {
   return path;
 }
 
-// The InputError a call throws (fails the test when it throws none).
-template <typename F>
-InputError error_of(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no InputError";
-  return InputError("", "", "");
-}
+using test_support::error_of;
 }  // namespace
 
 TEST(ThrowPlan, KnotNamesAreTheirThrows) {
