@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# README command 1: install what is missing, build, and run the demo (scripted instruments, SQLite in
+# README command 1: install what is missing, build, and run the demo (scripted instruments and virtual trainees, SQLite in
 # a local file). Extra arguments go to `lapknot demo`.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -11,6 +11,7 @@
 #include "db_cli.hpp"
 #include "lapknot/db/report.hpp"
 #include "lapknot/training/attempt.hpp"
+#include "lapknot/training/cohort.hpp"
 #include "training_cli.hpp"
 
 namespace lapknot::cli::demo_command {
@@ -32,18 +33,66 @@ void print_attempt(const db::Trainee& trainee, int k, const training::TrainResul
   std::printf("\n");
 }
 
+int whole_option(const std::string& text, const std::string& option, int min, int max) {
+  const auto value = parse_whole_number(text);
+  if (!value || *value < min || *value > max) {
+    throw InputError("command line", option, "expects a whole number from " + std::to_string(min) + " to " + std::to_string(max) +
+                                                 ", got '" + text + "'");
+  }
+  return static_cast<int>(*value);
+}
+
+void print_cohort_member(const training::SyntheticTrainee& t, const training::CohortMember& m) {
+  for (const auto& curve : m.curves) {
+    std::printf("demo: %-24s %s: %s", t.name.c_str(), curve.exercise_id.c_str(),
+                curve.scores.empty() ? "no attempts" : training::curve_text(curve).c_str());
+    if (curve.attempts_to_proficiency > 0) std::printf("; proficient at attempt %d", curve.attempts_to_proficiency);
+    else if (curve.proficient) std::printf("; proficient before");
+    else if (!curve.skipped.empty()) std::printf("; %s", curve.skipped.c_str());
+    else std::printf("; not yet proficient");
+    if (!curve.skill_names.empty()) std::printf("; skill %s -> %s", curve.skill_names.front().c_str(), curve.skill_names.back().c_str());
+    std::printf("\n");
+  }
+}
+
+void train_synthetic_cohort(db::Database& database, const curriculum::Curriculum& ties, const std::vector<std::string>& exercises,
+                            int max_attempts, std::uint64_t seed, const std::string& db_path) {
+  const auto started = std::chrono::steady_clock::now();
+  const std::vector<training::SyntheticTrainee> cohort = training::demo_cohort(seed);
+  std::printf("demo: synthetic cohort: %zu virtual trainees (learning rate in attempts, plateau), up to %d attempts an exercise;"
+              " scores per attempt, P = passed\n", cohort.size(), max_attempts);
+  training::CohortOptions options;
+  options.cohort = "demo-cohort";
+  options.exercise_ids = exercises;
+  options.max_attempts = max_attempts;
+  options.recordings_dir = recordings_dir(db_path);
+  for (const training::SyntheticTrainee& t : cohort) {
+    // One at a time, so each learning curve is printed as soon as it is done.
+    const auto members = training::train_cohort(database, ties, {t}, options);
+    print_cohort_member(t, members.front());
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::printf("demo: synthetic cohort trained in %.0f s\n", seconds);
+}
+
 int demo(const Args& input) {
   Args args = input;
   const std::string out_dir = take_option(args, "--out", "demo-output");
   const int repeats = static_cast<int>(parse_number(take_option(args, "--attempts", "5"), "--attempts", 1, 50));
+  const std::string cohort_exercises = take_option(args, "--cohort-exercises", "tie-single-throw");
+  const int cohort_attempts = whole_option(take_option(args, "--cohort-attempts", "8"), "--cohort-attempts", 1, 30);
+  const std::uint64_t cohort_seed = parse_seed_option(take_option(args, "--cohort-seed", "1"), "--cohort-seed");
   expect_positionals(args, 0, "no positional arguments");
+  // Every input is checked before the old demo goes.
+  const curriculum::Curriculum c = curriculum::load_curriculum(default_curriculum());
+  const curriculum::Curriculum ties = curriculum::load_curriculum(std::string(LAPKNOT_SOURCE_DIR) + "/data/curricula/instrument-ties.json");
+  const std::vector<std::string> synthetic_exercises = training::cohort_exercise_ids(cohort_exercises, ties);
   std::filesystem::create_directories(out_dir);
   const std::string db_path = out_dir + "/lapknot-demo.db";
   // A fresh demo each time: the old demo database and its recordings go.
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_path + suffix);
   std::filesystem::remove_all(recordings_dir(db_path));
 
-  const curriculum::Curriculum c = curriculum::load_curriculum(default_curriculum());
   return run_with_database_errors([&] {
     db::Database database = open_database(db_path, DatabaseUse::kCreate);
     const db::Trainee expert = database.add_trainee({"Alex Expert (demo)", "demo-cohort", std::string("demo-expert")});
@@ -62,7 +111,6 @@ int demo(const Args& input) {
     }
     // The square knot, tied by instruments in the full simulation (data/curricula/instrument-ties.json,
     // tools/make_ties.py): once by each; the expert's tie is the novice's economy-of-motion reference.
-    const curriculum::Curriculum ties = curriculum::load_curriculum(std::string(LAPKNOT_SOURCE_DIR) + "/data/curricula/instrument-ties.json");
     training::TrainResult expert_tie;
     for (const auto& [trainee, name] : {std::pair{expert, "tie-square"}, std::pair{novice, "tie-square-novice"}}) {
       training::TrainOptions options;
@@ -74,6 +122,7 @@ int demo(const Args& input) {
       print_attempt(trainee, 1, r);
       if (trainee.id == expert.id) expert_tie = std::move(r);
     }
+    if (!synthetic_exercises.empty()) train_synthetic_cohort(database, ties, synthetic_exercises, cohort_attempts, cohort_seed, db_path);
     const std::string report_path = out_dir + "/cohort-report.html";
     std::ofstream report(report_path);
     db::write_html(db::build_cohort_report(database, "demo-cohort"), report);
@@ -85,12 +134,19 @@ int demo(const Args& input) {
   });
 }
 
-const Registrar registrar({"demo", "the demo: two trainees train the first exercise and tie the square knot; cohort report",
-                           "usage: lapknot demo [--out DIR] [--attempts N]\n\n"
+const Registrar registrar({"demo", "the demo: two trainees train the first exercise and tie the square knot; a synthetic cohort learns the single throw; cohort report",
+                           "usage: lapknot demo [--out DIR] [--attempts N] [--cohort-exercises IDS|all|none] [--cohort-attempts N]\n"
+                           "                    [--cohort-seed N]\n\n"
                            "Creates DIR/lapknot-demo.db (default DIR: ./demo-output), adds an expert and a novice demo\n"
                            "trainee, has each train the curriculum's first exercise N times (default 5) with scripted\n"
                            "instruments, then tie the square knot once (data/curricula/instrument-ties.json, the\n"
-                           "expert's tie the novice's economy-of-motion reference), and writes DIR/cohort-report.html.",
+                           "expert's tie the novice's economy-of-motion reference). Then a synthetic cohort of four virtual\n"
+                           "trainees (a fast and a slow learner, one who plateaus half way to expert, one already expert;\n"
+                           "seeded by --cohort-seed, default 1) trains --cohort-exercises (default tie-single-throw; comma-\n"
+                           "separated ids of instrument-ties.json, all, or none) with the tying policy, each attempt at the\n"
+                           "skill of its place on the trainee's learning curve, until proficient or N attempts an exercise\n"
+                           "(--cohort-attempts, 1-30, default 8), printing each learning curve. The other exercises take\n"
+                           "10-25 s an attempt. Writes DIR/cohort-report.html with every trainee.",
                            demo});
 
 }  // namespace
