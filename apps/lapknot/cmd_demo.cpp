@@ -59,8 +59,8 @@ void train_synthetic_cohort(db::Database& database, const curriculum::Curriculum
                             int max_attempts, std::uint64_t seed, const std::string& db_path) {
   const auto started = std::chrono::steady_clock::now();
   const std::vector<training::SyntheticTrainee> cohort = training::demo_cohort(seed);
-  std::printf("demo: synthetic cohort: %zu virtual trainees (learning rate in attempts, plateau), up to %d attempts an exercise;"
-              " scores per attempt, P = passed\n", cohort.size(), max_attempts);
+  std::printf("demo: synthetic cohort: %zu virtual trainees, up to %d attempt%s an exercise; scores per attempt, P = passed\n",
+              cohort.size(), max_attempts, max_attempts == 1 ? "" : "s");
   training::CohortOptions options;
   options.cohort = "demo-cohort";
   options.exercise_ids = exercises;
