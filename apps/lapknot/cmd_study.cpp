@@ -5,6 +5,10 @@
 #include "command.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/engine/study.hpp"
+#include "lapknot/training/validity.hpp"
+#include "db_cli.hpp"
+#include "parallel.hpp"
+#include "training_cli.hpp"
 
 namespace lapknot::cli::study_command {
 namespace {
@@ -20,10 +24,49 @@ const char* const kUsage =
     "120 and 1,000 nodes. Writes into DIR (default study-out):\n"
     "  study.csv, study-SCENE.svg (error against run time, log-log), study.md (tables),\n"
     "  stability.csv, stability.svg, stability.md\n"
-    "--quick: the reduced CI grid (seconds). The full run takes a few minutes.";
+    "--quick: the reduced CI grid (seconds). The full run takes a few minutes.\n\n"
+    "usage: lapknot study validity [--exercise ID] [--curriculum FILE] [--trainees N] [--jobs J] [--out FILE]\n\n"
+    "The virtual trainee's expert, intermediate and novice profiles (N seeds each, default 20) tie the\n"
+    "exercise (default tie-single-throw of --curriculum); prints each profile's pass rate and, per\n"
+    "metric and for the score, expert against novice: the means, Cohen's d and the ROC AUC.";
+
+// `lapknot study validity`: the synthetic cohort's expert, intermediate and novice attempts at one
+// exercise, and how well the scores separate them (training/validity.hpp; docs/validity.md).
+int run_validity(Args args) {
+  args.erase(args.begin());
+  const curriculum::Curriculum c = load_curriculum_option(args);
+  const std::string exercise_id = take_option(args, "--exercise", "tie-single-throw");
+  const int trainees = static_cast<int>(parse_number(take_option(args, "--trainees", "20"), "--trainees", 2, 1000));
+  const int threads = static_cast<int>(parse_number(take_option(args, "--jobs", "1"), "--jobs", 1, 256));
+  const std::string out = take_option(args, "--out");
+  expect_positionals(args, 0, "no positional arguments after validity");
+  const curriculum::Exercise& exercise = exercise_option(c, exercise_id);
+  const std::vector<std::string> profiles = {"expert", "intermediate", "novice"};
+  const std::size_t count = profiles.size() * static_cast<std::size_t>(trainees);
+  const auto attempts = run_in_order<training::ValidityAttempt>(
+      count, threads,
+      [&](std::size_t k) {
+        return training::validity_attempt(exercise, profiles[k / static_cast<std::size_t>(trainees)],
+                                          1 + k % static_cast<std::size_t>(trainees));
+      },
+      [](std::size_t, const training::ValidityAttempt& a) {
+        std::fprintf(stderr, "%s seed %llu: %.1f%s\n", a.profile.c_str(), static_cast<unsigned long long>(a.seed), a.score,
+                     a.passed ? " passed" : "");
+      });
+  const std::string text = "# Validity: " + exercise.id + ", " + std::to_string(trainees) + " virtual trainees a profile\n\n" +
+                           training::validity_markdown(training::summarise_validity(exercise.id, attempts));
+  if (out.empty()) {
+    std::cout << text;
+  } else {
+    study::write_file(out, text);
+    std::cout << "validity: " << count << " attempts -> " << out << "\n";
+  }
+  return kOk;
+}
 
 int run_study_command(const Args& input) {
   Args args = input;
+  if (!args.empty() && args[0] == "validity") return run_validity(args);
   if (wants_help(args)) {
     std::cout << kUsage << "\n";
     return kOk;

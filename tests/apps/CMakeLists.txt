@@ -87,3 +87,7 @@ foreach(damage missing_table missing_column review_out_of_range progress_counts 
   add_test(NAME cli.damaged_database.${damage}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/damaged_database.sh ${lapknot_cli} ${PROJECT_SOURCE_DIR}/data ${work} ${damage})
 endforeach()
+# The virtual trainee's commands refuse bad options by name (exit 2) before any session runs: a
+# throw plan that is none, a seed that is not a number, a cohort of one, an unknown exercise.
+add_test(NAME cli.virtual_trainee_bad_options
+         COMMAND sh -c "mkdir -p '${work}' && '${lapknot_cli}' ties ${CMAKE_SOURCE_DIR}/data/scenes/instrument-tie.json --tie 3R 2> '${work}/vt-err.txt'; test $? -eq 2 && grep -q -- '--tie: .3R. is not a throw plan' '${work}/vt-err.txt' && '${lapknot_cli}' run ${CMAKE_SOURCE_DIR}/data/scenes/instrument-tie.json --tie single --seed -4 2> '${work}/vt-err.txt'; test $? -eq 2 && grep -q -- '--seed: must be a whole number' '${work}/vt-err.txt' && '${lapknot_cli}' study validity --trainees 1 2> '${work}/vt-err.txt'; test $? -eq 2 && grep -q -- '--trainees: expects a number from 2' '${work}/vt-err.txt' && '${lapknot_cli}' study validity --exercise nope 2> '${work}/vt-err.txt'; test $? -eq 2 && grep -q -- '--exercise: no exercise .nope.' '${work}/vt-err.txt'")
