@@ -27,14 +27,16 @@ const char* const kUsage =
     "--quick: the reduced CI grid (seconds). The full run takes a few minutes.\n\n"
     "usage: lapknot study validity [--exercise ID] [--curriculum FILE] [--trainees N] [--jobs J] [--out FILE]\n\n"
     "The virtual trainee's expert, intermediate and novice profiles (N seeds each, default 20) tie the\n"
-    "exercise (default tie-single-throw of --curriculum); prints each profile's pass rate and, per\n"
+    "exercise (default tie-single-throw of --curriculum, default data/curricula/instrument-ties.json); prints each profile's pass rate and, per\n"
     "metric and for the score, expert against novice: the means, Cohen's d and the ROC AUC.";
 
 // `lapknot study validity`: the synthetic cohort's expert, intermediate and novice attempts at one
 // exercise, and how well the scores separate them (training/validity.hpp; docs/validity.md).
 int run_validity(Args args) {
   args.erase(args.begin());
-  const curriculum::Curriculum c = load_curriculum_option(args);
+  // The instrument ties by default: the exercises the virtual trainee ties.
+  const curriculum::Curriculum c = curriculum::load_curriculum(
+      take_option(args, "--curriculum", std::string(LAPKNOT_SOURCE_DIR) + "/data/curricula/instrument-ties.json"));
   const std::string exercise_id = take_option(args, "--exercise", "tie-single-throw");
   const int trainees = static_cast<int>(parse_number(take_option(args, "--trainees", "20"), "--trainees", 2, 1000));
   const int threads = static_cast<int>(parse_number(take_option(args, "--jobs", "1"), "--jobs", 1, 256));
