@@ -47,6 +47,9 @@ int read_application_id(Connection& connection) {
 }
 
 // What to do about a stored value that is out of its range.
+constexpr const char* kVersionRemedy =
+    "restore the file from a copy (a migration leaves PATH.v<N>.bak), or set PRAGMA user_version to the version of its "
+    "tables with the sqlite3 shell";
 constexpr const char* kContentRemedy =
     "correct the row with the sqlite3 shell or restore the file from a copy (a migration leaves PATH.v<N>.bak)";
 
@@ -666,6 +669,25 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
                      "schema version " + std::to_string(version) + " is newer than this lapknot supports (" +
                          std::to_string(kSchemaVersion) + "); use a newer lapknot or another --db");
   }
+  if (version < 0) {
+    throw InputError(path, "PRAGMA user_version",
+                     "is " + std::to_string(version) + ", not a lapknot schema version (0 to " + std::to_string(kSchemaVersion) +
+                         "); " + kVersionRemedy);
+  }
+  // A migration that fails on a file whose tables are not those of its user_version (the pragma
+  // set by hand, or a copy from another program) is the file's fault, not lapknot's.
+  const auto migrate = [&](Connection& target, const std::string& backup) {
+    try {
+      apply_migrations(target, version, kSchemaVersion);
+    } catch (const SqliteError& e) {
+      // Each migration is one transaction: the file is left at the last version that completed.
+      throw InputError(path, "PRAGMA user_version",
+                       "migration from schema version " + std::to_string(version) + " to " +
+                           std::to_string(kSchemaVersion) + " failed (" + e.what() +
+                           "): its tables are not those of schema version " + std::to_string(version) + "; " + kVersionRemedy +
+                           (backup.empty() ? std::string() : "; a copy of the original is at " + backup));
+    }
+  };
   // An empty file (0 bytes, or SQLite's header only) becomes a database only by a command that adds.
   if (options.read_only && version == 0) throw InputError(path, "", std::string("is empty: ") + kNoDatabase);
 
@@ -684,7 +706,7 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
     // A reader changes no file: an older file is migrated in a copy in memory, which refuses writes.
     if (version < kSchemaVersion) {
       connection = connection->copy_to_memory();
-      apply_migrations(*connection, version, kSchemaVersion);
+      migrate(*connection, "");
       connection->execute_script("PRAGMA foreign_keys = ON; PRAGMA query_only = ON");
     }
     return Database(std::move(connection));
@@ -707,17 +729,7 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
     }
   }
 
-  if (version < kSchemaVersion) {
-    try {
-      apply_migrations(*connection, version, kSchemaVersion);
-    } catch (const SqliteError& e) {
-      // Each migration is one transaction: the file is left at the last version that completed.
-      throw InputError(path, "PRAGMA user_version",
-                       "migration from schema version " + std::to_string(version) + " to " +
-                           std::to_string(kSchemaVersion) + " failed (" + e.what() + ")" +
-                           (backup.empty() ? std::string() : "; a copy of the original is at " + backup));
-    }
-  }
+  if (version < kSchemaVersion) migrate(*connection, backup);
   return Database(std::move(connection));
 }
 

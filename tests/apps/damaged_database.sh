@@ -90,6 +90,18 @@ case $case in
     [ ! -s e.db ] || fail "e.db is no longer empty"
     [ "$(ls e.db*)" = "e.db" ] || fail "a reader made files: $(ls e.db*)"
     ;;
+  user_version)
+    # Found by `lapknot fuzz database`: a user_version of -1 read strings from NULL (exit 4), and one
+    # older than the tables ran a migration that failed on them (exit 4, "table ... already exists").
+    new_database
+    edit "PRAGMA user_version = -1"
+    expect_refused "t.db: PRAGMA user_version: is -1, not a lapknot schema version" "$lapknot" trainee list --db t.db
+    expect_refused "t.db: PRAGMA user_version: is -1" "$lapknot" trainee add --name Bo --cohort c --db t.db
+    edit "PRAGMA user_version = 1"
+    expect_refused "t.db: PRAGMA user_version: migration from schema version 1 to" "$lapknot" progress --trainee 1 --db t.db
+    expect_refused "its tables are not those of schema version 1" "$lapknot" trainee add --name Bo --cohort c --db t.db
+    [ "$(sqlite3 t.db 'SELECT count(*) FROM trainees')" = 1 ] || fail "a trainee was added"
+    ;;
   readers_change_nothing)
     new_database
     cp t.db before.db
