@@ -30,6 +30,9 @@ bool all_finite(const DeviceSample& s) {
 }
 
 constexpr double kTwoPi = 6.283185307179586;
+// A jaw reading this far outside [0, 1] is a sensor a little off its calibration, used clamped;
+// further out it is not a jaw (before, a replayed 2.0 reached the instrument model, which threw).
+constexpr double kJawMargin = 0.05;
 
 }  // namespace
 
@@ -51,7 +54,8 @@ SampleFault SampleGuard::classify(ReadStatus status, const DeviceSample& sample,
   if (std::abs(direction_norm - 1.0) > 1e-3 ||
       sample.insertion_depth_m < limits_.min_insertion_m - config_.workspace_margin_m ||
       sample.insertion_depth_m > limits_.max_insertion_m + config_.workspace_margin_m ||
-      std::acos(std::clamp(cos_angle, -1.0, 1.0)) > limits_.max_angle_from_axis_rad + config_.workspace_margin_rad) {
+      std::acos(std::clamp(cos_angle, -1.0, 1.0)) > limits_.max_angle_from_axis_rad + config_.workspace_margin_rad ||
+      sample.jaw_opening < -kJawMargin || sample.jaw_opening > 1.0 + kJawMargin) {
     return SampleFault::out_of_workspace;
   }
   if (!have_good_) return SampleFault::none;
@@ -79,6 +83,7 @@ GuardVerdict SampleGuard::check(ReadStatus status, DeviceSample& sample, double 
   const bool new_sample = (status == ReadStatus::ok || status == ReadStatus::end_of_stream) &&
                           (!have_good_ || sample.timestamp_s > last_good_.timestamp_s);
   if (verdict.fault == SampleFault::none && new_sample) {
+    sample.jaw_opening = std::clamp(sample.jaw_opening, 0.0, 1.0);  // within kJawMargin: a calibration offset
     last_good_ = sample;
     have_good_ = true;
     last_advance_time_s_ = t_now_s;

@@ -148,6 +148,26 @@ TEST(SampleGuard, OutOfWorkspaceIsAFault) {
   EXPECT_EQ(guard.check(ReadStatus::ok, s, 0.001).fault, SampleFault::out_of_workspace);
 }
 
+// Found by `lapknot fuzz recording`: a replayed jaw of 2.0 passed the guard and the instrument
+// model threw out of the loop. Past 0.05 outside [0, 1] it is a fault; nearer, it is clamped.
+TEST(SampleGuard, JawOpeningOutsideItsRangeIsAFaultOrClamped) {
+  for (const double jaw : {-1.0, -0.06, 1.06, 2.0, 1e308}) {
+    SampleGuard guard(DeviceLimits{});
+    DeviceSample s;
+    s.jaw_opening = jaw;
+    EXPECT_EQ(guard.check(ReadStatus::ok, s, 0.0).fault, SampleFault::out_of_workspace) << jaw;
+    EXPECT_EQ(s.jaw_opening, DeviceSample{}.jaw_opening) << "the last good sample is held";
+  }
+  for (const auto& [jaw, used] : {std::pair{-0.04, 0.0}, std::pair{1.04, 1.0}, std::pair{0.3, 0.3}}) {
+    SampleGuard guard(DeviceLimits{});
+    DeviceSample s;
+    s.jaw_opening = jaw;
+    EXPECT_EQ(guard.check(ReadStatus::ok, s, 0.0).fault, SampleFault::none) << jaw;
+    EXPECT_EQ(s.jaw_opening, used);
+    EXPECT_EQ(guard.last_good().jaw_opening, used);
+  }
+}
+
 TEST(SampleGuard, ShortGapsAndRepeatedEndSamplesAreNotFaults) {
   SampleGuard guard(DeviceLimits{});
   DeviceSample s;

@@ -3,7 +3,8 @@
 //
 //   SampleGuard  checks each sample a device returns (non-finite numbers, a jump faster than the
 //                device allows, a timestamp that stops advancing, a disconnect or device fault,
-//                a pose outside the workspace). On a bad sample it holds the last good pose and
+//                a pose outside the workspace, a jaw opening more than 0.05 outside [0, 1];
+//                one less far outside is clamped into it). On a bad sample it holds the last good pose and
 //                reports a fault; the caller records an event when `fault_began` is set.
 //   ForceOutput  shapes the force the physics asks for: per-axis and norm clamp to the device's
 //                limits, a rate limit (N/s), and a ramp to zero within a set time on any fault.
