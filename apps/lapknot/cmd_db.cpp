@@ -1,17 +1,22 @@
 // `lapknot db migrate`: a site's history into the programme's central database (db/transfer.hpp).
+#include <chrono>
+#include <filesystem>
 #include <iostream>
+#include <set>
 
 #include "command.hpp"
 #include "db_cli.hpp"
 #include "lapknot/db/transfer.hpp"
 #include "recordings_cli.hpp"
+#include "training_cli.hpp"
 
 namespace lapknot::cli::db_command {
 namespace {
 
 const std::string kHelp =
     "usage: lapknot db migrate --from SOURCE --to DESTINATION\n"
-    "       lapknot db recordings [--db TARGET]\n\n"
+    "       lapknot db recordings [--db TARGET]\n"
+    "       lapknot db orphans [--db PATH] [--remove] [--older-than MINUTES]\n\n"
     "migrate  copies every curriculum, trainee, instructor, attempt, rescore, review and progress row\n"
     "         of SOURCE into DESTINATION, usually a site's SQLite file into the programme's central\n"
     "         PostgreSQL: lapknot db migrate --from lapknot.db --to postgresql://USER@HOST/DBNAME\n"
@@ -24,7 +29,12 @@ const std::string kHelp =
     "         each recording found at its path from here (run it where the recordings are).\n"
     "recordings  stores in a PostgreSQL database the recordings of its attempts that it lacks and\n"
     "         this machine has (e.g. after a train was interrupted between the attempt and its copy),\n"
-    "         so that rescore and review show --pictures work from any machine.\n";
+    "         so that rescore and review show --pictures work from any machine.\n"
+    "orphans  lists the recordings in the database's recordings folder (PATH.recordings/, or\n"
+    "         ./lapknot-recordings/ for PostgreSQL) that no stored attempt names: sessions killed\n"
+    "         before their attempt was stored. --remove deletes those last written more than\n"
+    "         --older-than minutes ago (default 60, 1-525600), so that a session still being\n"
+    "         recorded is never touched; newer ones are listed as possibly in progress.\n";
 
 void print_upload(const RecordingUpload& upload) {
   std::cout << "recordings: " << upload.stored << " stored, " << upload.already_there << " already there, "
@@ -57,7 +67,48 @@ int recordings(Args args) {
   return kOk;
 }
 
-int run(const Args& all) { return run_subcommand(all, kHelp, {{"migrate", migrate}, {"recordings", recordings}}); }
+int orphans(Args args) {
+  namespace fs = std::filesystem;
+  const std::string path = take_database_path(args);
+  const bool remove = take_flag(args, "--remove");
+  const std::string older_text = take_option(args, "--older-than", "60");
+  expect_positionals(args, 0, "no positional arguments");
+  const auto older_than_min = parse_whole_number(older_text);
+  if (!older_than_min || *older_than_min < 1 || *older_than_min > 525600) {
+    throw InputError("command line", "--older-than", "expects a whole number of minutes from 1 to 525600, got '" + older_text + "'");
+  }
+  auto database = open_database(path, remove ? DatabaseUse::kWrite : DatabaseUse::kRead);
+  const fs::path folder = recordings_dir(path);
+  std::set<fs::path> named;
+  std::error_code ec;
+  for (const auto& a : database.list_attempts()) named.insert(fs::weakly_canonical(a.record.recording_path, ec));
+  long listed = 0, removed = 0, recent = 0;
+  if (fs::is_directory(folder)) {
+    const auto now = fs::file_time_type::clock::now();
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      if (!entry.is_regular_file() || entry.path().extension() != ".lkrec") continue;
+      if (named.count(fs::weakly_canonical(entry.path(), ec))) continue;
+      ++listed;
+      const bool old_enough = now - entry.last_write_time() > std::chrono::minutes(*older_than_min);
+      if (!old_enough) ++recent;
+      std::cout << entry.path().string() << (old_enough ? "" : "  (written in the last " + older_text + " min: in progress?)");
+      if (remove && old_enough) {
+        fs::remove(entry.path());
+        ++removed;
+        std::cout << "  removed";
+      }
+      std::cout << "\n";
+    }
+  }
+  std::cout << "orphan recordings in " << folder.string() << ": " << listed << " (" << recent << " recent)";
+  if (remove) std::cout << ", " << removed << " removed";
+  std::cout << "\n";
+  return kOk;
+}
+
+int run(const Args& all) {
+  return run_subcommand(all, kHelp, {{"migrate", migrate}, {"recordings", recordings}, {"orphans", orphans}});
+}
 
 }  // namespace
 
