@@ -89,7 +89,7 @@ add_test(NAME cli.text_that_is_not_utf8_is_refused
 # file and the table or column (exit 3): before, exit 4, a report showing 500, `train` storing into
 # the damaged file, or a reader turning the empty file into a database. One ctest entry per case.
 foreach(damage missing_table missing_column review_out_of_range progress_counts damaged_index empty_file
-               readers_change_nothing)
+               user_version readers_change_nothing)
   add_test(NAME cli.damaged_database.${damage}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/damaged_database.sh ${lapknot_cli} ${PROJECT_SOURCE_DIR}/data ${work} ${damage})
 endforeach()
@@ -97,3 +97,16 @@ endforeach()
 # throw plan that is none, a seed that is not a number, a cohort of one, an unknown exercise.
 add_test(NAME cli.virtual_trainee_bad_options
          COMMAND sh -c "mkdir -p '${work}' && '${lapknot_cli}' ties ${CMAKE_SOURCE_DIR}/data/scenes/instrument-tie.json --tie 3R 2> '${work}/vt-err.txt'; test $? -eq 2 && grep -q -- '--tie: .3R. is not a throw plan' '${work}/vt-err.txt' && '${lapknot_cli}' run ${CMAKE_SOURCE_DIR}/data/scenes/instrument-tie.json --tie single --seed -4 2> '${work}/vt-err.txt'; test $? -eq 2 && grep -q -- '--seed: must be a whole number' '${work}/vt-err.txt' && '${lapknot_cli}' study validity --trainees 1 2> '${work}/vt-err.txt'; test $? -eq 2 && grep -q -- '--trainees: expects a number from 2' '${work}/vt-err.txt' && '${lapknot_cli}' study validity --exercise nope 2> '${work}/vt-err.txt'; test $? -eq 2 && grep -q -- '--exercise: no exercise .nope.' '${work}/vt-err.txt'")
+# Issue 28: a fuzz driver per input file kind, in its short mode (300 cases a kind, a few seconds
+# each); `lapknot fuzz KIND --cases 100000` is the long mode. Each passes only when every case ended
+# as a clean reject or an accept that worked; the self-test shows each other outcome is counted.
+foreach(kind scene trajectory curriculum result recording database)
+  add_test(NAME cli.fuzz.${kind} COMMAND ${lapknot_cli} fuzz ${kind} --cases 300 --seed 1)
+endforeach()
+add_test(NAME cli.fuzz.counts_every_outcome
+         COMMAND sh -c "mkdir -p '${work}' && rm -rf '${work}/fuzz-self' && '${lapknot_cli}' fuzz selftest --cases 10 --timeout 0.5 --keep '${work}/fuzz-self' > '${work}/fuzz-self.txt'; test $? -eq 1 && test -f '${work}/fuzz-self/selftest-case-3.txt' && grep -q 'selftest: 10 cases .*: 2 clean rejects, 2 accepted, 2 internal errors, 2 crashes, 2 hangs' '${work}/fuzz-self.txt' && grep -q 'case 3: crashes: signal Segmentation fault' '${work}/fuzz-self.txt' && '${lapknot_cli}' fuzz sceen 2> '${work}/fuzz-err.txt'; test $? -eq 2 && grep -q \"KIND: 'sceen' is not one of scene, trajectory, curriculum, result, recording, database, all\" '${work}/fuzz-err.txt'")
+# Issue 28.12: recordings no attempt names (a session killed before its attempt was stored) are
+# listed, and --remove deletes only those older than --older-than minutes, never the attempts' own.
+add_test(NAME cli.db_orphans_lists_and_removes_old_ones
+         COMMAND sh -c "${trained} && cd ${work}/rs && r=$(ls t.db.recordings/*.lkrec) && cp $r t.db.recordings/killed.lkrec && touch -d '2 hours ago' t.db.recordings/killed.lkrec && cp $r t.db.recordings/fresh.lkrec && '${lapknot_cli}' db orphans --db t.db > o1.txt && grep -q 'orphan recordings in t.db.recordings: 2 (1 recent)' o1.txt && '${lapknot_cli}' db orphans --db t.db --remove > o2.txt && grep -q 'killed.lkrec  removed' o2.txt && test ! -e t.db.recordings/killed.lkrec && test -e t.db.recordings/fresh.lkrec && test -e $r && '${lapknot_cli}' db orphans --db t.db --older-than 0 2> o3.txt; test $? -eq 2 && grep -q -- '--older-than: expects a whole number of minutes from 1 to 525600' o3.txt")
+set_tests_properties(cli.db_orphans_lists_and_removes_old_ones PROPERTIES RESOURCE_LOCK cli_work)
