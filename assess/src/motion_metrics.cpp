@@ -93,6 +93,56 @@ std::vector<double> moving_average(std::span<const double> values, std::span<con
   return out;
 }
 
+std::vector<double> lowpass_zero_phase(std::span<const double> values, std::span<const double> time, double cutoff_hz) {
+  const std::size_t n = std::min(values.size(), time.size());
+  std::vector<double> out(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(n));
+  const double rate = mean_sample_rate(time.first(n));
+  if (n < 3 || !(cutoff_hz > 0.0) || !(cutoff_hz < 0.45 * rate)) return out;
+  // Coefficients of H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2).
+  const double k = std::tan(std::numbers::pi * cutoff_hz / rate);
+  const double norm = 1.0 / (1.0 + std::numbers::sqrt2 * k + k * k);
+  const double b0 = k * k * norm, b1 = 2.0 * b0, b2 = b0;
+  const double a1 = 2.0 * (k * k - 1.0) * norm, a2 = (1.0 - std::numbers::sqrt2 * k + k * k) * norm;
+
+  // Odd reflection about each end: 2 x[0] - x[i] before, 2 x[n-1] - x[n-1-i] after.
+  const std::size_t pad = std::min(n - 1, static_cast<std::size_t>(std::ceil(5.0 * rate / cutoff_hz)));
+  std::vector<double> x(n + 2 * pad);
+  for (std::size_t i = 0; i < pad; ++i) x[i] = 2.0 * out[0] - out[pad - i];
+  std::copy(out.begin(), out.end(), x.begin() + static_cast<std::ptrdiff_t>(pad));
+  for (std::size_t i = 0; i < pad; ++i) x[pad + n + i] = 2.0 * out[n - 1] - out[n - 2 - i];
+
+  // Transposed direct form II, started in the steady state of its first input (DC gain 1).
+  auto run = [&](std::vector<double>& signal) {
+    const double first = signal.front();
+    double z1 = (1.0 - b0) * first, z2 = (b2 - a2) * first;
+    for (double& v : signal) {
+      const double in = v;
+      const double y = b0 * in + z1;
+      z1 = b1 * in - a1 * y + z2;
+      z2 = b2 * in - a2 * y;
+      v = y;
+    }
+  };
+  run(x);
+  std::reverse(x.begin(), x.end());
+  run(x);
+  std::reverse(x.begin(), x.end());
+  std::copy(x.begin() + static_cast<std::ptrdiff_t>(pad), x.begin() + static_cast<std::ptrdiff_t>(pad + n), out.begin());
+  return out;
+}
+
+std::vector<Vec3> lowpass_zero_phase(std::span<const Vec3> points, std::span<const double> time, double cutoff_hz) {
+  const std::size_t n = std::min(points.size(), time.size());
+  std::vector<Vec3> out(points.begin(), points.begin() + static_cast<std::ptrdiff_t>(n));
+  std::vector<double> axis(n);
+  for (int c = 0; c < 3; ++c) {
+    for (std::size_t i = 0; i < n; ++i) axis[i] = points[i][c];
+    const std::vector<double> filtered = lowpass_zero_phase(axis, time.first(n), cutoff_hz);
+    for (std::size_t i = 0; i < n; ++i) out[i][c] = filtered[i];
+  }
+  return out;
+}
+
 std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<const double> time, double threshold,
                                      double min_separation_s, double prominence) {
   const std::size_t n = std::min(speed.size(), time.size());

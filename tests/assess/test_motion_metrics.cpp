@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 namespace lapknot::assess {
@@ -151,6 +152,85 @@ TEST(MovingAverage, PreservesLinearSignalsAwayFromTheEnds) {
 TEST(MeanSampleRate, IsSamplesOverSpan) {
   EXPECT_NEAR(mean_sample_rate(uniform_time(1001, 0.001)), 1000.0, 1e-9);
   EXPECT_EQ(mean_sample_rate(std::vector<double>{1.0}), 0.0);
+}
+
+// The filter's gain at f, from a long sinusoid's amplitude in the middle (projected on sin and cos,
+// so a lag would show as a cos part): |H(f)|^2 of the forward-backward Butterworth.
+struct Response {
+  double gain = 0, quadrature = 0;
+};
+Response measured_response(double f, double cutoff, double rate) {
+  const int n = static_cast<int>(20.0 * rate);
+  const auto t = uniform_time(n, 1.0 / rate);
+  std::vector<double> x(n);
+  for (int i = 0; i < n; ++i) x[i] = std::sin(2 * kPi * f * t[i]);
+  const auto y = lowpass_zero_phase(x, t, cutoff);
+  double s = 0, c = 0, norm = 0;
+  for (int i = n / 4; i < 3 * n / 4; ++i) {  // whole periods are not needed: many periods average out
+    s += y[i] * std::sin(2 * kPi * f * t[i]);
+    c += y[i] * std::cos(2 * kPi * f * t[i]);
+    norm += std::sin(2 * kPi * f * t[i]) * std::sin(2 * kPi * f * t[i]);
+  }
+  return {s / norm, c / norm};
+}
+
+TEST(LowpassZeroPhase, GainIsTheSquaredButterworthResponseWithoutLag) {
+  const double rate = 1000, cutoff = 6;
+  // The bilinear transform pre-warped at the cut-off: exactly 1/2 there; elsewhere the analog
+  // 1 / (1 + (f/fc)^4) at the warped frequency tan(pi f / fs) / tan(pi fc / fs).
+  for (const double f : {1.0, 3.0, 6.0, 12.0, 25.0}) {
+    const double warped = std::tan(kPi * f / rate) / std::tan(kPi * cutoff / rate);
+    const double expected = 1.0 / (1.0 + std::pow(warped, 4));
+    const Response r = measured_response(f, cutoff, rate);
+    EXPECT_NEAR(r.gain, expected, 2e-3 + 1e-3 * expected) << f << " Hz";
+    EXPECT_NEAR(r.quadrature, 0.0, 2e-3) << f << " Hz: the filter lags";
+  }
+  EXPECT_NEAR(measured_response(6.0, 6.0, 1000).gain, 0.5, 2e-3);
+}
+
+TEST(LowpassZeroPhase, ConstantsAndStraightLinesPassUnchanged) {
+  const auto t = uniform_time(2000, 0.001);
+  std::vector<double> constant(t.size(), 0.0731), line(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) line[i] = 0.02 - 0.15 * t[i];
+  const auto c = lowpass_zero_phase(constant, t, 6.0);
+  const auto l = lowpass_zero_phase(line, t, 6.0);
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    ASSERT_NEAR(c[i], 0.0731, 1e-12) << i;
+    // The odd reflection continues the line; what is left is the start-up transient of a filter
+    // started in the steady state of a constant: the ramp's lag through one pass (slope x sqrt 2 /
+    // (2 pi fc), 5.6 mm) decayed over the 834-sample pad by the pole radius 0.9733: 5e-13 m.
+    ASSERT_NEAR(l[i], line[i], 1e-11) << i;
+  }
+}
+
+TEST(LowpassZeroPhase, CutoffNearNyquistOrTooFewSamplesReturnTheInput) {
+  const auto t = uniform_time(100, 0.01);  // 100 Hz
+  std::vector<double> x(t.size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = (i % 2) ? 1.0 : -1.0;
+  EXPECT_EQ(lowpass_zero_phase(x, t, 45.0), x);
+  EXPECT_EQ(lowpass_zero_phase(x, t, 0.0), x);
+  EXPECT_NE(lowpass_zero_phase(x, t, 44.0), x);
+  const std::vector<double> two = {1.0, 2.0};
+  EXPECT_EQ(lowpass_zero_phase(two, std::vector<double>{0.0, 0.001}, 6.0), two);
+}
+
+// The case: a 186 mm reach recorded at 1 kHz with 0.05 mm of white noise per axis. On the
+// raw samples the path doubles; filtered at 6 Hz it is the reach within 1%.
+TEST(LowpassZeroPhase, SensorNoiseNoLongerLengthensThePath) {
+  const int n = 3001;
+  const auto t = uniform_time(n, 0.001);
+  std::vector<Vec3> clean(n), noisy(n);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 5e-5);
+  for (int i = 0; i < n; ++i) {
+    const double tau = t[i] / 3.0, s = 10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5);  // minimum jerk
+    clean[i] = {0.186 * s, 0.0, 0.1};
+    noisy[i] = {clean[i][0] + noise(rng), clean[i][1] + noise(rng), clean[i][2] + noise(rng)};
+  }
+  EXPECT_NEAR(path_length(clean), 0.186, 1e-9);
+  EXPECT_GT(path_length(noisy), 2 * 0.186);
+  EXPECT_NEAR(path_length(lowpass_zero_phase(std::span<const Vec3>(noisy), t, 6.0)), 0.186, 0.01 * 0.186);
+  EXPECT_NEAR(path_length(lowpass_zero_phase(std::span<const Vec3>(clean), t, 6.0)), 0.186, 1e-4 * 0.186);
 }
 
 }  // namespace

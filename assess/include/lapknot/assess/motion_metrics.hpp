@@ -32,6 +32,16 @@ std::vector<double> tip_speed(std::span<const double> time, std::span<const Vec3
 // mean sample interval); the window shrinks at the ends. O(n) with a running sum.
 std::vector<double> moving_average(std::span<const double> values, std::span<const double> time, double window_s);
 
+// Zero-phase low-pass: a second-order Butterworth (bilinear transform, pre-warped so the cut-off is
+// exact) run forwards and then backwards, so there is no lag and the gain is |H|^2: 1 at DC, 1/2 at
+// `cutoff_hz`, 1 / (1 + (f/fc)^4) in between for f well below the sample rate. The sample rate is
+// the mean one. The ends are padded with the signal's odd reflection (five periods of the cut-off)
+// and the filter starts in its steady state, so a constant or a straight line passes unchanged.
+// A cut-off at or above 0.45 times the sample rate, or fewer than 3 samples, returns the input.
+std::vector<double> lowpass_zero_phase(std::span<const double> values, std::span<const double> time, double cutoff_hz);
+// The same per coordinate of a point track.
+std::vector<Vec3> lowpass_zero_phase(std::span<const Vec3> points, std::span<const double> time, double cutoff_hz);
+
 // Indices of speed peaks, in time order: maxima that stand at least `prominence` (m/s) above the
 // valleys on both sides (the tool is taken as at rest before and after the span), higher than
 // `threshold`, kept greedily from the highest so that no two are closer than `min_separation_s`.
