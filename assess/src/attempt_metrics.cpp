@@ -92,7 +92,21 @@ double add_instrument_metrics(MetricSet& set, int side, const InstrumentTrack& t
                               const MetricOptions& options, double& max_thread_force) {
   const Window w = window_of(track.time, interval);
   const auto time = slice(track.time, w);
-  const auto tip = slice(track.tip_position, w);
+  // The whole track is filtered, then cut to the task window: the filter's end effects stay at the
+  // ends of the recording, not at the grasp that starts the task.
+  const std::vector<Vec3> filtered_tip = lowpass_zero_phase(track.tip_position, track.time, options.position_lowpass_hz);
+  const auto tip = slice(filtered_tip, w);
+  // Tremor: what lies between the motion band and the sensor noise, the RMS distance between the
+  // positions filtered at tremor_band_hz and at position_lowpass_hz.
+  if (options.position_lowpass_hz > 0 && options.tremor_band_hz > options.position_lowpass_hz) {
+    const std::vector<Vec3> band_tip = lowpass_zero_phase(track.tip_position, track.time, options.tremor_band_hz);
+    const auto band = slice(band_tip, w);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < band.size() && i < tip.size(); ++i) {
+      for (int c = 0; c < 3; ++c) sum += (band[i][c] - tip[i][c]) * (band[i][c] - tip[i][c]);
+    }
+    set.set(prefixed(side, "tremor"), band.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(band.size())) * kMm, "mm");
+  }
 
   const double path = path_length(tip);
   const double duration = time.size() >= 2 ? time.back() - time.front() : 0.0;
@@ -115,7 +129,7 @@ double add_instrument_metrics(MetricSet& set, int side, const InstrumentTrack& t
     set.set(speed_peak_metric_name(kSides[side], threshold_mm_s), static_cast<double>(peaks.size()), "count");
   }
   const double rate = mean_sample_rate(time);
-  set.set(prefixed(side, "sparc"), sparc(speed, rate, options.sparc), "");
+  set.set(prefixed(side, "sparc"), sparc_resampled(speed, rate, options.sparc_resample_hz, options.sparc), "");
   set.set(prefixed(side, "ldlj"), log_dimensionless_jerk(speed, rate), "");
   // Both measures were defined for one discrete movement; over a whole task LDLJ grows with the
   // task's length. The per-movement means compare attempts of different lengths fairly.
@@ -274,6 +288,7 @@ const std::vector<MetricInfo>& metric_catalog() {
       {"<side>.depth_travel", "mm", "sum of absolute insertion depth changes"},
       {"<side>.movements", "count", "speed peaks above the movement threshold, minimum separation apart"},
       {"<side>.idle_time", "s", "time with smoothed speed below the idle threshold"},
+      {"<side>.tremor", "mm", "RMS of the tip motion between position_lowpass_hz and tremor_band_hz"},
       {"<side>.mean_speed", "mm/s", "path length over the task duration"},
       {"<side>.peak_speed", "mm/s", "largest smoothed tip speed"},
       {"<side>.speed_peaks_over_<T>_mm_s", "count", "speed peaks above T mm/s"},

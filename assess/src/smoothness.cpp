@@ -146,6 +146,16 @@ double sparc(std::span<const double> speed, double sample_rate_hz, const SparcOp
   return -arc;
 }
 
+double sparc_resampled(std::span<const double> speed, double sample_rate_hz, double resample_hz, const SparcOptions& options) {
+  const double ratio = resample_hz > 0.0 ? sample_rate_hz / resample_hz : 0.0;
+  if (!(ratio >= 2.0)) return sparc(speed, sample_rate_hz, options);
+  const auto k = static_cast<std::size_t>(std::floor(ratio));
+  std::vector<double> taken;
+  taken.reserve(speed.size() / k + 1);
+  for (std::size_t i = 0; i < speed.size(); i += k) taken.push_back(speed[i]);
+  return sparc(taken, sample_rate_hz / static_cast<double>(k), options);
+}
+
 double dimensionless_jerk(std::span<const double> speed, double sample_rate_hz) {
   const std::size_t n = speed.size();
   if (n < 3 || !(sample_rate_hz > 0.0)) return kUndefined;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 namespace lapknot::assess {
 namespace {
@@ -70,17 +71,23 @@ TEST(ComputeMetrics, SyntheticAttemptHasItsKnownAnswers) {
   options.required_knot = "square";
   const MetricSet m = compute_metrics(trace, options);
   EXPECT_DOUBLE_EQ(*m.value("time"), 8.0);
-  // 4 circles of radius 20 mm as 8000 chords: 8000 * 2 r sin(pi / 2000), within 1e-9 mm.
-  const double chords = 8000 * 2 * 20.0 * std::sin(kPi / 2000);
-  EXPECT_NEAR(*m.value("left.path_length"), chords, 1e-9);
-  EXPECT_NEAR(*m.value("total.path_length"), chords, 1e-9);
-  EXPECT_NEAR(*m.value("left.mean_speed"), chords / 8.0, 1e-9);
+  // 4 circles of radius 20 mm as 8000 chords: 8000 * 2 r sin(pi / 2000). The positions are
+  // low-pass filtered first (6 Hz, zero phase), which shrinks a 0.5 Hz circle by the filter's gain
+  // there, 1 / (1 + w^4) at the pre-warped frequency ratio w, without turning it: the chords shrink
+  // alike. The task window is 1 s from either end of the track, where the filter's start-up
+  // transient (pole radius 0.974 a sample) has decayed below 1e-10.
+  const double w = std::tan(kPi * 0.5 / 1000) / std::tan(kPi * 6.0 / 1000);
+  const double gain = 1.0 / (1.0 + std::pow(w, 4));
+  const double chords = 8000 * 2 * 20.0 * std::sin(kPi / 2000) * gain;
+  EXPECT_NEAR(*m.value("left.path_length"), chords, 1e-6);
+  EXPECT_NEAR(*m.value("total.path_length"), chords, 1e-6);
+  EXPECT_NEAR(*m.value("left.mean_speed"), chords / 8.0, 1e-6);
   EXPECT_EQ(*m.value("right.path_length"), 0.0);
   EXPECT_NEAR(*m.value("right.idle_time"), 8.0, 1e-9);      // still tool: idle all the task
   EXPECT_NEAR(*m.value("left.idle_time"), 0.0, 1e-12);      // 62.8 mm/s, never idle
   EXPECT_EQ(*m.value("left.movements"), 1.0);               // constant speed: one long movement
   EXPECT_EQ(*m.value("right.movements"), 0.0);
-  EXPECT_NEAR(*m.value("left.peak_speed"), 2 * kPi * 20.0 / 2.0, 0.01);
+  EXPECT_NEAR(*m.value("left.peak_speed"), 2 * kPi * 20.0 / 2.0 * gain, 0.01);
   EXPECT_TRUE(std::isnan(*m.value("ratio.path_length")));  // right path is zero
   EXPECT_EQ(*m.value("right.grasps"), 1.0);
   EXPECT_EQ(*m.value("left.grasps"), 1.0);
@@ -105,6 +112,56 @@ TEST(ComputeMetrics, SyntheticAttemptHasItsKnownAnswers) {
   EXPECT_EQ(*m.value("device.faults"), 1.0);
   EXPECT_EQ(m.find("time")->unit, "s");
   EXPECT_EQ(m.find("left.path_length")->unit, "mm");
+}
+
+// Issue 22.2: 0.05 mm of white sensor noise on every axis of both tools, as a real tracker gives.
+// On raw samples it made 186 mm of path 665 mm and the idle time 0. Filtered, the moving tool's
+// path and speed change by less than 1% and the still tool is still idle the whole task.
+TEST(ComputeMetrics, SensorNoiseChangesNeitherPathNorIdleTime) {
+  const AttemptTrace clean = synthetic_attempt();
+  AttemptTrace noisy = clean;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 5e-5);
+  for (auto& track : noisy.instruments) {
+    for (auto& p : track.tip_position) {
+      for (double& c : p) c += noise(rng);
+    }
+  }
+  const MetricSet a = compute_metrics(clean), b = compute_metrics(noisy);
+  EXPECT_NEAR(*b.value("left.path_length"), *a.value("left.path_length"), 0.01 * *a.value("left.path_length"));
+  EXPECT_NEAR(*b.value("left.peak_speed"), *a.value("left.peak_speed"), 0.01 * *a.value("left.peak_speed"));
+  EXPECT_EQ(*b.value("left.movements"), *a.value("left.movements"));
+  EXPECT_LT(*b.value("right.path_length"), 5.0);  // mm over 8 s of a still tool
+  EXPECT_NEAR(*b.value("right.idle_time"), 8.0, 1e-9);
+  MetricOptions raw;
+  raw.position_lowpass_hz = 0;  // the control: without the filter the noise is path
+  EXPECT_GT(*compute_metrics(noisy, raw).value("right.path_length"), 100.0);
+}
+
+// A 1 mm tremor at 10 Hz on the moving tool: the path hardly changes (the filter takes it out), but
+// <side>.tremor shows it. Between the two filters a 10 Hz sine keeps the difference of the gains,
+// 1/(1+(10/15)^4) - 1/(1+(10/6)^4) = 0.721, of its 0.707 mm RMS: 0.51 mm. Sensor noise of 0.05 mm
+// puts about 0.05 x sqrt(2 x 9 Hz / 1000 Hz) x sqrt 3 = 0.012 mm there; a still tool has none.
+TEST(ComputeMetrics, TremorIsMeasuredBetweenTheMotionBandAndTheNoise) {
+  AttemptTrace trace = synthetic_attempt();
+  auto& left = trace.instruments[0];
+  for (std::size_t i = 0; i < left.time.size(); ++i) left.tip_position[i][2] += 0.001 * std::sin(2 * kPi * 10 * left.time[i]);
+  const MetricSet m = compute_metrics(trace);
+  const double w15 = std::tan(kPi * 10 / 1000) / std::tan(kPi * 15.0 / 1000), w6 = std::tan(kPi * 10 / 1000) / std::tan(kPi * 6.0 / 1000);
+  const double expected = (1 / (1 + std::pow(w15, 4)) - 1 / (1 + std::pow(w6, 4))) * 1.0 / std::sqrt(2.0);
+  EXPECT_NEAR(*m.value("left.tremor"), expected, 0.01 * expected);
+  EXPECT_NEAR(*m.value("right.tremor"), 0.0, 1e-9);
+  const MetricSet clean = compute_metrics(synthetic_attempt());
+  EXPECT_LT(*clean.value("left.tremor"), 0.01);  // a 0.5 Hz circle is all motion band
+  EXPECT_NEAR(*m.value("left.path_length"), *clean.value("left.path_length"), 0.02 * *clean.value("left.path_length"));
+
+  AttemptTrace noisy = synthetic_attempt();
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 5e-5);
+  for (auto& p : noisy.instruments[1].tip_position) {
+    for (double& c : p) c += noise(rng);
+  }
+  EXPECT_LT(*compute_metrics(noisy).value("right.tremor"), 0.03);
 }
 
 TEST(ComputeMetrics, BreakageAvulsionAndInsecureKnotAreFlagged) {

@@ -93,5 +93,30 @@ TEST(Smoothness, CappedPaddingStillResolvesALongMovement) {
   EXPECT_NEAR(full, -1.41403, 1e-4);
 }
 
+// Issue 22.2: whole-task SPARC of a long recording. 240 s at 1 kHz of 60 bells of varied height and
+// width, one every 4 s: sparc() at its default cap (2^20 points) pads only to level 2, the
+// reference pads to level 4 (2^22 points). Taken at 50 Hz (the speed is band-limited far below 25 Hz)
+// the spectrum below the 10 Hz cut-off is the same, and level 4 fits in 2^18 points.
+TEST(Smoothness, ResampledSparcOfALongRecordingMatchesTheFullyPaddedOne) {
+  const double rate = 1000;
+  std::vector<double> v(240000);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double t = static_cast<double>(i) / rate;
+    const double centre = 4.0 * std::floor(t / 4.0) + 2.0;
+    const int k = static_cast<int>(t / 4.0);
+    const double height = 0.6 + 0.4 * std::sin(1.7 * k), width = 0.25 + 0.1 * std::cos(2.3 * k);
+    v[i] = height * std::exp(-(t - centre) * (t - centre) / (2 * width * width));
+  }
+  SparcOptions reference_options;
+  reference_options.max_fft_length = std::size_t{1} << 22;
+  const double reference = sparc(v, rate, reference_options);
+  const double capped = sparc(v, rate);
+  const double resampled = sparc_resampled(v, rate, 50.0);
+  // Measured: reference -27.402, capped -24.760 (9.6% off), resampled -27.494 (0.3% off).
+  EXPECT_GT(std::abs(capped - reference), 0.05 * std::abs(reference)) << "the control: the cap costs resolution";
+  EXPECT_NEAR(resampled, reference, 0.01 * std::abs(reference));
+  EXPECT_EQ(sparc_resampled(v, rate, 600.0), sparc(v, rate));  // k = 1: sparc() itself
+}
+
 }  // namespace
 }  // namespace lapknot::assess

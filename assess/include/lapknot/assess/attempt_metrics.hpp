@@ -21,8 +21,14 @@ enum class TaskEnd { knot_complete, last_event, last_sample };
 struct MetricOptions {
   TaskStart task_start = TaskStart::first_grasp;
   TaskEnd task_end = TaskEnd::knot_complete;
-  // Speed is smoothed before peaks and idle time are read, so sensor noise at 1 kHz does not
-  // turn one hand movement into many peaks; path lengths use the raw positions.
+  // Tip positions are low-pass filtered (zero-phase Butterworth, lowpass_zero_phase) before path
+  // length, speed, movements, idle time and smoothness: on raw 1 kHz samples, 0.05 mm of sensor
+  // noise made 186 mm of path 665 mm. 0 uses the raw positions.
+  double position_lowpass_hz = 6.0;
+  // <side>.tremor is the RMS of the tip motion between position_lowpass_hz and this (physiological
+  // tremor is 8-12 Hz); white sensor noise above it does not count.
+  double tremor_band_hz = 15.0;
+  // Speed is smoothed again before peaks and idle time are read.
   double speed_smoothing_s = 0.02;
   double movement_speed_threshold = 0.02;  // m/s, a movement is a speed peak above this...
   double movement_min_separation_s = 0.25; // ...at least this far from a higher one...
@@ -33,6 +39,9 @@ struct MetricOptions {
   double tissue_force_threshold = 2.5;     // N
   double knot_slip_tolerance = 0.001;      // m, more slip than this makes the knot insecure
   SparcOptions sparc;
+  // The whole task's SPARC is taken on the speed at this rate (sparc_resampled): a 600 s task at
+  // 1 kHz would otherwise outgrow the FFT's padding. The per-movement SPARC uses the full rate.
+  double sparc_resample_hz = 50.0;
   std::string required_knot;               // if set, adds knot.type_correct
 };
 

@@ -31,6 +31,15 @@ struct SparcOptions {
 // Spectral arc length; NaN for fewer than 2 samples or a profile that is zero everywhere.
 double sparc(std::span<const double> speed, double sample_rate_hz, const SparcOptions& options = {});
 
+// SPARC of a long profile that is band-limited well below resample_hz / 2 (compute_metrics filters
+// the positions at 6 Hz first): the profile is taken every k-th sample, k the largest whole number
+// with sample_rate_hz / k >= resample_hz, and sparc() runs on that. SPARC reads the spectrum only up
+// to its cut-off (10 Hz), so nothing it reads is lost; the FFT is k times shorter, so the padding of
+// SparcOptions stays at its level up to k times longer recordings than max_fft_length allows at
+// the full rate. k < 2 is sparc() itself.
+double sparc_resampled(std::span<const double> speed, double sample_rate_hz, double resample_hz,
+                       const SparcOptions& options = {});
+
 // -(N/fs)^3 / v_peak^2 * sum((second difference of v / dt^2)^2) * dt; NaN for fewer than 3 samples
 // or a zero profile. Always <= 0: smoother movements are closer to zero.
 double dimensionless_jerk(std::span<const double> speed, double sample_rate_hz);
