@@ -135,7 +135,7 @@ double add_instrument_metrics(MetricSet& set, int side, const InstrumentTrack& t
   // task's length. The per-movement means compare attempts of different lengths fairly.
   double sparc_sum = 0.0, ldlj_sum = 0.0;
   int sparc_count = 0, ldlj_count = 0;
-  for (const SampleRange& segment : movement_segments(speed, movements)) {
+  for (const SampleRange& segment : without_rest(movement_segments(speed, movements), speed, options.idle_speed_threshold)) {
     const std::span<const double> piece(speed.data() + segment.first, segment.last - segment.first + 1);
     const double s = sparc(piece, rate, options.sparc), l = log_dimensionless_jerk(piece, rate);
     if (std::isfinite(s)) sparc_sum += s, ++sparc_count;

@@ -215,6 +215,26 @@ std::vector<SampleRange> movement_segments(std::span<const double> speed, std::s
   return segments;
 }
 
+std::vector<SampleRange> without_rest(std::span<const SampleRange> segments, std::span<const double> speed,
+                                      double rest_speed) {
+  std::vector<SampleRange> out;
+  for (const SampleRange& s : segments) {
+    if (s.last >= speed.size() || s.first > s.last) continue;
+    const auto begin = speed.begin() + static_cast<std::ptrdiff_t>(s.first);
+    const std::size_t peak = s.first + static_cast<std::size_t>(
+                                           std::max_element(begin, speed.begin() + static_cast<std::ptrdiff_t>(s.last) + 1) - begin);
+    std::size_t first = peak, last = peak;
+    while (first > s.first && speed[first] > rest_speed) --first;
+    while (last < s.last && speed[last] > rest_speed) ++last;
+    // On down to the foot: below the rest speed the movement still ends (a reach's last
+    // millimetres per second are its own), the rest begins where the speed stops falling.
+    while (first > s.first && speed[first - 1] < speed[first]) --first;
+    while (last < s.last && speed[last + 1] < speed[last]) ++last;
+    out.push_back({first, last});
+  }
+  return out;
+}
+
 double idle_time(std::span<const double> speed, std::span<const double> time, double threshold) {
   const std::size_t n = std::min(speed.size(), time.size());
   double idle = 0.0;

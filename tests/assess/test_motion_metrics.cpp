@@ -1,7 +1,9 @@
 #include "lapknot/assess/motion_metrics.hpp"
+#include "lapknot/assess/smoothness.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -152,6 +154,52 @@ TEST(MovingAverage, PreservesLinearSignalsAwayFromTheEnds) {
 TEST(MeanSampleRate, IsSamplesOverSpan) {
   EXPECT_NEAR(mean_sample_rate(uniform_time(1001, 0.001)), 1000.0, 1e-9);
   EXPECT_EQ(mean_sample_rate(std::vector<double>{1.0}), 0.0);
+}
+
+// Issue 22: a 1 s minimum-jerk reach of 186 mm with 2 s of rest on either side. The movement's
+// segment runs from rest to rest; cut to the reach (out past the idle speed to its feet), its LDLJ
+// is the reach's own, -5.32, while with the rest counted it is far off (the issue saw -7.41). Then
+// the same with 0.05 mm of position noise, filtered as compute_metrics does: the feet are found in
+// the noise, and the value stays within 5%.
+TEST(WithoutRest, PerMovementSmoothnessIsTheMovementsOwn) {
+  const double rate = 1000;
+  const int n = 5001;
+  const auto t = uniform_time(n, 1.0 / rate);
+  std::vector<double> speed(n, 0.0), reach;
+  for (int i = 0; i < n; ++i) {
+    const double tau = t[i] - 2.0;
+    if (tau < 0 || tau > 1) continue;
+    speed[i] = 0.186 * (30 * tau * tau - 60 * std::pow(tau, 3) + 30 * std::pow(tau, 4));  // d/dt of min jerk
+    reach.push_back(speed[i]);
+  }
+  const auto peaks = speed_peaks(speed, t, 0.02, 0.25, 0.01);
+  ASSERT_EQ(peaks.size(), 1u);
+  const auto segments = movement_segments(speed, peaks);
+  ASSERT_EQ(segments.size(), 1u);
+  EXPECT_EQ(segments[0].first, 0u);  // the rest is in the movement's segment
+  const auto moving = without_rest(segments, speed, 0.005);
+  ASSERT_EQ(moving.size(), 1u);
+  const auto piece = [&](const SampleRange& r) { return std::span<const double>(speed).subspan(r.first, r.last - r.first + 1); };
+  const double own = log_dimensionless_jerk(reach, rate);
+  EXPECT_NEAR(log_dimensionless_jerk(piece(moving[0]), rate), own, 0.01 * std::abs(own));
+  EXPECT_LT(log_dimensionless_jerk(piece(segments[0]), rate), own - 1.0);
+  EXPECT_GE(moving[0].first, 1999u);
+  EXPECT_LE(moving[0].last, 3001u);
+
+  std::vector<Vec3> noisy(n);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 5e-5);
+  for (int i = 0; i < n; ++i) {
+    const double tau = std::clamp(t[i] - 2.0, 0.0, 1.0);
+    noisy[i] = {0.186 * (10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5)) + noise(rng), noise(rng), noise(rng)};
+  }
+  const auto filtered = lowpass_zero_phase(std::span<const Vec3>(noisy), t, 6.0);
+  const auto v = moving_average(tip_speed(t, filtered), t, 0.02);
+  const auto p = speed_peaks(v, t, 0.02, 0.25, 0.01);
+  ASSERT_EQ(p.size(), 1u);
+  const auto m = without_rest(movement_segments(v, p), v, 0.005);
+  const double measured = log_dimensionless_jerk(std::span<const double>(v).subspan(m[0].first, m[0].last - m[0].first + 1), rate);
+  EXPECT_NEAR(measured, own, 0.05 * std::abs(own));
 }
 
 // The filter's gain at f, from a long sinusoid's amplitude in the middle (projected on sin and cos,

@@ -57,6 +57,13 @@ struct SampleRange {
 };
 std::vector<SampleRange> movement_segments(std::span<const double> speed, std::span<const std::size_t> peaks);
 
+// The segments without the rest around them: from its peak, each runs out to where the speed is at
+// or below `rest_speed` (m/s), then on while the speed still falls (the foot of the movement), and
+// no further; the segment's own ends bound it. Smoothness per movement is then that of the movement: a reach
+// with seconds of rest counted in read -7.41 in LDLJ against its own -5.32 (issue 22).
+std::vector<SampleRange> without_rest(std::span<const SampleRange> segments, std::span<const double> speed,
+                                      double rest_speed);
+
 // Time (s) spent in intervals [t_i, t_i+1] where the speed at both ends is below `threshold`.
 double idle_time(std::span<const double> speed, std::span<const double> time, double threshold);
 
