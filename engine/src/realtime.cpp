@@ -45,6 +45,8 @@ struct RealtimeLoop::Instrument {
   Vec3 grip_offset_T = Vec3::Zero();  // held node relative to the tip at grasp, tool frame
   Vec3 hand_force_world = Vec3::Zero();
   hw::ForceCommand sent;
+  hw::GuidanceField guidance;   // inactive without a reference path
+  Vec3 previous_tip_D = Vec3::Zero();
 };
 
 std::vector<InstrumentMount> default_mounts() {
@@ -83,6 +85,9 @@ RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> moun
     inst.coupling = physics::Coupling(environment_ ? options_.instrument_coupling : options_.coupling);
     inst.guard = std::make_unique<hw::SampleGuard>(limits, options_.guard);
     inst.output = std::make_unique<hw::ForceOutput>(limits, options_.force);
+    if (i < options_.guidance_paths.size() && options_.guidance_paths[i]) {
+      inst.guidance = hw::GuidanceField(options_.guidance_paths[i], options_.guidance);
+    }
   }
   raw_samples_.resize(mounts.size());
   statuses_.assign(mounts.size(), hw::ReadStatus::no_data);
@@ -109,6 +114,7 @@ bool RealtimeLoop::holds_needle(int i) const { return instruments_[i].held == -2
 const hw::ForceCommand& RealtimeLoop::force_sent(int i) const { return instruments_[i].sent; }
 const hw::DeviceSample& RealtimeLoop::sample(int i) const { return instruments_[i].sample; }
 const InstrumentMount& RealtimeLoop::mount(int i) const { return instruments_[i].mount; }
+const hw::GuidanceField& RealtimeLoop::guidance(int i) const { return instruments_[i].guidance; }
 Vec3 RealtimeLoop::thread_force(int i) const { return instruments_[i].held != -1 ? instruments_[i].thread_force : Vec3::Zero(); }
 bool RealtimeLoop::has_device(int i) const { return instruments_[i].device != nullptr; }
 
@@ -272,6 +278,7 @@ bool RealtimeLoop::tick() {
     Instrument& inst = instruments_[i];
     hw::ForceCommand desired;
     desired.tip_force_D = inst.mount.R_world_D.transpose() * inst.hand_force_world;
+    if (inst.device && inst.guidance.active()) add_guidance(inst, inst.fault || physics_fault || watchdog_zero, desired);
     inst.sent = inst.output->shape(desired, inst.fault || physics_fault || watchdog_zero, dt);
     sent_[i] = inst.sent;
     if (inst.device) inst.device->write(inst.sent);
@@ -298,6 +305,17 @@ bool RealtimeLoop::tick() {
     stats_.stopped_because = "devices ended";
   }
   return !over_;
+}
+
+void RealtimeLoop::add_guidance(Instrument& inst, bool fault, hw::ForceCommand& desired) {
+  // The hand's tip in D as the device has it (after the guard), its velocity by the last tick's
+  // difference; the cue is zero at once on a fault. Only a non-zero cue is added, so a stage of
+  // level 0 sends the coupling force bit for bit as without guidance.
+  const Vec3 tip_D = hw::tip_position_D(inst.sample);
+  const Vec3 velocity_D = tick_ > 0 ? Vec3((tip_D - inst.previous_tip_D) / options_.tick) : Vec3::Zero();
+  inst.previous_tip_D = tip_D;
+  const Vec3& cue = inst.guidance.update(tick_, tip_D, velocity_D, fault);
+  if (cue.squaredNorm() > 0) desired.tip_force_D += cue;
 }
 
 void RealtimeLoop::pose_environment_instrument(Instrument& inst, int i, const Vec3& tip_velocity) {

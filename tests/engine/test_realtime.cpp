@@ -1,6 +1,8 @@
 // The real-time loop: grasp and lift with a scripted instrument, recording and bit-exact replay,
 // fault injection (NaN, stall, disconnect, physics blow-up) always ending at zero force with an
-// event, and the force never above the device's limit.
+// event, and the force never above the device's limit. Guidance (issue 31): the force felt is the
+// coupling force plus the cue, each on its own terms, with the physics the same bit for bit; the
+// sum is clamped; the cue is zero at once on a fault; a guided recording replays bit for bit.
 #include "lapknot/engine/realtime.hpp"
 
 #include <gtest/gtest.h>
@@ -8,14 +10,17 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <filesystem>
 #include <atomic>
 #include <random>
 #include <thread>
 #include <unistd.h>
 
+#include "lapknot/hw/guidance.hpp"
 #include "lapknot/hw/replay.hpp"
 #include "lapknot/hw/scripted.hpp"
+#include "lapknot/hw/variation.hpp"
 
 using namespace lapknot;
 using engine::Vec3;
@@ -53,6 +58,19 @@ std::string temp_path(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("lapknot-test-" + std::to_string(::getpid()) + "-" + name)).string();
 }
 
+// The lift of 0.9 s recorded to `path` with `options`; the final state hash.
+std::uint64_t record_lift(const engine::Scene& scene, const std::string& path, const engine::LoopOptions& options = {}) {
+  hw::ScriptedDevice device(hw::parse_trajectory(kLift, "lift"));
+  hw::RecordingHeader header;
+  header.instruments = {{"left", "scripted", device.limits()}};
+  hw::RecordingWriter writer(path, header);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device}, options);
+  loop.attach_recorder(&writer);
+  loop.run(0.9);
+  writer.close();
+  return loop.state_hash();
+}
+
 // A device that serves a scripted pose, with faults injected at chosen ticks.
 class FaultyDevice : public hw::InstrumentDevice {
  public:
@@ -80,6 +98,26 @@ class FaultyDevice : public hw::InstrumentDevice {
   Fault fault_;
   double from_, to_;
 };
+
+// Guidance (issue 31): the reference is the lift with the tip `offset_D` away (an expert who worked
+// beside where this trainee works), sampled as the loop samples its devices.
+std::shared_ptr<const hw::ReferencePath> offset_reference(const Vec3& offset_D) {
+  hw::HandVariation variation;
+  variation.tip_offset_m = offset_D;
+  hw::VariedDevice reference(std::make_unique<hw::ScriptedDevice>(hw::parse_trajectory(kLift, "lift")), variation);
+  reference.open();
+  return std::make_shared<const hw::ReferencePath>(hw::reference_from_device(reference, 1e-3, 2.0, "offset lift"));
+}
+
+engine::LoopOptions guided(std::shared_ptr<const hw::ReferencePath> path, double k, double c, double cap = 3.0) {
+  engine::LoopOptions options;
+  options.guidance_paths = {std::move(path)};
+  options.guidance.mode = hw::GuidanceMode::time_indexed;
+  options.guidance.stiffness_N_per_m = k;
+  options.guidance.damping_Ns_per_m = c;
+  options.guidance.max_force_N = cap;
+  return options;
+}
 
 }  // namespace
 
@@ -109,18 +147,7 @@ TEST(RealtimeLoop, GraspsTheEndLiftsItAndFeelsTheThread) {
 TEST(RealtimeLoop, ReplayOfARecordingReproducesThePhysicsBitForBit) {
   const engine::Scene scene = hanging_scene();
   const std::string path = temp_path("replay.lkrec");
-  std::uint64_t recorded_hash = 0;
-  {
-    hw::ScriptedDevice device(hw::parse_trajectory(kLift, "lift"));
-    hw::RecordingHeader header;
-    header.instruments = {{"left", "scripted", device.limits()}};
-    hw::RecordingWriter writer(path, header);
-    engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
-    loop.attach_recorder(&writer);
-    loop.run(0.9);
-    recorded_hash = loop.state_hash();
-    writer.close();
-  }
+  const std::uint64_t recorded_hash = record_lift(scene, path);
   hw::ReplayDevice replay(path, "left");
   replay.open();
   engine::RealtimeLoop again(scene, {mount_above_end()}, {&replay});
@@ -252,4 +279,100 @@ TEST(RealtimeLoop, SubstepObserverSeesEveryTicksSubstepsAndLeavesThePhysicsAlone
   engine::RealtimeLoop again(scene, {mount_above_end()}, {&again_device});
   while (again.tick_count() < 750) ASSERT_TRUE(again.tick());
   EXPECT_EQ(again.state_hash(), loop.state_hash());
+}
+
+TEST(RealtimeGuidance, TheHandFeelsTheCouplingForcePlusKTimesItsFiveMillimetreOffset) {
+  const engine::Scene scene = hanging_scene();
+  const Vec3 offset_D(0.005, 0, 0);  // the reference is 5 mm beside the hand, all the way
+  const double k = 200, c = 2;
+  hw::ScriptedDevice plain_device(hw::parse_trajectory(kLift, "lift"));
+  hw::ScriptedDevice guided_device(hw::parse_trajectory(kLift, "lift"));
+  engine::RealtimeLoop plain(scene, {mount_above_end()}, {&plain_device});
+  engine::RealtimeLoop cued(scene, {mount_above_end()}, {&guided_device}, guided(offset_reference(offset_D), k, c));
+  int compared = 0;
+  while (plain.time() < 0.85) {
+    const bool more = plain.tick();
+    cued.tick();
+    // The same script at the same ticks: the velocities match, so the damper adds nothing and
+    // the cue is k * offset = 1 N along +x, on top of the thread's pull through the coupling.
+    const Vec3 cue = cued.guidance(0).force_D();
+    ASSERT_NEAR((cue - k * offset_D).norm(), 0.0, 1e-9) << plain.time();
+    const Vec3 felt = cued.force_sent(0).tip_force_D;
+    const Vec3 coupling = plain.force_sent(0).tip_force_D;
+    ASSERT_NEAR((felt - (coupling + cue)).norm(), 0.0, 1e-9) << plain.time();
+    ++compared;
+    if (!more) break;
+  }
+  EXPECT_GT(compared, 800);
+  EXPECT_EQ(cued.held_node(0), 59);
+  EXPECT_GT(plain.force_sent(0).tip_force_D.norm(), 1e-4);  // the thread pulled: the sum was tested
+  // The physics never saw the cue.
+  EXPECT_EQ(cued.state_hash(), plain.state_hash());
+  EXPECT_NEAR(cued.guidance(0).stats().mean_force_N(), k * 0.005, 1e-9);
+  EXPECT_NEAR(cued.guidance(0).stats().deviation_max_m, 0.005, 1e-12);
+}
+
+TEST(RealtimeGuidance, TheSumIsClampedAtTheDeviceLimit) {
+  const engine::Scene scene = hanging_scene();
+  hw::DeviceLimits limits;
+  limits.max_force_norm_N = 2.0;
+  limits.max_force_per_axis_N = 1.5;
+  hw::ScriptedDevice device(hw::parse_trajectory(kLift, "lift"), limits);
+  // 5 cm off at 100 N/m is 5 N asked, the cap (5 N) gives it: more than the device's 2 N.
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device}, guided(offset_reference(Vec3(0.03, 0, -0.04)), 100, 0, 5.0));
+  double peak = 0, peak_axis = 0, peak_cue = 0;
+  while (loop.tick() && loop.time() < 0.8) {
+    peak = std::max(peak, device.last_command().tip_force_D.norm());
+    peak_axis = std::max(peak_axis, device.last_command().tip_force_D.cwiseAbs().maxCoeff());
+    peak_cue = std::max(peak_cue, loop.guidance(0).force_D().norm());
+  }
+  EXPECT_NEAR(peak_cue, 5.0, 1e-9);
+  EXPECT_GT(peak, 1.9);
+  EXPECT_LE(peak, 2.0 + 1e-12);
+  EXPECT_LE(peak_axis, 1.5 + 1e-12);
+}
+
+TEST(RealtimeGuidance, OnAFaultTheCueIsZeroAtOnceAndTheForceRampsDown) {
+  const engine::Scene scene = hanging_scene();
+  FaultyDevice device(hw::parse_trajectory(kLift, "lift"), FaultyDevice::Fault::NaN, 0.6, 0.75);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device}, guided(offset_reference(Vec3(0, 0.005, 0)), 200, 2));
+  double cue_before = 0, sent_before = 0;
+  bool zero_within_ramp = false;
+  while (loop.time() < 0.7) {
+    loop.tick();
+    const double t = loop.time();  // after the tick
+    if (std::abs(t - 0.6) < 1e-9) {
+      cue_before = loop.guidance(0).force_D().norm();
+      sent_before = device.last.tip_force_D.norm();
+    }
+    if (t > 0.6 + 1e-9) ASSERT_EQ(loop.guidance(0).force_D().norm(), 0.0) << t;  // from the fault's first tick
+    if (t > 0.6 + 0.05 + 2e-3 && t < 0.7) zero_within_ramp = zero_within_ramp || device.last.tip_force_D.norm() == 0;
+  }
+  EXPECT_NEAR(cue_before, 1.0, 1e-9);
+  EXPECT_GT(sent_before, 0.9);
+  EXPECT_TRUE(zero_within_ramp);
+  EXPECT_EQ(device.last.tip_force_D.norm(), 0.0);
+}
+
+TEST(RealtimeGuidance, ARecordingMadeWithGuidanceReplaysToTheSameForcesBitForBit) {
+  const engine::Scene scene = hanging_scene();
+  const std::string path = temp_path("guided.lkrec");
+  const auto reference = offset_reference(Vec3(0.004, -0.003, 0));
+  const std::uint64_t recorded_hash = record_lift(scene, path, guided(reference, 200, 2));
+  hw::ReplayDevice replay(path, "left");
+  replay.open();
+  engine::RealtimeLoop again(scene, {mount_above_end()}, {&replay}, guided(reference, 200, 2));
+  int ticks = 0;
+  bool felt_cue = false;
+  for (bool more = true; more && again.time() < 0.9 - 1e-9;) {
+    more = again.tick();
+    const hw::ForceCommand recorded = replay.recorded_force();
+    ASSERT_EQ(again.force_sent(0).tip_force_D, recorded.tip_force_D) << again.time();
+    felt_cue = felt_cue || again.guidance(0).force_D().norm() > 0.5;
+    ++ticks;
+  }
+  EXPECT_GT(ticks, 800);
+  EXPECT_TRUE(felt_cue);
+  EXPECT_EQ(again.state_hash(), recorded_hash);
+  std::filesystem::remove(path);
 }

@@ -9,7 +9,9 @@
 //             hand feels the coupling spring, never the raw thread stiffness
 //   step      the physics, as many steps as the scene's dt asks per tick (plus its own sub-steps)
 //   force out the coupling force in the device frame, shaped by ForceOutput (clamped to the device
-//             limits, rate-limited, ramped to zero on any fault), written to the device
+//             limits, rate-limited, ramped to zero on any fault), written to the device; with
+//             guidance, the cue towards the reference path is added before the shaping (the hand
+//             feels it, the physics never sees it)
 //   record    raw samples, statuses, the force sent and every event go to the recording
 //   publish   every few ticks a Snapshot for readers (viewer, tracker), without locks
 //
@@ -31,6 +33,7 @@
 #include "lapknot/physics/coupling.hpp"
 #include "lapknot/hw/device.hpp"
 #include "lapknot/hw/guard.hpp"
+#include "lapknot/hw/guidance.hpp"
 #include "lapknot/hw/recording.hpp"
 
 namespace lapknot::engine {
@@ -80,6 +83,11 @@ struct LoopOptions {
   GraspParams grasp;
   hw::SampleGuardConfig guard;
   hw::ForceOutputConfig force;
+  // Guidance (hw/guidance.hpp, issue 31): per instrument, the reference path the hand is pulled
+  // to (null or missing: none), with these gains. Added to the force the hand feels before it is
+  // shaped; never to the physics.
+  std::vector<std::shared_ptr<const hw::ReferencePath>> guidance_paths;
+  hw::GuidanceGains guidance;
 };
 
 struct LoopEvent {
@@ -144,6 +152,9 @@ class RealtimeLoop {
   const hw::DeviceSample& sample(int instrument) const;  // after the guard
   const InstrumentMount& mount(int instrument) const;
   Vec3 thread_force(int instrument) const;  // force of the thread on the held node (0 if none)
+  // The guidance cue this tick (device frame, before shaping; zero without guidance) and its
+  // statistics (time under guidance, mean force, deviation from the reference).
+  const hw::GuidanceField& guidance(int instrument) const;
   bool has_device(int instrument) const;
   // A session-level event (scene identity, outcome, ...), recorded like the loop's own.
   void add_event(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
@@ -172,6 +183,7 @@ class RealtimeLoop {
   std::size_t punctures_seen_ = 0;
   bool avulsion_seen_ = false;
   void tick_environment_instruments();
+  void add_guidance(Instrument& inst, bool fault, hw::ForceCommand& desired);
   void pose_environment_instrument(Instrument& inst, int index, const Vec3& tip_velocity);
   physics::ThreadState state_;
   std::vector<Instrument> instruments_;
