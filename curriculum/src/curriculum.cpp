@@ -221,7 +221,7 @@ class Validator {
     if (!expect(value, path, value.is_object(), "an object")) return false;
     check_keys(value, path,
                {"id", "title", "description", "scene", "instruments", "required_knot", "task", "rubric",
-                "proficiency", "prerequisites", "practice_cap"});
+                "proficiency", "prerequisites", "practice_cap", "guidance"});
     exercise.id = get_string(value, path, "id", true).value_or("");
     exercise.title = get_string(value, path, "title", true).value_or("");
     exercise.description = get_string(value, path, "description", false).value_or("");
@@ -272,6 +272,10 @@ class Validator {
                                                       std::to_string(needed) + ", found " + std::to_string(*cap));
     }
 
+    if (const json* guidance = get_object(value, path, "guidance", false)) {
+      exercise.guidance = read_guidance(*guidance, child_path(path, "guidance"));
+    }
+
     if (const json* prerequisites = get_array(value, path, "prerequisites", false)) {
       explicit_prerequisites_.insert(path);
       const std::string at = child_path(path, "prerequisites");
@@ -282,6 +286,64 @@ class Validator {
       }
     }
     return true;
+  }
+
+  GuidancePlan read_guidance(const json& guidance, const std::string& path) {
+    GuidancePlan plan;
+    check_keys(guidance, path, {"reference", "mode", "stiffness_N_per_m", "damping_Ns_per_m", "max_force_N", "look_ahead_s", "stages"});
+    if (const json* reference = get_object(guidance, path, "reference", true)) {
+      const std::string at = child_path(path, "reference");
+      check_keys(*reference, at, {"left", "right"});
+      for (int hand = 0; hand < 2; ++hand) {
+        const char* side = hand == 0 ? "left" : "right";
+        plan.reference[hand] = get_string(*reference, at, side, false).value_or("");
+        if (plan.reference[hand].empty()) continue;
+        const fs::path file(plan.reference[hand]);
+        if (file.extension() != ".json" && file.extension() != ".lkrec") {
+          problem(child_path(at, side), "'" + plan.reference[hand] + "' is neither a trajectory (.json) nor a recording (.lkrec)");
+        } else if (auto resolved = resolve_scene(plan.reference[hand])) {
+          plan.reference_path[hand] = *resolved;
+        } else {
+          problem(child_path(at, side), "reference file '" + plan.reference[hand] + "' not found");
+        }
+      }
+      if (plan.reference[0].empty() && plan.reference[1].empty()) problem(at, "needs at least one of left, right");
+    }
+    if (auto mode = get_string(guidance, path, "mode", false)) {
+      if (auto parsed = hw::guidance_mode_from_string(*mode)) plan.gains.mode = *parsed;
+      else problem(child_path(path, "mode"), "unknown mode '" + *mode + "' (allowed: time_indexed, nearest_ahead)");
+    }
+    hw::GuidanceGains& g = plan.gains;
+    g.stiffness_N_per_m = get_number(guidance, path, "stiffness_N_per_m", false, 0, false, hw::kGuidanceMaxStiffnessNPerM).value_or(g.stiffness_N_per_m);
+    g.damping_Ns_per_m = get_number(guidance, path, "damping_Ns_per_m", false, 0, false, hw::kGuidanceMaxDampingNsPerM).value_or(g.damping_Ns_per_m);
+    g.max_force_N = get_number(guidance, path, "max_force_N", false, 0, false, hw::kGuidanceMaxForceN).value_or(g.max_force_N);
+    g.look_ahead_s = get_number(guidance, path, "look_ahead_s", false, hw::kGuidanceMinLookAheadS, false, hw::kGuidanceMaxLookAheadS).value_or(g.look_ahead_s);
+    if (const json* stages = get_array(guidance, path, "stages", true)) {
+      const std::string at = child_path(path, "stages");
+      if (stages->size() < 2) problem(at, "needs at least two stages (a guided one, then the unguided last)");
+      for (std::size_t i = 0; i < stages->size(); ++i) {
+        const json& item = (*stages)[i];
+        const std::string item_path = element_path(at, i);
+        if (!expect(item, item_path, item.is_object(), "an object")) continue;
+        check_keys(item, item_path, {"level", "passes"});
+        GuidanceStage stage;
+        stage.level = get_number(item, item_path, "level", true, 0, false, 1).value_or(0);
+        const bool last = i + 1 == stages->size();
+        if (last) {
+          if (item.contains("passes")) problem(child_path(item_path, "passes"), "the last stage has no passes: it is where proficiency is earned");
+          if (stage.level != 0) problem(child_path(item_path, "level"), "the last stage must be unguided (level 0), found " + number_text(stage.level));
+        } else {
+          stage.passes = get_int(item, item_path, "passes", true, 1, 1000).value_or(1);
+          if (stage.level <= 0) problem(child_path(item_path, "level"), "a stage before the last must guide (level > 0)");
+        }
+        if (!plan.stages.empty() && stage.level > plan.stages.back().level) {
+          problem(child_path(item_path, "level"), "guidance must fade: " + number_text(stage.level) + " is above the stage before (" +
+                                                      number_text(plan.stages.back().level) + ")");
+        }
+        plan.stages.push_back(stage);
+      }
+    }
+    return plan;
   }
 
   void read_task(const json& task, const std::string& path, Exercise& exercise) {
@@ -467,6 +529,13 @@ std::string describe(const std::vector<Problem>& problems) {
 const std::vector<std::string>& known_instruments() {
   static const std::vector<std::string> names = {"grasper", "needle_driver", "dissector", "scissors"};
   return names;
+}
+
+std::string GuidancePlan::device_spec(int hand) const {
+  const fs::path& file = reference_path[hand];
+  if (file.empty()) return "";
+  if (file.extension() == ".lkrec") return "replay:" + file.string() + (hand == 0 ? "#left" : "#right");
+  return "scripted:" + file.string();
 }
 
 const Exercise* Curriculum::find(std::string_view exercise_id) const {

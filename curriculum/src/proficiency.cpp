@@ -86,4 +86,21 @@ std::vector<std::string> newly_unlocked(const std::vector<ExerciseState>& before
   return ids;
 }
 
+GuidanceProgress guidance_progress(const GuidancePlan& plan, const std::vector<GuidedAttempt>& history) {
+  GuidanceProgress out;
+  if (plan.stages.empty()) return out;
+  for (const GuidedAttempt& attempt : history) {
+    if (out.stage + 1 >= plan.stages.size()) break;  // the last stage: nothing further to fade
+    const GuidanceStage& stage = plan.stages[out.stage];
+    if (!attempt.passed || attempt.level != stage.level) continue;
+    if (++out.passes_at_stage >= stage.passes) {
+      ++out.stage;
+      out.passes_at_stage = 0;
+    }
+  }
+  out.level = plan.stages[out.stage].level;
+  out.passes_to_next = out.stage + 1 < plan.stages.size() ? plan.stages[out.stage].passes - out.passes_at_stage : 0;
+  return out;
+}
+
 }  // namespace lapknot::curriculum

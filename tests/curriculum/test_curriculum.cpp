@@ -299,15 +299,20 @@ TEST_F(CurriculumFiles, UnreadableFileIsAnInputError) {
   EXPECT_THROW(load_curriculum(dir_ / "absent.json"), InputError);
 }
 
+// A bundled curriculum (data/curricula/NAME); a problem in it fails the test, listed.
+Curriculum load_bundled(const std::string& name) {
+  try {
+    return load_curriculum(fs::path(LAPKNOT_SOURCE_DIR) / "data/curricula" / name);
+  } catch (const CurriculumError& e) {
+    ADD_FAILURE() << e.what();
+    return {};
+  }
+}
+
 // The bundled curriculum, with the FLS targets of domain.md section 5.
 TEST(BundledCurriculum, LoadsCleanlyWithTheFlsTargets) {
-  const fs::path file = fs::path(LAPKNOT_SOURCE_DIR) / "data/curricula/fls-knot-tying.json";
-  Curriculum c;
-  try {
-    c = load_curriculum(file);
-  } catch (const CurriculumError& e) {
-    FAIL() << e.what();
-  }
+  const Curriculum c = load_bundled("fls-knot-tying.json");
+  ASSERT_FALSE(c.exercises.empty());
   std::vector<std::string> ids;
   for (const Exercise& e : c.exercises) ids.push_back(e.id);
   EXPECT_EQ(ids, (std::vector<std::string>{"thread-handling", "needle-handoff", "needle-pass", "single-throw",
@@ -344,6 +349,114 @@ TEST(BundledCurriculum, LoadsCleanlyWithTheFlsTargets) {
   const auto states = evaluate_curriculum(c, {});
   EXPECT_EQ(states[0].status, ExerciseStatus::open);
   for (std::size_t i = 1; i < states.size(); ++i) EXPECT_EQ(states[i].status, ExerciseStatus::locked);
+}
+
+// Guidance (issue 31): a one-exercise curriculum whose exercise has `guidance` (a JSON object's
+// text), with reference files beside it.
+class GuidedCurriculumFiles : public CurriculumFiles {
+ protected:
+  void SetUp() override {
+    CurriculumFiles::SetUp();
+    write("expert-left.json", "{}\n");
+    write("expert.lkrec", "x");
+  }
+};
+
+std::string with_guidance(const std::string& guidance) {
+  return R"({"schema_version": 1, "id": "g", "title": "G", "modules": [{"id": "m", "title": "M", "exercises": [
+    {"id": "tie", "title": "Tie", "scene": "scene.json", "instruments": {"left": "grasper", "right": "needle_driver"},
+     "rubric": {"version": 1, "cutoff_s": 120},
+     "proficiency": {"consecutive": 1, "additional": 0}, "practice_cap": 10,
+     "guidance": )" +
+         guidance + "}]}]}";
+}
+
+// "path: message" of every problem, one per line.
+std::string listed(const std::vector<Problem>& problems) {
+  std::string out;
+  for (const Problem& p : problems) out += p.path + ": " + p.message + "\n";
+  return out;
+}
+
+constexpr const char* kStages = R"("stages": [{"level": 1, "passes": 2}, {"level": 0.5, "passes": 1}, {"level": 0}])";
+
+TEST_F(GuidedCurriculumFiles, AValidPlanLoadsWithItsReferencesGainsAndStages) {
+  const std::string text = with_guidance(R"({"reference": {"left": "expert-left.json", "right": "expert.lkrec"},
+      "mode": "time_indexed", "stiffness_N_per_m": 150, "damping_Ns_per_m": 1.5, "max_force_N": 2, "look_ahead_s": 0.5, )" +
+                                         std::string(kStages) + "}");
+  const Curriculum c = load_curriculum(write("curriculum.json", text));
+  const Exercise& e = *c.find("tie");
+  ASSERT_TRUE(e.guidance);
+  const GuidancePlan& plan = *e.guidance;
+  EXPECT_EQ(plan.gains.mode, hw::GuidanceMode::time_indexed);
+  EXPECT_EQ(plan.gains.stiffness_N_per_m, 150);
+  EXPECT_EQ(plan.gains.damping_Ns_per_m, 1.5);
+  EXPECT_EQ(plan.gains.max_force_N, 2);
+  EXPECT_EQ(plan.gains.look_ahead_s, 0.5);
+  ASSERT_EQ(plan.stages.size(), 3u);
+  EXPECT_EQ(plan.stages[1].level, 0.5);
+  EXPECT_EQ(plan.stages[1].passes, 1);
+  EXPECT_EQ(plan.device_spec(0), "scripted:" + (dir_ / "expert-left.json").lexically_normal().string());
+  EXPECT_EQ(plan.device_spec(1), "replay:" + (dir_ / "expert.lkrec").lexically_normal().string() + "#right");
+}
+
+TEST_F(GuidedCurriculumFiles, GainsOutsideTheSafeRangeNameTheFieldAndTheRange) {
+  const std::string problems = listed(problems_of(with_guidance(R"({"reference": {"left": "expert-left.json"},
+      "stiffness_N_per_m": 900, "damping_Ns_per_m": -1, "max_force_N": 30, "mode": "magnetic", )" +
+                                                    std::string(kStages) + "}")));
+  const std::string at = "modules[0].exercises[0].guidance.";
+  EXPECT_NE(problems.find(at + "stiffness_N_per_m: must be >= 0 and <= 500, found 900"), std::string::npos) << problems;
+  EXPECT_NE(problems.find(at + "damping_Ns_per_m: must be >= 0 and <= 5, found -1"), std::string::npos) << problems;
+  EXPECT_NE(problems.find(at + "max_force_N: must be >= 0 and <= 5, found 30"), std::string::npos) << problems;
+  EXPECT_NE(problems.find(at + "mode: unknown mode 'magnetic' (allowed: time_indexed, nearest_ahead)"), std::string::npos) << problems;
+  // Each problem names the file and a line.
+  for (const Problem& p : problems_of(with_guidance(R"({"reference": {"left": "expert-left.json"}, "stiffness_N_per_m": 900, )" +
+                                                   std::string(kStages) + "}"))) {
+    EXPECT_EQ(fs::path(p.file).filename(), "curriculum.json");
+    EXPECT_GT(p.line, 0);
+  }
+}
+
+TEST_F(GuidedCurriculumFiles, StagesMustFadeToAnUnguidedLastStage) {
+  const std::string at = "modules[0].exercises[0].guidance.stages";
+  const std::string reference = R"({"reference": {"left": "expert-left.json"}, )";
+  std::string p = listed(problems_of(with_guidance(reference + R"("stages": [{"level": 0.5, "passes": 1}, {"level": 1, "passes": 1}, {"level": 0}]})")));
+  EXPECT_NE(p.find(at + "[1].level: guidance must fade: 1 is above the stage before (0.5)"), std::string::npos) << p;
+  p = listed(problems_of(with_guidance(reference + R"("stages": [{"level": 1, "passes": 1}, {"level": 0.5}]})")));
+  EXPECT_NE(p.find(at + "[1].level: the last stage must be unguided (level 0), found 0.5"), std::string::npos) << p;
+  p = listed(problems_of(with_guidance(reference + R"("stages": [{"level": 1}, {"level": 0, "passes": 3}]})")));
+  EXPECT_NE(p.find(at + "[0].passes: required key missing"), std::string::npos) << p;
+  EXPECT_NE(p.find(at + "[1].passes: the last stage has no passes"), std::string::npos) << p;
+  p = listed(problems_of(with_guidance(reference + R"("stages": [{"level": 0}]})")));
+  EXPECT_NE(p.find(at + ": needs at least two stages"), std::string::npos) << p;
+  p = listed(problems_of(with_guidance(reference + R"("stages": [{"level": 1.5, "passes": 0}, {"level": 0, "colour": 1}]})")));
+  EXPECT_NE(p.find(at + "[0].level: must be >= 0 and <= 1, found 1.5"), std::string::npos) << p;
+  EXPECT_NE(p.find(at + "[0].passes: must be between 1 and 1000, found 0"), std::string::npos) << p;
+  EXPECT_NE(p.find(at + "[1].colour: unknown key"), std::string::npos) << p;
+}
+
+TEST_F(GuidedCurriculumFiles, ReferencesMustExistAndBeTrajectoriesOrRecordings) {
+  const std::string at = "modules[0].exercises[0].guidance.reference";
+  std::string p = listed(problems_of(with_guidance(R"({"reference": {"left": "missing.json", "right": "scene.txt"}, )" + std::string(kStages) + "}")));
+  EXPECT_NE(p.find(at + ".left: reference file 'missing.json' not found"), std::string::npos) << p;
+  EXPECT_NE(p.find(at + ".right: 'scene.txt' is neither a trajectory (.json) nor a recording (.lkrec)"), std::string::npos) << p;
+  p = listed(problems_of(with_guidance(R"({"reference": {}, )" + std::string(kStages) + "}")));
+  EXPECT_NE(p.find(at + ": needs at least one of left, right"), std::string::npos) << p;
+  p = listed(problems_of(with_guidance(std::string("{") + kStages + "}")));
+  EXPECT_NE(p.find(at + ": required key missing"), std::string::npos) << p;
+}
+
+TEST(BundledCurriculum, TheGuidedTiesLoadWithAFadingSingleThrow) {
+  const Curriculum c = load_bundled("guided-ties.json");
+  ASSERT_FALSE(c.exercises.empty());
+  const Exercise* e = c.find("tie-single-throw-guided");
+  ASSERT_NE(e, nullptr);
+  ASSERT_TRUE(e->guidance);
+  ASSERT_GE(e->guidance->stages.size(), 3u);
+  EXPECT_EQ(e->guidance->stages.front().level, 1.0);
+  EXPECT_EQ(e->guidance->stages.back().level, 0.0);
+  EXPECT_TRUE(fs::is_regular_file(e->guidance->reference_path[0]));
+  EXPECT_TRUE(fs::is_regular_file(e->guidance->reference_path[1]));
 }
 
 }  // namespace

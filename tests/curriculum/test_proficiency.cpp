@@ -156,5 +156,43 @@ TEST(Status, Names) {
   EXPECT_STREQ(to_string(ExerciseStatus::proficient), "proficient");
 }
 
+// Guidance fading (issue 31).
+GuidancePlan three_stages() {
+  GuidancePlan plan;
+  plan.stages = {{1.0, 2}, {0.5, 1}, {0.0, 0}};
+  return plan;
+}
+
+TEST(GuidanceFading, ATraineeMovesOnAfterTheStagesPassesAtItsLevel) {
+  const GuidancePlan plan = three_stages();
+  std::vector<GuidedAttempt> history;
+  GuidanceProgress at = guidance_progress(plan, history);
+  EXPECT_EQ(at.stage, 0u);
+  EXPECT_EQ(at.level, 1.0);
+  EXPECT_EQ(at.passes_to_next, 2);
+  history.push_back({1.0, true});
+  history.push_back({1.0, false});  // a fail at full guidance: still one pass to go
+  at = guidance_progress(plan, history);
+  EXPECT_EQ(at.stage, 0u);
+  EXPECT_EQ(at.passes_at_stage, 1);
+  EXPECT_EQ(at.passes_to_next, 1);
+  history.push_back({1.0, true});
+  at = guidance_progress(plan, history);
+  EXPECT_EQ(at.stage, 1u);
+  EXPECT_EQ(at.level, 0.5);
+  EXPECT_EQ(at.passes_to_next, 1);
+  history.push_back({0.0, true});  // an instructor's "off": leaves the stage as it is
+  history.push_back({1.0, true});  // and "full"
+  EXPECT_EQ(guidance_progress(plan, history).stage, 1u);
+  history.push_back({0.5, true});
+  at = guidance_progress(plan, history);
+  EXPECT_EQ(at.stage, 2u);
+  EXPECT_EQ(at.level, 0.0);
+  EXPECT_EQ(at.passes_to_next, 0);
+  history.push_back({0.0, false});
+  history.push_back({0.0, true});
+  EXPECT_EQ(guidance_progress(plan, history).stage, 2u);  // the last stage is for good
+}
+
 }  // namespace
 }  // namespace lapknot::curriculum

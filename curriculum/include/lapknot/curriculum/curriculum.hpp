@@ -5,7 +5,9 @@
 // Loading validates the whole file and collects every problem (unknown keys, wrong types, values
 // out of range, missing scenes, unknown or duplicate ids, prerequisite cycles) before failing, so
 // an author fixes a file in one pass. Each problem names the file, the JSON path and the line.
+#include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -13,6 +15,7 @@
 #include "lapknot/assess/attempt_metrics.hpp"
 #include "lapknot/assess/rubric.hpp"
 #include "lapknot/common/error.hpp"
+#include "lapknot/hw/guidance.hpp"
 
 namespace lapknot::curriculum {
 
@@ -26,6 +29,25 @@ struct ProficiencyRule {
 struct InstrumentSetup {
   std::string left;   // instrument in the left hand ("" if unused), e.g. "grasper"
   std::string right;  // e.g. "needle_driver"
+};
+
+// Guidance that fades (issue 31; docs/curriculum.md, "Guidance"): a reference motion per hand, the
+// gains, and stages of decreasing level. A trainee starts at the first stage and moves to the next
+// after `passes` passed attempts at the stage's level; the last stage has level 0 (unguided), and
+// only unguided passes count towards proficiency.
+struct GuidanceStage {
+  double level = 0;   // 0..1, the share of the cue
+  int passes = 0;     // passed attempts at this stage that move the trainee on (0 on the last stage)
+};
+
+struct GuidancePlan {
+  std::array<std::string, 2> reference;                 // as written (left, right; "" = none)
+  std::array<std::filesystem::path, 2> reference_path;  // resolved: existing files
+  hw::GuidanceGains gains;                              // level: the stage's, set per attempt
+  std::vector<GuidanceStage> stages;
+  // The device spec that reads a hand's reference: "scripted:PATH" for a trajectory (.json),
+  // "replay:PATH#left" for a recording (.lkrec); "" when the hand has none.
+  std::string device_spec(int hand) const;
 };
 
 struct Exercise {
@@ -43,6 +65,7 @@ struct Exercise {
   ProficiencyRule proficiency;
   std::vector<std::string> prerequisites;  // resolved: the default (previous exercise) filled in
   int practice_cap = 80;
+  std::optional<GuidancePlan> guidance;    // none: the exercise is never guided
 };
 
 struct Module {

@@ -31,6 +31,23 @@ struct ProficiencyProgress {
 // history: pass (true) or fail (false) of each attempt, oldest first.
 ProficiencyProgress evaluate_proficiency(const ProficiencyRule& rule, int practice_cap, const std::vector<bool>& history);
 
+// Guidance fading (GuidancePlan): where a trainee stands, from the exercise's attempts in order,
+// each with the guidance level it ran at (0: unguided) and whether it passed. A stage is done after
+// `passes` passed attempts at its level made while the trainee was at it; attempts at another level
+// (an instructor's override) leave the stage as it is. Only unguided attempts count towards
+// proficiency: pass the history of those to evaluate_proficiency.
+struct GuidedAttempt {
+  double level = 0;
+  bool passed = false;
+};
+struct GuidanceProgress {
+  std::size_t stage = 0;   // index into plan.stages
+  double level = 0;        // that stage's level
+  int passes_at_stage = 0; // passed attempts at it so far
+  int passes_to_next = 0;  // still needed to move on (0 on the last stage)
+};
+GuidanceProgress guidance_progress(const GuidancePlan& plan, const std::vector<GuidedAttempt>& history);
+
 enum class ExerciseStatus { locked, open, proficient };
 const char* to_string(ExerciseStatus status);
 
