@@ -1,5 +1,6 @@
 // lapknot train: run the trainee's next open exercise, store the attempt, print the score with its
 // reasons and what unlocked.
+#include <algorithm>
 #include <iostream>
 
 #include "command.hpp"
@@ -18,6 +19,19 @@ void print_result(const training::TrainResult& r, const curriculum::Curriculum& 
               s.score, s.passed ? "PASSED" : "not passed");
   std::printf("  time %.1f s, knot %s\n", s.time, r.knot_type.c_str());
   for (const auto& reason : s.reasons) std::printf("  - %s\n", reason.c_str());
+  if (r.guidance_level > 0 || r.guidance_stage) {
+    std::printf("  guidance: level %.2f", r.guidance_level);
+    if (r.guidance_stage && e && e->guidance) {
+      std::printf(" (stage %zu of %zu", r.guidance_stage->stage + 1, e->guidance->stages.size());
+      if (r.guidance_stage->passes_to_next > 0) std::printf(", %d more passes at it to move on", r.guidance_stage->passes_to_next);
+      std::printf(")");
+    }
+    const auto& g = r.session.guidance;
+    std::printf("; on %.1f s, deviation from the reference max %.1f mm%s\n",
+                static_cast<double>(std::max(g[0].guided_ticks, g[1].guided_ticks)) * r.session.tick,
+                1e3 * std::max(g[0].deviation_max_m, g[1].deviation_max_m),
+                r.guidance_level > 0 ? " (a guided attempt: not towards proficiency)" : "");
+  }
   std::printf("  exercise status: %s\n", curriculum::to_string(r.status));
   for (const auto& u : r.unlocked) std::printf("  unlocked: %s\n", u.c_str());
   std::printf("  recording: %s\n", r.recording_path.c_str());
@@ -33,6 +47,9 @@ int train_command(const Args& input) {
   options.devices[1] = take_option(args, "--right");
   options.exercise_id = take_option(args, "--exercise");
   options.paced = take_flag(args, "--realtime");
+  if (const std::string guidance = take_option(args, "--guidance"); !guidance.empty()) {
+    options.guidance = training::parse_guidance_choice(guidance);
+  }
   const std::string plan = take_option(args, "--tie");
   const std::string skill = take_option(args, "--skill");
   const std::string seed = take_option(args, "--seed");
@@ -70,14 +87,18 @@ int train_command(const Args& input) {
 
 const Registrar registrar({"train", "run a trainee's next open exercise and store the attempt",
                            std::string("usage: lapknot train --trainee ID --left DEVICE --right DEVICE [--exercise ID]\n"
-                                       "                    [--curriculum FILE] [--realtime] [--db PATH]\n"
+                                       "                    [--curriculum FILE] [--realtime] [--guidance off|stage|full] [--db PATH]\n"
                                        "       lapknot train --trainee ID --tie PLAN|exercise [--skill PROFILE] [--seed N] ...\n\n"
                                        "--tie: the virtual trainee ties the exercise's knot (PLAN \"exercise\") or PLAN (single, square,\n"
                                        "granny, surgeon, fls, or throws such as 2R,1L,1R) with the skill PROFILE (expert, intermediate,\n"
                                        "novice or a JSON file) and seed N (docs/ties.md, \"The virtual trainee\").\n"
                                        "Runs the next open exercise of the curriculum (or --exercise, if open), keeps the\n"
                                        "recording beside the database, scores the attempt, stores it with the progress it\n"
-                                       "makes, and prints the score, its reasons and what unlocked.\n") +
+                                       "makes, and prints the score, its reasons and what unlocked.\n"
+                                       "--guidance: an exercise that declares guidance guides the hands towards its reference at\n"
+                                       "the trainee's fading stage (stage, the default); off never guides, full guides at level 1\n"
+                                       "(an instructor's override). Guided passes do not count towards proficiency\n"
+                                       "(docs/curriculum.md, \"Guidance\").\n") +
                                kDbOptionHelp,
                            train_command});
 

@@ -66,9 +66,14 @@ std::string learning_curve_svg(const ExerciseSummary& row) {
   for (std::size_t i = 0; i < n; ++i) svg << fixed(x_of(i)) << ',' << fixed(f.y_of(row.curve[i].score)) << ' ';
   svg << "'/>";
   for (std::size_t i = 0; i < n; ++i) {
-    svg << "<circle cx='" << fixed(x_of(i)) << "' cy='" << fixed(f.y_of(row.curve[i].score)) << "' r='3' stroke='#36c' fill='"
-        << (row.curve[i].passed ? "#36c" : "#fff") << "'><title>attempt " << row.curve[i].attempt_id << ": "
-        << fixed(row.curve[i].score) << (row.curve[i].passed ? " (pass)" : " (fail)") << "</title></circle>";
+    // A guided attempt (issue 31) is an orange dot, its level in the tooltip: the curve is marked by stage.
+    const CurvePoint& point = row.curve[i];
+    const char* colour = point.guidance_level > 0 ? "#e80" : "#36c";
+    svg << "<circle cx='" << fixed(x_of(i)) << "' cy='" << fixed(f.y_of(point.score)) << "' r='3' stroke='" << colour << "' fill='"
+        << (point.passed ? colour : "#fff") << "'><title>attempt " << point.attempt_id << ": " << fixed(point.score)
+        << (point.passed ? " (pass)" : " (fail)");
+    if (point.guidance_level > 0) svg << ", guided at level " << fixed(point.guidance_level);
+    svg << "</title></circle>";
   }
   svg << "<text x='" << f.left << "' y='" << f.height - 5 << "'>1</text><text x='" << f.width - f.right << "' y='"
       << f.height - 5 << "' text-anchor='end'>attempt " << n << "</text></svg>";
@@ -146,7 +151,7 @@ void write_html(const CohortReport& report, std::ostream& out) {
   out << "<h2>Cohort distribution (best score per trainee)</h2>\n"
       << "<p class='meta'>Dots: each trainee's best score; box: quartiles; bar: median.</p>\n"
       << distribution_svg(report) << "\n"
-      << "<p class='meta'>Learning curves below: score per attempt in order; filled dots are passes.</p>\n";
+      << "<p class='meta'>Learning curves below: score per attempt in order; filled dots are passes, orange dots guided attempts.</p>\n";
 
   for (const auto& trainee : report.trainees) {
     out << "<h2>" << html_escape(trainee.trainee.display_name) << " (#" << trainee.trainee.id;

@@ -101,7 +101,7 @@ CohortReport collect_cohort_report(Database& database, const std::string& cohort
       for (const auto& attempt : attempts) {
         if (attempt.record.trainee_id != trainee.id || attempt.record.exercise_id != exercise) continue;
         const CurvePoint point{attempt.id, attempt.effective_score(), attempt.effective_passed(),
-                               attempt.record.ended_at};
+                               attempt.record.ended_at, guidance_level(attempt.record.metrics)};
         row.curve.push_back(point);
         row.attempts += 1;
         row.passes += point.passed ? 1 : 0;
@@ -116,6 +116,14 @@ CohortReport collect_cohort_report(Database& database, const std::string& cohort
 }
 
 }  // namespace
+
+double guidance_level(const nlohmann::json& metrics) {
+  if (!metrics.is_object()) return 0;
+  const auto it = metrics.find("guidance.level");
+  if (it == metrics.end() || !it->is_object()) return 0;
+  const auto value = it->find("value");
+  return value != it->end() && value->is_number() ? value->get<double>() : 0.0;
+}
 
 CohortReport build_cohort_report(Database& database, const std::string& cohort) {
   // One snapshot: writers committing meanwhile cannot make an attempt and its progress disagree.
@@ -155,10 +163,12 @@ nlohmann::json to_json(const CohortReport& report) {
     for (const auto& row : trainee.exercises) {
       nlohmann::json curve = nlohmann::json::array();
       for (const auto& point : row.curve) {
-        curve.push_back({{"attempt_id", point.attempt_id},
-                         {"score", point.score},
-                         {"passed", point.passed},
-                         {"ended_at", format_timestamp(point.ended_at)}});
+        nlohmann::json entry = {{"attempt_id", point.attempt_id},
+                                {"score", point.score},
+                                {"passed", point.passed},
+                                {"ended_at", format_timestamp(point.ended_at)}};
+        if (point.guidance_level > 0) entry["guidance_level"] = point.guidance_level;  // guided: the stage's level
+        curve.push_back(std::move(entry));
       }
       exercises.push_back({{"exercise_id", row.exercise_id},
                            {"status", status_text(row)},

@@ -7,11 +7,14 @@
 
 #include <condition_variable>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <thread>
 #include <unistd.h>
 
 #include "../physics/physics_scenes.hpp"
+#include "lapknot/db/report.hpp"
+#include "lapknot/hw/recording.hpp"
 
 using namespace lapknot;
 
@@ -38,6 +41,28 @@ const curriculum::Curriculum& fls() {
   static const curriculum::Curriculum c = curriculum::load_curriculum(kRoot + "/data/curricula/fls-knot-tying.json");
   return c;
 }
+
+// Thread handling (the fls curriculum's first exercise, a 6.4 s script), guided along the expert's
+// own path: full for one pass, half for one, then unguided; proficient after one unguided pass.
+curriculum::Curriculum guided_handling(const std::string& dir) {
+  const std::string data = kRoot + "/data";
+  const std::string text = R"({"schema_version": 1, "id": "guided-handling", "title": "Guided handling", "modules": [
+    {"id": "m", "title": "M", "exercises": [
+      {"id": "handling", "title": "Thread handling, guided", "scene": ")" + data + R"(/scenes/thread-handling.json",
+       "instruments": {"left": "grasper", "right": "grasper"}, "task": {"start": "first_grasp", "end": "last_event"},
+       "rubric": {"version": 1, "cutoff_s": 300, "criteria": [{"metric": "time", "op": "<=", "threshold": 60}]},
+       "proficiency": {"consecutive": 1, "additional": 0}, "prerequisites": [], "practice_cap": 10,
+       "guidance": {"reference": {"left": ")" + data + R"(/trajectories/thread-handling-expert-left.json",
+                                  "right": ")" + data + R"(/trajectories/thread-handling-expert-right.json"},
+                    "mode": "nearest_ahead", "stiffness_N_per_m": 200, "damping_Ns_per_m": 2,
+                    "stages": [{"level": 1, "passes": 1}, {"level": 0.5, "passes": 1}, {"level": 0}]}}]}]})";
+  const std::string file = dir + "/guided.json";
+  std::ofstream(file) << text;
+  return curriculum::load_curriculum(file);
+}
+
+double metric(const nlohmann::json& metrics, const std::string& name) { return metrics.at(name).at("value").get<double>(); }
+
 }  // namespace
 
 // The heaviest whole sessions (two or three 20-30 s attempts each) run in the Release build only,
@@ -372,4 +397,140 @@ TEST(Training, DrawingTheNeedleBackPullsTheThreadThroughTheStitch) {
   // thread's tension in the tissue is a few hundredths of a newton against 1 N to close it).
   EXPECT_GT(session.trace.slit_gap, 0.9 * 2e-3);
   EXPECT_LE(session.trace.slit_gap, 2e-3);
+}
+
+// Guidance through training (issue 31): train() moves a trainee through an exercise's fading
+// stages as the curriculum says, stores the level and the guidance metrics with each attempt,
+// counts only unguided passes towards proficiency, honours an instructor's --guidance override,
+// and a guided recording replays with its guidance to the same forces and state bit for bit.
+
+TEST(TrainingGuidance, FadingMovesTheTraineeThroughTheStagesAndOnlyUnguidedPassesCount) {
+  if (kSanitizerBuild) GTEST_SKIP() << "five whole sessions: run in the Release build";
+  const std::string dir = temp_dir("guidance-fading");
+  const curriculum::Curriculum c = guided_handling(dir);
+  db::Database database = db::Database::open(dir + "/t.db");
+  const db::Trainee trainee = database.add_trainee({"Guided Trainee", "c1", std::nullopt});
+  training::TrainOptions options;
+  options.devices = {"scripted:" + kRoot + "/data/trajectories/thread-handling-expert-left.json",
+                     "scripted:" + kRoot + "/data/trajectories/thread-handling-expert-right.json"};
+  options.recordings_dir = dir + "/recordings";
+
+  const std::vector<double> expected_levels = {1.0, 0.5, 0.0};
+  std::vector<training::TrainResult> results;
+  for (std::size_t k = 0; k < expected_levels.size(); ++k) {
+    results.push_back(training::train(database, c, trainee, options));
+    const training::TrainResult& r = results.back();
+    ASSERT_TRUE(r.assessment.score.passed) << k;
+    ASSERT_TRUE(r.guidance_stage);
+    EXPECT_EQ(r.guidance_stage->stage, k);
+    EXPECT_EQ(r.guidance_level, expected_levels[k]);
+    // Passed at a guided stage: not proficient; the first unguided pass makes it so.
+    EXPECT_EQ(r.status == curriculum::ExerciseStatus::proficient, k == 2) << k;
+  }
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee.id;
+  const auto attempts = database.list_attempts(filter);
+  ASSERT_EQ(attempts.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const nlohmann::json& m = attempts[k].record.metrics;
+    EXPECT_EQ(metric(m, "guidance.level"), expected_levels[k]);
+    EXPECT_EQ(db::guidance_level(m), expected_levels[k]);
+    // The hand is on the reference (the same script): within rounding of it, so the cue is
+    // (almost) nothing; the time under guidance is the session's while guided.
+    EXPECT_LT(metric(m, "guidance.deviation_max"), 1e-6) << k;
+    EXPECT_LT(metric(m, "guidance.force_mean"), 1e-3) << k;
+    if (k < 2) EXPECT_GT(metric(m, "guidance.time"), 6.0) << k;
+    else EXPECT_EQ(metric(m, "guidance.time"), 0.0);
+  }
+  const auto progress = database.get_progress(trainee.id, "handling");
+  ASSERT_TRUE(progress);
+  EXPECT_EQ(progress->status, db::ProgressStatus::kProficient);
+  EXPECT_EQ(progress->attempts, 1);  // the unguided one
+  EXPECT_EQ(progress->total_passes, 1);
+
+  // An instructor's "full": level 1 again, stored, and not counted.
+  options.guidance = training::GuidanceChoice::full;
+  const auto full = training::train(database, c, trainee, options);
+  EXPECT_EQ(full.guidance_level, 1.0);
+  EXPECT_EQ(database.get_progress(trainee.id, "handling")->attempts, 1);
+
+  // The cohort report marks the learning curve by stage: each point's guidance level, and the JSON
+  // export names it on guided points only.
+  const db::CohortReport report = db::build_cohort_report(database, "c1");
+  ASSERT_EQ(report.trainees.size(), 1u);
+  ASSERT_EQ(report.trainees[0].exercises.size(), 1u);
+  std::vector<double> curve_levels;
+  for (const auto& point : report.trainees[0].exercises[0].curve) curve_levels.push_back(point.guidance_level);
+  EXPECT_EQ(curve_levels, (std::vector<double>{1.0, 0.5, 0.0, 1.0}));
+  const nlohmann::json exported = db::to_json(report);
+  const nlohmann::json& curve = exported["trainees"][0]["exercises"][0]["learning_curve"];
+  EXPECT_EQ(curve[1]["guidance_level"], 0.5);
+  EXPECT_FALSE(curve[2].contains("guidance_level"));
+
+  // The guided recording replays with its guidance: the same forces and state bit for bit.
+  const std::string original = results[0].recording_path;
+  const training::RecordingInfo info = training::recording_info(original);
+  EXPECT_EQ(info.guidance.gains.level, 1.0);
+  EXPECT_EQ(info.guidance.gains.mode, hw::GuidanceMode::nearest_ahead);
+  EXPECT_NE(info.guidance.reference[0].find("thread-handling-expert-left.json"), std::string::npos);
+  training::SessionSpec replay = training::replay_spec(original);
+  replay.record_path = dir + "/replayed.lkrec";
+  const training::SessionResult again = training::run_session(replay);
+  EXPECT_EQ(again.state_hash, *info.final_state_hash);
+  const hw::Recording a = hw::read_recording(original), b = hw::read_recording(replay.record_path);
+  ASSERT_EQ(a.forces.size(), b.forces.size());
+  for (std::size_t i = 0; i < a.forces.size(); ++i) {
+    ASSERT_EQ(a.forces[i].size(), b.forces[i].size());
+    for (std::size_t k = 0; k < a.forces[i].size(); ++k) ASSERT_EQ(a.forces[i][k].tip_force_D, b.forces[i][k].tip_force_D) << i << " " << k;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(TrainingGuidance, AReferenceOffByFiveMillimetresIsFeltAsKTimesTheOffset) {
+  // The session's own accounting: a hand 5 mm from where the reference is, at the reference's pace,
+  // is pulled back by k * 5 mm (1 N at 200 N/m) all along, and the metrics say so.
+  const std::string dir = temp_dir("guidance-offset");
+  const auto write_still = [&](const std::string& name, double x) {
+    // A tool held still for 1 s, its tip 12 cm below the pivot and x along x_D.
+    const std::string path = dir + "/" + name;
+    std::ofstream(path) << R"({"pivot": [0, 0, 0], "keyframes": [{"t": 0, "tip": [)" << x << R"(, 0, -0.12], "jaw": 0.5},
+                                                                 {"t": 1, "tip": [)" << x << ", 0, -0.12]}]}";
+    return path;
+  };
+  const std::string still = write_still("still.json", 0.0);
+  const std::string shifted = write_still("shifted.json", 0.005);
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/thread-handling.json";
+  spec.devices[0] = "scripted:" + still;
+  spec.guidance.reference[0] = "scripted:" + shifted;
+  spec.guidance.gains.mode = hw::GuidanceMode::time_indexed;
+  spec.guidance.gains.stiffness_N_per_m = 200;
+  spec.guidance.gains.damping_Ns_per_m = 2;
+  const training::SessionResult r = training::run_session(spec);
+  EXPECT_TRUE(r.guided);
+  EXPECT_NEAR(r.guidance[0].mean_force_N(), 200 * 0.005, 1e-9);
+  EXPECT_NEAR(r.guidance[0].deviation_max_m, 0.005, 1e-12);
+  EXPECT_EQ(r.guidance[1].ticks, 0u);
+  // Bad gains are refused before the session, naming the field and the range.
+  spec.guidance.gains.stiffness_N_per_m = 800;
+  try {
+    training::run_session(spec);
+    FAIL() << "800 N/m accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("guidance.stiffness_N_per_m: is 800; allowed: a number from 0 to 500 N/m"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(TrainingGuidance, TheGuidanceChoiceIsOffStageOrFull) {
+  EXPECT_EQ(training::parse_guidance_choice("off"), training::GuidanceChoice::off);
+  EXPECT_EQ(training::parse_guidance_choice("stage"), training::GuidanceChoice::stage);
+  EXPECT_EQ(training::parse_guidance_choice("full"), training::GuidanceChoice::full);
+  try {
+    training::parse_guidance_choice("half");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "command line: --guidance: 'half' is not a guidance choice (allowed: off, stage, full)");
+  }
 }

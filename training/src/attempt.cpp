@@ -9,6 +9,7 @@
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
+#include "lapknot/db/report.hpp"
 #include "lapknot/hw/recording.hpp"
 
 namespace lapknot::training {
@@ -48,6 +49,19 @@ nlohmann::json assessment_json(const Assessment& a, const SessionResult& session
     knot["security"] = {{"slip_mm", a.security->slip * 1e3}, {"untied", a.security->untied}, {"type_after", a.security->type_after},
                         {"completed", a.security->completed}};
   }
+  if (session.guided) {
+    // The guidance the attempt ran with (issue 31), beside the metrics the rubric reads: the level,
+    // the time the cue was on, its mean force and how far the hands strayed from the reference.
+    const auto& g = session.guidance;
+    const double guided_ticks = static_cast<double>(g[0].guided_ticks + g[1].guided_ticks);
+    const double ticks = static_cast<double>(g[0].ticks + g[1].ticks);
+    const auto add = [&](const char* name, double value, const char* unit) { metrics[name] = {{"value", value}, {"unit", unit}}; };
+    add("guidance.level", session.guidance_level, "");
+    add("guidance.time", static_cast<double>(std::max(g[0].guided_ticks, g[1].guided_ticks)) * session.tick, "s");
+    add("guidance.force_mean", guided_ticks > 0 ? (g[0].force_sum_N + g[1].force_sum_N) / guided_ticks : 0.0, "N");
+    add("guidance.deviation_mean", ticks > 0 ? 1e3 * (g[0].deviation_sum_m + g[1].deviation_sum_m) / ticks : 0.0, "mm");
+    add("guidance.deviation_max", 1e3 * std::max(g[0].deviation_max_m, g[1].deviation_max_m), "mm");
+  }
   return {{"exercise", exercise.id},
           {"scene", session.scene.name},
           {"knot", knot},
@@ -78,11 +92,31 @@ std::map<std::string, std::vector<bool>> pass_history_without(db::Database& data
   filter.trainee_id = trainee_id;
   for (const db::Attempt& attempt : database.list_attempts(filter)) {
     if (attempt.id == left_out) continue;
+    if (db::guidance_level(attempt.record.metrics) > 0) continue;  // guided: not towards proficiency
     if (curriculum.find(attempt.record.exercise_id)) history[attempt.record.exercise_id].push_back(attempt.effective_passed());
   }
   return history;
 }
+
+// One exercise's attempts with the guidance level each ran at, oldest first (for the fading rule).
+std::vector<curriculum::GuidedAttempt> guided_history(db::Database& database, db::Id trainee_id, const std::string& exercise_id) {
+  std::vector<curriculum::GuidedAttempt> history;
+  db::AttemptFilter filter;
+  filter.trainee_id = trainee_id;
+  for (const db::Attempt& attempt : database.list_attempts(filter)) {
+    if (attempt.record.exercise_id != exercise_id) continue;
+    history.push_back({db::guidance_level(attempt.record.metrics), attempt.effective_passed()});
+  }
+  return history;
+}
 }  // namespace
+
+GuidanceChoice parse_guidance_choice(const std::string& text, const std::string& field) {
+  if (text == "off") return GuidanceChoice::off;
+  if (text == "stage") return GuidanceChoice::stage;
+  if (text == "full") return GuidanceChoice::full;
+  throw InputError("command line", field, "'" + text + "' is not a guidance choice (allowed: off, stage, full)");
+}
 
 std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
                                                       const curriculum::Curriculum& curriculum) {
@@ -187,6 +221,16 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
     spec.max_duration = std::min(spec.max_duration, exercise.rubric.cutoff_s > 0 ? exercise.rubric.cutoff_s : spec.max_duration);
     const std::string name = "policy:" + plan_text + ":" + v.skill.name + ":" + std::to_string(v.seed);
     device_names = {name, name};
+  }
+  if (exercise.guidance && options.guidance != GuidanceChoice::off) {
+    const curriculum::GuidancePlan& plan = *exercise.guidance;
+    result.guidance_stage = curriculum::guidance_progress(plan, guided_history(database, trainee.id, exercise.id));
+    spec.guidance.reference = {plan.device_spec(0), plan.device_spec(1)};
+    spec.guidance.gains = plan.gains;
+    spec.guidance.gains.level = options.guidance == GuidanceChoice::full ? 1.0 : result.guidance_stage->level;
+    result.guidance_level = spec.guidance.gains.level;
+  } else if (!exercise.guidance && options.guidance == GuidanceChoice::full) {
+    throw InputError("command line", "--guidance", "exercise '" + exercise.id + "' declares no guidance (allowed for it: off, stage)");
   }
   SessionResult session = run_session(spec);
   result.assessment = assess_session(session, exercise, options.expert);

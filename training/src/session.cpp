@@ -12,6 +12,7 @@
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
+#include "lapknot/hw/guidance.hpp"
 #include "lapknot/hw/recording.hpp"
 
 namespace lapknot::training {
@@ -25,6 +26,31 @@ constexpr std::uint32_t kSceneEvent = 1, kSceneHashEvent = 2, kStateHashEvent = 
 // The instrument model the loop ran (engine::LoopOptions::couple_instruments): a replay must run
 // the same one to reproduce the physics.
 constexpr std::uint32_t kInstrumentModelEvent = 4;
+// Guidance (issue 31): its gains ("mode=... k=... c=... max=... level=... ahead=..."), and per
+// instrument (the event's instrument) the device spec of its reference. A replay guides as the live
+// run did, so the forces it sends are the recorded ones bit for bit.
+constexpr std::uint32_t kGuidanceEvent = 5, kGuidanceReferenceEvent = 6;
+
+std::string guidance_text(const hw::GuidanceGains& g) {
+  char text[256];
+  std::snprintf(text, sizeof text, "mode=%s k=%.17g c=%.17g max=%.17g level=%.17g ahead=%.17g",
+                std::string(hw::to_string(g.mode)).c_str(), g.stiffness_N_per_m, g.damping_Ns_per_m, g.max_force_N,
+                g.level, g.look_ahead_s);
+  return text;
+}
+
+hw::GuidanceGains parse_guidance_text(const std::string& text, const std::string& recording_path) {
+  hw::GuidanceGains g;
+  char mode[32] = {0};
+  if (std::sscanf(text.c_str(), "mode=%31s k=%lg c=%lg max=%lg level=%lg ahead=%lg", mode, &g.stiffness_N_per_m,
+                  &g.damping_Ns_per_m, &g.max_force_N, &g.level, &g.look_ahead_s) != 6 ||
+      !hw::guidance_mode_from_string(mode)) {
+    throw InputError(recording_path, "events: guidance", "'" + text + "' is not a guidance record");
+  }
+  g.mode = *hw::guidance_mode_from_string(mode);
+  hw::validate_guidance_gains(g, recording_path, "events: guidance: ");
+  return g;
+}
 
 std::string read_file(const std::string& path) { return read_input_file(path, "scene file"); }
 
@@ -131,6 +157,10 @@ RecordingInfo recording_info(const std::string& recording_path) {
     if (e.code == kSceneHashEvent) info.scene_hash = e.text;
     if (e.code == kStateHashEvent) info.final_state_hash = parse_state_hash(e.text, recording_path);
     if (e.code == kInstrumentModelEvent) info.coupled_instruments = e.text == "coupled";
+    if (e.code == kGuidanceEvent) info.guidance.gains = parse_guidance_text(e.text, recording_path);
+    if (e.code == kGuidanceReferenceEvent && e.instrument < info.guidance.reference.size()) {
+      info.guidance.reference[e.instrument] = e.text;
+    }
   }
   if (info.scene_path.empty()) {
     throw InputError(recording_path, "events", "names no scene (not a lapknot session recording); give --scene");
@@ -155,6 +185,7 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
   SessionSpec spec;
   spec.scene_path = scene_override.empty() ? info.scene_path : scene_override;
   spec.loop.couple_instruments = info.coupled_instruments;
+  spec.guidance = info.guidance;
   for (std::size_t i = 0; i < info.instrument_names.size() && i < spec.devices.size(); ++i) {
     if (info.instrument_names[i] != "none") spec.devices[i] = "replay:" + recording_path + "#" + info.instrument_names[i];
   }
@@ -185,7 +216,24 @@ SessionResult run_session(const SessionSpec& spec) {
     owned.back()->open();
     devices.push_back(owned.back().get());
   }
-  engine::RealtimeLoop loop(scene, engine::scene_mounts(scene), devices, spec.loop);
+  engine::LoopOptions loop_options = spec.loop;
+  if (spec.guidance.active()) {
+    hw::validate_guidance_gains(spec.guidance.gains, "guidance", "guidance.");
+    loop_options.guidance = spec.guidance.gains;
+    loop_options.guidance_paths.resize(2);
+    for (int i = 0; i < 2; ++i) {
+      const std::string& reference = spec.guidance.reference[i];
+      if (reference.empty()) continue;
+      if (reference.size() > hw::kMaxEventText) {
+        throw InputError("guidance", std::string("reference.") + names[i], "longer than 255 bytes (the recording keeps the spec)");
+      }
+      const auto device = hw::make_device(reference, std::string("guidance reference (") + names[i] + ")", names[i]);
+      device->open();
+      loop_options.guidance_paths[i] = std::make_shared<const hw::ReferencePath>(
+          hw::reference_from_device(*device, spec.loop.tick, spec.max_duration, reference));
+    }
+  }
+  engine::RealtimeLoop loop(scene, engine::scene_mounts(scene), devices, loop_options);
   if (spec.snapshots) loop.attach_snapshots(spec.snapshots);
   if (spec.on_substep) loop.set_substep_observer(spec.on_substep);
 
@@ -206,6 +254,12 @@ SessionResult run_session(const SessionSpec& spec) {
   loop.add_event(hw::EventKind::custom, -1, kSceneEvent, spec.scene_path);
   loop.add_event(hw::EventKind::custom, -1, kSceneHashEvent, result.scene_hash);
   loop.add_event(hw::EventKind::custom, -1, kInstrumentModelEvent, spec.loop.couple_instruments ? "coupled" : "rigid");
+  if (spec.guidance.active()) {
+    loop.add_event(hw::EventKind::custom, -1, kGuidanceEvent, guidance_text(spec.guidance.gains));
+    for (int i = 0; i < 2; ++i) {
+      if (!spec.guidance.reference[i].empty()) loop.add_event(hw::EventKind::custom, i, kGuidanceReferenceEvent, spec.guidance.reference[i]);
+    }
+  }
 
   assess::ThrowTracker tracker;
   TrackedKnot tracked;
@@ -281,6 +335,10 @@ SessionResult run_session(const SessionSpec& spec) {
     result.stats.stopped_because = loop.tick_count() >= max_ticks ? "duration" : "ended";
   }
   result.events = loop.events();
+  result.tick = spec.loop.tick;
+  result.guided = spec.guidance.active();
+  result.guidance_level = result.guided ? spec.guidance.gains.level : 0.0;
+  for (int i = 0; i < 2; ++i) result.guidance[i] = loop.guidance(i).stats();
 
   // Where the needle went through the tissue, and where it should have.
   if (const physics::Environment* env = loop.environment()) {

@@ -23,7 +23,12 @@ struct CurvePoint {
   double score = 0.0;  // effective score, 0-100
   bool passed = false;
   TimePoint ended_at{};
+  double guidance_level = 0.0;  // the haptic guidance it ran at (0: unguided; issue 31)
 };
+
+// The guidance level an attempt ran at, from its metrics JSON ("guidance.level": {"value": ...});
+// 0 when it has none (an unguided attempt, or one stored before guidance existed).
+double guidance_level(const nlohmann::json& metrics);
 
 struct ExerciseSummary {
   std::string exercise_id;

@@ -37,6 +37,8 @@ nlohmann::json assessment_json(const Assessment& assessment, const SessionResult
                                const curriculum::Exercise& exercise);
 
 // Each exercise's pass/fail history of a trainee, oldest first (effective pass: after rescores).
+// Guided attempts (guidance level > 0) are left out: only unguided passes count towards
+// proficiency, and a guided fail does not break a run.
 std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
                                                       const curriculum::Curriculum& curriculum);
 
@@ -46,6 +48,13 @@ struct VirtualTrainee {
   SkillProfile skill;
   std::uint64_t seed = 1;
 };
+
+// How an attempt is guided (lapknot train --guidance): off (never), stage (the exercise's fading
+// stage for this trainee, the default) or full (level 1, an instructor's override). An exercise
+// without guidance accepts off and stage only.
+enum class GuidanceChoice { off, stage, full };
+// "off", "stage", "full"; anything else: InputError("command line", field, ...) naming them.
+GuidanceChoice parse_guidance_choice(const std::string& text, const std::string& field = "--guidance");
 
 struct TrainOptions {
   std::array<std::string, 2> devices;         // device specs; required unless `virtual_trainee`
@@ -57,6 +66,7 @@ struct TrainOptions {
   // Passed on to the session (SessionSpec): e.g. a test checking every physics step of the attempt.
   std::function<void(const engine::RealtimeLoop&)> on_tick;
   std::function<void(const physics::ThreadState&)> on_substep;
+  GuidanceChoice guidance = GuidanceChoice::stage;
 };
 
 struct TrainResult {
@@ -67,6 +77,8 @@ struct TrainResult {
   std::vector<std::string> unlocked;          // exercises newly opened by this attempt
   curriculum::ExerciseStatus status = curriculum::ExerciseStatus::open;
   std::string knot_type;
+  double guidance_level = 0;                  // the level the attempt ran at (0: unguided)
+  std::optional<curriculum::GuidanceProgress> guidance_stage;  // before the attempt, when the exercise fades guidance
   SessionResult session;                      // the attempt as run: its trace (e.g. the expert reference of a later
                                               // attempt), knot, events and final state
 };

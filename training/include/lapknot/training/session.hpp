@@ -20,6 +20,15 @@
 
 namespace lapknot::training {
 
+// Guidance for a session (hw/guidance.hpp, issue 31): per hand the device spec of its reference
+// motion ("scripted:PATH", "replay:PATH#left"; "" = none) and the gains, level included. Recorded
+// in the session's recording, so a replay guides exactly as the live run did.
+struct GuidanceSpec {
+  std::array<std::string, 2> reference;
+  hw::GuidanceGains gains;
+  bool active() const { return !reference[0].empty() || !reference[1].empty(); }
+};
+
 struct SessionSpec {
   std::string scene_path;
   std::array<std::string, 2> devices;  // "scripted:PATH", "replay:PATH#left", ... ("" = none)
@@ -39,6 +48,7 @@ struct SessionSpec {
   // Called after every accepted physics sub-step (a tick may take many: the simulator's adaptive
   // sub-steps) with the thread's state at its end, before that tick's on_tick; read-only.
   std::function<void(const physics::ThreadState&)> on_substep;
+  GuidanceSpec guidance;                        // none by default
 };
 
 struct KnotOutcome {
@@ -66,6 +76,11 @@ struct SessionResult {
   KnotOutcome knot;
   std::vector<engine::Frame> frames;   // thread every frame_interval (points, contacts)
   std::vector<engine::Snapshot> snapshots;  // with keep_snapshots: the whole scene every frame
+  // Guidance (when spec.guidance is active): its level and each hand's statistics.
+  bool guided = false;
+  double guidance_level = 0;
+  std::array<hw::GuidanceStats, 2> guidance;
+  double tick = 1e-3;                  // s, the loop's tick (for the guidance times)
 };
 
 // Throws InputError for a bad scene, device spec or recording.
@@ -79,6 +94,7 @@ struct RecordingInfo {
   std::optional<std::uint64_t> final_state_hash;
   std::vector<std::string> instrument_names;
   bool coupled_instruments = false;  // the session ran the coupled instrument model (replayed with it)
+  GuidanceSpec guidance;             // the guidance the session ran with (replayed with it)
   // Complete: the file ends with the end record the writer adds at close. Without it the attempt
   // was cut short (crash, power cut, a copy stopped early): replayable up to valid_bytes, never
   // to be scored as if whole.
