@@ -340,7 +340,7 @@ TEST(BundledCurriculum, LoadsCleanlyWithTheFlsTargets) {
   for (const Exercise& e : c.exercises) EXPECT_TRUE(fs::is_regular_file(e.scene_path)) << e.id;
   EXPECT_EQ(c.find("fls-intracorporeal")->scene_path.filename(), "fls-suture.json");  // the whole task: pass, then tie
 
-  std::ifstream in(file, std::ios::binary);
+  std::ifstream in(fs::path(LAPKNOT_SOURCE_DIR) / "data/curricula/fls-knot-tying.json", std::ios::binary);
   std::ostringstream bytes;
   bytes << in.rdbuf();
   EXPECT_EQ(c.content_hash, content_hash(bytes.str()));

@@ -345,7 +345,9 @@ TEST(RealtimeGuidance, OnAFaultTheCueIsZeroAtOnceAndTheForceRampsDown) {
       cue_before = loop.guidance(0).force_D().norm();
       sent_before = device.last.tip_force_D.norm();
     }
-    if (t > 0.6 + 1e-9) ASSERT_EQ(loop.guidance(0).force_D().norm(), 0.0) << t;  // from the fault's first tick
+    if (t > 0.6 + 1e-9) {
+      ASSERT_EQ(loop.guidance(0).force_D().norm(), 0.0) << t;  // from the fault's first tick
+    }
     if (t > 0.6 + 0.05 + 2e-3 && t < 0.7) zero_within_ramp = zero_within_ramp || device.last.tip_force_D.norm() == 0;
   }
   EXPECT_NEAR(cue_before, 1.0, 1e-9);

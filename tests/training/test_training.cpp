@@ -439,8 +439,11 @@ TEST(TrainingGuidance, FadingMovesTheTraineeThroughTheStagesAndOnlyUnguidedPasse
     // (almost) nothing; the time under guidance is the session's while guided.
     EXPECT_LT(metric(m, "guidance.deviation_max"), 1e-6) << k;
     EXPECT_LT(metric(m, "guidance.force_mean"), 1e-3) << k;
-    if (k < 2) EXPECT_GT(metric(m, "guidance.time"), 6.0) << k;
-    else EXPECT_EQ(metric(m, "guidance.time"), 0.0);
+    if (k < 2) {
+      EXPECT_GT(metric(m, "guidance.time"), 6.0) << k;
+    } else {
+      EXPECT_EQ(metric(m, "guidance.time"), 0.0);
+    }
   }
   const auto progress = database.get_progress(trainee.id, "handling");
   ASSERT_TRUE(progress);
@@ -450,6 +453,7 @@ TEST(TrainingGuidance, FadingMovesTheTraineeThroughTheStagesAndOnlyUnguidedPasse
 
   // An instructor's "full": level 1 again, stored, and not counted.
   options.guidance = training::GuidanceChoice::full;
+  options.exercise_id = "handling";  // proficient: no longer the next open exercise
   const auto full = training::train(database, c, trainee, options);
   EXPECT_EQ(full.guidance_level, 1.0);
   EXPECT_EQ(database.get_progress(trainee.id, "handling")->attempts, 1);
