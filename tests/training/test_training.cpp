@@ -524,6 +524,16 @@ TEST(TrainingGuidance, AReferenceOffByFiveMillimetresIsFeltAsKTimesTheOffset) {
     EXPECT_NE(std::string(e.what()).find("guidance.stiffness_N_per_m: is 800; allowed: a number from 0 to 500 N/m"), std::string::npos)
         << e.what();
   }
+  // A reference must be deterministic: a trajectory or a recording, not a live device.
+  spec.guidance.gains.stiffness_N_per_m = 200;
+  spec.guidance.reference[0] = "igtl:localhost:18944";
+  try {
+    training::run_session(spec);
+    FAIL() << "a live reference accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "guidance: reference.left: 'igtl:localhost:18944': a reference is a trajectory or a recording (scripted:PATH, replay:PATH#STREAM)");
+  }
   std::filesystem::remove_all(dir);
 }
 

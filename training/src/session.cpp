@@ -30,6 +30,8 @@ constexpr std::uint32_t kInstrumentModelEvent = 4;
 // instrument (the event's instrument) the device spec of its reference. A replay guides as the live
 // run did, so the forces it sends are the recorded ones bit for bit.
 constexpr std::uint32_t kGuidanceEvent = 5, kGuidanceReferenceEvent = 6;
+// The longest reference read: an hour at the tick rate (a recording that long is 0.7 GB itself).
+constexpr double kMaxReferenceSeconds = 3600;
 
 std::string guidance_text(const hw::GuidanceGains& g) {
   char text[256];
@@ -227,10 +229,16 @@ SessionResult run_session(const SessionSpec& spec) {
       if (reference.size() > hw::kMaxEventText) {
         throw InputError("guidance", std::string("reference.") + names[i], "longer than 255 bytes (the recording keeps the spec)");
       }
+      if (reference.rfind("scripted:", 0) != 0 && reference.rfind("replay:", 0) != 0) {
+        throw InputError("guidance", std::string("reference.") + names[i],
+                         "'" + reference + "': a reference is a trajectory or a recording (scripted:PATH, replay:PATH#STREAM)");
+      }
       const auto device = hw::make_device(reference, std::string("guidance reference (") + names[i] + ")", names[i]);
       device->open();
+      // The whole reference, not cut at this session's length: a replay (which runs only the
+      // recorded ticks) then looks ahead along the same path as the live run did.
       loop_options.guidance_paths[i] = std::make_shared<const hw::ReferencePath>(
-          hw::reference_from_device(*device, spec.loop.tick, spec.max_duration, reference));
+          hw::reference_from_device(*device, spec.loop.tick, kMaxReferenceSeconds, reference));
     }
   }
   engine::RealtimeLoop loop(scene, engine::scene_mounts(scene), devices, loop_options);
