@@ -22,8 +22,13 @@ void print_result(const training::TrainResult& r, const curriculum::Curriculum& 
   if (r.guidance_level > 0 || r.guidance_stage) {
     std::printf("  guidance: level %.2f", r.guidance_level);
     if (r.guidance_stage && e && e->guidance) {
-      std::printf(" (stage %zu of %zu", r.guidance_stage->stage + 1, e->guidance->stages.size());
-      if (r.guidance_stage->passes_to_next > 0) std::printf(", %d more passes at it to move on", r.guidance_stage->passes_to_next);
+      // The stage the attempt ran at, and what is left of it now that the attempt counted.
+      const auto& stage = *r.guidance_stage;
+      const bool counted = s.passed && r.guidance_level == stage.level;
+      const int left = stage.passes_to_next - (counted ? 1 : 0);
+      std::printf(" (stage %zu of %zu", stage.stage + 1, e->guidance->stages.size());
+      if (stage.passes_to_next > 0 && left > 0) std::printf(": %d more pass%s at it to move on", left, left == 1 ? "" : "es");
+      if (stage.passes_to_next > 0 && left == 0) std::printf(": done, the next attempt is at stage %zu", stage.stage + 2);
       std::printf(")");
     }
     const auto& g = r.session.guidance;
