@@ -25,8 +25,10 @@ const char* const kUsage =
     "  study.csv, study-SCENE.svg (error against run time, log-log), study.md (tables),\n"
     "  stability.csv, stability.svg, stability.md\n"
     "--quick: the reduced CI grid (seconds). The full run takes a few minutes.\n\n"
-    "usage: lapknot study validity [--exercise ID] [--curriculum FILE] [--trainees N] [--jobs J] [--out FILE]\n\n"
-    "The virtual trainee's expert, intermediate and novice profiles (N seeds each, default 20) tie the\n"
+    "usage: lapknot study validity [--exercise ID] [--curriculum FILE] [--trainees N] [--first-seed S] [--jobs J]\n"
+    "                              [--out FILE]\n\n"
+    "The virtual trainee's expert, intermediate and novice profiles (N seeds each, default 20, from S,\n"
+    "default 1: a rubric set on seeds 1-20 is checked on others with --first-seed 101) tie the\n"
     "exercise (default tie-single-throw of --curriculum, default data/curricula/instrument-ties.json); prints each profile's pass rate and, per\n"
     "metric and for the score, expert against novice: the means, Cohen's d and the ROC AUC.";
 
@@ -40,6 +42,7 @@ int run_validity(Args args) {
   const std::string exercise_id = take_option(args, "--exercise", "tie-single-throw");
   const int trainees = static_cast<int>(parse_number(take_option(args, "--trainees", "20"), "--trainees", 2, 1000));
   const int threads = static_cast<int>(parse_number(take_option(args, "--jobs", "1"), "--jobs", 1, 256));
+  const auto first_seed = static_cast<std::uint64_t>(parse_number(take_option(args, "--first-seed", "1"), "--first-seed", 1, 1e9));
   const std::string out = take_option(args, "--out");
   expect_positionals(args, 0, "no positional arguments after validity");
   const curriculum::Exercise& exercise = exercise_option(c, exercise_id);
@@ -49,7 +52,7 @@ int run_validity(Args args) {
       count, threads,
       [&](std::size_t k) {
         return training::validity_attempt(exercise, profiles[k / static_cast<std::size_t>(trainees)],
-                                          1 + k % static_cast<std::size_t>(trainees));
+                                          first_seed + k % static_cast<std::size_t>(trainees));
       },
       [](std::size_t, const training::ValidityAttempt& a) {
         std::fprintf(stderr, "%s seed %llu: %.1f%s\n", a.profile.c_str(), static_cast<unsigned long long>(a.seed), a.score,
