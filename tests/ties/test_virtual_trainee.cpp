@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "lapknot/curriculum/curriculum.hpp"
 #include "lapknot/training/attempt.hpp"
 #include "lapknot/training/tying.hpp"
+#include "lapknot/training/validity.hpp"
 
 using namespace lapknot;
 
@@ -153,4 +155,21 @@ TEST(VirtualTrainee, NovicesFailuresAreItsErrorsAndAreScoredAsFailures) {
   // A novice ties less often than the expert's 95%, but ties: the profile is a trainee, not noise.
   EXPECT_LT(tied, static_cast<int>(std::ceil(0.95 * kNoviceSeeds)));
   EXPECT_GT(tied, kNoviceSeeds / 4);
+}
+
+// Issue 22.6: the single throw's rubric (version 2: cutoff 30 s, pass line 8 s, tremor penalised
+// and capped) meets the validity targets on seeds it was not set on. It was set on seeds 1-20
+// (docs/validity.md); here seeds 201-212 of the expert and the novice: d >= 2 on the score, at
+// least 90% of the experts pass, at most 20% of the novices.
+TEST(VirtualTrainee, TheSingleThrowScoreTellsAnExpertFromANoviceOnUnseenSeeds) {
+  const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
+  const curriculum::Exercise& exercise = *ties.find("tie-single-throw");
+  std::vector<training::ValidityAttempt> attempts;
+  for (const char* profile : {"expert", "novice"}) {
+    for (std::uint64_t seed = 201; seed <= 212; ++seed) attempts.push_back(training::validity_attempt(exercise, profile, seed));
+  }
+  const training::ValiditySummary summary = training::summarise_validity(exercise.id, attempts);
+  EXPECT_GE(summary.total.d, 2.0) << training::validity_markdown(summary);
+  EXPECT_GE(summary.passes.at("expert"), 11) << "of 12";
+  EXPECT_LE(summary.passes.count("novice") ? summary.passes.at("novice") : 0, 2) << "of 12";
 }
