@@ -12,6 +12,8 @@ packages=(
   # viewer: GLFW window, GL/EGL through glvnd, Mesa's software renderer, PNG; Xvfb for its tests
   libglfw3-dev libgl-dev libegl-dev libgl1-mesa-dri libglx-mesa0 libegl-mesa0 libpng-dev
   xvfb xauth
+  # lapknot serve: the HTTP server, password hashing (Argon2id); headless Chromium for its page tests
+  libcpp-httplib-dev libsodium-dev chromium
 )
 
 missing=()

@@ -16,7 +16,7 @@ const std::string kHelp =
         "usage: lapknot review list [--trainee ID | --cohort COHORT] [--exercise EXERCISE] [--db PATH]\n"
         "       lapknot review show ATTEMPT [--pictures PREFIX] [--db PATH]   (PREFIX-top.png, PREFIX-side.png: the final knot)\n"
         "       lapknot review annotate ATTEMPT --instructor NAME [--osats 1,2,3,4,5,4,3]\n"
-        "                               [--comment TEXT] [--override SCORE] [--db PATH]\n\n"
+        "                               [--comment TEXT] [--override SCORE [--reason TEXT]] [--db PATH]\n\n"
         "list      attempts with their effective score and whether they were reviewed\n"
         "show      one attempt: metrics, score breakdown, throw sequence, rescores, reviews\n"
         "annotate  adds a review: the seven OSATS global rating items (each 1-5, in the order\n"
@@ -136,6 +136,7 @@ int show(Args args) {
     std::cout << "  " << db::format_timestamp(review.created_at) << " " << review.instructor_name << ":";
     if (review.osats) std::cout << " OSATS total " << review.osats_total() << "/35";
     if (review.override_score) std::cout << " override " << score_text(*review.override_score);
+    if (!review.override_reason.empty()) std::cout << " (" << review.override_reason << ")";
     std::cout << "\n";
     if (review.osats) {
       for (int i = 0; i < db::kOsatsItems; ++i) {
@@ -177,6 +178,7 @@ int annotate(Args args) {
   const std::string osats = take_option(args, "--osats");
   const std::string comment = take_option(args, "--comment");
   const std::string override_text = take_option(args, "--override");
+  const std::string reason = take_option(args, "--reason");
   expect_positionals(args, 1, "ATTEMPT (an attempt number from `lapknot review list`)");
   if (instructor.empty()) throw InputError("command line", "--instructor", "is required (your name)");
   if (osats.empty() && comment.empty() && override_text.empty()) {
@@ -186,6 +188,8 @@ int annotate(Args args) {
   if (!osats.empty()) def.osats = parse_osats(osats);
   if (!override_text.empty()) def.override_score = parse_number(override_text, "--override", 0.0, 100.0);
   def.comment = comment;
+  if (!reason.empty() && override_text.empty()) throw InputError("command line", "--reason", "is the reason for an --override");
+  def.override_reason = reason;
   auto database = open_database(path, DatabaseUse::kWrite);
   def.attempt_id = resolve_attempt(database, args[0]).id;
   def.instructor_id = database.find_or_add_instructor(instructor).id;

@@ -113,6 +113,15 @@ const std::vector<ContentRule>& content_rules() {
          "|| ', override_at ' || quote(override_at)",
          "an override with who and when (override_instructor_id, override_at), or none of the three"},
     };
+    r.push_back({5, "users", "role", "'user ' || id", "role IN ('trainee', 'instructor', 'director', 'admin')",
+                 "quote(role)", "trainee, instructor, director, admin"});
+    r.push_back({5, "users", "trainee_id", "'user ' || id",
+                 "(role = 'trainee') = (trainee_id IS NOT NULL) AND (role = 'instructor') = (instructor_id IS NOT NULL)",
+                 "'role ' || quote(role) || ', trainee_id ' || quote(trainee_id) || ', instructor_id ' || quote(instructor_id)",
+                 "a trainee_id for (only for) a trainee and an instructor_id for (only for) an instructor"});
+    r.push_back({5, "reviews", "override_reason", "'review ' || id",
+                 "override_reason IS NULL OR override_score IS NOT NULL", "quote(override_reason)",
+                 "a reason only with an override_score"});
     for (const char* json_column : {"metrics_json", "score_breakdown_json", "throw_sequence_json"}) {
       r.push_back({1, "attempts", json_column, "'attempt ' || id", std::string("json_valid(") + json_column + ")",
                    not_json, "valid JSON text"});
@@ -525,8 +534,8 @@ bool rows::insert_rescore(Connection& connection, Id attempt_id, const ScoreVers
 Id rows::insert_review(Connection& connection, const ReviewRow& r) {
   auto insert = connection.prepare(
       "INSERT INTO reviews (attempt_id, instructor_id, osats_1, osats_2, osats_3, osats_4, osats_5, osats_6, osats_7, "
-      "comment, created_at, override_score, override_instructor_id, override_at) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14) RETURNING id");
+      "comment, created_at, override_score, override_instructor_id, override_at, override_reason) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15) RETURNING id");
   insert.bind(1, r.attempt_id).bind(2, r.instructor_id);
   for (int i = 0; i < kOsatsItems; ++i) {
     if (r.osats) {
@@ -541,6 +550,7 @@ Id rows::insert_review(Connection& connection, const ReviewRow& r) {
   } else {
     insert.bind_null(13).bind_null(14);
   }
+  insert.bind(15, r.override_score ? r.override_reason : std::nullopt);
   return rows::returned_id(insert);
 }
 
@@ -972,7 +982,7 @@ void Database::add_rescore(Id attempt_id, const ScoreVersion& score) {
 
 // ---- reviews ---------------------------------------------------------------------------------
 
-Review Database::add_review(const ReviewDef& def) {
+Review Database::add_review(const ReviewDef& def, const std::optional<AuditEvent>& audit) {
   if (def.osats) {
     for (int i = 0; i < kOsatsItems; ++i) {
       const int item = (*def.osats)[static_cast<std::size_t>(i)];
@@ -984,6 +994,10 @@ Review Database::add_review(const ReviewDef& def) {
   }
   if (def.override_score) validate_score(*def.override_score, "review", "override");
   require_utf8("review", "comment", def.comment);
+  require_utf8("review", "override_reason", def.override_reason);
+  if (!def.override_score && !def.override_reason.empty()) {
+    throw InputError("review", "override_reason", "is given without an override score");
+  }
   const Id id = run_write_transaction(*connection_, [&] {
     if (!get_attempt(def.attempt_id)) {
       throw InputError(path(), "attempt", "no attempt " + std::to_string(def.attempt_id));
@@ -992,9 +1006,17 @@ Review Database::add_review(const ReviewDef& def) {
       throw InputError(path(), "instructor", "no instructor " + std::to_string(def.instructor_id));
     }
     const std::string now = format_timestamp(std::chrono::system_clock::now());
-    return rows::insert_review(*connection_, {def.attempt_id, def.instructor_id, def.osats, def.comment, now,
+    const Id review_id = rows::insert_review(*connection_, {def.attempt_id, def.instructor_id, def.osats, def.comment, now,
                                               def.override_score,
-                                              def.override_score ? std::optional<std::string>(now) : std::nullopt});
+                                              def.override_score ? std::optional<std::string>(now) : std::nullopt,
+                                              def.override_reason.empty() ? std::nullopt
+                                                                          : std::optional<std::string>(def.override_reason)});
+    if (audit) {
+      AuditEvent event = *audit;
+      event.attempt_id = def.attempt_id;
+      write_audit(event);
+    }
+    return review_id;
   });
   for (auto& review : reviews_for_attempt(def.attempt_id)) {
     if (review.id == id) return review;
@@ -1005,7 +1027,7 @@ Review Database::add_review(const ReviewDef& def) {
 std::vector<Review> Database::reviews_for_attempt(Id attempt_id) {
   auto row = connection_->prepare(
       "SELECT r.id, r.attempt_id, r.instructor_id, i.name, r.osats_1, r.osats_2, r.osats_3, r.osats_4, r.osats_5, "
-      "r.osats_6, r.osats_7, r.comment, r.override_score, r.override_at, r.created_at "
+      "r.osats_6, r.osats_7, r.comment, r.override_score, r.override_at, r.created_at, r.override_reason "
       "FROM reviews r JOIN instructors i ON i.id = r.instructor_id WHERE r.attempt_id = ?1 ORDER BY r.created_at, r.id");
   row.bind(1, attempt_id);
   std::vector<Review> reviews;
@@ -1028,6 +1050,7 @@ std::vector<Review> Database::reviews_for_attempt(Id attempt_id) {
     if (!row.is_null(12)) review.override_score = stored_number(row, 12, 0.0, 100.0, path(), "reviews.override_score", which);
     if (auto at = row.column_optional_text(13)) review.override_at = parse_timestamp(*at, path(), "reviews.override_at");
     review.created_at = parse_timestamp(row.column_text(14), path(), "reviews.created_at");
+    review.override_reason = row.column_optional_text(15).value_or("");
     reviews.push_back(std::move(review));
   }
   return reviews;

@@ -54,6 +54,8 @@ void score_axis(std::ostream& svg, const Frame& f) {
   }
 }
 
+}  // namespace
+
 std::string learning_curve_svg(const ExerciseSummary& row) {
   const Frame f{240, 120};
   std::ostringstream svg;
@@ -75,6 +77,8 @@ std::string learning_curve_svg(const ExerciseSummary& row) {
   return svg.str();
 }
 
+namespace {
+
 double quantile(std::vector<double> sorted_values, double q) {
   // Linear interpolation between closest ranks (type 7, the common spreadsheet definition).
   const double position = q * double(sorted_values.size() - 1);
@@ -82,6 +86,8 @@ double quantile(std::vector<double> sorted_values, double q) {
   const std::size_t above = std::min(below + 1, sorted_values.size() - 1);
   return sorted_values[below] + (position - double(below)) * (sorted_values[above] - sorted_values[below]);
 }
+
+}  // namespace
 
 std::string distribution_svg(const CohortReport& report) {
   const double column = 90;
@@ -117,8 +123,6 @@ std::string distribution_svg(const CohortReport& report) {
   svg << "</svg>";
   return svg.str();
 }
-
-}  // namespace
 
 void write_html(const CohortReport& report, std::ostream& out) {
   const std::string cohort = html_escape(report.cohort);

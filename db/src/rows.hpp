@@ -30,6 +30,7 @@ struct ReviewRow {
   std::string created_at;
   std::optional<double> override_score;
   std::optional<std::string> override_at;  // present with override_score
+  std::optional<std::string> override_reason;  // only with override_score
 };
 Id insert_review(Connection& connection, const ReviewRow& review);
 

@@ -166,10 +166,47 @@ CREATE TABLE recording_parts (
 );
 )sql";
 
-constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2, kMigration3, kMigration4};
+// Version 5 (issue 25): the people who log in to `lapknot serve`, what each may see, and what each
+// changed. A user has one role; a trainee user is one trainee, an instructor user one instructor
+// (whose name signs the reviews); user_cohorts are the cohorts an instructor reviews. password_hash
+// is libsodium's Argon2id string (algorithm, parameters, salt and hash in one text), never a
+// password. audit_log keeps every change made through the server and every login, with who and
+// when; its rows are never updated or deleted by lapknot. An override now says why
+// (override_reason); overrides stored before version 5 have none.
+constexpr const char* kMigration5 = R"sql(
+CREATE TABLE users (
+  id            INTEGER PRIMARY KEY,
+  name          TEXT NOT NULL UNIQUE CHECK (length(name) > 0),
+  password_hash TEXT NOT NULL CHECK (length(password_hash) > 0),
+  role          TEXT NOT NULL CHECK (role IN ('trainee', 'instructor', 'director', 'admin')),
+  trainee_id    INTEGER REFERENCES trainees (id),
+  instructor_id INTEGER REFERENCES instructors (id),
+  created_at    TEXT NOT NULL,
+  CHECK ((role = 'trainee') = (trainee_id IS NOT NULL)),
+  CHECK ((role = 'instructor') = (instructor_id IS NOT NULL))
+);
+CREATE TABLE user_cohorts (
+  user_id INTEGER NOT NULL REFERENCES users (id),
+  cohort  TEXT NOT NULL CHECK (length(cohort) > 0),
+  PRIMARY KEY (user_id, cohort)
+);
+CREATE TABLE audit_log (
+  id         INTEGER PRIMARY KEY,
+  at         TEXT NOT NULL,
+  user_id    INTEGER REFERENCES users (id),
+  action     TEXT NOT NULL CHECK (action IN ('login', 'login_refused', 'logout', 'review', 'user_add')),
+  attempt_id INTEGER REFERENCES attempts (id),
+  detail     TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX audit_log_by_attempt ON audit_log (attempt_id);
+ALTER TABLE reviews ADD COLUMN override_reason TEXT CHECK (override_reason IS NULL OR override_score IS NOT NULL);
+)sql";
+
+constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2, kMigration3, kMigration4,
+                                                                 kMigration5};
 
 // PostgreSQL has the same versions, tables and columns (check_schema compares them with SQLite's).
-// Migrations 1 and 2 are SQLite's text with PostgreSQL's spelling of a few types (postgres_ddl): an
+// Migrations 1, 2, 4 and 5 are SQLite's text with PostgreSQL's spelling of a few types (postgres_ddl): an
 // INTEGER PRIMARY KEY becomes an identity column, REAL (PostgreSQL's is 24-bit) DOUBLE PRECISION,
 // json_valid(x) a cast to json, BLOB BYTEA, and a count of missing OSATS items adds integers, not booleans.
 // Before them comes lapknot_schema, whose one row is the version and which marks the database as
@@ -222,6 +259,7 @@ std::string postgres_migration(int version) {
     case 2: return postgres_ddl(kMigration2) + kPgAfter2;
     case 3: return kPgMigration3;
     case 4: return postgres_ddl(kMigration4);
+    case 5: return postgres_ddl(kMigration5);
   }
   throw std::logic_error("schema version " + std::to_string(version) + " has no PostgreSQL migration");
 }

@@ -150,7 +150,8 @@ class HistoryWriter {
                            "AND comment = ?4");
     find.bind(1, attempt_id).bind(2, instructor_id).bind(3, created).bind(4, r.comment);
     const rows::ReviewRow row{attempt_id, instructor_id, r.osats, r.comment, created, r.override_score,
-                              r.override_at ? std::optional<std::string>(format_timestamp(*r.override_at)) : std::nullopt};
+                              r.override_at ? std::optional<std::string>(format_timestamp(*r.override_at)) : std::nullopt,
+                              r.override_reason.empty() ? std::nullopt : std::optional<std::string>(r.override_reason)};
     find_or_insert(find, [&] { return rows::insert_review(c_, row); }, summary_.reviews);
   }
 

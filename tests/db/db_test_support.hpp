@@ -234,7 +234,7 @@ inline SampleCohort populate_sample_cohort(Database& db) {
   rescore.passed = true;
   db.add_rescore(c.rescored_attempt, rescore);
   c.reviewer = db.add_instructor("Dr. O'Halsted");
-  db.add_review({c.overridden_attempt, c.reviewer.id, std::array<int, kOsatsItems>{3, 3, 4, 4, 2, 3, 3}, "thread frayed", 1.25});
+  db.add_review({c.overridden_attempt, c.reviewer.id, std::array<int, kOsatsItems>{3, 3, 4, 4, 2, 3, 3}, "thread frayed", 1.25, ""});
   return c;
 }
 

@@ -93,7 +93,7 @@ TEST_P(ConcurrencyTest, WritersAnnotatorsAndAnExporterAtOnceLoseNothingAndCountR
         const Id attempt = attempts[static_cast<std::size_t>(k * 7 + a) % attempts.size()].id;
         const Instructor instructor = db.find_or_add_instructor("Dr. Shared");
         db.add_review({attempt, instructor.id, std::array<int, kOsatsItems>{4, 4, 3, 5, 4, 4, 3},
-                       "annotator " + std::to_string(a) + " review " + std::to_string(k), std::nullopt});
+                       "annotator " + std::to_string(a) + " review " + std::to_string(k), std::nullopt, ""});
       }
     }));
   }

@@ -112,7 +112,7 @@ TEST_P(DatabaseTest, TextThatIsNotUtf8IsRefusedNamingTheField) {
   db.register_curriculum(kTestCurriculum);
   const Id attempt = db.insert_attempt(make_attempt(t.id, "e", 1), {});
   const Id reviewer = db.add_instructor("Dr. O").id;
-  expect_refused([&] { db.add_review({attempt, reviewer, std::nullopt, "ok, \xFF", std::nullopt}); }, "review", "comment");
+  expect_refused([&] { db.add_review({attempt, reviewer, std::nullopt, "ok, \xFF", std::nullopt, ""}); }, "review", "comment");
   auto bad_exercise = make_attempt(t.id, "e-1\xFF", 2);
   EXPECT_THROW(db.insert_attempt(bad_exercise, {}), InputError);
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM attempts"), 1);
@@ -226,14 +226,14 @@ TEST_P(DatabaseTest, ReviewsHoldOsatsAndOverridesWithoutErasingTheScore) {
   const double computed = db.get_attempt(id)->record.score;
   const auto halsted = db.find_or_add_instructor("Dr. Halsted");
   EXPECT_EQ(db.find_or_add_instructor("Dr. Halsted").id, halsted.id);
-  const auto first = db.add_review({id, halsted.id, std::array<int, 7>{5, 4, 4, 3, 5, 4, 2}, "good", std::nullopt});
+  const auto first = db.add_review({id, halsted.id, std::array<int, 7>{5, 4, 4, 3, 5, 4, 2}, "good", std::nullopt, ""});
   EXPECT_EQ(first.osats_total(), 27);
   EXPECT_FALSE(first.override_at);
   EXPECT_FALSE(db.get_attempt(id)->override_score);
   EXPECT_EQ(db.get_attempt(id)->reviewing_instructor_id, halsted.id);
 
   const auto other = db.add_instructor("Dr. Kocher");
-  const auto second = db.add_review({id, other.id, std::nullopt, "knot slipped on video", 12.5});
+  const auto second = db.add_review({id, other.id, std::nullopt, "knot slipped on video", 12.5, ""});
   ASSERT_TRUE(second.override_at);
   auto a = db.get_attempt(id);
   EXPECT_EQ(a->effective_score(), 12.5);
@@ -241,10 +241,10 @@ TEST_P(DatabaseTest, ReviewsHoldOsatsAndOverridesWithoutErasingTheScore) {
   EXPECT_EQ(a->record.score, computed);
   EXPECT_EQ(db.reviews_for_attempt(id).size(), 2u);
 
-  EXPECT_THROW(db.add_review({id, halsted.id, std::array<int, 7>{5, 4, 4, 3, 6, 4, 2}, "", std::nullopt}), InputError);
-  EXPECT_THROW(db.add_review({id, halsted.id, std::nullopt, "", 100.5}), InputError);
-  EXPECT_THROW(db.add_review({id + 1, halsted.id, std::nullopt, "", std::nullopt}), InputError);
-  EXPECT_THROW(db.add_review({id, 999, std::nullopt, "", std::nullopt}), InputError);
+  EXPECT_THROW(db.add_review({id, halsted.id, std::array<int, 7>{5, 4, 4, 3, 6, 4, 2}, "", std::nullopt, ""}), InputError);
+  EXPECT_THROW(db.add_review({id, halsted.id, std::nullopt, "", 100.5, ""}), InputError);
+  EXPECT_THROW(db.add_review({id + 1, halsted.id, std::nullopt, "", std::nullopt, ""}), InputError);
+  EXPECT_THROW(db.add_review({id, 999, std::nullopt, "", std::nullopt, ""}), InputError);
   EXPECT_EQ(db.reviews_for_attempt(id).size(), 2u);
 }
 

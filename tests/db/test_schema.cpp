@@ -69,7 +69,7 @@ TEST_F(SchemaTest, Version1IsBackedUpMigratedAndKeepsItsData) {
     ASSERT_TRUE(progress);
     EXPECT_EQ(progress->status, ProgressStatus::kOpen);
     // The new columns work on migrated rows: an override review on the old attempt.
-    auto review = db.add_review({1, 1, std::nullopt, "re-rated", 80.0});
+    auto review = db.add_review({1, 1, std::nullopt, "re-rated", 80.0, ""});
     EXPECT_EQ(review.override_score, 80.0);
     EXPECT_EQ(db.get_attempt(1)->effective_score(), 80.0);
     EXPECT_EQ(db.get_attempt(1)->record.score, 71.5) << "the computed score is never replaced";
@@ -185,7 +185,7 @@ Id make_populated_database(const std::string& path) {
   const auto attempt = testing::make_attempt(trainee.id, "square-knot", 1);
   const Id id = db.insert_attempt(attempt, {testing::next_progress(std::nullopt, trainee.id, "square-knot", attempt.passed)});
   const auto instructor = db.add_instructor("Dr. Halsted");
-  db.add_review({id, instructor.id, std::array<int, kOsatsItems>{4, 4, 3, 5, 4, 3, 4}, "steady", 80.0});
+  db.add_review({id, instructor.id, std::array<int, kOsatsItems>{4, 4, 3, 5, 4, 3, 4}, "steady", 80.0, ""});
   return id;
 }
 

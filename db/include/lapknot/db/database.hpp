@@ -135,6 +135,7 @@ struct ReviewDef {
   std::optional<std::array<int, kOsatsItems>> osats;  // all seven items or none
   std::string comment;
   std::optional<double> override_score;  // 0-100; never replaces the computed score
+  std::string override_reason;           // why the override (only with one); empty: none given
 };
 
 struct Review {
@@ -146,6 +147,7 @@ struct Review {
   std::string comment;
   std::optional<double> override_score;
   std::optional<TimePoint> override_at;
+  std::string override_reason;  // empty: none given (always so before schema version 5)
   TimePoint created_at{};
   int osats_total() const;  // 7-35, or 0 without OSATS
 };
@@ -160,6 +162,54 @@ struct ProgressRecord {
   // Filled by the database: the attempts count when the status first became proficient.
   std::optional<int> attempts_to_proficiency;
   TimePoint updated_at{};
+};
+
+// ---- the people who log in to `lapknot serve` (schema version 5) ----
+// trainee: their own attempts; instructor: the attempts of their cohorts, which they review;
+// director: every cohort's reports; admin: all of that and the audit log.
+enum class Role { kTrainee, kInstructor, kDirector, kAdmin };
+const char* to_string(Role role);
+// Throws InputError(source, field, ...) naming the allowed values.
+Role parse_role(const std::string& text, const std::string& source, const std::string& field);
+
+struct UserDef {
+  std::string name;           // the login name, unique
+  std::string password_hash;  // libsodium's Argon2id string ("$argon2id$..."), never the password
+  Role role = Role::kTrainee;
+  std::optional<Id> trainee_id;     // required for (only for) a trainee
+  std::optional<Id> instructor_id;  // required for (only for) an instructor: the name on their reviews
+  std::vector<std::string> cohorts;  // an instructor's cohorts (only for an instructor)
+};
+
+struct User {
+  Id id = 0;
+  std::string name;
+  std::string password_hash;
+  Role role = Role::kTrainee;
+  std::optional<Id> trainee_id;
+  std::optional<Id> instructor_id;
+  std::vector<std::string> cohorts;  // sorted
+  TimePoint created_at{};
+};
+
+enum class AuditAction { kLogin, kLoginRefused, kLogout, kReview, kUserAdd };
+const char* to_string(AuditAction action);
+
+struct AuditEvent {
+  std::optional<Id> user_id;     // absent: a refused login under a name that is no user
+  AuditAction action = AuditAction::kLogin;
+  std::optional<Id> attempt_id;  // the attempt changed, if any
+  std::string detail;            // what changed, for a person to read
+};
+
+struct AuditEntry {
+  Id id = 0;
+  TimePoint at{};
+  std::optional<Id> user_id;
+  std::string user_name;  // empty without a user
+  AuditAction action = AuditAction::kLogin;
+  std::optional<Id> attempt_id;
+  std::string detail;
 };
 
 struct AttemptFilter {
@@ -234,13 +284,26 @@ class Database {
   void add_rescore(Id attempt_id, const ScoreVersion& score);
 
   // ---- reviews ----
-  Review add_review(const ReviewDef& def);
+  // With `audit`, its entry (attempt_id set to the review's) is written in the review's transaction.
+  Review add_review(const ReviewDef& def, const std::optional<AuditEvent>& audit = std::nullopt);
   std::vector<Review> reviews_for_attempt(Id attempt_id);
 
   // ---- progress ----
   std::optional<ProgressRecord> get_progress(Id trainee_id, const std::string& exercise_id);
   std::vector<ProgressRecord> list_progress(Id trainee_id);
   void set_progress(const std::vector<ProgressRecord>& records);
+
+  // ---- users and the audit log (accounts.cpp) ----
+  // Adds the user and a user_add audit entry in one transaction. Refuses (InputError naming the
+  // field) a duplicate or empty name, a hash that is not Argon2id's, a trainee or instructor that
+  // does not exist, and links or cohorts the role does not take.
+  User add_user(const UserDef& def);
+  std::optional<User> find_user(Id id);
+  std::optional<User> find_user_by_name(const std::string& name);
+  std::vector<User> list_users();
+  void add_audit(const AuditEvent& event);
+  // Newest first; only the attempt's entries when attempt_id is given.
+  std::vector<AuditEntry> list_audit(std::optional<Id> attempt_id = std::nullopt, int limit = 200);
 
   // ---- recordings ----
   // A database shared by several machines keeps a copy of each recording, so that rescore and
@@ -266,6 +329,7 @@ class Database {
   static Database open_postgres(const std::string& target, const OpenOptions& options);
   // Parts of the public writes, for use inside a transaction that is already open.
   void write_progress(const ProgressRecord& record);
+  void write_audit(const AuditEvent& event);
   Instructor insert_instructor(const std::string& name);
   std::unique_ptr<Connection> connection_;
   int snapshot_depth_ = 0;

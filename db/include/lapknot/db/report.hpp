@@ -60,6 +60,11 @@ std::string status_text(const ExerciseSummary& summary);
 void write_csv(const CohortReport& report, std::ostream& out);
 nlohmann::json to_json(const CohortReport& report);
 void write_html(const CohortReport& report, std::ostream& out);
+// The HTML report's inline SVG plots, also drawn by `lapknot serve`'s pages: one exercise's
+// learning curve (effective score per attempt, passes filled) and the cohort's best scores per
+// exercise (dots over a quartile box with the median).
+std::string learning_curve_svg(const ExerciseSummary& row);
+std::string distribution_svg(const CohortReport& report);
 
 // The text of a JSON export (the cohort report, xAPI statements). Text stored before the database
 // refused invalid UTF-8 (issue 28.7) made the whole export fail; its invalid bytes become U+FFFD.
