@@ -8,7 +8,8 @@ project(lapknot VERSION 0.1.0 LANGUAGES CXX)
 #   assess   (knot topology, metrics)   <- curriculum
 #   engine   (scenes, real-time loop)   <- apps
 #   curriculum (JSON exercises, rubric) <- apps
-#   db       (SQLite or PostgreSQL progress) <- apps
+#   db       (SQLite or PostgreSQL progress) <- web, apps
+#   web      (lapknot serve: pages, logins, roles; cpp-httplib, libsodium) <- apps
 #   training (attempts end to end: session, trace, knot, score) <- apps
 #
 # physics knows nothing of devices, JSON, SQLite or graphics.
@@ -43,6 +44,7 @@ find_package(SQLite3 REQUIRED)
 find_package(PostgreSQL REQUIRED)  # libpq only (Debian libpq-dev)
 find_package(fcl REQUIRED)
 find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)  # cpp-httplib and libsodium (web/)
 
 add_subdirectory(common)
 add_subdirectory(physics)
@@ -52,6 +54,7 @@ add_subdirectory(engine)
 add_subdirectory(viewer)
 add_subdirectory(curriculum)
 add_subdirectory(db)
+add_subdirectory(web)
 add_subdirectory(training)
 add_subdirectory(apps)
 

@@ -1,0 +1,5 @@
+# Tests for lapknot::web: the server on 127.0.0.1 at an ephemeral port, driven over HTTP
+# (test_server.cpp) and by headless Chromium (test_pages.cpp, Debian's `chromium`).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+lapknot_test(test_web SOURCES test_server.cpp LIBS lapknot::web PkgConfig::HTTPLIB Threads::Threads)
+lapknot_test(test_web_pages SOURCES test_pages.cpp LIBS lapknot::web PkgConfig::HTTPLIB Threads::Threads)

@@ -1,0 +1,169 @@
+#pragma once
+// A real `lapknot serve` for each test: a fresh SQLite database with two cohorts (trainees, attempts
+// with the rubric's reasons and criteria, an instructor per cohort, a director and an admin), the
+// Server on 127.0.0.1 at an ephemeral port in a thread, and an HTTP client that logs in as a user
+// the way a browser does (the login form's cookie and token, then the session cookie).
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <string>
+#include <thread>
+
+#include "lapknot/db/database.hpp"
+#include "lapknot/web/password.hpp"
+#include "lapknot/web/server.hpp"
+
+namespace lapknot::web::testing {
+
+constexpr const char* kPassword = "correct horse battery staple";
+
+struct Login {
+  std::string session;  // the session cookie's value
+  std::string csrf;     // the session's CSRF token, as its pages carry it
+  httplib::Headers headers() const { return {{"Cookie", std::string("lapknot_session=") + session}}; }
+};
+
+// A cookie's value from a Set-Cookie header ("name=value; Path=/; ...").
+inline std::string set_cookie_value(const httplib::Result& result, const std::string& name) {
+  const std::string header = result->get_header_value("Set-Cookie");
+  if (header.rfind(name + "=", 0) != 0) return {};
+  return header.substr(name.size() + 1, header.find(';') - name.size() - 1);
+}
+
+inline db::OpenOptions reader() {
+  db::OpenOptions options;
+  options.read_only = true;
+  return options;
+}
+
+inline std::string csrf_in(const std::string& page) {
+  std::smatch match;
+  static const std::regex field("name='csrf' value='([0-9a-f]+)'");
+  return std::regex_search(page, match, field) ? match[1].str() : std::string();
+}
+
+class ServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string pattern = (std::filesystem::temp_directory_path() / "lapknot-web-XXXXXX").string();
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr);
+    dir_ = pattern;
+    database_path_ = (dir_ / "lapknot.db").string();
+    populate();
+    ServerOptions options;
+    options.database = database_path_;
+    options.login_failures_allowed = 3;
+    server_ = std::make_unique<Server>(options);
+    port_ = server_->bind("127.0.0.1", 0);
+    thread_ = std::thread([this] { server_->run(); });
+  }
+  void TearDown() override {
+    if (server_) server_->stop();
+    if (thread_.joinable()) thread_.join();
+    server_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+
+  httplib::Client client() const {
+    httplib::Client c("127.0.0.1", port_);
+    c.set_connection_timeout(5);
+    c.set_read_timeout(20);
+    return c;
+  }
+
+  // POST /login as a browser does: GET the form (its cookie and token), then submit it.
+  httplib::Result post_login(const std::string& user, const std::string& password, const std::string& next = "/") {
+    auto c = client();
+    auto form = c.Get("/login");
+    const std::string login_cookie = set_cookie_value(form, "lapknot_login");
+    return c.Post("/login", {{"Cookie", "lapknot_login=" + login_cookie}},
+                  httplib::Params{{"csrf", csrf_in(form->body)}, {"user", user}, {"password", password}, {"next", next}});
+  }
+
+  Login login(const std::string& user) {
+    auto result = post_login(user, kPassword);
+    EXPECT_EQ(result->status, 303) << user << ": " << result->body;
+    Login login{set_cookie_value(result, "lapknot_session"), ""};
+    auto home = client().Get("/audit", login.headers());  // every page, a refusal too, carries the logout form
+    login.csrf = csrf_in(home->body);
+    EXPECT_FALSE(login.csrf.empty()) << home->body;
+    return login;
+  }
+
+  // Everything a request could change, to compare before and after a refused one.
+  std::string database_state() {
+    auto db = db::Database::open(database_path_, reader());
+    std::string state;
+    for (const char* table : {"trainees", "instructors", "attempts", "attempt_scores", "reviews", "progress", "users",
+                              "user_cohorts", "audit_log"}) {
+      auto row = db.connection().prepare(std::string("SELECT count(*) FROM ") + table);
+      row.step();
+      state += std::string(table) + "=" + std::to_string(row.column_int(0)) + " ";
+    }
+    for (const auto& a : db.list_attempts()) state += std::to_string(a.id) + ":" + std::to_string(a.effective_score()) + " ";
+    return state;
+  }
+
+  void populate() {
+    auto db = db::Database::open(database_path_);
+    db.register_curriculum({"fls-knot-tying", "1.0", "sha256:web-test", "data/curricula/fls.json"});
+    ada_ = db.add_trainee({"Ada <b>Lovelace</b>", "2026", std::string("S-001")}).id;
+    bob_ = db.add_trainee({"Bob Novice", "2026", std::nullopt}).id;
+    cy_ = db.add_trainee({"Cy Elsewhere", "2025", std::nullopt}).id;
+    const auto start = std::chrono::system_clock::time_point{} + std::chrono::hours(24 * 365 * 57);
+    int n = 0;
+    std::map<db::Id, db::ProgressRecord> progress;  // three passes in a row make proficient
+    for (const db::Id trainee : {ada_, ada_, ada_, bob_, bob_, cy_}) {
+      db::AttemptRecord a;
+      a.trainee_id = trainee;
+      a.exercise_id = "square-knot";
+      a.curriculum_hash = "sha256:web-test";
+      a.started_at = start + std::chrono::minutes(10 * ++n);
+      a.ended_at = a.started_at + std::chrono::seconds(90 + n);
+      a.recording_path = "r" + std::to_string(n) + ".lkrec";
+      a.recording_checksum = "fnv1a64:" + std::to_string(n);
+      a.metrics = {{"time", {{"value", 90.0 + n}, {"unit", "s"}}}, {"path_length_left", {{"value", 1234.5}, {"unit", "mm"}}}};
+      a.passed = n != 4;
+      a.score = a.passed ? 80.0 + n : 41.25;
+      a.rubric_version = "rubric-1";
+      a.score_breakdown = {
+          {"reasons", a.passed ? nlohmann::json::array() : nlohmann::json::array({"score zero: granny tied, square required"})},
+          {"criteria", {{{"metric", "knot_slippage"}, {"op", "<="}, {"threshold", 2.0}, {"value", a.passed ? 0.5 : 4.5},
+                         {"unit", "mm"}, {"measured", true}, {"passed", a.passed}}}}};
+      a.knot_type = a.passed ? "square" : "granny";
+      a.throw_sequence = {{{"time", 12.5}, {"wraps", 1}, {"sense", "left"}}, {{"time", 30.0}, {"wraps", 1}, {"sense", "right"}}};
+      auto& row = progress[trainee];
+      row.trainee_id = trainee;
+      row.exercise_id = a.exercise_id;
+      ++row.attempts;
+      row.total_passes += a.passed ? 1 : 0;
+      row.consecutive_passes = a.passed ? row.consecutive_passes + 1 : 0;
+      row.status = row.consecutive_passes >= 3 ? db::ProgressStatus::kProficient : db::ProgressStatus::kOpen;
+      const db::Id id = db.insert_attempt(a, {row});
+      (trainee == cy_ ? other_cohort_attempt_ : trainee == bob_ ? bob_attempt_ : ada_attempt_) = id;
+    }
+    const auto halsted = db.add_instructor("Dr. Halsted");
+    const auto osler = db.add_instructor("Dr. Osler");
+    const auto hash = hash_password(kPassword, PasswordCost::kMinimum);
+    db.add_user({"ada", hash, db::Role::kTrainee, ada_, std::nullopt, {}});
+    db.add_user({"bob", hash, db::Role::kTrainee, bob_, std::nullopt, {}});
+    db.add_user({"halsted", hash, db::Role::kInstructor, std::nullopt, halsted.id, {"2026"}});
+    db.add_user({"osler", hash, db::Role::kInstructor, std::nullopt, osler.id, {"2025"}});
+    db.add_user({"director", hash, db::Role::kDirector, std::nullopt, std::nullopt, {}});
+    db.add_user({"admin", hash, db::Role::kAdmin, std::nullopt, std::nullopt, {}});
+  }
+
+  std::filesystem::path dir_;
+  std::string database_path_;
+  std::unique_ptr<Server> server_;
+  std::thread thread_;
+  int port_ = 0;
+  db::Id ada_ = 0, bob_ = 0, cy_ = 0;
+  db::Id ada_attempt_ = 0, bob_attempt_ = 0, other_cohort_attempt_ = 0;  // the last of each
+};
+
+}  // namespace lapknot::web::testing

@@ -1,0 +1,59 @@
+#pragma once
+// `lapknot serve`: the progress database in a browser, for the people who work with it.
+//   trainee     their exercises, attempts, scores with the rubric's reasons, learning curves;
+//   instructor  the attempts of their cohorts to review, an attempt's page (metrics against the
+//               rubric's targets, the knot's throws, reviews), OSATS annotation and an override
+//               with a reason;
+//   director    every cohort: the proficiency matrix, score distributions, exports (CSV, JSON,
+//               xAPI, the printable HTML report);
+//   admin       all a director sees, and the audit log.
+//
+// Design. One process holds one Database (a writer: annotations and the audit log) behind a
+// mutex, so the handlers of cpp-httplib's thread pool use it one at a time; every page is built
+// from one read snapshot. Sessions live in this process only (a restart logs everyone out): a
+// random 256-bit token in a cookie (HttpOnly, SameSite=Strict, Secure when served behind TLS) maps
+// to the user and that session's CSRF token, which every form carries and every POST must return.
+// The login form has its own CSRF token in a short-lived cookie. Refused logins are counted per
+// login name and per client address; past the limit a name or address is refused for the window
+// even with the right password. Authorisation is checked per request against the user read from
+// the database, so a role or cohort changed there applies at the next request. A refused request
+// changes nothing in the database; a login, a refused login, a logout and every review are
+// written to the audit log with who and when.
+#include <chrono>
+#include <memory>
+#include <string>
+
+namespace lapknot::web {
+
+struct ServerOptions {
+  std::string database;                 // --db: a SQLite file or a PostgreSQL target
+  bool secure_cookies = false;          // add Secure to cookies: set when a TLS proxy is in front
+  int login_failures_allowed = 5;       // refused logins per name (and per address) within the window
+  std::chrono::seconds login_window{std::chrono::minutes(15)};
+  std::chrono::seconds session_lifetime{std::chrono::hours(8)};
+};
+
+class Server {
+ public:
+  // Opens the database as a writer (InputError for a bad one, as every command).
+  explicit Server(const ServerOptions& options);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  // Binds host:port (port 0: an ephemeral one) and returns the port; InputError naming --listen
+  // when it cannot.
+  int bind(const std::string& host, int port);
+  // Serves until stop() (from another thread or a signal handler's thread).
+  void run();
+  void stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// "127.0.0.1:8080" -> host and port; InputError naming --listen otherwise (port 0-65535).
+std::pair<std::string, int> parse_listen_address(const std::string& text);
+
+}  // namespace lapknot::web

@@ -1,0 +1,393 @@
+#include "pages.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+
+#include "lapknot/db/xapi.hpp"
+
+namespace lapknot::web::pages {
+
+namespace {
+
+using db::html_escape;
+
+// A cohort as a path segment of a link: percent-encoded, then safe in a quoted attribute.
+std::string cohort_path(const std::string& cohort) { return "/cohorts/" + html_escape(db::percent_encode(cohort)); }
+
+constexpr const char* kStyle = R"css(
+body{font-family:system-ui,sans-serif;margin:0;color:#222}
+header{background:#234;color:#fff;padding:.5rem 1.5rem;display:flex;gap:1.5rem;align-items:center}
+header a{color:#fff}header form{margin-left:auto}main{padding:1rem 1.5rem;max-width:72rem}
+h1{font-size:1.4rem}h2{font-size:1.15rem;margin-top:1.5rem;border-bottom:1px solid #ccc}
+table{border-collapse:collapse;margin:.5rem 0 1rem}th,td{border:1px solid #ccc;padding:.2rem .5rem;text-align:right}
+th:first-child,td:first-child{text-align:left}td.text{text-align:left}
+.proficient,.pass{background:#d8f0d8}.open{background:#fff6d0}.locked,.not-started{color:#888}.fail{background:#f8dede}
+.curves{display:flex;flex-wrap:wrap;gap:1rem}.curve{font-size:.8rem}svg text{font-size:10px;fill:#444}
+.meta{color:#666;font-size:.85rem}.message{background:#fff6d0;padding:.5rem;border:1px solid #db3}
+form.review label{display:inline-block;margin:.2rem .8rem .2rem 0}form.review input[type=number]{width:4rem}
+@media print{header{display:none}}
+)css";
+
+std::string fixed(double value, int decimals = 1) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*f", decimals, value);
+  return text;
+}
+
+std::string status_class(const std::string& status) {
+  std::string text = status;
+  std::replace(text.begin(), text.end(), ' ', '-');
+  return text;
+}
+
+// "2026-12-12 07:30", UTC to the minute.
+std::string when(db::TimePoint time) {
+  std::string text = db::format_timestamp(time).substr(0, 16);
+  text[10] = ' ';
+  return text;
+}
+
+std::string csrf_field(const Viewer& viewer) {
+  return "<input type='hidden' name='csrf' value='" + html_escape(viewer.csrf) + "'>";
+}
+
+std::string nav(const Viewer& viewer) {
+  std::ostringstream out;
+  out << "<header><strong>lapknot</strong>";
+  if (viewer.role != db::Role::kTrainee) out << "<a href='/review'>attempts</a><a href='/cohorts'>cohorts</a>";
+  if (viewer.role == db::Role::kAdmin) out << "<a href='/audit'>audit log</a>";
+  out << "<span>" << html_escape(viewer.name) << " (" << db::to_string(viewer.role) << ")</span>"
+      << "<form method='post' action='/logout'>" << csrf_field(viewer) << "<button>log out</button></form></header>";
+  return out.str();
+}
+
+std::string document(const Viewer* viewer, const std::string& title, const std::string& body) {
+  return "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>" + html_escape(title) +
+         " - lapknot</title><style>" + kStyle + "</style></head><body>" + (viewer ? nav(*viewer) : "") + "<main>" +
+         body + "</main></body></html>\n";
+}
+
+// The rubric's reasons for the score (score_breakdown.reasons), "-" when it gave none.
+std::string reasons_text(const nlohmann::json& breakdown) {
+  if (!breakdown.is_object() || !breakdown.contains("reasons") || !breakdown["reasons"].is_array() ||
+      breakdown["reasons"].empty()) {
+    return "-";
+  }
+  std::string text;
+  for (const auto& reason : breakdown["reasons"]) {
+    if (!text.empty()) text += "; ";
+    text += reason.is_string() ? reason.get<std::string>() : reason.dump();
+  }
+  return text;
+}
+
+const nlohmann::json& effective_breakdown(const db::Attempt& a) {
+  return a.rescores.empty() ? a.record.score_breakdown : a.rescores.back().score_breakdown;
+}
+
+std::string score_cell(const db::Attempt& a) {
+  return "<td class='" + std::string(a.effective_passed() ? "pass" : "fail") + "'>" + fixed(a.effective_score()) +
+         (a.effective_passed() ? " pass" : " fail") + (a.override_score ? " (overridden)" : "") + "</td>";
+}
+
+std::string json_cell(const nlohmann::json& value) {
+  if (value.is_string()) return html_escape(value.get<std::string>());
+  if (value.is_number_float()) return fixed(value.get<double>(), 3);
+  return html_escape(value.dump());
+}
+
+// The rubric's criteria: each metric against its target, and whether it was met.
+std::string criteria_table(const nlohmann::json& breakdown) {
+  std::ostringstream out;
+  out << "<table id='criteria'><tr><th>criterion</th><th>value</th><th>target</th><th>met</th></tr>";
+  for (const char* group : {"criteria", "zero_conditions"}) {
+    if (!breakdown.contains(group) || !breakdown[group].is_array()) continue;
+    for (const auto& c : breakdown[group]) {
+      if (!c.is_object()) continue;
+      const bool met = c.value("passed", false);
+      out << "<tr><td>" << html_escape(c.value("metric", std::string("?")))
+          << (std::string(group) == "zero_conditions" ? " (zero if failed)" : "") << "</td><td>"
+          << (c.contains("value") ? json_cell(c["value"]) : "-") << " " << html_escape(c.value("unit", std::string()))
+          << "</td><td>" << html_escape(c.value("op", std::string())) << " "
+          << (c.contains("threshold") ? json_cell(c["threshold"]) : "-") << "</td><td class='"
+          << (met ? "pass'>yes" : "fail'>no") << "</td></tr>";
+    }
+  }
+  out << "</table>";
+  return out.str();
+}
+
+std::string metrics_table(const nlohmann::json& metrics) {
+  std::ostringstream out;
+  out << "<table id='metrics'><tr><th>metric</th><th>value</th><th>unit</th></tr>";
+  for (const auto& [name, metric] : metrics.items()) {
+    out << "<tr><td>" << html_escape(name) << "</td><td>" << json_cell(metric["value"]) << "</td><td class='text'>"
+        << html_escape(metric["unit"].get<std::string>()) << "</td></tr>";
+  }
+  out << "</table>";
+  return out.str();
+}
+
+std::string throws_list(const nlohmann::json& throws) {
+  if (!throws.is_array() || throws.empty()) return "<p>No throws recognised.</p>";
+  std::ostringstream out;
+  out << "<ol id='throws'>";
+  for (const auto& item : throws) {
+    out << "<li>";
+    if (item.is_object()) {
+      bool first = true;
+      for (const auto& [key, value] : item.items()) {
+        out << (first ? "" : ", ") << html_escape(key) << " " << json_cell(value);
+        first = false;
+      }
+    } else {
+      out << json_cell(item);
+    }
+    out << "</li>";
+  }
+  out << "</ol>";
+  return out.str();
+}
+
+std::string reviews_section(const std::vector<db::Review>& reviews) {
+  std::ostringstream out;
+  out << "<h2>Reviews</h2>";
+  if (reviews.empty()) return out.str() + "<p>Not reviewed yet.</p>";
+  out << "<table id='reviews'><tr><th>when</th><th>instructor</th><th>OSATS (of 35)</th>";
+  for (const char* item : db::kOsatsItemNames) out << "<th>" << item << "</th>";
+  out << "<th>comment</th><th>override</th><th>reason</th></tr>";
+  for (const auto& r : reviews) {
+    out << "<tr><td>" << when(r.created_at) << "</td><td>" << html_escape(r.instructor_name) << "</td><td>"
+        << (r.osats ? std::to_string(r.osats_total()) : "-") << "</td>";
+    for (int i = 0; i < db::kOsatsItems; ++i) {
+      out << "<td>" << (r.osats ? std::to_string((*r.osats)[static_cast<std::size_t>(i)]) : "-") << "</td>";
+    }
+    out << "<td class='text'>" << html_escape(r.comment) << "</td><td>"
+        << (r.override_score ? fixed(*r.override_score) : "-") << "</td><td class='text'>"
+        << html_escape(r.override_reason) << "</td></tr>";
+  }
+  out << "</table>";
+  return out.str();
+}
+
+std::string review_form(const Viewer& viewer, db::Id attempt_id) {
+  std::ostringstream out;
+  out << "<h2>Review this attempt</h2><form class='review' method='post' action='/attempts/" << attempt_id
+      << "/review'>" << csrf_field(viewer)
+      << "<p class='meta'>OSATS global rating scale, each item 1 (poor) to 5 (excellent): all seven or none.</p>";
+  for (int i = 0; i < db::kOsatsItems; ++i) {
+    out << "<label>" << db::kOsatsItemNames[static_cast<std::size_t>(i)] << " <input type='number' min='1' max='5' name='osats_"
+        << i + 1 << "'></label>";
+  }
+  out << "<p><label>comment <input type='text' name='comment' size='60'></label></p>"
+      << "<p><label>override score (0-100) <input type='number' min='0' max='100' step='0.1' name='override'></label>"
+      << "<label>reason for the override <input type='text' name='reason' size='50'></label></p>"
+      << "<p class='meta'>An override changes the score people see, never the computed score or the pass.</p>"
+      << "<button>save review</button></form>";
+  return out.str();
+}
+
+std::string audit_table(const std::vector<db::AuditEntry>& entries) {
+  std::ostringstream out;
+  out << "<table id='audit'><tr><th>when (UTC)</th><th>user</th><th>action</th><th>attempt</th><th>detail</th></tr>";
+  for (const auto& e : entries) {
+    out << "<tr><td>" << db::format_timestamp(e.at) << "</td><td>" << html_escape(e.user_name.empty() ? "-" : e.user_name)
+        << "</td><td class='text'>" << db::to_string(e.action) << "</td><td>"
+        << (e.attempt_id ? "<a href='/attempts/" + std::to_string(*e.attempt_id) + "'>" + std::to_string(*e.attempt_id) + "</a>"
+                         : "-")
+        << "</td><td class='text'>" << html_escape(e.detail) << "</td></tr>";
+  }
+  out << "</table>";
+  return out.str();
+}
+
+// CUSUM of failures per attempt against an acceptable failure rate (0.2): each failure adds 0.8,
+// each pass takes 0.2 away. A curve that keeps falling is a trainee failing less than one attempt
+// in five; a rising one fails more often.
+constexpr double kAcceptableFailureRate = 0.2;
+
+std::string cusum_svg(const db::CohortReport& report, std::size_t exercise) {
+  std::vector<std::vector<double>> curves;
+  double low = 0, high = 1;
+  std::size_t longest = 1;
+  for (const auto& trainee : report.trainees) {
+    std::vector<double> sums{0.0};
+    for (const auto& point : trainee.exercises[exercise].curve) {
+      sums.push_back(sums.back() + (point.passed ? -kAcceptableFailureRate : 1.0 - kAcceptableFailureRate));
+    }
+    for (double s : sums) low = std::min(low, s), high = std::max(high, s);
+    longest = std::max(longest, sums.size() - 1);
+    curves.push_back(std::move(sums));
+  }
+  const double width = 260, height = 140, left = 30, right = 8, top = 8, bottom = 18;
+  const auto x_of = [&](std::size_t i) { return left + double(i) / double(longest) * (width - left - right); };
+  const auto y_of = [&](double s) { return top + (height - top - bottom) * (high - s) / (high - low); };
+  std::ostringstream svg;
+  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << width << "' height='" << height
+      << "' role='img' class='cusum'><title>CUSUM of failures: " << html_escape(report.exercise_ids[exercise])
+      << "</title><line x1='" << left << "' x2='" << width - right << "' y1='" << fixed(y_of(0)) << "' y2='"
+      << fixed(y_of(0)) << "' stroke='#999'/><text x='" << left - 4 << "' y='" << fixed(y_of(0) + 3)
+      << "' text-anchor='end'>0</text>";
+  static constexpr const char* kColours[] = {"#36c", "#c63", "#393", "#939", "#963", "#399"};
+  for (std::size_t t = 0; t < curves.size(); ++t) {
+    svg << "<polyline fill='none' stroke-width='1.5' stroke='" << kColours[t % 6] << "' points='";
+    for (std::size_t i = 0; i < curves[t].size(); ++i) svg << fixed(x_of(i)) << ',' << fixed(y_of(curves[t][i])) << ' ';
+    svg << "'><title>" << html_escape(report.trainees[t].trainee.display_name) << "</title></polyline>";
+  }
+  svg << "<text x='" << width - right << "' y='" << height - 4 << "' text-anchor='end'>attempt " << longest
+      << "</text></svg>";
+  return svg.str();
+}
+
+}  // namespace
+
+std::string login(const std::string& csrf, const std::string& next, const std::string& message) {
+  std::ostringstream body;
+  body << "<h1>Log in to lapknot</h1>";
+  if (!message.empty()) body << "<p class='message' id='message'>" << html_escape(message) << "</p>";
+  body << "<form method='post' action='/login'><input type='hidden' name='csrf' value='" << html_escape(csrf)
+       << "'><input type='hidden' name='next' value='" << html_escape(next) << "'>"
+       << "<p><label>user <input type='text' name='user' autocomplete='username' required></label></p>"
+       << "<p><label>password <input type='password' name='password' autocomplete='current-password' required></label></p>"
+       << "<button>log in</button></form>";
+  return document(nullptr, "log in", body.str());
+}
+
+std::string error(const Viewer* viewer, int status, const std::string& message) {
+  return document(viewer, "error " + std::to_string(status),
+                  "<h1>" + std::to_string(status) + "</h1><p id='message'>" + html_escape(message) + "</p>");
+}
+
+std::string trainee(const Viewer& viewer, const db::TraineeSummary& summary, const std::vector<db::Attempt>& attempts) {
+  const auto& t = summary.trainee;
+  std::ostringstream body;
+  body << "<h1>" << html_escape(t.display_name) << "</h1><p class='meta'>trainee #" << t.id << ", cohort "
+       << html_escape(t.cohort) << (t.external_id ? ", " + html_escape(*t.external_id) : "")
+       << ". Scores are effective scores 0-100 (an instructor's override, else the latest rescore).</p>"
+       << "<h2>Exercises</h2><table id='exercises'><tr><th>exercise</th><th>status</th><th>attempts</th><th>passes</th>"
+          "<th>attempts to proficiency</th><th>best</th><th>latest</th></tr>";
+  for (const auto& row : summary.exercises) {
+    const std::string status = db::status_text(row);
+    body << "<tr><td>" << html_escape(row.exercise_id) << "</td><td class='" << status_class(status) << "'>" << status
+         << "</td><td>" << row.attempts << "</td><td>" << row.passes << "</td><td>"
+         << (row.attempts_to_proficiency ? std::to_string(*row.attempts_to_proficiency) : "-") << "</td><td>"
+         << (row.best_score ? fixed(*row.best_score) : "-") << "</td><td>"
+         << (row.latest_score ? fixed(*row.latest_score) : "-") << "</td></tr>";
+  }
+  body << "</table><h2>Learning curves</h2><p class='meta'>Score per attempt in order; filled dots are passes.</p>"
+       << "<div class='curves'>";
+  for (const auto& row : summary.exercises) {
+    if (!row.curve.empty()) {
+      body << "<div class='curve'><div>" << html_escape(row.exercise_id) << "</div>" << db::learning_curve_svg(row)
+           << "</div>";
+    }
+  }
+  body << "</div><h2>Attempts</h2><table id='attempts'><tr><th>attempt</th><th>exercise</th><th>ended (UTC)</th>"
+          "<th>score</th><th>knot</th><th>why</th></tr>";
+  for (const auto& a : attempts) {
+    body << "<tr><td><a href='/attempts/" << a.id << "'>" << a.id << "</a></td><td>" << html_escape(a.record.exercise_id)
+         << "</td><td>" << when(a.record.ended_at) << "</td>" << score_cell(a) << "<td>"
+         << html_escape(a.record.knot_type) << "</td><td class='text'>" << html_escape(reasons_text(effective_breakdown(a)))
+         << "</td></tr>";
+  }
+  body << "</table>";
+  return document(&viewer, t.display_name, body.str());
+}
+
+std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::Attempt& a,
+                    const std::vector<db::Review>& reviews, const std::vector<db::AuditEntry>& audit, bool can_review,
+                    const std::string& message) {
+  const auto& r = a.record;
+  std::ostringstream body;
+  body << "<h1>Attempt " << a.id << ": " << html_escape(r.exercise_id) << "</h1>";
+  if (!message.empty()) body << "<p class='message' id='message'>" << html_escape(message) << "</p>";
+  body << "<p>by <a href='/trainees/" << trainee.id << "'>" << html_escape(trainee.display_name) << "</a> (cohort "
+       << html_escape(trainee.cohort) << "), " << when(r.started_at) << " to " << when(r.ended_at) << " UTC</p>"
+       << "<table id='score'><tr><th>score</th><th>value</th><th>pass</th><th>rubric</th></tr>"
+       << "<tr><td>recorded</td><td>" << fixed(r.score) << "</td><td>" << (r.passed ? "yes" : "no") << "</td><td>"
+       << html_escape(r.rubric_version) << "</td></tr>";
+  for (const auto& s : a.rescores) {
+    body << "<tr><td>rescored " << when(s.scored_at) << "</td><td>" << fixed(s.score) << "</td><td>"
+         << (s.passed ? "yes" : "no") << "</td><td>" << html_escape(s.rubric_version) << "</td></tr>";
+  }
+  if (a.override_score) body << "<tr><td>overridden</td><td>" << fixed(*a.override_score) << "</td><td>-</td><td>-</td></tr>";
+  body << "<tr><td><strong>effective</strong></td>" << score_cell(a) << "<td>" << (a.effective_passed() ? "yes" : "no")
+       << "</td><td>" << html_escape(a.effective_rubric_version()) << "</td></tr></table>"
+       << "<p id='reasons'>Why: " << html_escape(reasons_text(effective_breakdown(a))) << "</p>"
+       << "<h2>Metrics against the rubric's targets</h2>" << criteria_table(effective_breakdown(a))
+       << "<h2>All metrics</h2>" << metrics_table(r.metrics) << "<h2>The knot: " << html_escape(r.knot_type)
+       << "</h2>" << throws_list(r.throw_sequence) << reviews_section(reviews);
+  if (can_review) body << review_form(viewer, a.id);
+  if (!audit.empty()) body << "<h2>Changes</h2>" << audit_table(audit);
+  return document(&viewer, "attempt " + std::to_string(a.id), body.str());
+}
+
+std::string review_queue(const Viewer& viewer, const std::vector<AttemptRow>& rows) {
+  std::ostringstream body;
+  body << "<h1>Attempts to review</h1><p class='meta'>" << rows.size()
+       << " attempts of your cohorts, those not yet reviewed first, newest first.</p>"
+       << "<table id='queue'><tr><th>attempt</th><th>trainee</th><th>cohort</th><th>exercise</th><th>ended (UTC)</th>"
+          "<th>score</th><th>reviewed</th></tr>";
+  for (const auto& row : rows) {
+    const auto& a = row.attempt;
+    body << "<tr><td><a href='/attempts/" << a.id << "'>" << a.id << "</a></td><td><a href='/trainees/"
+         << a.record.trainee_id << "'>" << html_escape(row.trainee_name) << "</a></td><td>" << html_escape(row.cohort)
+         << "</td><td>" << html_escape(a.record.exercise_id) << "</td><td>" << when(a.record.ended_at) << "</td>"
+         << score_cell(a) << "<td>" << (row.reviewed ? "yes" : "no") << "</td></tr>";
+  }
+  body << "</table>";
+  return document(&viewer, "attempts", body.str());
+}
+
+std::string cohorts(const Viewer& viewer, const std::vector<CohortRow>& rows) {
+  std::ostringstream body;
+  body << "<h1>Cohorts</h1><table id='cohorts'><tr><th>cohort</th><th>trainees</th><th>attempts</th></tr>";
+  for (const auto& row : rows) {
+    body << "<tr><td><a href='" << cohort_path(row.cohort) << "'>" << html_escape(row.cohort) << "</a></td><td>"
+         << row.trainees << "</td><td>" << row.attempts << "</td></tr>";
+  }
+  body << "</table>";
+  return document(&viewer, "cohorts", body.str());
+}
+
+std::string cohort(const Viewer& viewer, const db::CohortReport& report) {
+  const std::string link = cohort_path(report.cohort);
+  std::ostringstream body;
+  body << "<h1>Cohort " << html_escape(report.cohort) << "</h1><p class='meta'>" << report.trainees.size()
+       << " trainees, " << report.exercise_ids.size() << " exercises. Export: <a href='" << link
+       << "/report.csv'>CSV</a> <a href='" << link << "/report.json'>JSON</a> <a href='" << link
+       << "/report.xapi.json'>xAPI</a> <a href='" << link << "/report.html'>printable report</a></p>"
+       << "<h2>Proficiency</h2><table id='matrix'><tr><th>trainee</th>";
+  for (const auto& exercise : report.exercise_ids) body << "<th>" << html_escape(exercise) << "</th>";
+  body << "</tr>";
+  for (const auto& t : report.trainees) {
+    body << "<tr><td><a href='/trainees/" << t.trainee.id << "'>" << html_escape(t.trainee.display_name) << "</a></td>";
+    for (const auto& row : t.exercises) {
+      const std::string status = db::status_text(row);
+      body << "<td class='" << status_class(status) << "'>" << status;
+      if (row.attempts_to_proficiency) body << " after " << *row.attempts_to_proficiency;
+      body << " (" << row.passes << "/" << row.attempts << ")</td>";
+    }
+    body << "</tr>";
+  }
+  body << "</table><h2>Best score per trainee</h2>" << db::distribution_svg(report)
+       << "<h2>CUSUM of failures</h2><p class='meta'>Per exercise and trainee: each failed attempt adds "
+       << fixed(1.0 - kAcceptableFailureRate) << ", each pass takes " << fixed(kAcceptableFailureRate)
+       << " away (an acceptable failure rate of " << fixed(kAcceptableFailureRate * 100, 0)
+       << "%): a falling curve is a trainee doing better than that. Hover a curve for the name.</p><div class='curves'>";
+  for (std::size_t e = 0; e < report.exercise_ids.size(); ++e) {
+    body << "<div class='curve'><div>" << html_escape(report.exercise_ids[e]) << "</div>" << cusum_svg(report, e)
+         << "</div>";
+  }
+  body << "</div>";
+  return document(&viewer, "cohort " + report.cohort, body.str());
+}
+
+std::string audit(const Viewer& viewer, const std::vector<db::AuditEntry>& entries) {
+  return document(&viewer, "audit log",
+                  "<h1>Audit log</h1><p class='meta'>Newest first: logins, refused logins, logouts, reviews and "
+                  "users added.</p>" + audit_table(entries));
+}
+
+}  // namespace lapknot::web::pages
