@@ -111,6 +111,39 @@ nlohmann::json agent(const std::string& name, const std::string& home_page, cons
 
 nlohmann::json language_map(const std::string& text) { return {{"en-US", text}}; }
 
+// A device without what is local to the machine that recorded: "scripted:/home/x/left.json" and
+// "igtl:10.0.0.5:18944" become "scripted" and "igtl" (issue 25: paths leaked into statements).
+std::string device_kind(const std::string& device) { return device.substr(0, device.find(':')); }
+
+// The versions of an attempt's result, oldest first, each a statement of its own: as recorded,
+// each rescore, each override. The statement id names the version, so that a changed score is a
+// new statement (an LRS keeps statements immutable and refuses a known id with new content) and
+// the versions before it can be voided.
+struct ResultVersion {
+  std::string id_suffix;  // "" (as recorded), "/rescore/RUBRIC" or "/override/REVIEW"
+  TimePoint at{};         // when this version came to be
+};
+
+std::vector<ResultVersion> result_versions(Database& database, const Attempt& attempt) {
+  std::vector<ResultVersion> versions{{"", attempt.record.ended_at}};
+  for (const auto& rescore : attempt.rescores) {
+    versions.push_back({"/rescore/" + percent_encode(rescore.rubric_version), rescore.scored_at});
+  }
+  if (attempt.override_score) {
+    // The effective score is the latest override (which outranks any rescore): it comes last.
+    for (const auto& review : database.reviews_for_attempt(attempt.id)) {
+      if (review.override_score) versions.push_back({"/override/" + std::to_string(review.id), *review.override_at});
+    }
+  }
+  return versions;
+}
+
+std::string statement_id(const XapiOptions& options, const Attempt& attempt, const std::string& id_suffix) {
+  const AttemptRecord& r = attempt.record;
+  return uuid_v5(kUrlNamespace, options.activity_base + "/attempts/" + r.recording_checksum + "/" +
+                                    format_timestamp(r.started_at) + "/" + std::to_string(attempt.id) + id_suffix);
+}
+
 }  // namespace
 
 namespace {
@@ -162,7 +195,8 @@ nlohmann::json collect_xapi_statements(Database& database, const std::string& co
         {"platform", "lapknot"},
         {"extensions",
          {{options.activity_base + "/extensions/curriculum-hash", r.curriculum_hash},
-          {options.activity_base + "/extensions/devices", {{"left", r.device_left}, {"right", r.device_right}}}}}};
+          {options.activity_base + "/extensions/devices",
+           {{"left", device_kind(r.device_left)}, {"right", device_kind(r.device_right)}}}}}};
     if (attempt.reviewing_instructor_id) {
       const Id instructor_id = *attempt.reviewing_instructor_id;
       if (!instructor_names.count(instructor_id)) instructor_names[instructor_id] = database.find_instructor(instructor_id)->name;
@@ -185,8 +219,7 @@ nlohmann::json collect_xapi_statements(Database& database, const std::string& co
     }
 
     statements.push_back(
-        {{"id", uuid_v5(kUrlNamespace, options.activity_base + "/attempts/" + r.recording_checksum + "/" +
-                                           format_timestamp(r.started_at) + "/" + std::to_string(attempt.id))},
+        {{"id", statement_id(options, attempt, result_versions(database, attempt).back().id_suffix)},
          {"version", "1.0.3"},
          {"actor", agent(trainee.display_name, options.account_home_page, account_name)},
          {"verb", {{"id", "http://adlnet.gov/expapi/verbs/" + verb}, {"display", language_map(verb)}}},
@@ -203,6 +236,28 @@ nlohmann::json collect_xapi_statements(Database& database, const std::string& co
 }
 
 }  // namespace
+
+nlohmann::json xapi_voiding_statements(Database& database, const std::string& cohort, const XapiOptions& options) {
+  nlohmann::json voids = nlohmann::json::array();
+  database.read_snapshot([&] {
+    if (database.list_trainees(cohort).empty()) {
+      throw InputError(database.path(), "--cohort", "no trainees in cohort '" + cohort + "'; see `lapknot trainee list`");
+    }
+    for (const auto& attempt : database.list_attempts(AttemptFilter{std::nullopt, cohort, std::nullopt})) {
+      const auto versions = result_versions(database, attempt);
+      for (std::size_t i = 0; i + 1 < versions.size(); ++i) {
+        const std::string voided = statement_id(options, attempt, versions[i].id_suffix);
+        voids.push_back({{"id", uuid_v5(kUrlNamespace, options.activity_base + "/voided/" + voided)},
+                         {"version", "1.0.3"},
+                         {"actor", agent("lapknot", options.account_home_page, "lapknot")},
+                         {"verb", {{"id", "http://adlnet.gov/expapi/verbs/voided"}, {"display", language_map("voided")}}},
+                         {"object", {{"objectType", "StatementRef"}, {"id", voided}}},
+                         {"timestamp", format_timestamp(versions[i + 1].at)}});
+      }
+    }
+  });
+  return voids;
+}
 
 nlohmann::json xapi_statements(Database& database, const std::string& cohort, const XapiOptions& options) {
   // One snapshot: writers committing meanwhile cannot make an attempt and its progress disagree.

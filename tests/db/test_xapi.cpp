@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include "db_test_support.hpp"
@@ -172,6 +173,56 @@ TEST_P(XapiTest, StatementsHaveEveryRequiredPropertyAndMatchTheDatabase) {
   EXPECT_TRUE(saw_instructor);
   // Deterministic: a second export gives the same statement ids.
   EXPECT_EQ(xapi_statements(db, "2026-spring", options)[0]["id"], statements[0]["id"]);
+}
+
+// Issue 25: an override or a rescore is a new statement (an LRS keeps a statement id's content
+// for ever), and the statements it supersedes are voided; no local path reaches a statement.
+TEST_P(XapiTest, ARescoreOrAnOverrideIsANewStatementAndVoidsTheOldOne) {
+  auto db = Database::open(target_);
+  const auto sample = testing::populate_sample_cohort(db);
+  const XapiOptions options;
+  const auto id_of = [&](Id attempt_id) {
+    const auto attempts = db.list_attempts({std::nullopt, "2026-spring", std::nullopt});
+    auto statements = xapi_statements(db, "2026-spring", options);
+    std::vector<Attempt> ordered = attempts;
+    std::stable_sort(ordered.begin(), ordered.end(),
+                     [](const Attempt& a, const Attempt& b) { return a.record.ended_at < b.record.ended_at; });
+    for (std::size_t i = 0; i < ordered.size(); ++i) {
+      if (ordered[i].id == attempt_id) return statements[i]["id"].get<std::string>();
+    }
+    return std::string();
+  };
+  const auto voided_ids = [&] {
+    std::set<std::string> ids;
+    for (const auto& v : xapi_voiding_statements(db, "2026-spring", options)) {
+      EXPECT_EQ(v["verb"]["id"], "http://adlnet.gov/expapi/verbs/voided");
+      EXPECT_EQ(v["object"]["objectType"], "StatementRef");
+      EXPECT_TRUE(is_uuid_v5(v["id"])) << v["id"];
+      ids.insert(v["object"]["id"].get<std::string>());
+    }
+    return ids;
+  };
+  // The sample has one rescored and one overridden attempt: each voids its recorded statement.
+  const auto before = voided_ids();
+  EXPECT_EQ(before.size(), 2u);
+  const std::string overridden = id_of(sample.overridden_attempt);
+  EXPECT_EQ(before.count(overridden), 0u) << "the current statement is voided";
+
+  const auto reviewer = db.find_or_add_instructor("Dr. Osler");
+  db.add_review({sample.overridden_attempt, reviewer.id, std::nullopt, "second look", 64.0, "re-watched"}, std::nullopt);
+  const std::string after = id_of(sample.overridden_attempt);
+  EXPECT_NE(after, overridden) << "a new score kept the old statement id";
+  const auto voided = voided_ids();
+  EXPECT_EQ(voided.size(), 3u);
+  EXPECT_EQ(voided.count(overridden), 1u) << "the superseded override is not voided";
+  EXPECT_EQ(xapi_voiding_statements(db, "2026-spring", options), xapi_voiding_statements(db, "2026-spring", options));
+
+  for (const auto& s : xapi_statements(db, "2026-spring", options)) {
+    const std::string text = s.dump();
+    EXPECT_EQ(text.find(".lkrec"), std::string::npos) << "a recording path in " << text;
+    const auto devices = s["context"]["extensions"][options.activity_base + "/extensions/devices"];
+    EXPECT_EQ(devices["left"].get<std::string>().find(':'), std::string::npos) << devices;
+  }
 }
 
 }  // namespace

@@ -2,4 +2,5 @@
 # (test_server.cpp) and by headless Chromium (test_pages.cpp, Debian's `chromium`).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 lapknot_test(test_web SOURCES test_server.cpp LIBS lapknot::web PkgConfig::HTTPLIB Threads::Threads)
+lapknot_test(test_lrs SOURCES test_lrs.cpp LIBS lapknot::web PkgConfig::HTTPLIB Threads::Threads)
 lapknot_test(test_web_pages SOURCES test_pages.cpp LIBS lapknot::web PkgConfig::HTTPLIB Threads::Threads)

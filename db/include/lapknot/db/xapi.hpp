@@ -2,8 +2,9 @@
 // xAPI 1.0.3 statements, one per attempt, for a learning record store.
 //
 // Identifiers are deterministic: statement ids and registrations are name-based UUIDs (version 5,
-// SHA-1) of the database's identity and the attempt, so exporting twice gives the same statements
-// and an LRS can deduplicate them. Activity ids are IRIs under activity_base:
+// SHA-1) of the attempt and the version of its result, so exporting twice gives the same statements
+// and an LRS can deduplicate them. Devices appear by kind only (no local paths or hosts). Activity
+// ids are IRIs under activity_base:
 //   <base>/curricula/<name>/<version>                      (context parent)
 //   <base>/curricula/<name>/<version>/exercises/<exercise> (object)
 // with each segment percent-encoded.
@@ -23,8 +24,15 @@ struct XapiOptions {
   std::string account_home_page = "https://lapknot.example.org";  // actor.account.homePage
 };
 
-// Statements for every attempt of the cohort's trainees, oldest first.
+// Statements for every attempt of the cohort's trainees, oldest first, each with the attempt's
+// current result. A rescore or an override makes a new version of the result, and a statement id
+// names the version: the attempt's statement id changes with its effective score.
 nlohmann::json xapi_statements(Database& database, const std::string& cohort, const XapiOptions& options = {});
+// The voiding statements (verb voided, object a StatementRef) of every earlier version's statement
+// of the cohort's attempts, as xAPI 1.0.3 asks of a statement that was superseded: the statement as
+// recorded is voided by a rescore or an override, a rescore by a later one or an override, an
+// override by a later override. Deterministic ids, so sending them twice voids once.
+nlohmann::json xapi_voiding_statements(Database& database, const std::string& cohort, const XapiOptions& options = {});
 
 // ISO 8601 duration with hundredths of a second, as xAPI asks: 112.3 s -> "PT1M52.30S".
 std::string iso8601_duration(double seconds);
