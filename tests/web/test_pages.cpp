@@ -68,12 +68,12 @@ class WebPagesTest : public testing::ServerTest {
     return text;
   }
 
-  // A screenshot of the page; checks it is a PNG of the window's size.
-  void screenshot(const std::string& user, const std::string& path, const std::string& name) {
+  // A screenshot of the page, 1100 pixels wide; checks it is a PNG of the window's size.
+  void screenshot(const std::string& user, const std::string& path, const std::string& name, unsigned height = 760) {
     const char* keep = std::getenv("LAPKNOT_WEB_SCREENSHOTS");
     const std::string file = (keep && *keep ? std::filesystem::path(keep) : dir_) / (name + ".png");
     std::filesystem::remove(file);
-    const int status = std::system(chromium(user, path, "--window-size=1100,760 --screenshot=" + file).c_str());
+    const int status = std::system(chromium(user, path, "--window-size=1100," + std::to_string(height) + " --screenshot=" + file).c_str());
     EXPECT_EQ(status, 0) << log();
     std::ifstream png(file, std::ios::binary);
     std::string header(24, '\0');
@@ -85,7 +85,7 @@ class WebPagesTest : public testing::ServerTest {
              (unsigned(static_cast<unsigned char>(header[at + 2])) << 8) | unsigned(static_cast<unsigned char>(header[at + 3]));
     };
     EXPECT_EQ(be32(16), 1100u);
-    EXPECT_EQ(be32(20), 760u);
+    EXPECT_EQ(be32(20), height);
   }
 
   std::string log() const {
@@ -117,7 +117,7 @@ TEST_F(WebPagesTest, InstructorsAttemptPage) {
              {"Attempt 4: square-knot", "Metrics against the rubric's targets", "knot_slippage", "4.500", "&lt;= 2.000",
               "The knot: granny", "sense left", "Review this attempt", "respect for tissue", "knowledge of procedure",
               "reason for the override", "name=\"csrf\""});
-  screenshot("halsted", path, "attempt");
+  screenshot("halsted", path, "attempt", 1250);
 }
 
 TEST_F(WebPagesTest, InstructorsReviewList) {
@@ -130,12 +130,20 @@ TEST_F(WebPagesTest, InstructorsReviewList) {
 TEST_F(WebPagesTest, DirectorsCohortPage) {
   const std::string path = "/cohorts/2026";
   expect_all(dom("director", path), {"Cohort 2026", "id=\"matrix\"", "CUSUM of failures", "report.csv", "report.xapi.json",
-                                     "printable report", "cohort distribution of best scores"});
-  screenshot("director", path, "cohort");
+                                     "printable report", "cohort distribution of best scores",
+                                     "Metrics against the rubric's targets", "square-knot: knot_slippage (mm), target &lt;= 2.000",
+                                     "knot_slippage per attempt: square-knot", "target &lt;= 2.000</title>"});
+  screenshot("director", path, "cohort", 1000);
 }
 
 TEST_F(WebPagesTest, AdminsAuditLog) {
-  expect_all(dom("admin", "/audit"), {"Audit log", "user_add", "role instructor", "login"});
+  const auto halsted = login("halsted");
+  httplib::Params review{{"csrf", halsted.csrf}, {"comment", "granny on video, but it held"}, {"override", "62"},
+                         {"reason", "knot held under the security pull on video"}};
+  for (int i = 1; i <= 7; ++i) review.emplace("osats_" + std::to_string(i), "3");
+  ASSERT_EQ(client().Post("/attempts/4/review", halsted.headers(), review)->status, 303);
+  expect_all(dom("admin", "/audit"), {"Audit log", "user_add", "role instructor", "login", "review, OSATS 21/35, "
+                                      "override 62.0 (was 41.2), reason: knot held under the security pull on video"});
   screenshot("admin", "/audit", "audit");
 }
 

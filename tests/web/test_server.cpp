@@ -2,6 +2,8 @@
 // refused request changes nothing in the database), the review form's input errors, exports.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "lapknot/common/error.hpp"
 #include "lapknot/db/report.hpp"
 #include "web_test_support.hpp"
@@ -232,6 +234,15 @@ TEST_F(WebServerTest, ADirectorSeesEveryCohortAndExportsIt) {
   EXPECT_EQ(cohort->status, 200);
   EXPECT_NE(cohort->body.find("id='matrix'"), std::string::npos);
   EXPECT_NE(cohort->body.find("CUSUM"), std::string::npos);
+  // The metric chart: one line per trainee of the cohort (Ada's three attempts, Bob's two).
+  EXPECT_NE(cohort->body.find("class='metric-chart'><title>knot_slippage per attempt"), std::string::npos);
+  EXPECT_EQ(cohort->body.find("Cy Elsewhere"), std::string::npos) << "another cohort's trainee in the chart";
+  const auto chart_at = cohort->body.find("class='metric-chart'");
+  const std::string chart = cohort->body.substr(chart_at, cohort->body.find("</svg>", chart_at) - chart_at);
+  int lines = 0;
+  for (auto at = chart.find("<polyline"); at != std::string::npos; at = chart.find("<polyline", at + 1)) ++lines;
+  EXPECT_EQ(lines, 2) << chart;
+  EXPECT_NE(chart.find("stroke-dasharray"), std::string::npos) << "no target line: " << chart;
   auto csv = get("/cohorts/2026/report.csv", director);
   EXPECT_EQ(csv->status, 200);
   EXPECT_EQ(csv->get_header_value("Content-Type"), "text/csv; charset=utf-8");
@@ -270,16 +281,56 @@ TEST_F(WebServerTest, BehindTlsEveryCookieIsSecure) {
   Server secure(options);
   const int port = secure.bind("127.0.0.1", 0);
   std::thread thread([&] { secure.run(); });
-  httplib::Client c("127.0.0.1", port);
-  auto form = c.Get("/login");
+  auto form = client(port).Get("/login");
   EXPECT_NE(form->get_header_value("Set-Cookie").find("; Secure"), std::string::npos);
-  auto result = c.Post("/login", {{"Cookie", "lapknot_login=" + set_cookie_value(form, "lapknot_login")}},
-                       httplib::Params{{"csrf", testing::csrf_in(form->body)}, {"user", "ada"}, {"password", kPassword}});
+  auto result = post_login("ada", kPassword, "/", port);
   EXPECT_EQ(result->status, 303);
   EXPECT_NE(result->get_header_value("Set-Cookie").find("HttpOnly; SameSite=Strict; Max-Age=28800; Secure"),
             std::string::npos)
       << result->get_header_value("Set-Cookie");
   secure.stop();
+  thread.join();
+}
+
+// The pictures come from the program's renderer (a callback); here one that writes marked bytes.
+TEST_F(WebServerTest, AttemptPicturesAreMadeOnceAndShownOnlyToWhoMaySeeTheAttempt) {
+  ServerOptions options;
+  options.database = database_path_;
+  options.picture_dir = (dir_ / "pictures").string();
+  int made = 0;
+  options.attempt_pictures = [&](db::Database&, const db::Attempt& attempt, const std::string& prefix) {
+    ++made;
+    if (attempt.id == bob_attempt_) throw std::runtime_error("no GL here");
+    std::vector<std::string> files;
+    for (const char* view : {"top", "side"}) {
+      files.push_back(prefix + "-" + view + ".png");
+      std::ofstream(files.back(), std::ios::binary) << "PNG of attempt " << attempt.id << " " << view;
+    }
+    return files;
+  };
+  Server server(options);
+  const int port = server.bind("127.0.0.1", 0);
+  std::thread thread([&] { server.run(); });
+  auto c = client(port);
+  const std::string top = attempt_path(ada_attempt_) + "/pictures/top.png";
+  const Login who{set_cookie_value(post_login("halsted", kPassword, "/", port), "lapknot_session"), ""};
+  const auto halsted = who.headers();
+  auto page = c.Get(attempt_path(ada_attempt_).c_str(), halsted);
+  EXPECT_NE(page->body.find("<img src='" + top + "'"), std::string::npos);
+  auto picture = c.Get(top.c_str(), halsted);
+  EXPECT_EQ(picture->status, 200);
+  EXPECT_EQ(picture->get_header_value("Content-Type"), "image/png");
+  EXPECT_EQ(picture->body, "PNG of attempt " + std::to_string(ada_attempt_) + " top");
+  EXPECT_EQ(c.Get((attempt_path(ada_attempt_) + "/pictures/side.png").c_str(), halsted)->status, 200);
+  EXPECT_EQ(made, 1) << "made again instead of kept";
+  auto failed = c.Get((attempt_path(bob_attempt_) + "/pictures/top.png").c_str(), halsted);
+  EXPECT_EQ(failed->status, 503);
+  EXPECT_NE(failed->body.find("cannot make the pictures of attempt " + std::to_string(bob_attempt_) + ": no GL here"),
+            std::string::npos);
+  const int before = made;
+  EXPECT_EQ(c.Get((attempt_path(other_cohort_attempt_) + "/pictures/top.png").c_str(), halsted)->status, 403);
+  EXPECT_EQ(made, before) << "a refused request rendered";
+  server.stop();
   thread.join();
 }
 

@@ -68,16 +68,18 @@ class ServerTest : public ::testing::Test {
     std::filesystem::remove_all(dir_);
   }
 
-  httplib::Client client() const {
-    httplib::Client c("127.0.0.1", port_);
+  // A client of the test's server, or of another one on `port`.
+  httplib::Client client(int port = 0) const {
+    httplib::Client c("127.0.0.1", port ? port : port_);
     c.set_connection_timeout(5);
     c.set_read_timeout(20);
     return c;
   }
 
   // POST /login as a browser does: GET the form (its cookie and token), then submit it.
-  httplib::Result post_login(const std::string& user, const std::string& password, const std::string& next = "/") {
-    auto c = client();
+  httplib::Result post_login(const std::string& user, const std::string& password, const std::string& next = "/",
+                             int port = 0) {
+    auto c = client(port);
     auto form = c.Get("/login");
     const std::string login_cookie = set_cookie_value(form, "lapknot_login");
     return c.Post("/login", {{"Cookie", "lapknot_login=" + login_cookie}},

@@ -240,6 +240,47 @@ std::string cusum_svg(const db::CohortReport& report, std::size_t exercise) {
   return svg.str();
 }
 
+// A metric per attempt, one line per trainee, the target as a dashed line: y spans the values and
+// the target.
+std::string metric_svg(const MetricChart& chart) {
+  double low = chart.target.value_or(0.0), high = chart.target.value_or(1.0);
+  std::size_t longest = 1;
+  for (const auto& [name, values] : chart.series) {
+    for (double v : values) low = std::min(low, v), high = std::max(high, v);
+    longest = std::max(longest, values.size());
+  }
+  if (high - low < 1e-9) high = low + 1.0;
+  const double pad = 0.05 * (high - low);
+  low -= pad, high += pad;
+  const double width = 260, height = 140, left = 40, right = 8, top = 8, bottom = 18;
+  const auto x_of = [&](std::size_t i) {
+    return left + (longest <= 1 ? 0.5 : double(i) / double(longest - 1)) * (width - left - right);
+  };
+  const auto y_of = [&](double v) { return top + (height - top - bottom) * (high - v) / (high - low); };
+  std::ostringstream svg;
+  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << width << "' height='" << height
+      << "' role='img' class='metric-chart'><title>" << html_escape(chart.metric) << " per attempt: "
+      << html_escape(chart.exercise_id) << "</title>";
+  for (double v : {low + pad, high - pad}) {
+    svg << "<text x='" << left - 4 << "' y='" << fixed(y_of(v) + 3) << "' text-anchor='end'>" << fixed(v, 2) << "</text>";
+  }
+  if (chart.target) {
+    svg << "<line x1='" << left << "' x2='" << width - right << "' y1='" << fixed(y_of(*chart.target)) << "' y2='"
+        << fixed(y_of(*chart.target)) << "' stroke='#c33' stroke-dasharray='4 3'><title>target " << html_escape(chart.op)
+        << " " << fixed(*chart.target, 3) << "</title></line>";
+  }
+  static constexpr const char* kColours[] = {"#36c", "#c63", "#393", "#939", "#963", "#399"};
+  std::size_t t = 0;
+  for (const auto& [name, values] : chart.series) {
+    svg << "<polyline fill='none' stroke-width='1.5' stroke='" << kColours[t++ % 6] << "' points='";
+    for (std::size_t i = 0; i < values.size(); ++i) svg << fixed(x_of(i)) << ',' << fixed(y_of(values[i])) << ' ';
+    svg << "'><title>" << html_escape(name) << "</title></polyline>";
+  }
+  svg << "<text x='" << width - right << "' y='" << height - 4 << "' text-anchor='end'>attempt " << longest
+      << "</text></svg>";
+  return svg.str();
+}
+
 }  // namespace
 
 std::string login(const std::string& csrf, const std::string& next, const std::string& message) {
@@ -297,7 +338,7 @@ std::string trainee(const Viewer& viewer, const db::TraineeSummary& summary, con
 
 std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::Attempt& a,
                     const std::vector<db::Review>& reviews, const std::vector<db::AuditEntry>& audit, bool can_review,
-                    const std::string& message) {
+                    bool pictures, const std::string& message) {
   const auto& r = a.record;
   std::ostringstream body;
   body << "<h1>Attempt " << a.id << ": " << html_escape(r.exercise_id) << "</h1>";
@@ -317,7 +358,16 @@ std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::
        << "<p id='reasons'>Why: " << html_escape(reasons_text(effective_breakdown(a))) << "</p>"
        << "<h2>Metrics against the rubric's targets</h2>" << criteria_table(effective_breakdown(a))
        << "<h2>All metrics</h2>" << metrics_table(r.metrics) << "<h2>The knot: " << html_escape(r.knot_type)
-       << "</h2>" << throws_list(r.throw_sequence) << reviews_section(reviews);
+       << "</h2>" << throws_list(r.throw_sequence);
+  if (pictures) {
+    body << "<p class='pictures'>";
+    for (const char* view : {"top", "side"}) {
+      body << "<img src='/attempts/" << a.id << "/pictures/" << view << ".png' width='400' height='300' alt='the final knot, "
+           << view << " view'>";
+    }
+    body << "</p>";
+  }
+  body << reviews_section(reviews);
   if (can_review) body << review_form(viewer, a.id);
   if (!audit.empty()) body << "<h2>Changes</h2>" << audit_table(audit);
   return document(&viewer, "attempt " + std::to_string(a.id), body.str());
@@ -351,7 +401,7 @@ std::string cohorts(const Viewer& viewer, const std::vector<CohortRow>& rows) {
   return document(&viewer, "cohorts", body.str());
 }
 
-std::string cohort(const Viewer& viewer, const db::CohortReport& report) {
+std::string cohort(const Viewer& viewer, const db::CohortReport& report, const std::vector<MetricChart>& charts) {
   const std::string link = cohort_path(report.cohort);
   std::ostringstream body;
   body << "<h1>Cohort " << html_escape(report.cohort) << "</h1><p class='meta'>" << report.trainees.size()
@@ -379,6 +429,14 @@ std::string cohort(const Viewer& viewer, const db::CohortReport& report) {
   for (std::size_t e = 0; e < report.exercise_ids.size(); ++e) {
     body << "<div class='curve'><div>" << html_escape(report.exercise_ids[e]) << "</div>" << cusum_svg(report, e)
          << "</div>";
+  }
+  body << "</div><h2>Metrics against the rubric's targets</h2><p class='meta'>Each criterion's metric per attempt, "
+          "a line per trainee (hover for the name); dashed: the target.</p><div class='curves'>";
+  for (const auto& chart : charts) {
+    body << "<div class='curve'><div>" << html_escape(chart.exercise_id) << ": " << html_escape(chart.metric)
+         << (chart.unit.empty() ? "" : " (" + html_escape(chart.unit) + ")")
+         << (chart.target ? ", target " + html_escape(chart.op) + " " + fixed(*chart.target, 3) : "") << "</div>"
+         << metric_svg(chart) << "</div>";
   }
   body << "</div>";
   return document(&viewer, "cohort " + report.cohort, body.str());

@@ -25,6 +25,16 @@ struct AttemptRow {
   bool reviewed = false;
 };
 
+// One metric of one exercise over the attempts of each trainee, with the rubric's target.
+struct MetricChart {
+  std::string exercise_id;
+  std::string metric;
+  std::string unit;
+  std::string op;                 // the criterion's comparison, e.g. "<="
+  std::optional<double> target;   // the criterion's threshold (the latest rubric's)
+  std::vector<std::pair<std::string, std::vector<double>>> series;  // trainee name, values in order
+};
+
 struct CohortRow {
   std::string cohort;
   int trainees = 0;
@@ -36,10 +46,10 @@ std::string error(const Viewer* viewer, int status, const std::string& message);
 std::string trainee(const Viewer& viewer, const db::TraineeSummary& summary, const std::vector<db::Attempt>& attempts);
 std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::Attempt& attempt,
                     const std::vector<db::Review>& reviews, const std::vector<db::AuditEntry>& audit, bool can_review,
-                    const std::string& message);
+                    bool pictures, const std::string& message);
 std::string review_queue(const Viewer& viewer, const std::vector<AttemptRow>& rows);
 std::string cohorts(const Viewer& viewer, const std::vector<CohortRow>& rows);
-std::string cohort(const Viewer& viewer, const db::CohortReport& report);
+std::string cohort(const Viewer& viewer, const db::CohortReport& report, const std::vector<MetricChart>& charts);
 std::string audit(const Viewer& viewer, const std::vector<db::AuditEntry>& entries);
 
 }  // namespace lapknot::web::pages

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
@@ -40,6 +42,7 @@ class Sessions {
  public:
   std::string open(db::Id user_id, std::chrono::seconds lifetime) {
     std::lock_guard lock(mutex_);
+    std::erase_if(sessions_, [](const auto& entry) { return entry.second.expires < Clock::now(); });
     std::string token = random_token();
     sessions_[token] = {user_id, random_token(), Clock::now() + lifetime};
     return token;
@@ -75,6 +78,10 @@ class LoginLimiter {
   }
   void refused(const std::string& key) {
     std::lock_guard lock(mutex_);
+    // Keys whose refusals all left the window go, so that guessed names do not pile up.
+    std::erase_if(failures_, [this](const auto& entry) {
+      return entry.second.empty() || entry.second.back() + window_ < Clock::now();
+    });
     prune(key).push_back(Clock::now());
   }
 
@@ -349,6 +356,10 @@ struct Server::Impl {
     http.Post(R"(/attempts/(\d+)/review)", page([this](const httplib::Request& request, httplib::Response& response,
                                                        const Caller& who) { post_review(request, response, who); },
                                                 true));
+    http.Get(R"(/attempts/(\d+)/pictures/(top|side)\.png)",
+             page([this](const httplib::Request& request, httplib::Response& response, const Caller& who) {
+               attempt_picture(request, response, who);
+             }));
     http.Get("/review", page([this](const httplib::Request&, httplib::Response& response, const Caller& who) {
       review_queue(response, who);
     }));
@@ -429,9 +440,28 @@ struct Server::Impl {
       const bool staff = who.user.role != db::Role::kTrainee;
       page = pages::attempt(who.viewer(), trainee, attempt, database.reviews_for_attempt(attempt.id),
                             staff ? database.list_audit(attempt.id) : std::vector<db::AuditEntry>{},
-                            may_review(who.user, trainee), message);
+                            may_review(who.user, trainee), static_cast<bool>(options.attempt_pictures), message);
     });
     html(response, page);
+  }
+
+  void attempt_picture(const httplib::Request& request, httplib::Response& response, const Caller& who) {
+    if (!options.attempt_pictures) throw Refusal{404, "this server makes no pictures"};
+    const auto [attempt, trainee] = attempt_or_refuse(id_in_path(request), who.user);
+    const std::string prefix = (std::filesystem::path(options.picture_dir) / ("attempt-" + std::to_string(attempt.id))).string();
+    const std::string file = prefix + "-" + request.matches[2].str() + ".png";
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(file, error)) {
+      std::filesystem::create_directories(options.picture_dir, error);
+      try {
+        options.attempt_pictures(database, attempt, prefix);
+      } catch (const std::exception& e) {
+        throw Refusal{503, std::string("cannot make the pictures of attempt ") + std::to_string(attempt.id) + ": " + e.what()};
+      }
+    }
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw Refusal{503, "the picture of attempt " + std::to_string(attempt.id) + " was not written"};
+    response.set_content(std::string(std::istreambuf_iterator<char>(in), {}), "image/png");
   }
 
   void post_review(const httplib::Request& request, httplib::Response& response, const Caller& who) {
@@ -497,7 +527,53 @@ struct Server::Impl {
 
   void cohort_page(const httplib::Request& request, httplib::Response& response, const Caller& who) {
     const std::string cohort = cohort_or_refuse(request, who);
-    html(response, pages::cohort(who.viewer(), db::build_cohort_report(database, cohort)));
+    std::string page;
+    database.read_snapshot([&] {
+      const auto report = db::build_cohort_report(database, cohort);
+      page = pages::cohort(who.viewer(), report, metric_charts(report));
+    });
+    html(response, page);
+  }
+
+  // Per exercise and criterion metric of the cohort's attempts: each trainee's values in order and
+  // the target, both from the score breakdowns (the database keeps no curriculum targets).
+  std::vector<pages::MetricChart> metric_charts(const db::CohortReport& report) {
+    std::map<db::Id, std::string> names;
+    for (const auto& t : report.trainees) names[t.trainee.id] = t.trainee.display_name;
+    db::AttemptFilter filter;
+    filter.cohort = report.cohort;
+    std::map<std::pair<std::string, std::string>, pages::MetricChart> charts;
+    std::map<std::pair<std::string, std::string>, std::map<db::Id, std::size_t>> series_of;
+    for (const auto& a : database.list_attempts(filter)) {  // by trainee, exercise, end time
+      const auto& breakdown = a.rescores.empty() ? a.record.score_breakdown : a.rescores.back().score_breakdown;
+      if (!breakdown.contains("criteria") || !breakdown["criteria"].is_array()) continue;
+      for (const auto& c : breakdown["criteria"]) {
+        if (!c.is_object() || !c.contains("metric") || !c["metric"].is_string() || !c.contains("value") ||
+            !c["value"].is_number()) {
+          continue;
+        }
+        const auto key = std::pair{a.record.exercise_id, c["metric"].get<std::string>()};
+        auto& chart = charts[key];
+        chart.exercise_id = key.first;
+        chart.metric = key.second;
+        chart.unit = c.value("unit", std::string());
+        chart.op = c.value("op", std::string());
+        if (c.contains("threshold") && c["threshold"].is_number()) chart.target = c["threshold"].get<double>();
+        auto& index = series_of[key];
+        if (!index.count(a.record.trainee_id)) {
+          index[a.record.trainee_id] = chart.series.size();
+          chart.series.push_back({names[a.record.trainee_id], {}});
+        }
+        chart.series[index[a.record.trainee_id]].second.push_back(c["value"].get<double>());
+      }
+    }
+    std::vector<pages::MetricChart> list;
+    for (const auto& exercise : report.exercise_ids) {
+      for (auto& [key, chart] : charts) {
+        if (key.first == exercise) list.push_back(std::move(chart));
+      }
+    }
+    return list;
   }
 
   void cohort_export(const httplib::Request& request, httplib::Response& response, const Caller& who) {

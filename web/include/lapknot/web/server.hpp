@@ -20,8 +20,12 @@
 // changes nothing in the database; a login, a refused login, a logout and every review are
 // written to the audit log with who and when.
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
+#include <vector>
+
+#include "lapknot/db/database.hpp"
 
 namespace lapknot::web {
 
@@ -31,6 +35,13 @@ struct ServerOptions {
   int login_failures_allowed = 5;       // refused logins per name (and per address) within the window
   std::chrono::seconds login_window{std::chrono::minutes(15)};
   std::chrono::seconds session_lifetime{std::chrono::hours(8)};
+  // Pictures of an attempt's final knot, made by the caller (the program replays the recording and
+  // renders offscreen; this library links neither): writes PREFIX-top.png and PREFIX-side.png and
+  // returns their paths, or throws. Unset: attempt pages have no pictures. Each is made once, into
+  // picture_dir, at the first request (seconds: other requests wait meanwhile).
+  std::function<std::vector<std::string>(db::Database& database, const db::Attempt& attempt, const std::string& prefix)>
+      attempt_pictures;
+  std::string picture_dir;
 };
 
 class Server {
