@@ -170,7 +170,7 @@ TEST_F(LrsTest, ARefusalOrAnUnreachableLrsIsAnErrorNamingIt) {
   try {
     send_statements(statements(), nowhere);
     ADD_FAILURE() << "an unreachable LRS succeeded";
-  } catch (const std::runtime_error& e) {
+  } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("cannot reach it"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("after 2 attempts"), std::string::npos) << e.what();
   }

@@ -72,9 +72,9 @@ class Lrs {
 
   [[noreturn]] void refused(const httplib::Result& result, const std::string& what) const {
     if (!result) {
-      throw std::runtime_error("LRS " + options_.endpoint + ": " + what + ": cannot reach it (" +
-                               httplib::to_string(result.error()) + ") after " + std::to_string(options_.attempts) +
-                               " attempts");
+      throw InputError("LRS " + options_.endpoint, what,
+                       "cannot reach it (" + httplib::to_string(result.error()) + ") after " +
+                           std::to_string(options_.attempts) + " attempts; check the URL and that the LRS is up");
     }
     throw InputError("LRS " + options_.endpoint, what,
                      "answered " + std::to_string(result->status) + ": " + result->body.substr(0, 300));

@@ -29,8 +29,8 @@ struct LrsSummary {
   int requests = 0;
 };
 
-// Throws InputError("--lrs", ...) for a bad endpoint or a refusal, std::runtime_error when the LRS
-// cannot be reached after every attempt.
+// Throws InputError: naming --lrs for a bad endpoint; naming the LRS for a refusal, or when it
+// cannot be reached after every attempt (like a database server that is down: exit 3).
 LrsSummary send_statements(const nlohmann::json& statements, const LrsOptions& options);
 
 }  // namespace lapknot::web

@@ -1,0 +1,71 @@
+// `lapknot serve`: the progress database in a browser (web/server.hpp). Runs until SIGINT or
+// SIGTERM, which a thread of its own waits for, so that the server is stopped outside a signal
+// handler.
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include "command.hpp"
+#include "db_cli.hpp"
+#include "lapknot/db/postgres.hpp"
+#include "lapknot/web/server.hpp"
+#include "pictures.hpp"
+#include "recordings_cli.hpp"
+
+namespace lapknot::cli::serve_command {
+namespace {
+
+const std::string kHelp = std::string(
+                               "usage: lapknot serve [--listen HOST:PORT] [--secure-cookies] [--pictures DIR] [--db PATH]\n\n"
+                               "Serves the database's pages to trainees, instructors, directors and admins, each\n"
+                               "after logging in (add users with `lapknot user add`). --listen defaults to\n"
+                               "127.0.0.1:8080 (port 0: any free port, printed). The server speaks plain HTTP:\n"
+                               "serve other machines through a TLS reverse proxy and give --secure-cookies, so\n"
+                               "browsers send the session cookie over HTTPS only (docs/web.md). An attempt's page\n"
+                               "shows the final knot from the top and the side, rendered offscreen from its\n"
+                               "recording at the first request and kept in --pictures (default PATH.pictures\n"
+                               "beside a SQLite database, ./lapknot-pictures for PostgreSQL).\n\n"
+                               "options:\n") +
+                           kDbOptionHelp;
+
+int run(const Args& all) {
+  Args args = all;
+  web::ServerOptions options;
+  options.database = take_database_path(args);
+  const auto [host, port] = web::parse_listen_address(take_option(args, "--listen", "127.0.0.1:8080"));
+  options.secure_cookies = take_flag(args, "--secure-cookies");
+  const bool postgres = db::is_postgres_target(options.database);
+  options.picture_dir = take_option(args, "--pictures", postgres ? "lapknot-pictures" : options.database + ".pictures");
+  options.attempt_pictures = [](db::Database& database, const db::Attempt& attempt, const std::string& prefix) {
+    return render_attempt_pictures(local_recording(database, attempt.record), prefix);
+  };
+  expect_positionals(args, 0, "no positional arguments");
+  // Blocked before any thread starts, so every thread inherits the mask and only sigwait sees them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  web::Server server(options);
+  const int bound = server.bind(host, port);
+  std::cout << "lapknot serve: http://" << host << ":" << bound << "/ (database " << options.database
+            << "); stop with Ctrl-C" << std::endl;
+  std::thread waiter([&] {
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    server.stop();
+  });
+  server.run();
+  if (waiter.joinable()) {
+    // run() ended by itself (it cannot serve): wake the waiter.
+    pthread_kill(waiter.native_handle(), SIGTERM);
+    waiter.join();
+  }
+  return kOk;
+}
+
+}  // namespace
+
+static Registrar serve_command({"serve", "the database in a browser, with logins and roles", kHelp, run});
+
+}  // namespace lapknot::cli::serve_command
