@@ -8,6 +8,7 @@
 #include "command.hpp"
 #include "db_cli.hpp"
 #include "lapknot/db/postgres.hpp"
+#include "lapknot/hw/recording.hpp"
 #include "lapknot/web/server.hpp"
 #include "pictures.hpp"
 #include "recordings_cli.hpp"
@@ -24,7 +25,8 @@ const std::string kHelp = std::string(
                                "browsers send the session cookie over HTTPS only (docs/web.md). An attempt's page\n"
                                "shows the final knot from the top and the side, rendered offscreen from its\n"
                                "recording at the first request and kept in --pictures (default PATH.pictures\n"
-                               "beside a SQLite database, ./lapknot-pictures for PostgreSQL).\n\n"
+                               "beside a SQLite database, ./lapknot-pictures for PostgreSQL), and the\n"
+                               "instruments' tip paths read from the recording.\n\n"
                                "options:\n") +
                            kDbOptionHelp;
 
@@ -38,6 +40,20 @@ int run(const Args& all) {
   options.picture_dir = take_option(args, "--pictures", postgres ? "lapknot-pictures" : options.database + ".pictures");
   options.attempt_pictures = [](db::Database& database, const db::Attempt& attempt, const std::string& prefix) {
     return render_attempt_pictures(local_recording(database, attempt.record), prefix);
+  };
+  options.attempt_tool_paths = [](db::Database& database, const db::Attempt& attempt) {
+    const hw::Recording recording = hw::read_recording(local_recording(database, attempt.record));
+    std::vector<web::ToolPath> paths;
+    for (std::size_t i = 0; i < recording.header.instruments.size(); ++i) {
+      web::ToolPath path{recording.header.instruments[i].name, {}};
+      path.points_mm.reserve(recording.samples[i].size());
+      for (const auto& tick : recording.samples[i]) {
+        const Eigen::Vector3d tip_mm = 1000.0 * hw::tip_position_D(tick.sample);
+        path.points_mm.push_back({tip_mm.x(), tip_mm.y(), tip_mm.z()});
+      }
+      paths.push_back(std::move(path));
+    }
+    return paths;
   };
   expect_positionals(args, 0, "no positional arguments");
   // Blocked before any thread starts, so every thread inherits the mask and only sigwait sees them.

@@ -62,7 +62,10 @@ curl -s -c jar -b jar -o /dev/null -w '%{http_code} %{redirect_url}\n' --data-ur
 grep -q "^303 ${url}\$" login.txt || { kill $pid; fail "login: $(cat login.txt)"; }
 curl -s -b jar -o /dev/null -w '%{http_code} %{redirect_url}\n' "$url" | grep -q "^303 ${url}review\$" || { kill $pid; fail "landing"; }
 curl -s -b jar "${url}review" | grep -q "Attempts to review" || { kill $pid; fail "review page"; }
-curl -s -b jar "${url}attempts/1" | grep -q "<img src='/attempts/1/pictures/top.png'" || { kill $pid; fail "attempt page"; }
+curl -s -b jar "${url}attempts/1" > attempt.html
+grep -q "<img src='/attempts/1/pictures/top.png'" attempt.html || { kill $pid; fail "attempt page"; }
+[ "$(grep -o "class='tool-path'><title>[a-z]* tip path" attempt.html | sort -u | tr '\n' ' ')" = \
+  "class='tool-path'><title>left tip path class='tool-path'><title>right tip path " ] || { kill $pid; fail "tool paths"; }
 curl -s -b jar -o top.png -w '%{http_code} %{content_type}\n' "${url}attempts/1/pictures/top.png" > picture.txt
 grep -q "^200 image/png$" picture.txt || { kill $pid; fail "picture: $(cat picture.txt) $(head -c 300 top.png)"; }
 head -c 4 top.png | od -An -c | grep -q 'P   N   G' || { kill $pid; fail "not a PNG"; }

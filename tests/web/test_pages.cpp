@@ -115,6 +115,7 @@ TEST_F(WebPagesTest, InstructorsAttemptPage) {
   const std::string path = "/attempts/4";
   expect_all(dom("halsted", path),
              {"Attempt 4: square-knot", "Metrics against the rubric's targets", "knot_slippage", "4.500", "&lt;= 2.000",
+              "score zero if == 1.000</td><td class=\"fail\">no: zeroed", "All 2 metrics",
               "The knot: granny", "sense left", "Review this attempt", "respect for tissue", "knowledge of procedure",
               "reason for the override", "name=\"csrf\""});
   screenshot("halsted", path, "attempt", 1250);

@@ -2,6 +2,8 @@
 // refused request changes nothing in the database), the review form's input errors, exports.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 
 #include "lapknot/common/error.hpp"
@@ -292,8 +294,9 @@ TEST_F(WebServerTest, BehindTlsEveryCookieIsSecure) {
   thread.join();
 }
 
-// The pictures come from the program's renderer (a callback); here one that writes marked bytes.
-TEST_F(WebServerTest, AttemptPicturesAreMadeOnceAndShownOnlyToWhoMaySeeTheAttempt) {
+// The pictures and tool paths come from the program (callbacks); here ones that write marked bytes
+// and a circle of radius 10 mm.
+TEST_F(WebServerTest, AttemptPicturesAndToolPathsAreShownOnlyToWhoMaySeeTheAttempt) {
   ServerOptions options;
   options.database = database_path_;
   options.picture_dir = (dir_ / "pictures").string();
@@ -308,6 +311,12 @@ TEST_F(WebServerTest, AttemptPicturesAreMadeOnceAndShownOnlyToWhoMaySeeTheAttemp
     }
     return files;
   };
+  options.attempt_tool_paths = [&](db::Database&, const db::Attempt& attempt) {
+    if (attempt.id != ada_attempt_) throw std::runtime_error("recording gone");
+    ToolPath circle{"left", {}};
+    for (int i = 0; i < 2000; ++i) circle.points_mm.push_back({10 * std::cos(i * 0.01), 10 * std::sin(i * 0.01), -50.0});
+    return std::vector<ToolPath>{circle};
+  };
   Server server(options);
   const int port = server.bind("127.0.0.1", 0);
   std::thread thread([&] { server.run(); });
@@ -317,6 +326,16 @@ TEST_F(WebServerTest, AttemptPicturesAreMadeOnceAndShownOnlyToWhoMaySeeTheAttemp
   const auto halsted = who.headers();
   auto page = c.Get(attempt_path(ada_attempt_).c_str(), halsted);
   EXPECT_NE(page->body.find("<img src='" + top + "'"), std::string::npos);
+  // The tool path: from above and from the side, 2000 points drawn as at most about 600.
+  const auto path_at = page->body.find("class='tool-path'><title>left tip path");
+  ASSERT_NE(path_at, std::string::npos) << page->body;
+  const std::string svg = page->body.substr(path_at, page->body.find("</svg>", path_at) - path_at);
+  EXPECT_EQ(std::count(svg.begin(), svg.end(), ','), 667) << "points drawn";
+  EXPECT_NE(svg.find("20 mm across"), std::string::npos) << svg;
+  EXPECT_NE(page->body.find("left, from the side"), std::string::npos);
+  auto without = c.Get(attempt_path(bob_attempt_).c_str(), halsted);
+  EXPECT_EQ(without->status, 200) << "an unreadable recording failed the page";
+  EXPECT_EQ(without->body.find("Tool paths"), std::string::npos);
   auto picture = c.Get(top.c_str(), halsted);
   EXPECT_EQ(picture->status, 200);
   EXPECT_EQ(picture->get_header_value("Content-Type"), "image/png");

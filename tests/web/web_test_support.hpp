@@ -135,7 +135,10 @@ class ServerTest : public ::testing::Test {
       a.score_breakdown = {
           {"reasons", a.passed ? nlohmann::json::array() : nlohmann::json::array({"score zero: granny tied, square required"})},
           {"criteria", {{{"metric", "knot_slippage"}, {"op", "<="}, {"threshold", 2.0}, {"value", a.passed ? 0.5 : 4.5},
-                         {"unit", "mm"}, {"measured", true}, {"passed", a.passed}}}}};
+                         {"unit", "mm"}, {"measured", true}, {"passed", a.passed}}}},
+          {"zero_conditions", {{{"metric", "thread.breakage"}, {"op", "=="}, {"threshold", 1.0},
+                                {"value", a.passed ? 0.0 : 1.0}, {"unit", "flag"}, {"measured", true},
+                                {"passed", !a.passed}}}}};
       a.knot_type = a.passed ? "square" : "granny";
       a.throw_sequence = {{{"time", 12.5}, {"wraps", 1}, {"sense", "left"}}, {{"time", 30.0}, {"wraps", 1}, {"sense", "right"}}};
       auto& row = progress[trainee];

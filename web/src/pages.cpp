@@ -97,21 +97,24 @@ std::string json_cell(const nlohmann::json& value) {
   return html_escape(value.dump());
 }
 
-// The rubric's criteria: each metric against its target, and whether it was met.
+// The rubric's criteria: each metric against its target, and whether it was met; then the
+// conditions that zero the score, and whether one held (a zero condition's "passed" is "it held").
 std::string criteria_table(const nlohmann::json& breakdown) {
   std::ostringstream out;
   out << "<table id='criteria'><tr><th>criterion</th><th>value</th><th>target</th><th>met</th></tr>";
   for (const char* group : {"criteria", "zero_conditions"}) {
     if (!breakdown.contains(group) || !breakdown[group].is_array()) continue;
+    const bool zeroing = std::string(group) == "zero_conditions";
     for (const auto& c : breakdown[group]) {
       if (!c.is_object()) continue;
-      const bool met = c.value("passed", false);
-      out << "<tr><td>" << html_escape(c.value("metric", std::string("?")))
-          << (std::string(group) == "zero_conditions" ? " (zero if failed)" : "") << "</td><td>"
+      const bool held = c.value("passed", false);
+      const bool good = zeroing ? !held : held;
+      out << "<tr><td>" << html_escape(c.value("metric", std::string("?"))) << "</td><td>"
           << (c.contains("value") ? json_cell(c["value"]) : "-") << " " << html_escape(c.value("unit", std::string()))
-          << "</td><td>" << html_escape(c.value("op", std::string())) << " "
+          << "</td><td>" << (zeroing ? "score zero if " : "") << html_escape(c.value("op", std::string())) << " "
           << (c.contains("threshold") ? json_cell(c["threshold"]) : "-") << "</td><td class='"
-          << (met ? "pass'>yes" : "fail'>no") << "</td></tr>";
+          << (good ? "pass'>" : "fail'>") << (zeroing ? (held ? "no: zeroed" : "yes") : (held ? "yes" : "no"))
+          << "</td></tr>";
     }
   }
   out << "</table>";
@@ -281,6 +284,33 @@ std::string metric_svg(const MetricChart& chart) {
   return svg.str();
 }
 
+// A tip path projected on x and the given axis (1: y, from above; 2: z, from the side), at most
+// about 600 points (every n-th), with equal scales on both axes.
+std::string tool_path_svg(const ToolPath& path, int axis) {
+  const double size = 220, margin = 10;
+  double x_low = 0, x_high = 0, y_low = 0, y_high = 0;
+  for (std::size_t i = 0; i < path.points_mm.size(); ++i) {
+    const double x = path.points_mm[i][0], y = path.points_mm[i][static_cast<std::size_t>(axis)];
+    if (i == 0) x_low = x_high = x, y_low = y_high = y;
+    x_low = std::min(x_low, x), x_high = std::max(x_high, x), y_low = std::min(y_low, y), y_high = std::max(y_high, y);
+  }
+  const double span = std::max({x_high - x_low, y_high - y_low, 1.0});
+  const auto px = [&](double x) { return margin + (x - x_low) / span * (size - 2 * margin); };
+  const auto py = [&](double y) { return size - margin - (y - y_low) / span * (size - 2 * margin); };
+  const std::size_t step = std::max<std::size_t>(1, path.points_mm.size() / 600);
+  std::ostringstream svg;
+  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << size << "' height='" << size
+      << "' role='img' class='tool-path'><title>" << html_escape(path.instrument) << " tip path</title>"
+      << "<rect x='0.5' y='0.5' width='" << size - 1 << "' height='" << size - 1 << "' fill='none' stroke='#ddd'/>"
+      << "<polyline fill='none' stroke='#36c' stroke-width='1' points='";
+  for (std::size_t i = 0; i < path.points_mm.size(); i += step) {
+    svg << fixed(px(path.points_mm[i][0])) << ',' << fixed(py(path.points_mm[i][static_cast<std::size_t>(axis)])) << ' ';
+  }
+  svg << "'/><text x='" << size - margin << "' y='" << size - 2 << "' text-anchor='end'>" << fixed(span, 0)
+      << " mm across</text></svg>";
+  return svg.str();
+}
+
 }  // namespace
 
 std::string login(const std::string& csrf, const std::string& next, const std::string& message) {
@@ -338,7 +368,7 @@ std::string trainee(const Viewer& viewer, const db::TraineeSummary& summary, con
 
 std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::Attempt& a,
                     const std::vector<db::Review>& reviews, const std::vector<db::AuditEntry>& audit, bool can_review,
-                    bool pictures, const std::string& message) {
+                    bool pictures, const std::vector<ToolPath>& tool_paths, const std::string& message) {
   const auto& r = a.record;
   std::ostringstream body;
   body << "<h1>Attempt " << a.id << ": " << html_escape(r.exercise_id) << "</h1>";
@@ -357,8 +387,7 @@ std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::
        << "</td><td>" << html_escape(a.effective_rubric_version()) << "</td></tr></table>"
        << "<p id='reasons'>Why: " << html_escape(reasons_text(effective_breakdown(a))) << "</p>"
        << "<h2>Metrics against the rubric's targets</h2>" << criteria_table(effective_breakdown(a))
-       << "<h2>All metrics</h2>" << metrics_table(r.metrics) << "<h2>The knot: " << html_escape(r.knot_type)
-       << "</h2>" << throws_list(r.throw_sequence);
+       << "<h2>The knot: " << html_escape(r.knot_type) << "</h2>" << throws_list(r.throw_sequence);
   if (pictures) {
     body << "<p class='pictures'>";
     for (const char* view : {"top", "side"}) {
@@ -367,7 +396,19 @@ std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::
     }
     body << "</p>";
   }
-  body << reviews_section(reviews);
+  if (!tool_paths.empty()) {
+    body << "<h2>Tool paths</h2><p class='meta'>Each instrument's tip in its own device frame (the pivot at "
+            "0), from above (x, y) and from the side (x, z), in mm.</p><div class='curves'>";
+    for (const auto& path : tool_paths) {
+      for (const auto& [view, axis] : {std::pair{"from above", 1}, std::pair{"from the side", 2}}) {
+        body << "<div class='curve'><div>" << html_escape(path.instrument) << ", " << view << "</div>"
+             << tool_path_svg(path, axis) << "</div>";
+      }
+    }
+    body << "</div>";
+  }
+  body << "<details><summary>All " << r.metrics.size() << " metrics</summary>" << metrics_table(r.metrics)
+       << "</details>" << reviews_section(reviews);
   if (can_review) body << review_form(viewer, a.id);
   if (!audit.empty()) body << "<h2>Changes</h2>" << audit_table(audit);
   return document(&viewer, "attempt " + std::to_string(a.id), body.str());

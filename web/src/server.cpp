@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -440,9 +441,22 @@ struct Server::Impl {
       const bool staff = who.user.role != db::Role::kTrainee;
       page = pages::attempt(who.viewer(), trainee, attempt, database.reviews_for_attempt(attempt.id),
                             staff ? database.list_audit(attempt.id) : std::vector<db::AuditEntry>{},
-                            may_review(who.user, trainee), static_cast<bool>(options.attempt_pictures), message);
+                            may_review(who.user, trainee), static_cast<bool>(options.attempt_pictures),
+                            tool_paths(attempt), message);
     });
     html(response, page);
+  }
+
+  // The caller's tool paths; a recording that cannot be read leaves the page without them (the
+  // rest of the attempt is still worth seeing), saying so in the server's log.
+  std::vector<ToolPath> tool_paths(const db::Attempt& attempt) {
+    if (!options.attempt_tool_paths) return {};
+    try {
+      return options.attempt_tool_paths(database, attempt);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "lapknot serve: attempt %lld: no tool paths: %s\n", static_cast<long long>(attempt.id), e.what());
+      return {};
+    }
   }
 
   void attempt_picture(const httplib::Request& request, httplib::Response& response, const Caller& who) {

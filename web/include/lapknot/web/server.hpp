@@ -19,6 +19,7 @@
 // the database, so a role or cohort changed there applies at the next request. A refused request
 // changes nothing in the database; a login, a refused login, a logout and every review are
 // written to the audit log with who and when.
+#include <array>
 #include <chrono>
 #include <functional>
 #include <memory>
@@ -28,6 +29,12 @@
 #include "lapknot/db/database.hpp"
 
 namespace lapknot::web {
+
+// One instrument's tip over an attempt, as the attempt page draws it (from above and from the side).
+struct ToolPath {
+  std::string instrument;                        // "left", "right"
+  std::vector<std::array<double, 3>> points_mm;  // tip positions in the device frame (pivot at 0), in order
+};
 
 struct ServerOptions {
   std::string database;                 // --db: a SQLite file or a PostgreSQL target
@@ -42,6 +49,9 @@ struct ServerOptions {
   std::function<std::vector<std::string>(db::Database& database, const db::Attempt& attempt, const std::string& prefix)>
       attempt_pictures;
   std::string picture_dir;
+  // The instruments' tip paths of an attempt, read by the caller from its recording (this library
+  // reads no recordings). Unset: attempt pages have none. Read at each page view.
+  std::function<std::vector<ToolPath>(db::Database& database, const db::Attempt& attempt)> attempt_tool_paths;
 };
 
 class Server {
