@@ -25,12 +25,11 @@
 
 namespace lapknot::web {
 
-namespace {
+// The server's state about who is logged in, named (not file-local) because Server::Impl, a class
+// of the header's, holds it.
+namespace login_state {
 
 using Clock = std::chrono::steady_clock;
-constexpr const char* kSessionCookie = "lapknot_session";
-constexpr const char* kLoginCookie = "lapknot_login";
-constexpr int kLoginFormSeconds = 600;
 
 struct Session {
   db::Id user_id = 0;
@@ -97,6 +96,14 @@ class LoginLimiter {
   std::mutex mutex_;
   std::map<std::string, std::deque<Clock::time_point>> failures_;
 };
+
+}  // namespace login_state
+
+namespace {
+
+constexpr const char* kSessionCookie = "lapknot_session";
+constexpr const char* kLoginCookie = "lapknot_login";
+constexpr int kLoginFormSeconds = 600;
 
 std::optional<std::string> cookie(const httplib::Request& request, const std::string& name) {
   const std::string header = request.get_header_value("Cookie");
@@ -223,8 +230,8 @@ struct Server::Impl {
   ServerOptions options;
   db::Database database;
   std::mutex database_mutex;  // the Database is one connection: one request at a time uses it
-  Sessions sessions;
-  LoginLimiter limiter;
+  login_state::Sessions sessions;
+  login_state::LoginLimiter limiter;
   std::string dummy_hash;  // verified against for unknown names, so they take as long as known ones
   httplib::Server http;
 
