@@ -1,5 +1,6 @@
 // `lapknot review list|show|annotate`: the instructor's view of recorded attempts.
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <sstream>
 
@@ -191,9 +192,22 @@ int annotate(Args args) {
   if (!reason.empty() && override_text.empty()) throw InputError("command line", "--reason", "is the reason for an --override");
   def.override_reason = reason;
   auto database = open_database(path, DatabaseUse::kWrite);
-  def.attempt_id = resolve_attempt(database, args[0]).id;
+  const db::Attempt before = resolve_attempt(database, args[0]);
+  def.attempt_id = before.id;
   def.instructor_id = database.find_or_add_instructor(instructor).id;
-  const auto review = database.add_review(def);
+  // The audit log has every change, those made here too: no login, so no user, but the machine's
+  // account and the instructor named (schema 5; docs/web.md).
+  const char* account = std::getenv("USER");
+  std::string what = "command line (account " + std::string(account && *account ? account : "unknown") + ") as " +
+                     instructor + ":";
+  if (def.osats) what += " OSATS given;";
+  if (def.override_score) {
+    what += " override " + score_text(*def.override_score) + " replacing " + score_text(before.effective_score());
+    if (!reason.empty()) what += " because " + reason;
+    what += ";";
+  }
+  if (!comment.empty()) what += " comment " + comment;
+  const auto review = database.add_review(def, db::AuditEvent{std::nullopt, db::AuditAction::kReview, def.attempt_id, what});
   const auto attempt = database.get_attempt(def.attempt_id);
   std::cout << "review " << review.id << " added to attempt " << def.attempt_id << " by " << review.instructor_name;
   if (review.osats) std::cout << "; OSATS total " << review.osats_total() << "/35";

@@ -16,6 +16,11 @@ fail() { echo "FAIL: $*" >&2; [ -f serve.out ] && cat serve.out >&2; exit 1; }
   --right scripted:$data/trajectories/thread-handling-expert-right.json --db w.db > /dev/null || fail "train"
 echo 'a long password' | "$lapknot" user add --name ada --role trainee --trainee S-001 --db w.db | grep -q "added user 1: ada (trainee)" || fail "user add trainee"
 echo 'another password' | "$lapknot" user add --name halsted --role instructor --cohorts 2026,2025 --db w.db > /dev/null || fail "user add instructor"
+# a review from the command line is audited too: no user, the account and the instructor named
+"$lapknot" review annotate 1 --instructor "Dr. Osler" --override 55 --reason "slipped on the video" --db w.db > /dev/null
+sqlite3 w.db "SELECT action, attempt_id, quote(user_id), detail FROM audit_log WHERE action = 'review'" > audit.txt
+grep -q "^review|1|NULL|command line (account .*) as Dr. Osler: override 55.0 replacing [0-9.]* because slipped on the video;\$" audit.txt \
+  || fail "command-line review not audited: $(cat audit.txt)"
 "$lapknot" user list --db w.db > list.txt
 grep -q "halsted *instructor *2025, 2026" list.txt || fail "user list: $(cat list.txt)"
 grep -q 'argon2' list.txt && fail "user list shows a hash"
@@ -72,5 +77,5 @@ head -c 4 top.png | od -An -c | grep -q 'P   N   G' || { kill $pid; fail "not a 
 [ -f w.db.pictures/attempt-1-side.png ] || { kill $pid; fail "pictures not kept"; }
 kill -TERM $pid
 wait $pid || fail "serve exited $? on SIGTERM"
-sqlite3 w.db "SELECT action FROM audit_log ORDER BY id" | tr '\n' ' ' | grep -q "user_add user_add login" || fail "audit"
+sqlite3 w.db "SELECT action FROM audit_log ORDER BY id" | tr '\n' ' ' | grep -q "user_add user_add review login" || fail "audit"
 echo ok
