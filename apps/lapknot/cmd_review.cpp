@@ -1,5 +1,6 @@
 // `lapknot review list|show|annotate`: the instructor's view of recorded attempts.
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <sstream>
 
@@ -16,7 +17,7 @@ const std::string kHelp =
         "usage: lapknot review list [--trainee ID | --cohort COHORT] [--exercise EXERCISE] [--db PATH]\n"
         "       lapknot review show ATTEMPT [--pictures PREFIX] [--db PATH]   (PREFIX-top.png, PREFIX-side.png: the final knot)\n"
         "       lapknot review annotate ATTEMPT --instructor NAME [--osats 1,2,3,4,5,4,3]\n"
-        "                               [--comment TEXT] [--override SCORE] [--db PATH]\n\n"
+        "                               [--comment TEXT] [--override SCORE [--reason TEXT]] [--db PATH]\n\n"
         "list      attempts with their effective score and whether they were reviewed\n"
         "show      one attempt: metrics, score breakdown, throw sequence, rescores, reviews\n"
         "annotate  adds a review: the seven OSATS global rating items (each 1-5, in the order\n"
@@ -136,6 +137,7 @@ int show(Args args) {
     std::cout << "  " << db::format_timestamp(review.created_at) << " " << review.instructor_name << ":";
     if (review.osats) std::cout << " OSATS total " << review.osats_total() << "/35";
     if (review.override_score) std::cout << " override " << score_text(*review.override_score);
+    if (!review.override_reason.empty()) std::cout << " (" << review.override_reason << ")";
     std::cout << "\n";
     if (review.osats) {
       for (int i = 0; i < db::kOsatsItems; ++i) {
@@ -177,6 +179,7 @@ int annotate(Args args) {
   const std::string osats = take_option(args, "--osats");
   const std::string comment = take_option(args, "--comment");
   const std::string override_text = take_option(args, "--override");
+  const std::string reason = take_option(args, "--reason");
   expect_positionals(args, 1, "ATTEMPT (an attempt number from `lapknot review list`)");
   if (instructor.empty()) throw InputError("command line", "--instructor", "is required (your name)");
   if (osats.empty() && comment.empty() && override_text.empty()) {
@@ -186,10 +189,25 @@ int annotate(Args args) {
   if (!osats.empty()) def.osats = parse_osats(osats);
   if (!override_text.empty()) def.override_score = parse_number(override_text, "--override", 0.0, 100.0);
   def.comment = comment;
+  if (!reason.empty() && override_text.empty()) throw InputError("command line", "--reason", "is the reason for an --override");
+  def.override_reason = reason;
   auto database = open_database(path, DatabaseUse::kWrite);
-  def.attempt_id = resolve_attempt(database, args[0]).id;
+  const db::Attempt before = resolve_attempt(database, args[0]);
+  def.attempt_id = before.id;
   def.instructor_id = database.find_or_add_instructor(instructor).id;
-  const auto review = database.add_review(def);
+  // The audit log has every change, those made here too: no login, so no user, but the machine's
+  // account and the instructor named (schema 5; docs/web.md).
+  const char* account = std::getenv("USER");
+  std::string what = "command line (account " + std::string(account && *account ? account : "unknown") + ") as " +
+                     instructor + ":";
+  if (def.osats) what += " OSATS given;";
+  if (def.override_score) {
+    what += " override " + score_text(*def.override_score) + " replacing " + score_text(before.effective_score());
+    if (!reason.empty()) what += " because " + reason;
+    what += ";";
+  }
+  if (!comment.empty()) what += " comment " + comment;
+  const auto review = database.add_review(def, db::AuditEvent{std::nullopt, db::AuditAction::kReview, def.attempt_id, what});
   const auto attempt = database.get_attempt(def.attempt_id);
   std::cout << "review " << review.id << " added to attempt " << def.attempt_id << " by " << review.instructor_name;
   if (review.osats) std::cout << "; OSATS total " << review.osats_total() << "/35";
