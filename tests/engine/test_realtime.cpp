@@ -144,6 +144,26 @@ TEST(RealtimeLoop, GraspsTheEndLiftsItAndFeelsTheThread) {
   EXPECT_EQ(stats.physics_faults, 0u);
 }
 
+// Issue 26.1: a session that ends (here mid-lift, as a signal would end it) leaves no force on the
+// hand: the fault ramp takes the force sent to zero within its 50 ms, without a tick of physics or
+// recording, so the state (and a replay of the recording) is what it was.
+TEST(RealtimeLoop, RampingTheForceDownAtTheEndTouchesNeitherThePhysicsNorTheTicks) {
+  const engine::Scene scene = hanging_scene();
+  FaultyDevice device(hw::parse_trajectory(kLift, "lift"), FaultyDevice::Fault::None, 0, 0);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  loop.run(0.6);
+  ASSERT_GT(device.last.tip_force_D.norm(), 1e-4);
+  const std::uint64_t hash = loop.state_hash();
+  const std::uint64_t ticks = loop.tick_count();
+  const int ramp = loop.ramp_force_down(false);
+  EXPECT_GE(ramp, 40);
+  EXPECT_LE(ramp, 52);
+  EXPECT_EQ(device.last.tip_force_D, Vec3::Zero());
+  EXPECT_EQ(device.last.roll_torque_Nm, 0.0);
+  EXPECT_EQ(loop.state_hash(), hash);
+  EXPECT_EQ(loop.tick_count(), ticks);
+}
+
 TEST(RealtimeLoop, ReplayOfARecordingReproducesThePhysicsBitForBit) {
   const engine::Scene scene = hanging_scene();
   const std::string path = temp_path("replay.lkrec");

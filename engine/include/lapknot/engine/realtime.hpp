@@ -137,11 +137,16 @@ class RealtimeLoop {
   const LoopStats& run(double max_duration);
   // For callers that tick themselves: fills the wall time and the tick-time distribution.
   void finish(double wall_seconds);
+  // When the session is over: every device's force to zero through ForceOutput's fault ramp, a
+  // tick at a time (to the wall clock when paced), without stepping the physics or recording, so
+  // the recording and the state are what they were. Returns the ticks the ramp took.
+  int ramp_force_down(bool paced);
 
   const physics::ThreadState& state() const;
   const physics::Simulator& simulator() const;
   std::uint64_t tick_count() const { return tick_; }
   double time() const { return static_cast<double>(tick_) * options_.tick; }
+  double tick_length() const { return options_.tick; }  // s
   const std::vector<LoopEvent>& events() const { return events_; }
   const LoopStats& stats() const { return stats_; }
   // Per instrument this tick: world tip, held node (-1), force sent (device frame).
