@@ -32,6 +32,15 @@ Assessment assess_session(SessionResult& session, const curriculum::Exercise& ex
     a.score.reasons.insert(a.score.reasons.begin(), e.detail);
     break;
   }
+  if (!session.ended_early.empty()) {
+    // Cut short by the trainee: what was done is kept and measured, but it is no attempt at the
+    // whole exercise, so it never passes (and it counts as not passed in the pass history).
+    a.score.score = 0;
+    a.score.passed = false;
+    a.score.zeroed = true;
+    a.score.complete = false;
+    a.score.reasons.insert(a.score.reasons.begin(), session.ended_early + ": the attempt is incomplete");
+  }
   return a;
 }
 
@@ -208,6 +217,8 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   spec.devices = options.devices;
   spec.record_path = result.recording_path;
   spec.paced = options.paced;
+  if (options.max_duration > 0) spec.max_duration = options.max_duration;
+  spec.stop_signal = options.stop_signal;
   spec.on_tick = options.on_tick;
   spec.on_substep = options.on_substep;
   std::unique_ptr<TyingPolicy> policy;
@@ -233,6 +244,14 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
     throw InputError("command line", "--guidance", "exercise '" + exercise.id + "' declares no guidance (allowed for it: off, stage)");
   }
   SessionResult session = run_session(spec);
+  result.ended_early = session.ended_early;
+  if (!session.ended_early.empty() && options.discard_if_ended_early) {
+    std::filesystem::remove(result.recording_path);
+    result.discarded = true;
+    result.recording_path.clear();
+    result.session = std::move(session);
+    return result;
+  }
   result.assessment = assess_session(session, exercise, options.expert);
   result.knot_type = session.knot.final.type;
 

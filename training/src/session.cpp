@@ -1,6 +1,7 @@
 #include "lapknot/training/session.hpp"
 
 #include <charconv>
+#include <csignal>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -30,6 +31,9 @@ constexpr std::uint32_t kInstrumentModelEvent = 4;
 // instrument (the event's instrument) the device spec of its reference. A replay guides as the live
 // run did, so the forces it sends are the recorded ones bit for bit.
 constexpr std::uint32_t kGuidanceEvent = 5, kGuidanceReferenceEvent = 6;
+// A session a signal ended (SessionResult::ended_early): its text, so that a replay, `assess` and
+// `rescore` know the attempt was cut short by the trainee.
+constexpr std::uint32_t kEndedEarlyEvent = 7;
 // The longest reference read: an hour at the tick rate (a recording that long is 0.7 GB itself).
 constexpr double kMaxReferenceSeconds = 3600;
 
@@ -55,6 +59,14 @@ hw::GuidanceGains parse_guidance_text(const std::string& text, const std::string
 }
 
 std::string read_file(const std::string& path) { return read_input_file(path, "scene file"); }
+
+std::string signal_name(int signal) {
+  if (signal == SIGINT) return "SIGINT";
+  if (signal == SIGTERM) return "SIGTERM";
+  std::string name = "signal ";
+  name += std::to_string(signal);
+  return name;
+}
 
 // The final state hash a recording stores: exactly 16 hexadecimal digits (as written by
 // run_session), else the recording is bad input (issue 28.9: it was an internal error).
@@ -159,6 +171,7 @@ RecordingInfo recording_info(const std::string& recording_path) {
     if (e.code == kSceneHashEvent) info.scene_hash = e.text;
     if (e.code == kStateHashEvent) info.final_state_hash = parse_state_hash(e.text, recording_path);
     if (e.code == kInstrumentModelEvent) info.coupled_instruments = e.text == "coupled";
+    if (e.code == kEndedEarlyEvent) info.ended_early = e.text;
     if (e.code == kGuidanceEvent) info.guidance.gains = parse_guidance_text(e.text, recording_path);
     if (e.code == kGuidanceReferenceEvent && e.instrument < info.guidance.reference.size()) {
       info.guidance.reference[e.instrument] = e.text;
@@ -188,6 +201,7 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
   spec.scene_path = scene_override.empty() ? info.scene_path : scene_override;
   spec.loop.couple_instruments = info.coupled_instruments;
   spec.guidance = info.guidance;
+  spec.recorded_end = info.ended_early;
   for (std::size_t i = 0; i < info.instrument_names.size() && i < spec.devices.size(); ++i) {
     if (info.instrument_names[i] != "none") spec.devices[i] = "replay:" + recording_path + "#" + info.instrument_names[i];
   }
@@ -277,7 +291,10 @@ SessionResult run_session(const SessionSpec& spec) {
   assess::AttemptTrace& trace = result.trace;
   trace.thread_breaking_load = scene.model.breaking_load;
   const auto start = std::chrono::steady_clock::now();
+  int ended_by_signal = 0;  // checked at each tick boundary, never within a tick
   while (loop.tick_count() < max_ticks && !(spec.stop && spec.stop->load())) {
+    if (spec.stop_signal) ended_by_signal = spec.stop_signal->load();
+    if (ended_by_signal != 0) break;
     const bool more = loop.tick();
     tracked.step(loop);
     if (spec.on_tick) spec.on_tick(loop);
@@ -329,6 +346,17 @@ SessionResult run_session(const SessionSpec& spec) {
     }
     if (!more) break;
   }
+  // However the session ended, the hands are left with no force on them (the fault ramp, off the
+  // recording: a replay is unchanged by it).
+  loop.ramp_force_down(spec.paced);
+  if (ended_by_signal != 0) {
+    char text[96];
+    std::snprintf(text, sizeof text, "ended by the trainee (%s) at %.3f s", signal_name(ended_by_signal).c_str(), loop.time());
+    result.ended_early = text;
+    loop.add_event(hw::EventKind::custom, -1, kEndedEarlyEvent, text);
+  } else {
+    result.ended_early = spec.recorded_end;
+  }
   result.final_state = loop.state();
   result.state_hash = loop.state_hash();
   {
@@ -339,6 +367,7 @@ SessionResult run_session(const SessionSpec& spec) {
   if (recorder) recorder->close();
   loop.finish(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   result.stats = loop.stats();
+  if (ended_by_signal != 0) result.stats.stopped_because = signal_name(ended_by_signal);
   if (result.stats.stopped_because.empty()) {
     result.stats.stopped_because = loop.tick_count() >= max_ticks ? "duration" : "ended";
   }

@@ -28,7 +28,8 @@ struct Assessment {
 
 // Metrics and score of a session under an exercise. The knot-security pull is run when the
 // exercise requires a knot and the session tied one. expert: a reference session for the
-// economy-of-motion ratios (optional).
+// economy-of-motion ratios (optional). A session the trainee ended early (SessionResult::
+// ended_early) is incomplete: score 0, not passed, the reason first.
 Assessment assess_session(SessionResult& session, const curriculum::Exercise& exercise,
                           const assess::AttemptTrace* expert = nullptr);
 
@@ -63,6 +64,11 @@ struct TrainOptions {
   std::string exercise_id;                    // "" = the next open exercise
   const assess::AttemptTrace* expert = nullptr;
   bool paced = false;
+  double max_duration = 0;                    // s; 0: 600 s (the virtual trainee: the exercise's cutoff)
+  const std::atomic<int>* stop_signal = nullptr;  // SessionSpec::stop_signal
+  // A session a signal ended is not stored and its recording is removed (else it is stored as an
+  // incomplete attempt).
+  bool discard_if_ended_early = false;
   // Passed on to the session (SessionSpec): e.g. a test checking every physics step of the attempt.
   std::function<void(const engine::RealtimeLoop&)> on_tick;
   std::function<void(const physics::ThreadState&)> on_substep;
@@ -79,12 +85,15 @@ struct TrainResult {
   std::string knot_type;
   double guidance_level = 0;                  // the level the attempt ran at (0: unguided)
   std::optional<curriculum::GuidanceProgress> guidance_stage;  // before the attempt, when the exercise fades guidance
+  std::string ended_early;                    // SessionResult::ended_early
+  bool discarded = false;                     // ended early and not stored (attempt_id 0, no recording)
   SessionResult session;                      // the attempt as run: its trace (e.g. the expert reference of a later
                                               // attempt), knot, events and final state
 };
 
 // Throws InputError when nothing is open or the exercise is locked; the attempt is stored only
-// when complete (a crash mid-attempt leaves the recording and no row).
+// when its session ended (a crash mid-attempt leaves the recording and no row); one a signal ended
+// is stored as incomplete, or discarded with its recording (discard_if_ended_early).
 TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
                   const TrainOptions& options);
 

@@ -43,6 +43,11 @@ struct SessionSpec {
   bool keep_snapshots = false;                  // a Snapshot per frame in the result (replay view)
   std::string exercise;                         // shown on the heads-up display
   const std::atomic<bool>* stop = nullptr;      // set from another thread to end the session
+  // Set to a signal's number (SIGINT, SIGTERM) by the program's handler: the session ends at the
+  // next tick boundary as one the trainee ended (SessionResult::ended_early, kept in the recording).
+  const std::atomic<int>* stop_signal = nullptr;
+  // A replay: how the recorded session was ended early ("" if it was not), from its recording.
+  std::string recorded_end;
   // Called after every tick (e.g. a test checking each physics step); the loop is read-only.
   std::function<void(const engine::RealtimeLoop&)> on_tick;
   // Called after every accepted physics sub-step (a tick may take many: the simulator's adaptive
@@ -81,6 +86,9 @@ struct SessionResult {
   double guidance_level = 0;
   std::array<hw::GuidanceStats, 2> guidance;
   double tick = 1e-3;                  // s, the loop's tick (for the guidance times)
+  // "ended by the trainee (SIGINT) at 3.214 s" when a signal ended the session (or, replayed, the
+  // recorded session); "" when it ran to its own end (duration, the streams' end, the fault limit).
+  std::string ended_early;
 };
 
 // Throws InputError for a bad scene, device spec or recording.
@@ -95,6 +103,7 @@ struct RecordingInfo {
   std::vector<std::string> instrument_names;
   bool coupled_instruments = false;  // the session ran the coupled instrument model (replayed with it)
   GuidanceSpec guidance;             // the guidance the session ran with (replayed with it)
+  std::string ended_early;           // SessionResult::ended_early of the recorded session
   // Complete: the file ends with the end record the writer adds at close. Without it the attempt
   // was cut short (crash, power cut, a copy stopped early): replayable up to valid_bytes, never
   // to be scored as if whole.
