@@ -7,6 +7,7 @@
 #include "command.hpp"
 #include "db_cli.hpp"
 #include "lapknot/training/attempt.hpp"
+#include "progress.hpp"
 #include "recordings_cli.hpp"
 #include "training_cli.hpp"
 
@@ -42,6 +43,7 @@ int rescore_command(const Args& input) {
   const curriculum::Curriculum c = load_curriculum_option(args);
   const std::string trainee_ref = take_option(args, "--trainee");
   const std::string exercise_id = take_option(args, "--exercise");
+  Progress progress(take_flag(args, "--quiet"));
   expect_positionals(args, 0, "no positional arguments");
   return run_with_database_errors([&] {
     db::Database database = open_database(db_path, DatabaseUse::kWrite);
@@ -53,8 +55,9 @@ int rescore_command(const Args& input) {
     std::set<db::Id> trainees;
     for (const db::Attempt& attempt : attempts) {
       ++done;
-      std::fprintf(stderr, "\rrescore [%-30s] %d/%zu", std::string(30 * done / std::max<std::size_t>(1, attempts.size()), '#').c_str(),
-                   done, attempts.size());
+      std::string step = "rescore: attempt ";
+      step += std::to_string(attempt.id) + " (" + std::to_string(done) + " of " + std::to_string(attempts.size()) + ")";
+      progress.step(step);
       const std::string recording = local_recording(database, attempt.record);
       const curriculum::Exercise* e = c.find(attempt.record.exercise_id);
       if (!e || !std::filesystem::exists(recording)) {
@@ -62,8 +65,7 @@ int rescore_command(const Args& input) {
         continue;
       }
       if (const std::string problem = recording_problem(attempt, recording); !problem.empty()) {
-        std::fprintf(stderr, "\nattempt %lld: %s: %s; not rescored\n", static_cast<long long>(attempt.id), recording.c_str(),
-                     problem.c_str());
+        progress.note("attempt " + std::to_string(attempt.id) + ": " + recording + ": " + problem + "; not rescored");
         ++refused;
         continue;
       }
@@ -84,7 +86,7 @@ int rescore_command(const Args& input) {
       trainees.insert(attempt.record.trainee_id);
       if (std::abs(version.score - attempt.effective_score()) > 1e-9 || version.passed != attempt.effective_passed()) ++changed;
     }
-    std::fprintf(stderr, "\n");
+    progress.finish();
     // A changed pass can change what is proficient and what is unlocked.
     for (db::Id trainee : trainees) training::refresh_progress(database, c, trainee);
     std::printf("rescored %d attempt(s): %d changed score or pass, %d already scored under the current rubric, "
@@ -95,12 +97,13 @@ int rescore_command(const Args& input) {
 }
 
 const Registrar registrar({"rescore", "re-score recorded attempts under the current rubrics",
-                           std::string("usage: lapknot rescore [--trainee ID] [--exercise ID] [--curriculum FILE] [--db PATH]\n\n"
+                           std::string("usage: lapknot rescore [--trainee ID] [--exercise ID] [--curriculum FILE] [--db PATH] [--quiet]\n\n"
                                        "Replays each attempt's recording, scores it under the rubric now in the curriculum,\n"
                                        "and stores the new score beside the original (which is never overwritten). Attempts\n"
                                        "already scored under that rubric version are skipped. A recording whose bytes no longer\n"
                                        "match the checksum stored with its attempt, or that is incomplete, is refused by name\n"
-                                       "and the others are rescored; the exit status is then 3.\n") +
+                                       "and the others are rescored; the exit status is then 3. A line per attempt on stderr shows\n"
+                                       "the progress (rewritten in place on a terminal); --quiet leaves it out.\n") +
                                kDbOptionHelp,
                            rescore_command});
 

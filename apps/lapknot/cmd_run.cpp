@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "session_cli.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/training/session.hpp"
 #include "lapknot/training/tying.hpp"
@@ -35,6 +36,7 @@ void print_session(const training::SessionResult& r) {
   char hex[32];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(r.state_hash));
   std::cout << "\nfinal state hash " << hex << "\n";
+  if (!r.ended_early.empty()) std::cout << "the session was " << r.ended_early << "\n";
 }
 
 void print_policy(const training::TyingPolicy& policy, const training::SessionResult& r) {
@@ -144,19 +146,9 @@ int run(const Args& input) {
   const std::string skill = take_option(args, "--skill");
   const std::string seed = take_option(args, "--seed");
   expect_positionals(args, 1, "one scene file");
-  try {
-    spec.max_duration = std::stod(duration);
-  } catch (...) {
-    throw InputError("command line", "--duration", "must be a number of seconds, got '" + duration + "'");
-  }
-  // A two-instrument recording grows by about 12 MB a minute, and a recording may have 2 GiB
-  // (docs/scenes.md, "Limits"): two hours keep every session's recording readable.
-  constexpr double kMaxDuration = 7200;
-  if (!(spec.max_duration > 0) || spec.max_duration > kMaxDuration) {
-    throw InputError("command line", "--duration",
-                     "must be in (0, 7200] s (a longer recording would pass the 2 GiB a recording may have), got '" +
-                         duration + "'");
-  }
+  spec.max_duration = parse_session_duration(duration);
+  // --view paces the session itself.
+  refuse_unpaced_live_devices(spec.devices, spec.paced || view);
   if (tie.empty() && (!skill.empty() || !seed.empty())) {
     throw InputError("command line", skill.empty() ? "--seed" : "--skill", "goes with --tie (the virtual trainee's plan)");
   }
@@ -177,6 +169,8 @@ int run(const Args& input) {
                                                      parse_seed_option(seed));
     training::attach_policy(spec, *policy);
   }
+  const SessionSignals signals;
+  spec.stop_signal = signals.flag();
   const auto result = view ? run_with_view(spec) : training::run_session(spec);
   print_session(result);
   if (policy) print_policy(*policy, result);
@@ -237,7 +231,9 @@ const Registrar run_registrar({"run", "run a scene with instrument devices (real
                                "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT or xitact:N (docs/devices.md).\n"
                                "--realtime paces the loop to the wall clock (1 kHz); otherwise it runs as fast as it can.\n"
                                "--coupled uses the coupled instrument model (docs/devices.md, \"Coupling\"; docs/robustness.md).\n"
-                               "The session ends when every device's stream ends, or after --duration (default 600 s).",
+                               "The session ends when every device's stream ends, after --duration (default 600 s), or on\n"
+                               "SIGINT (Ctrl-C) or SIGTERM: the force is ramped to zero and the recording closed, and\n"
+                               "`lapknot replay` reproduces it. A live device (igtl:, xitact:) needs --realtime (or --view).",
                                run});
 const Registrar replay_registrar({"replay", "re-run a recorded session and check it reproduces bit for bit",
                                   "usage: lapknot replay RECORDING [--scene SCENE.json] [--out RESULT.json] [--view]\n\n"

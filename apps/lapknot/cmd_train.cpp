@@ -6,7 +6,9 @@
 #include "command.hpp"
 #include "db_cli.hpp"
 #include "lapknot/training/attempt.hpp"
+#include "progress.hpp"
 #include "recordings_cli.hpp"
+#include "session_cli.hpp"
 #include "training_cli.hpp"
 
 namespace lapknot::cli::train_command {
@@ -52,6 +54,11 @@ int train_command(const Args& input) {
   options.devices[1] = take_option(args, "--right");
   options.exercise_id = take_option(args, "--exercise");
   options.paced = take_flag(args, "--realtime");
+  if (const std::string duration = take_option(args, "--duration"); !duration.empty()) {
+    options.max_duration = parse_session_duration(duration);
+  }
+  options.discard_if_ended_early = take_flag(args, "--discard-on-interrupt");
+  const bool quiet = take_flag(args, "--quiet");
   if (const std::string guidance = take_option(args, "--guidance"); !guidance.empty()) {
     options.guidance = training::parse_guidance_choice(guidance);
   }
@@ -74,11 +81,23 @@ int train_command(const Args& input) {
                      "give the instruments (e.g. --left scripted:data/trajectories/thread-handling-expert-left.json), or "
                      "--tie for the virtual trainee");
   }
+  refuse_unpaced_live_devices(options.devices, options.paced);
   return run_with_database_errors([&] {
     db::Database database = open_database(db_path, DatabaseUse::kWrite);
     const db::Trainee trainee = resolve_trainee(database, trainee_ref);
     options.recordings_dir = recordings_dir(db_path);
+    const SessionSignals signals;
+    options.stop_signal = signals.flag();
+    Progress progress(quiet);
+    const double max_duration = options.max_duration > 0 ? options.max_duration : training::SessionSpec{}.max_duration;
+    options.on_tick = progress.session_ticks("train: " + trainee.display_name, max_duration);
     const auto result = training::train(database, c, trainee, options);
+    progress.finish();
+    if (result.discarded) {
+      std::printf("attempt not stored: the session was %s (--discard-on-interrupt); its recording was removed\n",
+                  result.ended_early.c_str());
+      return kOk;
+    }
     print_result(result, c);
     if (database.backend() == db::Backend::kPostgres) {
       // The attempt is stored; its recording's copy follows. A crash in between leaves the file on
@@ -93,6 +112,7 @@ int train_command(const Args& input) {
 const Registrar registrar({"train", "run a trainee's next open exercise and store the attempt",
                            std::string("usage: lapknot train --trainee ID --left DEVICE --right DEVICE [--exercise ID]\n"
                                        "                    [--curriculum FILE] [--realtime] [--guidance off|stage|full] [--db PATH]\n"
+                                       "                    [--duration S] [--discard-on-interrupt] [--quiet]\n"
                                        "       lapknot train --trainee ID --tie PLAN|exercise [--skill PROFILE] [--seed N] ...\n\n"
                                        "--tie: the virtual trainee ties the exercise's knot (PLAN \"exercise\") or PLAN (single, square,\n"
                                        "granny, surgeon, fls, or throws such as 2R,1L,1R) with the skill PROFILE (expert, intermediate,\n"
@@ -103,7 +123,13 @@ const Registrar registrar({"train", "run a trainee's next open exercise and stor
                                        "--guidance: an exercise that declares guidance guides the hands towards its reference at\n"
                                        "the trainee's fading stage (stage, the default); off never guides, full guides at level 1\n"
                                        "(an instructor's override). Guided passes do not count towards proficiency\n"
-                                       "(docs/curriculum.md, \"Guidance\").\n") +
+                                       "(docs/curriculum.md, \"Guidance\").\n"
+                                       "--duration: the session ends after S seconds (default 600; the virtual trainee: the exercise's\n"
+                                       "cutoff). It also ends when every device's stream ends, or on SIGINT (Ctrl-C) or SIGTERM: the\n"
+                                       "force is ramped to zero, the recording closed and the attempt stored as incomplete (score 0,\n"
+                                       "\"ended by the trainee (SIGINT) at T s\"); --discard-on-interrupt stores nothing and removes\n"
+                                       "the recording. A live device (igtl:, xitact:) needs --realtime.\n"
+                                       "Progress (each second of the session) goes to stderr; --quiet leaves it out.\n") +
                                kDbOptionHelp,
                            train_command});
 

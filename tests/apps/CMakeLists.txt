@@ -115,3 +115,12 @@ set_tests_properties(cli.db_orphans_lists_and_removes_old_ones PROPERTIES RESOUR
 # exercise that declares no guidance is refused by name (exit 2).
 add_test(NAME cli.train_guidance
          COMMAND sh -c "rm -rf '${work}/guided' && mkdir -p '${work}/guided' && cd '${work}/guided' && d='${PROJECT_SOURCE_DIR}/data' && '${lapknot_cli}' train --trainee 1 --guidance half --curriculum $d/curricula/guided-ties.json --db g.db 2> err.txt; test $? -eq 2 && grep -q -- \"--guidance: 'half' is not a guidance choice (allowed: off, stage, full)\" err.txt && '${lapknot_cli}' trainee add --name G --cohort g --db g.db > /dev/null && '${lapknot_cli}' train --trainee 1 --db g.db --curriculum $d/curricula/guided-ties.json --left scripted:$d/trajectories/tie-single-left.json --right scripted:$d/trajectories/tie-single-right.json > out.txt && grep -q 'guidance: level 1.00 (stage 1 of 3: 1 more pass at it to move on)' out.txt && '${lapknot_cli}' train --trainee 1 --db g.db --curriculum $d/curricula/fls-knot-tying.json --guidance full --left scripted:$d/trajectories/thread-handling-expert-left.json --right scripted:$d/trajectories/thread-handling-expert-right.json 2> full.txt; test $? -eq 2 && grep -q \"declares no guidance (allowed for it: off, stage)\" full.txt")
+# Issue 26.1 and 26.3: how a session with a person ends (--duration, the streams' end, SIGINT and
+# SIGTERM sent by the script), each replayed bit for bit; `train` storing an interrupted attempt as
+# incomplete or discarding it; a live device without --realtime refused; progress lines on stderr
+# and none with --quiet. One ctest entry per case, a few seconds each (the signalled ones are paced).
+foreach(ending run_duration run_stream_end run_sigint run_sigterm train_duration train_sigint train_sigint_discard
+               live_device_unpaced progress)
+  add_test(NAME cli.session_endings.${ending}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/session_endings.sh ${lapknot_cli} ${PROJECT_SOURCE_DIR}/data ${work} ${ending})
+endforeach()
