@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
@@ -303,4 +305,45 @@ TEST(Session, TheCrossingTrackerIsCheckedAgainstTheClassifierAtEveryFrame) {
   EXPECT_GE(knot.tracker_checks, static_cast<int>(0.9 * static_cast<double>(r.frames.size())));
   EXPECT_LE(knot.tracker_disagreements, knot.tracker_checks / 100) << ::testing::PrintToString(knot.tracker_notes);
   EXPECT_EQ(knot.tracker_disagreements == 0, knot.tracker_notes.empty());
+}
+
+// Issue 26.1: a signal (here stored by on_tick at 0.3 s, as a handler would) ends the session at
+// the next tick boundary, as one the trainee ended; the recording is closed with that end, replays
+// to the same state bit for bit and says how it ended; the attempt is scored as incomplete.
+TEST(Session, ASignalEndsTheSessionAtATickBoundaryAndTheRecordingReplaysBitForBit) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("lapknot-test-" + std::to_string(::getpid()) + "-signal.lkrec")).string();
+  std::atomic<int> signal{0};
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/thread-handling.json";
+  spec.devices = {"scripted:" + kRoot + "/data/trajectories/thread-handling-expert-left.json",
+                  "scripted:" + kRoot + "/data/trajectories/thread-handling-expert-right.json"};
+  spec.record_path = path;
+  spec.stop_signal = &signal;
+  spec.on_tick = [&](const engine::RealtimeLoop& loop) {
+    if (loop.tick_count() == 300) signal = SIGINT;
+  };
+  training::SessionResult live = training::run_session(spec);
+  EXPECT_EQ(live.stats.ticks, 300u);
+  EXPECT_EQ(live.stats.stopped_because, "SIGINT");
+  EXPECT_EQ(live.ended_early, "ended by the trainee (SIGINT) at 0.300 s");
+
+  const training::RecordingInfo info = training::recording_info(path);
+  EXPECT_TRUE(info.complete);
+  EXPECT_EQ(info.tick_records, 300u);
+  EXPECT_EQ(info.ended_early, live.ended_early);
+  training::SessionResult replayed = training::run_session(training::replay_spec(path));
+  std::filesystem::remove(path);
+  EXPECT_EQ(replayed.stats.ticks, 300u);
+  EXPECT_EQ(replayed.state_hash, live.state_hash);
+  ASSERT_TRUE(info.final_state_hash);
+  EXPECT_EQ(*info.final_state_hash, replayed.state_hash);
+  EXPECT_EQ(replayed.ended_early, live.ended_early);
+
+  const training::Assessment a = training::assess_session(replayed, *fls().find("thread-handling"), nullptr);
+  EXPECT_FALSE(a.score.passed);
+  EXPECT_EQ(a.score.score, 0.0);
+  EXPECT_FALSE(a.score.complete);
+  ASSERT_FALSE(a.score.reasons.empty());
+  EXPECT_EQ(a.score.reasons.front(), "ended by the trainee (SIGINT) at 0.300 s: the attempt is incomplete");
 }
