@@ -13,6 +13,7 @@
 #include "lapknot/db/report.hpp"
 #include "lapknot/training/attempt.hpp"
 #include "lapknot/training/cohort.hpp"
+#include "progress.hpp"
 #include "recordings_cli.hpp"
 #include "training_cli.hpp"
 
@@ -58,7 +59,7 @@ void print_cohort_member(const training::SyntheticTrainee& t, const training::Co
 }
 
 void train_synthetic_cohort(db::Database& database, const curriculum::Curriculum& ties, const std::vector<std::string>& exercises,
-                            int max_attempts, std::uint64_t seed, const std::filesystem::path& recordings) {
+                            int max_attempts, std::uint64_t seed, const std::filesystem::path& recordings, Progress& progress) {
   const auto started = std::chrono::steady_clock::now();
   const std::vector<training::SyntheticTrainee> cohort = training::demo_cohort(seed);
   std::printf("demo: synthetic cohort: %zu virtual trainees, up to %d attempt%s an exercise; scores per attempt, P = passed\n",
@@ -68,9 +69,14 @@ void train_synthetic_cohort(db::Database& database, const curriculum::Curriculum
   options.exercise_ids = exercises;
   options.max_attempts = max_attempts;
   options.recordings_dir = recordings;
-  for (const training::SyntheticTrainee& t : cohort) {
+  for (std::size_t k = 0; k < cohort.size(); ++k) {
+    const training::SyntheticTrainee& t = cohort[k];
+    std::string step = "demo: synthetic trainee ";
+    step += std::to_string(k + 1) + " of " + std::to_string(cohort.size()) + ": " + t.name;
+    progress.step(step);
     // One at a time, so each learning curve is printed as soon as it is done.
     const auto members = training::train_cohort(database, ties, {t}, options);
+    progress.finish();
     print_cohort_member(t, members.front());
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -85,6 +91,7 @@ int demo(const Args& input) {
   const int cohort_attempts = whole_option(take_option(args, "--cohort-attempts", "8"), "--cohort-attempts", 1, 30);
   const std::uint64_t cohort_seed = parse_seed_option(take_option(args, "--cohort-seed", "1"), "--cohort-seed");
   const std::string db_option = take_option(args, "--db");
+  Progress progress(take_flag(args, "--quiet"));
   expect_positionals(args, 0, "no positional arguments");
   const bool central = db::is_postgres_target(db_option);
   if (!db_option.empty() && !central) {
@@ -124,7 +131,12 @@ int demo(const Args& input) {
         options.devices = {trajectory(name, "left"), trajectory(name, "right")};
         options.recordings_dir = recordings;
         options.exercise_id = exercise;
-        print_attempt(trainee, k + 1, training::train(database, c, trainee, options));
+        std::string step = "demo: ";
+        step += trainee.display_name + ": attempt " + std::to_string(k + 1) + " of " + std::to_string(repeats) + " of " + exercise;
+        progress.step(step);
+        const training::TrainResult r = training::train(database, c, trainee, options);
+        progress.finish();
+        print_attempt(trainee, k + 1, r);
       }
     }
     // The square knot, tied by instruments in the full simulation (data/curricula/instrument-ties.json,
@@ -136,11 +148,13 @@ int demo(const Args& input) {
       options.recordings_dir = recordings;
       options.exercise_id = "tie-square-knot";
       if (trainee.id == novice.id) options.expert = &expert_tie.session.trace;
+      options.on_tick = progress.session_ticks("demo: " + trainee.display_name + ": tie-square-knot", training::SessionSpec{}.max_duration);
       training::TrainResult r = training::train(database, ties, trainee, options);
+      progress.finish();
       print_attempt(trainee, 1, r);
       if (trainee.id == expert.id) expert_tie = std::move(r);
     }
-    if (!synthetic_exercises.empty()) train_synthetic_cohort(database, ties, synthetic_exercises, cohort_attempts, cohort_seed, recordings);
+    if (!synthetic_exercises.empty()) train_synthetic_cohort(database, ties, synthetic_exercises, cohort_attempts, cohort_seed, recordings, progress);
     if (central) upload_recordings(database, records_of(database.list_attempts()));
     const std::string report_path = out_dir + "/cohort-report.html";
     std::ofstream report(report_path);
@@ -156,7 +170,7 @@ int demo(const Args& input) {
 
 const Registrar registrar({"demo", "the demo: two trainees train the first exercise and tie the square knot; a synthetic cohort learns the single throw; cohort report",
                            "usage: lapknot demo [--out DIR] [--attempts N] [--cohort-exercises IDS|all|none] [--cohort-attempts N]\n"
-                           "                    [--cohort-seed N] [--db postgresql://USER@HOST[:PORT]/DBNAME]\n\n"
+                           "                    [--cohort-seed N] [--db postgresql://USER@HOST[:PORT]/DBNAME] [--quiet]\n\n"
                            "Creates DIR/lapknot-demo.db (default DIR: ./demo-output), adds an expert and a novice demo\n"
                            "trainee, has each train the curriculum's first exercise N times (default 5) with scripted\n"
                            "instruments, then tie the square knot once (data/curricula/instrument-ties.json, the\n"
@@ -168,7 +182,8 @@ const Registrar registrar({"demo", "the demo: two trainees train the first exerc
                            "(--cohort-attempts, 1-30, default 8), printing each learning curve. The other exercises take\n"
                            "10-25 s an attempt. Writes DIR/cohort-report.html with every trainee.\n"
                            "--db: the same demo in an empty PostgreSQL database or schema instead of DIR/lapknot-demo.db\n"
-                           "(the recordings go to DIR/lapknot-demo.recordings).",
+                           "(the recordings go to DIR/lapknot-demo.recordings).\n"
+                           "Progress (each attempt, each second of a tie) goes to stderr; --quiet leaves it out.",
                            demo});
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include "command.hpp"
 #include "db_cli.hpp"
 #include "pictures.hpp"
+#include "progress.hpp"
 #include "recordings_cli.hpp"
 
 namespace lapknot::cli::review_command {
@@ -15,11 +16,12 @@ namespace {
 const std::string kHelp =
     std::string(
         "usage: lapknot review list [--trainee ID | --cohort COHORT] [--exercise EXERCISE] [--db PATH]\n"
-        "       lapknot review show ATTEMPT [--pictures PREFIX] [--db PATH]   (PREFIX-top.png, PREFIX-side.png: the final knot)\n"
+        "       lapknot review show ATTEMPT [--pictures PREFIX] [--quiet] [--db PATH]   (PREFIX-top.png, PREFIX-side.png: the final knot)\n"
         "       lapknot review annotate ATTEMPT --instructor NAME [--osats 1,2,3,4,5,4,3]\n"
         "                               [--comment TEXT] [--override SCORE [--reason TEXT]] [--db PATH]\n\n"
         "list      attempts with their effective score and whether they were reviewed\n"
-        "show      one attempt: metrics, score breakdown, throw sequence, rescores, reviews\n"
+        "show      one attempt: metrics, score breakdown, throw sequence, rescores, reviews; --pictures\n"
+        "          replays the attempt, a progress line each second of it on stderr (--quiet: none)\n"
         "annotate  adds a review: the seven OSATS global rating items (each 1-5, in the order\n"
         "          respect for tissue, time and motion, instrument handling, knowledge of\n"
         "          instruments, use of assistants, flow of operation, knowledge of procedure),\n"
@@ -98,6 +100,7 @@ void print_json(const nlohmann::json& value, int indent) {
 int show(Args args) {
   const std::string path = take_database_path(args);
   const std::string pictures = take_option(args, "--pictures");
+  Progress progress(take_flag(args, "--quiet"));
   expect_positionals(args, 1, "ATTEMPT (an attempt number from `lapknot review list`)");
   auto database = open_database(path, DatabaseUse::kRead);
   const auto a = resolve_attempt(database, args[0]);
@@ -149,7 +152,12 @@ int show(Args args) {
   }
   if (!pictures.empty()) {
     std::cout << "\npictures of the final knot:\n";
-    for (const auto& file : render_attempt_pictures(local_recording(database, r), pictures)) std::cout << "  " << file << "\n";
+    // The replay to the final knot takes as long as the attempt's physics (tens of seconds).
+    const double seconds = attempt_seconds(r);
+    const auto files = render_attempt_pictures(local_recording(database, r), pictures,
+                                               progress.session_ticks("review show: replaying attempt " + std::to_string(a.id), seconds));
+    progress.finish();
+    for (const auto& file : files) std::cout << "  " << file << "\n";
   }
   return kOk;
 }

@@ -8,6 +8,7 @@
 #include "lapknot/training/validity.hpp"
 #include "db_cli.hpp"
 #include "parallel.hpp"
+#include "progress.hpp"
 #include "training_cli.hpp"
 
 namespace lapknot::cli::study_command {
@@ -16,7 +17,7 @@ namespace {
 namespace study = engine::study;
 
 const char* const kUsage =
-    "usage: lapknot study [--scene S ...] [--out DIR] [--quick] [--no-stability] [--no-precision] [--verbose]\n\n"
+    "usage: lapknot study [--scene S ...] [--out DIR] [--quick] [--no-stability] [--no-precision] [--verbose] [--quiet]\n\n"
     "Runs every integrator (implicit-1/2/3: linearised backward Euler with 1-3 Newton iterations;\n"
     "semi-implicit: the paper's explicit scheme) over a range of dt on the reference scenes\n"
     "(swing, whip, knot, drape; --scene may repeat), measures the node position error against a\n"
@@ -24,9 +25,11 @@ const char* const kUsage =
     "120 and 1,000 nodes. Writes into DIR (default study-out):\n"
     "  study.csv, study-SCENE.svg (error against run time, log-log), study.md (tables),\n"
     "  stability.csv, stability.svg, stability.md\n"
-    "--quick: the reduced CI grid (seconds). The full run takes a few minutes.\n\n"
+    "--quick: the reduced CI grid (seconds). The full run takes a few minutes.\n"
+    "Each run is a progress line on stderr (rewritten in place on a terminal; --verbose: a line each\n"
+    "even there); --quiet leaves them out.\n\n"
     "usage: lapknot study validity [--exercise ID] [--curriculum FILE] [--trainees N] [--first-seed S] [--jobs J]\n"
-    "                              [--out FILE]\n\n"
+    "                              [--out FILE] [--quiet]\n\n"
     "The virtual trainee's expert, intermediate and novice profiles (N seeds each, default 20, from S,\n"
     "default 1: a rubric set on seeds 1-20 is checked on others with --first-seed 101) tie the\n"
     "exercise (default tie-single-throw of --curriculum, default data/curricula/instrument-ties.json); prints each profile's pass rate and, per\n"
@@ -44,6 +47,7 @@ int run_validity(Args args) {
   const int threads = static_cast<int>(parse_number(take_option(args, "--jobs", "1"), "--jobs", 1, 256));
   const auto first_seed = static_cast<std::uint64_t>(parse_number(take_option(args, "--first-seed", "1"), "--first-seed", 1, 1e9));
   const std::string out = take_option(args, "--out");
+  Progress progress(take_flag(args, "--quiet"));
   expect_positionals(args, 0, "no positional arguments after validity");
   const curriculum::Exercise& exercise = exercise_option(c, exercise_id);
   const std::vector<std::string> profiles = {"expert", "intermediate", "novice"};
@@ -54,10 +58,13 @@ int run_validity(Args args) {
         return training::validity_attempt(exercise, profiles[k / static_cast<std::size_t>(trainees)],
                                           first_seed + k % static_cast<std::size_t>(trainees));
       },
-      [](std::size_t, const training::ValidityAttempt& a) {
-        std::fprintf(stderr, "%s seed %llu: %.1f%s\n", a.profile.c_str(), static_cast<unsigned long long>(a.seed), a.score,
-                     a.passed ? " passed" : "");
+      [&](std::size_t k, const training::ValidityAttempt& a) {
+        char text[160];
+        std::snprintf(text, sizeof text, "validity: %zu of %zu: %s seed %llu: %.1f%s", k + 1, count, a.profile.c_str(),
+                      static_cast<unsigned long long>(a.seed), a.score, a.passed ? " passed" : "");
+        progress.step(text);
       });
+  progress.finish();
   const std::string text = "# Validity: " + exercise.id + ", " + std::to_string(trainees) + " virtual trainees a profile\n\n" +
                            training::validity_markdown(training::summarise_validity(exercise.id, attempts));
   if (out.empty()) {
@@ -83,6 +90,9 @@ int run_study_command(const Args& input) {
   const bool no_stability = take_flag(args, "--no-stability");
   const bool no_precision = take_flag(args, "--no-precision");
   const bool verbose = take_flag(args, "--verbose");
+  Progress progress(take_flag(args, "--quiet"));
+  // --verbose: every step on its own line, even on a terminal.
+  std::ostream& steps = verbose ? std::cerr : progress.stream();
   expect_positionals(args, 0, "no positional arguments");
   const auto known = study::reference_scenes();
   for (const std::string& s : scenes) study::find_scene(known, s);  // InputError for an unknown name
@@ -95,21 +105,23 @@ int run_study_command(const Args& input) {
   if (!no_precision) {
     study::StudyPlan plan = quick ? study::quick_plan() : study::StudyPlan{};
     if (!scenes.empty()) plan.scenes = scenes;
-    if (verbose) plan.progress = &std::cerr;
+    plan.progress = &steps;
     const study::StudyResult result = study::run_study(plan);
     study::write_file(dir + "study.csv", study::study_csv(result));
     study::write_file(dir + "study.md", study::study_markdown(result));
     for (const auto& s : result.scenes) study::write_file(dir + "study-" + s.scene + ".svg", study::study_svg(result, s.scene));
+    progress.finish();
     std::cout << "work-precision: " << result.rows.size() << " runs on " << result.scenes.size() << " scenes -> " << dir
               << "study.{csv,md}, study-*.svg\n";
   }
   if (!no_stability) {
     study::StabilityPlan plan = quick ? study::quick_stability_plan() : study::StabilityPlan{};
-    if (verbose) plan.progress = &std::cerr;
+    plan.progress = &steps;
     const auto cells = study::run_stability_map(plan);
     study::write_file(dir + "stability.csv", study::stability_csv(cells));
     study::write_file(dir + "stability.svg", study::stability_svg(cells));
     study::write_file(dir + "stability.md", study::stability_markdown(cells));
+    progress.finish();
     long stable = 0;
     for (const auto& c : cells) stable += c.stable ? 1 : 0;
     std::cout << "stability: " << cells.size() << " cells, " << stable << " stable -> " << dir << "stability.{csv,svg,md}\n";

@@ -1,7 +1,9 @@
 #pragma once
 // Pictures of an attempt for instructors: the final knot, close up, from two directions, rendered
 // offscreen from the state the attempt's recording replays to.
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "lapknot/training/session.hpp"
@@ -12,9 +14,12 @@
 namespace lapknot::cli {
 
 // Writes PREFIX-top.png and PREFIX-side.png; returns their paths. Throws InputError when no
-// picture can be made (no display or GL).
-inline std::vector<std::string> render_attempt_pictures(const std::string& recording, const std::string& prefix) {
-  const training::SessionResult session = training::run_session(training::replay_spec(recording));
+// picture can be made (no display or GL). on_tick follows the replay (e.g. Progress::session_ticks).
+inline std::vector<std::string> render_attempt_pictures(const std::string& recording, const std::string& prefix,
+                                                        std::function<void(const engine::RealtimeLoop&)> on_tick = {}) {
+  training::SessionSpec spec = training::replay_spec(recording);
+  spec.on_tick = std::move(on_tick);
+  const training::SessionResult session = training::run_session(spec);
   const auto& points = session.final_state.position;
   engine::Snapshot snapshot = viewer::snapshot_from_points(points, session.scene.model.diameter);
   snapshot.t = snapshot.elapsed = session.final_state.time;

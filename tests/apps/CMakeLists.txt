@@ -20,8 +20,9 @@ add_test(NAME cli.run_record_replay
 add_test(NAME cli.needle_handoff_passes_and_holding_still_fails
          COMMAND sh -c "mkdir -p ${work} && d='${PROJECT_SOURCE_DIR}/data' && '${lapknot_cli}' run $d/scenes/needle-handoff.json --left scripted:$d/trajectories/needle-handoff-expert-left.json --right scripted:$d/trajectories/needle-handoff-expert-right.json --record ${work}/h.lkrec > /dev/null && '${lapknot_cli}' assess ${work}/h.lkrec --exercise needle-handoff > ${work}/h.json && grep -q '^    \"passed\": true' ${work}/h.json && grep -q 'needle.transfers' ${work}/h.json && '${lapknot_cli}' run $d/scenes/needle-handoff.json --left scripted:$d/trajectories/knot-tying-hold-left.json --right scripted:$d/trajectories/knot-tying-hold-right.json --record ${work}/still.lkrec > /dev/null && '${lapknot_cli}' assess ${work}/still.lkrec --exercise needle-handoff | grep -q '^    \"passed\": false'")
 # The synthetic cohort at two attempts a trainee (the default 8 is the README's demo, about a minute).
+# Its progress lines (issue 26.3) go to stderr: a line per attempt, per second of a tie, per cohort trainee.
 add_test(NAME cli.demo
-         COMMAND sh -c "mkdir -p ${work} && rm -rf ${work}/demo && '${lapknot_cli}' demo --out ${work}/demo --attempts 2 --cohort-attempts 2 > ${work}/demo.txt && grep -q 'cohort report written' ${work}/demo.txt && grep -q 'Eve Expert (synthetic) *tie-single-throw: scores [0-9]*P [0-9]*P; times ' ${work}/demo.txt && test $(grep -c '(synthetic) *tie-single-throw: scores' ${work}/demo.txt) -eq 4 && grep -q 'Pat Plateau (synthetic)' ${work}/demo/cohort-report.html && grep -q 'Alex Expert (demo) *attempt 1 of tie-square-knot: .*square tied' ${work}/demo.txt && grep -q 'Noa Novice (demo) *attempt 1 of tie-square-knot: .*square tied, path [0-9.]* times the expert' ${work}/demo.txt && grep -q '<svg' ${work}/demo/cohort-report.html && '${lapknot_cli}' review list --db ${work}/demo/lapknot-demo.db | grep -q 'Noa Novice'")
+         COMMAND sh -c "mkdir -p ${work} && rm -rf ${work}/demo && '${lapknot_cli}' demo --out ${work}/demo --attempts 2 --cohort-attempts 2 > ${work}/demo.txt 2> ${work}/demo-err.txt && grep -q 'cohort report written' ${work}/demo.txt && grep -q '^demo: Noa Novice (demo): attempt 2 of 2 of thread-handling$' ${work}/demo-err.txt && grep -q '^demo: Alex Expert (demo): tie-square-knot: 10 s of 600 s$' ${work}/demo-err.txt && grep -q '^demo: synthetic trainee 4 of 4: ' ${work}/demo-err.txt && grep -q 'Eve Expert (synthetic) *tie-single-throw: scores [0-9]*P [0-9]*P; times ' ${work}/demo.txt && test $(grep -c '(synthetic) *tie-single-throw: scores' ${work}/demo.txt) -eq 4 && grep -q 'Pat Plateau (synthetic)' ${work}/demo/cohort-report.html && grep -q 'Alex Expert (demo) *attempt 1 of tie-square-knot: .*square tied' ${work}/demo.txt && grep -q 'Noa Novice (demo) *attempt 1 of tie-square-knot: .*square tied, path [0-9.]* times the expert' ${work}/demo.txt && grep -q '<svg' ${work}/demo/cohort-report.html && '${lapknot_cli}' review list --db ${work}/demo/lapknot-demo.db | grep -q 'Noa Novice'")
 set_tests_properties(cli.demo cli.run_record_replay PROPERTIES TIMEOUT 600)
 # A mistyped cohort option is refused (exit 2) before the old demo database is removed.
 add_test(NAME cli.demo_bad_cohort_option_keeps_the_old_demo
@@ -120,7 +121,7 @@ add_test(NAME cli.train_guidance
 # incomplete or discarding it; a live device without --realtime refused; progress lines on stderr
 # and none with --quiet. One ctest entry per case, a few seconds each (the signalled ones are paced).
 foreach(ending run_duration run_stream_end run_sigint run_sigterm train_duration train_sigint train_sigint_discard
-               live_device_unpaced progress)
+               live_device_unpaced progress study_progress)
   add_test(NAME cli.session_endings.${ending}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/session_endings.sh ${lapknot_cli} ${PROJECT_SOURCE_DIR}/data ${work} ${ending})
 endforeach()

@@ -117,6 +117,27 @@ case $case in
     grep -q '^rescore: attempt 1 (1 of 2)$' err3.txt && grep -q '^rescore: attempt 2 (2 of 2)$' err3.txt || fail "rescore: no line per attempt"
     "$lapknot" rescore --quiet --db t.db > out4.txt 2> err4.txt || fail "rescore --quiet exited $?"
     [ ! -s err4.txt ] || fail "rescore --quiet wrote to stderr"
+    # review show --pictures replays the attempt to its final knot: a line each second of it (where
+    # this machine can render offscreen at all).
+    "$lapknot" review show 1 --pictures pic --db t.db > out5.txt 2> err5.txt
+    code=$?
+    if ! grep -q 'cannot render offscreen' err5.txt; then
+      [ "$code" -eq 0 ] || fail "review show --pictures exited $code"
+      [ "$(grep -c '^review show: replaying attempt 1: [12] s of 2.5 s$' err5.txt)" -eq 2 ] || fail "review show: no line a second"
+    fi
+    ;;
+  study_progress)
+    # The stability map: a line per cell when stderr is a file, one line rewritten in place (\r)
+    # on a terminal (script gives it a pseudo-terminal), none with --quiet.
+    "$lapknot" study --quick --no-precision --out s > out.txt 2> err.txt || fail "study exited $?"
+    cells=$(sed -n 's/^stability: \([0-9]*\) cells.*/\1/p' out.txt)
+    [ "$(grep -c '^[0-9]* nodes, E .* dt .* s$' err.txt)" -eq "$cells" ] || fail "not a line per cell ($cells)"
+    script -qec "'$lapknot' study --quick --no-precision --out s > out2.txt" /dev/null > tty.txt || fail "study on a tty exited $?"
+    [ "$(tr -cd '\n' < tty.txt | wc -c)" -eq 1 ] || fail "on a terminal, more than one line"
+    [ "$(tr -cd '\r' < tty.txt | wc -c)" -ge "$cells" ] || fail "on a terminal, the line is not rewritten in place"
+    "$lapknot" study --quick --no-precision --out s --quiet > out3.txt 2> err3.txt || fail "study --quiet exited $?"
+    [ ! -s err3.txt ] || fail "--quiet wrote to stderr"
+    cmp -s out.txt out3.txt || fail "stdout changed with --quiet"
     ;;
   *) fail "unknown case" ;;
 esac
