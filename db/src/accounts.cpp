@@ -18,10 +18,11 @@ constexpr const char* kUserColumns = "id, name, password_hash, role, trainee_id,
 
 AuditAction parse_audit_action(const std::string& text, const std::string& source) {
   for (auto action : {AuditAction::kLogin, AuditAction::kLoginRefused, AuditAction::kLogout, AuditAction::kReview,
-                      AuditAction::kUserAdd}) {
+                      AuditAction::kRescore, AuditAction::kUserAdd}) {
     if (text == to_string(action)) return action;
   }
-  throw InputError(source, "audit_log.action", "has '" + text + "'; allowed: login, login_refused, logout, review, user_add");
+  throw InputError(source, "audit_log.action",
+                   "has '" + text + "'; allowed: login, login_refused, logout, review, rescore, user_add");
 }
 
 std::vector<std::string> read_cohorts(Connection& connection, Id user_id) {
@@ -106,6 +107,7 @@ const char* to_string(AuditAction action) {
     case AuditAction::kLoginRefused: return "login_refused";
     case AuditAction::kLogout: return "logout";
     case AuditAction::kReview: return "review";
+    case AuditAction::kRescore: return "rescore";
     case AuditAction::kUserAdd: return "user_add";
   }
   return "?";

@@ -974,7 +974,26 @@ std::vector<Attempt> Database::list_attempts(const AttemptFilter& filter) {
   return AttemptQuery(*connection_, filter, std::nullopt).run();
 }
 
-void Database::add_rescore(Id attempt_id, const ScoreVersion& score) {
+namespace {
+// "rubric 1 -> 2, score 96.3 -> 80.0, passed -> failed": the computed scores (an override is the
+// reviewer's, and stays; it is named when there is one).
+std::string rescore_audit_detail(const Attempt& before, const ScoreVersion& after, const std::string& who) {
+  const double old_score = before.rescores.empty() ? before.record.score : before.rescores.back().score;
+  const auto pass_text = [](bool passed) { return passed ? "passed" : "failed"; };
+  char scores[160];
+  std::snprintf(scores, sizeof scores, ", score %.1f -> %.1f, %s -> %s", old_score, after.score,
+                pass_text(before.effective_passed()), pass_text(after.passed));
+  std::string detail = who.empty() ? std::string() : who + ": ";
+  detail.append("rubric ").append(before.effective_rubric_version()).append(" -> ").append(after.rubric_version).append(scores);
+  if (before.override_score) {
+    std::snprintf(scores, sizeof scores, "; the override %.1f still applies", *before.override_score);
+    detail.append(scores);
+  }
+  return detail;
+}
+}  // namespace
+
+void Database::add_rescore(Id attempt_id, const ScoreVersion& score, const AuditActor& actor) {
   validate_score(score.score, "rescore", "score");
   if (score.rubric_version.empty()) throw InputError("rescore", "rubric_version", "must not be empty");
   run_write_transaction(*connection_, [&] {
@@ -989,6 +1008,7 @@ void Database::add_rescore(Id attempt_id, const ScoreVersion& score) {
     }
     const TimePoint scored_at = score.scored_at == TimePoint{} ? std::chrono::system_clock::now() : score.scored_at;
     rows::insert_rescore(*connection_, attempt_id, score, scored_at);
+    write_audit({actor.user_id, AuditAction::kRescore, attempt_id, rescore_audit_detail(*attempt, score, actor.description)});
   });
 }
 

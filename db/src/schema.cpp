@@ -202,8 +202,28 @@ CREATE INDEX audit_log_by_attempt ON audit_log (attempt_id);
 ALTER TABLE reviews ADD COLUMN override_reason TEXT CHECK (override_reason IS NULL OR override_score IS NOT NULL);
 )sql";
 
+// Version 6 (issue 25): a rescore is audited like a review, so audit_log's action takes 'rescore'.
+// SQLite cannot alter a CHECK: the table is rebuilt, keeping every row with its id (the log's order),
+// and its index made again (DROP TABLE drops it). No table refers to audit_log, so dropping it
+// under foreign_keys = ON deletes nothing elsewhere.
+constexpr const char* kMigration6 = R"sql(
+CREATE TABLE audit_log_v6 (
+  id         INTEGER PRIMARY KEY,
+  at         TEXT NOT NULL,
+  user_id    INTEGER REFERENCES users (id),
+  action     TEXT NOT NULL CHECK (action IN ('login', 'login_refused', 'logout', 'review', 'rescore', 'user_add')),
+  attempt_id INTEGER REFERENCES attempts (id),
+  detail     TEXT NOT NULL DEFAULT ''
+);
+INSERT INTO audit_log_v6 (id, at, user_id, action, attempt_id, detail)
+  SELECT id, at, user_id, action, attempt_id, detail FROM audit_log;
+DROP TABLE audit_log;
+ALTER TABLE audit_log_v6 RENAME TO audit_log;
+CREATE INDEX audit_log_by_attempt ON audit_log (attempt_id);
+)sql";
+
 constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2, kMigration3, kMigration4,
-                                                                 kMigration5};
+                                                                 kMigration5, kMigration6};
 
 // PostgreSQL has the same versions, tables and columns (check_schema compares them with SQLite's).
 // Migrations 1, 2, 4 and 5 are SQLite's text with PostgreSQL's spelling of a few types (postgres_ddl): an
@@ -212,7 +232,8 @@ constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kM
 // Before them comes lapknot_schema, whose one row is the version and which marks the database as
 // lapknot's (SQLite's application_id); attempt_scores gets a seq column, since PostgreSQL has no rowid
 // to order rescores stored in the same millisecond. Migration 3 adds the progress CHECKs in place,
-// which PostgreSQL can do without SQLite's table rebuild.
+// which PostgreSQL can do without SQLite's table rebuild; so does migration 6 with audit_log's action
+// CHECK, which PostgreSQL named audit_log_action_check when migration 5 made the column.
 constexpr const char* kPgBefore1 = R"sql(
 CREATE TABLE lapknot_schema (version INTEGER NOT NULL);
 INSERT INTO lapknot_schema (version) VALUES (0);
@@ -227,6 +248,12 @@ ALTER TABLE progress ADD CONSTRAINT progress_counts_agree
   CHECK (0 <= consecutive_passes AND consecutive_passes <= total_passes AND total_passes <= attempts);
 ALTER TABLE progress ADD CONSTRAINT progress_attempts_to_proficiency_in_range
   CHECK (attempts_to_proficiency IS NULL OR attempts_to_proficiency BETWEEN 1 AND attempts);
+)sql";
+
+constexpr const char* kPgMigration6 = R"sql(
+ALTER TABLE audit_log DROP CONSTRAINT audit_log_action_check;
+ALTER TABLE audit_log ADD CONSTRAINT audit_log_action_check
+  CHECK (action IN ('login', 'login_refused', 'logout', 'review', 'rescore', 'user_add'));
 )sql";
 
 void replace_all(std::string& text, const std::string& from, const std::string& to) {
@@ -260,6 +287,7 @@ std::string postgres_migration(int version) {
     case 3: return kPgMigration3;
     case 4: return postgres_ddl(kMigration4);
     case 5: return postgres_ddl(kMigration5);
+    case 6: return kPgMigration6;
   }
   throw std::logic_error("schema version " + std::to_string(version) + " has no PostgreSQL migration");
 }

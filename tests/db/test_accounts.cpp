@@ -1,5 +1,6 @@
 // Users, cohorts, the audit log and override reasons (schema version 5, accounts.cpp), on both
-// engines; and migration 5 keeping a version-4 database's rows.
+// engines; migration 5 keeping a version-4 database's rows, and migration 6 (rescores audited)
+// keeping a version-5 database's audit log.
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -18,11 +19,42 @@ using testing::make_attempt;
 
 constexpr const char* kHash = "$argon2id$v=19$m=8,t=1,p=1$c2FsdHNhbHQ$aGFzaGhhc2hoYXNoaGFzaA";
 
+// Raw SQL for an older schema: trainee 1, curriculum h1 and attempt 1 (61.5, passed, rubric-1).
+const std::string kOneAttempt =
+    "INSERT INTO trainees (display_name, cohort, created_at) VALUES ('Ada', 'c1', '2026-01-05T08:00:00.000Z');"
+    "INSERT INTO curricula (name, version, content_hash, path, loaded_at) "
+    "  VALUES ('fls', '1', 'h1', 'c.json', '2026-01-05T08:00:00.000Z');"
+    "INSERT INTO attempts (trainee_id, exercise_id, curriculum_hash, started_at, ended_at, recording_path, "
+    "  recording_checksum, metrics_json, score, passed, rubric_version, score_breakdown_json, knot_type, "
+    "  throw_sequence_json) VALUES (1, 'square-knot', 'h1', '2026-01-05T09:00:00.000Z', "
+    "  '2026-01-05T09:01:00.000Z', 'r.lkrec', 'fnv1a64:1', '{}', 61.5, 1, 'rubric-1', '{}', 'square', '[]');";
+
 class AccountsTest : public testing::BackendTest {
  protected:
   std::unique_ptr<Connection> raw_connection() {
     if (postgres()) return std::make_unique<PgConnection>(target_, false);
     return std::make_unique<SqliteConnection>(target_, SqliteConnection::Mode::kReadWriteCreate);
+  }
+  // A database at an older schema version holding kOneAttempt and `rows`, written with raw SQL.
+  std::unique_ptr<Connection> older_database(int version, const std::string& rows) {
+    auto c = raw_connection();
+    apply_migrations(*c, 0, version);
+    c->execute_script(kOneAttempt + rows);
+    return c;
+  }
+  // An instructor (Dr. Halsted) with a user (halsted) of cohort 2026, and an attempt of a trainee
+  // there (make_attempt's number n).
+  struct Reviewable {
+    Instructor instructor;
+    User user;
+    Id attempt = 0;
+  };
+  static Reviewable instructor_and_attempt(Database& db, int n) {
+    db.register_curriculum(kTestCurriculum);
+    const auto ada = db.add_trainee({"Ada", "2026", std::nullopt});
+    const auto halsted = db.add_instructor("Dr. Halsted");
+    const auto user = db.add_user({"halsted", kHash, Role::kInstructor, std::nullopt, halsted.id, {"2026"}});
+    return {halsted, user, db.insert_attempt(make_attempt(ada.id, "square-knot", n), {})};
   }
   static int count(Connection& c, const std::string& sql) {
     auto s = c.prepare(sql);
@@ -43,23 +75,15 @@ void expect_refused_field(const std::function<void()>& body, const std::string& 
 
 TEST_P(AccountsTest, AVersion4DatabaseIsMigratedKeepingItsRows) {
   {
-    auto c = raw_connection();
-    apply_migrations(*c, 0, 4);
-    c->execute_script(
-        "INSERT INTO trainees (display_name, cohort, created_at) VALUES ('Ada', 'c1', '2026-01-05T08:00:00.000Z');"
-        "INSERT INTO instructors (name, created_at) VALUES ('Dr. Halsted', '2026-01-05T08:00:00.000Z');"
-        "INSERT INTO curricula (name, version, content_hash, path, loaded_at) "
-        "  VALUES ('fls', '1', 'h1', 'c.json', '2026-01-05T08:00:00.000Z');"
-        "INSERT INTO attempts (trainee_id, exercise_id, curriculum_hash, started_at, ended_at, recording_path, "
-        "  recording_checksum, metrics_json, score, passed, rubric_version, score_breakdown_json, knot_type, "
-        "  throw_sequence_json) VALUES (1, 'square-knot', 'h1', '2026-01-05T09:00:00.000Z', "
-        "  '2026-01-05T09:01:00.000Z', 'r.lkrec', 'fnv1a64:1', '{}', 61.5, 1, 'rubric-1', '{}', 'square', '[]');"
-        "INSERT INTO reviews (attempt_id, instructor_id, comment, created_at, override_score, override_instructor_id, "
-        "  override_at) VALUES (1, 1, 'fine', '2026-01-05T10:00:00.000Z', 70, 1, '2026-01-05T10:00:00.000Z');");
+    older_database(4,
+                   "INSERT INTO instructors (name, created_at) VALUES ('Dr. Halsted', '2026-01-05T08:00:00.000Z');"
+                   "INSERT INTO reviews (attempt_id, instructor_id, comment, created_at, override_score, "
+                   "  override_instructor_id, override_at) "
+                   "  VALUES (1, 1, 'fine', '2026-01-05T10:00:00.000Z', 70, 1, '2026-01-05T10:00:00.000Z');");
   }
   {
     auto db = Database::open(target_);
-    EXPECT_EQ(db.schema_version(), 5);
+    EXPECT_EQ(db.schema_version(), kSchemaVersion);
     ASSERT_EQ(db.list_trainees().size(), 1u);
     const auto attempt = db.get_attempt(1);
     ASSERT_TRUE(attempt);
@@ -129,11 +153,7 @@ TEST_P(AccountsTest, BadUsersAreRefusedNamingTheFieldAndStoreNothing) {
 
 TEST_P(AccountsTest, AReviewAndItsAuditEntryAreOneTransaction) {
   auto db = Database::open(target_);
-  db.register_curriculum(kTestCurriculum);
-  const auto ada = db.add_trainee({"Ada", "2026", std::nullopt});
-  const auto halsted = db.add_instructor("Dr. Halsted");
-  const auto user = db.add_user({"halsted", kHash, Role::kInstructor, std::nullopt, halsted.id, {"2026"}});
-  const Id attempt = db.insert_attempt(make_attempt(ada.id, "square-knot", 1), {});
+  const auto [halsted, user, attempt] = instructor_and_attempt(db, 1);
   const auto review = db.add_review({attempt, halsted.id, std::nullopt, "", 55.0, "knot slipped on the video"},
                                     AuditEvent{user.id, AuditAction::kReview, std::nullopt, "override 55"});
   EXPECT_EQ(review.override_reason, "knot slipped on the video");
@@ -152,6 +172,87 @@ TEST_P(AccountsTest, AReviewAndItsAuditEntryAreOneTransaction) {
                InputError);
   EXPECT_EQ(db.list_audit().size(), 2u) << "user_add and the one review";
   EXPECT_EQ(db.reviews_for_attempt(attempt).size(), 1u);
+}
+
+// Migration 6 rebuilds (SQLite) or re-constrains (PostgreSQL) audit_log so that its action takes
+// 'rescore': a version-5 log keeps every row, its ids and order, and its index.
+TEST_P(AccountsTest, AVersion5AuditLogIsKeptAndThenTakesRescores) {
+  {
+    auto c = older_database(
+        5, "INSERT INTO users (name, password_hash, role, created_at) "
+           "  VALUES ('dir', '$argon2id$x', 'director', '2026-01-05T08:00:00.000Z');"
+           "INSERT INTO audit_log (at, user_id, action, attempt_id, detail) VALUES "
+           "  ('2026-01-05T08:00:00.000Z', 1, 'user_add', NULL, 'role director'),"
+           "  ('2026-01-05T08:01:00.000Z', NULL, 'login_refused', NULL, 'user ''eve'' from 10.0.0.9'),"
+           "  ('2026-01-05T08:02:00.000Z', 1, 'login', NULL, 'from 10.0.0.1'),"
+           "  ('2026-01-05T10:00:00.000Z', NULL, 'review', 1, 'command line (account root) as Dr. Osler: comment ok');");
+    EXPECT_THROW(c->execute_script("INSERT INTO audit_log (at, action) VALUES ('2026-01-05T11:00:00.000Z', 'rescore')"),
+                 DatabaseError)
+        << "version 5 has no rescore action";
+  }
+  auto db = Database::open(target_);
+  EXPECT_EQ(db.schema_version(), 6);
+  const auto audit = db.list_audit();
+  ASSERT_EQ(audit.size(), 4u);
+  const std::vector<std::pair<AuditAction, std::string>> expected = {
+      {AuditAction::kReview, "command line (account root) as Dr. Osler: comment ok"},
+      {AuditAction::kLogin, "from 10.0.0.1"},
+      {AuditAction::kLoginRefused, "user 'eve' from 10.0.0.9"},
+      {AuditAction::kUserAdd, "role director"}};
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(audit[i].id, static_cast<Id>(4 - i)) << "ids kept, newest first";
+    EXPECT_EQ(audit[i].action, expected[i].first);
+    EXPECT_EQ(audit[i].detail, expected[i].second);
+  }
+  EXPECT_EQ(audit[0].attempt_id, 1);
+  EXPECT_FALSE(audit[0].user_id);
+  EXPECT_EQ(audit[1].user_name, "dir");
+  EXPECT_EQ(audit[0].at, parse_timestamp("2026-01-05T10:00:00.000Z", "test", "at"));
+  EXPECT_EQ(db.list_audit(1).size(), 1u);
+  if (!postgres()) {
+    EXPECT_EQ(count(db.connection(), "SELECT count(*) FROM sqlite_master WHERE type = 'index' AND name = 'audit_log_by_attempt'"), 1)
+        << "the index is made again";
+    SqliteConnection backup(target_ + ".v5.bak", SqliteConnection::Mode::kReadOnly);
+    EXPECT_EQ(read_user_version(backup), 5) << "the backup is the version-5 file";
+  }
+  // The rebuilt table keeps its other rules: an unknown action and a missing user are refused.
+  EXPECT_THROW(db.connection().execute_script("INSERT INTO audit_log (at, action) VALUES ('2026-01-05T11:00:00.000Z', 'delete')"),
+               DatabaseError);
+  EXPECT_THROW(db.connection().execute_script(
+                   "INSERT INTO audit_log (at, user_id, action) VALUES ('2026-01-05T11:00:00.000Z', 99, 'login')"),
+               DatabaseError);
+  db.add_rescore(1, {"rubric-2", 40.0, false, nlohmann::json::object(), {}}, {1, "web"});
+  const auto after = db.list_audit(1);
+  ASSERT_EQ(after.size(), 2u);
+  EXPECT_EQ(after[0].action, AuditAction::kRescore);
+  EXPECT_GT(after[0].id, 4) << "after the kept rows (PostgreSQL's sequence also counts refused inserts)";
+  EXPECT_EQ(after[0].detail, "web: rubric rubric-1 -> rubric-2, score 61.5 -> 40.0, passed -> failed");
+}
+
+TEST_P(AccountsTest, ARescoreAndItsAuditEntryAreOneTransaction) {
+  auto db = Database::open(target_);
+  const auto [halsted, user, attempt] = instructor_and_attempt(db, 2);  // 74, passed, rubric-1
+  db.add_rescore(attempt, {"rubric-2", 48.25, false, nlohmann::json::object(), {}}, {user.id, "from 127.0.0.1"});
+  auto audit = db.list_audit(attempt);
+  ASSERT_EQ(audit.size(), 1u);
+  EXPECT_EQ(audit[0].action, AuditAction::kRescore);
+  EXPECT_EQ(audit[0].user_name, "halsted");
+  EXPECT_EQ(audit[0].detail, "from 127.0.0.1: rubric rubric-1 -> rubric-2, score 74.0 -> 48.2, passed -> failed");
+
+  // From the latest rescore on, without a user; an override is named, since it still decides the score shown.
+  db.add_review({attempt, halsted.id, std::nullopt, "", 55.0, "slipped"});
+  db.add_rescore(attempt, {"rubric-3", 90.0, true, nlohmann::json::object(), {}}, {std::nullopt, "command line (account root)"});
+  audit = db.list_audit(attempt);
+  ASSERT_EQ(audit.size(), 2u);
+  EXPECT_FALSE(audit[0].user_id);
+  EXPECT_EQ(audit[0].detail, "command line (account root): rubric rubric-2 -> rubric-3, score 48.2 -> 90.0, failed -> "
+                             "passed; the override 55.0 still applies");
+
+  // A refused rescore (a version it has, an attempt that is not there) writes no entry.
+  EXPECT_THROW(db.add_rescore(attempt, {"rubric-3", 10.0, false, {}, {}}, {user.id, "x"}), InputError);
+  EXPECT_THROW(db.add_rescore(attempt + 9, {"rubric-9", 10.0, false, {}, {}}, {user.id, "x"}), InputError);
+  EXPECT_EQ(db.list_audit().size(), 3u) << "user_add and the two rescores";
+  EXPECT_EQ(db.get_attempt(attempt)->rescores.size(), 2u);
 }
 
 LAPKNOT_ON_BOTH_BACKENDS(AccountsTest);

@@ -192,7 +192,7 @@ struct User {
   TimePoint created_at{};
 };
 
-enum class AuditAction { kLogin, kLoginRefused, kLogout, kReview, kUserAdd };
+enum class AuditAction { kLogin, kLoginRefused, kLogout, kReview, kRescore, kUserAdd };  // kRescore: schema 6
 const char* to_string(AuditAction action);
 
 struct AuditEvent {
@@ -200,6 +200,13 @@ struct AuditEvent {
   AuditAction action = AuditAction::kLogin;
   std::optional<Id> attempt_id;  // the attempt changed, if any
   std::string detail;            // what changed, for a person to read
+};
+
+// Who makes a change, for its audit entry: a user logged in to `lapknot serve`, or nobody logged in
+// (the command line) and how they are known instead, e.g. "command line (account root)".
+struct AuditActor {
+  std::optional<Id> user_id;
+  std::string description;  // starts the entry's detail; may be empty
 };
 
 struct AuditEntry {
@@ -280,8 +287,10 @@ class Database {
   std::optional<Attempt> get_attempt(Id id);
   // Ordered by trainee, then exercise, then end time.
   std::vector<Attempt> list_attempts(const AttemptFilter& filter = {});
-  // Stores a score under another rubric version; the same (attempt, version) twice is refused.
-  void add_rescore(Id attempt_id, const ScoreVersion& score);
+  // Stores a score under another rubric version; the same (attempt, version) twice is refused. Its
+  // rescore audit entry (by `actor`; the rubric versions, scores and passes before and after) is
+  // written in the same transaction.
+  void add_rescore(Id attempt_id, const ScoreVersion& score, const AuditActor& actor = {});
 
   // ---- reviews ----
   // With `audit`, its entry (attempt_id set to the review's) is written in the review's transaction.
