@@ -1,5 +1,6 @@
 // lapknot rescore: re-score recorded attempts under the curriculum's current rubrics. The
-// original scores stay; each new score is added as a rescore with its rubric version.
+// original scores stay; each new score is added as a rescore with its rubric version, and audited
+// (rescore_cli.hpp, which `lapknot serve` shares).
 #include <algorithm>
 #include <iostream>
 #include <set>
@@ -7,34 +8,11 @@
 #include "command.hpp"
 #include "db_cli.hpp"
 #include "lapknot/training/attempt.hpp"
-#include "recordings_cli.hpp"
+#include "rescore_cli.hpp"
 #include "training_cli.hpp"
 
 namespace lapknot::cli::rescore_command {
 namespace {
-
-// Why a stored attempt's recording cannot be re-scored, or "": its bytes must be the ones stored
-// with the attempt (their checksum), and it must be complete.
-std::string recording_problem(const db::Attempt& attempt, const std::string& path) {
-  const std::string now = training::recording_checksum(path);
-  if (now != attempt.record.recording_checksum) {
-    return "does not match the checksum stored with the attempt (stored " + attempt.record.recording_checksum + ", now " +
-           now + "): the file was changed or damaged since; restore it from a backup";
-  }
-  try {
-    if (const auto info = training::recording_info(path); !info.complete) return info.incomplete_reason();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-// Whether the attempt already has a score under this rubric version (recorded or rescored).
-bool scored_under(const db::Attempt& attempt, const std::string& rubric_version) {
-  if (attempt.record.rubric_version == rubric_version) return true;
-  return std::any_of(attempt.rescores.begin(), attempt.rescores.end(),
-                     [&](const db::ScoreVersion& v) { return v.rubric_version == rubric_version; });
-}
 
 int rescore_command(const Args& input) {
   Args args = input;
@@ -42,6 +20,8 @@ int rescore_command(const Args& input) {
   const curriculum::Curriculum c = load_curriculum_option(args);
   const std::string trainee_ref = take_option(args, "--trainee");
   const std::string exercise_id = take_option(args, "--exercise");
+  // Nobody logs in on the command line: the audit entries name the machine's account and --as.
+  const db::AuditActor actor{std::nullopt, command_line_actor(take_option(args, "--as"))};
   expect_positionals(args, 0, "no positional arguments");
   return run_with_database_errors([&] {
     db::Database database = open_database(db_path, DatabaseUse::kWrite);
@@ -55,34 +35,19 @@ int rescore_command(const Args& input) {
       ++done;
       std::fprintf(stderr, "\rrescore [%-30s] %d/%zu", std::string(30 * done / std::max<std::size_t>(1, attempts.size()), '#').c_str(),
                    done, attempts.size());
-      const std::string recording = local_recording(database, attempt.record);
-      const curriculum::Exercise* e = c.find(attempt.record.exercise_id);
-      if (!e || !std::filesystem::exists(recording)) {
-        ++skipped;
-        continue;
+      const RescoreResult result = rescore_attempt(database, c, attempt, actor);
+      switch (result.outcome) {
+        case RescoreOutcome::kSkipped: ++skipped; break;
+        case RescoreOutcome::kAlreadyScored: ++unchanged_rubric; break;
+        case RescoreOutcome::kRefused:
+          std::fprintf(stderr, "\nattempt %lld: %s; not rescored\n", static_cast<long long>(attempt.id), result.message.c_str());
+          ++refused;
+          break;
+        case RescoreOutcome::kRescored:
+          trainees.insert(attempt.record.trainee_id);
+          changed += result.changed ? 1 : 0;
+          break;
       }
-      if (const std::string problem = recording_problem(attempt, recording); !problem.empty()) {
-        std::fprintf(stderr, "\nattempt %lld: %s: %s; not rescored\n", static_cast<long long>(attempt.id), recording.c_str(),
-                     problem.c_str());
-        ++refused;
-        continue;
-      }
-      const std::string rubric_version = std::to_string(e->rubric.version);
-      if (scored_under(attempt, rubric_version)) {
-        ++unchanged_rubric;
-        continue;
-      }
-      training::SessionResult session = training::run_session(training::replay_spec(recording));
-      const training::Assessment a = training::assess_session(session, *e);
-      db::ScoreVersion version;
-      version.rubric_version = rubric_version;
-      version.score = a.score.score;
-      version.passed = a.score.passed;
-      version.score_breakdown = nlohmann::json::parse(assess::to_json_text(a.score, -1));
-      version.scored_at = std::chrono::time_point_cast<db::TimePoint::duration>(std::chrono::system_clock::now());
-      database.add_rescore(attempt.id, version);
-      trainees.insert(attempt.record.trainee_id);
-      if (std::abs(version.score - attempt.effective_score()) > 1e-9 || version.passed != attempt.effective_passed()) ++changed;
     }
     std::fprintf(stderr, "\n");
     // A changed pass can change what is proficient and what is unlocked.
@@ -95,12 +60,13 @@ int rescore_command(const Args& input) {
 }
 
 const Registrar registrar({"rescore", "re-score recorded attempts under the current rubrics",
-                           std::string("usage: lapknot rescore [--trainee ID] [--exercise ID] [--curriculum FILE] [--db PATH]\n\n"
+                           std::string("usage: lapknot rescore [--trainee ID] [--exercise ID] [--curriculum FILE] [--as NAME] [--db PATH]\n\n"
                                        "Replays each attempt's recording, scores it under the rubric now in the curriculum,\n"
                                        "and stores the new score beside the original (which is never overwritten). Attempts\n"
                                        "already scored under that rubric version are skipped. A recording whose bytes no longer\n"
                                        "match the checksum stored with its attempt, or that is incomplete, is refused by name\n"
-                                       "and the others are rescored; the exit status is then 3.\n") +
+                                       "and the others are rescored; the exit status is then 3. Each rescore is in the audit log\n"
+                                       "with this machine's account and --as NAME (who you are), if given.\n") +
                                kDbOptionHelp,
                            rescore_command});
 

@@ -195,11 +195,8 @@ int annotate(Args args) {
   const db::Attempt before = resolve_attempt(database, args[0]);
   def.attempt_id = before.id;
   def.instructor_id = database.find_or_add_instructor(instructor).id;
-  // The audit log has every change, those made here too: no login, so no user, but the machine's
-  // account and the instructor named (schema 5; docs/web.md).
-  const char* account = std::getenv("USER");
-  std::string what = "command line (account " + std::string(account && *account ? account : "unknown") + ") as " +
-                     instructor + ":";
+  // The audit log has every change, those made here too (schema 5; docs/web.md).
+  std::string what = command_line_actor(instructor) + ":";
   if (def.osats) what += " OSATS given;";
   if (def.override_score) {
     what += " override " + score_text(*def.override_score) + " replacing " + score_text(before.effective_score());

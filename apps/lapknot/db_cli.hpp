@@ -2,9 +2,13 @@
 // Glue between the command line and lapknot::db shared by the trainee, progress, review and report
 // commands (and `train`, `rescore`, `demo`): the --db option, trainee and attempt references, and
 // number parsing with errors that say what to do next.
+#include <pwd.h>
+#include <unistd.h>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <string_view>
@@ -37,6 +41,26 @@ inline db::Database open_database(const std::string& path, DatabaseUse use) {
   options.read_only = use == DatabaseUse::kRead;
   options.create_if_missing = use == DatabaseUse::kCreate;
   return db::Database::open(path, options);
+}
+
+// Who changes the database from the command line, for the audit log: nobody is logged in, so no
+// user, but the machine's account and the name given (e.g. --instructor, --as), as
+// "command line (account root) as Dr. Osler". The account is the process's own (its effective
+// uid), not $USER, which the caller sets; $USER only when the uid has no name (a container's).
+inline std::string command_line_actor(const std::string& name_given) {
+  const passwd* entry = getpwuid(geteuid());
+  const char* user = std::getenv("USER");
+  std::string actor = "command line (account ";
+  if (entry && entry->pw_name && *entry->pw_name) {
+    actor.append(entry->pw_name);
+  } else if (user && *user) {
+    actor.append(user);
+  } else {
+    actor.append("uid ").append(std::to_string(geteuid()));
+  }
+  actor.append(")");
+  if (!name_given.empty()) actor.append(" as ").append(name_given);
+  return actor;
 }
 
 // A whole non-negative decimal number, or nullopt.

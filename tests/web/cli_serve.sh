@@ -3,7 +3,8 @@
 # standard input), the server on 127.0.0.1 at a free port (port 0, read from its first line), a
 # browser-like login with curl's cookie jar, the role's landing page, SIGTERM ending it with exit 0;
 # usage errors exit 2 naming the option; an attempt trained by `lapknot train` shows its pictures
-# (rendered offscreen from the recording). Usage: cli_serve.sh LAPKNOT DATA WORKDIR
+# (rendered offscreen from the recording) and is rescored from the command line, audited.
+# Usage: cli_serve.sh LAPKNOT DATA WORKDIR
 set -eu
 lapknot=$1
 data=$2
@@ -21,6 +22,16 @@ echo 'another password' | "$lapknot" user add --name halsted --role instructor -
 sqlite3 w.db "SELECT action, attempt_id, quote(user_id), detail FROM audit_log WHERE action = 'review'" > audit.txt
 grep -q "^review|1|NULL|command line (account .*) as Dr. Osler: override 55.0 replacing [0-9.]* because slipped on the video;\$" audit.txt \
   || fail "command-line review not audited: $(cat audit.txt)"
+# a rescore from the command line is audited the same way: --as names who; the rubric is newer in a
+# copy of the curriculum (the thread-handling exercise's rubric is its first "version"), beside the
+# scenes it names (../scenes/)
+mkdir curricula && ln -s "$data/scenes" scenes
+sed '0,/"version": 1/s//"version": 2/' "$data/curricula/fls-knot-tying.json" > curricula/v2.json
+"$lapknot" rescore --curriculum curricula/v2.json --as "Dr. Osler" --db w.db > rescore.txt 2> /dev/null || fail "rescore: $(cat rescore.txt)"
+grep -q "^rescored 1 attempt(s)" rescore.txt || fail "rescore: $(cat rescore.txt)"
+sqlite3 w.db "SELECT action, attempt_id, quote(user_id), detail FROM audit_log WHERE action = 'rescore'" > audit.txt
+grep -Eq "^rescore\|1\|NULL\|command line \(account .*\) as Dr. Osler: rubric 1 -> 2, score [0-9.]+ -> [0-9.]+, (passed|failed) -> (passed|failed); the override 55.0 still applies\$" audit.txt \
+  && [ "$(wc -l < audit.txt)" -eq 1 ] || fail "command-line rescore not audited once: $(cat audit.txt)"
 "$lapknot" user list --db w.db > list.txt
 grep -q "halsted *instructor *2025, 2026" list.txt || fail "user list: $(cat list.txt)"
 grep -q 'argon2' list.txt && fail "user list shows a hash"
@@ -77,5 +88,5 @@ head -c 4 top.png | od -An -c | grep -q 'P   N   G' || { kill $pid; fail "not a 
 [ -f w.db.pictures/attempt-1-side.png ] || { kill $pid; fail "pictures not kept"; }
 kill -TERM $pid
 wait $pid || fail "serve exited $? on SIGTERM"
-sqlite3 w.db "SELECT action FROM audit_log ORDER BY id" | tr '\n' ' ' | grep -q "user_add user_add review login" || fail "audit"
+sqlite3 w.db "SELECT action FROM audit_log ORDER BY id" | tr '\n' ' ' | grep -q "user_add user_add review rescore login" || fail "audit"
 echo ok
