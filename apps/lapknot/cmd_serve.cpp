@@ -1,6 +1,6 @@
-// `lapknot serve`: the progress database in a browser (web/server.hpp). Runs until SIGINT or
-// SIGTERM, which a thread of its own waits for, so that the server is stopped outside a signal
-// handler.
+// `lapknot serve`: the progress database in a browser (web/server.hpp), rescoring as `lapknot
+// rescore` does (rescore_cli.hpp). Runs until SIGINT or SIGTERM, which a thread of its own waits
+// for, so that the server is stopped outside a signal handler.
 #include <csignal>
 #include <iostream>
 #include <thread>
@@ -12,12 +12,15 @@
 #include "lapknot/web/server.hpp"
 #include "pictures.hpp"
 #include "recordings_cli.hpp"
+#include "rescore_cli.hpp"
+#include "training_cli.hpp"
 
 namespace lapknot::cli::serve_command {
 namespace {
 
 const std::string kHelp = std::string(
-                               "usage: lapknot serve [--listen HOST:PORT] [--secure-cookies] [--pictures DIR] [--db PATH]\n\n"
+                               "usage: lapknot serve [--listen HOST:PORT] [--secure-cookies] [--pictures DIR] [--curriculum FILE]\n"
+                               "                     [--db PATH]\n\n"
                                "Serves the database's pages to trainees, instructors, directors and admins, each\n"
                                "after logging in (add users with `lapknot user add`). --listen defaults to\n"
                                "127.0.0.1:8080 (port 0: any free port, printed). The server speaks plain HTTP:\n"
@@ -26,7 +29,9 @@ const std::string kHelp = std::string(
                                "shows the final knot from the top and the side, rendered offscreen from its\n"
                                "recording at the first request and kept in --pictures (default PATH.pictures\n"
                                "beside a SQLite database, ./lapknot-pictures for PostgreSQL), and the\n"
-                               "instruments' tip paths read from the recording.\n\n"
+                               "instruments' tip paths read from the recording. An instructor rescores an attempt\n"
+                               "of their cohorts under its exercise's rubric in --curriculum (default the bundled\n"
+                               "FLS curriculum, as `lapknot rescore`), audited with who and when.\n\n"
                                "options:\n") +
                            kDbOptionHelp;
 
@@ -54,6 +59,14 @@ int run(const Args& all) {
       paths.push_back(std::move(path));
     }
     return paths;
+  };
+  // Loaded before serving: a bad file is exit 3 now, not a failed rescore later.
+  const curriculum::Curriculum rubrics = load_curriculum_option(args);
+  options.attempt_rescore = [&rubrics](db::Database& database, const db::Attempt& attempt, const db::AuditActor& actor) {
+    const RescoreResult result = rescore_attempt(database, rubrics, attempt, actor);
+    const bool stored = result.outcome == RescoreOutcome::kRescored;
+    if (stored) training::refresh_progress(database, rubrics, attempt.record.trainee_id);
+    return web::RescoreReply{stored, result.message};
   };
   expect_positionals(args, 0, "no positional arguments");
   // Blocked before any thread starts, so every thread inherits the mask and only sigwait sees them.

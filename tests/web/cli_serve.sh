@@ -3,8 +3,8 @@
 # standard input), the server on 127.0.0.1 at a free port (port 0, read from its first line), a
 # browser-like login with curl's cookie jar, the role's landing page, SIGTERM ending it with exit 0;
 # usage errors exit 2 naming the option; an attempt trained by `lapknot train` shows its pictures
-# (rendered offscreen from the recording) and is rescored from the command line, audited.
-# Usage: cli_serve.sh LAPKNOT DATA WORKDIR
+# (rendered offscreen from the recording) and is rescored from the command line and from the
+# browser, each audited. Usage: cli_serve.sh LAPKNOT DATA WORKDIR
 set -eu
 lapknot=$1
 data=$2
@@ -27,6 +27,7 @@ grep -q "^review|1|NULL|command line (account .*) as Dr. Osler: override 55.0 re
 # scenes it names (../scenes/)
 mkdir curricula && ln -s "$data/scenes" scenes
 sed '0,/"version": 1/s//"version": 2/' "$data/curricula/fls-knot-tying.json" > curricula/v2.json
+sed '0,/"version": 1/s//"version": 3/' "$data/curricula/fls-knot-tying.json" > curricula/v3.json
 "$lapknot" rescore --curriculum curricula/v2.json --as "Dr. Osler" --db w.db > rescore.txt 2> /dev/null || fail "rescore: $(cat rescore.txt)"
 grep -q "^rescored 1 attempt(s)" rescore.txt || fail "rescore: $(cat rescore.txt)"
 sqlite3 w.db "SELECT action, attempt_id, quote(user_id), detail FROM audit_log WHERE action = 'rescore'" > audit.txt
@@ -65,7 +66,7 @@ LAPKNOT_LRS_AUTH=k:s "$lapknot" report xapi --cohort 2026 --lrs http://127.0.0.1
 set -e
 [ $code -eq 3 ] && grep -q "LRS http://127.0.0.1:1/xapi: POST statements: cannot reach it" err.txt || fail "no LRS: $code $(cat err.txt)"
 
-"$lapknot" serve --listen 127.0.0.1:0 --db w.db > serve.out 2>&1 &
+"$lapknot" serve --listen 127.0.0.1:0 --curriculum curricula/v3.json --db w.db > serve.out 2>&1 &
 pid=$!
 for i in $(seq 50); do grep -q "^lapknot serve: http://" serve.out && break; sleep 0.1; done
 url=$(sed -n 's|^lapknot serve: \(http://127.0.0.1:[0-9]*/\).*|\1|p' serve.out)
@@ -86,7 +87,19 @@ curl -s -b jar -o top.png -w '%{http_code} %{content_type}\n' "${url}attempts/1/
 grep -q "^200 image/png$" picture.txt || { kill $pid; fail "picture: $(cat picture.txt) $(head -c 300 top.png)"; }
 head -c 4 top.png | od -An -c | grep -q 'P   N   G' || { kill $pid; fail "not a PNG"; }
 [ -f w.db.pictures/attempt-1-side.png ] || { kill $pid; fail "pictures not kept"; }
+# the rescore form on the attempt page, posted with its CSRF token: the recording replayed under
+# rubric 3, stored and audited with the instructor; the same again is refused (409)
+grep -q "<form class='rescore' method='post' action='/attempts/1/rescore'>" attempt.html || { kill $pid; fail "no rescore form"; }
+csrf=$(sed -n "s|.*name='csrf' value='\([0-9a-f]*\)'.*|\1|p" attempt.html | head -n 1)
+curl -s -b jar -o /dev/null -w '%{http_code} %{redirect_url}\n' --data-urlencode "csrf=$csrf" "${url}attempts/1/rescore" > rescore.txt
+grep -q "^303 ${url}attempts/1\$" rescore.txt || { kill $pid; fail "browser rescore: $(cat rescore.txt)"; }
+sqlite3 w.db "SELECT group_concat(rubric_version) FROM attempt_scores WHERE attempt_id = 1;
+              SELECT u.name FROM audit_log l JOIN users u ON u.id = l.user_id
+              WHERE l.action = 'rescore' AND l.attempt_id = 1 AND l.detail LIKE 'from 127.0.0.1: rubric 2 -> 3, %'" > rescored.txt
+[ "$(cat rescored.txt | tr '\n' ' ')" = "2,3 halsted " ] || { kill $pid; fail "browser rescore not stored and audited: $(cat rescored.txt)"; }
+curl -s -b jar -o again.html -w '%{http_code}\n' --data-urlencode "csrf=$csrf" "${url}attempts/1/rescore" | grep -qx 409 \
+  && grep -q "scored under rubric 3 already" again.html || { kill $pid; fail "second rescore: $(cat again.html)"; }
 kill -TERM $pid
 wait $pid || fail "serve exited $? on SIGTERM"
-sqlite3 w.db "SELECT action FROM audit_log ORDER BY id" | tr '\n' ' ' | grep -q "user_add user_add review rescore login" || fail "audit"
+sqlite3 w.db "SELECT action FROM audit_log ORDER BY id" | tr '\n' ' ' | grep -q "user_add user_add review rescore login rescore" || fail "audit"
 echo ok

@@ -117,7 +117,7 @@ TEST_F(WebPagesTest, InstructorsAttemptPage) {
              {"Attempt 4: square-knot", "Metrics against the rubric's targets", "knot_slippage", "4.500", "&lt;= 2.000",
               "score zero if == 1.000</td><td class=\"fail\">no: zeroed", "All 2 metrics",
               "The knot: granny", "sense left", "Review this attempt", "respect for tissue", "knowledge of procedure",
-              "reason for the override", "name=\"csrf\""});
+              "reason for the override", "name=\"csrf\"", "Rescore this attempt", "rescore with the current rubric"});
   screenshot("halsted", path, "attempt", 1250);
 }
 
@@ -143,8 +143,10 @@ TEST_F(WebPagesTest, AdminsAuditLog) {
                          {"reason", "knot held under the security pull on video"}};
   for (int i = 1; i <= 7; ++i) review.emplace("osats_" + std::to_string(i), "3");
   ASSERT_EQ(client().Post("/attempts/4/review", halsted.headers(), review)->status, 303);
+  ASSERT_EQ(client().Post("/attempts/5/rescore", halsted.headers(), httplib::Params{{"csrf", halsted.csrf}})->status, 303);
   expect_all(dom("admin", "/audit"), {"Audit log", "user_add", "role instructor", "login", "review, OSATS 21/35, "
-                                      "override 62.0 (was 41.2), reason: knot held under the security pull on video"});
+                                      "override 62.0 (was 41.2), reason: knot held under the security pull on video",
+                                      "rescore", "from 127.0.0.1: rubric rubric-1 -&gt; rubric-2, score 85.0 -&gt; 65.0"});
   screenshot("admin", "/audit", "audit");
 }
 

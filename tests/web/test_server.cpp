@@ -1,5 +1,6 @@
 // lapknot serve over HTTP: logins, sessions, CSRF, the login limit, every role boundary (each
-// refused request changes nothing in the database), the review form's input errors, exports.
+// refused request changes nothing in the database), the review form's input errors, rescores,
+// exports.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -194,6 +195,60 @@ TEST_F(WebServerTest, AReviewWithAnOverrideAndItsReasonIsStoredAndAudited) {
   auto page = get(attempt_path(attempt->id), halsted);
   EXPECT_NE(page->body.find("the video shows the knot held"), std::string::npos);
   EXPECT_NE(page->body.find("88.5 fail (overridden)"), std::string::npos);
+}
+
+TEST_F(WebServerTest, AnInstructorRescoresAnAttemptOnceAndItIsAudited) {
+  const Login halsted = login("halsted");
+  const std::string path = attempt_path(ada_attempt_);
+  auto page = get(path, halsted);
+  EXPECT_NE(page->body.find("<form class='rescore' method='post' action='" + path + "/rescore'>"), std::string::npos)
+      << page->body;
+  auto result = post(path + "/rescore", halsted, {{"csrf", halsted.csrf}});
+  EXPECT_EQ(result->status, 303) << result->body;
+  EXPECT_EQ(result->get_header_value("Location"), path);
+  EXPECT_EQ(rescores_asked_, 1);
+  {
+    auto db = db::Database::open(database_path_, reader());
+    const auto attempt = db.get_attempt(ada_attempt_);
+    ASSERT_EQ(attempt->rescores.size(), 1u);
+    EXPECT_EQ(attempt->effective_rubric_version(), "rubric-2");
+    EXPECT_DOUBLE_EQ(attempt->effective_score(), 63.0);
+    EXPECT_DOUBLE_EQ(attempt->record.score, 83.0) << "the recorded score stays";
+    const auto audit = db.list_audit(ada_attempt_);
+    ASSERT_EQ(audit.size(), 1u);
+    EXPECT_EQ(audit[0].action, db::AuditAction::kRescore);
+    EXPECT_EQ(audit[0].user_name, "halsted");
+    EXPECT_EQ(audit[0].detail, "from 127.0.0.1: rubric rubric-1 -> rubric-2, score 83.0 -> 63.0, passed -> passed");
+  }
+  page = get(path, halsted);
+  EXPECT_NE(page->body.find("</td><td>63.0</td><td>yes</td><td>rubric-2</td>"), std::string::npos) << page->body;
+  EXPECT_NE(page->body.find("<td class='text'>rescore</td>"), std::string::npos) << "in the attempt's changes";
+  // The same rubric again: refused, by the program's rule, and nothing stored.
+  expect_refused_unchanged(409, [&] { return post(path + "/rescore", halsted, {{"csrf", halsted.csrf}}); },
+                           "a second rescore under the same rubric");
+  EXPECT_NE(post(path + "/rescore", halsted, {{"csrf", halsted.csrf}})->body.find("scored under rubric rubric-2 already"),
+            std::string::npos);
+}
+
+// A rescore is an instructor's, of their cohorts only, as a review is: directors and admins read.
+TEST_F(WebServerTest, ARescoreIsRefusedToWhoMayNotReviewAndWithoutItsCsrfToken) {
+  const Login halsted = login("halsted");
+  const std::string path = attempt_path(ada_attempt_) + "/rescore";
+  for (const char* user : {"ada", "osler", "director", "admin"}) {
+    const Login who = login(user);
+    expect_refused_unchanged(403, [&] { return post(path, who, {{"csrf", who.csrf}}); }, std::string(user) + " rescoring");
+    EXPECT_EQ(get(attempt_path(ada_attempt_), who)->body.find("class='rescore'"), std::string::npos)
+        << user << " was offered the rescore form";
+  }
+  expect_refused_unchanged(403, [&] { return post(attempt_path(other_cohort_attempt_) + "/rescore", halsted, {{"csrf", halsted.csrf}}); },
+                           "an instructor rescoring another cohort's attempt");
+  expect_refused_unchanged(403, [&] { return post(path, halsted, {}); }, "no CSRF token");
+  expect_refused_unchanged(403, [&] { return post(path, halsted, {{"csrf", std::string(64, '0')}}); }, "a wrong token");
+  expect_refused_unchanged(403, [&] { return client().Post(path.c_str(), httplib::Params{{"csrf", halsted.csrf}}); },
+                           "no session");
+  expect_refused_unchanged(404, [&] { return post("/attempts/999/rescore", halsted, {{"csrf", halsted.csrf}}); },
+                           "no such attempt");
+  EXPECT_EQ(rescores_asked_, 0) << "a refused request reached the rescore";
 }
 
 TEST_F(WebServerTest, BadReviewInputIsRefusedNamingTheFieldAndChangesNothing) {

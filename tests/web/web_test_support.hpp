@@ -1,12 +1,15 @@
 #pragma once
 // A real `lapknot serve` for each test: a fresh SQLite database with two cohorts (trainees, attempts
 // with the rubric's reasons and criteria, an instructor per cohort, a director and an admin), the
-// Server on 127.0.0.1 at an ephemeral port in a thread, and an HTTP client that logs in as a user
-// the way a browser does (the login form's cookie and token, then the session cookie).
+// Server on 127.0.0.1 at an ephemeral port in a thread (rescoring with a stand-in for the
+// program's), and an HTTP client that logs in as a user the way a browser does (the login form's
+// cookie and token, then the session cookie).
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <map>
 #include <regex>
@@ -57,6 +60,9 @@ class ServerTest : public ::testing::Test {
     ServerOptions options;
     options.database = database_path_;
     options.login_failures_allowed = 3;
+    options.attempt_rescore = [this](db::Database& database, const db::Attempt& attempt, const db::AuditActor& actor) {
+      return fake_rescore(database, attempt, actor);
+    };
     server_ = std::make_unique<Server>(options);
     port_ = server_->bind("127.0.0.1", 0);
     thread_ = std::thread([this] { server_->run(); });
@@ -108,6 +114,18 @@ class ServerTest : public ::testing::Test {
     }
     for (const auto& a : db.list_attempts()) state += std::to_string(a.id) + ":" + std::to_string(a.effective_score()) + " ";
     return state;
+  }
+
+  // The program replays and scores (rescore_cli.hpp, tested by cli.serve); here rubric-2 takes 20
+  // points off and passes from 50. A second rescore under it is refused, as the program's is.
+  RescoreReply fake_rescore(db::Database& database, const db::Attempt& attempt, const db::AuditActor& actor) {
+    ++rescores_asked_;
+    for (const auto& s : attempt.rescores) {
+      if (s.rubric_version == "rubric-2") return {false, "scored under rubric rubric-2 already"};
+    }
+    const double score = std::max(0.0, attempt.record.score - 20.0);
+    database.add_rescore(attempt.id, {"rubric-2", score, score >= 50.0, {{"reasons", nlohmann::json::array()}}, {}}, actor);
+    return {true, "rescored under rubric rubric-2"};
   }
 
   void populate() {
@@ -167,6 +185,7 @@ class ServerTest : public ::testing::Test {
   std::unique_ptr<Server> server_;
   std::thread thread_;
   int port_ = 0;
+  std::atomic<int> rescores_asked_{0};  // calls of fake_rescore (from the server's threads)
   db::Id ada_ = 0, bob_ = 0, cy_ = 0;
   db::Id ada_attempt_ = 0, bob_attempt_ = 0, other_cohort_attempt_ = 0;  // the last of each
 };

@@ -191,6 +191,16 @@ std::string review_form(const Viewer& viewer, db::Id attempt_id) {
   return out.str();
 }
 
+std::string rescore_form(const Viewer& viewer, db::Id attempt_id) {
+  std::ostringstream out;
+  out << "<h2>Rescore this attempt</h2><form class='rescore' method='post' action='/attempts/" << attempt_id
+      << "/rescore'>" << csrf_field(viewer)
+      << "<p class='meta'>Replays the recording and scores it under the exercise's rubric as the server's curriculum "
+         "has it now (once per rubric version). The scores above stay; the new one is added and becomes the "
+         "effective score unless an override applies.</p><button>rescore with the current rubric</button></form>";
+  return out.str();
+}
+
 std::string audit_table(const std::vector<db::AuditEntry>& entries) {
   std::ostringstream out;
   out << "<table id='audit'><tr><th>when (UTC)</th><th>user</th><th>action</th><th>attempt</th><th>detail</th></tr>";
@@ -368,7 +378,7 @@ std::string trainee(const Viewer& viewer, const db::TraineeSummary& summary, con
 
 std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::Attempt& a,
                     const std::vector<db::Review>& reviews, const std::vector<db::AuditEntry>& audit, bool can_review,
-                    bool pictures, const std::vector<ToolPath>& tool_paths, const std::string& message) {
+                    bool rescores, bool pictures, const std::vector<ToolPath>& tool_paths, const std::string& message) {
   const auto& r = a.record;
   std::ostringstream body;
   body << "<h1>Attempt " << a.id << ": " << html_escape(r.exercise_id) << "</h1>";
@@ -410,6 +420,7 @@ std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::
   body << "<details><summary>All " << r.metrics.size() << " metrics</summary>" << metrics_table(r.metrics)
        << "</details>" << reviews_section(reviews);
   if (can_review) body << review_form(viewer, a.id);
+  if (can_review && rescores) body << rescore_form(viewer, a.id);
   if (!audit.empty()) body << "<h2>Changes</h2>" << audit_table(audit);
   return document(&viewer, "attempt " + std::to_string(a.id), body.str());
 }
@@ -485,8 +496,8 @@ std::string cohort(const Viewer& viewer, const db::CohortReport& report, const s
 
 std::string audit(const Viewer& viewer, const std::vector<db::AuditEntry>& entries) {
   return document(&viewer, "audit log",
-                  "<h1>Audit log</h1><p class='meta'>Newest first: logins, refused logins, logouts, reviews and "
-                  "users added.</p>" + audit_table(entries));
+                  "<h1>Audit log</h1><p class='meta'>Newest first: logins, refused logins, logouts, reviews, rescores "
+                  "and users added.</p>" + audit_table(entries));
 }
 
 }  // namespace lapknot::web::pages

@@ -47,7 +47,7 @@ std::string error(const Viewer* viewer, int status, const std::string& message);
 std::string trainee(const Viewer& viewer, const db::TraineeSummary& summary, const std::vector<db::Attempt>& attempts);
 std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::Attempt& attempt,
                     const std::vector<db::Review>& reviews, const std::vector<db::AuditEntry>& audit, bool can_review,
-                    bool pictures, const std::vector<ToolPath>& tool_paths, const std::string& message);
+                    bool rescores, bool pictures, const std::vector<ToolPath>& tool_paths, const std::string& message);
 std::string review_queue(const Viewer& viewer, const std::vector<AttemptRow>& rows);
 std::string cohorts(const Viewer& viewer, const std::vector<CohortRow>& rows);
 std::string cohort(const Viewer& viewer, const db::CohortReport& report, const std::vector<MetricChart>& charts);

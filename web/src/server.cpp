@@ -364,6 +364,9 @@ struct Server::Impl {
     http.Post(R"(/attempts/(\d+)/review)", page([this](const httplib::Request& request, httplib::Response& response,
                                                        const Caller& who) { post_review(request, response, who); },
                                                 true));
+    http.Post(R"(/attempts/(\d+)/rescore)", page([this](const httplib::Request& request, httplib::Response& response,
+                                                        const Caller& who) { post_rescore(request, response, who); },
+                                                 true));
     http.Get(R"(/attempts/(\d+)/pictures/(top|side)\.png)",
              page([this](const httplib::Request& request, httplib::Response& response, const Caller& who) {
                attempt_picture(request, response, who);
@@ -448,7 +451,8 @@ struct Server::Impl {
       const bool staff = who.user.role != db::Role::kTrainee;
       page = pages::attempt(who.viewer(), trainee, attempt, database.reviews_for_attempt(attempt.id),
                             staff ? database.list_audit(attempt.id) : std::vector<db::AuditEntry>{},
-                            may_review(who.user, trainee), static_cast<bool>(options.attempt_pictures),
+                            may_review(who.user, trainee), static_cast<bool>(options.attempt_rescore),
+                            static_cast<bool>(options.attempt_pictures),
                             tool_paths(attempt), message);
     });
     html(response, page);
@@ -493,6 +497,18 @@ struct Server::Impl {
     const db::ReviewDef def = review_from_form(request, attempt.id, *who.user.instructor_id);
     database.add_review(def, db::AuditEvent{who.user.id, db::AuditAction::kReview, attempt.id,
                                             review_audit_detail(def, attempt)});
+    redirect(response, "/attempts/" + std::to_string(attempt.id));
+  }
+
+  // A rescore is an instructor's, as a review is (directors read, admins read the log).
+  void post_rescore(const httplib::Request& request, httplib::Response& response, const Caller& who) {
+    if (!options.attempt_rescore) throw Refusal{404, "this server does not rescore"};
+    const auto [attempt, trainee] = attempt_or_refuse(id_in_path(request), who.user);
+    if (!may_review(who.user, trainee)) {
+      throw Refusal{403, "only an instructor of cohort " + trainee.cohort + " rescores attempt " + std::to_string(attempt.id)};
+    }
+    const RescoreReply reply = options.attempt_rescore(database, attempt, {who.user.id, "from " + request.remote_addr});
+    if (!reply.stored) throw Refusal{409, reply.message};
     redirect(response, "/attempts/" + std::to_string(attempt.id));
   }
 

@@ -2,8 +2,8 @@
 // `lapknot serve`: the progress database in a browser, for the people who work with it.
 //   trainee     their exercises, attempts, scores with the rubric's reasons, learning curves;
 //   instructor  the attempts of their cohorts to review, an attempt's page (metrics against the
-//               rubric's targets, the knot's throws, reviews), OSATS annotation and an override
-//               with a reason;
+//               rubric's targets, the knot's throws, reviews), OSATS annotation, an override
+//               with a reason, and a rescore under the current rubric;
 //   director    every cohort: the proficiency matrix, score distributions, exports (CSV, JSON,
 //               xAPI, the printable HTML report);
 //   admin       all a director sees, and the audit log.
@@ -17,8 +17,8 @@
 // login name and per client address; past the limit a name or address is refused for the window
 // even with the right password. Authorisation is checked per request against the user read from
 // the database, so a role or cohort changed there applies at the next request. A refused request
-// changes nothing in the database; a login, a refused login, a logout and every review are
-// written to the audit log with who and when.
+// changes nothing in the database; a login, a refused login, a logout, every review and every
+// rescore are written to the audit log with who and when.
 #include <array>
 #include <chrono>
 #include <functional>
@@ -34,6 +34,12 @@ namespace lapknot::web {
 struct ToolPath {
   std::string instrument;                        // "left", "right"
   std::vector<std::array<double, 3>> points_mm;  // tip positions in the device frame (pivot at 0), in order
+};
+
+// What became of a rescore asked for from the browser.
+struct RescoreReply {
+  bool stored = false;
+  std::string message;  // the new score, or why there is none (e.g. scored under the current rubric already)
 };
 
 struct ServerOptions {
@@ -52,6 +58,12 @@ struct ServerOptions {
   // The instruments' tip paths of an attempt, read by the caller from its recording (this library
   // reads no recordings). Unset: attempt pages have none. Read at each page view.
   std::function<std::vector<ToolPath>(db::Database& database, const db::Attempt& attempt)> attempt_tool_paths;
+  // Rescores an attempt under its exercise's current rubric, made by the caller (the program
+  // replays the recording and scores it; this library does neither): stores the score with
+  // Database::add_rescore, audited as by `actor`, and refreshes progress. Unset: attempt pages offer
+  // no rescore. Runs in the request (a replay: seconds; other requests wait meanwhile).
+  std::function<RescoreReply(db::Database& database, const db::Attempt& attempt, const db::AuditActor& actor)>
+      attempt_rescore;
 };
 
 class Server {
