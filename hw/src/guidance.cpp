@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "lapknot/common/error.hpp"
+#include "safe_range.hpp"
 
 namespace lapknot::hw {
 
@@ -19,22 +20,12 @@ std::optional<GuidanceMode> guidance_mode_from_string(std::string_view text) {
   return std::nullopt;
 }
 
-namespace {
-void check_guidance_range(double value, double low, double high, const char* unit, const std::string& source,
-                 const std::string& field) {
-  if (std::isfinite(value) && value >= low && value <= high) return;
-  char text[160];
-  std::snprintf(text, sizeof text, "is %g; allowed: a number from %g to %g%s%s", value, low, high, *unit ? " " : "", unit);
-  throw InputError(source, field, text);
-}
-}  // namespace
-
 void validate_guidance_gains(const GuidanceGains& gains, const std::string& source, const std::string& field_prefix) {
-  check_guidance_range(gains.stiffness_N_per_m, 0, kGuidanceMaxStiffnessNPerM, "N/m", source, field_prefix + "stiffness_N_per_m");
-  check_guidance_range(gains.damping_Ns_per_m, 0, kGuidanceMaxDampingNsPerM, "N s/m", source, field_prefix + "damping_Ns_per_m");
-  check_guidance_range(gains.max_force_N, 0, kGuidanceMaxForceN, "N", source, field_prefix + "max_force_N");
-  check_guidance_range(gains.level, 0, 1, "", source, field_prefix + "level");
-  check_guidance_range(gains.look_ahead_s, kGuidanceMinLookAheadS, kGuidanceMaxLookAheadS, "s", source, field_prefix + "look_ahead_s");
+  detail::check_safe_range(gains.stiffness_N_per_m, 0, kGuidanceMaxStiffnessNPerM, "N/m", source, field_prefix + "stiffness_N_per_m");
+  detail::check_safe_range(gains.damping_Ns_per_m, 0, kGuidanceMaxDampingNsPerM, "N s/m", source, field_prefix + "damping_Ns_per_m");
+  detail::check_safe_range(gains.max_force_N, 0, kGuidanceMaxForceN, "N", source, field_prefix + "max_force_N");
+  detail::check_safe_range(gains.level, 0, 1, "", source, field_prefix + "level");
+  detail::check_safe_range(gains.look_ahead_s, kGuidanceMinLookAheadS, kGuidanceMaxLookAheadS, "s", source, field_prefix + "look_ahead_s");
 }
 
 ReferencePath reference_from_points(std::vector<Eigen::Vector3d> tip_D, double dt, std::string source) {
