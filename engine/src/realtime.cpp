@@ -47,6 +47,8 @@ struct RealtimeLoop::Instrument {
   hw::ForceCommand sent;
   hw::GuidanceField guidance;   // inactive without a reference path
   Vec3 previous_tip_D = Vec3::Zero();
+  hw::EventCues cues;           // with guidance only
+  int cue_held = -1;            // `held` as the cues last saw it (a grasp: from < 0 to a node)
 };
 
 std::vector<InstrumentMount> default_mounts() {
@@ -87,6 +89,7 @@ RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> moun
     inst.output = std::make_unique<hw::ForceOutput>(limits, options_.force);
     if (i < options_.guidance_paths.size() && options_.guidance_paths[i]) {
       inst.guidance = hw::GuidanceField(options_.guidance_paths[i], options_.guidance);
+      inst.cues = hw::EventCues(options_.cues, options_.tick);
     }
   }
   raw_samples_.resize(mounts.size());
@@ -115,6 +118,7 @@ const hw::ForceCommand& RealtimeLoop::force_sent(int i) const { return instrumen
 const hw::DeviceSample& RealtimeLoop::sample(int i) const { return instruments_[i].sample; }
 const InstrumentMount& RealtimeLoop::mount(int i) const { return instruments_[i].mount; }
 const hw::GuidanceField& RealtimeLoop::guidance(int i) const { return instruments_[i].guidance; }
+const hw::EventCues& RealtimeLoop::cues(int i) const { return instruments_[i].cues; }
 Vec3 RealtimeLoop::thread_force(int i) const { return instruments_[i].held != -1 ? instruments_[i].thread_force : Vec3::Zero(); }
 bool RealtimeLoop::has_device(int i) const { return instruments_[i].device != nullptr; }
 
@@ -316,6 +320,25 @@ void RealtimeLoop::add_guidance(Instrument& inst, bool fault, hw::ForceCommand& 
   inst.previous_tip_D = tip_D;
   const Vec3& cue = inst.guidance.update(tick_, tip_D, velocity_D, fault);
   if (cue.squaredNorm() > 0) desired.tip_force_D += cue;
+  // The event cues ride on the same path: a detent when the jaws close on the thread (not the
+  // needle), a buzz while the most loaded link nears the breaking load.
+  const bool grasped = inst.held >= 0 && inst.cue_held < 0;
+  inst.cue_held = inst.held;
+  const Vec3& event_cue =
+      inst.cues.update(grasped, tension_ratio(), inst.sample.direction_D, inst.guidance.gains().level, fault);
+  if (event_cue.squaredNorm() > 0) desired.tip_force_D += event_cue;
+}
+
+// The most loaded intact link's tension over the suture's breaking load (0 without one). Read
+// from the state only, after the step: the physics is the same with cues or without.
+double RealtimeLoop::tension_ratio() const {
+  const physics::ThreadModel& model = sim_->model();
+  if (!(model.breaking_load > 0)) return 0;
+  double highest = 0;
+  for (int link = 0; link < model.link_count(); ++link) {
+    if (state_.intact(link)) highest = std::max(highest, physics::link_tension(model, state_, link));
+  }
+  return highest / model.breaking_load;
 }
 
 void RealtimeLoop::pose_environment_instrument(Instrument& inst, int i, const Vec3& tip_velocity) {

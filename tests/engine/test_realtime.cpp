@@ -17,6 +17,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "lapknot/hw/cues.hpp"
 #include "lapknot/hw/guidance.hpp"
 #include "lapknot/hw/replay.hpp"
 #include "lapknot/hw/scripted.hpp"
@@ -299,7 +300,8 @@ TEST(RealtimeGuidance, TheHandFeelsTheCouplingForcePlusKTimesItsFiveMillimetreOf
     ASSERT_NEAR((cue - k * offset_D).norm(), 0.0, 1e-9) << plain.time();
     const Vec3 felt = cued.force_sent(0).tip_force_D;
     const Vec3 coupling = plain.force_sent(0).tip_force_D;
-    ASSERT_NEAR((felt - (coupling + cue)).norm(), 0.0, 1e-9) << plain.time();
+    // ... and the grasp's detent (hw/cues.hpp), its own term, tested below.
+    ASSERT_NEAR((felt - (coupling + cue + cued.cues(0).force_D())).norm(), 0.0, 1e-9) << plain.time();
     ++compared;
     if (!more) break;
   }
@@ -310,6 +312,45 @@ TEST(RealtimeGuidance, TheHandFeelsTheCouplingForcePlusKTimesItsFiveMillimetreOf
   EXPECT_EQ(cued.state_hash(), plain.state_hash());
   EXPECT_NEAR(cued.guidance(0).stats().mean_force_N(), k * 0.005, 1e-9);
   EXPECT_NEAR(cued.guidance(0).stats().deviation_max_m, 0.005, 1e-12);
+}
+
+// The event cues (issue 31) ride on the guidance's path. With a spring of zero gains the only cue
+// is the grasp's detent: it is felt from the grasp's tick, within its 0.5 N, gone after 40 ms, and
+// not at all without guidance; the thread never feels it.
+TEST(RealtimeGuidance, AGraspOfTheThreadIsFeltAsADetentOnlyUnderGuidance) {
+  const engine::Scene scene = hanging_scene();
+  hw::ScriptedDevice plain_device(hw::parse_trajectory(kLift, "lift"));
+  hw::ScriptedDevice guided_device(hw::parse_trajectory(kLift, "lift"));
+  engine::RealtimeLoop plain(scene, {mount_above_end()}, {&plain_device});
+  engine::RealtimeLoop cued(scene, {mount_above_end()}, {&guided_device}, guided(offset_reference(Vec3::Zero()), 0, 0));
+  std::int64_t first_cue_tick = -1, last_cue_tick = -1;
+  double peak = 0;
+  for (std::int64_t t = 0; plain.time() < 0.85; ++t) {
+    const bool more = plain.tick();
+    cued.tick();
+    const Vec3 cue = cued.cues(0).force_D();
+    ASSERT_EQ(plain.cues(0).force_D().norm(), 0.0) << "a cue without guidance, tick " << t;
+    ASSERT_EQ(cued.guidance(0).force_D().norm(), 0.0) << "the spring has no gains";
+    ASSERT_NEAR((cued.force_sent(0).tip_force_D - (plain.force_sent(0).tip_force_D + cue)).norm(), 0.0, 1e-9) << t;
+    if (cue.norm() > 0) {
+      if (first_cue_tick < 0) first_cue_tick = t;
+      last_cue_tick = t;
+      peak = std::max(peak, cue.norm());
+      // Along the shaft, towards the hand.
+      ASSERT_LT(cue.dot(cued.sample(0).direction_D), 0.0) << t;
+    }
+    if (!more) break;
+  }
+  ASSERT_FALSE(cued.events().empty());
+  ASSERT_EQ(cued.events().front().kind, hw::EventKind::grasp);
+  const auto grasp_tick = static_cast<std::int64_t>(cued.events().front().tick);
+  EXPECT_EQ(first_cue_tick, grasp_tick) << "felt on the grasp's own tick";
+  EXPECT_EQ(last_cue_tick, grasp_tick + 39) << "40 ms, then zero";
+  EXPECT_LE(peak, hw::CueGains{}.detent_N);
+  EXPECT_GT(peak, 0.99 * hw::CueGains{}.detent_N);
+  EXPECT_EQ(cued.cues(0).stats().detents, 1u);
+  EXPECT_EQ(cued.cues(0).stats().warnings, 0u) << "a lifted thread is nowhere near its breaking load";
+  EXPECT_EQ(cued.state_hash(), plain.state_hash()) << "the physics felt the cue";
 }
 
 TEST(RealtimeGuidance, TheSumIsClampedAtTheDeviceLimit) {

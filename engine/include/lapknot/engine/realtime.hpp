@@ -10,8 +10,9 @@
 //   step      the physics, as many steps as the scene's dt asks per tick (plus its own sub-steps)
 //   force out the coupling force in the device frame, shaped by ForceOutput (clamped to the device
 //             limits, rate-limited, ramped to zero on any fault), written to the device; with
-//             guidance, the cue towards the reference path is added before the shaping (the hand
-//             feels it, the physics never sees it)
+//             guidance, the cue towards the reference path and the event cues (a detent at a
+//             grasp of the thread, a buzz near its breaking load) are added before the shaping
+//             (the hand feels them, the physics never sees them)
 //   record    raw samples, statuses, the force sent and every event go to the recording
 //   publish   every few ticks a Snapshot for readers (viewer, tracker), without locks
 //
@@ -33,6 +34,7 @@
 #include "lapknot/physics/coupling.hpp"
 #include "lapknot/hw/device.hpp"
 #include "lapknot/hw/guard.hpp"
+#include "lapknot/hw/cues.hpp"
 #include "lapknot/hw/guidance.hpp"
 #include "lapknot/hw/recording.hpp"
 
@@ -88,6 +90,9 @@ struct LoopOptions {
   // shaped; never to the physics.
   std::vector<std::shared_ptr<const hw::ReferencePath>> guidance_paths;
   hw::GuidanceGains guidance;
+  // Event cues (hw/cues.hpp), for every instrument with guidance, scaled by its level: none
+  // without guidance (`--guidance off`) or with cues.enabled false.
+  hw::CueGains cues;
 };
 
 struct LoopEvent {
@@ -155,6 +160,8 @@ class RealtimeLoop {
   // The guidance cue this tick (device frame, before shaping; zero without guidance) and its
   // statistics (time under guidance, mean force, deviation from the reference).
   const hw::GuidanceField& guidance(int instrument) const;
+  // The event cue this tick (device frame, before shaping; zero without guidance) and its counts.
+  const hw::EventCues& cues(int instrument) const;
   bool has_device(int instrument) const;
   // A session-level event (scene identity, outcome, ...), recorded like the loop's own.
   void add_event(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
@@ -184,6 +191,7 @@ class RealtimeLoop {
   bool avulsion_seen_ = false;
   void tick_environment_instruments();
   void add_guidance(Instrument& inst, bool fault, hw::ForceCommand& desired);
+  double tension_ratio() const;
   void pose_environment_instrument(Instrument& inst, int index, const Vec3& tip_velocity);
   physics::ThreadState state_;
   std::vector<Instrument> instruments_;
