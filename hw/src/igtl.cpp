@@ -1,4 +1,5 @@
-// OpenIGTLink TRANSFORM/STATUS/STRING input over TCP (design in igtl.hpp).
+// OpenIGTLink input (TRANSFORM, POSITION, TDATA, STRING, SENSOR, STATUS) and force output (SENSOR)
+// over TCP (design in igtl.hpp).
 #include <lapknot/common/error.hpp>
 #include <lapknot/hw/igtl.hpp>
 
@@ -18,6 +19,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <string_view>
 
@@ -123,6 +125,69 @@ std::vector<unsigned char> encode_string(const std::string& device_name, const s
   return encode_message("STRING", device_name, body);
 }
 
+std::vector<unsigned char> encode_position(const std::string& device_name, const Eigen::Quaterniond& q_DT,
+                                           const Eigen::Vector3d& p_tip_D_mm, int quaternion_values) {
+  std::vector<unsigned char> body;
+  auto put_float = [&](double v) { put_be(body, std::bit_cast<std::uint32_t>(static_cast<float>(v)), 4); };
+  for (int k = 0; k < 3; ++k) put_float(p_tip_D_mm[k]);
+  // With 3 values the receiver takes w >= 0, so send the quaternion of that sign (same rotation).
+  const Eigen::Quaterniond q = quaternion_values == 3 && q_DT.w() < 0 ? Eigen::Quaterniond(-q_DT.coeffs()) : q_DT;
+  if (quaternion_values >= 3) {
+    put_float(q.x());
+    put_float(q.y());
+    put_float(q.z());
+  }
+  if (quaternion_values == 4) put_float(q.w());
+  return encode_message("POSITION", device_name, body);
+}
+
+std::vector<unsigned char> encode_tdata(const std::string& device_name, const std::vector<TrackingElement>& elements) {
+  std::vector<unsigned char> body;
+  auto put_float = [&](double v) { put_be(body, std::bit_cast<std::uint32_t>(static_cast<float>(v)), 4); };
+  for (const TrackingElement& e : elements) {
+    put_fixed_text(body, e.name, 20);
+    put_be(body, e.type, 1);
+    put_be(body, 0, 1);  // reserved
+    for (int column = 0; column < 3; ++column) {
+      for (int row = 0; row < 3; ++row) put_float(e.R_DT(row, column));
+    }
+    for (int k = 0; k < 3; ++k) put_float(e.p_tip_D_mm[k]);
+  }
+  return encode_message("TDATA", device_name, body);
+}
+
+std::vector<unsigned char> encode_sensor(const std::string& device_name, const std::vector<double>& values,
+                                         std::uint64_t unit) {
+  std::vector<unsigned char> body;
+  put_be(body, values.size(), 1);
+  put_be(body, 0, 1);  // status
+  put_be(body, unit, 8);
+  for (double v : values) put_be(body, std::bit_cast<std::uint64_t>(v), 8);
+  return encode_message("SENSOR", device_name, body);
+}
+
+bool decode_message(const std::vector<unsigned char>& bytes, DecodedMessage& message, std::size_t* used) {
+  if (bytes.size() < kHeaderBytes) return false;
+  const std::uint64_t body_size = get_be(bytes.data() + 42, 8);
+  if (bytes.size() - kHeaderBytes < body_size) return false;
+  message.type = std::string(fixed_text(bytes.data() + 2, 12));
+  message.device_name = std::string(fixed_text(bytes.data() + 14, 20));
+  message.body.assign(bytes.begin() + kHeaderBytes, bytes.begin() + kHeaderBytes + static_cast<long>(body_size));
+  message.crc_ok = crc64(message.body.data(), message.body.size()) == get_be(bytes.data() + 50, 8);
+  if (used != nullptr) *used = kHeaderBytes + static_cast<std::size_t>(body_size);
+  return true;
+}
+
+bool decode_sensor(const std::vector<unsigned char>& body, std::uint64_t& unit, std::vector<double>& values) {
+  if (body.size() < 10) return false;
+  const std::size_t count = body[0];
+  if (body.size() < 10 + 8 * count) return false;
+  unit = get_be(body.data() + 2, 8);
+  values.resize(count);
+  for (std::size_t i = 0; i < count; ++i) values[i] = std::bit_cast<double>(get_be(body.data() + 10 + 8 * i, 8));
+  return true;
+}
+
 }  // namespace igtl
 
 namespace {
@@ -172,9 +237,32 @@ bool content_of(const unsigned char* header, const unsigned char*& body, std::si
   return true;
 }
 
+// A device name into a char[20] field (+ NUL); longer names are cut, as on the wire.
+template <std::size_t N>
+void copy_name(std::string_view name, std::array<char, N>& out) {
+  out.fill('\0');
+  std::copy_n(name.data(), std::min(name.size(), N - 1), out.begin());
+}
+
+bool is_pose_type(std::string_view type) { return type == "TRANSFORM" || type == "POSITION" || type == "TDATA"; }
+
+constexpr std::size_t kTdataElementBytes = 70;  // name char[20], type u8, reserved u8, 12 float32
+
 }  // namespace
 
-IgtlDevice::IgtlDevice(IgtlConfig config) : config_(std::move(config)), buffer_(kBufferBytes) {}
+IgtlDevice::IgtlDevice(IgtlConfig config) : config_(std::move(config)), buffer_(kBufferBytes) {
+  copy_name(config_.device_name, followed_);
+  name_chosen_ = !config_.device_name.empty();
+  std::string force_name = config_.force_name;
+  if (force_name.empty()) {
+    force_name = config_.device_name.empty() ? std::string("lapknot") : config_.device_name;
+    force_name.append("-force");
+  }
+  copy_name(force_name, force_name_);
+  // The force message's fixed parts: header (its CRC filled per write), count 3, status 0, newton.
+  const auto message = igtl::encode_sensor(force_name_.data(), {0.0, 0.0, 0.0}, igtl::kUnitNewton);
+  std::copy(message.begin(), message.end(), force_message_.begin());
+}
 
 IgtlDevice::~IgtlDevice() { close(); }
 
@@ -220,6 +308,10 @@ bool IgtlDevice::start_connect() {
   buffered_ = 0;
   skip_bytes_ = 0;
   status_fault_ = false;  // a new connection is a new session of the bridge
+  connected_at_s_ = -1.0;
+  followed_seen_ = false;
+  name_fault_ = false;
+  force_pending_ = 0;
   if (::connect(socket_, reinterpret_cast<const sockaddr*>(&address_), address_length_) == 0) {
     state_ = State::connected;
     return true;
@@ -255,22 +347,68 @@ bool IgtlDevice::crc_ok(const unsigned char* header, const unsigned char* body, 
   return false;
 }
 
-void IgtlDevice::decode_transform(const unsigned char* header, const unsigned char* body, std::size_t body_size) {
-  if (!crc_ok(header, body, body_size) || !content_of(header, body, body_size) || body_size < 48) return;
-  Eigen::Matrix3d R;
-  Eigen::Vector3d p_mm;
-  for (int column = 0; column < 3; ++column) {
-    for (int row = 0; row < 3; ++row) R(row, column) = igtl::get_be_float(body + 4 * (3 * column + row));
+long IgtlDevice::pose_offset(std::string_view type, std::string_view name, const unsigned char* header,
+                             const unsigned char* body, std::size_t body_size) const {
+  if (!content_of(header, body, body_size)) return -1;
+  const std::string_view followed(followed_.data());
+  const bool named = followed.empty() || name == followed;
+  if (type == "TRANSFORM") return named && body_size >= 48 ? 0 : -1;
+  if (type == "POSITION") return named && body_size >= 12 ? 0 : -1;
+  // TDATA: the first element of a message of the followed name, else the element of that name.
+  if (body_size < kTdataElementBytes) return -1;
+  if (named) return 22;
+  for (std::size_t at = 0; at + kTdataElementBytes <= body_size; at += kTdataElementBytes) {
+    if (igtl::fixed_text(body + at, 20) == followed) return static_cast<long>(at + 22);
   }
-  for (int k = 0; k < 3; ++k) p_mm[k] = igtl::get_be_float(body + 36 + 4 * k);
-  // Non-finite values pass through on purpose: the guard reports them as not_finite.
-  const Eigen::Vector3d axis = R * kTrocarAxis_D;
-  const double norm = axis.norm();
-  current_.direction_D = norm > 0.0 ? Eigen::Vector3d(axis / norm) : axis;
-  current_.insertion_depth_m = 1e-3 * p_mm.dot(current_.direction_D);
-  current_.roll_rad = roll_from_rotation_D(R);
+  return -1;
+}
+
+void IgtlDevice::decode_pose(const unsigned char* header, const unsigned char* body, std::size_t body_size) {
+  const std::string_view type = igtl::fixed_text(header + 2, 12);
+  const std::string_view name = igtl::fixed_text(header + 14, 20);
+  const long offset = pose_offset(type, name, header, body, body_size);
+  if (!crc_ok(header, body, body_size) || !content_of(header, body, body_size) || offset < 0) return;
+  const unsigned char* pose = body + offset;
+  const std::size_t pose_bytes = body_size - static_cast<std::size_t>(offset);
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_mm;
+  bool have_rotation = true;
+  if (type == "POSITION") {
+    for (int k = 0; k < 3; ++k) p_mm[k] = igtl::get_be_float(pose + 4 * k);
+    if (pose_bytes >= 24) {
+      const double x = igtl::get_be_float(pose + 12), y = igtl::get_be_float(pose + 16), z = igtl::get_be_float(pose + 20);
+      const double w = pose_bytes >= 28 ? double(igtl::get_be_float(pose + 24)) : std::sqrt(std::max(0.0, 1.0 - x * x - y * y - z * z));
+      const Eigen::Quaterniond q(w, x, y, z);
+      const double norm = q.norm();
+      // A zero quaternion stays non-finite on purpose: the guard reports it as not_finite.
+      R = Eigen::Quaterniond(Eigen::Vector4d(q.coeffs() / norm)).toRotationMatrix();
+    } else {
+      have_rotation = false;
+    }
+  } else {
+    for (int column = 0; column < 3; ++column) {
+      for (int row = 0; row < 3; ++row) R(row, column) = igtl::get_be_float(pose + 4 * (3 * column + row));
+    }
+    for (int k = 0; k < 3; ++k) p_mm[k] = igtl::get_be_float(pose + 36 + 4 * k);
+    have_rotation = !(type == "TDATA" && pose[-2] == 3);  // a 3D element: only its tip is defined
+  }
+  if (have_rotation) {
+    // Non-finite values pass through on purpose: the guard reports them as not_finite.
+    const Eigen::Vector3d axis = R * kTrocarAxis_D;
+    const double norm = axis.norm();
+    current_.direction_D = norm > 0.0 ? Eigen::Vector3d(axis / norm) : axis;
+    current_.insertion_depth_m = 1e-3 * p_mm.dot(current_.direction_D);
+    current_.roll_rad = roll_from_rotation_D(R);
+  } else {
+    // The tip alone: with the pivot at D's origin the direction is the tip's; the roll is kept.
+    const double norm = p_mm.norm();
+    current_.direction_D = norm > 0.0 ? Eigen::Vector3d(p_mm / norm) : kTrocarAxis_D;
+    current_.insertion_depth_m = 1e-3 * norm;
+  }
   have_transform_ = true;
   new_sample_ = true;
+  followed_seen_ = true;
+  name_fault_ = false;
 }
 
 void IgtlDevice::decode_other(std::string_view type, const unsigned char* header, const unsigned char* body,
@@ -280,12 +418,114 @@ void IgtlDevice::decode_other(std::string_view type, const unsigned char* header
     const std::size_t length = std::min<std::size_t>(igtl::get_be(body + 2, 2), body_size - 4);
     apply_string_message({reinterpret_cast<const char*>(body + 4), length}, current_);
     new_sample_ = new_sample_ || have_transform_;
+  } else if (type == "SENSOR" && body_size >= 18 && body[0] >= 1) {
+    const double jaw = std::bit_cast<double>(igtl::get_be(body + 10, 8));
+    if (std::isfinite(jaw)) {
+      current_.jaw_opening = std::clamp(jaw, 0.0, 1.0);
+      new_sample_ = new_sample_ || have_transform_;
+    }
   } else if (type == "STATUS" && body_size >= 30) {
-    status_fault_ = igtl::get_be(body, 2) != 1;
+    const bool fault = igtl::get_be(body, 2) != 1;
     const std::size_t length = std::min(body_size - 30, status_message_.size() - 1);
-    std::fill(status_message_.begin(), status_message_.end(), '\0');
-    std::copy_n(body + 30, length, status_message_.begin());
+    std::array<char, 128> text{};
+    std::copy_n(body + 30, length, text.begin());
+    const bool changed = fault != status_fault_ || std::strcmp(text.data(), status_message_.data()) != 0;
+    status_fault_ = fault;
+    status_message_ = text;
+    if (changed) {
+      char line[240];
+      const std::string_view name = igtl::fixed_text(header + 14, 20);
+      if (fault) {
+        const std::string_view error_name = igtl::fixed_text(body + 10, 20);
+        std::snprintf(line, sizeof line, "igtl: STATUS from '%.*s': code %u (%.*s): %s", static_cast<int>(name.size()),
+                      name.data(), static_cast<unsigned>(igtl::get_be(body, 2)), static_cast<int>(error_name.size()),
+                      error_name.data(), text.data());
+      } else {
+        std::snprintf(line, sizeof line, "igtl: STATUS from '%.*s': OK%s%s", static_cast<int>(name.size()), name.data(),
+                      text[0] != '\0' ? ": " : "", text.data());
+      }
+      post_message(line);
+    }
   }
+}
+
+void IgtlDevice::post_message(const char* text) {
+  if (message_count_ == kMaxMessages) {
+    ++messages_lost_;
+    return;
+  }
+  auto& slot = messages_text_[(message_first_ + message_count_) % kMaxMessages];
+  std::snprintf(slot.data(), slot.size(), "%s", text);
+  ++message_count_;
+}
+
+bool IgtlDevice::take_message(std::string& text) {
+  if (message_count_ == 0) return false;
+  text = messages_text_[message_first_].data();
+  message_first_ = (message_first_ + 1) % kMaxMessages;
+  --message_count_;
+  return true;
+}
+
+std::vector<std::string> IgtlDevice::names_seen() const {
+  std::vector<std::string> names;
+  for (int i = 0; i < name_count_; ++i) names.emplace_back(names_[i].data());
+  return names;
+}
+
+// Remembers a device (or TDATA element) name; true if it is new.
+bool IgtlDevice::note_name(std::string_view name) {
+  for (int i = 0; i < name_count_; ++i) {
+    if (name == names_[i].data()) return false;
+  }
+  if (name_count_ == kMaxNames) return false;
+  copy_name(name, names_[name_count_++]);
+  return true;
+}
+
+// The names on the connection, and the other tools: when the followed name was not chosen, each
+// new device name is announced, since it is probably the other tool of a two-tool tracker.
+void IgtlDevice::note_names(std::string_view type, std::string_view name, const unsigned char* header,
+                            const unsigned char* body, std::size_t body_size) {
+  if (note_name(name) && !name_chosen_ && followed_[0] != '\0' && name != followed_.data()) {
+    char line[240];
+    std::snprintf(line, sizeof line, "igtl: ignoring device '%.*s' on the connection (following '%s'; choose with #NAME)",
+                  static_cast<int>(name.size()), name.data(), followed_.data());
+    post_message(line);
+  }
+  if (type != "TDATA" || !content_of(header, body, body_size)) return;
+  for (std::size_t at = 0; at + kTdataElementBytes <= body_size; at += kTdataElementBytes) {
+    note_name(igtl::fixed_text(body + at, 20));
+  }
+}
+
+// Without a chosen name, the first device name that sends a pose is the tool.
+void IgtlDevice::follow(std::string_view name) {
+  copy_name(name, followed_);
+  char line[240];
+  std::snprintf(line, sizeof line, "igtl: following device '%s', the first to send a pose (choose one with #NAME)",
+                followed_.data());
+  post_message(line);
+}
+
+void IgtlDevice::check_name_timeout(double t_now_s) {
+  if (!name_chosen_ || followed_seen_ || name_fault_ || connected_at_s_ < 0.0) return;
+  if (t_now_s - connected_at_s_ < config_.name_timeout_s) return;
+  const std::string_view followed(followed_.data());
+  char seen[200] = {0};
+  int others = 0;
+  for (int i = 0; i < name_count_; ++i) {
+    if (followed == names_[i].data()) continue;
+    const std::size_t at = std::strlen(seen);
+    std::snprintf(seen + at, sizeof seen - at, "%s'%s'", others > 0 ? ", " : "", names_[i].data());
+    ++others;
+  }
+  if (others == 0) return;  // nothing at all arrives: that is a stale device, not a wrong name
+  name_fault_ = true;
+  char line[240];
+  std::snprintf(line, sizeof line, "igtl: no pose from device '%s' within %g s; names seen on the connection: %s",
+                followed_.data(), config_.name_timeout_s, seen);
+  post_message(line);
 }
 
 bool IgtlDevice::receive() {
@@ -303,7 +543,7 @@ bool IgtlDevice::frame_messages() {
   std::size_t at = 0;
   const unsigned char* newest_transform = nullptr;
   std::size_t newest_transform_body = 0;
-  // One decode is kept for the newest TRANSFORM; STRING and STATUS are decoded in order with the
+  // One decode is kept for the newest pose; STRING, SENSOR and STATUS are decoded in order with the
   // rest, and past the budget the remaining messages wait in the buffer for the next read().
   while (work_.messages_decoded < igtl::kMaxDecodedPerRead - 1) {
     if (skip_bytes_ > 0) {
@@ -334,17 +574,22 @@ bool IgtlDevice::frame_messages() {
     at += igtl::kHeaderBytes + static_cast<std::size_t>(body_size);
     const std::string_view type = igtl::fixed_text(header + 2, 12);
     const std::string_view name = igtl::fixed_text(header + 14, 20);
-    if (!config_.device_name.empty() && name != config_.device_name) continue;
-    if (type == "TRANSFORM") {
+    const unsigned char* body = header + igtl::kHeaderBytes;
+    const auto body_bytes = static_cast<std::size_t>(body_size);
+    note_names(type, name, header, body, body_bytes);
+    if (is_pose_type(type)) {
+      if (followed_[0] == '\0') follow(name);
+      if (pose_offset(type, name, header, body, body_bytes) < 0) continue;
       if (newest_transform != nullptr) ++stale_transforms_;
       newest_transform = header;
-      newest_transform_body = static_cast<std::size_t>(body_size);
-    } else if (type == "STRING" || type == "STATUS") {
-      decode_other(type, header, header + igtl::kHeaderBytes, static_cast<std::size_t>(body_size));
+      newest_transform_body = body_bytes;
+    } else if ((type == "STRING" || type == "STATUS" || type == "SENSOR") &&
+               (followed_[0] == '\0' || name == followed_.data())) {
+      decode_other(type, header, body, body_bytes);
     }
   }
   if (newest_transform != nullptr) {
-    decode_transform(newest_transform, newest_transform + igtl::kHeaderBytes, newest_transform_body);
+    decode_pose(newest_transform, newest_transform + igtl::kHeaderBytes, newest_transform_body);
   }
   // Keep the partial rest (and what the budget left) at the front.
   std::memmove(buffer_.data(), buffer_.data() + at, buffered_ - at);
@@ -373,11 +618,13 @@ ReadStatus IgtlDevice::read(double t_now_s, DeviceSample& sample) {
     state_ = State::connected;
   }
 
+  if (connected_at_s_ < 0.0) connected_at_s_ = t_now_s;
   new_sample_ = false;
   crc_error_this_read_ = false;
   // Messages already received are framed even when the peer has gone since.
   const bool peer_there = receive();
   const bool stream_ok = frame_messages();
+  check_name_timeout(t_now_s);
 
   if (new_sample_) {
     current_.timestamp_s = t_now_s;  // the session clock: device clocks are not ours
@@ -387,10 +634,41 @@ ReadStatus IgtlDevice::read(double t_now_s, DeviceSample& sample) {
     last_attempt_s_ = t_now_s;
     return ReadStatus::disconnected;
   }
-  if (status_fault_ || crc_error_this_read_) return ReadStatus::fault;
+  if (status_fault_ || crc_error_this_read_ || name_fault_) return ReadStatus::fault;
   if (!new_sample_) return ReadStatus::no_data;
   sample = current_;
   return ReadStatus::ok;
+}
+
+void IgtlDevice::write(const ForceCommand& command) {
+  if (state_ != State::connected) return;
+  if (force_pending_ > 0 && !flush_force()) return;
+  if (force_pending_ > 0) {  // the socket has not taken the last one yet: this force is dropped
+    ++forces_dropped_;
+    return;
+  }
+  unsigned char* body = force_message_.data() + igtl::kHeaderBytes;
+  for (int k = 0; k < 3; ++k) {
+    const std::uint64_t bits = std::bit_cast<std::uint64_t>(command.tip_force_D[k]);
+    for (int i = 0; i < 8; ++i) body[10 + 8 * k + i] = static_cast<unsigned char>(bits >> (8 * (7 - i)));
+  }
+  const std::uint64_t crc = igtl::crc64(body, force_message_.size() - igtl::kHeaderBytes);
+  for (int i = 0; i < 8; ++i) force_message_[50 + i] = static_cast<unsigned char>(crc >> (8 * (7 - i)));
+  force_pending_ = force_message_.size();
+  flush_force();
+}
+
+bool IgtlDevice::flush_force() {
+  const std::size_t at = force_message_.size() - force_pending_;
+  const ssize_t sent = ::send(socket_, force_message_.data() + at, force_pending_, MSG_DONTWAIT | MSG_NOSIGNAL);
+  if (sent > 0) {
+    force_pending_ -= static_cast<std::size_t>(sent);
+    forces_sent_ += force_pending_ == 0;
+    return true;
+  }
+  if (sent < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return true;
+  drop_connection();  // the peer has gone; read() reports it and reconnects
+  return false;
 }
 
 }  // namespace lapknot::hw

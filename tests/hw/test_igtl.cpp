@@ -59,6 +59,21 @@ class LoopbackServer {
     if (client_ >= 0) ::close(client_);
     client_ = -1;
   }
+  // Receives exactly `size` bytes, or fewer if kTimeout passes first.
+  std::vector<unsigned char> receive(std::size_t size) {
+    std::vector<unsigned char> bytes(size);
+    std::size_t got = 0;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(kTimeout);
+    while (got < size && std::chrono::steady_clock::now() < deadline) {
+      pollfd waiting{client_, POLLIN, 10};
+      if (poll(&waiting, 1, 10) <= 0) continue;
+      const ssize_t n = ::recv(client_, bytes.data() + got, size - got, 0);
+      if (n <= 0) break;
+      got += static_cast<std::size_t>(n);
+    }
+    bytes.resize(got);
+    return bytes;
+  }
   void send(const std::vector<unsigned char>& bytes) {
     std::size_t sent = 0;
     while (sent < bytes.size()) {
@@ -117,6 +132,29 @@ class IgtlConnected : public ::testing::Test {
   LoopbackServer server;
   IgtlDevice device{config_for(server)};
 };
+
+// The same, with the tool chosen by name: "Left".
+class IgtlNamed : public ::testing::Test {
+ protected:
+  static IgtlConfig named(const LoopbackServer& server) {
+    IgtlConfig config = config_for(server);
+    config.device_name = "Left";
+    config.name_timeout_s = 0.05;
+    return config;
+  }
+  void SetUp() override {
+    device.open();
+    ASSERT_TRUE(server.accept_client());
+  }
+  LoopbackServer server;
+  IgtlDevice device{named(server)};
+};
+
+std::vector<std::string> messages_of(IgtlDevice& device) {
+  std::vector<std::string> out;
+  for (std::string text; device.take_message(text);) out.push_back(text);
+  return out;
+}
 
 TEST(IgtlCrc64, MatchesTheEcma182CheckValues) {
   // CRC-64/ECMA-182 check value (CRC catalogue) and OpenIGTLink's "abc" vector; empty body -> 0.
@@ -369,6 +407,183 @@ TEST(IgtlDevice, FiltersByDeviceNameAndSkipsOtherTypesAndVersion2Headers) {
   ASSERT_EQ(status, ReadStatus::ok);
   EXPECT_NEAR(sample.insertion_depth_m, 0.17, 1e-6);
   EXPECT_NEAR(sample.roll_rad, 0.3, 1e-5);
+}
+
+// Issue 26: a tracker sends two tools on one connection. With #Left the Right tool's transforms are
+// skipped: every sample served is Left's, so nothing reads as a jump between the two.
+TEST_F(IgtlNamed, TwoToolsInterleavedOnOneConnectionServeOnlyTheChosenOne) {
+  DeviceSample sample;
+  int served = 0;
+  for (int i = 0; i < 50; ++i) {
+    server.send(concat({transform_for(0.10 + 1e-4 * i, 0.0, "Left"), transform_for(0.20, 1.0, "Right")}));
+    std::this_thread::sleep_for(std::chrono::microseconds(300));
+    const ReadStatus status = device.read(now_s(), sample);
+    ASSERT_NE(status, ReadStatus::fault);
+    if (status == ReadStatus::ok) {
+      ++served;
+      ASSERT_NEAR(sample.insertion_depth_m, 0.10 + 1e-4 * i, 1e-4) << "a Right transform was served at " << i;
+      ASSERT_NEAR(sample.roll_rad, 0.0, 1e-5);
+    }
+  }
+  EXPECT_GT(served, 0);
+  EXPECT_EQ(device.names_seen(), (std::vector<std::string>{"Left", "Right"}));
+  EXPECT_EQ(device.followed_name(), "Left");
+}
+
+// Without a name the first tool that sends a pose is followed, and the other is announced.
+TEST_F(IgtlConnected, WithoutANameTheFirstToolIsFollowedAndTheOtherAnnounced) {
+  DeviceSample sample;
+  server.send(transform_for(0.11, 0.0, "Left"));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  server.send(concat({transform_for(0.25, 0.5, "Right"), transform_for(0.12, 0.0, "Left")}));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.12, 1e-6);
+  server.send(transform_for(0.26, 0.5, "Right"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(device.read(now_s(), sample), ReadStatus::no_data);
+  EXPECT_EQ(device.followed_name(), "Left");
+  const auto messages = messages_of(device);
+  ASSERT_EQ(messages.size(), 2u);
+  EXPECT_NE(messages[0].find("following device 'Left'"), std::string::npos) << messages[0];
+  EXPECT_NE(messages[1].find("ignoring device 'Right'"), std::string::npos) << messages[1];
+}
+
+// A wrong name: only other tools' poses arrive. After name_timeout_s read() returns fault and one
+// message lists the names seen; the chosen tool's first pose clears it.
+TEST_F(IgtlNamed, ANameNobodySendsIsAFaultThatListsTheNamesSeen) {
+  DeviceSample sample;
+  const double start = now_s();
+  ReadStatus status = ReadStatus::no_data;
+  while (status != ReadStatus::fault && now_s() < start + kTimeout) {
+    server.send(concat({transform_for(0.2, 0.0, "Right"), igtl::encode_tdata("Tracker", {{"Probe", {}, {}, 2}})}));
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    status = device.read(now_s(), sample);
+    if (now_s() < start + 0.04) {
+      ASSERT_NE(status, ReadStatus::fault) << "before the timeout";
+    }
+  }
+  ASSERT_EQ(status, ReadStatus::fault);
+  EXPECT_GE(now_s() - start, 0.05);
+  const auto messages = messages_of(device);
+  ASSERT_EQ(messages.size(), 1u);
+  EXPECT_NE(messages[0].find("no pose from device 'Left' within 0.05 s"), std::string::npos) << messages[0];
+  EXPECT_NE(messages[0].find("'Right', 'Tracker', 'Probe'"), std::string::npos) << messages[0];
+  server.send(transform_for(0.13, 0.0, "Left"));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.13, 1e-6);
+  EXPECT_TRUE(messages_of(device).empty()) << "the fault is announced once";
+}
+
+// POSITION with 4, 3 and no quaternion values, and TDATA (the named element, or the first of a
+// message of that name) give the same sample as the TRANSFORM of that pose.
+TEST_F(IgtlNamed, PositionAndTrackingDataGiveTheTransformsPose) {
+  const Eigen::Vector3d direction = direction_from_pitch_yaw(0.2, -0.1);
+  const Eigen::Matrix3d R = tool_rotation_D(direction, -0.7);
+  const Eigen::Vector3d p_mm = 140.0 * direction;
+  DeviceSample expected, sample;
+  server.send(igtl::encode_transform("Left", R, p_mm));
+  ASSERT_EQ(read_until(device, expected, {ReadStatus::ok}), ReadStatus::ok);
+  const auto same_pose = [&](const DeviceSample& s, bool with_roll) {
+    EXPECT_NEAR(s.insertion_depth_m, expected.insertion_depth_m, 1e-6);
+    EXPECT_LT((s.direction_D - expected.direction_D).norm(), 1e-6);
+    if (with_roll) {
+      EXPECT_NEAR(s.roll_rad, expected.roll_rad, 1e-5);
+    }
+  };
+  const Eigen::Quaterniond q(R);
+  for (int values : {4, 3}) {
+    for (const Eigen::Quaterniond& sign : {q, Eigen::Quaterniond(-q.coeffs())}) {
+      sample = {};
+      server.send(igtl::encode_position("Left", sign, p_mm, values));
+      ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+      SCOPED_TRACE("POSITION with " + std::to_string(values) + " quaternion values");
+      same_pose(sample, true);
+    }
+  }
+  sample.roll_rad = 0.3;  // a position alone keeps the roll
+  server.send(igtl::encode_position("Left", q, p_mm, 0));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  same_pose(sample, false);
+  EXPECT_NEAR(sample.roll_rad, expected.roll_rad, 1e-5) << "the device's last roll, not the argument's";
+
+  const igtl::TrackingElement left{"Left", R, p_mm, 2}, other{"Right", Eigen::Matrix3d::Identity(), {0, 0, -50}, 2};
+  server.send(igtl::encode_tdata("Tracker", {other, left}));
+  sample = {};
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  same_pose(sample, true);
+  server.send(igtl::encode_tdata("Tracker", {other}));  // no Left in it
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(device.read(now_s(), sample), ReadStatus::no_data);
+  server.send(igtl::encode_tdata("Left", {{"Tip", R, p_mm, 2}, other}));  // the message's name: its first element
+  sample = {};
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  same_pose(sample, true);
+}
+
+TEST_F(IgtlNamed, JawFromTheFirstValueOfASensorMessage) {
+  DeviceSample sample;
+  server.send(concat({transform_for(0.12, 0.0, "Left"), igtl::encode_sensor("Left", {0.375, 9.0}),
+                      igtl::encode_sensor("Right", {0.9})}));
+  const double deadline = now_s() + kTimeout;
+  while (sample.jaw_opening != 0.375 && now_s() < deadline) device.read(now_s(), sample);
+  EXPECT_EQ(sample.jaw_opening, 0.375);
+  server.send(concat({igtl::encode_sensor("Left", {1.7}), transform_for(0.12, 0.0, "Left")}));
+  while (sample.jaw_opening != 1.0 && now_s() < deadline) device.read(now_s(), sample);
+  EXPECT_EQ(sample.jaw_opening, 1.0) << "clamped to [0, 1]";
+}
+
+// A tracker's STATUS ("marker occluded") is a message for the session, once per change.
+TEST_F(IgtlNamed, StatusTextIsAMessage) {
+  DeviceSample sample;
+  server.send(concat({transform_for(0.12, 0.0, "Left"), igtl::encode_status("Left", 13, "marker occluded"),
+                      igtl::encode_status("Left", 13, "marker occluded"), igtl::encode_status("Right", 13, "not ours")}));
+  EXPECT_EQ(read_until(device, sample, {ReadStatus::fault}), ReadStatus::fault);
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  device.read(now_s(), sample);
+  server.send(igtl::encode_status("Left", 1, ""));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::no_data}), ReadStatus::no_data);
+  EXPECT_EQ(messages_of(device), (std::vector<std::string>{"igtl: STATUS from 'Left': code 13 (ERROR): marker occluded",
+                                                           "igtl: STATUS from 'Left': OK"}));
+}
+
+// write() sends a SENSOR "Left-force": three float64, the tip force in N, unit newton.
+TEST_F(IgtlNamed, WriteSendsTheForceAsASensorMessage) {
+  EXPECT_EQ(device.force_name(), "Left-force");
+  ForceCommand command;
+  command.tip_force_D = Eigen::Vector3d(1.25, -0.5, 3e-3);
+  device.write(command);
+  command.tip_force_D = Eigen::Vector3d(0.0, 2.0, -4.0);
+  device.write(command);
+  const auto bytes = server.receive(2 * (58 + 10 + 24));
+  ASSERT_EQ(bytes.size(), 2u * (58 + 10 + 24));
+  std::size_t used = 0;
+  igtl::DecodedMessage message;
+  ASSERT_TRUE(igtl::decode_message(bytes, message, &used));
+  EXPECT_EQ(message.type, "SENSOR");
+  EXPECT_EQ(message.device_name, "Left-force");
+  EXPECT_TRUE(message.crc_ok);
+  std::uint64_t unit = 0;
+  std::vector<double> values;
+  ASSERT_TRUE(igtl::decode_sensor(message.body, unit, values));
+  EXPECT_EQ(unit, igtl::kUnitNewton);
+  EXPECT_EQ(values, (std::vector<double>{1.25, -0.5, 3e-3}));
+  ASSERT_TRUE(igtl::decode_message({bytes.begin() + static_cast<long>(used), bytes.end()}, message));
+  EXPECT_TRUE(message.crc_ok);
+  ASSERT_TRUE(igtl::decode_sensor(message.body, unit, values));
+  EXPECT_EQ(values, (std::vector<double>{0.0, 2.0, -4.0}));
+  EXPECT_EQ(device.forces_sent(), 2u);
+}
+
+TEST_F(IgtlNamed, WritingDoesNotAllocate) {
+  ForceCommand command;
+  test::count_allocations(true);
+  for (int i = 0; i < 100; ++i) {
+    command.tip_force_D.x() = 0.01 * i;
+    device.write(command);
+  }
+  test::count_allocations(false);
+  EXPECT_EQ(test::allocation_count(), 0);
+  EXPECT_EQ(server.receive(100 * 92).size(), 100u * 92u);
 }
 
 TEST(IgtlDevice, OpenFailsClearlyWhenNobodyListens) {

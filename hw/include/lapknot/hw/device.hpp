@@ -80,6 +80,13 @@ class InstrumentDevice {
   virtual std::string_view kind() const = 0;  // "scripted", "replay", "igtl", "xitact"
   virtual const DeviceLimits& limits() const = 0;
   virtual void close() = 0;
+  // A message the device has for the person running the session (a tracker's STATUS text, a tool
+  // name nobody sends): true with the text while there is one. The loop records each as an event
+  // (EventKind::custom, kDeviceMessageEvent). Called after read(); rare, so it may allocate.
+  virtual bool take_message(std::string& text) {
+    (void)text;
+    return false;
+  }
 };
 
 // Builds a device from a spec:

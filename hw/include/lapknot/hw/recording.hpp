@@ -58,6 +58,8 @@ enum class EventKind : std::uint8_t {
 std::string_view to_string(EventKind kind);
 
 inline constexpr std::uint8_t kNoInstrument = 0xFF;
+// The code of a custom event that carries a device's message (InstrumentDevice::take_message).
+inline constexpr std::uint32_t kDeviceMessageEvent = 20;
 
 struct RecordedEvent {
   std::uint64_t tick = 0;
