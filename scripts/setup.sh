@@ -14,6 +14,8 @@ packages=(
   xvfb xauth
   # lapknot serve: the HTTP server, password hashing (Argon2id); headless Chromium for its page tests
   libcpp-httplib-dev libsodium-dev chromium
+  # the OpenIGTLink tests' peer (tests/hw/igtl_peer): a tracker and a bridge built on the reference library
+  libopenigtlink-dev
 )
 
 missing=()

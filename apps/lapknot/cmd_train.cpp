@@ -128,7 +128,7 @@ const Registrar registrar({"train", "run a trainee's next open exercise and stor
                                        "cutoff). It also ends when every device's stream ends, or on SIGINT (Ctrl-C) or SIGTERM: the\n"
                                        "force is ramped to zero, the recording closed and the attempt stored as incomplete (score 0,\n"
                                        "\"ended by the trainee (SIGINT) at T s\"); --discard-on-interrupt stores nothing and removes\n"
-                                       "the recording. A live device (igtl:, xitact:) needs --realtime.\n"
+                                       "the recording. A live device (igtl:, igtl-listen:, xitact:) needs --realtime.\n"
                                        "Progress (each second of the session) goes to stderr; --quiet leaves it out.\n") +
                                kDbOptionHelp,
                            train_command});

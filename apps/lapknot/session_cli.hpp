@@ -38,7 +38,7 @@ inline void refuse_unpaced_live_devices(const std::array<std::string, 2>& device
   const std::array<const char*, 2> options = {"--left", "--right"};
   for (std::size_t i = 0; i < devices.size(); ++i) {
     const std::string& spec = devices[i];
-    if (spec.rfind("igtl:", 0) == 0 || spec.rfind("xitact:", 0) == 0) {
+    if (spec.rfind("igtl:", 0) == 0 || spec.rfind("igtl-listen:", 0) == 0 || spec.rfind("xitact:", 0) == 0) {
       throw InputError("command line", options[i],
                        "'" + spec + "' is a live device: add --realtime, so that the session runs at the pace of the hand "
                                     "(unpaced, the loop would read it as fast as it runs)");

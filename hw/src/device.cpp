@@ -50,7 +50,7 @@ std::string_view to_string(ReadStatus status) {
 namespace {
 
 constexpr std::string_view kSpecHelp =
-    "expected scripted:PATH, replay:PATH[#STREAM], igtl:HOST:PORT[#NAME] or xitact:N";
+    "expected scripted:PATH, replay:PATH[#STREAM], igtl:HOST:PORT[#NAME], igtl-listen:[HOST:]PORT[#NAME] or xitact:N";
 
 // Splits "PATH#FRAGMENT" at the last '#' when the fragment looks like a name (no '/').
 std::pair<std::string, std::string> split_fragment(const std::string& text) {
@@ -90,15 +90,23 @@ std::unique_ptr<InstrumentDevice> make_device(const std::string& spec, const std
     auto [path, stream] = split_fragment(rest);
     return std::make_unique<ReplayDevice>(path, stream.empty() ? instrument : stream, field);
   }
-  if (kind == "igtl") {
+  if (kind == "igtl" || kind == "igtl-listen") {
     auto [address, name] = split_fragment(rest);
+    const bool listen = kind == "igtl-listen";
     const auto port_colon = address.rfind(':');
-    if (port_colon == std::string::npos || port_colon == 0) {
-      throw InputError("command line", field, "igtl device '" + spec + "' needs HOST:PORT, e.g. igtl:127.0.0.1:18944");
+    if ((port_colon == std::string::npos && !listen) || port_colon == 0) {
+      throw InputError("command line", field,
+                       listen ? "igtl-listen device '" + spec + "' needs [HOST:]PORT, e.g. igtl-listen:18944"
+                              : "igtl device '" + spec + "' needs HOST:PORT, e.g. igtl:127.0.0.1:18944");
     }
     IgtlConfig config;
-    config.host = address.substr(0, port_colon);
-    config.port = parse_int(address.substr(port_colon + 1), field, "igtl port", 1, 65535);
+    config.listen = listen;
+    // A server listens on every interface unless told otherwise, and gives the person starting
+    // the tracker 30 s to connect it.
+    config.host = port_colon == std::string::npos ? std::string("0.0.0.0") : address.substr(0, port_colon);
+    config.port = parse_int(port_colon == std::string::npos ? address : address.substr(port_colon + 1), field,
+                            "igtl port", 1, 65535);
+    if (listen) config.connect_timeout_s = 30.0;
     config.device_name = name;
     return std::make_unique<IgtlDevice>(config);
   }

@@ -266,12 +266,17 @@ IgtlDevice::IgtlDevice(IgtlConfig config) : config_(std::move(config)), buffer_(
 
 IgtlDevice::~IgtlDevice() { close(); }
 
-std::string IgtlDevice::source() const { return "igtl:" + config_.host + ":" + std::to_string(config_.port); }
+std::string IgtlDevice::source() const {
+  std::string text = config_.listen ? "igtl-listen:" : "igtl:";
+  text.append(config_.host).append(":").append(std::to_string(config_.port));
+  return text;
+}
 
 void IgtlDevice::open() {
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = config_.listen ? AI_PASSIVE : 0;
   addrinfo* found = nullptr;
   const std::string port = std::to_string(config_.port);
   if (const int rc = getaddrinfo(config_.host.c_str(), port.c_str(), &hints, &found); rc != 0 || found == nullptr) {
@@ -280,6 +285,10 @@ void IgtlDevice::open() {
   std::memcpy(&address_, found->ai_addr, found->ai_addrlen);
   address_length_ = static_cast<unsigned>(found->ai_addrlen);
   freeaddrinfo(found);
+  if (config_.listen) {
+    open_listener();
+    return;
+  }
 
   if (!start_connect()) throw InputError(source(), "connect", std::string("cannot connect: ") + std::strerror(errno));
   if (state_ == State::connecting) {
@@ -297,12 +306,40 @@ void IgtlDevice::open() {
   }
 }
 
-bool IgtlDevice::start_connect() {
-  socket_ = ::socket(address_.ss_family, SOCK_STREAM, 0);
-  if (socket_ < 0 || !set_non_blocking(socket_)) {
-    drop_connection();
-    return false;
+// Server mode: listen on the port, and wait up to connect_timeout_s for the first peer, so that a
+// session does not start with nobody on the other end.
+void IgtlDevice::open_listener() {
+  listener_ = ::socket(address_.ss_family, SOCK_STREAM, 0);
+  const int one = 1;
+  if (listener_ < 0 || setsockopt(listener_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) != 0 ||
+      ::bind(listener_, reinterpret_cast<const sockaddr*>(&address_), address_length_) != 0 || ::listen(listener_, 1) != 0 ||
+      !set_non_blocking(listener_)) {
+    const int saved = errno;
+    close();
+    throw InputError(source(), "listen", std::string("cannot listen: ") + std::strerror(saved));
   }
+  pollfd waiting{listener_, POLLIN, 0};
+  if (poll(&waiting, 1, static_cast<int>(config_.connect_timeout_s * 1000)) <= 0 || !accept_peer()) {
+    close();
+    char seconds[32];
+    std::snprintf(seconds, sizeof seconds, "%g", config_.connect_timeout_s);
+    std::string text = "no peer connected within ";
+    text.append(seconds).append(" s");
+    throw InputError(source(), "listen", text);
+  }
+}
+
+bool IgtlDevice::accept_peer() {
+  const int peer = ::accept4(listener_, nullptr, nullptr, SOCK_NONBLOCK);
+  if (peer < 0) return false;
+  socket_ = peer;
+  begin_connection();
+  state_ = State::connected;
+  return true;
+}
+
+// What a new connection starts with, either way round.
+void IgtlDevice::begin_connection() {
   const int one = 1;
   setsockopt(socket_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // small messages at 1 kHz
   buffered_ = 0;
@@ -312,6 +349,15 @@ bool IgtlDevice::start_connect() {
   followed_seen_ = false;
   name_fault_ = false;
   force_pending_ = 0;
+}
+
+bool IgtlDevice::start_connect() {
+  socket_ = ::socket(address_.ss_family, SOCK_STREAM, 0);
+  if (socket_ < 0 || !set_non_blocking(socket_)) {
+    drop_connection();
+    return false;
+  }
+  begin_connection();
   if (::connect(socket_, reinterpret_cast<const sockaddr*>(&address_), address_length_) == 0) {
     state_ = State::connected;
     return true;
@@ -336,6 +382,8 @@ void IgtlDevice::drop_connection() {
 
 void IgtlDevice::close() {
   drop_connection();
+  if (listener_ >= 0) ::close(listener_);
+  listener_ = -1;
   address_length_ = 0;
 }
 
@@ -578,7 +626,7 @@ bool IgtlDevice::frame_messages() {
     const auto body_bytes = static_cast<std::size_t>(body_size);
     note_names(type, name, header, body, body_bytes);
     if (is_pose_type(type)) {
-      if (followed_[0] == '\0') follow(name);
+      if (followed_[0] == '\0' && !name.empty()) follow(name);  // a nameless pose is followed unnamed
       if (pose_offset(type, name, header, body, body_bytes) < 0) continue;
       if (newest_transform != nullptr) ++stale_transforms_;
       newest_transform = header;
@@ -600,6 +648,11 @@ bool IgtlDevice::frame_messages() {
 ReadStatus IgtlDevice::read(double t_now_s, DeviceSample& sample) {
   work_ = {};
   if (address_length_ == 0) return ReadStatus::disconnected;  // never opened, or closed
+  if (state_ == State::closed && listener_ >= 0) {
+    // Server mode: the next peer may connect at any time (accepting is cheap: no throttle).
+    if (!accept_peer()) return ReadStatus::disconnected;
+    ++reconnects_;
+  }
   if (state_ == State::closed) {
     if (t_now_s - last_attempt_s_ < config_.reconnect_interval_s) return ReadStatus::disconnected;
     last_attempt_s_ = t_now_s;

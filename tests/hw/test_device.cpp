@@ -95,5 +95,20 @@ TEST(MakeDevice, IgtlSpecIsParsedWithoutConnecting) {
   EXPECT_EQ(device->read(0.0, sample), ReadStatus::disconnected);  // never opened
 }
 
+TEST(MakeDevice, IgtlListenSpecIsParsedWithoutListening) {
+  for (const char* spec : {"igtl-listen:18944#Left", "igtl-listen:127.0.0.1:18944"}) {
+    auto device = make_device(spec, "--left");
+    EXPECT_EQ(device->kind(), "igtl");
+    DeviceSample sample;
+    EXPECT_EQ(device->read(0.0, sample), ReadStatus::disconnected);  // never opened
+  }
+  try {
+    make_device("igtl-listen:port", "--left");
+    FAIL() << "a port that is not a number";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("igtl port"), std::string::npos) << error.what();
+  }
+}
+
 }  // namespace
 }  // namespace lapknot::hw

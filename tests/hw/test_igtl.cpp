@@ -586,6 +586,82 @@ TEST_F(IgtlNamed, WritingDoesNotAllocate) {
   EXPECT_EQ(server.receive(100 * 92).size(), 100u * 92u);
 }
 
+// A client socket for the server-mode tests: connects (retrying for kTimeout) and sends.
+class LoopbackClient {
+ public:
+  explicit LoopbackClient(int port) {
+    const double deadline = now_s() + kTimeout;
+    while (now_s() < deadline) {
+      socket_ = ::socket(AF_INET, SOCK_STREAM, 0);
+      sockaddr_in address{};
+      address.sin_family = AF_INET;
+      address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+      address.sin_port = htons(static_cast<std::uint16_t>(port));
+      if (::connect(socket_, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0) return;
+      ::close(socket_);
+      socket_ = -1;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+  ~LoopbackClient() {
+    if (socket_ >= 0) ::close(socket_);
+  }
+  bool connected() const { return socket_ >= 0; }
+  void send(const std::vector<unsigned char>& bytes) {
+    ASSERT_EQ(::send(socket_, bytes.data(), bytes.size(), MSG_NOSIGNAL), static_cast<ssize_t>(bytes.size()));
+  }
+
+ private:
+  int socket_ = -1;
+};
+
+int free_port() {
+  LoopbackServer probe;  // take an ephemeral port, then free it
+  return probe.port();
+}
+
+// Server mode (igtl-listen:): open() waits for a peer, reads it, and takes the next one when it goes.
+TEST(IgtlListen, ServesThePeerThatConnectsAndTheNextOneWhenItGoes) {
+  IgtlConfig config;
+  config.listen = true;
+  config.port = free_port();
+  config.device_name = "Left";
+  IgtlDevice device(config);
+  std::unique_ptr<LoopbackClient> client;
+  std::thread connecting([&] { client = std::make_unique<LoopbackClient>(config.port); });
+  device.open();
+  connecting.join();
+  ASSERT_TRUE(client->connected());
+  DeviceSample sample;
+  client->send(concat({transform_for(0.2, 0.0, "Right"), transform_for(0.14, 0.1, "Left")}));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.14, 1e-6);
+  client.reset();  // the peer goes
+  EXPECT_EQ(read_until(device, sample, {ReadStatus::disconnected}), ReadStatus::disconnected);
+  LoopbackClient next(config.port);
+  ASSERT_TRUE(next.connected());
+  next.send(transform_for(0.16, 0.0, "Left"));
+  ASSERT_EQ(read_until(device, sample, {ReadStatus::ok}), ReadStatus::ok);
+  EXPECT_NEAR(sample.insertion_depth_m, 0.16, 1e-6);
+  EXPECT_EQ(device.reconnect_count(), 1u);
+}
+
+TEST(IgtlListen, OpenFailsClearlyWhenNoPeerConnects) {
+  IgtlConfig config;
+  config.listen = true;
+  config.port = free_port();
+  config.connect_timeout_s = 0.05;
+  IgtlDevice device(config);
+  try {
+    device.open();
+    FAIL() << "opened without a peer";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.source(), "igtl-listen:127.0.0.1:" + std::to_string(config.port));
+    EXPECT_EQ(error.field(), "listen");
+    EXPECT_NE(std::string(error.what()).find("no peer connected within 0.05 s"), std::string::npos) << error.what();
+  }
+}
+
 TEST(IgtlDevice, OpenFailsClearlyWhenNobodyListens) {
   int port = 0;
   {

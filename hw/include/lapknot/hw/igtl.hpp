@@ -1,6 +1,7 @@
 #pragma once
-// OpenIGTLink input: a TCP client that reads the pose of one tool from a bridge next to the real
-// hardware, or from a tracker, turns it into DeviceSamples, and sends the force back.
+// OpenIGTLink input: a TCP client (or, with IgtlConfig::listen, a server) that reads the pose of one
+// tool from a bridge next to the real hardware, or from a tracker, turns it into DeviceSamples, and
+// sends the force back. A server takes one peer at a time; when it goes, the next may connect.
 //
 // Wire format (all big-endian): a 58-byte header -- version u16, type char[12], device name
 // char[20], timestamp u64, body size u64, CRC-64 (ECMA-182) of the body u64 -- then the body.
@@ -119,6 +120,10 @@ struct IgtlConfig {
   // before read() returns fault and a message lists the names seen.
   double name_timeout_s = 2.0;
   std::string force_name;       // the force SENSOR's device name; empty: "<device_name>-force"
+  // Server mode (igtl-listen:): listen on host:port (host "0.0.0.0": every interface) and read the
+  // peer that connects; open() waits connect_timeout_s for the first one, later ones may come any
+  // time. Otherwise a client of host:port.
+  bool listen = false;
   double connect_timeout_s = 2.0;
   double reconnect_interval_s = 0.5;
   DeviceLimits limits = tracker_limits();
@@ -140,6 +145,7 @@ class IgtlDevice final : public InstrumentDevice {
   IgtlDevice& operator=(const IgtlDevice&) = delete;
 
   // Resolves and connects within connect_timeout_s; throws InputError("igtl:HOST:PORT", ...) if not.
+  // In server mode: listens, and waits connect_timeout_s for a peer (InputError("igtl-listen:...")).
   void open() override;
   ReadStatus read(double t_now_s, DeviceSample& sample) override;
   void write(const ForceCommand& command) override;
@@ -181,6 +187,9 @@ class IgtlDevice final : public InstrumentDevice {
   enum class State { closed, connecting, connected };
   void drop_connection();
   bool start_connect();  // false if the attempt failed at once
+  void open_listener();
+  bool accept_peer();  // false if nobody is waiting
+  void begin_connection();
   bool receive();         // false if the peer has gone
   bool frame_messages();  // false if the stream is not OpenIGTLink
   bool crc_ok(const unsigned char* header, const unsigned char* body, std::size_t body_size);
@@ -204,6 +213,7 @@ class IgtlDevice final : public InstrumentDevice {
   sockaddr_storage address_{};  // resolved in open(), reused by every reconnect
   unsigned address_length_ = 0;  // 0: not opened
   int socket_ = -1;
+  int listener_ = -1;  // server mode only
   State state_ = State::closed;
   double last_attempt_s_ = -1e300;
   std::vector<unsigned char> buffer_;  // fixed capacity, allocated in the constructor
