@@ -27,7 +27,8 @@ void print_session(const training::SessionResult& r) {
             << " overruns, " << s.physics_faults << " physics faults, " << s.device_faults << " device faults; stopped: "
             << s.stopped_because << "\n";
   for (const auto& e : r.events) {
-    if (e.kind == hw::EventKind::custom) continue;
+    // Session bookkeeping is left out; what a device said (a tracker's STATUS text) is shown.
+    if (e.kind == hw::EventKind::custom && e.code != hw::kDeviceMessageEvent) continue;
     std::cout << "  t = " << e.t << " s: " << hw::to_string(e.kind) << (e.instrument >= 0 ? (e.instrument == 0 ? " (left)" : " (right)") : "")
               << ": " << e.text << "\n";
   }
@@ -228,12 +229,12 @@ const Registrar run_registrar({"run", "run a scene with instrument devices (real
                                "                  [--duration S] [--out RESULT.json] [--view]\n\n"
                                "--view opens a 3-D window (docs/viewer.md) and paces the session to the wall clock; with --view and\n"
                                "no devices, the keyboard and mouse drive both instruments.\n"
-                               "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT or xitact:N (docs/devices.md).\n"
+                               "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT[#NAME], igtl-listen:PORT[#NAME] or xitact:N (docs/devices.md).\n"
                                "--realtime paces the loop to the wall clock (1 kHz); otherwise it runs as fast as it can.\n"
                                "--coupled uses the coupled instrument model (docs/devices.md, \"Coupling\"; docs/robustness.md).\n"
                                "The session ends when every device's stream ends, after --duration (default 600 s), or on\n"
                                "SIGINT (Ctrl-C) or SIGTERM: the force is ramped to zero and the recording closed, and\n"
-                               "`lapknot replay` reproduces it. A live device (igtl:, xitact:) needs --realtime (or --view).",
+                               "`lapknot replay` reproduces it. A live device (igtl:, igtl-listen:, xitact:) needs --realtime (or --view).",
                                run});
 const Registrar replay_registrar({"replay", "re-run a recorded session and check it reproduces bit for bit",
                                   "usage: lapknot replay RECORDING [--scene SCENE.json] [--out RESULT.json] [--view]\n\n"

@@ -164,6 +164,10 @@ bool RealtimeLoop::tick() {
            std::string("device ") + std::string(hw::to_string(verdict.fault)) + ": holding the last good pose, force to zero");
     }
     if (verdict.fault_ended) emit(hw::EventKind::custom, static_cast<int>(i), 0, "device recovered");
+    // What the device has to say (a tracker's STATUS text, a tool name nobody sends) is an event.
+    for (std::string text; inst.device->take_message(text);) {
+      emit(hw::EventKind::custom, static_cast<int>(i), hw::kDeviceMessageEvent, std::move(text));
+    }
     inst.fault = verdict.fault_active;
     inst.ended = statuses_[i] == hw::ReadStatus::end_of_stream;
     all_ended = all_ended && inst.ended;

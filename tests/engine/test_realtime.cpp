@@ -204,6 +204,63 @@ TEST(RealtimeLoop, DeviceFaultsHoldThePoseZeroTheForceAndAreRecorded) {
   }
 }
 
+// A device with something to say (issue 26: a tracker's STATUS text): the lift, and at 0.3 s a message.
+class TalkingDevice : public hw::InstrumentDevice {
+ public:
+  void open() override {}
+  hw::ReadStatus read(double t, hw::DeviceSample& sample) override {
+    pending_ = pending_ || (t >= 0.3 && !said_);
+    said_ = said_ || pending_;
+    return lift_.read(t, sample);
+  }
+  void write(const hw::ForceCommand& c) override { lift_.write(c); }
+  std::string_view kind() const override { return "test"; }
+  const hw::DeviceLimits& limits() const override { return lift_.limits(); }
+  void close() override {}
+  bool take_message(std::string& text) override {
+    if (!pending_) return false;
+    pending_ = false;
+    text = "igtl: STATUS from 'Left': code 4 (OCCLUDED): marker occluded";
+    return true;
+  }
+
+ private:
+  hw::ScriptedDevice lift_{hw::parse_trajectory(kLift, "lift")};
+  bool pending_ = false, said_ = false;
+};
+
+TEST(RealtimeLoop, ADevicesMessagesAreRecordedAsEventsAndLeaveThePhysicsAlone) {
+  const engine::Scene scene = hanging_scene();
+  const std::string plain = temp_path("plain.lkrec"), talking = temp_path("talking.lkrec");
+  const std::uint64_t hash = record_lift(scene, plain);
+  TalkingDevice device;
+  hw::RecordingHeader header;
+  header.instruments = {{"left", "test", device.limits()}};
+  hw::RecordingWriter writer(talking, header);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  loop.attach_recorder(&writer);
+  loop.run(0.9);
+  writer.close();
+  EXPECT_EQ(loop.state_hash(), hash);
+  int messages = 0;
+  for (const auto& e : loop.events()) {
+    if (e.kind != hw::EventKind::custom || e.code != hw::kDeviceMessageEvent) continue;
+    ++messages;
+    EXPECT_EQ(e.instrument, 0);
+    EXPECT_NEAR(e.t, 0.3, 1.5e-3);
+    EXPECT_EQ(e.text, "igtl: STATUS from 'Left': code 4 (OCCLUDED): marker occluded");
+  }
+  EXPECT_EQ(messages, 1);
+  int recorded = 0;
+  for (const auto& e : hw::read_recording(talking).events) {
+    recorded += e.kind == hw::EventKind::custom && e.code == hw::kDeviceMessageEvent && e.instrument == 0 &&
+                e.text.find("marker occluded") != std::string::npos;
+  }
+  EXPECT_EQ(recorded, 1);
+  std::filesystem::remove(plain);
+  std::filesystem::remove(talking);
+}
+
 TEST(RealtimeLoop, APhysicsBlowUpIsAStatusNotACrash) {
   engine::Scene scene = hanging_scene();
   // The explicit scheme far past its stability limit, without sub-steps: every step blows up.
