@@ -50,7 +50,8 @@ std::string_view to_string(ReadStatus status) {
 namespace {
 
 constexpr std::string_view kSpecHelp =
-    "expected scripted:PATH, replay:PATH[#STREAM], igtl:HOST:PORT[#NAME], igtl-listen:[HOST:]PORT[#NAME] or xitact:N";
+    "expected scripted:PATH, replay:PATH[#STREAM], igtl:HOST:PORT[?force=N][#NAME], igtl-listen:[HOST:]PORT[?force=N][#NAME] "
+    "or xitact:N";
 
 // Splits "PATH#FRAGMENT" at the last '#' when the fragment looks like a name (no '/').
 std::pair<std::string, std::string> split_fragment(const std::string& text) {
@@ -93,6 +94,20 @@ std::unique_ptr<InstrumentDevice> make_device(const std::string& spec, const std
   if (kind == "igtl" || kind == "igtl-listen") {
     auto [address, name] = split_fragment(rest);
     const bool listen = kind == "igtl-listen";
+    // "?force=N": the peer is a bridge to a haptic device that takes up to N newtons back.
+    double max_force_N = 0.0;
+    if (const auto query = address.find('?'); query != std::string::npos) {
+      const std::string option = address.substr(query + 1);
+      address.resize(query);
+      const std::string prefix = "force=";
+      const char* first = option.data() + prefix.size();
+      const char* last = option.data() + option.size();
+      const auto [end, error] = std::from_chars(first, last, max_force_N);
+      if (option.rfind(prefix, 0) != 0 || error != std::errc() || end != last || !(max_force_N > 0.0 && max_force_N <= 30.0)) {
+        throw InputError("command line", field,
+                         "igtl device '" + spec + "': the only option is ?force=N, the largest force sent back in N, in (0, 30]");
+      }
+    }
     const auto port_colon = address.rfind(':');
     if ((port_colon == std::string::npos && !listen) || port_colon == 0) {
       throw InputError("command line", field,
@@ -107,6 +122,8 @@ std::unique_ptr<InstrumentDevice> make_device(const std::string& spec, const std
     config.port = parse_int(port_colon == std::string::npos ? address : address.substr(port_colon + 1), field,
                             "igtl port", 1, 65535);
     if (listen) config.connect_timeout_s = 30.0;
+    config.limits.max_force_per_axis_N = max_force_N;
+    config.limits.max_force_norm_N = max_force_N;
     config.device_name = name;
     return std::make_unique<IgtlDevice>(config);
   }

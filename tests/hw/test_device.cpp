@@ -95,6 +95,26 @@ TEST(MakeDevice, IgtlSpecIsParsedWithoutConnecting) {
   EXPECT_EQ(device->read(0.0, sample), ReadStatus::disconnected);  // never opened
 }
 
+// A tracker takes no force (limits 0 N); "?force=N" is a bridge to a haptic device.
+TEST(MakeDevice, IgtlForceOptionSetsTheForceLimits) {
+  EXPECT_EQ(make_device("igtl:127.0.0.1:18944#Tool", "--right")->limits().max_force_norm_N, 0.0);
+  for (const char* spec : {"igtl:127.0.0.1:18944?force=12.5#Tool", "igtl-listen:18944?force=12.5"}) {
+    const DeviceLimits limits = make_device(spec, "--right")->limits();
+    EXPECT_EQ(limits.max_force_norm_N, 12.5) << spec;
+    EXPECT_EQ(limits.max_force_per_axis_N, 12.5) << spec;
+    EXPECT_EQ(limits.max_roll_torque_Nm, 0.0) << spec;
+  }
+  for (const char* spec : {"igtl:127.0.0.1:18944?force=40", "igtl:127.0.0.1:18944?force=0", "igtl:127.0.0.1:18944?torque=1",
+                           "igtl:127.0.0.1:18944?force=3N"}) {
+    try {
+      make_device(spec, "--right");
+      ADD_FAILURE() << spec << " was accepted";
+    } catch (const InputError& error) {
+      EXPECT_NE(std::string(error.what()).find("?force=N"), std::string::npos) << error.what();
+    }
+  }
+}
+
 TEST(MakeDevice, IgtlListenSpecIsParsedWithoutListening) {
   for (const char* spec : {"igtl-listen:18944#Left", "igtl-listen:127.0.0.1:18944"}) {
     auto device = make_device(spec, "--left");

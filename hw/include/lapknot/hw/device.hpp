@@ -92,8 +92,9 @@ class InstrumentDevice {
 // Builds a device from a spec:
 //   scripted:PATH             keyframes in JSON (docs/devices.md)
 //   replay:PATH[#STREAM]      a recording; STREAM is an instrument name or index, default `instrument`
-//   igtl:HOST:PORT[#NAME]     OpenIGTLink client (TRANSFORM, POSITION, TDATA); NAME is the tool's name
-//   igtl-listen:[HOST:]PORT[#NAME]  the same as a server (HOST 0.0.0.0 by default)
+//   igtl:HOST:PORT[?force=N][#NAME]  OpenIGTLink client (TRANSFORM, POSITION, TDATA); NAME is the
+//                             tool's name; ?force=N: the peer takes up to N newtons back (else 0)
+//   igtl-listen:[HOST:]PORT[?force=N][#NAME]  the same as a server (HOST 0.0.0.0 by default)
 //   xitact:N                  Xitact IHP tool N (only in builds with the vendor SDK)
 // field names the option the spec came from ("--left"), for the error; instrument is the
 // instrument's name in the session ("left"/"right"), used as the default replay stream.

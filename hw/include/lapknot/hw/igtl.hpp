@@ -40,7 +40,7 @@
 // NAME): 3 float64, the tip force in D, N, unit newton; status 0. It never blocks: a message the
 // socket cannot take whole is finished on the next write(), and a force that comes while one is
 // still pending is dropped (counted). A tracker has no motors, so the default limits() allow 0 N and
-// the forces sent are zero; a bridge to a haptic device sets IgtlConfig::limits.
+// the forces sent are zero; a bridge to a haptic device sets IgtlConfig::limits (spec "?force=N").
 //
 // Bounded work (issue 28.11: a peer flooding TRANSFORMs made every read() parse some 10,000
 // messages, and the 1 kHz loop ran at 1/8 real time). One read() receives at most kMaxBytesPerRead
