@@ -80,12 +80,21 @@ class InstrumentDevice {
   virtual std::string_view kind() const = 0;  // "scripted", "replay", "igtl", "xitact"
   virtual const DeviceLimits& limits() const = 0;
   virtual void close() = 0;
+  // A message the device has for the person running the session (a tracker's STATUS text, a tool
+  // name nobody sends): true with the text while there is one. The loop records each as an event
+  // (EventKind::custom, kDeviceMessageEvent). Called after read(); rare, so it may allocate.
+  virtual bool take_message(std::string& text) {
+    (void)text;
+    return false;
+  }
 };
 
 // Builds a device from a spec:
 //   scripted:PATH             keyframes in JSON (docs/devices.md)
 //   replay:PATH[#STREAM]      a recording; STREAM is an instrument name or index, default `instrument`
-//   igtl:HOST:PORT[#NAME]     OpenIGTLink TRANSFORM stream; NAME filters the device name
+//   igtl:HOST:PORT[?force=N][#NAME]  OpenIGTLink client (TRANSFORM, POSITION, TDATA); NAME is the
+//                             tool's name; ?force=N: the peer takes up to N newtons back (else 0)
+//   igtl-listen:[HOST:]PORT[?force=N][#NAME]  the same as a server (HOST 0.0.0.0 by default)
 //   xitact:N                  Xitact IHP tool N (only in builds with the vendor SDK)
 // field names the option the spec came from ("--left"), for the error; instrument is the
 // instrument's name in the session ("left"/"right"), used as the default replay stream.
