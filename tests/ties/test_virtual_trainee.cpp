@@ -116,6 +116,28 @@ TEST(VirtualTrainee, ExpertTiesTheSquareKnotOnTheLongEndSceneAtTheMeasuredRate) 
   EXPECT_GE(squares, tied);
 }
 
+// The double first throw the held way (docs/ties.md, "The double first throw held"): 27 of 40
+// seeds measured, where the searched C-loop's double tied none of 8. In 12 seeds that is 8.1, with a
+// standard deviation of 1.6; the floor is two below. Scored under the surgeon's knot exercise only
+// because a double overhand alone is no exercise: the score is not looked at.
+constexpr int kDoubleSeeds = 12, kDoubleFloor = 5;
+TEST(VirtualTrainee, ExpertTiesTheDoubleFirstThrowOnTheLongEndSceneAtTheMeasuredRate) {
+  const auto runs = cohort("instrument-tie-long.json", "2R", "expert", "tie-surgeons-knot", kDoubleSeeds);
+  int tied = 0;
+  for (const Outcome& o : runs) {
+    tied += o.as_planned;
+    if (!o.as_planned) std::printf("not as planned: %s\n", describe(o).c_str());
+    // A failed double is a knot the classifier names (an overhand, no knot), never a session the
+    // fault limit ended (1 of the 40 measured seeds had 7 faults, and went on).
+    EXPECT_LT(o.faults, 50u) << describe(o);
+    if (o.as_planned) {
+      EXPECT_EQ(o.knot, "double-overhand") << describe(o);
+      EXPECT_FALSE(o.broken) << describe(o);
+    }
+  }
+  EXPECT_GE(tied, kDoubleFloor) << tied << " of " << runs.size() << " tied as planned";
+}
+
 TEST(VirtualTrainee, NovicesFailuresAreItsErrorsAndAreScoredAsFailures) {
   const auto runs = cohort("instrument-tie.json", "single", "novice", "tie-single-throw", kNoviceSeeds);
   const training::SkillProfile novice = training::skill_profile("novice");

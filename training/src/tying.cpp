@@ -239,6 +239,12 @@ constexpr int kMaxGraspRetries = 2;
 // the furthest the left draws back; how far into the shaft a loop still counts as on the
 // instrument; the force the right lets through as it gives way (N).
 constexpr double kHeldWrapAlong = -0.005, kHeldDraw = 0.05, kShaftInside = 0.08, kGiveWay = 0.3;
+// The held double first throw (first_double_held), each measured on 12 expert seeds of the
+// long-end scene (docs/ties.md): the wrap 2 mm behind the hinge (5 mm: 4 tied; on the hinge or
+// the jaws, the orbit caught the tail's stub: 1 and 0 tied, 8 and 9 torn); the orbit 120 degrees
+// past its two turns; the right coming 35% of the way in for the slack (20%: 6 tied); the draw up
+// to 80 mm.
+constexpr double kHeldDoubleAlong = -0.002, kHeldDoubleOverDeg = 120, kHeldDoubleSlack = 0.35, kHeldDoubleDraw = 0.08;
 // A hand stops a move where the links beside its grasp pass this fraction of the breaking load (0.5: 15.5 N for 3-0 nylon). Without it, 1 of 8 expert square knots tore its
 // tail's stub as the second loop slid off the jaws over it; with it, none.
 constexpr double kGuard = 0.5;
@@ -798,12 +804,17 @@ struct TyingPolicy::Impl {
   }
 
   // ---------------------------------------------------------------- throws
-  void first_cloop(const PlannedThrow& t) {
-    const CLoop& c = cloop;
+  // Every first throw starts with the right closing on the long end where it holds it.
+  void take_long_end() {
     phase("take the long end", [this] {
       jaws(1, kHoldRight, 0.15);
       hold(1, 0.1);
     });
+  }
+
+  void first_cloop(const PlannedThrow& t) {
+    const CLoop& c = cloop;
+    take_long_end();
     auto centre = std::make_shared<Vec3>();
     phase("wrap", [this, t, centre, c] {
       hesitate();
@@ -832,10 +843,7 @@ struct TyingPolicy::Impl {
 
   void first_double(const PlannedThrow& t) {
     const DoubleFirst& p = double_first;
-    phase("take the long end", [this] {
-      jaws(1, kHoldRight, 0.15);
-      hold(1, 0.1);
-    });
+    take_long_end();
     phase("to the tail", [this, p] {
       const Vec3 target = tail_node(p.stub);
       const Vec3 d = hands[0].axis_at(target);
@@ -864,6 +872,73 @@ struct TyingPolicy::Impl {
     });
     phase("lay down", [this, p] {
       lay_down(0, origin + Vec3(p.pull_left_x, -0.004, 0.008), origin + Vec3(p.pull_right_x, 0.004, 0.008), 1.2, false);
+    });
+  }
+
+  // After a held wrap and its slack: the long end must wind round the left's shaft as many times as
+  // the throw has wraps. Fewer (a wrap slid off as the orbit ended or in the slack), the right
+  // winds once more round the same place and gives the slack again; at most twice.
+  void look_at_wrap(const PlannedThrow& t, int k, std::shared_ptr<Vec3> centre, std::shared_ptr<double> sense, int tries,
+                    double along, double radius, double slack) {
+    phase("look at the wrap", [this, t, k, centre, sense, tries, along, radius, slack] {
+      const int count = std::abs(loop_piercings(kShaftInside));
+      if (count >= t.wraps) return;
+      if (tries >= 2) {
+        note("throw " + std::to_string(k + 1) + ": the wrap does not hold on the shaft; goes on");
+        return;
+      }
+      ++log.rewraps;
+      note("throw " + std::to_string(k + 1) + ": " + std::to_string(count) + " round the shaft; wraps again");
+      *centre = circle_left_jaws(along, radius, *sense * 2 * M_PI, 0.3, 1.8);  // the way the orbit went, right or wrong
+      // Queue: slack, then look again (before what follows).
+      std::deque<Phase> rest;
+      rest.swap(phases);
+      phase("slack", [this, centre, slack] { line(1, grip_after(1) + slack * (*centre - grip_after(1)), 0.3); });
+      look_at_wrap(t, k, centre, sense, tries + 1, along, radius, slack);
+      for (Phase& p : rest) phases.push_back(std::move(p));
+    });
+  }
+
+  // The double first throw on a long tail, the held way (docs/ties.md, "The double first throw held"):
+  // the left takes the tail first and lifts it clear of the pad; the right winds the long end twice
+  // round the left's shaft just behind the hinge; after the slack the wraps are counted and made
+  // again if they slid off; the left draws back along its axis until the loop has slid off its jaws
+  // onto the tail, while the right gives way; both lay the throw down. The C-loop's double (the
+  // orbit first, the tail taken after) tied 0 of 8 expert seeds on the long-end scene: the left's
+  // draw through the double loop tore the long end's stub in the right's jaws.
+  void first_double_held(const PlannedThrow& t) {
+    const CLoop& c = cloop;
+    take_long_end();
+    phase("take the tail", [this, c] {
+      hesitate();
+      jaws(0, c.open, 0.2);
+      take_tail(c.stub, c.take_along, 0.008, 0.0, 0.6, 0);
+    });
+    phase("lift the tail", [this, c] {
+      jaws(0, c.hold_tight, 0.1);
+      const Vec3 want(-0.010, -0.005, 0.020);
+      const double reach = std::min(want.norm(), (grip_after(0) - origin).norm());
+      line(0, origin + reach * want.normalized(), 0.8);
+    });
+    auto centre = std::make_shared<Vec3>();
+    auto sense = std::make_shared<double>(1.0);
+    phase("wrap", [this, t, centre, sense] {
+      *sense = orbit_sense(t, 0);
+      const double turn = *sense * (2 * M_PI * t.wraps + kHeldDoubleOverDeg * M_PI / 180);
+      *centre = circle_left_jaws(kHeldDoubleAlong, cloop.orbit, turn, 0.5, 1.8 + 0.6 * (t.wraps - 1));
+    });
+    phase("slack", [this, centre] { line(1, grip_after(1) + kHeldDoubleSlack * (*centre - grip_after(1)), 0.3); });
+    look_at_wrap(t, 0, centre, sense, 0, kHeldDoubleAlong, cloop.orbit, kHeldDoubleSlack);
+    phase("draw through", [this] {
+      // At 15 mm in 0.8 s (the held later throw's pace), up to kHeldDoubleDraw.
+      const Vec3 g = grip_after(0);
+      line(0, g - hands[0].axis_at(g) * kHeldDoubleDraw, 0.8 * kHeldDoubleDraw / 0.015);
+      hands[0].moves.back().until = [this] { return loop_piercings(kShaftInside) == 0; };
+      give_way(1, kGiveWay, [this] { return hands[0].idle(); });
+    });
+    phase("lay down", [this, c] {
+      look_at_knot(0);
+      lay_down(0, origin + c.pull_left, origin + c.pull_right, 1.2, true);
     });
   }
 
@@ -964,11 +1039,15 @@ struct TyingPolicy::Impl {
 
   void plan_throws() {
     const auto& throws = plan.throws;
-    if (throws[0].wraps == 2) first_double(throws[0]);
+    if (throws[0].wraps == 2 && long_tail) first_double_held(throws[0]);
+    else if (throws[0].wraps == 2) first_double(throws[0]);
     else first_cloop(throws[0]);
     for (std::size_t k = 1; k < throws.size(); ++k) {
       const bool alternates = throws[k].right != throws[k - 1].right;
-      const LaterThrow& p = k >= 2 ? kFlsThird : throws[0].wraps == 2 ? kSurgeonSecond : alternates ? kSquareSecond : kGrannySecond;
+      // After a held double the knot lies where a C-loop's does (the same lay-down), so the second
+      // throw is the square's or the granny's (the searched double's kSurgeonSecond: 0 of 12).
+      const bool searched_double = throws[0].wraps == 2 && !long_tail;
+      const LaterThrow& p = k >= 2 ? kFlsThird : searched_double ? kSurgeonSecond : alternates ? kSquareSecond : kGrannySecond;
       if (long_tail) later_held(throws[k], static_cast<int>(k), p);
       else later(throws[k], static_cast<int>(k), p);
     }
@@ -1024,7 +1103,7 @@ struct TyingPolicy::Impl {
       }
       Phase p = std::move(phases.front());
       phases.pop_front();
-      if (p.name != "look at the grasp" && p.name != "look at the throw" && p.name != "look at the knot") {
+      if (p.name != "look at the grasp" && p.name != "look at the throw" && p.name != "look at the knot" && p.name != "look at the wrap") {
         // What the trainee sees as the phase starts: the wrap round the left's jaws, the grasps.
         char seen[128];
         std::snprintf(seen, sizeof seen, " (wrap %.2f turns, %d through the loop; left holds %d, right %d)", std::abs(wrap_angle()) / (2 * M_PI),
