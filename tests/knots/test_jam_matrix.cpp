@@ -34,9 +34,10 @@ class JamMatrix : public testing::TestWithParam<MatrixCase> {};
 TEST_P(JamMatrix, KeepsItsKnotThroughTheJamToTwentyNewtons) {
   const auto& [knot_index, start, speed] = GetParam();
   const KnotCase& knot = kKnots[static_cast<std::size_t>(knot_index)];
-  // Under the sanitizer (about 10 times slower) the violent and the plain start at hand speed run;
-  // the Release build runs all 45.
-  if (kSanitizerBuild && !(speed == 0.5 && (knot.name == "overhand" || knot.name == "square") && start != Start::Loose)) {
+  // Under the sanitizer (about 10 times slower) the violent start of two knots at hand speed runs
+  // (the plain start takes the same code paths: 91 s of the sanitizer run for nothing more); the
+  // Release build runs all 45.
+  if (kSanitizerBuild && !(speed == 0.5 && (knot.name == "overhand" || knot.name == "square") && start == Start::Sharp)) {
     GTEST_SKIP() << "the whole matrix runs in the Release build";
   }
   JamPull pull;

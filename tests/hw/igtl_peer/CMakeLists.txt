@@ -1,5 +1,11 @@
 # lapknot's OpenIGTLink device against a peer written with Debian's libopenigtlink (libopenigtlink-dev,
 # 1.11): the library's own messages in, the library's own parser for the forces that come back.
+# Not in the sanitizer build: the library is Debian's, built without ASan, and LeakSanitizer would
+# judge its allocations; lapknot's side of the protocol runs under the sanitizers in tests/hw
+# (test_igtl.cpp, against lapknot's own encoder).
+if(LAPKNOT_SANITIZE)
+  return()
+endif()
 find_package(OpenIGTLink QUIET CONFIG)
 find_library(OPENIGTLINK_LIBRARY NAMES OpenIGTLink HINTS ${OpenIGTLink_LIBRARY_DIRS})
 if(NOT OpenIGTLink_FOUND OR NOT OPENIGTLINK_LIBRARY)
