@@ -92,8 +92,11 @@ TEST(KnotIo, RefusesFilesAndFrameCountsPastTheLimits) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("is not a regular file"), std::string::npos) << e.what();
   }
-  std::string frames = R"({"frames": [)";
-  for (std::size_t i = 0; i <= kMaxThreadFrames; ++i) frames += std::string(i ? "," : "") + R"({"points": [[0,0,0],[1,0,0]]})";
+  // The count is refused before any frame is read, so the frames can be the cheapest JSON values
+  // (whole frames made this test take 100 s under ASan).
+  std::string frames = R"({"frames": [0)";
+  frames.reserve(2 * kMaxThreadFrames + 20);
+  for (std::size_t i = 1; i <= kMaxThreadFrames; ++i) frames += ",0";
   frames += "]}";
   try {
     parse_thread_frames(frames, "thread.json");

@@ -60,6 +60,7 @@ TEST(JamReproduction, TheSharedTrefoilKeepsItsKnotToTheEnd) {
   // ends are driven apart at 0.25 m/s each until about 20 mm of slack is left, then held. It used
   // to pass through itself at the jam (13 mm of slack left, strain 12 %). Run as `lapknot
   // simulate` runs it, checked at every sub-step and every millisecond.
+  if (kSanitizerBuild) GTEST_SKIP() << "77 s under ASan; the jam matrix's violent starts take the same code paths there";
   const engine::Scene scene = engine::load_scene(std::string(LAPKNOT_SOURCE_DIR) + "/data/cases/trefoil-pulled-into-its-jam.json");
   physics::Simulator sim(scene.model, scene.options);
   physics::ThreadState state = scene.initial;
