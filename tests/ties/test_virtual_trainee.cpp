@@ -22,9 +22,10 @@ namespace {
 // tests are most of CI's time), 20 for an expert's rate (95%: at most one seed short) and 30 for a
 // novice's error rates.
 constexpr int kExpertSeeds = 20, kNoviceSeeds = 30;
-// The square knot on the long-end scene: 29 of 40 seeds measured (docs/ties.md); in 20 seeds that
-// is 14.5, with a standard deviation of 2.0.
-constexpr int kSquareFloor = 11;
+// The square knot on the long-end scene: 29 of 40 seeds before the hand that eases (docs/ties.md),
+// 18 of these 20 after it (11 of seeds 1-12 and 7 of 13-20); at p = 0.9 a 20-seed count has a
+// standard deviation of 1.3, and the floor is two below the count.
+constexpr int kSquareFloor = 15;
 const std::string kRoot = LAPKNOT_SOURCE_DIR;
 
 struct Outcome {

@@ -251,6 +251,15 @@ constexpr double kGuard = 0.5;
 // A hand that gives way (a yield move) moves along the force it feels at this speed per newton past
 // its allowance, and no faster.
 constexpr double kYieldGain = 0.02, kYieldSpeed = 0.04;  // m/s per N, m/s
+// A hand that gives way does not bring its shaft closer than this to the other's (the simulated
+// instruments pass through each other; a person's do not): the right giving way to the held
+// draw's pull came within 0.6 mm of the left's shaft and the tail tore between them (docs/ties.md,
+// "The hand that eases").
+constexpr double kShaftGap = 0.005;
+// Before a held later throw the left eases the tail until the links beside its grasp pull less
+// than this: after the held double's lay-down the tail was left at 20 N (65% of the breaking load)
+// through the whole second throw.
+constexpr double kEaseBelow = 3.0;
 constexpr double kRollRate = 6.0;     // rad/s, the fastest the jaws are turned
 constexpr double kTick = 1e-3;        // s, the loop's tick (the policy plans one sample a tick)
 
@@ -495,6 +504,20 @@ struct TyingPolicy::Impl {
     return g;
   }
 
+  // The least distance between hand h's shaft (pivot to jaw tips) with its grip at `grip`, and the
+  // other hand's shaft where it is now.
+  static double shaft_gap(const Hand& h, const Vec3& grip, const Hand& other) {
+    const Vec3 a0 = h.pivot, a1 = grip + h.grip_along * h.axis_at(grip);
+    const Vec3 b0 = other.pivot, b1 = other.grip + other.grip_along * other.axis_at(other.grip);
+    const Vec3 u = a1 - a0, v = b1 - b0, w = a0 - b0;
+    const double a = u.dot(u), b = u.dot(v), c = v.dot(v), d = u.dot(w), e = v.dot(w);
+    const double den = a * c - b * b;
+    double s = den > 1e-18 ? std::clamp((b * e - c * d) / den, 0.0, 1.0) : 0.0;
+    double t = std::clamp((b * s + e) / c, 0.0, 1.0);
+    s = std::clamp((b * t - d) / a, 0.0, 1.0);
+    return (w + s * u - t * v).norm();
+  }
+
   // Advances hand h to time t (the next tick's read). Returns nothing; pops finished moves.
   void advance(Hand& h, double t) {
     while (!h.moves.empty()) {
@@ -522,7 +545,12 @@ struct TyingPolicy::Impl {
         case Move::Kind::yield: {
           const Vec3& f = felt_vector[static_cast<std::size_t>(h.index)];
           const double excess = f.norm() - m.allow_N;
-          if (excess > 0) h.grip += std::min(kYieldGain * excess, kYieldSpeed) * kTick * f.normalized();
+          if (excess > 0) {
+            const Vec3 next = h.grip + std::min(kYieldGain * excess, kYieldSpeed) * kTick * f.normalized();
+            const Hand& other = hands[static_cast<std::size_t>(1 - h.index)];
+            const double before = shaft_gap(h, h.grip, other), after = shaft_gap(h, next, other);
+            if (!(after < kShaftGap && after < before)) h.grip = next;
+          }
           break;
         }
         case Move::Kind::hold: break;
@@ -530,7 +558,11 @@ struct TyingPolicy::Impl {
       const std::size_t i = static_cast<std::size_t>(h.index);
       // Its own grasp's drag: stopped on the other's too, the single throw tied less often (12 of
       // 16 long-end seeds, against 15).
-      const bool stopped = (m.stop_force > 0 && felt[i] >= m.stop_force) || (m.stop_drag > 0 && drag[i] >= m.stop_drag) ||
+      // The drag stops a move that pulls against the thread, not one that goes with its pull and
+      // eases it: stopped there, the left held the tail at 20 N after the held double's lay-down,
+      // its move towards the knot refused (docs/ties.md, "The hand that eases").
+      const bool relaxing = m.kind == Move::Kind::line && ((m.live ? m.live() : m.to) - h.grip).dot(felt_vector[i]) > 0;
+      const bool stopped = (m.stop_force > 0 && felt[i] >= m.stop_force) || (m.stop_drag > 0 && drag[i] >= m.stop_drag && !relaxing) ||
                            (m.until && m.until());
       if (tau < 1.0 && !stopped) break;
       h.moves.pop_front();
@@ -1000,6 +1032,11 @@ struct TyingPolicy::Impl {
   // the tail after.
   void later_held(const PlannedThrow& t, int k, const LaterThrow& p) {
     const Vec3 knot = origin + Vec3(0.004, 0, 0.003);
+    phase("ease the tail", [this] {
+      if (drag[0] < kEaseBelow) return;
+      give_way(0, 0.5, [this] { return drag[0] < kEaseBelow; });
+      hands[0].moves.back().duration = 1.0;  // s: a bound
+    });
     phase("lift the tail", [this, p, knot] {
       hesitate();
       // Up and to the left of the knot, no further from it than the tail reaches now (further, it
