@@ -1,8 +1,9 @@
 #include "lapknot/assess/knot_polynomial.hpp"
 
 #include <algorithm>
-#include <cassert>
 #include <map>
+
+#include "lapknot/common/error.hpp"
 
 namespace lapknot::assess {
 
@@ -104,7 +105,7 @@ LaurentPolynomial LaurentPolynomial::shifted(int by) const {
 LaurentPolynomial LaurentPolynomial::exponents_divided(int divisor) const {
   LaurentPolynomial out;
   for (const auto& [exponent, coefficient] : terms()) {
-    assert(exponent % divisor == 0);
+    LAPKNOT_DEMAND(divisor != 0 && exponent % divisor == 0, "exponents_divided: every exponent must be a multiple of the divisor");
     out += monomial(coefficient, exponent / divisor);
   }
   return out;
@@ -136,7 +137,8 @@ std::optional<LaurentPolynomial> LaurentPolynomial::divided_exactly(const Lauren
 }
 
 std::int64_t LaurentPolynomial::evaluate(std::int64_t x) const {
-  assert(x == 1 || x == -1 || min_exponent() >= 0);
+  LAPKNOT_DEMAND(x == 1 || x == -1 || min_exponent() >= 0,
+                 "evaluate: a negative exponent is an integer only at x = 1 or -1");
   std::int64_t sum = 0;
   for (const auto& [exponent, coefficient] : terms()) {
     std::int64_t power = 1;

@@ -9,7 +9,6 @@
 #include "lapknot/assess/knot_tracker.hpp"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 
 #include "lapknot/assess/knot_projection.hpp"

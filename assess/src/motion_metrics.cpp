@@ -6,6 +6,8 @@
 #include <iterator>
 #include <set>
 
+#include "lapknot/common/error.hpp"
+
 namespace lapknot::assess {
 namespace {
 
@@ -55,6 +57,7 @@ double depth_travel(std::span<const double> depth) {
 }
 
 std::vector<double> tip_speed(std::span<const double> time, std::span<const Vec3> positions) {
+  LAPKNOT_DEMAND(time.size() == positions.size(), "tip_speed: one time per position");
   const std::size_t n = std::min(time.size(), positions.size());
   std::vector<double> speed(n, 0.0);
   if (n < 2) return speed;
@@ -75,6 +78,7 @@ double mean_sample_rate(std::span<const double> time) {
 }
 
 std::vector<double> moving_average(std::span<const double> values, std::span<const double> time, double window_s) {
+  LAPKNOT_DEMAND(values.size() == time.size(), "moving_average: one time per value");
   const std::size_t n = values.size();
   const double rate = mean_sample_rate(time);
   std::size_t half = 0;
@@ -94,6 +98,7 @@ std::vector<double> moving_average(std::span<const double> values, std::span<con
 }
 
 std::vector<double> lowpass_zero_phase(std::span<const double> values, std::span<const double> time, double cutoff_hz) {
+  LAPKNOT_DEMAND(values.size() == time.size(), "lowpass_zero_phase: one time per value");
   const std::size_t n = std::min(values.size(), time.size());
   std::vector<double> out(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(n));
   const double rate = mean_sample_rate(time.first(n));
@@ -132,6 +137,7 @@ std::vector<double> lowpass_zero_phase(std::span<const double> values, std::span
 }
 
 std::vector<Vec3> lowpass_zero_phase(std::span<const Vec3> points, std::span<const double> time, double cutoff_hz) {
+  LAPKNOT_DEMAND(points.size() == time.size(), "lowpass_zero_phase: one time per point");
   const std::size_t n = std::min(points.size(), time.size());
   std::vector<Vec3> out(points.begin(), points.begin() + static_cast<std::ptrdiff_t>(n));
   std::vector<double> axis(n);
@@ -145,6 +151,7 @@ std::vector<Vec3> lowpass_zero_phase(std::span<const Vec3> points, std::span<con
 
 std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<const double> time, double threshold,
                                      double min_separation_s, double prominence) {
+  LAPKNOT_DEMAND(speed.size() == time.size(), "speed_peaks: one time per speed");
   const std::size_t n = std::min(speed.size(), time.size());
   // Peak/valley state machine with hysteresis: a peak is confirmed once the speed has fallen
   // `prominence` below it, and the next peak can only start after it has risen `prominence` above
@@ -201,6 +208,10 @@ std::vector<std::size_t> speed_peaks(std::span<const double> speed, std::span<co
 std::vector<SampleRange> movement_segments(std::span<const double> speed, std::span<const std::size_t> peaks) {
   std::vector<SampleRange> segments;
   if (speed.empty()) return segments;
+  for (std::size_t k = 0; k < peaks.size(); ++k) {
+    LAPKNOT_DEMAND(peaks[k] < speed.size() && (k == 0 || peaks[k] > peaks[k - 1]),
+                   "movement_segments: peaks must be increasing sample indices of speed");
+  }
   auto slowest = [&](std::size_t from, std::size_t to) {  // argmin over [from, to]
     return static_cast<std::size_t>(std::min_element(speed.begin() + static_cast<std::ptrdiff_t>(from),
                                                      speed.begin() + static_cast<std::ptrdiff_t>(to) + 1) -
@@ -236,6 +247,7 @@ std::vector<SampleRange> without_rest(std::span<const SampleRange> segments, std
 }
 
 double idle_time(std::span<const double> speed, std::span<const double> time, double threshold) {
+  LAPKNOT_DEMAND(speed.size() == time.size(), "idle_time: one time per speed");
   const std::size_t n = std::min(speed.size(), time.size());
   double idle = 0.0;
   for (std::size_t i = 1; i < n; ++i) {

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cassert>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -335,7 +334,8 @@ int read_user_version(Connection& connection) {
 }
 
 void apply_migrations(Connection& connection, int from_version, int to_version) {
-  assert(from_version >= 0 && from_version < to_version && to_version <= kSchemaVersion);
+  LAPKNOT_DEMAND(from_version >= 0 && from_version < to_version && to_version <= kSchemaVersion,
+                 "apply_migrations: versions must satisfy 0 <= from < to <= kSchemaVersion");
   const bool postgres = connection.backend() == Backend::kPostgres;
   for (int version = from_version + 1; version <= to_version; ++version) {
     Transaction transaction(connection, TransactionKind::kSchema);
@@ -356,7 +356,7 @@ void apply_migrations(Connection& connection, int from_version, int to_version) 
 }
 
 void check_schema(Connection& connection, int version) {
-  assert(version >= 1 && version <= kSchemaVersion);
+  LAPKNOT_DEMAND(version >= 1 && version <= kSchemaVersion, "check_schema: version must be in [1, kSchemaVersion]");
   // The tables and columns migrations 1..version make, built afresh: one definition of the schema.
   // PostgreSQL is compared with the SQLite schema too: both engines hold the same tables and columns.
   SqliteConnection expected_database(":memory:", SqliteConnection::Mode::kReadWriteCreate);

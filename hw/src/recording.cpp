@@ -167,10 +167,10 @@ void finish_record(std::vector<unsigned char>& buffer, std::size_t start) {
 
 void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSample> samples,
                                  std::span<const ReadStatus> statuses, std::span<const ForceCommand> forces) {
-  if (samples.size() != instrument_count_ || statuses.size() != instrument_count_ || forces.size() != instrument_count_) {
-    throw std::invalid_argument("RecordingWriter::write_tick: one sample, status and force per instrument");
-  }
-  if (file_ == nullptr) throw std::logic_error("RecordingWriter::write_tick after close()");
+  LAPKNOT_DEMAND(samples.size() == instrument_count_ && statuses.size() == instrument_count_ &&
+                     forces.size() == instrument_count_,
+                 "RecordingWriter::write_tick: one sample, status and force per instrument");
+  LAPKNOT_DEMAND(file_ != nullptr, "RecordingWriter::write_tick after close()");
   const std::size_t start = begin_record(buffer_, kTickRecord);
   Encoder e{buffer_};
   e.u64(tick);
@@ -192,7 +192,7 @@ void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSampl
 }
 
 void RecordingWriter::write_event(const RecordedEvent& event) {
-  if (file_ == nullptr) throw std::logic_error("RecordingWriter::write_event after close()");
+  LAPKNOT_DEMAND(file_ != nullptr, "RecordingWriter::write_event after close()");
   const std::size_t start = begin_record(buffer_, kEventRecord);
   Encoder e{buffer_};
   e.u64(event.tick);

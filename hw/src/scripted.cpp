@@ -6,7 +6,6 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -161,13 +160,14 @@ double monotone_slope(const std::vector<double>& t, const std::vector<double>& y
 
 ScriptedTrajectory::ScriptedTrajectory(std::vector<TrajectoryKeyframe> keyframes, std::string description)
     : keyframes_(std::move(keyframes)), description_(std::move(description)) {
-  assert(!keyframes_.empty());
+  LAPKNOT_DEMAND(!keyframes_.empty(), "ScriptedTrajectory needs at least one keyframe");
   const std::size_t n = keyframes_.size();
   std::vector<double> times(n);
   std::array<std::vector<double>, kChannels> channel;
   for (auto& c : channel) c.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    assert(k == 0 || keyframes_[k].time_s > keyframes_[k - 1].time_s);
+    LAPKNOT_DEMAND(k == 0 || keyframes_[k].time_s > keyframes_[k - 1].time_s,
+                   "ScriptedTrajectory keyframe times must increase strictly");
     times[k] = keyframes_[k].time_s;
     const auto u = sphere_log(keyframes_[k].direction_D);
     channel[0][k] = u[0];

@@ -1,12 +1,13 @@
 #include "lapknot/physics/sphere_tree.hpp"
 
-#include <cassert>
 #include <cmath>
+
+#include "lapknot/common/error.hpp"
 
 namespace lapknot::physics {
 
 SphereTree::SphereTree(int leaf_count) : leaf_count_(leaf_count) {
-  assert(leaf_count >= 1);
+  LAPKNOT_DEMAND(leaf_count >= 1, "SphereTree needs at least one leaf");
   nodes_.resize(static_cast<std::size_t>(leaf_count));
   for (int i = 0; i < leaf_count; ++i) nodes_[i].first_leaf = nodes_[i].last_leaf = i;
   // Bottom-up: pair successive spheres of one level into the next; an odd one out is carried up

@@ -1,4 +1,5 @@
 #include "lapknot/assess/force_metrics.hpp"
+#include "lapknot/common/error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -71,6 +72,16 @@ TEST(ForceStats, MagnitudesAreEuclidean) {
   const std::vector<double> m = magnitudes(forces);
   EXPECT_DOUBLE_EQ(m[0], 5.0);
   EXPECT_DOUBLE_EQ(m[1], 2.0);
+}
+
+TEST(ForceMetrics, ArraysOfDifferentLengthsAreABugError) {
+  const std::vector<double> time{0.0, 0.001, 0.002}, force{1.0, 2.0};
+  EXPECT_THROW(force_stats(time, force, 0.5), BugError);
+  const std::vector<double> force3{1.0, 2.0, 3.0};
+  const std::vector<std::uint8_t> mask{1, 1};
+  EXPECT_THROW(force_stats(time, force3, 0.5, mask), BugError);
+  const std::vector<std::uint8_t> full_mask{1, 1, 1};
+  EXPECT_GT(force_stats(time, force3, 0.5, full_mask).peak, 0.0);
 }
 
 }  // namespace

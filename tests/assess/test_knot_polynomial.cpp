@@ -1,5 +1,6 @@
 // Laurent polynomial arithmetic.
 #include "lapknot/assess/knot_polynomial.hpp"
+#include "lapknot/common/error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -55,6 +56,14 @@ TEST(KnotPolynomial, TextAndDerivatives) {
   EXPECT_EQ(P::monomial(1, 0).to_text(), "1");
   // d^2/dt^2 (t^3 - 2 t^-1) = 6t - 4t^-3, at t = 1: 2.
   EXPECT_EQ(P::from_terms({{3, 1}, {-1, -2}}).second_derivative_at_one(), 2);
+}
+
+TEST(KnotPolynomial, BrokenPreconditionsAreBugErrors) {
+  const P a = P::from_terms({{-1, 2}, {2, 1}});
+  EXPECT_THROW(a.evaluate(2), BugError);           // t^-1 is no integer at t = 2
+  EXPECT_EQ(a.evaluate(1), 3);
+  EXPECT_THROW(a.exponents_divided(2), BugError);  // -1 is odd
+  EXPECT_THROW(a.exponents_divided(0), BugError);
 }
 
 }  // namespace

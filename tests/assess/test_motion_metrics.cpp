@@ -1,5 +1,6 @@
 #include "lapknot/assess/motion_metrics.hpp"
 #include "lapknot/assess/smoothness.hpp"
+#include "lapknot/common/error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -279,6 +280,23 @@ TEST(LowpassZeroPhase, SensorNoiseNoLongerLengthensThePath) {
   EXPECT_GT(path_length(noisy), 2 * 0.186);
   EXPECT_NEAR(path_length(lowpass_zero_phase(std::span<const Vec3>(noisy), t, 6.0)), 0.186, 0.01 * 0.186);
   EXPECT_NEAR(path_length(lowpass_zero_phase(std::span<const Vec3>(clean), t, 6.0)), 0.186, 1e-4 * 0.186);
+}
+
+TEST(MotionMetrics, ArraysOfDifferentLengthsAreABugError) {
+  // These used to read the shorter length silently (or past the end, for movement_segments).
+  const std::vector<double> t = uniform_time(10, 0.01), short_t = uniform_time(9, 0.01);
+  const std::vector<double> v(10, 0.1);
+  const std::vector<Vec3> p(10, Vec3{0.0, 0.0, 0.0});
+  EXPECT_THROW(tip_speed(short_t, p), BugError);
+  EXPECT_THROW(moving_average(v, short_t, 0.02), BugError);
+  EXPECT_THROW(lowpass_zero_phase(v, short_t, 6.0), BugError);
+  EXPECT_THROW(lowpass_zero_phase(std::span<const Vec3>(p), short_t, 6.0), BugError);
+  EXPECT_THROW(speed_peaks(v, short_t, 0.02, 0.25, 0.01), BugError);
+  EXPECT_THROW(idle_time(v, short_t, 0.005), BugError);
+  const std::vector<std::size_t> past_the_end{3, 10}, backwards{5, 3};
+  EXPECT_THROW(movement_segments(v, past_the_end), BugError);
+  EXPECT_THROW(movement_segments(v, backwards), BugError);
+  EXPECT_EQ(tip_speed(t, p).size(), 10u);  // matching lengths still pass
 }
 
 }  // namespace

@@ -63,6 +63,20 @@ ForceCommand force_for(std::uint64_t tick, int instrument) {
   return f;
 }
 
+// For tests of the writer rather than the data: a writer of two_instrument_header() flushing every
+// `every` records, and a tick of two instruments at rest.
+RecordingWriter flushing_writer(const std::string& path, std::size_t every) {
+  RecordingWriterConfig config;
+  config.flush_every_records = every;
+  return RecordingWriter(path, two_instrument_header(), config);
+}
+struct BlankTick {
+  DeviceSample samples[2];
+  ReadStatus statuses[2] = {ReadStatus::ok, ReadStatus::ok};
+  ForceCommand forces[2];
+  void write(RecordingWriter& writer, std::uint64_t tick) const { writer.write_tick(tick, samples, statuses, forces); }
+};
+
 // Writes ticks [0, ticks) with events after ticks 0 and 2, flushing after every record so that
 // the file size after each record is known: those are the record boundaries.
 std::vector<std::uintmax_t> write_small_recording(const std::string& path, std::uint64_t ticks) {
@@ -334,6 +348,19 @@ TEST(Recording, ADirectoryOrADeviceIsNamedAsOneNotRead) {
   } catch (const lapknot::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("is not a regular file"), std::string::npos) << e.what();
   }
+}
+
+TEST(RecordingWriter, ABrokenPreconditionIsABugError) {
+  const std::string path = temp_path("bug.lkrec");
+  RecordingWriter writer = flushing_writer(path, 1000);
+  const BlankTick blank;
+  // One sample short of the header's two instruments.
+  EXPECT_THROW(writer.write_tick(0, std::span<const DeviceSample>(blank.samples, 1), blank.statuses, blank.forces),
+               lapknot::BugError);
+  writer.close();
+  EXPECT_THROW(blank.write(writer, 0), lapknot::BugError);
+  EXPECT_THROW(writer.write_event({}), lapknot::BugError);
+  fs::remove(path);
 }
 
 }  // namespace

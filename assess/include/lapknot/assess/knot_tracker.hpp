@@ -23,7 +23,6 @@
 // strand 5 cm above another crosses it in the picture), but they tell a throw laid down from an
 // air knot.
 #include <array>
-#include <cassert>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -35,6 +34,7 @@
 #include "lapknot/assess/knot_classify.hpp"
 #include "lapknot/assess/knot_diagram.hpp"
 #include "lapknot/assess/knot_projection.hpp"
+#include "lapknot/common/error.hpp"
 #include "lapknot/physics/sphere_tree.hpp"
 
 namespace lapknot::assess {
@@ -131,7 +131,7 @@ class CrossingTracker {
     if (s == n + 1) return closure_.circle_last;
     if (s == n + 13) return closure_.circle_first;
     if (s == n + 14) return closure_.far_first;
-    assert(s == n + 15 && "an inner corner of the closure circle");
+    LAPKNOT_ASSERT(s == n + 15, "an inner corner of the closure circle is never asked for");
     return view_.front();
   }
   void build_broad_phase();
