@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "lapknot/common/content_hash.hpp"
+#include "lapknot/common/error.hpp"
 #include "lapknot/physics/environment.hpp"
 
 namespace lapknot::engine {
@@ -134,9 +135,35 @@ void RealtimeLoop::emit(hw::EventKind kind, int instrument, std::uint32_t code, 
     r.instrument = instrument < 0 ? hw::kNoInstrument : static_cast<std::uint8_t>(instrument);
     r.code = code;
     r.text = e.text;
-    recorder_->write_event(r);
+    events_.push_back(std::move(e));
+    try {
+      recorder_->write_event(r);
+    } catch (const InputError& failure) {
+      recording_failed(failure.what());
+    }
+    return;
   }
   events_.push_back(std::move(e));
+}
+
+void RealtimeLoop::record_tick() {
+  try {
+    recorder_->write_tick(tick_, raw_samples_, statuses_, sent_);
+  } catch (const InputError& failure) {
+    recording_failed(failure.what());
+  }
+}
+
+void RealtimeLoop::recording_failed(const std::string& why) {
+  // A recording that cannot be written (a full disk) ends the session cleanly instead of going on
+  // unrecorded: an attempt that cannot be replayed cannot be re-scored, and a full disk does not
+  // empty itself. Reported once (the writer is let go first), counted, the force ramped to zero.
+  recorder_ = nullptr;
+  ++stats_.recording_failures;
+  emit(hw::EventKind::fault, -1, kRecordingFailedFault, "recording stopped: " + why + "; the session ends here");
+  over_ = true;
+  if (stats_.stopped_because.empty()) stats_.stopped_because = "recording failed";
+  ramp_force_down(options_.paced);
 }
 
 bool RealtimeLoop::tick() {
@@ -285,16 +312,19 @@ bool RealtimeLoop::tick() {
 
   // force out
   const bool watchdog_zero = options_.paced && overrun_streak_ >= options_.overrun_limit;
+  // Over already (a recording that failed this tick, its force ramped down): it stays at zero.
+  const bool ended_zero = over_;
   for (std::size_t i = 0; i < instruments_.size(); ++i) {
     Instrument& inst = instruments_[i];
     hw::ForceCommand desired;
     desired.tip_force_D = inst.mount.R_world_D.transpose() * inst.hand_force_world;
-    if (inst.device && inst.guidance.active()) add_guidance(inst, inst.fault || physics_fault || watchdog_zero, desired);
-    inst.sent = inst.output->shape(desired, inst.fault || physics_fault || watchdog_zero, dt);
+    const bool zero = inst.fault || physics_fault || watchdog_zero || ended_zero;
+    if (inst.device && inst.guidance.active()) add_guidance(inst, zero, desired);
+    inst.sent = inst.output->shape(desired, zero, dt);
     sent_[i] = inst.sent;
     if (inst.device) inst.device->write(inst.sent);
   }
-  if (recorder_) recorder_->write_tick(tick_, raw_samples_, statuses_, sent_);
+  if (recorder_) record_tick();
   if (snapshots_ && tick_ % static_cast<std::uint64_t>(options_.snapshot_every) == 0) publish_snapshot();
   ++tick_;
   ++stats_.ticks;

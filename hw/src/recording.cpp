@@ -167,6 +167,7 @@ void finish_record(std::vector<unsigned char>& buffer, std::size_t start) {
 
 void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSample> samples,
                                  std::span<const ReadStatus> statuses, std::span<const ForceCommand> forces) {
+  if (failed()) return;  // reported once, when the write failed
   LAPKNOT_DEMAND(samples.size() == instrument_count_ && statuses.size() == instrument_count_ &&
                      forces.size() == instrument_count_,
                  "RecordingWriter::write_tick: one sample, status and force per instrument");
@@ -192,6 +193,7 @@ void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSampl
 }
 
 void RecordingWriter::write_event(const RecordedEvent& event) {
+  if (failed()) return;
   LAPKNOT_DEMAND(file_ != nullptr, "RecordingWriter::write_event after close()");
   const std::size_t start = begin_record(buffer_, kEventRecord);
   Encoder e{buffer_};
@@ -208,12 +210,23 @@ void RecordingWriter::write_event(const RecordedEvent& event) {
 
 void RecordingWriter::flush() {
   if (file_ == nullptr) return;
-  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) {
-    throw InputError(path_, "", std::string("cannot write the recording: ") + std::strerror(errno));
-  }
+  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) fail(errno);
   buffer_.clear();
   unflushed_records_ = 0;
-  if (std::fflush(file_) != 0) throw InputError(path_, "", std::string("cannot write the recording: ") + std::strerror(errno));
+  if (std::fflush(file_) != 0) fail(errno);
+}
+
+void RecordingWriter::fail(int error) {
+  // The file keeps what reached it: complete records up to the failure (a record cut by it is
+  // read as the end of a truncated recording). Nothing more is written, so the reason is reported
+  // once, by this throw; later writes and close() do nothing.
+  failure_ = "cannot write the recording: ";
+  failure_ += std::strerror(error);
+  std::fclose(file_);
+  file_ = nullptr;
+  buffer_.clear();
+  unflushed_records_ = 0;
+  throw InputError(path_, "", failure_);
 }
 
 void RecordingWriter::close() {
@@ -221,14 +234,8 @@ void RecordingWriter::close() {
   const std::size_t start = begin_record(buffer_, kEndRecord);
   Encoder{buffer_}.u64(tick_records_);
   finish_record(buffer_, start);
+  flush();  // on a failure, fail() has closed the file
   std::FILE* file = file_;
-  try {
-    flush();
-  } catch (...) {
-    std::fclose(file);
-    file_ = nullptr;
-    throw;
-  }
   file_ = nullptr;
   if (std::fclose(file) != 0) throw InputError(path_, "", std::string("cannot close the recording: ") + std::strerror(errno));
 }

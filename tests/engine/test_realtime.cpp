@@ -23,6 +23,8 @@
 #include "lapknot/hw/scripted.hpp"
 #include "lapknot/hw/variation.hpp"
 
+#include "../hw/full_disk.hpp"
+
 using namespace lapknot;
 using engine::Vec3;
 
@@ -163,6 +165,97 @@ TEST(RealtimeLoop, RampingTheForceDownAtTheEndTouchesNeitherThePhysicsNorTheTick
   EXPECT_EQ(device.last.roll_torque_Nm, 0.0);
   EXPECT_EQ(loop.state_hash(), hash);
   EXPECT_EQ(loop.tick_count(), ticks);
+}
+
+TEST(RealtimeLoop, ARecordingThatCannotBeWrittenEndsTheSessionCleanlyAtZeroForce) {
+  // The disk fills up 0.3 s into the lift, while the hand holds the thread: the tick does not
+  // throw, the failure is one event and a counter, the force is ramped to zero, the session ends,
+  // and the recording keeps the ticks flushed before the failure.
+  const engine::Scene scene = hanging_scene();
+  const std::string path = temp_path("full-disk.lkrec");
+  FaultyDevice device(hw::parse_trajectory(kLift, "lift"), FaultyDevice::Fault::None, 0, 0);
+  hw::RecordingHeader header;
+  header.instruments = {{"left", "test", device.limits()}};
+  hw::RecordingWriterConfig config;
+  config.flush_every_records = 100;
+  hw::RecordingWriter writer(path, header, config);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  loop.attach_recorder(&writer);
+  while (loop.tick_count() < 300) ASSERT_TRUE(loop.tick());
+  ASSERT_GT(device.last.tip_force_D.norm(), 1e-4);  // the hand feels the thread
+  ASSERT_TRUE(lapknot::test::fill_disk_under(path));
+  bool more = true;
+  while (more && loop.tick_count() < 600) ASSERT_NO_THROW(more = loop.tick()) << loop.tick_count();
+  EXPECT_FALSE(more);
+  EXPECT_EQ(loop.stats().recording_failures, 1u);
+  EXPECT_EQ(loop.stats().stopped_because, "recording failed");
+  EXPECT_EQ(device.last.tip_force_D, Vec3::Zero());
+  EXPECT_EQ(device.last.roll_torque_Nm, 0.0);
+  int reported = 0;
+  for (const engine::LoopEvent& e : loop.events()) {
+    if (e.code != engine::kRecordingFailedFault) continue;
+    ++reported;
+    EXPECT_EQ(e.kind, hw::EventKind::fault);
+    EXPECT_EQ(e.text.rfind("recording stopped: ", 0), 0u) << e.text;
+    EXPECT_NE(e.text.find("No space left on device"), std::string::npos) << e.text;
+  }
+  EXPECT_EQ(reported, 1);
+  EXPECT_FALSE(loop.tick());                                    // over, and says so
+  EXPECT_NO_THROW(loop.add_event(hw::EventKind::custom, -1, 1, "after the end"));  // not written
+  EXPECT_NO_THROW(writer.close());
+  const hw::Recording kept = hw::read_recording(path);
+  EXPECT_TRUE(kept.truncated);
+  // Three flushes of 100 records (ticks and the grasp event) reached the disk before it filled.
+  ASSERT_GE(kept.ticks.size(), 298u);
+  EXPECT_LE(kept.ticks.size(), 300u);
+  EXPECT_EQ(kept.ticks.back(), kept.ticks.size() - 1);
+  std::filesystem::remove(path);
+}
+
+TEST(RealtimeLoop, AnEventThatCannotBeWrittenMidTickLeavesTheForceAtZeroToo) {
+  // The failing write is the "device recovered" event, early in a tick whose force would rise
+  // again after the fault: the force sent at the end of that tick stays zero.
+  const engine::Scene scene = hanging_scene();
+  const auto disconnected = [] {
+    return FaultyDevice(hw::parse_trajectory(kLift, "lift"), FaultyDevice::Fault::Disconnect, 0.30, 0.35);
+  };
+  const auto recovered_this_tick = [](const engine::RealtimeLoop& loop) {
+    for (const engine::LoopEvent& e : loop.events()) {
+      if (e.text == "device recovered" && e.tick + 1 == loop.tick_count()) return true;
+    }
+    return false;
+  };
+  std::uint64_t recovery = 0;  // the tick of the recovery, from a run without a recording
+  {
+    FaultyDevice device = disconnected();
+    engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+    while (loop.tick_count() < 600 && loop.tick() && !recovered_this_tick(loop)) {
+    }
+    ASSERT_TRUE(recovered_this_tick(loop));
+    recovery = loop.tick_count() - 1;
+    ASSERT_GT(device.last.tip_force_D.norm(), 0.0);  // the force rises again in that tick
+  }
+  const std::string path = temp_path("full-disk-event.lkrec");
+  FaultyDevice device = disconnected();
+  hw::RecordingHeader header;
+  header.instruments = {{"left", "test", device.limits()}};
+  hw::RecordingWriterConfig config;
+  config.flush_every_records = 1;  // each record is written as it comes: the event's write fails
+  hw::RecordingWriter writer(path, header, config);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  loop.attach_recorder(&writer);
+  while (loop.tick_count() < recovery) ASSERT_TRUE(loop.tick());
+  ASSERT_TRUE(lapknot::test::fill_disk_under(path));
+  bool more = true;
+  ASSERT_NO_THROW(more = loop.tick());
+  EXPECT_FALSE(more);
+  ASSERT_TRUE(recovered_this_tick(loop));
+  EXPECT_EQ(loop.events().back().code, engine::kRecordingFailedFault);
+  EXPECT_EQ(loop.stats().recording_failures, 1u);
+  EXPECT_EQ(device.last.tip_force_D, Vec3::Zero());
+  EXPECT_NO_THROW(writer.close());
+  EXPECT_EQ(hw::read_recording(path).ticks.size(), recovery);
+  std::filesystem::remove(path);
 }
 
 TEST(RealtimeLoop, ReplayOfARecordingReproducesThePhysicsBitForBit) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
+#include "full_disk.hpp"
 
 #include <bit>
 #include <cmath>
@@ -360,6 +361,33 @@ TEST(RecordingWriter, ABrokenPreconditionIsABugError) {
   writer.close();
   EXPECT_THROW(blank.write(writer, 0), lapknot::BugError);
   EXPECT_THROW(writer.write_event({}), lapknot::BugError);
+  fs::remove(path);
+}
+
+TEST(RecordingWriter, AFailedWriteThrowsOnceAndKeepsWhatWasWritten) {
+  const std::string path = temp_path("full.lkrec");
+  RecordingWriter writer = flushing_writer(path, 10);
+  const BlankTick blank;
+  for (std::uint64_t tick = 0; tick < 30; ++tick) blank.write(writer, tick);  // 3 flushes
+  ASSERT_TRUE(lapknot::test::fill_disk_under(path));
+  std::uint64_t tick = 30;
+  try {
+    for (; tick < 60; ++tick) blank.write(writer, tick);
+    ADD_FAILURE() << "no write failed on a full disk";
+  } catch (const lapknot::InputError& e) {
+    EXPECT_EQ(tick, 39u);  // the fourth flush
+    EXPECT_NE(std::string(e.what()).find("cannot write the recording: No space left on device"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_TRUE(writer.failed());
+  EXPECT_EQ(writer.failure(), "cannot write the recording: No space left on device");
+  // Reported once: later writes and close() do nothing.
+  EXPECT_NO_THROW(blank.write(writer, 40));
+  EXPECT_NO_THROW(writer.write_event({40, EventKind::custom, kNoInstrument, 1, "after"}));
+  EXPECT_NO_THROW(writer.close());
+  const Recording kept = read_recording(path);
+  EXPECT_TRUE(kept.truncated);
+  EXPECT_EQ(kept.ticks.size(), 30u);
   fs::remove(path);
 }
 

@@ -18,7 +18,9 @@
 //
 // A numerical fault in the physics is a status, not a crash: the physics restores its last good
 // state, the force ramps to zero, the event is recorded and the loop goes on; after fault_limit
-// faults in a row it stops cleanly. A watchdog counts ticks that overrun their budget. Offline
+// faults in a row it stops cleanly. A recording that cannot be written (a full disk) is one
+// event "recording stopped: <why>", a counter and zero force, and the session stops cleanly with
+// what was written so far readable. A watchdog counts ticks that overrun their budget. Offline
 // (batch) runs go as fast as they can; paced runs sleep to the wall clock.
 //
 // Determinism: a tick's inputs are the devices' samples at t = tick * dt (never the wall clock), so
@@ -116,10 +118,15 @@ struct LoopStats {
   std::uint64_t overruns = 0;
   std::uint64_t physics_faults = 0;
   std::uint64_t device_faults = 0;
+  std::uint64_t recording_failures = 0;  // 0 or 1: the first failed write ends the session
   double wall_seconds = 0;
   TickTimes tick_times;
-  std::string stopped_because;   // "duration", "devices ended", "fault limit"
+  std::string stopped_because;   // "duration", "devices ended", "fault limit", "recording failed"
 };
+
+// The code of the fault event "recording stopped: <why>" (physics faults are 100 + status, the
+// watchdog 200).
+inline constexpr std::uint32_t kRecordingFailedFault = 300;
 
 class RealtimeLoop {
  public:
@@ -186,6 +193,8 @@ class RealtimeLoop {
  private:
   struct Instrument;
   void emit(hw::EventKind kind, int instrument, std::uint32_t code, std::string text);
+  void record_tick();
+  void recording_failed(const std::string& why);
   void publish_snapshot();
 
   const Scene& scene_;

@@ -98,6 +98,12 @@ struct RecordingWriterConfig {
 // write_tick/write_event only append to a buffer reserved for flush_every_records records (no
 // allocation); every flush_every_records-th call writes to disk, which can stall. A real-time loop
 // should therefore hand ticks to a recording thread, or record offline between ticks.
+//
+// A write that fails (a full disk, a file gone) throws InputError(path, "", "cannot write the
+// recording: <why>") once, from the write_tick/write_event/flush/close that met it. The writer is
+// then closed: failed() is true, failure() says why, and later writes and close() do nothing, so
+// the file keeps what was written before the failure, readable as a truncated recording.
+// (RealtimeLoop turns that throw into an event, a counter and zero force: docs/recording.md.)
 class RecordingWriter {
  public:
   RecordingWriter(const std::string& path, const RecordingHeader& header, const RecordingWriterConfig& config = {});
@@ -110,8 +116,10 @@ class RecordingWriter {
                   std::span<const ForceCommand> forces);
   void write_event(const RecordedEvent& event);
   void flush();
-  // Writes the end record and closes; later writes are bugs.
+  // Writes the end record and closes; later writes are bugs (after a failed write: ignored).
   void close();
+  bool failed() const { return !failure_.empty(); }
+  const std::string& failure() const { return failure_; }  // empty unless failed()
 
  private:
   std::string path_;
@@ -121,6 +129,8 @@ class RecordingWriter {
   std::vector<unsigned char> buffer_;
   std::size_t unflushed_records_ = 0;
   std::uint64_t tick_records_ = 0;
+  std::string failure_;
+  [[noreturn]] void fail(int error);  // closes the file, keeps the reason, throws InputError
 };
 
 }  // namespace lapknot::hw
