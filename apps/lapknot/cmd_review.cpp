@@ -126,7 +126,7 @@ int show(Args args) {
   std::cout << "  effective    " << score_text(a.effective_score()) << (a.effective_passed() ? " pass" : " fail")
             << "\n\nmetrics:\n";
   for (const auto& [name, metric] : r.metrics.items()) {
-    std::printf("  %-28s %12.3f %s\n", name.c_str(), metric["value"].get<double>(),
+    std::printf("  %-28s %12s %s\n", name.c_str(), db::metric_value_text(metric).c_str(),
                 metric["unit"].get<std::string>().c_str());
   }
   std::cout << "\nscore breakdown (rubric " << a.effective_rubric_version() << "):\n";

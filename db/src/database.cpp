@@ -193,12 +193,13 @@ std::string run_quick_check(Connection& connection) {
 void validate_metrics(const nlohmann::json& metrics) {
   if (!metrics.is_object()) throw InputError("attempt", "metrics", "must be a JSON object name -> {value, unit}");
   for (const auto& [name, metric] : metrics.items()) {
-    if (!metric.is_object() || !metric.contains("value") || !metric["value"].is_number() ||
+    if (!metric.is_object() || !metric.contains("value") || !(metric["value"].is_number() || metric["value"].is_null()) ||
         !metric.contains("unit") || !metric["unit"].is_string()) {
-      throw InputError("attempt", "metrics." + name, "must be {\"value\": number, \"unit\": text}");
+      throw InputError("attempt", "metrics." + name, "must be {\"value\": number or null (not measured), \"unit\": text}");
     }
-    if (!std::isfinite(metric["value"].get<double>())) {
-      throw InputError("attempt", "metrics." + name + ".value", "must be finite");
+    // A NaN double would be written as null by the JSON text anyway; null is the one spelling.
+    if (metric["value"].is_number() && !std::isfinite(metric["value"].get<double>())) {
+      throw InputError("attempt", "metrics." + name + ".value", "must be finite, or null when not measured");
     }
   }
 }
@@ -573,6 +574,22 @@ ProgressStatus parse_progress_status(const std::string& text, const std::string&
   if (text == "open") return ProgressStatus::kOpen;
   if (text == "proficient") return ProgressStatus::kProficient;
   throw InputError(source, field, "is " + quoted(text) + "; allowed: " + kStatusValues);
+}
+
+double metric_value(const nlohmann::json& metrics, const std::string& name) {
+  const auto it = metrics.is_object() ? metrics.find(name) : metrics.end();
+  if (it == metrics.end() || !it->is_object()) return std::numeric_limits<double>::quiet_NaN();
+  const auto value = it->find("value");
+  return value != it->end() && value->is_number() ? value->get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string metric_value_text(const nlohmann::json& metric, int decimals) {
+  const auto value = metric.is_object() ? metric.find("value") : metric.end();
+  if (value == metric.end() || value->is_null()) return kNotMeasuredText;
+  if (!value->is_number()) return value->dump();  // only in a database edited by hand
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", decimals, value->get<double>());
+  return text;
 }
 
 std::string format_timestamp(TimePoint time) {

@@ -126,6 +126,16 @@ case $case in
       [ "$(grep -c '^review show: replaying attempt 1: [12] s of 2.5 s$' err5.txt)" -eq 2 ] || fail "review show: no line a second"
     fi
     ;;
+  review_not_measured)
+    # Issue 27: a metric the attempt could not measure (the left hand makes no movement in 2.5 s,
+    # so there is no smoothness per movement) is stored as null and shown as "not measured", not 0.
+    new_trainee
+    "$lapknot" train --trainee 1 $devices --duration 2.5 --quiet --db t.db > out.txt 2> err.txt || fail "train exited $?"
+    "$lapknot" review show 1 --db t.db > review.txt 2> err2.txt || fail "review show exited $?"
+    grep -q '^  left.movements  *0.000 count$' review.txt || fail "the left hand moved: the case tests nothing"
+    grep -q '^  left.sparc_per_movement  *not measured $' review.txt || fail "left.sparc_per_movement not shown as not measured"
+    grep -q '^  right.sparc_per_movement  *-[0-9.]* $' review.txt || fail "a measured metric lost its value"
+    ;;
   study_progress)
     # The stability map: a line per cell when stderr is a file, one line rewritten in place (\r)
     # on a terminal (script gives it a pseudo-terminal), none with --quiet.

@@ -7,6 +7,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 #include <thread>
@@ -116,6 +118,42 @@ TEST_P(DatabaseTest, TextThatIsNotUtf8IsRefusedNamingTheField) {
   auto bad_exercise = make_attempt(t.id, "e-1\xFF", 2);
   EXPECT_THROW(db.insert_attempt(bad_exercise, {}), InputError);
   EXPECT_EQ(scalar(db, "SELECT count(*) FROM attempts"), 1);
+}
+
+TEST_P(DatabaseTest, AMetricNotMeasuredIsStoredAsNullAndReadBackAsNotMeasured) {
+  // Issue 27: a NaN metric was stored as 0, so "not measured" and "zero" read the same.
+  auto db = Database::open(path_);
+  const auto t = db.add_trainee({"Ada", "c1", std::nullopt});
+  db.register_curriculum(kTestCurriculum);
+  auto a = make_attempt(t.id, "e", 1);
+  a.metrics["left.sparc_per_movement"] = {{"value", nullptr}, {"unit", ""}};
+  a.metrics["idle_time"] = {{"value", 0.0}, {"unit", "s"}};  // a measured zero stays a zero
+  const Id id = db.insert_attempt(a, {});
+  auto raw = db.connection().prepare("SELECT metrics_json FROM attempts");
+  ASSERT_TRUE(raw.step());
+  const std::string column = raw.column_text(0);  // the JSON text as the engine holds it
+  EXPECT_TRUE(nlohmann::json::parse(column)["left.sparc_per_movement"]["value"].is_null()) << column;
+  EXPECT_NE(column.find("null"), std::string::npos) << column;
+  const auto back = db.get_attempt(id);
+  ASSERT_TRUE(back.has_value());
+  const nlohmann::json& metrics = back->record.metrics;
+  EXPECT_TRUE(metrics["left.sparc_per_movement"]["value"].is_null()) << metrics.dump();
+  EXPECT_TRUE(std::isnan(metric_value(metrics, "left.sparc_per_movement")));
+  EXPECT_EQ(metric_value_text(metrics["left.sparc_per_movement"]), "not measured");
+  EXPECT_EQ(metric_value(metrics, "idle_time"), 0.0);
+  EXPECT_EQ(metric_value_text(metrics["idle_time"]), "0.000");
+  EXPECT_TRUE(std::isnan(metric_value(metrics, "no.such.metric")));
+  EXPECT_EQ(metric_value(metrics, "time"), 61.0);
+  // A NaN double in the JSON is refused: null is the one spelling of "not measured".
+  auto nan_metric = make_attempt(t.id, "e", 2);
+  nan_metric.metrics["time"]["value"] = std::numeric_limits<double>::quiet_NaN();
+  try {
+    db.insert_attempt(nan_metric, {});
+    FAIL() << "a NaN metric was stored";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "metrics.time.value");
+    EXPECT_NE(std::string(e.what()).find("null when not measured"), std::string::npos) << e.what();
+  }
 }
 
 TEST_P(DatabaseTest, AttemptRoundTripsEveryField) {

@@ -137,6 +137,20 @@ TEST_F(WebServerTest, ATraineeSeesOnlyTheirOwnAttempts) {
                            "a trainee reviewing their own attempt");
 }
 
+TEST_F(WebServerTest, AMetricNotMeasuredIsShownAsNotMeasuredNotZero) {
+  db::Id id = 0;
+  {
+    auto database = db::Database::open(database_path_);
+    auto a = database.get_attempt(ada_attempt_)->record;
+    a.metrics["left.sparc_per_movement"] = {{"value", nullptr}, {"unit", ""}};
+    id = database.insert_attempt(a, {});
+  }
+  const auto page = get(attempt_path(id), login("halsted"));
+  ASSERT_EQ(page->status, 200);
+  EXPECT_NE(page->body.find("<td>left.sparc_per_movement</td><td>not measured</td>"), std::string::npos) << page->body;
+  EXPECT_NE(page->body.find("<td>time</td><td>93.000</td>"), std::string::npos) << "measured metrics keep their values";
+}
+
 TEST_F(WebServerTest, AnInstructorReviewsTheirCohortsOnly) {
   const Login halsted = login("halsted");
   auto own = get(attempt_path(ada_attempt_), halsted);

@@ -267,10 +267,7 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.recording_path = result.recording_path;
   record.recording_checksum = recording_checksum(result.recording_path);
   const nlohmann::json summary = assessment_json(result.assessment, session, exercise);
-  record.metrics = summary["metrics"];
-  for (auto& [name, m] : record.metrics.items()) {
-    if (m["value"].is_null()) m["value"] = 0.0;  // not measured: stored as 0 with the unit (JSON has no NaN)
-  }
+  record.metrics = summary["metrics"];  // a metric not measured is null, and stored so (not as 0)
   record.score = result.assessment.score.score;
   record.passed = result.assessment.score.passed;
   record.rubric_version = std::to_string(exercise.rubric.version);

@@ -92,6 +92,7 @@ std::string score_cell(const db::Attempt& a) {
 }
 
 std::string json_cell(const nlohmann::json& value) {
+  if (value.is_null()) return db::kNotMeasuredText;  // a metric not measured (never shown as 0)
   if (value.is_string()) return html_escape(value.get<std::string>());
   if (value.is_number_float()) return fixed(value.get<double>(), 3);
   return html_escape(value.dump());

@@ -81,6 +81,14 @@ struct Curriculum {
 
 // One finished, scored attempt as the caller hands it over. The recording file at recording_path
 // was written (and fsynced) by the recorder before this row exists, and is never deleted by us.
+// A stored metric ({"value": number or null, "unit": text} in AttemptRecord::metrics): its value,
+// NaN when it was not measured (null) or is not stored at all; and how reports show the value,
+// "not measured" for null (never 0: an attempt stored before 21 December 2026 holds 0 for what was
+// not measured, and is shown as stored).
+double metric_value(const nlohmann::json& metrics, const std::string& name);
+std::string metric_value_text(const nlohmann::json& metric, int decimals = 3);
+inline constexpr const char* kNotMeasuredText = "not measured";
+
 struct AttemptRecord {
   Id trainee_id = 0;
   std::string exercise_id;
@@ -91,8 +99,9 @@ struct AttemptRecord {
   std::string device_right;
   std::string recording_path;
   std::string recording_checksum;
-  nlohmann::json metrics = nlohmann::json::object();  // name -> {"value": number, "unit": text}
-  double score = 0.0;                                 // 0-100
+  // name -> {"value": number or null, "unit": text}; null: not measured (metric_value gives NaN).
+  nlohmann::json metrics = nlohmann::json::object();
+  double score = 0.0;  // 0-100
   bool passed = false;
   std::string rubric_version;
   nlohmann::json score_breakdown = nlohmann::json::object();
