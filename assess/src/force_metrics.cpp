@@ -17,7 +17,8 @@ std::vector<double> magnitudes(std::span<const Vec3> forces) {
 ForceStats force_stats(std::span<const double> time, std::span<const double> magnitude, double threshold,
                        std::span<const std::uint8_t> active) {
   LAPKNOT_DEMAND(time.size() == magnitude.size(), "force_stats: one time per magnitude");
-  LAPKNOT_DEMAND(active.empty() || active.size() == time.size(), "force_stats: the active mask is empty or one flag per sample");
+  LAPKNOT_DEMAND(active.empty() || active.size() == time.size(),
+                 "force_stats: the active mask is empty or one flag per sample");
   const std::size_t n = std::min(time.size(), magnitude.size());
   const bool masked = !active.empty();
   ForceStats stats;

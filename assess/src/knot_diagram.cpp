@@ -243,7 +243,8 @@ std::optional<LaurentPolynomial> kauffman_bracket(const GaussCode& code, const J
     states = std::move(next);
     if (states.size() > options.max_boundary_states) return std::nullopt;
   }
-  LAPKNOT_ASSERT(states.size() == 1 && states.begin()->first.empty(), "the state sum ends with one state and no open boundary");
+  LAPKNOT_ASSERT(states.size() == 1 && states.begin()->first.empty(),
+                 "the state sum ends with one state and no open boundary");
   // Every full state has at least one loop; <O> = 1 means dividing one factor d back out.
   std::optional<LaurentPolynomial> bracket = states.begin()->second.divided_exactly(loop_factor);
   LAPKNOT_ASSERT(bracket.has_value(), "every full state has a loop, so the bracket divides by d");

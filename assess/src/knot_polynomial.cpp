@@ -105,7 +105,8 @@ LaurentPolynomial LaurentPolynomial::shifted(int by) const {
 LaurentPolynomial LaurentPolynomial::exponents_divided(int divisor) const {
   LaurentPolynomial out;
   for (const auto& [exponent, coefficient] : terms()) {
-    LAPKNOT_DEMAND(divisor != 0 && exponent % divisor == 0, "exponents_divided: every exponent must be a multiple of the divisor");
+    LAPKNOT_DEMAND(divisor != 0 && exponent % divisor == 0,
+                   "exponents_divided: every exponent must be a multiple of the divisor");
     out += monomial(coefficient, exponent / divisor);
   }
   return out;

@@ -193,9 +193,11 @@ std::string run_quick_check(Connection& connection) {
 void validate_metrics(const nlohmann::json& metrics) {
   if (!metrics.is_object()) throw InputError("attempt", "metrics", "must be a JSON object name -> {value, unit}");
   for (const auto& [name, metric] : metrics.items()) {
-    if (!metric.is_object() || !metric.contains("value") || !(metric["value"].is_number() || metric["value"].is_null()) ||
-        !metric.contains("unit") || !metric["unit"].is_string()) {
-      throw InputError("attempt", "metrics." + name, "must be {\"value\": number or null (not measured), \"unit\": text}");
+    if (!metric.is_object() || !metric.contains("value") ||
+        !(metric["value"].is_number() || metric["value"].is_null()) || !metric.contains("unit") ||
+        !metric["unit"].is_string()) {
+      throw InputError("attempt", "metrics." + name,
+                       "must be {\"value\": number or null (not measured), \"unit\": text}");
     }
     // A NaN double would be written as null by the JSON text anyway; null is the one spelling.
     if (metric["value"].is_number() && !std::isfinite(metric["value"].get<double>())) {

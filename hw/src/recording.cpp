@@ -168,9 +168,9 @@ void finish_record(std::vector<unsigned char>& buffer, std::size_t start) {
 void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSample> samples,
                                  std::span<const ReadStatus> statuses, std::span<const ForceCommand> forces) {
   if (failed()) return;  // reported once, when the write failed
-  LAPKNOT_DEMAND(samples.size() == instrument_count_ && statuses.size() == instrument_count_ &&
-                     forces.size() == instrument_count_,
-                 "RecordingWriter::write_tick: one sample, status and force per instrument");
+  LAPKNOT_DEMAND(
+      samples.size() == instrument_count_ && statuses.size() == instrument_count_ && forces.size() == instrument_count_,
+      "RecordingWriter::write_tick: one sample, status and force per instrument");
   LAPKNOT_DEMAND(file_ != nullptr, "RecordingWriter::write_tick after close()");
   const std::size_t start = begin_record(buffer_, kTickRecord);
   Encoder e{buffer_};

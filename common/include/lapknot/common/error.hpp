@@ -80,11 +80,13 @@ class BugError : public std::logic_error {
 
 namespace detail {
 // Out of line of the macros' callers (cold, noinline): the check left in the caller is one branch.
-[[noreturn]] [[gnu::cold]] [[gnu::noinline]] inline void demand_failed(const char* file, int line, const char* condition,
+[[noreturn]] [[gnu::cold]] [[gnu::noinline]] inline void demand_failed(const char* file, int line,
+                                                                       const char* condition,
                                                                        const std::string& message) {
   throw BugError(file, line, condition, message);
 }
-[[noreturn]] [[gnu::cold]] [[gnu::noinline]] inline void assert_failed(const char* file, int line, const char* condition,
+[[noreturn]] [[gnu::cold]] [[gnu::noinline]] inline void assert_failed(const char* file, int line,
+                                                                       const char* condition,
                                                                        const std::string& message) {
   std::fprintf(stderr, "lapknot: bug: %s\n", BugError::compose(file, line, condition, message).c_str());
   std::fflush(stderr);
@@ -95,10 +97,10 @@ namespace detail {
 }  // namespace lapknot
 
 // The message is any expression convertible to std::string; it is built only when the check fails.
-#define LAPKNOT_DEMAND(cond, message)                                              \
-  do {                                                                             \
-    if (!(cond)) [[unlikely]]                                                      \
-      ::lapknot::detail::demand_failed(__FILE__, __LINE__, #cond, (message));      \
+#define LAPKNOT_DEMAND(cond, message)                                         \
+  do {                                                                        \
+    if (!(cond)) [[unlikely]]                                                 \
+      ::lapknot::detail::demand_failed(__FILE__, __LINE__, #cond, (message)); \
   } while (false)
 
 // LAPKNOT_ENABLE_ASSERTS=1 turns the asserts on in a Release build (=0 off in a debug build).
@@ -111,10 +113,10 @@ namespace detail {
 #endif
 
 #if LAPKNOT_ENABLE_ASSERTS
-#define LAPKNOT_ASSERT(cond, message)                                              \
-  do {                                                                             \
-    if (!(cond)) [[unlikely]]                                                      \
-      ::lapknot::detail::assert_failed(__FILE__, __LINE__, #cond, (message));      \
+#define LAPKNOT_ASSERT(cond, message)                                         \
+  do {                                                                        \
+    if (!(cond)) [[unlikely]]                                                 \
+      ::lapknot::detail::assert_failed(__FILE__, __LINE__, #cond, (message)); \
   } while (false)
 #else
 // sizeof keeps the condition compiled (names it uses stay used, typos still fail) but unevaluated.

@@ -121,7 +121,7 @@ struct LoopStats {
   std::uint64_t recording_failures = 0;  // 0 or 1: the first failed write ends the session
   double wall_seconds = 0;
   TickTimes tick_times;
-  std::string stopped_because;   // "duration", "devices ended", "fault limit", "recording failed"
+  std::string stopped_because;  // "duration", "devices ended", "fault limit", "recording failed"
 };
 
 // The code of the fault event "recording stopped: <why>" (physics faults are 100 + status, the
