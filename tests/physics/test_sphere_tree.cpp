@@ -1,4 +1,5 @@
 #include "lapknot/physics/sphere_tree.hpp"
+#include "lapknot/common/error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -56,4 +57,10 @@ TEST(SphereTree, EveryParentEnclosesItsLeavesAfterRefit) {
   for (int i = 0; i < 100; ++i) {
     EXPECT_LE((tree.centre(i) - tree.centre(root)).norm() + tree.radius(i), tree.radius(root) * (1 + 1e-12));
   }
+}
+
+TEST(SphereTree, ATreeWithoutLeavesIsABugError) {
+  // Issue 27: an assert compiled out in Release, so SphereTree(0) built a tree with no root.
+  EXPECT_THROW(SphereTree(0), lapknot::BugError);
+  EXPECT_EQ(SphereTree(1).root(), 0);
 }
