@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "allocation_counter.hpp"
+#include "full_disk.hpp"
 
 #include <bit>
 #include <cmath>
@@ -62,6 +63,20 @@ ForceCommand force_for(std::uint64_t tick, int instrument) {
   f.roll_torque_Nm = 1e-3 * tick;
   return f;
 }
+
+// For tests of the writer rather than the data: a writer of two_instrument_header() flushing every
+// `every` records, and a tick of two instruments at rest.
+RecordingWriter flushing_writer(const std::string& path, std::size_t every) {
+  RecordingWriterConfig config;
+  config.flush_every_records = every;
+  return RecordingWriter(path, two_instrument_header(), config);
+}
+struct BlankTick {
+  DeviceSample samples[2];
+  ReadStatus statuses[2] = {ReadStatus::ok, ReadStatus::ok};
+  ForceCommand forces[2];
+  void write(RecordingWriter& writer, std::uint64_t tick) const { writer.write_tick(tick, samples, statuses, forces); }
+};
 
 // Writes ticks [0, ticks) with events after ticks 0 and 2, flushing after every record so that
 // the file size after each record is known: those are the record boundaries.
@@ -334,6 +349,46 @@ TEST(Recording, ADirectoryOrADeviceIsNamedAsOneNotRead) {
   } catch (const lapknot::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("is not a regular file"), std::string::npos) << e.what();
   }
+}
+
+TEST(RecordingWriter, ABrokenPreconditionIsABugError) {
+  const std::string path = temp_path("bug.lkrec");
+  RecordingWriter writer = flushing_writer(path, 1000);
+  const BlankTick blank;
+  // One sample short of the header's two instruments.
+  EXPECT_THROW(writer.write_tick(0, std::span<const DeviceSample>(blank.samples, 1), blank.statuses, blank.forces),
+               lapknot::BugError);
+  writer.close();
+  EXPECT_THROW(blank.write(writer, 0), lapknot::BugError);
+  EXPECT_THROW(writer.write_event({}), lapknot::BugError);
+  fs::remove(path);
+}
+
+TEST(RecordingWriter, AFailedWriteThrowsOnceAndKeepsWhatWasWritten) {
+  const std::string path = temp_path("full.lkrec");
+  RecordingWriter writer = flushing_writer(path, 10);
+  const BlankTick blank;
+  for (std::uint64_t tick = 0; tick < 30; ++tick) blank.write(writer, tick);  // 3 flushes
+  ASSERT_TRUE(lapknot::test::fill_disk_under(path));
+  std::uint64_t tick = 30;
+  try {
+    for (; tick < 60; ++tick) blank.write(writer, tick);
+    ADD_FAILURE() << "no write failed on a full disk";
+  } catch (const lapknot::InputError& e) {
+    EXPECT_EQ(tick, 39u);  // the fourth flush
+    EXPECT_NE(std::string(e.what()).find("cannot write the recording: No space left on device"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_TRUE(writer.failed());
+  EXPECT_EQ(writer.failure(), "cannot write the recording: No space left on device");
+  // Reported once: later writes and close() do nothing.
+  EXPECT_NO_THROW(blank.write(writer, 40));
+  EXPECT_NO_THROW(writer.write_event({40, EventKind::custom, kNoInstrument, 1, "after"}));
+  EXPECT_NO_THROW(writer.close());
+  const Recording kept = read_recording(path);
+  EXPECT_TRUE(kept.truncated);
+  EXPECT_EQ(kept.ticks.size(), 30u);
+  fs::remove(path);
 }
 
 }  // namespace
