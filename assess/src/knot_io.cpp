@@ -153,4 +153,22 @@ std::string knot_classification_json(const std::vector<ThreadFrame>& frames, int
   return out.dump(indent);
 }
 
+std::string throws_json(std::span<const Throw> throws, int indent) {
+  json out = json::array();
+  for (const Throw& t : throws) {
+    json item = {{"time", t.time}, {"wraps", t.wraps}, {"sense", t.sense}, {"alternates", t.alternates}, {"factor", t.factor},
+                 {"tracked", t.tracked}};
+    if (t.tracked) {
+      item["formed_at"] = t.formed_at;
+      item["hand"] = t.instrument == 0 ? "left" : t.instrument == 1 ? "right" : "unknown";
+      item["laid_down"] = !t.air_knot;
+      item["laid_at"] = t.air_knot ? json(nullptr) : json(t.laid_at);
+      item["air_knot"] = t.air_knot;
+      item["slips"] = t.slips;
+    }
+    out.push_back(std::move(item));
+  }
+  return out.dump(indent);
+}
+
 }  // namespace lapknot::assess

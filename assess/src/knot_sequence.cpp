@@ -72,7 +72,11 @@ std::string ThrowSequence::current_text() const {
   return "throw " + std::to_string(live) + " " + wrap_words[std::clamp(t->wraps, 1, 3)] + " (" + t->sense + "), " + state;
 }
 
-void ThrowSequence::observe(const CrossingTracker& tracker, std::span<const int> grasped_nodes) {
+void ThrowSequence::observe(const CrossingTracker& tracker, std::span<const int> grasped_nodes, std::span<const int> pad_nodes) {
+  pad_.assign(static_cast<std::size_t>(tracker.link_count()) + 1, 0);
+  for (int node : pad_nodes) {
+    if (node >= 0 && node <= tracker.link_count()) pad_[static_cast<std::size_t>(node)] = 1;
+  }
   if (tracker.knot().type != "too-complex") {
     const std::vector<std::string> names = sorted_factor_names(tracker.knot());
     if (names == stable_factors_) {
@@ -182,13 +186,16 @@ void ThrowSequence::follow_tightness(const CrossingTracker& tracker) {
   for (std::size_t k = 0; k < throws_.size(); ++k) {
     TrackedThrow& t = throws_[k];
     if (t.undone) continue;
-    t.tight = 0;
+    t.tight = t.held = 0;
     for (int id : t.crossing_ids) {
       const int at = find_crossing(tracker, id);
-      if (at >= 0 && tracker.crossings()[static_cast<std::size_t>(at)].tight) ++t.tight;
+      if (at < 0) continue;
+      const TrackedCrossing& c = tracker.crossings()[static_cast<std::size_t>(at)];
+      t.tight += c.tight ? 1 : 0;
+      t.held += c.tight || on_pad(c.segment_a) || on_pad(c.segment_b) ? 1 : 0;
     }
     const int count = static_cast<int>(t.crossing_ids.size());
-    if (count > 0 && t.tight == count) {
+    if (count > 0 && t.held == count) {
       if (tight_since_[k] < 0) tight_since_[k] = now;
       if (!t.laid && now - tight_since_[k] >= options_.lay_time) {
         t.laid = true;
@@ -198,16 +205,26 @@ void ThrowSequence::follow_tightness(const CrossingTracker& tracker) {
     } else {
       tight_since_[k] = -1;
     }
-    if (t.laid && 2 * t.tight < count) {
+    if (t.laid && 2 * t.held < count) {
       if (loose_since_[k] < 0) loose_since_[k] = now;
       if (now - loose_since_[k] >= options_.slip_time) {
         t.laid = false;
+        ++t.slips;
         record(tracker, ThrowEventKind::slipped, static_cast<int>(k));
       }
     } else {
       loose_since_[k] = -1;
     }
   }
+}
+
+bool ThrowSequence::on_pad(int link) const {
+  const int last = static_cast<int>(pad_.size()) - 1;
+  const int from = std::max(0, link - options_.pad_slack), to = std::min(last, link + 1 + options_.pad_slack);
+  for (int node = from; node <= to; ++node) {
+    if (pad_[static_cast<std::size_t>(node)]) return true;
+  }
+  return false;
 }
 
 void ThrowSequence::finish(const CrossingTracker& tracker) {
@@ -251,6 +268,63 @@ void ThrowSequence::record(const CrossingTracker& tracker, ThrowEventKind kind, 
     if (tracker.crossings()[k].tight) e.tight_crossings.push_back(static_cast<int>(k) + 1);
   }
   events_.push_back(std::move(e));
+}
+
+}  // namespace lapknot::assess
+
+namespace lapknot::assess {
+
+namespace {
+
+void take_tracked_state(Throw& out, const TrackedThrow& t) {
+  out.tracked = true;
+  out.formed_at = t.formed_at;
+  out.instrument = t.instrument;
+  out.laid_at = t.laid_at;
+  out.air_knot = t.laid_at < 0;
+  out.slips = t.slips;
+}
+
+std::string throw_list_text(std::span<const Throw> list) {
+  std::string text;
+  for (const Throw& t : list) {
+    if (!text.empty()) text += ",";
+    text += t.factor;
+  }
+  return text.empty() ? "none" : text;
+}
+
+}  // namespace
+
+std::vector<Throw> scored_throws(std::span<const Throw> reference, std::span<const TrackedThrow> tracked, std::string* disagreement) {
+  std::vector<const TrackedThrow*> live;
+  for (const TrackedThrow& t : tracked) {
+    if (!t.undone) live.push_back(&t);
+  }
+  std::vector<Throw> out(reference.begin(), reference.end());
+  std::size_t next = 0, matched = 0;
+  for (Throw& r : out) {
+    for (std::size_t k = next; k < live.size(); ++k) {
+      if (live[k]->factor != r.factor) continue;
+      take_tracked_state(r, *live[k]);
+      next = k + 1;
+      ++matched;
+      break;
+    }
+  }
+  if (disagreement) disagreement->clear();
+  if (matched == out.size() && matched == live.size()) return out;  // the tracked list, the classifier's times
+  if (disagreement) {
+    std::vector<Throw> mine;
+    for (const TrackedThrow* t : live) {
+      Throw m;
+      m.factor = t->factor;
+      mine.push_back(m);
+    }
+    *disagreement = "the tracker's throws " + throw_list_text(mine) + ", the classifier's " + throw_list_text(reference) +
+                    ": the classifier's are scored";
+  }
+  return out;
 }
 
 }  // namespace lapknot::assess

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "lapknot/assess/knot_io.hpp"
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
@@ -49,10 +50,7 @@ nlohmann::json assessment_json(const Assessment& a, const SessionResult& session
   for (const auto& m : a.metrics.metrics()) {
     metrics[m.name] = {{"value", std::isfinite(m.value) ? nlohmann::json(m.value) : nlohmann::json(nullptr)}, {"unit", m.unit}};
   }
-  nlohmann::json throws = nlohmann::json::array();
-  for (const auto& t : session.knot.throws) {
-    throws.push_back({{"time", t.time}, {"wraps", t.wraps}, {"sense", t.sense}, {"alternates", t.alternates}, {"factor", t.factor}});
-  }
+  const nlohmann::json throws = nlohmann::json::parse(assess::throws_json(session.knot.throws));
   nlohmann::json knot = {{"type", session.knot.final.type}, {"throws", throws}, {"summary", session.knot.summary}};
   if (a.security) {
     knot["security"] = {{"slip_mm", a.security->slip * 1e3}, {"untied", a.security->untied}, {"type_after", a.security->type_after},

@@ -118,14 +118,32 @@ assess::KnotReport classify_pieces(const physics::ThreadState& state, const std:
 }
 
 // The crossing tracker beside the classifier (issue 23): stepped every tick on the whole thread
-// with the simulator's contact pairs, checked against the classifier at each frame (the
-// classifier wins). It only reads the loop's state, so the physics runs as without it.
+// with the simulator's contact pairs and the nodes against the pad, checked against the
+// classifier at each frame (the classifier wins). Its throws are the ones scored (where the
+// classifier's list agrees: assess::scored_throws). It only reads the loop's state, so the
+// physics runs as without it.
 struct TrackedKnot {
   assess::CrossingTracker tracker;
   assess::ThrowSequence sequence;
   std::vector<std::pair<int, int>> pairs;
+  std::vector<int> pad_nodes;
+  double pad_reach = 0;  // m: a node this close to the pad's box is in contact (see pad_contacts)
   KnotOutcome* out = nullptr;
   bool stepped = false;
+
+  // The nodes touching the pad: within the environment's contact layer of the box (a thread
+  // radius plus its one-radius penalty skin: where the pad pushes on a node). A mesh pad is not
+  // read (no bundled scene has one): its throws are laid down by their own contacts only.
+  void pad_contacts(const engine::RealtimeLoop& loop) {
+    pad_nodes.clear();
+    const physics::Environment* env = loop.environment();
+    if (!env || !env->definition().pad || !env->definition().pad->mesh_file.empty()) return;
+    const physics::PadDefinition& pad = *env->definition().pad;
+    const auto& position = loop.state().position;
+    for (std::size_t i = 0; i < position.size(); ++i) {
+      if (physics::box_distance(pad.centre, pad.size, position[i]).distance < pad_reach) pad_nodes.push_back(static_cast<int>(i));
+    }
+  }
 
   void note(const std::string& text) {
     if (out->tracker_notes.size() < 10) out->tracker_notes.push_back(text);
@@ -135,9 +153,10 @@ struct TrackedKnot {
     pairs.clear();
     for (const auto& c : loop.simulator().contacts()) pairs.emplace_back(c.link_a, c.link_b);
     const std::array<int, 2> grasps = {loop.held_node(0), loop.held_node(1)};
+    pad_contacts(loop);
     try {
       tracker.update(loop.time(), loop.state().position, pairs);
-      sequence.observe(tracker, grasps);
+      sequence.observe(tracker, grasps, pad_nodes);
       stepped = true;
     } catch (const InputError& e) {  // a state the tracker cannot read: start again next tick
       note("at " + std::to_string(loop.time()) + " s the tracker restarted: " + e.what());
@@ -153,9 +172,14 @@ struct TrackedKnot {
     note("at " + std::to_string(time) + " s the tracker had " + tracker.knot().type + ", the classifier " + reference.type);
     tracker.adopt(reference);
   }
-  void finish() {
+  // The attempt ended: the last throw's fate, then the scored throws from the tracked ones and
+  // the classifier's (`reference`).
+  void finish(const std::vector<assess::Throw>& reference) {
     if (stepped) sequence.finish(tracker);
     out->tracked_events = sequence.events();
+    std::string disagreement;
+    out->throws = assess::scored_throws(reference, sequence.throws(), &disagreement);
+    if (!disagreement.empty()) note(disagreement);
   }
 };
 
@@ -286,6 +310,7 @@ SessionResult run_session(const SessionSpec& spec) {
   assess::ThrowTracker tracker;
   TrackedKnot tracked;
   tracked.out = &result.knot;
+  tracked.pad_reach = scene.model.diameter;
   const auto frame_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.frame_interval / spec.loop.tick)));
   const auto max_ticks = static_cast<std::uint64_t>(std::llround(spec.max_duration / spec.loop.tick));
   assess::AttemptTrace& trace = result.trace;
@@ -392,9 +417,8 @@ SessionResult run_session(const SessionSpec& spec) {
   // The knot as tied.
   KnotOutcome& knot = result.knot;
   knot.final = classify_pieces(result.final_state, contact_pairs(loop.simulator()));
-  knot.throws = tracker.throws();
+  tracked.finish(tracker.throws());
   knot.summary = tracker.summary();
-  tracked.finish();
   if (knot.final.type != "unknot" && knot.final.type != "too-complex") {
     knot.complete_time = knot.throws.empty() ? loop.time() : knot.throws.back().time;
   }

@@ -2,6 +2,7 @@
 // Files in and JSON out for the knot classifier: a thread file is either {"points": [[x,y,z],...]}
 // or a simulate RESULT.json {"frames": [{"t": s, "points": [...], ...}, ...], ...}. Every problem
 // is a lapknot::InputError naming the file and the JSON path of the bad field.
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -36,5 +37,10 @@ std::string knot_report_json(const KnotReport& report, int indent = 2);
 // The report of the last frame plus "frames" and, when there are several, "throws", "summary"
 // and "notes" from a ThrowTracker run over all of them.
 std::string knot_classification_json(const std::vector<ThreadFrame>& frames, int indent = 2);
+// The scored throws as an attempt stores them (db: attempts.throw_sequence_json), a JSON array:
+// per throw time, wraps, sense, alternates, factor and tracked; a throw the crossing tracker
+// followed also has formed_at, hand ("left", "right" or "unknown"), laid_down, laid_at (null for
+// an air knot), air_knot and slips (scored_throws in knot_sequence.hpp).
+std::string throws_json(std::span<const Throw> throws, int indent = -1);
 
 }  // namespace lapknot::assess
