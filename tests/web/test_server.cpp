@@ -137,6 +137,32 @@ TEST_F(WebServerTest, ATraineeSeesOnlyTheirOwnAttempts) {
                            "a trainee reviewing their own attempt");
 }
 
+TEST_F(WebServerTest, TheAttemptPageShowsEachThrowAsTheTrackerFollowedIt) {
+  const Login halsted = login("halsted");
+  // Ada's attempt stores its throws with the crossing tracker's state (issue 23).
+  auto tracked = get(attempt_path(ada_attempt_), halsted);
+  ASSERT_EQ(tracked->status, 200);
+  const std::string& page = tracked->body;
+  EXPECT_NE(page.find("<table id='throws'><tr><th>throw</th><th>formed (s)</th><th>sense</th><th>wraps</th><th>hand</th>"
+                      "<th>laid down</th><th>slipped</th></tr>"),
+            std::string::npos)
+      << page;
+  EXPECT_NE(page.find("<tr><td>1</td><td>12.480</td><td>left</td><td>1</td><td>right</td><td class='pass'>at 14.250 s</td>"
+                      "<td class='fail'>yes</td></tr>"),
+            std::string::npos)
+      << page;
+  EXPECT_NE(page.find("<tr><td>2</td><td>29.970</td><td>right</td><td>1</td><td>left</td><td class='fail'>no: air knot</td>"
+                      "<td class='pass'>no</td></tr>"),
+            std::string::npos)
+      << page;
+  // An attempt stored before the tracker: its throws' times, senses and wraps, the rest unknown.
+  auto old = get(attempt_path(bob_attempt_), halsted);
+  ASSERT_EQ(old->status, 200);
+  EXPECT_NE(old->body.find("<tr><td>1</td><td>12.500</td><td>left</td><td>1</td><td>-</td><td>-</td><td>-</td></tr>"),
+            std::string::npos)
+      << old->body;
+}
+
 TEST_F(WebServerTest, AnInstructorReviewsTheirCohortsOnly) {
   const Login halsted = login("halsted");
   auto own = get(attempt_path(ada_attempt_), halsted);

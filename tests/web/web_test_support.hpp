@@ -4,6 +4,10 @@
 // Server on 127.0.0.1 at an ephemeral port in a thread (rescoring with a stand-in for the
 // program's), and an HTTP client that logs in as a user the way a browser does (the login form's
 // cookie and token, then the session cookie).
+// Eigen (through knot_io.hpp) before httplib: httplib brings <resolv.h>, whose macro `_res`
+// renames a parameter of Eigen's products.
+#include "lapknot/assess/knot_io.hpp"
+
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <unistd.h>
@@ -128,6 +132,18 @@ class ServerTest : public ::testing::Test {
     return {true, "rescored under rubric rubric-2"};
   }
 
+  // A square knot's two throws as assess::throws_json stores them: the first wrapped by the right
+  // hand, laid down at 14.25 s and slipped once; the second wrapped by the left, an air knot.
+  static nlohmann::json tracked_throws() {
+    assess::Throw first, second;
+    first.time = 12.5, first.sense = "left", first.factor = "3_1*", first.tracked = true, first.formed_at = 12.48;
+    first.instrument = 1, first.laid_at = 14.25, first.slips = 1;
+    second.time = 30.0, second.sense = "right", second.factor = "3_1", second.alternates = true, second.tracked = true;
+    second.formed_at = 29.97, second.instrument = 0, second.air_knot = true;
+    const std::vector<assess::Throw> throws = {first, second};
+    return nlohmann::json::parse(assess::throws_json(throws));
+  }
+
   void populate() {
     auto db = db::Database::open(database_path_);
     db.register_curriculum({"fls-knot-tying", "1.0", "sha256:web-test", "data/curricula/fls.json"});
@@ -158,7 +174,11 @@ class ServerTest : public ::testing::Test {
                                 {"value", a.passed ? 0.0 : 1.0}, {"unit", "flag"}, {"measured", true},
                                 {"passed", !a.passed}}}}};
       a.knot_type = a.passed ? "square" : "granny";
-      a.throw_sequence = {{{"time", 12.5}, {"wraps", 1}, {"sense", "left"}}, {{"time", 30.0}, {"wraps", 1}, {"sense", "right"}}};
+      // Ada's attempts store their throws as a session does (with the crossing tracker's state);
+      // the others as attempts stored before it.
+      a.throw_sequence = trainee == ada_ ? tracked_throws()
+                                         : nlohmann::json{{{"time", 12.5}, {"wraps", 1}, {"sense", "left"}},
+                                                          {{"time", 30.0}, {"wraps", 1}, {"sense", "right"}}};
       auto& row = progress[trainee];
       row.trainee_id = trainee;
       row.exercise_id = a.exercise_id;

@@ -132,24 +132,46 @@ std::string metrics_table(const nlohmann::json& metrics) {
   return out.str();
 }
 
+// The throws in the order they were tied (the attempt's throw_sequence_json): when each formed,
+// its sense and wraps, and, where the crossing tracker followed it (issue 23: "tracked"), the hand
+// that wrapped, whether it was laid down (and when) or stayed an air knot, and its slips. An
+// attempt stored before the tracker shows "-" in those columns; a value of another kind is shown
+// as it is stored.
 std::string throws_list(const nlohmann::json& throws) {
   if (!throws.is_array() || throws.empty()) return "<p>No throws recognised.</p>";
+  const auto cell = [](const nlohmann::json& item, const char* key) {
+    return item.contains(key) && !item[key].is_null() ? json_cell(item[key]) : std::string("-");
+  };
   std::ostringstream out;
-  out << "<ol id='throws'>";
+  out << "<table id='throws'><tr><th>throw</th><th>formed (s)</th><th>sense</th><th>wraps</th><th>hand</th>"
+         "<th>laid down</th><th>slipped</th></tr>";
+  int number = 0;
   for (const auto& item : throws) {
-    out << "<li>";
-    if (item.is_object()) {
-      bool first = true;
-      for (const auto& [key, value] : item.items()) {
-        out << (first ? "" : ", ") << html_escape(key) << " " << json_cell(value);
-        first = false;
-      }
-    } else {
-      out << json_cell(item);
+    out << "<tr><td>" << ++number << "</td>";
+    if (!item.is_object()) {
+      out << "<td colspan='6'>" << json_cell(item) << "</td></tr>";
+      continue;
     }
-    out << "</li>";
+    const bool tracked = item.value("tracked", false);
+    out << "<td>" << cell(item, item.contains("formed_at") ? "formed_at" : "time") << "</td><td>" << cell(item, "sense")
+        << "</td><td>" << cell(item, "wraps") << "</td>";
+    if (!tracked) {
+      out << "<td>-</td><td>-</td><td>-</td></tr>";
+      continue;
+    }
+    const bool air = item.value("air_knot", false);
+    const int slips = item.value("slips", 0);
+    out << "<td>" << cell(item, "hand") << "</td>";
+    if (air) {
+      out << "<td class='fail'>no: air knot</td>";
+    } else {
+      out << "<td class='pass'>at " << cell(item, "laid_at") << " s</td>";
+    }
+    out << "<td class='" << (slips > 0 ? "fail'>yes" : "pass'>no");
+    if (slips > 1) out << " (" << slips << " times)";
+    out << "</td></tr>";
   }
-  out << "</ol>";
+  out << "</table>";
   return out.str();
 }
 
