@@ -285,11 +285,12 @@ void take_tracked_state(Throw& out, const TrackedThrow& t) {
   out.slips = t.slips;
 }
 
-std::string throw_list_text(std::span<const Throw> list) {
+// "3_1,5_2*", or "none".
+std::string factor_list_text(const std::vector<std::string>& factors) {
   std::string text;
-  for (const Throw& t : list) {
+  for (const std::string& f : factors) {
     if (!text.empty()) text += ",";
-    text += t.factor;
+    text += f;
   }
   return text.empty() ? "none" : text;
 }
@@ -315,13 +316,10 @@ std::vector<Throw> scored_throws(std::span<const Throw> reference, std::span<con
   if (disagreement) disagreement->clear();
   if (matched == out.size() && matched == live.size()) return out;  // the tracked list, the classifier's times
   if (disagreement) {
-    std::vector<Throw> mine;
-    for (const TrackedThrow* t : live) {
-      Throw m;
-      m.factor = t->factor;
-      mine.push_back(m);
-    }
-    *disagreement = "the tracker's throws " + throw_list_text(mine) + ", the classifier's " + throw_list_text(reference) +
+    std::vector<std::string> mine, theirs;
+    for (const TrackedThrow* t : live) mine.push_back(t->factor);
+    for (const Throw& r : reference) theirs.push_back(r.factor);
+    *disagreement = "the tracker's throws " + factor_list_text(mine) + ", the classifier's " + factor_list_text(theirs) +
                     ": the classifier's are scored";
   }
   return out;

@@ -58,6 +58,8 @@ struct SessionSpec {
 
 struct KnotOutcome {
   assess::KnotReport final;            // classification of the last state
+  // The scored throws: the crossing tracker's, with the classifier's times, or the classifier's
+  // where the two lists disagree (assess::scored_throws; the disagreement is in tracker_notes).
   std::vector<assess::Throw> throws;
   std::string summary;                 // "first throw double (right); second ..."
   double complete_time = -1;           // s: from here on the final knot type held (-1: no knot)
