@@ -270,10 +270,6 @@ void ThrowSequence::record(const CrossingTracker& tracker, ThrowEventKind kind, 
   events_.push_back(std::move(e));
 }
 
-}  // namespace lapknot::assess
-
-namespace lapknot::assess {
-
 namespace {
 
 void take_tracked_state(Throw& out, const TrackedThrow& t) {
