@@ -116,8 +116,8 @@ TEST_F(WebPagesTest, InstructorsAttemptPage) {
   expect_all(dom("halsted", path),
              {"Attempt 4: square-knot", "Metrics against the rubric's targets", "knot_slippage", "4.500", "&lt;= 2.000",
               "score zero if == 1.000</td><td class=\"fail\">no: zeroed", "All 2 metrics",
-              "The knot: granny", "sense left", "Review this attempt", "respect for tissue", "knowledge of procedure",
-              "reason for the override", "name=\"csrf\"", "Rescore this attempt", "rescore with the current rubric"});
+              "The knot: granny", "<th>laid down</th>", "<td>2</td><td>29.970</td><td>right</td><td>1</td><td>left</td><td class=\"fail\">no: air knot</td>",
+              "Review this attempt", "respect for tissue", "knowledge of procedure", "reason for the override", "name=\"csrf\"", "Rescore this attempt", "rescore with the current rubric"});
   screenshot("halsted", path, "attempt", 1250);
 }
 

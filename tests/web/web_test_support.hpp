@@ -174,9 +174,9 @@ class ServerTest : public ::testing::Test {
                                 {"value", a.passed ? 0.0 : 1.0}, {"unit", "flag"}, {"measured", true},
                                 {"passed", !a.passed}}}}};
       a.knot_type = a.passed ? "square" : "granny";
-      // Ada's attempts store their throws as a session does (with the crossing tracker's state);
-      // the others as attempts stored before it.
-      a.throw_sequence = trainee == ada_ ? tracked_throws()
+      // Ada's attempts and Bob's first (the one the screenshots show) store their throws as a
+      // session does (with the crossing tracker's state); the others as attempts stored before it.
+      a.throw_sequence = trainee == ada_ || n == 4 ? tracked_throws()
                                          : nlohmann::json{{{"time", 12.5}, {"wraps", 1}, {"sense", "left"}},
                                                           {{"time", 30.0}, {"wraps", 1}, {"sense", "right"}}};
       auto& row = progress[trainee];
