@@ -2,6 +2,9 @@
 // 127.0.0.1: the Statement resource's POST (batches; 409 for a batch with any known id, the strict
 // reading of xAPI 1.0.3), PUT and GET by statementId, HTTP Basic auth, voiding, and failures on
 // demand. The statements are the database's own (db/xapi.hpp).
+// First: it brings Eigen in before httplib (web_test_support.hpp says why).
+#include "web_test_support.hpp"
+
 #include <gtest/gtest.h>
 #include <httplib.h>
 
@@ -13,7 +16,6 @@
 #include "lapknot/common/error.hpp"
 #include "lapknot/db/xapi.hpp"
 #include "lapknot/web/lrs.hpp"
-#include "web_test_support.hpp"
 
 namespace lapknot::web {
 namespace {
