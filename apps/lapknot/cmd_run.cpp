@@ -120,7 +120,8 @@ training::SessionResult run_with_view(training::SessionSpec spec) {
     }
     done = true;
   });
-  viewer::run_live_view(buffer, *window, viewer::laparoscope_camera(), keyboard ? &input : nullptr,
+  viewer::ScopeControls scope;  // placed behind the instrument ports by the first snapshot
+  viewer::run_live_view(buffer, *window, scope, keyboard ? &input : nullptr,
                         [&] { return !done.load(); },
                         [&] {
                           std::lock_guard<std::mutex> guard(handoff.lock);
@@ -198,7 +199,8 @@ int replay(const Args& input) {
       std::vector<double> times;
       for (const auto& snapshot : result.snapshots) times.push_back(snapshot.t);
       viewer::ReplayControls controls(times);
-      viewer::run_replay_view(result.snapshots, window, viewer::laparoscope_camera(), controls);
+      viewer::ScopeControls scope;  // placed behind the instrument ports by the first frame
+      viewer::run_replay_view(result.snapshots, window, scope, controls);
     } catch (const viewer::DisplayUnavailable& e) {
       throw InputError("command line", "--view", std::string("no display to open a window on (") + e.what() + ")");
     }

@@ -18,6 +18,7 @@ constexpr std::pair<int, Key> kKeyMap[] = {
     {GLFW_KEY_I, Key::I},         {GLFW_KEY_J, Key::J},         {GLFW_KEY_K, Key::K},
     {GLFW_KEY_L, Key::L},         {GLFW_KEY_U, Key::U},         {GLFW_KEY_O, Key::O},
     {GLFW_KEY_N, Key::N},         {GLFW_KEY_M, Key::M},         {GLFW_KEY_B, Key::B},
+    {GLFW_KEY_R, Key::R},         {GLFW_KEY_F, Key::F},
     {GLFW_KEY_SPACE, Key::Space}, {GLFW_KEY_LEFT, Key::Left},   {GLFW_KEY_RIGHT, Key::Right},
     {GLFW_KEY_UP, Key::Up},       {GLFW_KEY_DOWN, Key::Down},   {GLFW_KEY_HOME, Key::Home},
     {GLFW_KEY_END, Key::End},     {GLFW_KEY_TAB, Key::Tab},     {GLFW_KEY_ESCAPE, Key::Escape},
@@ -77,6 +78,7 @@ void ViewerWindow::poll() {
   handle_->has_cursor = true;
   mouse_.left = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
   mouse_.right = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS;
+  mouse_.middle = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS;
 }
 
 MouseState ViewerWindow::take_mouse() {
@@ -129,11 +131,12 @@ double seconds_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-}  // namespace
-
-ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, const CameraSpec& camera,
-                        InstrumentKeyboardInput* input, const std::function<bool()>& keep_going,
-                        const std::function<void()>& after_input) {
+// The live loop with a camera chosen per frame from the snapshot and the mouse (the mouse only
+// when no instrument takes it: `input` null).
+template <class CameraOf>
+ViewStats live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, CameraOf camera_of,
+                    InstrumentKeyboardInput* input, const std::function<bool()>& keep_going,
+                    const std::function<void()>& after_input) {
   ViewStats stats;
   engine::Snapshot snapshot;  // reused: its vectors keep their capacity across frames
   const auto start = Clock::now();
@@ -141,18 +144,40 @@ ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, co
   while (!window.should_close() && (!keep_going || keep_going())) {
     window.poll();
     const auto now = Clock::now();
+    const double dt = seconds_between(previous, now);
+    const MouseState mouse = window.take_mouse();
     if (input) {
-      input->update(window.keys(), window.take_mouse(), seconds_between(previous, now));
+      input->update(window.keys(), mouse, dt);
       if (after_input) after_input();
     }
     previous = now;
     if (buffer.latest(snapshot)) ++stats.fresh_snapshots;
-    window.draw(snapshot, camera);
+    window.draw(snapshot, camera_of(snapshot, mouse, dt));
     window.present();
     ++stats.frames_drawn;
   }
   stats.seconds = seconds_between(start, Clock::now());
   return stats;
+}
+
+}  // namespace
+
+ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, const CameraSpec& camera,
+                        InstrumentKeyboardInput* input, const std::function<bool()>& keep_going,
+                        const std::function<void()>& after_input) {
+  return live_view(buffer, window, [&](const engine::Snapshot&, const MouseState&, double) { return camera; }, input,
+                   keep_going, after_input);
+}
+
+ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, ScopeControls& scope,
+                        InstrumentKeyboardInput* input, const std::function<bool()>& keep_going,
+                        const std::function<void()>& after_input) {
+  auto camera_of = [&](const engine::Snapshot& snapshot, const MouseState& mouse, double dt) {
+    if (!scope.placed() && (!snapshot.thread.empty() || snapshot.pad.present)) scope.place(default_scope(snapshot));
+    scope.update(window.keys(), mouse, dt, input != nullptr);
+    return scope.camera();
+  };
+  return live_view(buffer, window, camera_of, input, keep_going, after_input);
 }
 
 void compose_replay_frame(const std::vector<engine::Snapshot>& frames, const ReplayControls& controls,
@@ -168,8 +193,11 @@ void compose_replay_frame(const std::vector<engine::Snapshot>& frames, const Rep
   }
 }
 
-ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, const CameraSpec& camera,
-                          ReplayControls& controls, const std::function<bool()>& keep_going) {
+namespace {
+
+template <class CameraOf>
+ViewStats replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, CameraOf camera_of,
+                      ReplayControls& controls, const std::function<bool()>& keep_going) {
   ViewStats stats;
   if (frames.empty()) return stats;
   const auto start = Clock::now();
@@ -178,15 +206,32 @@ ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWin
   while (!window.should_close() && (!keep_going || keep_going())) {
     window.poll();
     const auto now = Clock::now();
-    controls.update(window.keys(), seconds_between(previous, now));
+    const double dt = seconds_between(previous, now);
+    controls.update(window.keys(), dt);
     previous = now;
     compose_replay_frame(frames, controls, shown);
-    window.draw(shown, camera);
+    window.draw(shown, camera_of(window.take_mouse(), dt));
     window.present();
     ++stats.frames_drawn;
   }
   stats.seconds = seconds_between(start, Clock::now());
   return stats;
+}
+
+}  // namespace
+
+ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, const CameraSpec& camera,
+                          ReplayControls& controls, const std::function<bool()>& keep_going) {
+  return replay_view(frames, window, [&](const MouseState&, double) { return camera; }, controls, keep_going);
+}
+
+ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, ScopeControls& scope,
+                          ReplayControls& controls, const std::function<bool()>& keep_going) {
+  if (!scope.placed() && !frames.empty()) scope.place(default_scope(frames.front()));
+  return replay_view(frames, window, [&](const MouseState& mouse, double dt) {
+    scope.update(window.keys(), mouse, dt, false);
+    return scope.camera();
+  }, controls, keep_going);
 }
 
 }  // namespace lapknot::viewer

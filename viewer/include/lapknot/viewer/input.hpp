@@ -22,6 +22,7 @@ namespace lapknot::viewer {
 enum class Key : int {
   W, A, S, D, Q, E, Z, X, C,
   I, J, K, L, U, O, N, M, B,
+  R, F,  // the scope's angled view (ScopeControls)
   Space, Left, Right, Up, Down, Home, End, Tab, Escape,
   Count
 };
@@ -35,7 +36,7 @@ struct KeyStates {
 struct MouseState {
   double dx_px = 0, dy_px = 0;  // motion since the previous update
   double scroll = 0;            // wheel steps since the previous update (positive: away from the user)
-  bool left = false, right = false;
+  bool left = false, right = false, middle = false;
 };
 
 struct KeyboardInputSpec {

@@ -13,6 +13,7 @@
 #include "lapknot/viewer/input.hpp"
 #include "lapknot/viewer/offscreen.hpp"
 #include "lapknot/viewer/renderer.hpp"
+#include "lapknot/viewer/scope.hpp"
 
 namespace lapknot::viewer {
 
@@ -70,6 +71,12 @@ struct ViewStats {
 ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, const CameraSpec& camera,
                         InstrumentKeyboardInput* input = nullptr, const std::function<bool()>& keep_going = {},
                         const std::function<void()>& after_input = {});
+// The same through the laparoscope: `scope` follows the mouse and the R/F keys each frame
+// (ScopeControls; with `input` the mouse drives an instrument, so the scope takes the middle
+// button) and, when unplaced, is placed by default_scope() of the first snapshot.
+ViewStats run_live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, ScopeControls& scope,
+                        InstrumentKeyboardInput* input = nullptr, const std::function<bool()>& keep_going = {},
+                        const std::function<void()>& after_input = {});
 // What the replay shows now: frames[controls.frame()], with the replay state ("pause x0.5 frame
 // 3/40") as its message unless the frame carries its own event message. `shown` keeps its
 // capacity across calls.
@@ -79,6 +86,9 @@ void compose_replay_frame(const std::vector<engine::Snapshot>& frames, const Rep
 // is pressed or keep_going() returns false. Frame k of `frames` is shown while the controls' clock
 // is between its time and the next one's (controls.frame()).
 ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, const CameraSpec& camera,
+                          ReplayControls& controls, const std::function<bool()>& keep_going = {});
+// The replay through the laparoscope: the mouse (left drag, wheel) and R/F move `scope`.
+ViewStats run_replay_view(const std::vector<engine::Snapshot>& frames, ViewerWindow& window, ScopeControls& scope,
                           ReplayControls& controls, const std::function<bool()>& keep_going = {});
 
 }  // namespace lapknot::viewer
