@@ -217,7 +217,7 @@ void Renderer::draw(const engine::Snapshot& snapshot, const CameraSpec& camera, 
     glBindVertexArray(0);
   }
   if (options.hud) {
-    layout_hud(snapshot, width, height, quads_);
+    layout_hud(snapshot, width, height, hud_, quads_);
     draw_overlay(quads_, width, height);
   }
 }

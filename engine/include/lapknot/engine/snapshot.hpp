@@ -51,6 +51,15 @@ struct Snapshot {
   double elapsed = 0;                                   // s since the task started
   std::string knot_summary;                             // e.g. "double (right), single (left)"
   std::string message;                                  // last warning or event ("slip", "breakage", ...)
+  // The exercise as the trainee reads it, filled where the data exist (`lapknot view` with an
+  // exercise, a session result); empty, zero or negative: not shown.
+  std::string step;                                     // "throw 2 of 3: wrap the other way"
+  double target_time = 0;                               // s, the exercise's time to beat (0: none)
+  double force_limit = 0;                               // N, marked on the force bars (0: none)
+  bool finished = false;                                // the attempt is over: show the score
+  double score = -1;                                    // 0..100 once scored (< 0: not scored)
+  bool passed = false;
+  std::vector<std::string> score_reasons;               // the rubric's lines ("time 130 s > 112 s")
 };
 
 // Single writer, single reader. publish() copies into a free slot and swaps it in; latest() hands

@@ -13,6 +13,7 @@
 #include "lapknot/engine/snapshot.hpp"
 #include "lapknot/viewer/camera.hpp"
 #include "lapknot/viewer/font.hpp"
+#include "lapknot/viewer/hud.hpp"
 #include "lapknot/viewer/scene_mesh.hpp"
 
 namespace lapknot::viewer {
@@ -37,11 +38,13 @@ class Renderer {
   void draw_overlay(const std::vector<OverlayQuad>& quads, int width, int height);
 
   const Mesh& last_mesh() const { return mesh_; }
+  const HudLayout& last_hud() const { return hud_; }
 
  private:
   struct Gl;
   std::unique_ptr<Gl> gl_;
   Mesh mesh_;
+  HudLayout hud_;
   std::vector<OverlayQuad> quads_;
   std::vector<float> overlay_vertices_;
 };
