@@ -1,35 +1,51 @@
-// `lapknot view RESULT.json`: look at a simulate result. With --png, one frame is rendered
-// offscreen to a PNG (no window; works on a headless machine through EGL); without it a window
-// plays the frames with the replay controls. --bench measures offscreen frames per second.
+// `lapknot view RESULT.json|RECORDING`: look at a simulate or run result, or at a recorded
+// attempt replayed bit for bit (the whole scene: thread, needle, instruments, pad). With --png,
+// one frame is rendered offscreen to a PNG (no window; works on a headless machine through EGL);
+// without it a window plays the frames with the replay controls. --bench measures offscreen
+// frames per second.
 #include <algorithm>
+#include <cctype>
+#include <optional>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "command.hpp"
+#include "pictures.hpp"
+#include "training_cli.hpp"
 #include "lapknot/assess/knot_io.hpp"
 #include "lapknot/assess/knot_throws.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/viewer/offscreen.hpp"
 #include "lapknot/viewer/scene_mesh.hpp"
+#include "lapknot/viewer/scope.hpp"
 #include "lapknot/viewer/window.hpp"
 
 namespace lapknot::cli::view_command {
 namespace {
 
 const char* const kUsage =
-    "usage: lapknot view RESULT.json [--frame N|last] [--png OUT.png] [--size WxH] [--camera top|side|scope]\n"
-    "                    [--fit thread|knot] [--diameter M] [--bench N]\n"
-    "  RESULT.json   a `lapknot simulate` result (or any {\"points\": ...} thread file)\n"
+    "usage: lapknot view RESULT.json|RECORDING [--frame N|last] [--png OUT.png] [--size WxH]\n"
+    "                    [--camera scope|top|side] [--fit thread|knot] [--scene SCENE.json]\n"
+    "                    [--exercise ID [--curriculum FILE]] [--diameter M] [--bench N]\n"
+    "  RESULT.json   a `lapknot simulate` or `lapknot run --out` result (or any {\"points\": ...} thread file)\n"
+    "  RECORDING     a `lapknot run --record` / `train` recording: replayed, every frame the whole scene\n"
     "  --png OUT     render one frame offscreen to OUT (default frame: last) and exit\n"
     "  --frame N     the frame to show (0-based) or `last`; without --png the replay starts there\n"
     "  --size WxH    image or window size in pixels, 16..8192 each (default 1280x720)\n"
-    "  --camera      top (default), side, or scope (laparoscope-like, 35 degrees off vertical);\n"
-    "                a picture frames its frame's thread; a replay frames all frames (a still camera)\n"
-    "  --fit knot    frame only where the thread touches itself (a close-up of the knot, tails cut\n"
-    "                off, drawn at its true diameter); the whole thread when it touches nowhere.\n"
+    "  --camera      scope (default: the trainee's 30-degree laparoscope from the camera port behind\n"
+    "                the instrument ports; in a window drag to orbit, wheel to insert, R/F to turn\n"
+    "                the angled view), top or side (framing the frame's thread; a replay frames all)\n"
+    "  --fit knot    the instructor's close-up: frame only where the thread touches itself (the\n"
+    "                knot, tails cut off), drawn at its true diameter, without instruments.\n"
     "                Default: thread (drawn 2.5 times thicker so that it shows from afar)\n"
-    "  --diameter M  thread diameter in metres for drawing (default 3e-4, 3-0 suture)\n"
+    "  --scene S     for a RESULT.json: draw S's pad, needle and instruments (at their start pose);\n"
+    "                default: the exercise's scene\n"
+    "  --exercise ID the heads-up display in the trainee's words: the exercise's title, the step,\n"
+    "                the time against its target, the force limit; for a RECORDING also the score\n"
+    "                and its reasons on the last frame (curriculum: --curriculum, default FLS)\n"
+    "  --diameter M  thread diameter in metres for drawing a RESULT.json without a scene (default 3e-4, 3-0)\n"
     "  --bench N     render N frames offscreen at --size with two instruments and a pad added,\n"
     "                print frames per second, and exit\n"
     "Replay window: Space pause/play, Left/Right scrub, Up/Down speed x2 or /2, Home/End, Esc quits.\n"
@@ -58,10 +74,11 @@ Size parse_size(const std::string& text) {
 }
 
 viewer::CameraView parse_camera(const std::string& text) {
-  if (text.empty() || text == "top") return viewer::CameraView::Top;
+  if (text.empty() || text == "scope") return viewer::CameraView::Laparoscope;
+  if (text == "top") return viewer::CameraView::Top;
   if (text == "side") return viewer::CameraView::Side;
   if (text == "scope") return viewer::CameraView::Laparoscope;
-  throw InputError("command line", "--camera", "must be top, side or scope (got '" + text + "')");
+  throw InputError("command line", "--camera", "must be scope, top or side (got '" + text + "')");
 }
 
 double parse_positive(const std::string& text, const char* option, double fallback, double low, double high) {
@@ -110,6 +127,42 @@ void add_exercise_props(engine::Snapshot& s, const Eigen::Vector3d& low, const E
   s.pad.slit_end = centre + Eigen::Vector3d(0.015, 0.008, 0);
 }
 
+// A recording is binary; a RESULT.json or thread file starts with '{' or '['.
+bool is_recording(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw InputError(path, "", "cannot read the file");
+  char c = 0;
+  while (file.get(c) && std::isspace(static_cast<unsigned char>(c))) {
+  }
+  return file && c != '{' && c != '[';
+}
+
+// The frames of a RESULT.json as snapshots: the thread, the scene's props when a scene is known,
+// the HUD's lines from the exercise and the throw tracker's reading up to each frame.
+std::vector<engine::Snapshot> result_snapshots(const std::string& path, const std::string& scene_path,
+                                               const curriculum::Exercise* exercise, double diameter, bool track) {
+  const auto frames = assess::load_thread_frames(path);
+  std::optional<engine::Scene> scene;
+  const std::string scene_file = scene_path.empty() && exercise ? exercise->scene_path.string() : scene_path;
+  if (!scene_file.empty()) scene = engine::load_scene(scene_file);
+  TraineeHud hud = trainee_hud(exercise, scene ? &*scene : nullptr);
+  if (hud.exercise.empty()) hud.exercise = std::filesystem::path(path).stem().string();
+  assess::ThrowTracker tracker;
+  std::vector<engine::Snapshot> out;
+  for (const auto& f : frames) {
+    engine::Snapshot s = viewer::snapshot_from_points(f.points, diameter);
+    if (scene) add_scene_props(s, *scene);
+    s.t = s.elapsed = f.time;
+    if (track) tracker.add_frame(f.time, f.points);
+    apply_trainee_hud(s, hud, tracker.throws().size());
+    // The throws so far; before any, the tracker's stable knot type (a simulate result of a
+    // pre-tied knot).
+    if (track) s.knot_summary = tracker.throws().empty() ? tracker.current().type : tracker.summary();
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
 int view(const Args& input) {
   Args args = input;
   if (wants_help(args)) {
@@ -124,52 +177,49 @@ int view(const Args& input) {
   const std::string fit = take_option(args, "--fit", "thread");
   if (fit != "thread" && fit != "knot")
     throw InputError("command line", "--fit", "must be thread or knot (got '" + fit + "')");
-  expect_positionals(args, 1, "one RESULT.json file");
+  const std::string scene_path = take_option(args, "--scene"), exercise_id = take_option(args, "--exercise");
+  std::optional<curriculum::Curriculum> course;
+  const curriculum::Exercise* exercise = nullptr;
+  if (!exercise_id.empty()) {
+    course = load_curriculum_option(args);
+    exercise = &exercise_option(*course, exercise_id);
+  } else if (!take_option(args, "--curriculum").empty()) {
+    throw InputError("command line", "--curriculum", "goes with --exercise ID");
+  }
+  expect_positionals(args, 1, "one RESULT.json or RECORDING file");
 
-  const auto frames = assess::load_thread_frames(args[0]);
-  const std::size_t first = parse_frame(frame_text, frames.size());
-  std::vector<Eigen::Vector3d> all_points;
-  for (const auto& f : frames) all_points.insert(all_points.end(), f.points.begin(), f.points.end());
-  // A picture frames its own frame (a close-up of the final knot); a replay frames all of them so
-  // the camera stays still.
-  std::vector<Eigen::Vector3d> framed = png.empty() ? all_points : frames[first].points;
-  if (fit == "knot") {
-    // Within 4 diameters of a part at least 6 diameters away along the thread: crossings and
-    // contacts of the knot, not a node's own neighbours.
-    const auto& shape = frames[first].points;
-    const double link = shape.size() > 1 ? std::max((shape[1] - shape[0]).norm(), 1e-6) : diameter;
-    auto core = viewer::self_contact_points(shape, 4 * diameter, std::max(2, int(6 * diameter / link) + 1));
-    if (!core.empty()) framed = std::move(core);
+  std::vector<engine::Snapshot> snapshots;
+  if (is_recording(args[0])) {
+    if (!scene_path.empty())
+      throw InputError("command line", "--scene", "goes with a RESULT.json; a recording replays in its own scene");
+    snapshots = replay_attempt(args[0], exercise).frames;
+    if (snapshots.empty()) throw InputError(args[0], "", "the recording replays to no frames");
+  } else {
+    snapshots = result_snapshots(args[0], scene_path, exercise, diameter, bench_frames == 0);
   }
-  const viewer::CameraSpec camera = viewer::framing_camera(framed, camera_view);
+  const std::size_t first = parse_frame(frame_text, snapshots.size());
+  const bool close_up = fit == "knot";
+  // The instructor's close-up: the thread (true size) and the pad, framed on the knot.
+  std::vector<Eigen::Vector3d> focus;
+  const engine::Snapshot knot_shot = knot_picture_snapshot(snapshots[first], focus);
+  // Top and side frame the thread: a picture its own frame's, a replay all frames' (a still camera).
+  std::vector<Eigen::Vector3d> framed = png.empty() ? std::vector<Eigen::Vector3d>{} : snapshots[first].thread;
+  if (png.empty())
+    for (const auto& s : snapshots) framed.insert(framed.end(), s.thread.begin(), s.thread.end());
+  const bool scope = camera_view == viewer::CameraView::Laparoscope && !close_up;
+  const viewer::CameraSpec camera = scope      ? viewer::scope_camera(viewer::default_scope(snapshots[first]))
+                                    : close_up ? viewer::framing_camera(focus, camera_view)
+                                               : viewer::framing_camera(framed, camera_view);
   const std::string label = std::filesystem::path(args[0]).stem().string();
-  // The HUD's knot line as it formed: the throw tracker's reading after each frame (the stable
-  // knot type, then the throws once there are any). Not needed for a benchmark.
-  std::vector<std::string> knot_lines(frames.size());
-  if (bench_frames == 0) {
-    assess::ThrowTracker tracker;
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-      tracker.add_frame(frames[k].time, frames[k].points);
-      knot_lines[k] = tracker.throws().empty() ? tracker.current().type : tracker.summary();
-    }
-  }
-  auto snapshot_of = [&](std::size_t k) {
-    engine::Snapshot s = viewer::snapshot_from_points(frames[k].points, diameter);
-    s.t = s.elapsed = frames[k].time;
-    s.exercise = label;
-    s.knot_summary = knot_lines[k];
-    return s;
-  };
 
   try {
     if (bench_frames > 0) {
-      Eigen::Vector3d low = all_points.front(), high = all_points.front();
-      for (const auto& p : all_points) low = low.cwiseMin(p), high = high.cwiseMax(p);
-      std::vector<engine::Snapshot> scene;
-      for (std::size_t k = 0; k < frames.size(); ++k) {
-        scene.push_back(snapshot_of(k));
-        add_exercise_props(scene.back(), low, high);
-      }
+      std::vector<engine::Snapshot> scene = snapshots;
+      Eigen::Vector3d low = scene.front().thread.front(), high = low;
+      for (const auto& s : scene)
+        for (const auto& p : s.thread) low = low.cwiseMin(p), high = high.cwiseMax(p);
+      for (auto& s : scene)
+        if (!s.pad.present) add_exercise_props(s, low, high);
       viewer::OffscreenContext context;
       viewer::Image image;
       context.render(scene.front(), camera, size.width, size.height);  // warm-up: shaders, buffers
@@ -186,17 +236,13 @@ int view(const Args& input) {
       viewer::RenderOptions options;
       // A close-up shows the thread at its true diameter: thickened, a tight knot would look
       // interpenetrated.
-      if (fit == "knot") options.scene.thread_radius_scale = 1.0;
-      viewer::render_png(snapshot_of(first), camera, size.width, size.height, png, options);
-      std::cout << "frame " << first << " (t = " << frames[first].time << " s) -> " << png << "\n";
+      if (close_up) options.scene.thread_radius_scale = 1.0;
+      viewer::render_png(close_up ? knot_shot : snapshots[first], camera, size.width, size.height, png, options);
+      std::cout << "frame " << first << " (t = " << snapshots[first].t << " s) -> " << png << "\n";
       return kOk;
     }
-    std::vector<engine::Snapshot> replay;
     std::vector<double> times;
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-      replay.push_back(snapshot_of(k));
-      times.push_back(frames[k].time);
-    }
+    for (const auto& s : snapshots) times.push_back(s.t);
     viewer::WindowSpec spec;
     spec.title = "lapknot view " + label;
     spec.width = size.width;
@@ -204,7 +250,12 @@ int view(const Args& input) {
     viewer::ViewerWindow window(spec);
     viewer::ReplayControls controls(times);
     controls.seek(times[first]);
-    viewer::run_replay_view(replay, window, camera, controls);
+    if (scope) {
+      viewer::ScopeControls scope_controls(viewer::default_scope(snapshots[first]));
+      viewer::run_replay_view(snapshots, window, scope_controls, controls);
+    } else {
+      viewer::run_replay_view(snapshots, window, camera, controls);
+    }
     return kOk;
   } catch (const viewer::DisplayUnavailable& e) {
     std::cerr << "lapknot view: " << e.what() << "\n";

@@ -1,17 +1,189 @@
 #pragma once
-// Pictures of an attempt for instructors: the final knot, close up, from two directions, rendered
-// offscreen from the state the attempt's recording replays to.
+// What `lapknot view`, `review` and `serve` draw of an attempt: the trainee's heads-up facts from
+// the exercise (title, steps, target time, force limit, score and reasons), whole-scene snapshots
+// of a recording replayed bit for bit, and the instructor's pictures of the final knot.
+#include <algorithm>
 #include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/common/error.hpp"
+#include "lapknot/curriculum/curriculum.hpp"
+#include "lapknot/training/attempt.hpp"
 #include "lapknot/training/session.hpp"
+#include "lapknot/training/tying.hpp"
 #include "lapknot/viewer/camera.hpp"
+#include "lapknot/viewer/coaching.hpp"
 #include "lapknot/viewer/offscreen.hpp"
 #include "lapknot/viewer/scene_mesh.hpp"
 
 namespace lapknot::cli {
+
+// The exercise as the HUD states it.
+struct TraineeHud {
+  std::string exercise;                 // the exercise's title (else the scene's name)
+  std::vector<viewer::CoachThrow> plan;  // the throws its knot needs
+  double target_time = 0;               // s: the rubric's time criterion, else its cutoff
+  double force_limit = 0;               // N: the rubric's lowest force criterion, else the thread's breaking load
+};
+
+inline TraineeHud trainee_hud(const curriculum::Exercise* exercise, const engine::Scene* scene) {
+  TraineeHud hud;
+  if (scene) {
+    hud.exercise = scene->name;
+    hud.force_limit = scene->model.breaking_load;
+  }
+  if (!exercise) return hud;
+  hud.exercise = exercise->title;
+  if (!exercise->required_knot.empty())
+    for (const auto& t : training::parse_throw_plan(training::plan_for_knot(exercise->required_knot), "required_knot").throws)
+      hud.plan.push_back({t.wraps, t.right});
+  const auto& rubric = exercise->rubric;
+  hud.target_time = rubric.cutoff_s;
+  double force_limit = 0;
+  for (const auto& c : rubric.criteria) {
+    const bool at_most = c.op == assess::CompareOp::less_equal || c.op == assess::CompareOp::less;
+    if (!at_most) continue;
+    if (c.metric == rubric.time_metric) hud.target_time = c.threshold;
+    if (c.metric.find("force") != std::string::npos && (force_limit == 0 || c.threshold < force_limit))
+      force_limit = c.threshold;
+  }
+  if (force_limit > 0) hud.force_limit = force_limit;
+  return hud;
+}
+
+// An event as a trainee would say it; "" for bookkeeping (grasps of node N, the scene's own stitch).
+inline std::string trainee_message(const engine::LoopEvent& e) {
+  switch (e.kind) {
+    case hw::EventKind::breakage: return "the thread broke";
+    case hw::EventKind::avulsion: return "tissue torn: too much pull";
+    case hw::EventKind::puncture: return e.premade ? "" : "needle through the tissue";
+    case hw::EventKind::fault: return e.text;
+    case hw::EventKind::custom: return e.code == hw::kDeviceMessageEvent ? e.text : "";
+    default: return "";
+  }
+}
+
+// The HUD lines of one frame: exercise, the step after `throws_done` throws, target, limit.
+inline void apply_trainee_hud(engine::Snapshot& s, const TraineeHud& hud, std::size_t throws_done) {
+  s.exercise = hud.exercise;
+  s.step = viewer::step_text(hud.plan, throws_done);
+  s.target_time = hud.target_time;
+  s.force_limit = hud.force_limit;
+}
+
+// Throws the crossing tracker had formed by time t (formed, less undone).
+inline std::size_t throws_formed_by(const std::vector<assess::ThrowEvent>& events, double t) {
+  long count = 0;
+  for (const auto& e : events) {
+    if (e.time > t) break;
+    if (e.kind == assess::ThrowEventKind::formed) ++count;
+    if (e.kind == assess::ThrowEventKind::undone) --count;
+  }
+  return std::size_t(std::max(0L, count));
+}
+
+inline void apply_score(engine::Snapshot& s, const assess::ScoreResult& score) {
+  s.finished = true;
+  s.score = score.score;
+  s.passed = score.passed;
+  s.score_reasons = score.reasons;
+  if (s.score_reasons.empty()) s.score_reasons.push_back(score.passed ? "every criterion met" : "not passed");
+}
+
+// The scene's pad, needle and instruments at their starting pose, for a RESULT.json (which has
+// only the thread).
+inline void add_scene_props(engine::Snapshot& s, const engine::Scene& scene) {
+  s.thread_diameter = scene.model.diameter;
+  if (!scene.environment) return;
+  const auto& env = *scene.environment;
+  if (const auto& pad = env.pad) s.pad = engine::PadView{true, pad->centre, pad->size, pad->marks, pad->slit_start, pad->slit_end};
+  for (std::size_t k = 0; k < env.instruments.size() && k < 2; ++k) {
+    const auto& def = env.instruments[k];
+    auto& tool = s.instruments[k];
+    tool.present = true;
+    tool.pivot = def.pose.pivot;
+    tool.direction = def.pose.direction.normalized();
+    tool.tip = def.pose.pivot + def.pose.depth * tool.direction;
+    tool.roll = def.pose.roll;
+    tool.jaw_opening = def.pose.jaw_opening;
+    tool.shaft_radius = def.geometry.shaft_radius;
+    tool.jaw_length = def.geometry.jaw_length;
+  }
+}
+
+// A recording replayed (bit for bit) into a whole-scene snapshot per frame, the HUD filled from
+// the exercise (when given) and, on the last frame, its score and reasons.
+struct ReplayedAttempt {
+  training::SessionResult session;
+  std::vector<engine::Snapshot> frames;
+  std::optional<assess::ScoreResult> score;
+};
+
+// The frames of a session run with keep_snapshots, HUD filled (exercise optional; with it, the
+// last frame carries the score and its reasons).
+inline ReplayedAttempt attempt_frames(training::SessionResult session, const curriculum::Exercise* exercise) {
+  ReplayedAttempt out;
+  out.session = std::move(session);
+  const TraineeHud hud = trainee_hud(exercise, &out.session.scene);
+  out.frames = std::move(out.session.snapshots);
+  std::size_t next_event = 0;
+  std::string message;
+  double message_until = -1;
+  const auto& events = out.session.events;
+  for (engine::Snapshot& s : out.frames) {
+    // knot_summary is already the session's crossing-tracker reading.
+    apply_trainee_hud(s, hud, throws_formed_by(out.session.knot.tracked_events, s.t));
+    // The last event worth telling, for 3 s.
+    for (; next_event < events.size() && events[next_event].t <= s.t; ++next_event) {
+      std::string said = trainee_message(events[next_event]);
+      if (said.empty()) continue;
+      message = std::move(said);
+      message_until = events[next_event].t + 3.0;
+    }
+    s.message = s.t <= message_until ? message : std::string();
+  }
+  if (exercise && !out.frames.empty()) {
+    out.score = training::assess_session(out.session, *exercise).score;
+    apply_score(out.frames.back(), *out.score);
+  }
+  return out;
+}
+
+inline ReplayedAttempt replay_attempt(const std::string& recording, const curriculum::Exercise* exercise,
+                                      std::function<void(const engine::RealtimeLoop&)> on_tick = {}) {
+  training::SessionSpec spec = training::replay_spec(recording);
+  spec.keep_snapshots = true;
+  spec.on_tick = std::move(on_tick);
+  return attempt_frames(training::run_session(spec), exercise);
+}
+
+// The instructor's close-up of a knot: the thread at its true diameter and the pad, framed on the
+// knot (viewer::knot_focus: its crossings nearest the pad's marks, at least 12 diameters round), no
+// instruments in the way.
+inline engine::Snapshot knot_picture_snapshot(const engine::Snapshot& scene, std::vector<Eigen::Vector3d>& focus) {
+  engine::Snapshot s;
+  s.t = s.elapsed = scene.t;
+  s.thread = scene.thread;
+  s.thread_parted = scene.thread_parted;
+  s.thread_diameter = scene.thread_diameter;
+  s.pad = scene.pad;
+  // The knot is tied on the tissue: the cluster of contacts nearest the pad's marks (or its top).
+  std::optional<Eigen::Vector3d> anchor;
+  if (s.pad.present) {
+    anchor = s.pad.centre + Eigen::Vector3d(0, 0, s.pad.size.z() / 2);
+    if (!s.pad.marks.empty()) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (const auto& m : s.pad.marks) sum += m;
+      anchor = sum / double(s.pad.marks.size());
+    }
+  }
+  focus = viewer::knot_focus(s.thread, s.thread_diameter, 12 * s.thread_diameter, anchor ? &*anchor : nullptr);
+  return s;
+}
 
 // Writes PREFIX-top.png and PREFIX-side.png; returns their paths. Throws InputError when no
 // picture can be made (no display or GL). on_tick follows the replay (e.g. Progress::session_ticks).
@@ -20,17 +192,20 @@ inline std::vector<std::string> render_attempt_pictures(const std::string& recor
   training::SessionSpec spec = training::replay_spec(recording);
   spec.on_tick = std::move(on_tick);
   const training::SessionResult session = training::run_session(spec);
-  const auto& points = session.final_state.position;
-  engine::Snapshot snapshot = viewer::snapshot_from_points(points, session.scene.model.diameter);
-  snapshot.t = snapshot.elapsed = session.final_state.time;
-  // Close in on the knot: the nodes in contact with non-neighbours, or the whole thread.
-  auto focus = viewer::self_contact_points(points, 2.5 * session.scene.model.diameter, 4);
-  if (focus.size() < 2) focus = points;
+  engine::Snapshot scene = viewer::snapshot_from_points(session.final_state.position, session.scene.model.diameter);
+  scene.t = session.final_state.time;
+  engine::Snapshot with_pad = scene;
+  add_scene_props(with_pad, session.scene);
+  with_pad.thread_diameter = session.scene.model.diameter;
+  std::vector<Eigen::Vector3d> focus;
+  const engine::Snapshot snapshot = knot_picture_snapshot(with_pad, focus);
+  viewer::RenderOptions options;
+  options.scene.thread_radius_scale = 1.0;  // true size: a tight knot must not look interpenetrated
   std::vector<std::string> written;
   try {
     for (auto [view, name] : {std::pair{viewer::CameraView::Top, "top"}, std::pair{viewer::CameraView::Side, "side"}}) {
       const std::string path = prefix + "-" + name + ".png";
-      viewer::render_png(snapshot, viewer::framing_camera(focus, view), 800, 600, path);
+      viewer::render_png(snapshot, viewer::framing_camera(focus, view), 800, 600, path, options);
       written.push_back(path);
     }
   } catch (const viewer::DisplayUnavailable& e) {

@@ -74,5 +74,26 @@ TEST(Camera, SelfContactPointsFindTheKnotAndNotTheTails) {
   EXPECT_TRUE(self_contact_points({{0, 0, 0}, {0.01, 0, 0}, {0.02, 0, 0}}, 0.001, 1).empty());
 }
 
+TEST(Camera, KnotFocusKeepsTheCrossingsNearTheAnchorAndWidensThem) {
+  // A 0.3 mm thread along x that doubles back twice: it touches itself at x = 0 (on the pad, at
+  // z = 0) and again 30 mm up at x = 0.05, where two strands cross in the air.
+  std::vector<Eigen::Vector3d> points;
+  const double d = 3e-4, link = 5e-4;
+  for (int k = -40; k <= 40; ++k) points.emplace_back(k * link, 0, 0);
+  for (int k = 40; k >= -40; --k) points.emplace_back(k * link, 2 * d, 0);  // alongside: touching
+  for (int k = 0; k <= 120; ++k) points.emplace_back(-0.02 + k * link, 0.01, 0.03);
+  for (int k = 0; k <= 40; ++k) points.emplace_back(0.05, 0.02 - k * link, 0.03 + 0.5 * d);  // crosses it
+  const Eigen::Vector3d anchor(0, 0, 0);
+  const auto focus = knot_focus(points, d, 12 * d, &anchor);
+  ASSERT_GE(focus.size(), 4u);
+  Eigen::Vector3d low = focus.front(), high = focus.front();
+  for (const auto& p : focus) low = low.cwiseMin(p), high = high.cwiseMax(p);
+  EXPECT_LT(high.z(), 0.005) << "the crossing in the air is left out";
+  EXPECT_GE((high - low).norm() / 2, 12 * d - 1e-9) << "widened to at least 12 diameters";
+  // Without touching anywhere: the whole thread.
+  const std::vector<Eigen::Vector3d> straight{{0, 0, 0}, {0.01, 0, 0}, {0.02, 0, 0}};
+  EXPECT_EQ(knot_focus(straight, d, 12 * d).size(), 3u);
+}
+
 }  // namespace
 }  // namespace lapknot::viewer

@@ -10,6 +10,7 @@ namespace {
 
 constexpr double kDegree = std::numbers::pi / 180;
 constexpr double kLaparoscopeTilt = 35 * kDegree;  // from vertical: the scope enters obliquely
+constexpr double kKnotClusterDiameters = 40;        // a knot's crossings lie within this of each other
 
 }  // namespace
 
@@ -69,6 +70,43 @@ std::vector<Eigen::Vector3d> self_contact_points(const std::vector<Eigen::Vector
         break;
       }
     }
+  }
+  return core;
+}
+
+std::vector<Eigen::Vector3d> knot_focus(const std::vector<Eigen::Vector3d>& points, double diameter, double min_radius,
+                                        const Eigen::Vector3d* anchor) {
+  if (points.size() < 2) return points;
+  const double link = std::max((points[1] - points[0]).norm(), 1e-9);
+  const auto contacts = self_contact_points(points, 4 * diameter, std::max(2, int(6 * diameter / link) + 1));
+  if (contacts.size() < 2) return points;
+  // A thread also touches itself away from the knot (two strands crossing in the air): keep one
+  // cluster, the contacts within kKnotClusterDiameters of the one nearest `anchor` (else of the
+  // one with most neighbours).
+  const double cluster2 = std::pow(kKnotClusterDiameters * diameter, 2);
+  std::size_t best = 0, best_count = 0;
+  for (std::size_t i = 0; i < contacts.size(); ++i) {
+    if (anchor) {
+      if ((contacts[i] - *anchor).squaredNorm() < (contacts[best] - *anchor).squaredNorm()) best = i;
+      continue;
+    }
+    std::size_t count = 0;
+    for (const auto& q : contacts) count += (q - contacts[i]).squaredNorm() <= cluster2;
+    if (count > best_count) best = i, best_count = count;
+  }
+  std::vector<Eigen::Vector3d> core;
+  for (const auto& q : contacts)
+    if ((q - contacts[best]).squaredNorm() <= cluster2) core.push_back(q);
+  if (core.size() < 2) return points;
+  Eigen::Vector3d low = core.front(), high = core.front();
+  for (const auto& p : core) low = low.cwiseMin(p), high = high.cwiseMax(p);
+  const Eigen::Vector3d centre = (low + high) / 2;
+  const double radius = (high - low).norm() / 2;
+  if (radius < min_radius) {
+    // Corners of a cube whose bounding sphere has min_radius: framing_camera frames a box.
+    const Eigen::Vector3d half = Eigen::Vector3d::Constant(min_radius / std::sqrt(3.0));
+    core.push_back(centre - half);
+    core.push_back(centre + half);
   }
   return core;
 }

@@ -28,6 +28,15 @@ CameraSpec framing_camera(const std::vector<Eigen::Vector3d>& points, CameraView
 std::vector<Eigen::Vector3d> self_contact_points(const std::vector<Eigen::Vector3d>& points, double reach,
                                                  int min_index_gap);
 
+// The points a close-up of the knot frames: self_contact_points within 4 diameters of a part at
+// least 6 diameters away along the thread (the crossings, not the tails), of those one cluster
+// (within 40 diameters, 12 mm of 3-0, of the contact nearest `anchor`, e.g. the pad's marks where
+// the knot is tied; without an anchor, of the contact with most neighbours), widened to at least
+// `min_radius` about their centre so the picture shows the knot's loops, not one strand. The
+// whole thread when it touches itself nowhere.
+std::vector<Eigen::Vector3d> knot_focus(const std::vector<Eigen::Vector3d>& points, double diameter, double min_radius,
+                                        const Eigen::Vector3d* anchor = nullptr);
+
 // Column-major 4x4 matrices in OpenGL conventions (clip z in -1..1).
 Eigen::Matrix4f view_matrix(const CameraSpec& camera);
 Eigen::Matrix4f projection_matrix(const CameraSpec& camera, double aspect);
