@@ -9,14 +9,18 @@
 # only (ASan's memory-error checks and UBSan stay on); our own code's leaks are still caught by
 # test_viewer and by the GL-free parts of the library that both executables share.
 set(gl_tests ${CMAKE_CURRENT_SOURCE_DIR}/test_renderer.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_offscreen.cpp
-             ${CMAKE_CURRENT_SOURCE_DIR}/test_window.cpp)
+             ${CMAKE_CURRENT_SOURCE_DIR}/test_window.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_screenshots.cpp)
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM sources ${gl_tests})
 
 lapknot_test(test_viewer SOURCES ${sources} LIBS lapknot::viewer)
 
 add_executable(test_viewer_gl ${gl_tests})
-target_link_libraries(test_viewer_gl PRIVATE lapknot::viewer lapknot::physics GTest::gtest GTest::gtest_main)
+# The screenshots (test_screenshots.cpp) come from a simulated attempt filled in as `lapknot view`
+# fills it (apps/lapknot/pictures.hpp), hence training, curriculum and that header's folder.
+target_link_libraries(test_viewer_gl PRIVATE lapknot::viewer lapknot::physics lapknot::training lapknot::curriculum
+                                             GTest::gtest GTest::gtest_main)
+target_include_directories(test_viewer_gl PRIVATE ${PROJECT_SOURCE_DIR}/apps/lapknot)
 target_compile_definitions(test_viewer_gl PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_viewer_gl DISCOVERY_TIMEOUT 120
   PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
