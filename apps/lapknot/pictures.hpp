@@ -90,8 +90,15 @@ inline void apply_score(engine::Snapshot& s, const assess::ScoreResult& score) {
   s.finished = true;
   s.score = score.score;
   s.passed = score.passed;
-  s.score_reasons = score.reasons;
-  if (s.score_reasons.empty()) s.score_reasons.push_back(score.passed ? "every criterion met" : "not passed");
+  // How the score came about, then the rubric's sentences (failures, penalties, zeroing).
+  std::string arithmetic = "time ";
+  arithmetic += assess::format_number(score.time);
+  arithmetic += " s, penalties ";
+  arithmetic += assess::format_number(score.penalty_points);
+  arithmetic += " points";
+  s.score_reasons.assign(1, arithmetic);
+  s.score_reasons.insert(s.score_reasons.end(), score.reasons.begin(), score.reasons.end());
+  if (score.reasons.empty()) s.score_reasons.push_back(score.passed ? "every criterion met" : "not passed");
 }
 
 // The scene's pad, needle and instruments at their starting pose, for a RESULT.json (which has
