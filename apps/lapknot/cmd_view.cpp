@@ -40,7 +40,7 @@ const char* const kUsage =
     "  --fit knot    the instructor's close-up: frame only where the thread touches itself (the\n"
     "                knot, tails cut off), drawn at its true diameter, without instruments.\n"
     "                Default: thread (drawn 2.5 times thicker so that it shows from afar)\n"
-    "  --scene S     for a RESULT.json: draw S's pad, needle and instruments (at their start pose);\n"
+    "  --scene S     for a RESULT.json: draw S's pad and instruments (at their start pose);\n"
     "                default: the exercise's scene\n"
     "  --exercise ID the heads-up display in the trainee's words: the exercise's title, the step,\n"
     "                the time against its target, the force limit; for a RECORDING also the score\n"

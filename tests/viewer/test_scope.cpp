@@ -89,6 +89,21 @@ TEST(Scope, DefaultPlacementSitsBehindAndBetweenThePortsAndCentresThePad) {
   EXPECT_NEAR(angle_between(scope_target(s) - scope_lens(pose), scope_shaft(pose)), 30 * kDegree, 1e-6);
 }
 
+TEST(Scope, PortsOnTheFarSideTurnTheScopeRound) {
+  // data/scenes/needle-pass.json: the trocars at +y. The trainee stands there, so the camera port
+  // is further +y and the scope looks towards -y, still centred on the pad.
+  engine::Snapshot s = tie_scene();
+  s.instruments[0].pivot = {-0.1, 0.06, 0.12};
+  s.instruments[1].pivot = {0.1, 0.06, 0.12};
+  const ScopePose pose = default_scope(s);
+  EXPECT_LT((pose.port - Eigen::Vector3d(0, 0.11, 0.14)).norm(), 1e-12);
+  EXPECT_LT(scope_view_direction(pose).y(), 0);
+  Eigen::Vector2d pixel;
+  ASSERT_TRUE(project_to_pixel(scope_camera(pose), 800, 600, scope_target(s), pixel));
+  EXPECT_NEAR(pixel.x(), 400, 0.5);
+  EXPECT_NEAR(pixel.y(), 300, 0.5);
+}
+
 TEST(Scope, WithoutPortsTheDocumentedDefaultPortIsUsed) {
   engine::Snapshot s;
   s.thread = {{0.01, 0.02, 0}, {0.03, 0.02, 0}};

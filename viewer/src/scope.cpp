@@ -80,8 +80,14 @@ Eigen::Vector3d scope_target(const engine::Snapshot& snapshot) {
 
 Eigen::Vector3d scope_port(const engine::Snapshot& snapshot) {
   const auto& [left, right] = snapshot.instruments;
-  if (left.present && right.present) return (left.pivot + right.pivot) / 2 + kScopePortBehindPorts;
-  return scope_target(snapshot) + kDefaultScopePortOffset;
+  if (!left.present || !right.present) return scope_target(snapshot) + kDefaultScopePortOffset;
+  // "Behind" is away from the target, on the ports' side (the trainee's), horizontally; -y when
+  // the ports stand right above the target.
+  const Eigen::Vector3d middle = (left.pivot + right.pivot) / 2;
+  Eigen::Vector3d away = middle - scope_target(snapshot);
+  away.z() = 0;
+  away = away.norm() > 0.01 ? away.normalized() : Eigen::Vector3d(-Eigen::Vector3d::UnitY());
+  return middle + kScopePortBehind * away + Eigen::Vector3d(0, 0, kScopePortAbove);
 }
 
 ScopePose default_scope(const engine::Snapshot& snapshot) {

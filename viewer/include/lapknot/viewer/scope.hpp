@@ -19,9 +19,10 @@ inline constexpr double kScopeMaxDepth = 0.15;
 // Without instrument ports: a camera port 7 cm behind (-y) and 10 cm above the pad centre, the
 // usual place of the umbilical port relative to a box trainer's target.
 inline const Eigen::Vector3d kDefaultScopePortOffset{0, -0.07, 0.10};
-// The camera port relative to the instrument ports: midway between them, 5 cm further back (-y,
-// towards the trainee) and 2 cm higher, so the instruments come in from left and right of the view.
-inline const Eigen::Vector3d kScopePortBehindPorts{0, -0.05, 0.02};
+// The camera port relative to the instrument ports: midway between them, 5 cm further from the
+// target horizontally (on the ports' side, where the trainee stands; -y when the ports stand right
+// above it) and 2 cm higher, so the instruments come in from left and right of the view.
+inline constexpr double kScopePortBehind = 0.05, kScopePortAbove = 0.02;
 inline constexpr double kDefaultScopeDepth = 0.06;  // m inserted beyond the port
 
 struct ScopePose {
@@ -43,7 +44,7 @@ CameraSpec scope_camera(const ScopePose& pose);
 ScopePose aim_scope(const Eigen::Vector3d& port, const Eigen::Vector3d& target, double depth = kDefaultScopeDepth);
 
 // The camera port for a snapshot: behind and between its instruments' trocar pivots when both
-// are present, else kDefaultScopePortOffset from the target. The target is the pad centre, else
+// are present (kScopePortBehind, kScopePortAbove), else kDefaultScopePortOffset from the target. The target is the pad centre, else
 // the thread's centre, else the origin.
 Eigen::Vector3d scope_target(const engine::Snapshot& snapshot);
 Eigen::Vector3d scope_port(const engine::Snapshot& snapshot);
