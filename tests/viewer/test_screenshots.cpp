@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
 
 #include "gl_support.hpp"
 #include "lapknot/curriculum/curriculum.hpp"
@@ -17,6 +18,11 @@ namespace lapknot::viewer {
 namespace {
 
 constexpr int kWidth = 800, kHeight = 450;
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kWholeTie = false;  // ASan+UBSan: the first second only (no knot yet)
+#else
+constexpr bool kWholeTie = true;
+#endif
 
 double thread_fraction(const Image& image) {
   long blue = 0;
@@ -74,17 +80,15 @@ const cli::ReplayedAttempt& attempt() {
     const std::string root = LAPKNOT_SOURCE_DIR;
     static const curriculum::Curriculum course = curriculum::load_curriculum(root + "/data/curricula/instrument-ties.json");
     const curriculum::Exercise* exercise = course.find("tie-square-knot");
-    EXPECT_TRUE(exercise);
+    if (!exercise) throw std::runtime_error("instrument-ties.json has no tie-square-knot");
     training::SessionSpec spec;
     spec.scene_path = exercise->scene_path.string();
     spec.keep_snapshots = true;
     spec.frame_interval = 0.05;
     // The whole square tie: 12 s simulated, about 8 s in Release. Under ASan+UBSan (some 20 times
-    // slower) it is cut to its first second: the checks hold for any frame of the attempt.
-    spec.max_duration = 30.0;
-#if defined(__SANITIZE_ADDRESS__)
-    spec.max_duration = 1.0;
-#endif
+    // slower) it is cut to its first second, before any knot: the close-up's knot checks are then
+    // left out, the rest hold for any frame of the attempt.
+    spec.max_duration = kWholeTie ? 30.0 : 1.0;
     const engine::Scene scene = engine::load_scene(spec.scene_path);
     training::TyingPolicy policy(scene, training::parse_throw_plan("square"), training::skill_profile("expert"), 1);
     training::attach_policy(spec, policy);
@@ -174,8 +178,13 @@ TEST_F(Screenshots, TheInstructorsCloseUpFramesTheKnot) {
   save(image, "knot-close-up.png");
   const Image scope = shoot(*context_, end).image;
   const double close_fraction = thread_fraction(image), scope_fraction = thread_fraction(scope);
-  EXPECT_GT(close_fraction, 3 * scope_fraction) << "close-up " << close_fraction << ", scope " << scope_fraction;
-  EXPECT_GT(close_fraction, 0.03);
+  EXPECT_GT(close_fraction, 0) << "the thread is in the close-up";
+  // Once there is a knot (the whole tie: square), the close-up is of it, not of the whole thread.
+  if (kWholeTie) {
+    EXPECT_EQ(a.session.knot.final.type, "square");
+    EXPECT_GT(close_fraction, 3 * scope_fraction) << "close-up " << close_fraction << ", scope " << scope_fraction;
+    EXPECT_GT(close_fraction, 0.03);
+  }
   // The knot's points are all in the picture.
   for (const auto& p : focus) {
     Eigen::Vector2d pixel;
