@@ -200,15 +200,14 @@ int view(const Args& input) {
   const std::size_t first = parse_frame(frame_text, snapshots.size());
   const bool close_up = fit == "knot";
   // The instructor's close-up: the thread (true size) and the pad, framed on the knot.
-  std::vector<Eigen::Vector3d> focus;
-  const engine::Snapshot knot_shot = knot_picture_snapshot(snapshots[first], focus);
+  const KnotPicture knot_shot = knot_picture(snapshots[first]);
   // Top and side frame the thread: a picture its own frame's, a replay all frames' (a still camera).
   std::vector<Eigen::Vector3d> framed = png.empty() ? std::vector<Eigen::Vector3d>{} : snapshots[first].thread;
   if (png.empty())
     for (const auto& s : snapshots) framed.insert(framed.end(), s.thread.begin(), s.thread.end());
   const bool scope = camera_view == viewer::CameraView::Laparoscope && !close_up;
   const viewer::CameraSpec camera = scope      ? viewer::scope_camera(viewer::default_scope(snapshots[first]))
-                                    : close_up ? viewer::framing_camera(focus, camera_view)
+                                    : close_up ? viewer::framing_camera(knot_shot.focus, camera_view)
                                                : viewer::framing_camera(framed, camera_view);
   const std::string label = std::filesystem::path(args[0]).stem().string();
 
@@ -233,11 +232,10 @@ int view(const Args& input) {
       return kOk;
     }
     if (!png.empty()) {
-      viewer::RenderOptions options;
-      // A close-up shows the thread at its true diameter: thickened, a tight knot would look
-      // interpenetrated.
-      if (close_up) options.scene.thread_radius_scale = 1.0;
-      viewer::render_png(close_up ? knot_shot : snapshots[first], camera, size.width, size.height, png, options);
+      if (close_up)
+        viewer::render_png(knot_shot.snapshot, camera, size.width, size.height, png, knot_shot.options);
+      else
+        viewer::render_png(snapshots[first], camera, size.width, size.height, png);
       std::cout << "frame " << first << " (t = " << snapshots[first].t << " s) -> " << png << "\n";
       return kOk;
     }

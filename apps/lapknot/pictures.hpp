@@ -168,11 +168,21 @@ inline ReplayedAttempt replay_attempt(const std::string& recording, const curric
   return attempt_frames(training::run_session(spec), exercise);
 }
 
-// The instructor's close-up of a knot: the thread at its true diameter and the pad, framed on the
-// knot (viewer::knot_focus: its crossings nearest the pad's marks, at least 12 diameters round), no
-// instruments in the way.
-inline engine::Snapshot knot_picture_snapshot(const engine::Snapshot& scene, std::vector<Eigen::Vector3d>& focus) {
-  engine::Snapshot s;
+// The instructor's close-up of a knot: the thread and the pad, framed on the knot
+// (viewer::knot_focus: its crossings nearest the pad's marks, at least 12 diameters round), no
+// instruments in the way. The thread is drawn at its true diameter when there is a knot (a tight
+// knot must not look interpenetrated); a thread touching itself nowhere is framed whole and keeps
+// the visibility scale (at true size it would be under a pixel wide).
+struct KnotPicture {
+  engine::Snapshot snapshot;
+  std::vector<Eigen::Vector3d> focus;
+  bool knot = false;
+  viewer::RenderOptions options;
+};
+
+inline KnotPicture knot_picture(const engine::Snapshot& scene) {
+  KnotPicture picture;
+  engine::Snapshot& s = picture.snapshot;
   s.t = s.elapsed = scene.t;
   s.thread = scene.thread;
   s.thread_parted = scene.thread_parted;
@@ -188,8 +198,10 @@ inline engine::Snapshot knot_picture_snapshot(const engine::Snapshot& scene, std
       anchor = sum / double(s.pad.marks.size());
     }
   }
-  focus = viewer::knot_focus(s.thread, s.thread_diameter, 12 * s.thread_diameter, anchor ? &*anchor : nullptr);
-  return s;
+  picture.focus = viewer::knot_focus(s.thread, s.thread_diameter, 12 * s.thread_diameter, anchor ? &*anchor : nullptr,
+                                     &picture.knot);
+  if (picture.knot) picture.options.scene.thread_radius_scale = 1.0;
+  return picture;
 }
 
 // Writes PREFIX-top.png and PREFIX-side.png; returns their paths. Throws InputError when no
@@ -204,15 +216,12 @@ inline std::vector<std::string> render_attempt_pictures(const std::string& recor
   engine::Snapshot with_pad = scene;
   add_scene_props(with_pad, session.scene);
   with_pad.thread_diameter = session.scene.model.diameter;
-  std::vector<Eigen::Vector3d> focus;
-  const engine::Snapshot snapshot = knot_picture_snapshot(with_pad, focus);
-  viewer::RenderOptions options;
-  options.scene.thread_radius_scale = 1.0;  // true size: a tight knot must not look interpenetrated
+  const KnotPicture picture = knot_picture(with_pad);
   std::vector<std::string> written;
   try {
     for (auto [view, name] : {std::pair{viewer::CameraView::Top, "top"}, std::pair{viewer::CameraView::Side, "side"}}) {
       const std::string path = prefix + "-" + name + ".png";
-      viewer::render_png(snapshot, viewer::framing_camera(focus, view), 800, 600, path, options);
+      viewer::render_png(picture.snapshot, viewer::framing_camera(picture.focus, view), 800, 600, path, picture.options);
       written.push_back(path);
     }
   } catch (const viewer::DisplayUnavailable& e) {

@@ -84,7 +84,9 @@ TEST(Camera, KnotFocusKeepsTheCrossingsNearTheAnchorAndWidensThem) {
   for (int k = 0; k <= 120; ++k) points.emplace_back(-0.02 + k * link, 0.01, 0.03);
   for (int k = 0; k <= 40; ++k) points.emplace_back(0.05, 0.02 - k * link, 0.03 + 0.5 * d);  // crosses it
   const Eigen::Vector3d anchor(0, 0, 0);
-  const auto focus = knot_focus(points, d, 12 * d, &anchor);
+  bool found = false;
+  const auto focus = knot_focus(points, d, 12 * d, &anchor, &found);
+  EXPECT_TRUE(found);
   ASSERT_GE(focus.size(), 4u);
   Eigen::Vector3d low = focus.front(), high = focus.front();
   for (const auto& p : focus) low = low.cwiseMin(p), high = high.cwiseMax(p);
@@ -92,7 +94,8 @@ TEST(Camera, KnotFocusKeepsTheCrossingsNearTheAnchorAndWidensThem) {
   EXPECT_GE((high - low).norm() / 2, 12 * d - 1e-9) << "widened to at least 12 diameters";
   // Without touching anywhere: the whole thread.
   const std::vector<Eigen::Vector3d> straight{{0, 0, 0}, {0.01, 0, 0}, {0.02, 0, 0}};
-  EXPECT_EQ(knot_focus(straight, d, 12 * d).size(), 3u);
+  EXPECT_EQ(knot_focus(straight, d, 12 * d, nullptr, &found).size(), 3u);
+  EXPECT_FALSE(found);
 }
 
 }  // namespace

@@ -169,12 +169,10 @@ TEST_F(Screenshots, TheEndOfTheAttemptShowsTheScoreAndItsReasons) {
 TEST_F(Screenshots, TheInstructorsCloseUpFramesTheKnot) {
   const auto& a = attempt();
   const engine::Snapshot& end = a.frames.back();
-  std::vector<Eigen::Vector3d> focus;
-  const engine::Snapshot close = cli::knot_picture_snapshot(end, focus);
+  const cli::KnotPicture close = cli::knot_picture(end);
+  const std::vector<Eigen::Vector3d>& focus = close.focus;
   const CameraSpec camera = framing_camera(focus, CameraView::Top);
-  RenderOptions options;
-  options.scene.thread_radius_scale = 1.0;
-  const Image image = context_->render(close, camera, kWidth, kHeight, options);
+  const Image image = context_->render(close.snapshot, camera, kWidth, kHeight, close.options);
   save(image, "knot-close-up.png");
   const Image scope = shoot(*context_, end).image;
   const double close_fraction = thread_fraction(image), scope_fraction = thread_fraction(scope);
@@ -182,6 +180,8 @@ TEST_F(Screenshots, TheInstructorsCloseUpFramesTheKnot) {
   // Once there is a knot (the whole tie: square), the close-up is of it, not of the whole thread.
   if (kWholeTie) {
     EXPECT_EQ(a.session.knot.final.type, "square");
+    EXPECT_TRUE(close.knot);
+    EXPECT_EQ(close.options.scene.thread_radius_scale, 1.0);  // true size
     EXPECT_GT(close_fraction, 3 * scope_fraction) << "close-up " << close_fraction << ", scope " << scope_fraction;
     EXPECT_GT(close_fraction, 0.03);
   }

@@ -75,7 +75,8 @@ std::vector<Eigen::Vector3d> self_contact_points(const std::vector<Eigen::Vector
 }
 
 std::vector<Eigen::Vector3d> knot_focus(const std::vector<Eigen::Vector3d>& points, double diameter, double min_radius,
-                                        const Eigen::Vector3d* anchor) {
+                                        const Eigen::Vector3d* anchor, bool* found) {
+  if (found) *found = false;
   if (points.size() < 2) return points;
   const double link = std::max((points[1] - points[0]).norm(), 1e-9);
   const auto contacts = self_contact_points(points, 4 * diameter, std::max(2, int(6 * diameter / link) + 1));
@@ -98,6 +99,7 @@ std::vector<Eigen::Vector3d> knot_focus(const std::vector<Eigen::Vector3d>& poin
   for (const auto& q : contacts)
     if ((q - contacts[best]).squaredNorm() <= cluster2) core.push_back(q);
   if (core.size() < 2) return points;
+  if (found) *found = true;
   Eigen::Vector3d low = core.front(), high = core.front();
   for (const auto& p : core) low = low.cwiseMin(p), high = high.cwiseMax(p);
   const Eigen::Vector3d centre = (low + high) / 2;

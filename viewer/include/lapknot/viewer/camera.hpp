@@ -33,9 +33,9 @@ std::vector<Eigen::Vector3d> self_contact_points(const std::vector<Eigen::Vector
 // (within 40 diameters, 12 mm of 3-0, of the contact nearest `anchor`, e.g. the pad's marks where
 // the knot is tied; without an anchor, of the contact with most neighbours), widened to at least
 // `min_radius` about their centre so the picture shows the knot's loops, not one strand. The
-// whole thread when it touches itself nowhere.
+// whole thread when it touches itself nowhere (then *found, if given, is set false).
 std::vector<Eigen::Vector3d> knot_focus(const std::vector<Eigen::Vector3d>& points, double diameter, double min_radius,
-                                        const Eigen::Vector3d* anchor = nullptr);
+                                        const Eigen::Vector3d* anchor = nullptr, bool* found = nullptr);
 
 // Column-major 4x4 matrices in OpenGL conventions (clip z in -1..1).
 Eigen::Matrix4f view_matrix(const CameraSpec& camera);
