@@ -109,5 +109,31 @@ TEST(Window, ReplayRunsUntilToldToStop) {
   EXPECT_FALSE(controls.playing());
 }
 
+TEST(Window, TheScopeIsPlacedFromTheFirstSnapshotAndDrawsIt) {
+  std::string why;
+  auto window = open_window(why, 320, 240);
+  if (!window) GTEST_SKIP() << why;
+  // The straight thread on a pad: the live view places an unplaced scope by default_scope() of
+  // the first snapshot it receives, then draws through it (the thread is in the picture).
+  engine::Snapshot s = testing::straight_thread();
+  s.pad.present = true;
+  s.pad.centre = {0, 0, -0.006};
+  engine::SnapshotBuffer buffer;
+  buffer.publish(s);
+  ScopeControls scope;
+  ASSERT_FALSE(scope.placed());
+  int frames_left = 2;
+  const ViewStats stats = run_live_view(buffer, *window, scope, nullptr, [&] { return frames_left-- > 0; });
+  EXPECT_EQ(stats.frames_drawn, 2);
+  ASSERT_TRUE(scope.placed());
+  EXPECT_LT((scope.pose().port - default_scope(s).port).norm(), 1e-12);
+  window->draw(s, scope.camera());
+  const Image image = window->read_pixels();
+  long blue = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) blue += testing::is_thread_colour(image.pixel(x, y));
+  EXPECT_GT(blue, 100);
+}
+
 }  // namespace
 }  // namespace lapknot::viewer
