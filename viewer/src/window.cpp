@@ -147,7 +147,10 @@ ViewStats live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, Camera
     const double dt = seconds_between(previous, now);
     const MouseState mouse = window.take_mouse();
     if (input) {
-      input->update(window.keys(), mouse, dt);
+      // While the middle button is held the mouse is the scope's (ScopeControls), not the instrument's.
+      MouseState to_instrument = mouse;
+      if (mouse.middle) to_instrument.dx_px = to_instrument.dy_px = to_instrument.scroll = 0;
+      input->update(window.keys(), to_instrument, dt);
       if (after_input) after_input();
     }
     previous = now;
