@@ -15,6 +15,8 @@ namespace {
 
 using nlohmann::json;
 
+constexpr double kMaxCoordinate = 10.0;  // m
+
 std::vector<Eigen::Vector3d> parse_points(const json& value, const std::string& source, const std::string& path) {
   if (!value.is_array()) throw InputError(source, path, "must be an array of [x, y, z] points");
   std::vector<Eigen::Vector3d> points;
@@ -26,8 +28,11 @@ std::vector<Eigen::Vector3d> parse_points(const json& value, const std::string& 
     Eigen::Vector3d point;
     for (int k = 0; k < 3; ++k) {
       const json& c = p[static_cast<std::size_t>(k)];
-      if (!c.is_number() || !std::isfinite(c.get<double>())) {
-        throw InputError(source, here + "[" + std::to_string(k) + "]", "must be a finite number (metres)");
+      // A thread on a training box lies within metres of the origin; a coordinate of 1e19 m (the
+      // fuzzer's) leaves no precision for the links' 1e-4 m and makes the projection's crossings
+      // inconsistent.
+      if (!c.is_number() || !std::isfinite(c.get<double>()) || std::abs(c.get<double>()) > kMaxCoordinate) {
+        throw InputError(source, here + "[" + std::to_string(k) + "]", "must be a number from -10 to 10 (metres)");
       }
       point[k] = c.get<double>();
     }

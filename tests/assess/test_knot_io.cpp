@@ -59,6 +59,11 @@ TEST(KnotIo, NamesTheBadField) {
 TEST(KnotIo, OutOfRangeNumbersAreBadInputNamingTheField) {
   EXPECT_EQ(field_of(R"({"points": [[0,0,0],[1,1e999,0]]})"), "points[1][1]");
   EXPECT_EQ(field_of(R"({"frames": [{"points": [[0,0,0],[1,0,0]]}, {"t": -1e999, "points": []}]})"), "frames[1].t");
+  // A coordinate a double holds but no thread has (the fuzzer's -9223372036854775807 m made the
+  // projection's crossings inconsistent and the Jones polynomial's exponent check fail).
+  EXPECT_EQ(field_of(R"({"points": [[0,0,0],[1,0,-9223372036854775807]]})"), "points[1][2]");
+  EXPECT_EQ(field_of(R"({"points": [[0,0,0],[10.5,0,0]]})"), "points[1][0]");
+  EXPECT_NO_THROW(parse_thread_frames(R"({"points": [[-10,0,0],[10,0,0]]})", "thread.json"));
 }
 
 // Issue 28.12: a directory given as the file says so (it said "unexpected end of input").
