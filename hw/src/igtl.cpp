@@ -570,7 +570,7 @@ void IgtlDevice::check_name_timeout(double t_now_s) {
   }
   if (others == 0) return;  // nothing at all arrives: that is a stale device, not a wrong name
   name_fault_ = true;
-  char line[240];
+  char line[512];  // room for the name and every name seen (seen[] holds 200)
   std::snprintf(line, sizeof line, "igtl: no pose from device '%s' within %g s; names seen on the connection: %s",
                 followed_.data(), config_.name_timeout_s, seen);
   post_message(line);

@@ -186,6 +186,13 @@ TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
   EXPECT_EQ(knot.throws[0].wraps, 1);
   // Sense +1 in the script (anticlockwise about the left jaws' axis) gives positive crossings here.
   EXPECT_EQ(knot.throws[0].sense, "right");
+  // The scored throw is the crossing tracker's (issue 23): followed, formed within two of the
+  // classifier's 10 ms frames of the throw's time, wrapped round the left (the instrument that
+  // holds the tail on the throw's shorter side; the right's orbit made the wrap).
+  EXPECT_TRUE(knot.throws[0].tracked);
+  EXPECT_NEAR(knot.throws[0].formed_at, knot.throws[0].time, 0.02);
+  EXPECT_EQ(knot.throws[0].instrument, 0);
+  EXPECT_EQ(knot.tracker_disagreements, 0);
   // Pulled at 2 N without the tissue, the single throw stays an overhand (it jams, it cannot untie).
   const auto security = training::knot_security(run.session.scene, run.session.final_state);
   EXPECT_TRUE(security.completed);

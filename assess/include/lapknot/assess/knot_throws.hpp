@@ -31,7 +31,7 @@ struct Throw {
   bool alternates = false;  // opposite sense to the previous throw (false for the first)
   std::string factor;       // the knot factor it added: "3_1", "5_2*", ...
   // From the crossing tracker (scored_throws in knot_sequence.hpp; unset for a throw it did not
-  // follow): whether it did, when it formed there, the instrument that wrapped (0 left, 1 right,
+  // follow): whether it did, when it formed there, the instrument wrapped round (0 left, 1 right,
   // -1 unknown), when it was first laid down (-1: never, an air knot) and how often it slipped.
   bool tracked = false;
   double formed_at = -1;    // s
