@@ -56,15 +56,18 @@ int list(Args args) {
     return kOk;
   }
   std::map<db::Id, std::string> names;
-  std::printf("%7s  %-20s %-24s %-20s %7s %6s %-4s %s\n", "attempt", "trainee", "exercise", "ended (UTC)", "time",
-              "score", "pass", "reviewed");
+  std::printf("%7s  %-20s %-24s %-20s %7s %6s %-4s %-10s %s\n", "attempt", "trainee", "exercise", "ended (UTC)", "time",
+              "score", "pass", "status", "reviewed");
   for (const auto& a : attempts) {
     auto& name = names[a.record.trainee_id];
     if (name.empty()) name = database.find_trainee(a.record.trainee_id)->display_name;
     const std::string ended = db::format_timestamp(a.record.ended_at).substr(0, 19);
-    std::printf("%7lld  %-20.20s %-24.24s %-20s %7s %6s %-4s %s\n", static_cast<long long>(a.id), name.c_str(),
+    // An invalid attempt's score and pass are not the trainee's: shown as "-".
+    const bool invalid = a.record.status == db::AttemptStatus::kInvalid;
+    std::printf("%7lld  %-20.20s %-24.24s %-20s %7s %6s %-4s %-10s %s\n", static_cast<long long>(a.id), name.c_str(),
                 a.record.exercise_id.c_str(), ended.c_str(), minutes_seconds(attempt_seconds(a.record)).c_str(),
-                score_text(a.effective_score()).c_str(), a.effective_passed() ? "yes" : "no",
+                invalid ? "-" : score_text(a.effective_score()).c_str(), invalid ? "-" : a.effective_passed() ? "yes" : "no",
+                db::to_string(a.record.status),
                 a.reviewing_instructor_id ? (a.override_score ? "yes, overridden" : "yes") : "-");
   }
   return kOk;
@@ -116,6 +119,9 @@ int show(Args args) {
             << (r.device_right.empty() ? "-" : r.device_right) << "\n"
             << "  recording    " << r.recording_path << " (" << r.recording_checksum << ")\n"
             << "  knot         " << r.knot_type << "\n"
+            << "  status       " << db::to_string(r.status) << (r.status_reason.empty() ? "" : " (" + r.status_reason + ")")
+            << (r.status == db::AttemptStatus::kInvalid ? ": stopped by the simulator, not counted for or against proficiency" : "")
+            << "\n"
             << "  score        " << score_text(r.score) << (r.passed ? " pass" : " fail") << " under rubric "
             << r.rubric_version << " (as recorded)\n";
   for (const auto& s : a.rescores) {

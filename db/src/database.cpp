@@ -122,6 +122,8 @@ const std::vector<ContentRule>& content_rules() {
                  "(role = 'trainee') = (trainee_id IS NOT NULL) AND (role = 'instructor') = (instructor_id IS NOT NULL)",
                  "'role ' || quote(role) || ', trainee_id ' || quote(trainee_id) || ', instructor_id ' || quote(instructor_id)",
                  "a trainee_id for (only for) a trainee and an instructor_id for (only for) an instructor"});
+    r.push_back({7, "attempts", "status", "'attempt ' || id", "status IN ('complete', 'incomplete', 'invalid')",
+                 "quote(status)", kAttemptStatusValues});
     r.push_back({5, "reviews", "override_reason", "'review ' || id",
                  "override_reason IS NULL OR override_score IS NOT NULL", "quote(override_reason)",
                  "a reason only with an override_score"});
@@ -280,7 +282,7 @@ Instructor read_instructor(const Statement& row, const std::string& path) {
 constexpr const char* kAttemptColumns =
     "a.id, a.trainee_id, a.exercise_id, a.curriculum_hash, a.started_at, a.ended_at, a.device_left, "
     "a.device_right, a.recording_path, a.recording_checksum, a.metrics_json, a.score, a.passed, "
-    "a.rubric_version, a.score_breakdown_json, a.knot_type, a.throw_sequence_json";
+    "a.rubric_version, a.score_breakdown_json, a.knot_type, a.throw_sequence_json, a.status, a.status_reason";
 
 Attempt read_attempt_row(const Statement& row, const std::string& path) {
   Attempt attempt;
@@ -303,6 +305,12 @@ Attempt read_attempt_row(const Statement& row, const std::string& path) {
   r.score_breakdown = parse_json_column(row, 14, path, "attempts.score_breakdown_json");
   r.knot_type = row.column_text(15);
   r.throw_sequence = parse_json_column(row, 16, path, "attempts.throw_sequence_json");
+  const std::string status = row.column_text(17);
+  if (status != "complete" && status != "incomplete" && status != "invalid") {
+    bad_stored_value(row, 17, path, "attempts.status", which, kAttemptStatusValues);
+  }
+  r.status = parse_attempt_status(status, path, "attempts.status");
+  r.status_reason = row.column_text(18);
   return attempt;
 }
 
@@ -492,8 +500,8 @@ Id rows::insert_attempt(Connection& connection, const AttemptRecord& a) {
           .prepare(
               "INSERT INTO attempts (trainee_id, exercise_id, curriculum_hash, started_at, ended_at, device_left, "
               "device_right, recording_path, recording_checksum, metrics_json, score, passed, rubric_version, "
-              "score_breakdown_json, knot_type, throw_sequence_json) "
-              "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16) RETURNING id")
+              "score_breakdown_json, knot_type, throw_sequence_json, status, status_reason) "
+              "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18) RETURNING id")
           .bind(1, a.trainee_id)
           .bind(2, a.exercise_id)
           .bind(3, a.curriculum_hash)
@@ -509,7 +517,9 @@ Id rows::insert_attempt(Connection& connection, const AttemptRecord& a) {
           .bind(13, a.rubric_version)
           .bind(14, a.score_breakdown.dump())
           .bind(15, a.knot_type)
-          .bind(16, a.throw_sequence.dump()));
+          .bind(16, a.throw_sequence.dump())
+          .bind(17, to_string(a.status))
+          .bind(18, a.status_reason));
 }
 
 void rows::bind_progress(Statement& statement, const ProgressRecord& r, TimePoint updated_at) {
@@ -569,6 +579,22 @@ const char* to_string(ProgressStatus status) {
     case ProgressStatus::kProficient: return "proficient";
   }
   return "?";
+}
+
+const char* to_string(AttemptStatus status) {
+  switch (status) {
+    case AttemptStatus::kComplete: return "complete";
+    case AttemptStatus::kIncomplete: return "incomplete";
+    case AttemptStatus::kInvalid: return "invalid";
+  }
+  return "?";
+}
+
+AttemptStatus parse_attempt_status(const std::string& text, const std::string& source, const std::string& field) {
+  if (text == "complete") return AttemptStatus::kComplete;
+  if (text == "incomplete") return AttemptStatus::kIncomplete;
+  if (text == "invalid") return AttemptStatus::kInvalid;
+  throw InputError(source, field, "is " + quoted(text) + "; allowed: " + kAttemptStatusValues);
 }
 
 ProgressStatus parse_progress_status(const std::string& text, const std::string& source, const std::string& field) {
@@ -969,6 +995,7 @@ Id Database::insert_attempt_with_progress(const AttemptRecord& a, const Progress
   require_utf8("attempt", "device_left", a.device_left);
   require_utf8("attempt", "device_right", a.device_right);
   require_utf8("attempt", "recording_path", a.recording_path);
+  require_utf8("attempt", "status_reason", a.status_reason);
   return run_write_transaction(*connection_, [&] {
     if (!find_trainee(a.trainee_id)) {
       throw InputError(path(), "attempt.trainee_id", "no trainee " + std::to_string(a.trainee_id));

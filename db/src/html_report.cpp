@@ -70,10 +70,17 @@ std::string learning_curve_svg(const ExerciseSummary& row) {
   for (std::size_t i = 0; i < n; ++i) {
     // A guided attempt (issue 31) is an orange dot, its level in the tooltip: the curve is marked by stage.
     const CurvePoint& point = row.curve[i];
-    const char* colour = point.guidance_level > 0 ? "#e80" : "#36c";
+    // An invalid attempt (a simulator fault stopped it) is a grey dot: its score is not the trainee's.
+    const bool invalid = point.status == AttemptStatus::kInvalid;
+    const char* colour = invalid ? "#999" : point.guidance_level > 0 ? "#e80" : "#36c";
     svg << "<circle cx='" << fixed(x_of(i)) << "' cy='" << fixed(f.y_of(point.score)) << "' r='3' stroke='" << colour << "' fill='"
-        << (point.passed ? colour : "#fff") << "'><title>attempt " << point.attempt_id << ": " << fixed(point.score)
-        << (point.passed ? " (pass)" : " (fail)");
+        << (point.passed && !invalid ? colour : "#fff") << "'><title>attempt " << point.attempt_id << ": ";
+    if (invalid) {
+      svg << "invalid (" << html_escape(point.status_reason) << "), not counted";
+    } else {
+      svg << fixed(point.score) << (point.passed ? " (pass)" : " (fail)");
+      if (point.status == AttemptStatus::kIncomplete) svg << ", incomplete";
+    }
     if (point.guidance_level > 0) svg << ", guided at level " << fixed(point.guidance_level);
     svg << "</title></circle>";
   }
@@ -155,7 +162,7 @@ void write_html(const CohortReport& report, std::ostream& out) {
   out << "<h2>Cohort distribution (best score per trainee)</h2>\n"
       << "<p class='meta'>Dots: each trainee's best score; box: quartiles; bar: median.</p>\n"
       << distribution_svg(report) << "\n"
-      << "<p class='meta'>Learning curves below: score per attempt in order; filled dots are passes, orange dots guided attempts.</p>\n";
+      << "<p class='meta'>Learning curves below: score per attempt in order; filled dots are passes, orange dots guided attempts, grey dots invalid attempts (stopped by a simulator fault, not counted).</p>\n";
 
   for (const auto& trainee : report.trainees) {
     out << "<h2>" << html_escape(trainee.trainee.display_name) << " (#" << trainee.trainee.id;

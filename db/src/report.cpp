@@ -100,10 +100,20 @@ CohortReport collect_cohort_report(Database& database, const std::string& cohort
       // list_attempts orders by trainee, exercise, end time: the curve comes out in attempt order.
       for (const auto& attempt : attempts) {
         if (attempt.record.trainee_id != trainee.id || attempt.record.exercise_id != exercise) continue;
-        const CurvePoint point{attempt.id, attempt.effective_score(), attempt.effective_passed(),
-                               attempt.record.ended_at, guidance_level(attempt.record.metrics)};
+        const CurvePoint point{attempt.id,
+                               attempt.effective_score(),
+                               attempt.effective_passed(),
+                               attempt.record.ended_at,
+                               guidance_level(attempt.record.metrics),
+                               attempt.record.status,
+                               attempt.record.status_reason};
         row.curve.push_back(point);
         row.attempts += 1;
+        if (point.status == AttemptStatus::kInvalid) {
+          // Stopped by the simulator: neither a pass nor a score of the trainee's.
+          row.invalid += 1;
+          continue;
+        }
         row.passes += point.passed ? 1 : 0;
         row.best_score = std::max(row.best_score.value_or(point.score), point.score);
         row.latest_score = point.score;
@@ -134,20 +144,20 @@ CohortReport build_cohort_report(Database& database, const std::string& cohort) 
 
 void write_csv(const CohortReport& report, std::ostream& out) {
   out << "trainee_id,external_id,name,cohort,exercise_id,status,attempts,passes,attempts_to_proficiency,"
-         "best_score,latest_score,learning_curve\n";
+         "best_score,latest_score,learning_curve,invalid_attempts\n";
   for (const auto& trainee : report.trainees) {
     for (const auto& row : trainee.exercises) {
       std::string curve;
       for (const auto& point : row.curve) {
         if (!curve.empty()) curve += ';';
-        curve += number_text(point.score);
+        curve += point.status == AttemptStatus::kInvalid ? "invalid" : number_text(point.score);
       }
       out << trainee.trainee.id << ',' << csv_field(trainee.trainee.external_id.value_or("")) << ','
           << csv_field(trainee.trainee.display_name) << ',' << csv_field(trainee.trainee.cohort) << ','
           << csv_field(row.exercise_id) << ',' << status_text(row) << ',' << row.attempts << ',' << row.passes << ','
           << (row.attempts_to_proficiency ? std::to_string(*row.attempts_to_proficiency) : "") << ','
           << optional_number(row.best_score) << ',' << optional_number(row.latest_score) << ',' << csv_field(curve)
-          << '\n';
+          << ',' << row.invalid << '\n';
     }
   }
 }
@@ -168,12 +178,15 @@ nlohmann::json to_json(const CohortReport& report) {
                                 {"passed", point.passed},
                                 {"ended_at", format_timestamp(point.ended_at)}};
         if (point.guidance_level > 0) entry["guidance_level"] = point.guidance_level;  // guided: the stage's level
+        entry["status"] = to_string(point.status);
+        if (!point.status_reason.empty()) entry["status_reason"] = point.status_reason;
         curve.push_back(std::move(entry));
       }
       exercises.push_back({{"exercise_id", row.exercise_id},
                            {"status", status_text(row)},
                            {"attempts", row.attempts},
                            {"passes", row.passes},
+                           {"invalid_attempts", row.invalid},
                            {"attempts_to_proficiency", row.attempts_to_proficiency
                                                            ? nlohmann::json(*row.attempts_to_proficiency)
                                                            : nlohmann::json(nullptr)},

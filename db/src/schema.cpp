@@ -221,8 +221,29 @@ ALTER TABLE audit_log_v6 RENAME TO audit_log;
 CREATE INDEX audit_log_by_attempt ON audit_log (attempt_id);
 )sql";
 
+// Version 7 (issue 22.5): every attempt says how it ended. complete: it ran to its own end;
+// incomplete: the trainee ended it early (a key, a signal), counted as not passed; invalid: a
+// simulator fault stopped it (the physics fault limit, a recording that could not be written),
+// counted neither for nor against proficiency. status_reason says why (empty for complete). Rows
+// stored before are given their status from what they hold: train put "<why>: the attempt is
+// incomplete" first among an ended-early attempt's score reasons, so such a row is incomplete with
+// <why> as its reason (only reasons in an array count, on both engines); no stored row recorded a
+// fault as such, so every other row is complete.
+constexpr const char* kMigration7 = R"sql(
+ALTER TABLE attempts ADD COLUMN status TEXT NOT NULL DEFAULT 'complete'
+  CHECK (status IN ('complete', 'incomplete', 'invalid'));
+ALTER TABLE attempts ADD COLUMN status_reason TEXT NOT NULL DEFAULT '';
+UPDATE attempts SET status = 'incomplete',
+  status_reason = (SELECT substr(r.value, 1, length(r.value) - length(': the attempt is incomplete'))
+                   FROM json_each(attempts.score_breakdown_json, '$.reasons') AS r
+                   WHERE r.type = 'text' AND r.value LIKE '%: the attempt is incomplete' LIMIT 1)
+  WHERE json_type(attempts.score_breakdown_json, '$.reasons') = 'array'
+    AND EXISTS (SELECT 1 FROM json_each(attempts.score_breakdown_json, '$.reasons') AS r
+                WHERE r.type = 'text' AND r.value LIKE '%: the attempt is incomplete');
+)sql";
+
 constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2, kMigration3, kMigration4,
-                                                                 kMigration5, kMigration6};
+                                                                 kMigration5, kMigration6, kMigration7};
 
 // PostgreSQL has the same versions, tables and columns (check_schema compares them with SQLite's).
 // Migrations 1, 2, 4 and 5 are SQLite's text with PostgreSQL's spelling of a few types (postgres_ddl): an
@@ -253,6 +274,23 @@ constexpr const char* kPgMigration6 = R"sql(
 ALTER TABLE audit_log DROP CONSTRAINT audit_log_action_check;
 ALTER TABLE audit_log ADD CONSTRAINT audit_log_action_check
   CHECK (action IN ('login', 'login_refused', 'logout', 'review', 'rescore', 'user_add'));
+)sql";
+
+// The same rule with PostgreSQL's JSON functions (json_each is SQLite's). A breakdown whose
+// "reasons" is not an array has no reasons: the CASE gives json_array_elements_text, which fails
+// on anything else, an empty array (PostgreSQL does not promise to evaluate a WHERE's AND in order).
+constexpr const char* kPgMigration7 = R"sql(
+ALTER TABLE attempts ADD COLUMN status TEXT NOT NULL DEFAULT 'complete'
+  CHECK (status IN ('complete', 'incomplete', 'invalid'));
+ALTER TABLE attempts ADD COLUMN status_reason TEXT NOT NULL DEFAULT '';
+UPDATE attempts SET status = 'incomplete', status_reason = e.reason
+  FROM (SELECT a.id, min(left(r, length(r) - length(': the attempt is incomplete'))) AS reason
+        FROM attempts AS a,
+             json_array_elements_text(CASE WHEN json_typeof(a.score_breakdown_json::json -> 'reasons') = 'array'
+                                           THEN a.score_breakdown_json::json -> 'reasons' ELSE '[]'::json END) AS r
+        WHERE r LIKE '%: the attempt is incomplete'
+        GROUP BY a.id) AS e
+  WHERE attempts.id = e.id;
 )sql";
 
 void replace_all(std::string& text, const std::string& from, const std::string& to) {
@@ -287,6 +325,7 @@ std::string postgres_migration(int version) {
     case 4: return postgres_ddl(kMigration4);
     case 5: return postgres_ddl(kMigration5);
     case 6: return kPgMigration6;
+    case 7: return kPgMigration7;
   }
   throw std::logic_error("schema version " + std::to_string(version) + " has no PostgreSQL migration");
 }

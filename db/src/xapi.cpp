@@ -178,7 +178,10 @@ nlohmann::json collect_xapi_statements(Database& database, const std::string& co
     const std::string account_name = trainee.external_id.value_or("trainee-" + std::to_string(trainee.id));
 
     const bool passed = attempt.effective_passed();
-    const std::string verb = passed ? "passed" : "failed";
+    // An invalid attempt (a simulator fault stopped it) is reported as terminated, with no
+    // success and no score, so that an LRS counts it neither as a pass nor as a fail.
+    const bool invalid = r.status == AttemptStatus::kInvalid;
+    const std::string verb = invalid ? "terminated" : passed ? "passed" : "failed";
     const double score = attempt.effective_score();
     const double seconds = std::chrono::duration<double>(r.ended_at - r.started_at).count();
 
@@ -204,15 +207,24 @@ nlohmann::json collect_xapi_statements(Database& database, const std::string& co
                                     "instructor-" + std::to_string(instructor_id));
     }
 
+    // Statements of complete and incomplete attempts are as before schema version 7: an LRS holds
+    // them under their ids and refuses the same id with other content. Invalid attempts are new in
+    // version 7 (no stored row became invalid), so theirs can say so: terminated, no score, no
+    // success, not completed, and the status with its reason.
     nlohmann::json result = {
-        {"score", {{"scaled", score / 100.0}, {"raw", score}, {"min", 0}, {"max", 100}}},
-        {"success", passed},
-        {"completion", true},
+        {"completion", !invalid},
         {"duration", iso8601_duration(seconds)},
         {"extensions",
          {{options.activity_base + "/extensions/rubric-version", attempt.effective_rubric_version()},
           {options.activity_base + "/extensions/knot-type", r.knot_type},
           {options.activity_base + "/extensions/metrics", r.metrics}}}};
+    if (invalid) {
+      result["extensions"][options.activity_base + "/extensions/attempt-status"] = {{"status", to_string(r.status)},
+                                                                                    {"reason", r.status_reason}};
+    } else {
+      result["score"] = {{"scaled", score / 100.0}, {"raw", score}, {"min", 0}, {"max", 100}};
+      result["success"] = passed;
+    }
     if (attempt.override_score) {
       result["extensions"][options.activity_base + "/extensions/computed-score"] =
           attempt.rescores.empty() ? r.score : attempt.rescores.back().score;

@@ -191,7 +191,7 @@ TEST_P(AccountsTest, AVersion5AuditLogIsKeptAndThenTakesRescores) {
         << "version 5 has no rescore action";
   }
   auto db = Database::open(target_);
-  EXPECT_EQ(db.schema_version(), 6);
+  EXPECT_EQ(db.schema_version(), kSchemaVersion);
   const auto audit = db.list_audit();
   ASSERT_EQ(audit.size(), 4u);
   const std::vector<std::pair<AuditAction, std::string>> expected = {

@@ -125,8 +125,9 @@ TEST_P(ReportTest, CsvHasOneRowPerTraineeAndExerciseWithMatchingNumbers) {
   std::string line;
   std::getline(lines, line);
   const auto header = split_csv(line);
-  ASSERT_EQ(header.size(), 12u);
+  ASSERT_EQ(header.size(), 13u);
   EXPECT_EQ(header[2], "name");
+  EXPECT_EQ(header[12], "invalid_attempts");
   std::size_t rows = 0;
   while (std::getline(lines, line)) {
     const auto fields = split_csv(line);
@@ -142,6 +143,7 @@ TEST_P(ReportTest, CsvHasOneRowPerTraineeAndExerciseWithMatchingNumbers) {
     EXPECT_NEAR(std::stod(fields[10]), *row.latest_score, 0.005);
     const auto curve_points = std::count(fields[11].begin(), fields[11].end(), ';') + 1;
     EXPECT_EQ(curve_points, row.attempts);
+    EXPECT_EQ(std::stoi(fields[12]), row.invalid);
     if (trainee.trainee.display_name.front() == '=') {
       EXPECT_EQ(fields[2], "'" + trainee.trainee.display_name) << "formula cells are defused";
     } else {

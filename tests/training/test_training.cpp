@@ -1,6 +1,6 @@
 // Attempts end to end: a scripted expert and novice through the loop, their traces, metrics and
 // scores; re-scoring a recording under a changed rubric; training with progress in the database;
-// knot security by physics.
+// knot security by physics; attempt status (invalid when a simulator fault stopped the session).
 #include "lapknot/training/attempt.hpp"
 
 #include <gtest/gtest.h>
@@ -12,6 +12,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "../hw/full_disk.hpp"
 #include "../physics/physics_scenes.hpp"
 #include "lapknot/db/report.hpp"
 #include "lapknot/hw/recording.hpp"
@@ -547,4 +548,86 @@ TEST(TrainingGuidance, TheGuidanceChoiceIsOffStageOrFull) {
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), "command line: --guidance: 'half' is not a guidance choice (allowed: off, stage, full)");
   }
+}
+
+// Invalid, not zero (issue 22.5): a session a simulator fault stopped is stored as an invalid
+// attempt with its reason and counts neither for nor against proficiency; one the trainee ended is
+// incomplete and counts as not passed, as before.
+namespace {
+training::TrainOptions expert_handling_options(const std::string& dir) {
+  training::TrainOptions options;
+  options.devices = handling("expert").devices;
+  options.recordings_dir = dir + "/recordings";
+  options.exercise_id = "thread-handling";
+  return options;
+}
+}  // namespace
+
+TEST(AttemptStatus, TheLoopsStopReasonDecidesBetweenInvalidIncompleteAndComplete) {
+  training::SessionResult session;
+  session.stats.stopped_because = "devices ended";
+  EXPECT_EQ(training::attempt_status(session).first, db::AttemptStatus::kComplete);
+  EXPECT_EQ(training::attempt_status(session).second, "");
+  session.ended_early = "ended by the trainee (SIGINT) at 2.000 s";
+  session.stats.stopped_because = "SIGINT";
+  EXPECT_EQ(training::attempt_status(session), std::make_pair(db::AttemptStatus::kIncomplete, session.ended_early));
+  for (const char* fault : {"fault limit", "recording failed"}) {
+    training::SessionResult stopped;
+    stopped.stats.stopped_because = fault;
+    engine::LoopEvent e;
+    e.kind = hw::EventKind::fault;
+    e.t = 4.25;
+    e.text = "physics NaN at solve: state restored, force to zero";
+    stopped.events.push_back(e);
+    const auto [status, reason] = training::attempt_status(stopped);
+    EXPECT_EQ(status, db::AttemptStatus::kInvalid) << fault;
+    EXPECT_EQ(reason, std::string("the simulator stopped the attempt (") + fault +
+                          "): physics NaN at solve: state restored, force to zero at 4.250 s");
+  }
+}
+
+// Pass, then a session whose recording fails a second in (the disk fills under it: the loop stops
+// it, "recording failed"), then pass again: the middle attempt is stored invalid, leaves the
+// progress row as the first pass left it, and does not break the run of consecutive passes.
+TEST(AttemptStatus, AFaultStoppedAttemptIsStoredInvalidAndLeavesProgressUnchanged) {
+  const std::string dir = temp_dir("fault");
+  db::Database database = db::Database::open(dir + "/t.db");
+  const db::Trainee trainee = database.add_trainee({"Ada", "c1", std::nullopt});
+  const auto first = training::train(database, fls(), trainee, expert_handling_options(dir));
+  ASSERT_TRUE(first.assessment.score.passed);
+  EXPECT_EQ(first.assessment.status, db::AttemptStatus::kComplete);
+  const db::ProgressRecord before = *database.get_progress(trainee.id, "thread-handling");
+  EXPECT_EQ(before.consecutive_passes, 1);
+
+  training::TrainOptions failing = expert_handling_options(dir);
+  bool filled = false;
+  failing.on_tick = [&](const engine::RealtimeLoop&) {
+    if (filled) return;
+    for (const auto& entry : std::filesystem::directory_iterator(dir + "/recordings")) {
+      if (entry.path() != first.recording_path) filled = filled || lapknot::test::fill_disk_under(entry.path().string());
+    }
+  };
+  const auto invalid = training::train(database, fls(), trainee, failing);
+  ASSERT_TRUE(filled);
+  EXPECT_EQ(invalid.assessment.status, db::AttemptStatus::kInvalid);
+  EXPECT_EQ(invalid.session.stats.stopped_because, "recording failed");
+  const db::Attempt stored = *database.get_attempt(invalid.attempt_id);
+  EXPECT_EQ(stored.record.status, db::AttemptStatus::kInvalid);
+  EXPECT_EQ(stored.record.status_reason.rfind("the simulator stopped the attempt (recording failed): recording stopped: ", 0), 0u)
+      << stored.record.status_reason;
+  EXPECT_FALSE(stored.record.passed);
+  ASSERT_FALSE(stored.record.score_breakdown["reasons"].empty());
+  EXPECT_EQ(stored.record.score_breakdown["reasons"][0].get<std::string>().rfind("invalid: the simulator stopped", 0), 0u);
+  const db::ProgressRecord after = *database.get_progress(trainee.id, "thread-handling");
+  EXPECT_EQ(after.consecutive_passes, before.consecutive_passes);
+  EXPECT_EQ(after.total_passes, before.total_passes);
+  EXPECT_EQ(after.attempts, before.attempts) << "an invalid attempt is not counted";
+  EXPECT_EQ(after.status, before.status);
+  EXPECT_EQ(training::pass_history(database, trainee.id, fls())["thread-handling"], std::vector<bool>{true});
+
+  if (kSanitizerBuild) GTEST_SKIP() << "the third whole session runs in the Release build";
+  const auto second = training::train(database, fls(), trainee, expert_handling_options(dir));
+  ASSERT_TRUE(second.assessment.score.passed);
+  EXPECT_EQ(database.get_progress(trainee.id, "thread-handling")->consecutive_passes, 2) << "the run is not broken";
+  std::filesystem::remove_all(dir);
 }

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string_view>
+#include <tuple>
+#include <utility>
 
 #include "lapknot/assess/knot_io.hpp"
 #include "lapknot/common/content_hash.hpp"
@@ -14,6 +17,23 @@
 #include "lapknot/hw/recording.hpp"
 
 namespace lapknot::training {
+
+std::pair<db::AttemptStatus, std::string> attempt_status(const SessionResult& session) {
+  const std::string& stopped = session.stats.stopped_because;
+  if (stopped == "fault limit" || stopped == "recording failed") {
+    std::string reason = "the simulator stopped the attempt (" + stopped + ")";
+    for (auto e = session.events.rbegin(); e != session.events.rend(); ++e) {
+      if (e->kind != hw::EventKind::fault) continue;
+      char at[32];
+      std::snprintf(at, sizeof at, " at %.3f s", e->t);
+      reason += ": " + e->text + at;
+      break;
+    }
+    return {db::AttemptStatus::kInvalid, reason};
+  }
+  if (!session.ended_early.empty()) return {db::AttemptStatus::kIncomplete, session.ended_early};
+  return {db::AttemptStatus::kComplete, ""};
+}
 
 Assessment assess_session(SessionResult& session, const curriculum::Exercise& exercise, const assess::AttemptTrace* expert) {
   Assessment a;
@@ -33,14 +53,19 @@ Assessment assess_session(SessionResult& session, const curriculum::Exercise& ex
     a.score.reasons.insert(a.score.reasons.begin(), e.detail);
     break;
   }
-  if (!session.ended_early.empty()) {
+  std::tie(a.status, a.status_reason) = attempt_status(session);
+  if (a.status != db::AttemptStatus::kComplete) {
     // Cut short by the trainee: what was done is kept and measured, but it is no attempt at the
     // whole exercise, so it never passes (and it counts as not passed in the pass history).
+    // Stopped by the simulator: measured as well, but neither the score nor the pass is the
+    // trainee's (pass_history leaves the attempt out).
     a.score.score = 0;
     a.score.passed = false;
     a.score.zeroed = true;
     a.score.complete = false;
-    a.score.reasons.insert(a.score.reasons.begin(), session.ended_early + ": the attempt is incomplete");
+    a.score.reasons.insert(a.score.reasons.begin(), a.status == db::AttemptStatus::kInvalid
+                                                        ? "invalid: " + a.status_reason + "; not counted for or against proficiency"
+                                                        : session.ended_early + ": the attempt is incomplete");
   }
   return a;
 }
@@ -100,6 +125,7 @@ std::map<std::string, std::vector<bool>> pass_history_without(db::Database& data
   for (const db::Attempt& attempt : database.list_attempts(filter)) {
     if (attempt.id == left_out) continue;
     if (db::guidance_level(attempt.record.metrics) > 0) continue;  // guided: not towards proficiency
+    if (attempt.record.status == db::AttemptStatus::kInvalid) continue;  // the simulator's fault, not the trainee's
     if (curriculum.find(attempt.record.exercise_id)) history[attempt.record.exercise_id].push_back(attempt.effective_passed());
   }
   return history;
@@ -111,7 +137,7 @@ std::vector<curriculum::GuidedAttempt> guided_history(db::Database& database, db
   db::AttemptFilter filter;
   filter.trainee_id = trainee_id;
   for (const db::Attempt& attempt : database.list_attempts(filter)) {
-    if (attempt.record.exercise_id != exercise_id) continue;
+    if (attempt.record.exercise_id != exercise_id || attempt.record.status == db::AttemptStatus::kInvalid) continue;
     history.push_back({db::guidance_level(attempt.record.metrics), attempt.effective_passed()});
   }
   return history;
@@ -272,6 +298,8 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.score_breakdown = summary["score"];
   record.knot_type = session.knot.final.type == "unknot" ? "none" : session.knot.final.type;
   record.throw_sequence = summary["knot"]["throws"];
+  record.status = result.assessment.status;
+  record.status_reason = result.assessment.status_reason;
   // Progress after this attempt, from the attempts as stored when it is committed: other sessions
   // of this trainee (other processes) may have stored theirs since `before` was read.
   const auto progress_from_stored = [&](db::Database& stored, db::Id attempt_id) {

@@ -399,6 +399,19 @@ std::string trainee(const Viewer& viewer, const db::TraineeSummary& summary, con
   return document(&viewer, t.display_name, body.str());
 }
 
+// How the attempt ended (schema version 7), in the trainee's words.
+std::string status_line(const db::AttemptRecord& r) {
+  switch (r.status) {
+    case db::AttemptStatus::kComplete: return "Status: complete.";
+    case db::AttemptStatus::kIncomplete:
+      return "Status: incomplete (" + html_escape(r.status_reason) + "): counted as not passed.";
+    case db::AttemptStatus::kInvalid:
+      return "Status: invalid (" + html_escape(r.status_reason) +
+             "): stopped by the simulator, not counted for or against proficiency.";
+  }
+  return "";
+}
+
 std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::Attempt& a,
                     const std::vector<db::Review>& reviews, const std::vector<db::AuditEntry>& audit, bool can_review,
                     bool rescores, bool pictures, const std::vector<ToolPath>& tool_paths, const std::string& message) {
@@ -408,6 +421,7 @@ std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::
   if (!message.empty()) body << "<p class='message' id='message'>" << html_escape(message) << "</p>";
   body << "<p>by <a href='/trainees/" << trainee.id << "'>" << html_escape(trainee.display_name) << "</a> (cohort "
        << html_escape(trainee.cohort) << "), " << when(r.started_at) << " to " << when(r.ended_at) << " UTC</p>"
+       << "<p id='status'>" << status_line(r) << "</p>"
        << "<table id='score'><tr><th>score</th><th>value</th><th>pass</th><th>rubric</th></tr>"
        << "<tr><td>recorded</td><td>" << fixed(r.score) << "</td><td>" << (r.passed ? "yes" : "no") << "</td><td>"
        << html_escape(r.rubric_version) << "</td></tr>";

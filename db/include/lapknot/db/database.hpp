@@ -43,6 +43,17 @@ const char* to_string(ProgressStatus status);
 // Throws InputError(source, field, ...) naming the allowed values.
 ProgressStatus parse_progress_status(const std::string& text, const std::string& source, const std::string& field);
 
+// How an attempt ended (schema version 7). complete: it ran to its own end (and is scored as it
+// is); incomplete: the trainee ended it early (a key, a signal, a duration cut short), counted as
+// not passed; invalid: a simulator fault stopped it (the physics fault limit, a recording that
+// could not be written), counted neither for nor against proficiency (no pass, no fail, no reset
+// of consecutive passes).
+enum class AttemptStatus { kComplete, kIncomplete, kInvalid };
+const char* to_string(AttemptStatus status);
+// Throws InputError(source, field, ...) naming the allowed values.
+AttemptStatus parse_attempt_status(const std::string& text, const std::string& source, const std::string& field);
+inline constexpr const char* kAttemptStatusValues = "complete, incomplete, invalid";
+
 struct TraineeDef {
   std::string display_name;
   std::string cohort;
@@ -107,6 +118,8 @@ struct AttemptRecord {
   nlohmann::json score_breakdown = nlohmann::json::object();
   std::string knot_type;                               // e.g. "square", "surgeons", "none"
   nlohmann::json throw_sequence = nlohmann::json::array();
+  AttemptStatus status = AttemptStatus::kComplete;
+  std::string status_reason;  // why incomplete or invalid, e.g. "ended by the trainee (SIGINT) at 3.214 s"; "" if complete
 };
 
 // A later score of a stored attempt under another rubric version (lapknot rescore).

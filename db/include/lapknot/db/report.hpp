@@ -24,6 +24,8 @@ struct CurvePoint {
   bool passed = false;
   TimePoint ended_at{};
   double guidance_level = 0.0;  // the haptic guidance it ran at (0: unguided; issue 31)
+  AttemptStatus status = AttemptStatus::kComplete;  // an invalid one's score means nothing (schema 7)
+  std::string status_reason;
 };
 
 // The guidance level an attempt ran at, from its metrics JSON ("guidance.level": {"value": ...});
@@ -33,7 +35,8 @@ double guidance_level(const nlohmann::json& metrics);
 struct ExerciseSummary {
   std::string exercise_id;
   std::optional<ProgressStatus> status;  // absent: no progress row (never opened for this trainee)
-  int attempts = 0;                      // attempts stored (the learning curve's length)
+  int attempts = 0;                      // attempts stored (the learning curve's length), invalid ones too
+  int invalid = 0;                       // of which a simulator fault stopped: left out of passes and scores
   int passes = 0;
   std::optional<int> attempts_to_proficiency;
   std::optional<double> best_score;
@@ -60,7 +63,8 @@ CohortReport build_cohort_report(Database& database, const std::string& cohort);
 // "proficient", "open", "locked" or "not started".
 std::string status_text(const ExerciseSummary& summary);
 
-// One row per (trainee, exercise). Fields that a spreadsheet would run as a formula (leading =, +,
+// One row per (trainee, exercise); the learning curve shows an invalid attempt as "invalid", not
+// its score, and the last column counts them. Fields that a spreadsheet would run as a formula (leading =, +,
 // -, @) are prefixed with an apostrophe; the JSON rendering keeps text verbatim.
 void write_csv(const CohortReport& report, std::ostream& out);
 nlohmann::json to_json(const CohortReport& report);

@@ -18,7 +18,7 @@
 
 namespace lapknot::db {
 
-constexpr int kSchemaVersion = 6;
+constexpr int kSchemaVersion = 7;
 // PRAGMA application_id marks a file as a lapknot database ("LKNT"), so that opening somebody
 // else's SQLite file gives a clear refusal instead of a confusing missing-table error.
 constexpr int kApplicationId = 0x4C4B4E54;

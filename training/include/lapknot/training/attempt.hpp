@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -24,12 +25,22 @@ struct Assessment {
   assess::MetricSet metrics;
   assess::ScoreResult score;
   std::optional<SecurityResult> security;  // when the exercise asks for a knot and one was tied
+  // How the attempt ended (db::AttemptStatus): incomplete when the trainee ended it early, invalid
+  // when a simulator fault stopped it (attempt_status); the reason is "" when complete.
+  db::AttemptStatus status = db::AttemptStatus::kComplete;
+  std::string status_reason;
 };
+
+// How a session ended, as stored with its attempt: invalid when the simulator stopped it (the
+// loop's stopped_because is "fault limit" or "recording failed"; the reason names it and the last
+// fault), else incomplete when the trainee ended it early (SessionResult::ended_early), else complete.
+std::pair<db::AttemptStatus, std::string> attempt_status(const SessionResult& session);
 
 // Metrics and score of a session under an exercise. The knot-security pull is run when the
 // exercise requires a knot and the session tied one. expert: a reference session for the
 // economy-of-motion ratios (optional). A session the trainee ended early (SessionResult::
-// ended_early) is incomplete: score 0, not passed, the reason first.
+// ended_early) is incomplete: score 0, not passed, the reason first; one a simulator fault stopped
+// is invalid: score 0, not passed, "invalid: <reason>" first, and left out of proficiency.
 Assessment assess_session(SessionResult& session, const curriculum::Exercise& exercise,
                           const assess::AttemptTrace* expert = nullptr);
 
@@ -39,7 +50,8 @@ nlohmann::json assessment_json(const Assessment& assessment, const SessionResult
 
 // Each exercise's pass/fail history of a trainee, oldest first (effective pass: after rescores).
 // Guided attempts (guidance level > 0) are left out: only unguided passes count towards
-// proficiency, and a guided fail does not break a run.
+// proficiency, and a guided fail does not break a run. Invalid attempts (a simulator fault stopped
+// them) are left out too: no pass, no fail, no reset of the consecutive passes.
 std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
                                                       const curriculum::Curriculum& curriculum);
 
