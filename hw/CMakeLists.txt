@@ -1,5 +1,8 @@
 # hw: instrument devices (scripted, replay, OpenIGTLink, Xitact) and the recording format.
-lapknot_library(hw PUBLIC_DEPS lapknot::common Eigen3::Eigen PRIVATE_DEPS nlohmann_json::nlohmann_json Threads::Threads)
+# libsodium: the recordings' HMAC-SHA-256 signatures and the installation's key (recording_key.hpp).
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+lapknot_library(hw PUBLIC_DEPS lapknot::common Eigen3::Eigen
+                PRIVATE_DEPS nlohmann_json::nlohmann_json Threads::Threads PkgConfig::SODIUM)
 
 # The Xitact IHP driver needs the vendor SDK, which is not public. With LAPKNOT_WITH_XITACT=ON and
 # the SDK found under XITACT_SDK_DIR the driver is compiled in; otherwise `xitact:N` reports that

@@ -56,7 +56,8 @@ int rescore_command(const Args& input) {
     // A changed pass can change what is proficient and what is unlocked.
     for (db::Id trainee : trainees) training::refresh_progress(database, c, trainee);
     std::printf("rescored %d attempt(s): %d changed score or pass, %d already scored under the current rubric, "
-                "%d skipped (recording missing or exercise gone), %d refused (recording damaged or incomplete)\n",
+                "%d skipped (recording missing or exercise gone), %d refused (recording damaged, incomplete or its "
+                "signature not verifying)\n",
                 done - skipped - unchanged_rubric - refused, changed, unchanged_rubric, skipped, refused);
     return refused > 0 ? kBadInput : kOk;
   });
@@ -67,7 +68,8 @@ const Registrar registrar({"rescore", "re-score recorded attempts under the curr
                                        "Replays each attempt's recording, scores it under the rubric now in the curriculum,\n"
                                        "and stores the new score beside the original (which is never overwritten). Attempts\n"
                                        "already scored under that rubric version are skipped. A recording whose bytes no longer\n"
-                                       "match the checksum stored with its attempt, or that is incomplete, is refused by name\n"
+                                       "match the checksum stored with its attempt, that is incomplete, or whose signature does not\n"
+                                       "verify with the installation's key (DB.key, or $LAPKNOT_KEY), is refused by name\n"
                                        "and the others are rescored; the exit status is then 3. Each rescore is in the audit log\n"
                                        "with this machine's account and --as NAME (who you are), if given. A line per attempt on\n"
                                        "stderr shows the progress (rewritten in place on a terminal); --quiet leaves it out.\n") +

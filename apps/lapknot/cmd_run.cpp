@@ -1,9 +1,12 @@
 // lapknot run / lapknot replay: a session with instrument devices through the real-time loop.
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "command.hpp"
+#include "db_cli.hpp"
 #include "session_cli.hpp"
+#include "lapknot/training/attempt.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/training/session.hpp"
 #include "lapknot/training/tying.hpp"
@@ -139,6 +142,7 @@ int run(const Args& input) {
   spec.devices[0] = take_option(args, "--left");
   spec.devices[1] = take_option(args, "--right");
   spec.record_path = take_option(args, "--record");
+  const std::string db_path = take_database_path(args);  // only for the key that signs --record
   const std::string out = take_option(args, "--out");
   const std::string duration = take_option(args, "--duration", "600");
   spec.paced = take_flag(args, "--realtime");
@@ -170,6 +174,11 @@ int run(const Args& input) {
                                                      training::skill_profile(skill.empty() ? "expert" : skill),
                                                      parse_seed_option(seed));
     training::attach_policy(spec, *policy);
+  }
+  std::optional<hw::RecordingKey> key;
+  if (!spec.record_path.empty()) {
+    key = hw::load_or_create_recording_key(training::recording_key_path(db_path));
+    spec.recording_key = &*key;
   }
   const SessionSignals signals;
   spec.stop_signal = signals.flag();
@@ -227,8 +236,10 @@ int replay(const Args& input) {
 }
 
 const Registrar run_registrar({"run", "run a scene with instrument devices (real-time loop)",
-                               "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE] [--realtime] [--coupled]\n"
-                               "                  [--duration S] [--out RESULT.json] [--view]\n\n"
+                               "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE [--db PATH]] [--realtime]\n"
+                               "                  [--coupled] [--duration S] [--out RESULT.json] [--view]\n\n"
+                               "--record signs the recording with the installation's key: the --db's (PATH.key, default\n"
+                               "lapknot.db.key), or $LAPKNOT_KEY; made at first use (docs/recording.md, \"Signatures\").\n"
                                "--view opens a 3-D window (docs/viewer.md) and paces the session to the wall clock; with --view and\n"
                                "no devices, the keyboard and mouse drive both instruments.\n"
                                "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT[#NAME], igtl-listen:PORT[#NAME] or xitact:N (docs/devices.md).\n"

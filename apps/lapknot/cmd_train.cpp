@@ -86,6 +86,9 @@ int train_command(const Args& input) {
     db::Database database = open_database(db_path, DatabaseUse::kWrite);
     const db::Trainee trainee = resolve_trainee(database, trainee_ref);
     options.recordings_dir = recordings_dir(db_path);
+    // The installation's key signs the recording (made at first use; docs/recording.md).
+    const hw::RecordingKey key = hw::load_or_create_recording_key(training::recording_key_path(db_path));
+    options.recording_key = &key;
     const SessionSignals signals;
     options.stop_signal = signals.flag();
     Progress progress(quiet);
@@ -119,7 +122,8 @@ const Registrar registrar({"train", "run a trainee's next open exercise and stor
                                        "novice or a JSON file) and seed N (docs/ties.md, \"The virtual trainee\").\n"
                                        "Runs the next open exercise of the curriculum (or --exercise, if open), keeps the\n"
                                        "recording beside the database, scores the attempt, stores it with the progress it\n"
-                                       "makes, and prints the score, its reasons and what unlocked.\n"
+                                       "makes, and prints the score, its reasons and what unlocked. The recording is signed with the\n"
+                                       "installation's key (DB.key beside a SQLite database, or $LAPKNOT_KEY; made at first use).\n"
                                        "--guidance: an exercise that declares guidance guides the hands towards its reference at\n"
                                        "the trainee's fading stage (stage, the default); off never guides, full guides at level 1\n"
                                        "(an instructor's override). Guided passes do not count towards proficiency\n"

@@ -22,7 +22,7 @@ enum class RescoreOutcome {
   kRescored,
   kAlreadyScored,  // it has a score under the exercise's current rubric version already
   kSkipped,        // the exercise is not in the curriculum, or the recording is on neither this machine nor the database
-  kRefused,        // the recording is not the attempt's (another checksum) or is incomplete
+  kRefused,        // the recording is not the attempt's (another checksum), is incomplete, or its signature does not verify
 };
 
 struct RescoreResult {
@@ -32,8 +32,9 @@ struct RescoreResult {
 };
 
 // Why a stored attempt's recording cannot be re-scored, or "": its bytes must be the ones stored
-// with the attempt (their checksum), and it must be complete.
-inline std::string recording_problem(const db::Attempt& attempt, const std::string& path) {
+// with the attempt (their checksum), it must be complete, and a signed one must verify with the
+// installation's key at key_path.
+inline std::string recording_problem(const db::Attempt& attempt, const std::string& path, const std::string& key_path) {
   const std::string now = training::recording_checksum(path);
   if (now != attempt.record.recording_checksum) {
     return "does not match the checksum stored with the attempt (stored " + attempt.record.recording_checksum + ", now " +
@@ -41,6 +42,9 @@ inline std::string recording_problem(const db::Attempt& attempt, const std::stri
   }
   try {
     if (const auto info = training::recording_info(path); !info.complete) return info.incomplete_reason();
+    // Signed: it must verify with this installation's key. Unsigned (stored before lapknot signed
+    // recordings): the stored checksum above is what ties it to the attempt.
+    training::verify_recording_signature(path, key_path);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -67,7 +71,8 @@ inline RescoreResult rescore_attempt(db::Database& database, const curriculum::C
   if (!std::filesystem::exists(recording)) {
     return {RescoreOutcome::kSkipped, "the recording " + recording + " is on neither this machine nor the database"};
   }
-  if (const std::string problem = recording_problem(attempt, recording); !problem.empty()) {
+  const std::string key_path = training::recording_key_path(database.path());
+  if (const std::string problem = recording_problem(attempt, recording, key_path); !problem.empty()) {
     return {RescoreOutcome::kRefused, recording + ": " + problem};
   }
   const std::string rubric_version = std::to_string(e->rubric.version);

@@ -4,6 +4,8 @@
 #include <lapknot/hw/guard.hpp>
 #include <lapknot/hw/recording.hpp>
 
+#include <sodium.h>
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -11,6 +13,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <type_traits>
 #include <stdexcept>
 
@@ -29,13 +32,17 @@ constexpr std::array<std::uint32_t, 256> make_crc32_table() {
 }
 constexpr auto kCrc32Table = make_crc32_table();
 
-enum RecordType : std::uint8_t { kTickRecord = 1, kEventRecord = 2, kEndRecord = 3 };
+enum RecordType : std::uint8_t { kTickRecord = 1, kEventRecord = 2, kEndRecord = 3, kSignatureRecord = 4 };
 
 constexpr std::size_t kPreambleBytes = 12;        // magic[8], u16 version, u16 flags
 constexpr std::size_t kRecordFrameBytes = 9;      // u8 type, u32 length, ..., u32 crc
 constexpr std::size_t kSampleBytes = 7 * 8 + 4 + 1 + 4 * 8;  // sample, status, force
 constexpr std::size_t kEventFixedBytes = 8 + 1 + 1 + 4 + 1;
 constexpr std::uint32_t kMaxHeaderBytes = 1u << 16;
+// The signature record's payload: u8 algorithm (1: HMAC-SHA-256), u64 key id, the 32-byte MAC.
+constexpr std::uint8_t kHmacSha256 = 1;
+constexpr std::size_t kSignaturePayloadBytes = 1 + 8 + kRecordingMacBytes;
+constexpr std::size_t kSignatureRecordBytes = kRecordFrameBytes + kSignaturePayloadBytes;
 
 // --- little-endian encoding ---------------------------------------------------------------------
 
@@ -106,6 +113,7 @@ std::string_view to_string(EventKind kind) {
 RecordingWriter::RecordingWriter(const std::string& path, const RecordingHeader& header,
                                  const RecordingWriterConfig& config)
     : path_(path), instrument_count_(header.instruments.size()), config_(config) {
+  if (config.signing_key) signer_ = std::make_unique<RecordingSigner>(*config.signing_key);
   if (header.instruments.empty() || header.instruments.size() > 254) {
     throw InputError(path, "instruments", "a recording needs 1 to 254 instruments");
   }
@@ -188,6 +196,7 @@ void RecordingWriter::write_tick(std::uint64_t tick, std::span<const DeviceSampl
     e.f64(forces[i].roll_torque_Nm);
   }
   finish_record(buffer_, start);
+  sign_buffered();
   ++tick_records_;
   if (++unflushed_records_ >= config_.flush_every_records) flush();
 }
@@ -205,15 +214,24 @@ void RecordingWriter::write_event(const RecordedEvent& event) {
   e.u8(static_cast<std::uint8_t>(text.size()));
   e.bytes(text);
   finish_record(buffer_, start);
+  sign_buffered();
   if (++unflushed_records_ >= config_.flush_every_records) flush();
 }
 
 void RecordingWriter::flush() {
   if (file_ == nullptr) return;
+  sign_buffered();  // what reaches the file is what is signed
   if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) fail(errno);
   buffer_.clear();
+  signed_bytes_ = 0;
   unflushed_records_ = 0;
   if (std::fflush(file_) != 0) fail(errno);
+}
+
+void RecordingWriter::sign_buffered() {
+  if (!signer_ || signed_bytes_ == buffer_.size()) return;
+  signer_->update(std::span<const unsigned char>(buffer_).subspan(signed_bytes_));
+  signed_bytes_ = buffer_.size();
 }
 
 void RecordingWriter::fail(int error) {
@@ -225,6 +243,7 @@ void RecordingWriter::fail(int error) {
   std::fclose(file_);
   file_ = nullptr;
   buffer_.clear();
+  signed_bytes_ = 0;
   unflushed_records_ = 0;
   throw InputError(path_, "", failure_);
 }
@@ -235,6 +254,20 @@ void RecordingWriter::close() {
   Encoder{buffer_}.u64(tick_records_);
   finish_record(buffer_, start);
   flush();  // on a failure, fail() has closed the file
+  if (signer_ && file_ != nullptr) {
+    // The signature covers every byte before its record, the end record included; the record
+    // itself is outside it (it is what the reader checks the rest against).
+    const std::size_t signature = begin_record(buffer_, kSignatureRecord);
+    Encoder e{buffer_};
+    e.u8(kHmacSha256);
+    e.u64(signer_->key_id());
+    for (const unsigned char byte : signer_->finish()) e.u8(byte);
+    finish_record(buffer_, signature);
+    signer_.reset();
+    if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size() || std::fflush(file_) != 0) fail(errno);
+    buffer_.clear();
+    signed_bytes_ = 0;
+  }
   std::FILE* file = file_;
   file_ = nullptr;
   if (std::fclose(file) != 0) throw InputError(path_, "", std::string("cannot close the recording: ") + std::strerror(errno));
@@ -260,9 +293,9 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
   Decoder d{file.data(), sizeof kRecordingMagic};
   if (size < kPreambleBytes + 4) damaged(path, size, "the file ends inside the preamble: nothing was recorded");
   const std::uint16_t version = d.u16();
-  if (version != kRecordingVersion) {
-    damaged(path, 8, "recording format version " + std::to_string(version) + " is not supported; this build reads version " +
-                         std::to_string(kRecordingVersion));
+  if (version < kOldestRecordingVersion || version > kRecordingVersion) {
+    damaged(path, 8, "recording format version " + std::to_string(version) + " is not supported; this build reads versions " +
+                         std::to_string(kOldestRecordingVersion) + " to " + std::to_string(kRecordingVersion));
   }
   if (const std::uint16_t flags = d.u16(); flags != 0) damaged(path, 10, "unknown header flags " + std::to_string(flags));
   const std::uint32_t header_bytes = d.u32();
@@ -280,6 +313,7 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
   }
 
   Recording recording;
+  recording.format_version = version;
   RecordingHeader& header = recording.header;
   // The CRC matched, so lengths inside the header are what the writer wrote; still bound-check
   // them, a CRC collision must not become an out-of-bounds read.
@@ -325,7 +359,10 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
   const std::size_t tick_payload = 8 + instrument_count * kSampleBytes;
   bool ended = false;
   while (offset < size) {
-    if (ended) damaged(path, offset, "data after the end record");
+    if (recording.is_signed) damaged(path, offset, "data after the signature record");
+    // Version 2: the end record may be followed by one signature record, and nothing else.
+    const bool signature_here = ended && version >= 2 && file[offset] == kSignatureRecord;
+    if (ended && !signature_here) damaged(path, offset, "data after the end record");
     if (size - offset < 5) break;  // cut inside a record frame
     Decoder r{file.data(), offset};
     const std::uint8_t type = r.u8();
@@ -335,6 +372,10 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
       case kTickRecord: length_ok = length == tick_payload; break;
       case kEventRecord: length_ok = length >= kEventFixedBytes && length <= kEventFixedBytes + kMaxEventText; break;
       case kEndRecord: length_ok = length == 8; break;
+      case kSignatureRecord:
+        if (!signature_here) damaged(path, offset, "a signature record before the end record");
+        length_ok = length == kSignaturePayloadBytes;
+        break;
       default: damaged(path, offset, "unknown record type " + std::to_string(type));
     }
     if (!length_ok) damaged(path, offset + 1, "record length " + std::to_string(length) + " does not fit record type " + std::to_string(type));
@@ -383,6 +424,13 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
       if (kEventFixedBytes + text_length != length) damaged(path, r.pos - 1, "event text length does not match the record length");
       event.text = r.text(text_length);
       recording.events.push_back(std::move(event));
+    } else if (type == kSignatureRecord) {
+      if (const std::uint8_t algorithm = r.u8(); algorithm != kHmacSha256) {
+        damaged(path, r.pos - 1, "unknown signature algorithm " + std::to_string(algorithm));
+      }
+      recording.is_signed = true;
+      recording.signing_key_id = r.u64();
+      recording.signed_bytes = offset;
     } else {
       const std::uint64_t count = r.u64();
       if (count != recording.ticks.size()) {
@@ -391,10 +439,72 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
       ended = true;
     }
     offset += kRecordFrameBytes + length;
-    recording.valid_bytes = offset;
+    if (type != kSignatureRecord) recording.valid_bytes = offset;
   }
   recording.truncated = !ended;
   return recording;
+}
+
+// --- signatures ---------------------------------------------------------------------------------
+
+namespace {
+// The signature record at the end of `file`, when the file ends with one whose frame and CRC are
+// sound: its key id and MAC. The records before it are not parsed (read_recording does that).
+struct Trailer {
+  std::uint64_t key_id = 0;
+  std::array<unsigned char, kRecordingMacBytes> mac{};
+};
+std::optional<Trailer> signature_trailer(std::span<const unsigned char> file) {
+  // Only the record itself is looked at: the MAC covers everything before it (magic and version
+  // too), and parse_recording checks that a version-2 file has it in its place.
+  if (file.size() < kPreambleBytes + kSignatureRecordBytes) return std::nullopt;
+  const std::size_t start = file.size() - kSignatureRecordBytes;
+  Decoder d{file.data(), start};
+  if (d.u8() != kSignatureRecord || d.u32() != kSignaturePayloadBytes || d.u8() != kHmacSha256) return std::nullopt;
+  Trailer trailer;
+  trailer.key_id = d.u64();
+  for (auto& byte : trailer.mac) byte = d.u8();
+  if (d.u32() != crc32(file.data() + start, kSignatureRecordBytes - 4)) return std::nullopt;
+  return trailer;
+}
+}  // namespace
+
+bool has_signature_record(std::span<const unsigned char> file) { return signature_trailer(file).has_value(); }
+
+SignatureCheck check_recording_signature(std::span<const unsigned char> file, const RecordingKey& key, const std::string& source) {
+  const auto trailer = signature_trailer(file);
+  if (!trailer) {
+    // No sound signature record at the end: unsigned if the file reads as a recording without one
+    // (parse_recording throws for a damaged one, a damaged signature record included).
+    return parse_recording(file, source).is_signed ? SignatureCheck::kChanged : SignatureCheck::kUnsigned;
+  }
+  if (trailer->key_id != key.id()) return SignatureCheck::kOtherKey;
+  RecordingSigner signer(key);
+  signer.update(file.first(file.size() - kSignatureRecordBytes));
+  const auto mac = signer.finish();
+  // Constant time: a forger learns nothing from how long a wrong MAC takes to refuse.
+  return sodium_memcmp(mac.data(), trailer->mac.data(), mac.size()) == 0 ? SignatureCheck::kValid : SignatureCheck::kChanged;
+}
+
+std::string signature_problem(SignatureCheck check, const RecordingKey& key, std::span<const unsigned char> file) {
+  char ids[96];
+  const auto trailer = signature_trailer(file);
+  std::snprintf(ids, sizeof ids, "signed with key %016llx; this installation's key %s is %016llx",
+                static_cast<unsigned long long>(trailer ? trailer->key_id : 0), key.path.c_str(),
+                static_cast<unsigned long long>(key.id()));
+  switch (check) {
+    case SignatureCheck::kValid: return "";
+    case SignatureCheck::kUnsigned:
+      return "is missing: the recording is unsigned (written before lapknot signed recordings, format version 1, or "
+             "without a key), so where it came from cannot be checked";
+    case SignatureCheck::kOtherKey:
+      return "does not verify: the recording was signed with another installation's key (" + std::string(ids) +
+             "), or changed after it was written";
+    case SignatureCheck::kChanged:
+      return "does not verify: the recording was changed after it was written (or signed with another installation's "
+             "key); use the recording as lapknot wrote it";
+  }
+  return "";
 }
 
 }  // namespace lapknot::hw

@@ -67,7 +67,7 @@ case $case in
     seconds=$(sqlite3 t.db "SELECT round((julianday(ended_at) - julianday(started_at)) * 86400, 3) FROM attempts")
     [ "$seconds" = "0.5" ] || fail "the attempt lasted $seconds s, not 0.5"
     replays t.db.recordings/*.lkrec
-    "$lapknot" assess t.db.recordings/*.lkrec --exercise thread-handling > assess.json 2>&1 || fail "assess exited $?"
+    "$lapknot" assess t.db.recordings/*.lkrec --exercise thread-handling --db t.db > assess.json 2>&1 || fail "assess exited $?"
     grep -q '"replay_matches_recording": true' assess.json || fail "assess: the replay does not match"
     "$lapknot" train --trainee 1 $devices --duration 0 --db t.db 2> err.txt; test $? -eq 2 || fail "--duration 0 accepted"
     grep -qF -- '--duration: must be in (0, 7200] s' err.txt || fail "--duration 0: no range named"
@@ -86,7 +86,7 @@ case $case in
     "$lapknot" db orphans --db t.db > orphans.txt 2>&1
     grep -q 'orphan recordings in t.db.recordings: 0' orphans.txt || fail "an orphan recording is left"
     replays t.db.recordings/*.lkrec
-    "$lapknot" assess t.db.recordings/*.lkrec --exercise thread-handling > assess.json 2>&1
+    "$lapknot" assess t.db.recordings/*.lkrec --exercise thread-handling --db t.db > assess.json 2>&1
     grep -q '^    "passed": false' assess.json || fail "assess passed an interrupted attempt"
     ;;
   train_sigint_discard)

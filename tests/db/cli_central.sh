@@ -16,6 +16,9 @@ url="postgresql://lapknot@$(printf %s "$socket" | sed 's|/|%2F|g')/lapknot_test?
 dir="$work/$case"
 rm -rf "$dir" && mkdir -p "$dir" && cd "$dir" || fail "cannot make $dir"
 devices="--left scripted:$data/trajectories/thread-handling-expert-left.json --right scripted:$data/trajectories/thread-handling-expert-right.json"
+# The programme's recording key, which its simulators share (docs/recording.md, "Signatures"), in
+# the case's folder: a test writes nothing into ~/.local/share.
+export LAPKNOT_KEY="$dir/recording.key"
 
 case "$case" in
   migrate_twice)

@@ -252,14 +252,14 @@ TEST(Recording, WrongMagicOrVersionIsRefusedClearly) {
     EXPECT_NE(std::string(error.what()).find("not a lapknot recording"), std::string::npos) << error.what();
   }
   std::vector<char> newer = bytes;
-  newer[8] = 2;  // version u16 little-endian at byte 8
+  newer[8] = 3;  // version u16 little-endian at byte 8
   write_bytes(path, newer, newer.size());
   try {
     read_recording(path);
     FAIL();
   } catch (const InputError& error) {
     EXPECT_EQ(error.field(), "byte 8");
-    EXPECT_NE(std::string(error.what()).find("version 2 is not supported; this build reads version 1"), std::string::npos)
+    EXPECT_NE(std::string(error.what()).find("version 3 is not supported; this build reads versions 1 to 2"), std::string::npos)
         << error.what();
   }
   EXPECT_THROW(read_recording(temp_path("missing.lkrec")), InputError);

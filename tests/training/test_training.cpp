@@ -8,12 +8,16 @@
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <iterator>
 #include <mutex>
 #include <thread>
+#include <stdlib.h>
 #include <unistd.h>
 
 #include "../hw/full_disk.hpp"
 #include "../physics/physics_scenes.hpp"
+#include "lapknot/common/error.hpp"
 #include "lapknot/db/report.hpp"
 #include "lapknot/hw/recording.hpp"
 
@@ -629,5 +633,87 @@ TEST(AttemptStatus, AFaultStoppedAttemptIsStoredInvalidAndLeavesProgressUnchange
   const auto second = training::train(database, fls(), trainee, expert_handling_options(dir));
   ASSERT_TRUE(second.assessment.score.passed);
   EXPECT_EQ(database.get_progress(trainee.id, "thread-handling")->consecutive_passes, 2) << "the run is not broken";
+  std::filesystem::remove_all(dir);
+}
+
+// Signed recordings through the session and train() (issue 22.5): a signed session replays bit for
+// bit as an unsigned one does, train() stores the checksum of the signed bytes, and
+// verify_recording_signature refuses a changed recording and another installation's key by name.
+namespace {
+training::SessionSpec signed_handling(const std::string& record, const hw::RecordingKey* key) {
+  training::SessionSpec spec = handling("expert", record);
+  spec.recording_key = key;
+  return spec;
+}
+
+std::string error_of(const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(SignedRecordings, ASignedSessionReplaysBitForBitAndVerifies) {
+  const std::string dir = temp_dir("replay");
+  const std::string key_path = dir + "/t.db.key";
+  const hw::RecordingKey key = hw::load_or_create_recording_key(key_path);
+  const auto signed_run = training::run_session(signed_handling(dir + "/signed.lkrec", &key));
+  const auto plain_run = training::run_session(signed_handling(dir + "/plain.lkrec", nullptr));
+  EXPECT_EQ(signed_run.state_hash, plain_run.state_hash) << "signing changes nothing in the session";
+  EXPECT_TRUE(training::verify_recording_signature(dir + "/signed.lkrec", key_path));
+  EXPECT_FALSE(training::verify_recording_signature(dir + "/plain.lkrec", key_path));
+  EXPECT_FALSE(training::verify_recording_signature(dir + "/plain.lkrec", dir + "/no-such.key"))
+      << "an unsigned recording needs no key";
+  const auto replayed = training::run_session(training::replay_spec(dir + "/signed.lkrec"));
+  EXPECT_EQ(replayed.state_hash, signed_run.state_hash);
+  const auto info = training::recording_info(dir + "/signed.lkrec");
+  ASSERT_TRUE(info.final_state_hash);
+  EXPECT_EQ(*info.final_state_hash, replayed.state_hash);
+  EXPECT_TRUE(info.complete);
+
+  // One byte changed in the middle: refused, naming the file and saying what happened.
+  std::string bytes;
+  {
+    std::ifstream in(dir + "/signed.lkrec", std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  bytes[bytes.size() / 2] ^= 0x04;
+  std::ofstream(dir + "/changed.lkrec", std::ios::binary) << bytes;
+  const std::string changed = error_of([&] { training::verify_recording_signature(dir + "/changed.lkrec", key_path); });
+  EXPECT_NE(changed.find(dir + "/changed.lkrec: signature: does not verify: the recording was changed after it was written"),
+            std::string::npos)
+      << changed;
+  // Another installation's key.
+  const std::string other_key = dir + "/other.db.key";
+  hw::load_or_create_recording_key(other_key);
+  const std::string other = error_of([&] { training::verify_recording_signature(dir + "/signed.lkrec", other_key); });
+  EXPECT_NE(other.find("/signed.lkrec: signature: does not verify: the recording was signed with another installation's key"),
+            std::string::npos)
+      << other;
+  // Signed, and no key here to check it with.
+  const std::string keyless = error_of([&] { training::verify_recording_signature(dir + "/signed.lkrec", dir + "/none.key"); });
+  EXPECT_NE(keyless.find("is signed, and the key to check it cannot be used"), std::string::npos) << keyless;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SignedRecordings, TrainSignsTheRecordingWhoseChecksumItStores) {
+  ::unsetenv("LAPKNOT_KEY");  // the rule under test: beside the database, or the user's for PostgreSQL
+  const std::string dir = temp_dir("train");
+  db::Database database = db::Database::open(dir + "/t.db");
+  const db::Trainee trainee = database.add_trainee({"Ada", "c1", std::nullopt});
+  const hw::RecordingKey key = hw::load_or_create_recording_key(training::recording_key_path(dir + "/t.db"));
+  training::TrainOptions options;
+  options.devices = handling("expert").devices;
+  options.recordings_dir = dir + "/recordings";
+  options.recording_key = &key;
+  const auto r = training::train(database, fls(), trainee,
+                                 options);
+  EXPECT_TRUE(training::verify_recording_signature(r.recording_path, dir + "/t.db.key"));
+  EXPECT_EQ(database.get_attempt(r.attempt_id)->record.recording_checksum, training::recording_checksum(r.recording_path));
+  EXPECT_EQ(training::recording_key_path("postgresql://u@h/d").find("/lapknot/recording.key"),
+            training::recording_key_path("postgresql://u@h/d").size() - std::string("/lapknot/recording.key").size());
   std::filesystem::remove_all(dir);
 }

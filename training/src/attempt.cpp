@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -13,6 +14,7 @@
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
+#include "lapknot/db/postgres.hpp"
 #include "lapknot/db/report.hpp"
 #include "lapknot/hw/recording.hpp"
 
@@ -202,6 +204,54 @@ std::string recording_checksum(const std::string& recording_path) {
   return content_hash(read_input_file(recording_path, "recording", hw::kMaxRecordingBytes));
 }
 
+std::string recording_key_path(const std::string& db_target) {
+  if (const char* key = std::getenv("LAPKNOT_KEY"); key && *key) return key;
+  if (!db::is_postgres_target(db_target)) return db_target + ".key";
+  // A central database has no "beside": the key is the machine user's, where XDG keeps data.
+  std::filesystem::path data;
+  if (const char* xdg = std::getenv("XDG_DATA_HOME"); xdg && *xdg == '/') {
+    data = xdg;
+  } else if (const char* home = std::getenv("HOME"); home && *home) {
+    data = std::filesystem::path(home) / ".local" / "share";
+  } else {
+    throw InputError("environment", "HOME", "is not set, so there is no ~/.local/share/lapknot/recording.key; set LAPKNOT_KEY "
+                                            "to the recording key's path");
+  }
+  return (data / "lapknot" / "recording.key").string();
+}
+
+namespace {
+std::span<const unsigned char> byte_span(const std::string& bytes) {
+  return {reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size()};
+}
+
+// true: signed with `key` and unchanged; false: unsigned; else the InputError that says why not.
+bool verify_signature_bytes(const std::string& bytes, const std::string& recording_path, const hw::RecordingKey& key) {
+  const hw::SignatureCheck check = hw::check_recording_signature(byte_span(bytes), key, recording_path);
+  if (check == hw::SignatureCheck::kValid) return true;
+  if (check == hw::SignatureCheck::kUnsigned) return false;
+  throw InputError(recording_path, "signature", hw::signature_problem(check, key, byte_span(bytes)));
+}
+}  // namespace
+
+bool verify_recording_signature(const std::string& recording_path, const std::string& key_path) {
+  const std::string bytes = read_input_file(recording_path, "recording", hw::kMaxRecordingBytes);
+  // An unsigned recording needs no key (and a machine that never signed has none).
+  if (!hw::has_signature_record(byte_span(bytes))) {
+    hw::parse_recording(byte_span(bytes), recording_path);  // a damaged one is named as such
+    return false;
+  }
+  hw::RecordingKey key;
+  try {
+    key = hw::load_recording_key(key_path);
+  } catch (const InputError& e) {
+    throw InputError(recording_path, "signature",
+                     "is signed, and the key to check it cannot be used: " + std::string(e.what()) +
+                         "; give the --db the recording was made with (its key is DB.key) or set LAPKNOT_KEY");
+  }
+  return verify_signature_bytes(bytes, recording_path, key);
+}
+
 void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id) {
   auto history = pass_history(database, trainee_id, curriculum);
   std::vector<db::ProgressRecord> rows;
@@ -240,6 +290,7 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   spec.scene_path = exercise.scene_path.string();
   spec.devices = options.devices;
   spec.record_path = result.recording_path;
+  spec.recording_key = options.recording_key;
   spec.paced = options.paced;
   if (options.max_duration > 0) spec.max_duration = options.max_duration;
   spec.stop_signal = options.stop_signal;
@@ -289,7 +340,17 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.device_left = device_names[0];
   record.device_right = device_names[1];
   record.recording_path = result.recording_path;
-  record.recording_checksum = recording_checksum(result.recording_path);
+  {
+    // The bytes whose checksum is stored are the ones whose signature is checked: what the
+    // attempt row names is what this installation signed. A recording that failed mid-session
+    // (an invalid attempt) has no end record and so no signature.
+    const std::string bytes = read_input_file(result.recording_path, "recording", hw::kMaxRecordingBytes);
+    if (options.recording_key && session.stats.recording_failures == 0 &&
+        !verify_signature_bytes(bytes, result.recording_path, *options.recording_key)) {
+      throw InputError(result.recording_path, "signature", "the recording just written is unsigned; the attempt is not stored");
+    }
+    record.recording_checksum = content_hash(bytes);
+  }
   const nlohmann::json summary = assessment_json(result.assessment, session, exercise);
   record.metrics = summary["metrics"];  // a metric not measured is null, and stored so (not as 0)
   record.score = result.assessment.score.score;

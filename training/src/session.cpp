@@ -294,7 +294,9 @@ SessionResult run_session(const SessionSpec& spec) {
       header.instruments.push_back({names[i], devices[i] ? std::string(devices[i]->kind()) : std::string("none"),
                                     devices[i] ? devices[i]->limits() : hw::DeviceLimits{}});
     }
-    recorder = std::make_unique<hw::RecordingWriter>(spec.record_path, header);
+    hw::RecordingWriterConfig record_config;
+    record_config.signing_key = spec.recording_key;
+    recorder = std::make_unique<hw::RecordingWriter>(spec.record_path, header, record_config);
     loop.attach_recorder(recorder.get());
   }
   loop.add_event(hw::EventKind::custom, -1, kSceneEvent, spec.scene_path);

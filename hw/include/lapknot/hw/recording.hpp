@@ -13,9 +13,11 @@
 // the guard corrected them: replaying them through the same guard and physics reproduces the run
 // bit for bit.
 #include <lapknot/hw/device.hpp>
+#include <lapknot/hw/recording_key.hpp>
 
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -23,7 +25,10 @@
 namespace lapknot::hw {
 
 inline constexpr char kRecordingMagic[8] = {'L', 'A', 'P', 'K', 'R', 'E', 'C', '\n'};
-inline constexpr std::uint16_t kRecordingVersion = 1;
+// Version 2 (issue 22.5) adds the signature record after the end record; version 1 files (no
+// signature) are still read, as unsigned.
+inline constexpr std::uint16_t kRecordingVersion = 2;
+inline constexpr std::uint16_t kOldestRecordingVersion = 1;
 // The largest recording read (docs/scenes.md, "Limits"): 2 GiB, about 2.8 hours at 1 kHz with
 // two instruments (12 MB per minute); other input files are capped at kMaxInputFileBytes.
 inline constexpr std::uintmax_t kMaxRecordingBytes = std::uintmax_t{2} << 30;
@@ -83,6 +88,12 @@ struct Recording {
   std::vector<RecordedEvent> events;                       // in file order
   bool truncated = false;                                  // no end record: cut short
   std::uint64_t valid_bytes = 0;                           // bytes up to the last complete record
+  std::uint16_t format_version = kRecordingVersion;
+  // The signature record after the end record (version 2), if any: the key's id and the MAC over
+  // the file's first signed_bytes bytes. check_recording_signature verifies it.
+  bool is_signed = false;
+  std::uint64_t signing_key_id = 0;
+  std::uint64_t signed_bytes = 0;
 };
 
 // Reads a whole recording. Throws InputError(path, "byte N", ...) for a file that is not a
@@ -93,6 +104,9 @@ Recording parse_recording(std::span<const unsigned char> bytes, const std::strin
 
 struct RecordingWriterConfig {
   std::size_t flush_every_records = 1000;  // about once a second at 1 kHz
+  // Signs the recording (a signature record after the end record) with this key; nullptr: unsigned.
+  // The key must outlive the writer's constructor only (the writer keeps its own HMAC state).
+  const RecordingKey* signing_key = nullptr;
 };
 
 // write_tick/write_event only append to a buffer reserved for flush_every_records records (no
@@ -130,6 +144,12 @@ class RecordingWriter {
   std::size_t unflushed_records_ = 0;
   std::uint64_t tick_records_ = 0;
   std::string failure_;
+  // With a signing key: the HMAC of every byte written, fed record by record as each is buffered
+  // (about 4 us for a 203-byte tick record), not a whole flush at once, which took about 4 ms and
+  // would stall a 1 kHz tick once a second.
+  std::unique_ptr<RecordingSigner> signer_;
+  std::size_t signed_bytes_ = 0;  // of buffer_, already fed to signer_
+  void sign_buffered();
   [[noreturn]] void fail(int error);  // closes the file, keeps the reason, throws InputError
 };
 

@@ -16,6 +16,7 @@
 #include "lapknot/curriculum/curriculum.hpp"
 #include "lapknot/curriculum/proficiency.hpp"
 #include "lapknot/db/database.hpp"
+#include "lapknot/hw/recording_key.hpp"
 #include "lapknot/training/session.hpp"
 #include "lapknot/training/tying.hpp"
 
@@ -85,6 +86,9 @@ struct TrainOptions {
   std::function<void(const engine::RealtimeLoop&)> on_tick;
   std::function<void(const physics::ThreadState&)> on_substep;
   GuidanceChoice guidance = GuidanceChoice::stage;
+  // Signs the attempt's recording (lapknot train: the installation's key, recording_key_path), and
+  // train() then checks the signature of the bytes it stores the checksum of; nullptr: unsigned.
+  const hw::RecordingKey* recording_key = nullptr;
 };
 
 struct TrainResult {
@@ -116,6 +120,18 @@ void refresh_progress(db::Database& database, const curriculum::Curriculum& curr
 // The checksum stored with an attempt (attempts.recording_checksum): the content hash of the
 // recording's bytes. Throws InputError when the file cannot be read.
 std::string recording_checksum(const std::string& recording_path);
+
+// Where the installation's recording key is (docs/recording.md, "Signatures"): $LAPKNOT_KEY when
+// set; else beside a SQLite database (lapknot.db -> lapknot.db.key); else, for a PostgreSQL target,
+// $XDG_DATA_HOME/lapknot/recording.key (default ~/.local/share/lapknot/recording.key).
+std::string recording_key_path(const std::string& db_target);
+
+// Checks a recording's signature against the key at key_path (read only when the recording is
+// signed). True: signed with that key and unchanged since. False: unsigned (format version 1, or
+// written without a key; the caller warns or refuses). Throws InputError naming the file when the
+// signature does not verify (changed after it was written, or another installation's key), when
+// the file is damaged, and when the recording is signed but the key cannot be read.
+bool verify_recording_signature(const std::string& recording_path, const std::string& key_path);
 
 // The database's curriculum row for a loaded curriculum (registered on first use).
 db::Curriculum register_curriculum(db::Database& database, const curriculum::Curriculum& curriculum);

@@ -35,6 +35,7 @@ struct SessionSpec {
   // Devices made by the caller (open, owned by the caller), used where `devices` is empty.
   std::array<hw::InstrumentDevice*, 2> device_objects{};
   std::string record_path;             // "" = no recording
+  const hw::RecordingKey* recording_key = nullptr;  // signs the recording (hw/recording_key.hpp); nullptr: unsigned
   bool paced = false;                  // to the wall clock (a trainee), else as fast as possible
   double max_duration = 600;           // s (the FLS cutoff)
   double frame_interval = 0.01;        // s between knot-tracker frames (100 Hz)
