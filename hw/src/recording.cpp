@@ -426,7 +426,9 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
       recording.events.push_back(std::move(event));
     } else if (type == kSignatureRecord) {
       if (const std::uint8_t algorithm = r.u8(); algorithm != kHmacSha256) {
-        damaged(path, r.pos - 1, "unknown signature algorithm " + std::to_string(algorithm));
+        std::string what = "unknown signature algorithm ";
+        what += std::to_string(algorithm);
+        damaged(path, r.pos - 1, what);
       }
       recording.is_signed = true;
       recording.signing_key_id = r.u64();

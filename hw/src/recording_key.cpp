@@ -69,9 +69,11 @@ RecordingKey load_recording_key(const std::string& path) {
               "make a new key (remove the file; recordings signed with it then no longer verify) or, if nobody else "
               "could have read it, chmod 600 " + path;
   } else if (info.st_uid != ::geteuid()) {
-    problem = "belongs to another user (uid " + std::to_string(info.st_uid) + "); the key is its owner's";
+    problem = "belongs to another user (uid ";  // built in steps: GCC 12's false -Wrestrict on "..." + to_string
+    problem += std::to_string(info.st_uid) + "); the key is its owner's";
   } else if (info.st_size != static_cast<off_t>(kRecordingKeyBytes)) {
-    problem = "is " + std::to_string(info.st_size) + " bytes, not the 32 bytes of a recording key (damaged, or another file)";
+    problem = "is ";
+    problem += std::to_string(info.st_size) + " bytes, not the 32 bytes of a recording key (damaged, or another file)";
   } else if (::read(fd, key.bytes.data(), key.bytes.size()) != static_cast<ssize_t>(key.bytes.size())) {
     problem = std::string("cannot be read whole: ") + std::strerror(errno);
   }

@@ -661,12 +661,14 @@ TEST(SignedRecordings, ASignedSessionReplaysBitForBitAndVerifies) {
   const std::string key_path = dir + "/t.db.key";
   const hw::RecordingKey key = hw::load_or_create_recording_key(key_path);
   const auto signed_run = training::run_session(signed_handling(dir + "/signed.lkrec", &key));
-  const auto plain_run = training::run_session(signed_handling(dir + "/plain.lkrec", nullptr));
-  EXPECT_EQ(signed_run.state_hash, plain_run.state_hash) << "signing changes nothing in the session";
   EXPECT_TRUE(training::verify_recording_signature(dir + "/signed.lkrec", key_path));
-  EXPECT_FALSE(training::verify_recording_signature(dir + "/plain.lkrec", key_path));
-  EXPECT_FALSE(training::verify_recording_signature(dir + "/plain.lkrec", dir + "/no-such.key"))
-      << "an unsigned recording needs no key";
+  if (!kSanitizerBuild) {  // a third whole session: the Release build
+    const auto plain_run = training::run_session(signed_handling(dir + "/plain.lkrec", nullptr));
+    EXPECT_EQ(signed_run.state_hash, plain_run.state_hash) << "signing changes nothing in the session";
+    EXPECT_FALSE(training::verify_recording_signature(dir + "/plain.lkrec", key_path));
+    EXPECT_FALSE(training::verify_recording_signature(dir + "/plain.lkrec", dir + "/no-such.key"))
+        << "an unsigned recording needs no key";
+  }
   const auto replayed = training::run_session(training::replay_spec(dir + "/signed.lkrec"));
   EXPECT_EQ(replayed.state_hash, signed_run.state_hash);
   const auto info = training::recording_info(dir + "/signed.lkrec");
@@ -700,6 +702,10 @@ TEST(SignedRecordings, ASignedSessionReplaysBitForBitAndVerifies) {
 }
 
 TEST(SignedRecordings, TrainSignsTheRecordingWhoseChecksumItStores) {
+  // train()'s code runs under the sanitizers in
+  // AttemptStatus.AFaultStoppedAttemptIsStoredInvalidAndLeavesProgressUnchanged; this one more
+  // whole session runs in the Release build.
+  if (kSanitizerBuild) GTEST_SKIP() << "whole sessions: run in the Release build";
   ::unsetenv("LAPKNOT_KEY");  // the rule under test: beside the database, or the user's for PostgreSQL
   const std::string dir = temp_dir("train");
   db::Database database = db::Database::open(dir + "/t.db");

@@ -112,7 +112,9 @@ TEST_F(WebServerTest, AMissingOrForgedSessionSeesNothingAndChangesNothing) {
 
 TEST_F(WebServerTest, AfterLogoutTheSessionIsGone) {
   const Login ada = login("ada");
-  EXPECT_EQ(get(attempt_path(ada_attempt_), ada)->status, 200);
+  const auto page = get(attempt_path(ada_attempt_), ada);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_NE(page->body.find("<p id='status'>Status: complete.</p>"), std::string::npos) << "the attempt's status line";
   auto out = post("/logout", ada, {{"csrf", ada.csrf}});
   EXPECT_EQ(out->status, 303);
   EXPECT_EQ(get(attempt_path(ada_attempt_), ada)->status, 303) << "the old cookie still works";
