@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -15,6 +16,7 @@
 #include "lapknot/curriculum/curriculum.hpp"
 #include "lapknot/curriculum/proficiency.hpp"
 #include "lapknot/db/database.hpp"
+#include "lapknot/hw/recording_key.hpp"
 #include "lapknot/training/session.hpp"
 #include "lapknot/training/tying.hpp"
 
@@ -24,12 +26,22 @@ struct Assessment {
   assess::MetricSet metrics;
   assess::ScoreResult score;
   std::optional<SecurityResult> security;  // when the exercise asks for a knot and one was tied
+  // How the attempt ended (db::AttemptStatus): incomplete when the trainee ended it early, invalid
+  // when a simulator fault stopped it (attempt_status); the reason is "" when complete.
+  db::AttemptStatus status = db::AttemptStatus::kComplete;
+  std::string status_reason;
 };
+
+// How a session ended, as stored with its attempt: invalid when the simulator stopped it (the
+// loop's stopped_because is "fault limit" or "recording failed"; the reason names it and the last
+// fault), else incomplete when the trainee ended it early (SessionResult::ended_early), else complete.
+std::pair<db::AttemptStatus, std::string> attempt_status(const SessionResult& session);
 
 // Metrics and score of a session under an exercise. The knot-security pull is run when the
 // exercise requires a knot and the session tied one. expert: a reference session for the
 // economy-of-motion ratios (optional). A session the trainee ended early (SessionResult::
-// ended_early) is incomplete: score 0, not passed, the reason first.
+// ended_early) is incomplete: score 0, not passed, the reason first; one a simulator fault stopped
+// is invalid: score 0, not passed, "invalid: <reason>" first, and left out of proficiency.
 Assessment assess_session(SessionResult& session, const curriculum::Exercise& exercise,
                           const assess::AttemptTrace* expert = nullptr);
 
@@ -39,7 +51,8 @@ nlohmann::json assessment_json(const Assessment& assessment, const SessionResult
 
 // Each exercise's pass/fail history of a trainee, oldest first (effective pass: after rescores).
 // Guided attempts (guidance level > 0) are left out: only unguided passes count towards
-// proficiency, and a guided fail does not break a run.
+// proficiency, and a guided fail does not break a run. Invalid attempts (a simulator fault stopped
+// them) are left out too: no pass, no fail, no reset of the consecutive passes.
 std::map<std::string, std::vector<bool>> pass_history(db::Database& database, db::Id trainee_id,
                                                       const curriculum::Curriculum& curriculum);
 
@@ -73,6 +86,9 @@ struct TrainOptions {
   std::function<void(const engine::RealtimeLoop&)> on_tick;
   std::function<void(const physics::ThreadState&)> on_substep;
   GuidanceChoice guidance = GuidanceChoice::stage;
+  // Signs the attempt's recording (lapknot train: the installation's key, recording_key_path), and
+  // train() then checks the signature of the bytes it stores the checksum of; nullptr: unsigned.
+  const hw::RecordingKey* recording_key = nullptr;
 };
 
 struct TrainResult {
@@ -104,6 +120,18 @@ void refresh_progress(db::Database& database, const curriculum::Curriculum& curr
 // The checksum stored with an attempt (attempts.recording_checksum): the content hash of the
 // recording's bytes. Throws InputError when the file cannot be read.
 std::string recording_checksum(const std::string& recording_path);
+
+// Where the installation's recording key is (docs/recording.md, "Signatures"): $LAPKNOT_KEY when
+// set; else beside a SQLite database (lapknot.db -> lapknot.db.key); else, for a PostgreSQL target,
+// $XDG_DATA_HOME/lapknot/recording.key (default ~/.local/share/lapknot/recording.key).
+std::string recording_key_path(const std::string& db_target);
+
+// Checks a recording's signature against the key at key_path (read only when the recording is
+// signed). True: signed with that key and unchanged since. False: unsigned (format version 1, or
+// written without a key; the caller warns or refuses). Throws InputError naming the file when the
+// signature does not verify (changed after it was written, or another installation's key), when
+// the file is damaged, and when the recording is signed but the key cannot be read.
+bool verify_recording_signature(const std::string& recording_path, const std::string& key_path);
 
 // The database's curriculum row for a loaded curriculum (registered on first use).
 db::Curriculum register_curriculum(db::Database& database, const curriculum::Curriculum& curriculum);
