@@ -10,3 +10,8 @@ if(bench_sources)
   # not worth batching.
   set_target_properties(lapknot_bench PROPERTIES UNITY_BUILD OFF)
 endif()
+# The deformable pad's step alone (physics only), so it builds without the other libraries.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_pad_fem.cpp)
+  add_executable(lapknot_bench_pad bench_pad_fem.cpp)
+  target_link_libraries(lapknot_bench_pad PRIVATE lapknot::physics benchmark::benchmark benchmark::benchmark_main)
+endif()

@@ -4,3 +4,6 @@ lapknot_library(physics PUBLIC_DEPS lapknot::common Eigen3::Eigen PRIVATE_DEPS f
 # from its anonymous namespace, which GCC accepts only in the main file (-Wsubobject-linkage), and
 # at about a minute of FCL templates it gains nothing from sharing a batch.
 set_source_files_properties(src/environment.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+# pad_fem.cpp (Eigen's sparse solvers) keeps a TU of its own as well, so adding it leaves the other
+# files' batches, and the thread's object code, as they were.
+set_source_files_properties(src/pad_fem.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
