@@ -23,9 +23,13 @@ std::string number(double value) {
   return text.str();
 }
 
-void require(bool ok, const std::string& source, const std::string& field, const std::string& range, double value) {
-  if (!ok) throw InputError(source, field, std::string("must be ") + range + ", got " + number(value));
-}
+struct Checker {
+  const std::string& source;
+  const std::string& prefix;
+  void operator()(bool ok, const std::string& field, const std::string& range, double value) const {
+    if (!ok) throw InputError(source, prefix + field, std::string("must be ") + range + ", got " + number(value));
+  }
+};
 
 // The grid along one axis: cells of about `cell` over [lo, hi], at least `minimum` of them.
 int cells_over(double extent, double cell, int minimum) {
@@ -102,7 +106,8 @@ Mesh generate_mesh(const PadFemDefinition& d) {
   const int half_cells = cells_across_half(d);
   const int nx = 2 * half_cells;
   const bool cut = d.slit_length > 0;
-  const int slit_cells = cut ? cells_over(d.slit_length, d.cell_size, 2) : 0;
+  // An even count along the slit, so that a pair of nodes sits at its centre (where the FLS marks are).
+  const int slit_cells = cut ? 2 * cells_over(0.5 * d.slit_length, d.cell_size, 1) : 0;
   const int end_cells = d.end_margin > 0 ? cells_over(d.end_margin, d.cell_size, 1) : 0;
   const int ny = cut ? slit_cells + 2 * end_cells : std::max(1, end_cells * 2);
   const int nz = cells_over(d.thickness, d.cell_size, 2);
@@ -211,41 +216,44 @@ int value_slot(const Eigen::SparseMatrix<double>& m, int row, int col) {
 
 }  // namespace
 
-void validate(const PadFemDefinition& d, const std::string& source) {
+double pad_fem_cell_across(const PadFemDefinition& d) { return d.half_width / cells_across_half(d); }
+
+void validate(const PadFemDefinition& d, const std::string& source, const std::string& field_prefix) {
   const PadMaterial& m = d.material;
-  require(std::isfinite(m.young_modulus) && m.young_modulus > 0, source, "material.young_modulus", "> 0 Pa", m.young_modulus);
-  require(std::isfinite(m.poisson_ratio) && m.poisson_ratio > 0 && m.poisson_ratio < 0.5, source,
+  const Checker require{source, field_prefix};
+  require(std::isfinite(m.young_modulus) && m.young_modulus > 0, "material.young_modulus", "> 0 Pa", m.young_modulus);
+  require(std::isfinite(m.poisson_ratio) && m.poisson_ratio > 0 && m.poisson_ratio < 0.5,
           "material.poisson_ratio", "in (0, 0.5)", m.poisson_ratio);
-  require(std::isfinite(m.density) && m.density > 0, source, "material.density", "> 0 kg/m^3", m.density);
-  require(std::isfinite(m.mass_damping) && m.mass_damping >= 0, source, "material.mass_damping", ">= 0 1/s", m.mass_damping);
-  require(std::isfinite(m.stiffness_damping) && m.stiffness_damping >= 0, source, "material.stiffness_damping", ">= 0 s",
+  require(std::isfinite(m.density) && m.density > 0, "material.density", "> 0 kg/m^3", m.density);
+  require(std::isfinite(m.mass_damping) && m.mass_damping >= 0, "material.mass_damping", ">= 0 1/s", m.mass_damping);
+  require(std::isfinite(m.stiffness_damping) && m.stiffness_damping >= 0, "material.stiffness_damping", ">= 0 s",
           m.stiffness_damping);
-  require(std::isfinite(d.thickness) && d.thickness > 0 && d.thickness <= 1, source, "thickness", "in (0, 1] m", d.thickness);
-  require(std::isfinite(d.half_width) && d.half_width > 0 && d.half_width <= 1, source, "half_width", "in (0, 1] m", d.half_width);
-  require(std::isfinite(d.cell_size) && d.cell_size >= d.thickness / 64 && d.cell_size <= d.thickness, source, "cell_size",
+  require(std::isfinite(d.thickness) && d.thickness > 0 && d.thickness <= 1, "thickness", "in (0, 1] m", d.thickness);
+  require(std::isfinite(d.half_width) && d.half_width > 0 && d.half_width <= 1, "half_width", "in (0, 1] m", d.half_width);
+  require(std::isfinite(d.cell_size) && d.cell_size >= d.thickness / 64 && d.cell_size <= d.thickness, "cell_size",
           "between thickness / 64 and thickness", d.cell_size);
-  require(std::isfinite(d.slit_length) && d.slit_length >= 0 && d.slit_length <= 1, source, "slit_length", "in [0, 1] m",
+  require(std::isfinite(d.slit_length) && d.slit_length >= 0 && d.slit_length <= 1, "slit_length", "in [0, 1] m",
           d.slit_length);
-  require(std::isfinite(d.end_margin) && d.end_margin >= 0 && d.end_margin <= 1, source, "end_margin", "in [0, 1] m",
+  require(std::isfinite(d.end_margin) && d.end_margin >= 0 && d.end_margin <= 1, "end_margin", "in [0, 1] m",
           d.end_margin);
-  require(d.slit_length > 0 || d.end_margin > 0, source, "end_margin", "> 0 m for an uncut block (slit_length 0)",
+  require(d.slit_length > 0 || d.end_margin > 0, "end_margin", "> 0 m for an uncut block (slit_length 0)",
           d.end_margin);
-  require(std::isfinite(d.slit_depth) && d.slit_depth > 0 && d.slit_depth < d.thickness, source, "slit_depth",
+  require(std::isfinite(d.slit_depth) && d.slit_depth > 0 && d.slit_depth < d.thickness, "slit_depth",
           "in (0, thickness) m", d.slit_depth);
-  const double cell_across = d.half_width / cells_across_half(d);
-  require(std::isfinite(d.slit_opening) && d.slit_opening >= 0 && d.slit_opening < cell_across, source, "slit_opening",
+  const double cell_across = pad_fem_cell_across(d);
+  require(std::isfinite(d.slit_opening) && d.slit_opening >= 0 && d.slit_opening < cell_across, "slit_opening",
           std::string("in [0, ") + number(cell_across) + ") m (the width of a cell across the slit)", d.slit_opening);
   const Vec3 along(d.slit_direction.x(), d.slit_direction.y(), 0);
-  require(along.allFinite() && along.norm() > 1e-9, source, "slit_direction", "a horizontal direction (x or y non-zero)",
+  require(along.allFinite() && along.norm() > 1e-9, "slit_direction", "a horizontal direction (x or y non-zero)",
           along.norm());
-  require(d.slit_centre.allFinite() && d.slit_centre.cwiseAbs().maxCoeff() <= 10, source, "slit_centre",
+  require(d.slit_centre.allFinite() && d.slit_centre.cwiseAbs().maxCoeff() <= 10, "slit_centre",
           "within 10 m of the origin", d.slit_centre.cwiseAbs().maxCoeff());
-  require(d.gravity.allFinite() && d.gravity.norm() <= 100, source, "gravity", "at most 100 m/s^2", d.gravity.norm());
-  require(std::isfinite(d.face_contact_stiffness) && d.face_contact_stiffness >= 0, source, "face_contact_stiffness",
+  require(d.gravity.allFinite() && d.gravity.norm() <= 100, "gravity", "at most 100 m/s^2", d.gravity.norm());
+  require(std::isfinite(d.face_contact_stiffness) && d.face_contact_stiffness >= 0, "face_contact_stiffness",
           ">= 0 N/m (0: the default)", d.face_contact_stiffness);
-  require(std::isfinite(d.cg_tolerance) && d.cg_tolerance > 0 && d.cg_tolerance < 1, source, "cg_tolerance", "in (0, 1)",
+  require(std::isfinite(d.cg_tolerance) && d.cg_tolerance > 0 && d.cg_tolerance < 1, "cg_tolerance", "in (0, 1)",
           d.cg_tolerance);
-  require(d.cg_max_iterations >= 1 && d.cg_max_iterations <= 100000, source, "cg_max_iterations", "in [1, 100000]",
+  require(d.cg_max_iterations >= 1 && d.cg_max_iterations <= 100000, "cg_max_iterations", "in [1, 100000]",
           d.cg_max_iterations);
 }
 
@@ -255,8 +263,9 @@ double PadFemModel::total_mass() const {
   return mass;
 }
 
-PadFemModel make_pad_fem_model(const PadFemDefinition& definition, const std::string& source) {
-  validate(definition, source);
+PadFemModel make_pad_fem_model(const PadFemDefinition& definition, const std::string& source,
+                               const std::string& field_prefix) {
+  validate(definition, source, field_prefix);
   PadFemModel model;
   model.definition = definition;
   model.along_W = Vec3(definition.slit_direction.x(), definition.slit_direction.y(), 0).normalized();

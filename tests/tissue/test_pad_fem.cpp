@@ -224,6 +224,7 @@ TEST(PadFem, StitchDrawsTheSlitShutMonotonicallyAndReleaseReopensItToTheRestGap)
   const int settle = kSettleSteps;
   s.pull(0, settle);
   const double rest = s.gap();
+  std::printf("rest gap %.4f mm\n", rest);
   EXPECT_NEAR(rest, 2.0, 0.1);  // mm: the rest opening, barely changed by the pad's weight
   double previous = rest;
   for (double force : {0.05, 0.1, 0.2, 0.3, 0.4, 0.8, 1.6}) {
@@ -235,6 +236,7 @@ TEST(PadFem, StitchDrawsTheSlitShutMonotonicallyAndReleaseReopensItToTheRestGap)
   }
   EXPECT_LT(std::abs(previous), 0.1);  // mm: shut, the faces pressed together but not through
   s.pull(0, 2 * settle);
+  std::printf("released: gap %.4f mm\n", s.gap());
   EXPECT_NEAR(s.gap(), rest, 1e-3);  // mm: back to the rest gap
 }
 
