@@ -8,6 +8,7 @@
 
 #include "lapknot/engine/json_reader.hpp"
 #include "lapknot/engine/scene_environment.hpp"
+#include "lapknot/engine/scene_pad_fem.hpp"
 
 namespace lapknot::engine {
 
@@ -234,6 +235,7 @@ Scene parse_scene(const nlohmann::json& document, const std::string& source) {
   }
   scene.stiffness_treatment = model.softening.empty() ? "real" : model.softening;
   scene.environment = parse_environment(root, model, scene.initial);
+  scene.deformable_pad = parse_deformable_pad(root, scene.environment);
   return scene;
 }
 

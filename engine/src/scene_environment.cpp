@@ -43,7 +43,7 @@ physics::InstrumentDefinition read_instrument(const Reader& r) {
 
 physics::PadDefinition read_pad(const Reader& r) {
   r.expect_object({"centre", "size", "mesh", "mesh_scale", "marks", "slit", "slit_opening", "slit_closing_force",
-                   "avulsion_force"});
+                   "avulsion_force", "deformable"});  // "deformable": scene_pad_fem.cpp
   physics::PadDefinition pad;
   if (r.has("mesh") == r.has("size")) r.fail("give exactly one of \"size\" (a box) or \"mesh\" (an OBJ or STL file)");
   if (r.has("size")) {

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lapknot/physics/environment.hpp"
+#include "lapknot/physics/pad_fem_definition.hpp"
 #include "lapknot/physics/simulator.hpp"
 
 namespace lapknot::engine {
@@ -42,6 +43,7 @@ struct Scene {
   std::vector<SceneControl> controls;
   std::string stiffness_treatment;   // "real" or what was softened (for stats)
   std::optional<physics::EnvironmentDefinition> environment;  // "environment" section, if any
+  std::optional<physics::PadFemDefinition> deformable_pad;    // environment.pad.deformable (docs/pad.md)
 };
 
 // What one scene may ask for (issue 28.10; docs/scenes.md, "Limits"): the work of a run and the
