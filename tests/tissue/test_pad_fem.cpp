@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <numbers>
 
 #include "lapknot/common/error.hpp"
 #include "lapknot/physics/pad_fem.hpp"
@@ -151,6 +152,39 @@ TEST(PadFem, RigidRotationGivesNoElasticForceWhereTheLinearModelWouldPush) {
   for (int n = 0; n < model.node_count(); ++n) EXPECT_LT((corotated[n] - linear[n]).norm(), 1e-6);
 }
 
+TEST(PadFem, ElasticForcesAreMinusTheGradientOfTheElasticEnergy) {
+  // With R from the polar decomposition, f = -R K (R^T x - X) is the exact gradient of
+  // sum 1/2 u^T K u (the corotated linear energy): checked by central differences along random
+  // directions, at a rotated, strained shape.
+  const PadFemModel model = make_pad_fem_model(PadFemDefinition{});
+  PadFemState state = make_pad_fem_state(model);
+  const Eigen::Matrix3d rotation = Eigen::AngleAxisd(0.4, Vec3(1, -1, 2).normalized()).toRotationMatrix();
+  uint64_t seed = 12345;
+  auto uniform = [&seed] {
+    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(seed >> 11) / 9007199254740992.0 - 0.5;
+  };
+  for (Vec3& p : state.position) p = rotation * Vec3(1.05 * p.x(), p.y(), 0.97 * p.z()) + 2e-4 * Vec3(uniform(), uniform(), uniform());
+  std::vector<Vec3> force;
+  pad_elastic_forces(model, state.position, PadRotation::corotated, force);
+  for (int trial = 0; trial < 4; ++trial) {
+    std::vector<Vec3> direction(model.node_count());
+    double predicted = 0;
+    for (int n = 0; n < model.node_count(); ++n) {
+      direction[n] = Vec3(uniform(), uniform(), uniform());
+      predicted -= force[n].dot(direction[n]);
+    }
+    const double step = 1e-7;  // m
+    PadFemState plus = state, minus = state;
+    for (int n = 0; n < model.node_count(); ++n) {
+      plus.position[n] += step * direction[n];
+      minus.position[n] -= step * direction[n];
+    }
+    const double measured = (pad_energy(model, plus).elastic - pad_energy(model, minus).elastic) / (2 * step);
+    EXPECT_NEAR(measured, predicted, 1e-5 * std::abs(predicted)) << trial;
+  }
+}
+
 TEST(PadFem, PolarRotationIsAProperRotationEvenForAnInvertedElement) {
   const Eigen::Matrix3d r = Eigen::AngleAxisd(0.7, Vec3(0.3, -1, 0.2).normalized()).toRotationMatrix();
   const Eigen::Matrix3d stretch = (Eigen::Matrix3d() << 1.2, 0.1, 0, 0.1, 0.9, 0.05, 0, 0.05, 1.1).finished();
@@ -238,6 +272,29 @@ TEST(PadFem, StitchDrawsTheSlitShutMonotonicallyAndReleaseReopensItToTheRestGap)
   s.pull(0, 2 * settle);
   std::printf("released: gap %.4f mm\n", s.gap());
   EXPECT_NEAR(s.gap(), rest, 1e-3);  // mm: back to the rest gap
+}
+
+TEST(PadFem, ASlitAlongAnotherDirectionIsTheSamePadTurned) {
+  // The default slit runs along y; this one along x, centred elsewhere: the pad turned by -90 deg
+  // about z and moved, so the same stitch, turned, gives the same gap.
+  PadFemDefinition turned_definition;
+  turned_definition.slit_direction = Vec3(1, 0, 0);
+  turned_definition.slit_centre = Vec3(0.003, -0.002, 0.001);
+  Stitch straight;
+  Stitch turned(turned_definition);
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(-std::numbers::pi / 2, Vec3::UnitZ()).toRotationMatrix();
+  ASSERT_EQ(straight.model.node_count(), turned.model.node_count());
+  for (int n = 0; n < straight.model.node_count(); ++n) {
+    const Vec3 expected = turn * straight.model.rest_position[n] + turned_definition.slit_centre;
+    ASSERT_LT((turned.model.rest_position[n] - expected).norm(), 1e-12) << n;
+  }
+  EXPECT_LT((turned.model.normal_W - turn * straight.model.normal_W).norm(), 1e-15);
+  turned.state.punctures.clear();
+  turned.minus = turned.state.add_puncture(turned.model, turn * Vec3(-0.004, 0, -0.001) + turned_definition.slit_centre);
+  turned.plus = turned.state.add_puncture(turned.model, turn * Vec3(0.004, 0, -0.001) + turned_definition.slit_centre);
+  straight.pull(0.2, kPullSteps);
+  turned.pull(0.2, kPullSteps);
+  EXPECT_NEAR(slit_gap_mm(turned.model, turned.state, turned_definition.slit_centre), straight.gap(), 1e-6);
 }
 
 TEST(PadFem, SameInputsGiveTheSameBitsWithEitherSolverAndTheSolversAgree) {
