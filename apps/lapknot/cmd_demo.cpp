@@ -59,7 +59,8 @@ void print_cohort_member(const training::SyntheticTrainee& t, const training::Co
 }
 
 void train_synthetic_cohort(db::Database& database, const curriculum::Curriculum& ties, const std::vector<std::string>& exercises,
-                            int max_attempts, std::uint64_t seed, const std::filesystem::path& recordings, Progress& progress) {
+                            int max_attempts, std::uint64_t seed, const std::filesystem::path& recordings,
+                            const hw::RecordingKey& key, Progress& progress) {
   const auto started = std::chrono::steady_clock::now();
   const std::vector<training::SyntheticTrainee> cohort = training::demo_cohort(seed);
   std::printf("demo: synthetic cohort: %zu virtual trainees, up to %d attempt%s an exercise; scores per attempt, P = passed\n",
@@ -69,6 +70,7 @@ void train_synthetic_cohort(db::Database& database, const curriculum::Curriculum
   options.exercise_ids = exercises;
   options.max_attempts = max_attempts;
   options.recordings_dir = recordings;
+  options.recording_key = &key;
   for (std::size_t k = 0; k < cohort.size(); ++k) {
     const training::SyntheticTrainee& t = cohort[k];
     std::string step = "demo: synthetic trainee ";
@@ -123,6 +125,8 @@ int demo(const Args& input) {
     const db::Trainee expert = database.add_trainee({"Alex Expert (demo)", "demo-cohort", std::string("demo-expert")});
     const db::Trainee novice = database.add_trainee({"Noa Novice (demo)", "demo-cohort", std::string("demo-novice")});
     std::cout << "demo: database " << db_path << ", curriculum '" << c.title << "'\n";
+    // Every demo recording is signed with the installation's key, as train signs its own.
+    const hw::RecordingKey key = hw::load_or_create_recording_key(training::recording_key_path(db_path));
     const std::string exercise = c.exercises.front().id;
     for (const auto& [trainee, level] : {std::pair{expert, "expert"}, std::pair{novice, "novice"}}) {
       for (int k = 0; k < repeats; ++k) {
@@ -130,6 +134,7 @@ int demo(const Args& input) {
         const std::string name = exercise + "-" + level;
         options.devices = {trajectory(name, "left"), trajectory(name, "right")};
         options.recordings_dir = recordings;
+        options.recording_key = &key;
         options.exercise_id = exercise;
         std::string step = "demo: ";
         step += trainee.display_name + ": attempt " + std::to_string(k + 1) + " of " + std::to_string(repeats) + " of " + exercise;
@@ -146,6 +151,7 @@ int demo(const Args& input) {
       training::TrainOptions options;
       options.devices = {trajectory(name, "left"), trajectory(name, "right")};
       options.recordings_dir = recordings;
+      options.recording_key = &key;
       options.exercise_id = "tie-square-knot";
       if (trainee.id == novice.id) options.expert = &expert_tie.session.trace;
       options.on_tick = progress.session_ticks("demo: " + trainee.display_name + ": tie-square-knot", training::SessionSpec{}.max_duration);
@@ -154,7 +160,7 @@ int demo(const Args& input) {
       print_attempt(trainee, 1, r);
       if (trainee.id == expert.id) expert_tie = std::move(r);
     }
-    if (!synthetic_exercises.empty()) train_synthetic_cohort(database, ties, synthetic_exercises, cohort_attempts, cohort_seed, recordings, progress);
+    if (!synthetic_exercises.empty()) train_synthetic_cohort(database, ties, synthetic_exercises, cohort_attempts, cohort_seed, recordings, key, progress);
     if (central) upload_recordings(database, records_of(database.list_attempts()));
     const std::string report_path = out_dir + "/cohort-report.html";
     std::ofstream report(report_path);

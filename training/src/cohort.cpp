@@ -198,6 +198,7 @@ std::vector<CohortMember> train_cohort(db::Database& database, const curriculum:
         TrainOptions train_options;
         train_options.virtual_trainee = VirtualTrainee{"", skill_at_attempt(t, practised), attempt_seed(t, practised)};
         train_options.recordings_dir = options.recordings_dir;
+        train_options.recording_key = options.recording_key;
         train_options.exercise_id = e->id;
         const TrainResult r = train(database, curriculum, member.trainee, train_options);
         ++practised;

@@ -63,6 +63,7 @@ struct CohortOptions {
   std::vector<std::string> exercise_ids;           // in this order (cohort_exercise_ids)
   int max_attempts = 8;                            // per trainee and exercise (and at most its practice cap)
   std::filesystem::path recordings_dir;
+  const hw::RecordingKey* recording_key = nullptr;  // signs each attempt's recording (TrainOptions); nullptr: unsigned
   // After each attempt (e.g. to print progress).
   std::function<void(const SyntheticTrainee&, const db::Trainee&, int attempt, const TrainResult&)> on_attempt;
 };
