@@ -200,6 +200,13 @@ struct Environment::Impl : EnvironmentDynamics {
   EnvironmentDynamics& dynamics() { return *this; }
 
   double skin() const { return thread_radius; }
+  // Rest length along the thread from the held node to the nearer end of `link`.
+  double grip_length(int held, int link) const {
+    const int from = link >= held ? held : link + 1, to = link >= held ? link : held;
+    double length = 0;
+    for (int i = from; i < to; ++i) length += model->link_rest_length[i];
+    return length;
+  }
 
   void build_objects();
   void place_capsules(bool start_of_step);
@@ -929,6 +936,12 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
         // The links at a node this instrument holds lie in its jaws by construction.
         const int held = m.grasp.instruments[c.index].grasped_node;
         if (held >= 0 && (link == held || link + 1 == held)) continue;
+        // The thread leaves a grip between the jaws: within a jaw's radius (plus the thread's
+        // and the skin) of the held node along the thread it is inside the jaws' envelope by
+        // construction. Pushed out of one jaw there, it was pulled back in by the link to the
+        // held node at every sub-step: a projection-against-stretch cycle at 8 kHz that pumped
+        // the knot to 10 m/s and a blow-up (surgeon's knot, seed 1, docs/robustness.md).
+        if (held >= 0 && object % 3 != 0 && m.grip_length(held, link) < m.capsules[object].radius + r + skin) continue;
         // Jaws that hold something (a node, the needle) are closed on it: a link in the skin of
         // both jaws, on the inner side of each (between them), is pinched, held by their grip,
         // and not pushed out by both faces (that squeezed the thread between two hard layers
