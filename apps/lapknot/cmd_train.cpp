@@ -58,6 +58,7 @@ int train_command(const Args& input) {
     options.max_duration = parse_session_duration(duration);
   }
   options.discard_if_ended_early = take_flag(args, "--discard-on-interrupt");
+  const std::string end_on_goal = take_option(args, "--end-on-goal");
   const bool quiet = take_flag(args, "--quiet");
   if (const std::string guidance = take_option(args, "--guidance"); !guidance.empty()) {
     options.guidance = training::parse_guidance_choice(guidance);
@@ -82,6 +83,7 @@ int train_command(const Args& input) {
                      "--tie for the virtual trainee");
   }
   refuse_unpaced_live_devices(options.devices, options.paced);
+  options.end_on_goal = parse_end_on_goal(end_on_goal, options.devices);
   return run_with_database_errors([&] {
     db::Database database = open_database(db_path, DatabaseUse::kWrite);
     const db::Trainee trainee = resolve_trainee(database, trainee_ref);
@@ -99,6 +101,8 @@ int train_command(const Args& input) {
       return kOk;
     }
     print_result(result, c);
+    std::printf("  session ended: %s%s%s\n", result.session.end_reason.c_str(), result.session.goal_text.empty() ? "" : ": ",
+                result.session.goal_text.c_str());
     if (database.backend() == db::Backend::kPostgres) {
       // The attempt is stored; its recording's copy follows. A crash in between leaves the file on
       // this machine only: `lapknot db recordings` stores what the database lacks.
@@ -112,7 +116,7 @@ int train_command(const Args& input) {
 const Registrar registrar({"train", "run a trainee's next open exercise and store the attempt",
                            std::string("usage: lapknot train --trainee ID --left DEVICE --right DEVICE [--exercise ID]\n"
                                        "                    [--curriculum FILE] [--realtime] [--guidance off|stage|full] [--db PATH]\n"
-                                       "                    [--duration S] [--discard-on-interrupt] [--quiet]\n"
+                                       "                    [--duration S] [--end-on-goal yes|no] [--discard-on-interrupt] [--quiet]\n"
                                        "       lapknot train --trainee ID --tie PLAN|exercise [--skill PROFILE] [--seed N] ...\n\n"
                                        "--tie: the virtual trainee ties the exercise's knot (PLAN \"exercise\") or PLAN (single, square,\n"
                                        "granny, surgeon, fls, or throws such as 2R,1L,1R) with the skill PROFILE (expert, intermediate,\n"
@@ -129,6 +133,9 @@ const Registrar registrar({"train", "run a trainee's next open exercise and stor
                                        "force is ramped to zero, the recording closed and the attempt stored as incomplete (score 0,\n"
                                        "\"ended by the trainee (SIGINT) at T s\"); --discard-on-interrupt stores nothing and removes\n"
                                        "the recording. A live device (igtl:, igtl-listen:, xitact:) needs --realtime.\n"
+                                       "--end-on-goal: the session ends 0.5 s after the exercise's goal is met (its knot tied and both\n"
+                                       "instruments off the thread; the needle handed over as the rubric asks); default yes with a live\n"
+                                       "device, no otherwise. A device's end button (bit 3, docs/devices.md) ends it as Ctrl-C does.\n"
                                        "Progress (each second of the session) goes to stderr; --quiet leaves it out.\n") +
                                kDbOptionHelp,
                            train_command});

@@ -33,17 +33,31 @@ inline double parse_session_duration(const std::string& text) {
 // A live device (a person's hand: igtl:, xitact:) read by an unpaced loop is read as fast as the
 // loop runs: seconds of session pass in a fraction of the time, and the hand never reaches the
 // thread. Such a session is refused, naming the option that fixes it.
+inline bool is_live_device(const std::string& spec) {
+  return spec.rfind("igtl:", 0) == 0 || spec.rfind("igtl-listen:", 0) == 0 || spec.rfind("xitact:", 0) == 0;
+}
+
 inline void refuse_unpaced_live_devices(const std::array<std::string, 2>& devices, bool paced) {
   if (paced) return;
   const std::array<const char*, 2> options = {"--left", "--right"};
   for (std::size_t i = 0; i < devices.size(); ++i) {
     const std::string& spec = devices[i];
-    if (spec.rfind("igtl:", 0) == 0 || spec.rfind("igtl-listen:", 0) == 0 || spec.rfind("xitact:", 0) == 0) {
+    if (is_live_device(spec)) {
       throw InputError("command line", options[i],
                        "'" + spec + "' is a live device: add --realtime, so that the session runs at the pace of the hand "
                                     "(unpaced, the loop would read it as fast as it runs)");
     }
   }
+}
+
+// --end-on-goal yes|no: whether the session ends when the exercise's goal is met (the knot tied and
+// released, the needle handed over). Unset: yes with a live device (a person, who should not have
+// to reach for a key), no otherwise (a scripted run ends as its script does, its results unchanged).
+inline bool parse_end_on_goal(const std::string& text, const std::array<std::string, 2>& devices) {
+  if (text.empty()) return is_live_device(devices[0]) || is_live_device(devices[1]);
+  if (text == "yes") return true;
+  if (text == "no") return false;
+  throw InputError("command line", "--end-on-goal", "must be yes or no, got '" + text + "'");
 }
 
 // The signal that ends the running session, 0 while none has come. A lock-free atomic with a

@@ -14,6 +14,8 @@
 #include <fstream>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include "lapknot/common/error.hpp"
 #include "lapknot/hw/recording.hpp"
 #include "lapknot/training/session.hpp"
@@ -346,4 +348,194 @@ TEST(Session, ASignalEndsTheSessionAtATickBoundaryAndTheRecordingReplaysBitForBi
   EXPECT_FALSE(a.score.complete);
   ASSERT_FALSE(a.score.reasons.empty());
   EXPECT_EQ(a.score.reasons.front(), "ended by the trainee (SIGINT) at 0.300 s: the attempt is incomplete");
+}
+
+// Issue 26.1: a session ends on its own when the exercise's goal is met.
+namespace {
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSessionSanitizerBuild = true;
+#else
+constexpr bool kSessionSanitizerBuild = false;
+#endif
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("lapknot-test-" + std::to_string(::getpid()) + "-" + name)).string();
+}
+
+// A scripted tie's trajectory with its jaws opened 0.3 s after its last keyframe and held open for
+// 1.7 s more: a tie that lets go of the thread, as a trainee does once the knot is down.
+std::string released_trajectory(const std::string& name) {
+  std::ifstream in(kRoot + "/data/trajectories/" + name);
+  nlohmann::json doc = nlohmann::json::parse(in);
+  nlohmann::json last = doc["keyframes"].back();
+  nlohmann::json open = last;
+  open["t"] = last["t"].get<double>() + 0.3;
+  open["jaw"] = 1.0;
+  nlohmann::json held = open;
+  held["t"] = last["t"].get<double>() + 2.0;
+  doc["keyframes"].push_back(open);
+  doc["keyframes"].push_back(held);
+  const std::string path = temp_path("released-" + name);
+  std::ofstream(path) << doc.dump();
+  return path;
+}
+
+// Records a session, replays its recording and checks that the replay ends at the same tick in the
+// same state, reporting the recorded ending. Returns the live run.
+training::SessionResult record_and_replay(training::SessionSpec spec, const std::string& name) {
+  spec.record_path = temp_path(name);
+  training::SessionResult live = training::run_session(spec);
+  const training::RecordingInfo info = training::recording_info(spec.record_path);
+  training::SessionResult replayed = training::run_session(training::replay_spec(spec.record_path));
+  std::filesystem::remove(spec.record_path);
+  EXPECT_TRUE(info.complete);
+  EXPECT_EQ(info.end_reason, live.end_reason);
+  EXPECT_EQ(replayed.end_reason, live.end_reason);
+  EXPECT_EQ(replayed.ended_early, live.ended_early);
+  EXPECT_EQ(replayed.stats.ticks, live.stats.ticks);
+  EXPECT_EQ(replayed.state_hash, live.state_hash);
+  EXPECT_TRUE(info.final_state_hash && *info.final_state_hash == replayed.state_hash);  // `replay` says MATCHES
+  return live;
+}
+}  // namespace
+
+TEST(Goal, AnExercisesGoalIsItsRequiredKnotOrTheHandOffsItsRubricAsks) {
+  const training::SessionGoal square = training::exercise_goal(*fls().find("square-knot"));
+  EXPECT_EQ(square.knot, "square");
+  EXPECT_EQ(square.needle_transfers, 0);
+  const training::SessionGoal handoff = training::exercise_goal(*fls().find("needle-handoff"));
+  EXPECT_EQ(handoff.knot, "");
+  EXPECT_EQ(handoff.needle_transfers, 2);
+  EXPECT_EQ(handoff.needle_holder, 1);  // right.holds_needle_at_end == 1
+  EXPECT_EQ(handoff.describe(), "needle handed over 2 times, held by the right alone for 0.5 s");
+  EXPECT_FALSE(training::exercise_goal(*fls().find("thread-handling")).active());
+}
+
+TEST(Goal, TheKnotGoalWantsTheKnotAndBothHandsOffTheThreadForTheSettleTime) {
+  training::SessionGoal goal;
+  goal.knot = "square";
+  training::GoalWatch watch(goal);
+  const std::array<bool, 2> none{false, false}, left_holds{true, false};
+  watch.observe_knot(1.0, "granny");
+  watch.observe_tick(1.0, none, none);
+  watch.observe_tick(2.0, none, none);
+  EXPECT_FALSE(watch.met());  // a granny, however long released
+  watch.observe_knot(2.0, "square");
+  watch.observe_tick(2.4, none, none);
+  EXPECT_FALSE(watch.met());  // 0.4 s of the square
+  watch.observe_tick(2.45, left_holds, none);  // taken up again: the settle starts over
+  watch.observe_tick(2.6, none, none);
+  watch.observe_tick(3.05, none, none);
+  EXPECT_FALSE(watch.met());
+  watch.observe_tick(3.1, none, none);
+  EXPECT_TRUE(watch.met());
+}
+
+TEST(Goal, TheNeedleGoalCountsHandOffsAndWantsTheRequiredHolderAlone) {
+  training::SessionGoal goal;
+  goal.needle_transfers = 2;
+  goal.needle_holder = 1;
+  training::GoalWatch watch(goal);
+  const std::array<bool, 2> none{false, false}, left{true, false}, both{true, true}, only_right{false, true};
+  watch.observe_tick(0.0, none, only_right);  // the scene's own hold: no hand-off
+  watch.observe_tick(1.0, none, both);        // both: in the middle of one
+  watch.observe_tick(1.1, none, left);
+  EXPECT_EQ(watch.needle_transfers(), 1);
+  watch.observe_tick(5.0, none, left);
+  EXPECT_FALSE(watch.met());  // one hand-off, however long held
+  watch.observe_tick(5.1, none, only_right);
+  EXPECT_EQ(watch.needle_transfers(), 2);
+  watch.observe_tick(5.5, none, only_right);
+  EXPECT_FALSE(watch.met());
+  watch.observe_tick(5.6, none, only_right);
+  EXPECT_TRUE(watch.met());
+}
+
+TEST(Goal, TheHandOffEndsOnceHandedBackAndReplaysBitForBitSayingGoalMet) {
+  const curriculum::Exercise& exercise = *fls().find("needle-handoff");
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/needle-handoff.json";
+  spec.devices = {"scripted:" + kRoot + "/data/trajectories/needle-handoff-expert-left.json",
+                  "scripted:" + kRoot + "/data/trajectories/needle-handoff-expert-right.json"};
+  spec.goal = training::exercise_goal(exercise);
+  training::SessionResult live = record_and_replay(spec, "goal-handoff.lkrec");
+  EXPECT_EQ(live.end_reason, "goal met");
+  EXPECT_EQ(live.stats.stopped_because, "goal met");
+  EXPECT_TRUE(live.ended_early.empty());  // a complete attempt
+  EXPECT_LT(live.stats.ticks, expert_handoff().stats.ticks);  // before the script's own end
+  EXPECT_EQ(live.goal_text, "needle handed over 2 times, held by the right alone for 0.5 s (met at 4.193 s)");
+  const training::Assessment a = training::assess_session(live, exercise);
+  EXPECT_TRUE(a.score.passed) << assess::to_json_text(a.score);
+}
+
+TEST(Goal, AKnotTiedAndLetGoEndsTheSessionAndReplaysBitForBit) {
+  if (kSessionSanitizerBuild) GTEST_SKIP() << "a whole tie: run in the Release build";
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/instrument-tie.json";
+  spec.devices = {"scripted:" + released_trajectory("tie-single-left.json"), "scripted:" + released_trajectory("tie-single-right.json")};
+  spec.goal.knot = "overhand";
+  training::SessionResult live = record_and_replay(spec, "goal-knot.lkrec");
+  for (const char* side : {"left", "right"}) std::filesystem::remove(temp_path(std::string("released-tie-single-") + side + ".json"));
+  EXPECT_EQ(live.end_reason, "goal met");
+  EXPECT_EQ(live.knot.final.type, "overhand");
+  // The jaws open at 6.5 s; the thread is let go within a few ms, and the session ends 0.5 s later
+  // (the script runs to 8.2 s).
+  EXPECT_GT(live.stats.ticks, 7000u - 1000u);
+  EXPECT_LT(live.stats.ticks, 7200u);
+}
+
+TEST(Goal, WithoutAGoalAScriptedSessionRunsAsItsScriptDoes) {
+  const training::SessionResult r = expert_handoff();
+  EXPECT_EQ(r.end_reason, "devices ended");
+  EXPECT_TRUE(r.goal_text.empty());
+}
+
+// Issue 26.1: the end-of-attempt button (a device button; a scripted keyframe's "buttons": 8;
+// OpenIGTLink STRING "end=1", tests/hw/igtl_peer) ends the session at the tick boundary after the
+// sample that has it, as one the trainee ended; the recording replays bit for bit and says so.
+TEST(Session, AnEndButtonEndsTheSessionAsTheTraineesAndReplaysBitForBit) {
+  std::ifstream in(kRoot + "/data/trajectories/thread-handling-expert-right.json");
+  nlohmann::json doc = nlohmann::json::parse(in);
+  nlohmann::json* pressed = nullptr;
+  for (auto& k : doc["keyframes"]) {
+    if (k["t"].get<double>() >= 0.5) {
+      pressed = &k;
+      break;
+    }
+  }
+  ASSERT_NE(pressed, nullptr);
+  (*pressed)["buttons"] = hw::kEndAttemptButton;
+  const double pressed_at = (*pressed)["t"].get<double>();
+  const std::string script = temp_path("end-button-right.json");
+  std::ofstream(script) << doc.dump();
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/thread-handling.json";
+  spec.devices = {"scripted:" + kRoot + "/data/trajectories/thread-handling-expert-left.json", "scripted:" + script};
+  training::SessionResult live = record_and_replay(spec, "end-button.lkrec");
+  std::filesystem::remove(script);
+  EXPECT_EQ(live.end_reason, "end button");
+  // Tick k reads the samples at k * dt: the tick that reads the keyframe's time is the last.
+  const auto ticks = static_cast<std::uint64_t>(std::llround(pressed_at / 1e-3)) + 1;
+  EXPECT_EQ(live.stats.ticks, ticks);
+  char expected[96];
+  std::snprintf(expected, sizeof expected, "ended by the trainee (end button, right) at %.3f s", static_cast<double>(ticks) * 1e-3);
+  EXPECT_EQ(live.ended_early, expected);
+}
+
+// The live window's end key (EndRequest::key, set from the window's thread) ends the session as a
+// signal does, and the recording replays to the same state, saying "key".
+TEST(Session, AnEndKeyFromTheWindowEndsTheSessionAndReplaysBitForBit) {
+  std::atomic<int> request{0};
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/thread-handling.json";
+  spec.devices = {"scripted:" + kRoot + "/data/trajectories/thread-handling-expert-left.json",
+                  "scripted:" + kRoot + "/data/trajectories/thread-handling-expert-right.json"};
+  spec.end_request = &request;
+  spec.on_tick = [&](const engine::RealtimeLoop& loop) {
+    if (loop.tick_count() == 250) request = static_cast<int>(training::EndRequest::key);
+  };
+  training::SessionResult live = record_and_replay(spec, "end-key.lkrec");
+  EXPECT_EQ(live.stats.ticks, 250u);
+  EXPECT_EQ(live.end_reason, "key");
+  EXPECT_EQ(live.ended_early, "ended by the trainee (key) at 0.250 s");
 }

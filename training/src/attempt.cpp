@@ -217,6 +217,7 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   spec.paced = options.paced;
   if (options.max_duration > 0) spec.max_duration = options.max_duration;
   spec.stop_signal = options.stop_signal;
+  if (options.end_on_goal) spec.goal = exercise_goal(exercise);
   spec.on_tick = options.on_tick;
   spec.on_substep = options.on_substep;
   std::unique_ptr<TyingPolicy> policy;

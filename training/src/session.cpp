@@ -13,6 +13,7 @@
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
+#include "lapknot/curriculum/curriculum.hpp"
 #include "lapknot/hw/guidance.hpp"
 #include "lapknot/hw/recording.hpp"
 
@@ -34,6 +35,8 @@ constexpr std::uint32_t kGuidanceEvent = 5, kGuidanceReferenceEvent = 6;
 // A session a signal ended (SessionResult::ended_early): its text, so that a replay, `assess` and
 // `rescore` know the attempt was cut short by the trainee.
 constexpr std::uint32_t kEndedEarlyEvent = 7;
+// Why the session ended (SessionResult::end_reason), so that a replay reports the recorded ending.
+constexpr std::uint32_t kEndReasonEvent = 8;
 // The longest reference read: an hour at the tick rate (a recording that long is 0.7 GB itself).
 constexpr double kMaxReferenceSeconds = 3600;
 
@@ -117,6 +120,46 @@ assess::KnotReport classify_pieces(const physics::ThreadState& state, const std:
   return best;  // unknot when no piece is long enough to hold one
 }
 
+// How a person ends a session (issue 26.1), each seen at a tick boundary: a signal (SIGINT,
+// SIGTERM), the live window (a key, or the window closed), or a device's end button (hw::kEndAttemptButton:
+// a button, a scripted keyframe, OpenIGTLink STRING "end=1"). The button is read from the
+// guarded sample, which a replay reproduces, so a replay ends at the same tick.
+class PersonEnding {
+ public:
+  // Before a tick: true when a signal or the window asks for the end.
+  bool poll(const SessionSpec& spec) {
+    if (spec.stop_signal && signal_ == 0) signal_ = spec.stop_signal->load();
+    if (spec.end_request && request_ == 0) request_ = spec.end_request->load();
+    return ended();
+  }
+  // After a tick: a device's end button.
+  void read_buttons(const engine::RealtimeLoop& loop) {
+    for (int i = 0; i < 2 && button_ < 0; ++i) {
+      if (loop.has_device(i) && (loop.sample(i).buttons & hw::kEndAttemptButton) != 0) button_ = i;
+    }
+  }
+  bool ended() const { return signal_ != 0 || request_ != 0 || button_ >= 0; }
+  // stats.stopped_because: "SIGINT", "key", "window closed", "end button".
+  std::string reason() const {
+    if (signal_ != 0) return signal_name(signal_);
+    if (request_ == static_cast<int>(EndRequest::key)) return "key";
+    if (request_ != 0) return "window closed";
+    return "end button";
+  }
+  // In the trainee's words, for "ended by the trainee (...) at T s".
+  std::string how() const {
+    if (signal_ != 0) return signal_name(signal_);
+    if (request_ == static_cast<int>(EndRequest::key)) return "key";
+    if (request_ != 0) return "window closed";
+    return button_ == 0 ? "end button, left" : "end button, right";
+  }
+
+ private:
+  int signal_ = 0;
+  int request_ = 0;
+  int button_ = -1;
+};
+
 // The crossing tracker beside the classifier (issue 23): stepped every tick on the whole thread
 // with the simulator's contact pairs and the nodes against the pad, checked against the
 // classifier at each frame (the classifier wins). Its throws are the ones scored (where the
@@ -196,6 +239,7 @@ RecordingInfo recording_info(const std::string& recording_path) {
     if (e.code == kStateHashEvent) info.final_state_hash = parse_state_hash(e.text, recording_path);
     if (e.code == kInstrumentModelEvent) info.coupled_instruments = e.text == "coupled";
     if (e.code == kEndedEarlyEvent) info.ended_early = e.text;
+    if (e.code == kEndReasonEvent) info.end_reason = e.text;
     if (e.code == kGuidanceEvent) info.guidance.gains = parse_guidance_text(e.text, recording_path);
     if (e.code == kGuidanceReferenceEvent && e.instrument < info.guidance.reference.size()) {
       info.guidance.reference[e.instrument] = e.text;
@@ -226,6 +270,7 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
   spec.loop.couple_instruments = info.coupled_instruments;
   spec.guidance = info.guidance;
   spec.recorded_end = info.ended_early;
+  spec.recorded_end_reason = info.end_reason;
   for (std::size_t i = 0; i < info.instrument_names.size() && i < spec.devices.size(); ++i) {
     if (info.instrument_names[i] != "none") spec.devices[i] = "replay:" + recording_path + "#" + info.instrument_names[i];
   }
@@ -235,6 +280,65 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
   // end in another state.
   if (info.recorded_seconds) spec.max_duration = std::min(spec.max_duration, *info.recorded_seconds);
   return spec;
+}
+
+std::string SessionGoal::describe() const {
+  char text[160];
+  std::string what;
+  if (!knot.empty()) what = knot + " knot tied, both instruments off the thread";
+  if (needle_transfers > 0) {
+    std::snprintf(text, sizeof text, "needle handed over %d time%s, held by %s alone", needle_transfers,
+                  needle_transfers == 1 ? "" : "s", needle_holder == 0 ? "the left" : needle_holder == 1 ? "the right" : "one instrument");
+    what += (what.empty() ? "" : "; ") + std::string(text);
+  }
+  std::snprintf(text, sizeof text, " for %.1f s", settle_s);
+  return what + text;
+}
+
+SessionGoal exercise_goal(const curriculum::Exercise& exercise) {
+  SessionGoal goal;
+  goal.knot = exercise.required_knot;
+  for (const assess::Criterion& c : exercise.rubric.criteria) {
+    const bool at_least = c.op == assess::CompareOp::greater_equal || c.op == assess::CompareOp::equal;
+    if (c.metric == "needle.transfers" && at_least) goal.needle_transfers = static_cast<int>(std::ceil(c.threshold));
+    if (c.metric == "needle.transfers" && c.op == assess::CompareOp::greater) goal.needle_transfers = static_cast<int>(std::floor(c.threshold)) + 1;
+    if ((c.metric == "left.holds_needle_at_end" || c.metric == "right.holds_needle_at_end") && c.op == assess::CompareOp::equal &&
+        c.threshold == 1) {
+      goal.needle_holder = c.metric[0] == 'l' ? 0 : 1;
+    }
+  }
+  // A holder alone is no goal: the needle starts in a jaw.
+  if (goal.needle_transfers <= 0) goal.needle_holder = -1;
+  return goal;
+}
+
+void GoalWatch::observe_tick(double t, const std::array<bool, 2>& holds_thread, const std::array<bool, 2>& holds_needle) {
+  if (met_) return;
+  const bool free = !holds_thread[0] && !holds_thread[1];
+  if (!free) free_since_ = -1;
+  else if (free_since_ < 0) free_since_ = t;
+  // A hand-off: the needle held by one instrument alone after the other held it alone (held by
+  // both in between, as a hand-off is made, or dropped and picked up by the other).
+  const int alone = holds_needle[0] == holds_needle[1] ? -1 : (holds_needle[0] ? 0 : 1);
+  if (alone < 0) {
+    held_alone_since_ = -1;
+  } else {
+    if (holder_ >= 0 && alone != holder_) ++transfers_;
+    if (alone != holder_ || held_alone_since_ < 0) held_alone_since_ = t;
+    holder_ = alone;
+  }
+  bool knot_done = true, needle_done = true;
+  if (!goal_.knot.empty()) knot_done = free_since_ >= 0 && knot_since_ >= 0 && t - std::max(free_since_, knot_since_) >= goal_.settle_s;
+  if (goal_.needle_transfers > 0) {
+    needle_done = transfers_ >= goal_.needle_transfers && held_alone_since_ >= 0 &&
+                  (goal_.needle_holder < 0 || holder_ == goal_.needle_holder) && t - held_alone_since_ >= goal_.settle_s;
+  }
+  met_ = goal_.active() && knot_done && needle_done;
+}
+
+void GoalWatch::observe_knot(double t, const std::string& type) {
+  if (type != goal_.knot || type.empty()) knot_since_ = -1;
+  else if (knot_since_ < 0) knot_since_ = t;
 }
 
 SessionResult run_session(const SessionSpec& spec) {
@@ -280,7 +384,6 @@ SessionResult run_session(const SessionSpec& spec) {
     }
   }
   engine::RealtimeLoop loop(scene, engine::scene_mounts(scene), devices, loop_options);
-  if (spec.snapshots) loop.attach_snapshots(spec.snapshots);
   if (spec.on_substep) loop.set_substep_observer(spec.on_substep);
 
   std::unique_ptr<hw::RecordingWriter> recorder;
@@ -316,13 +419,30 @@ SessionResult run_session(const SessionSpec& spec) {
   assess::AttemptTrace& trace = result.trace;
   trace.thread_breaking_load = scene.model.breaking_load;
   const auto start = std::chrono::steady_clock::now();
-  int ended_by_signal = 0;  // checked at each tick boundary, never within a tick
+  // The snapshots for a viewer are the session's (not the loop's own publishing), so that they carry
+  // the HUD's fields: the throws so far and what the caller adds (on_snapshot). Read-only.
+  engine::Snapshot live;  // reused: its vectors keep their capacity
+  const auto hud_snapshot = [&](engine::Snapshot& s) {
+    loop.fill_snapshot(s);
+    s.exercise = spec.exercise;
+    s.knot_summary = tracker.summary();
+    // The HUD's current throw, from the crossing tracker (issue 23.5).
+    if (const std::string now = tracked.sequence.current_text(); !now.empty()) s.knot_summary += "; now " + now;
+    if (spec.on_snapshot) spec.on_snapshot(s, loop, tracker.throws().size());
+  };
+  const auto snapshot_every = static_cast<std::uint64_t>(std::max(1, spec.loop.snapshot_every));
+  PersonEnding person;  // checked at each tick boundary, never within a tick
+  GoalWatch goal(spec.goal);
   while (loop.tick_count() < max_ticks && !(spec.stop && spec.stop->load())) {
-    if (spec.stop_signal) ended_by_signal = spec.stop_signal->load();
-    if (ended_by_signal != 0) break;
+    if (person.poll(spec)) break;
     const bool more = loop.tick();
     tracked.step(loop);
     if (spec.on_tick) spec.on_tick(loop);
+    if (spec.end_on_button) person.read_buttons(loop);
+    if (spec.snapshots && (loop.tick_count() - 1) % snapshot_every == 0) {
+      hud_snapshot(live);
+      spec.snapshots->publish(live);
+    }
     const double t = loop.time();
     for (int i = 0; i < 2; ++i) {
       if (!loop.has_device(i)) continue;
@@ -353,34 +473,41 @@ SessionResult run_session(const SessionSpec& spec) {
       if (loop.state().parted.empty()) {
         tracker.add_frame(t, f.points, contact_pairs(loop.simulator()));
         tracked.check(t, tracker.last_frame());
+        goal.observe_knot(t, tracker.last_frame().type);
+      } else {
+        goal.observe_knot(t, "");
       }
       result.frames.push_back(std::move(f));
       if (spec.keep_snapshots) {
         engine::Snapshot s;
-        loop.fill_snapshot(s);
-        s.exercise = spec.exercise;
-        s.knot_summary = tracker.summary();
-        // The HUD's current throw, from the crossing tracker (issue 23.5).
-        if (const std::string now = tracked.sequence.current_text(); !now.empty()) s.knot_summary += "; now " + now;
+        hud_snapshot(s);
         result.snapshots.push_back(std::move(s));
       }
+    }
+    if (spec.goal.active()) {
+      goal.observe_tick(t, {loop.held_node(0) >= 0, loop.held_node(1) >= 0}, {loop.holds_needle(0), loop.holds_needle(1)});
     }
     if (spec.paced) {
       std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                 std::chrono::duration<double>(t)));
     }
-    if (!more) break;
+    if (!more || goal.met() || person.ended()) break;
   }
   // However the session ended, the hands are left with no force on them (the fault ramp, off the
   // recording: a replay is unchanged by it).
   loop.ramp_force_down(spec.paced);
-  if (ended_by_signal != 0) {
-    char text[96];
-    std::snprintf(text, sizeof text, "ended by the trainee (%s) at %.3f s", signal_name(ended_by_signal).c_str(), loop.time());
+  if (person.ended()) {
+    char text[128];
+    std::snprintf(text, sizeof text, "ended by the trainee (%s) at %.3f s", person.how().c_str(), loop.time());
     result.ended_early = text;
     loop.add_event(hw::EventKind::custom, -1, kEndedEarlyEvent, text);
   } else {
     result.ended_early = spec.recorded_end;
+  }
+  if (goal.met()) {
+    char at[48];
+    std::snprintf(at, sizeof at, " (met at %.3f s)", loop.time());
+    result.goal_text = spec.goal.describe() + at;
   }
   result.final_state = loop.state();
   result.state_hash = loop.state_hash();
@@ -389,13 +516,17 @@ SessionResult run_session(const SessionSpec& spec) {
     std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(result.state_hash));
     loop.add_event(hw::EventKind::custom, -1, kStateHashEvent, hex);
   }
+  // Why it ended, recorded so that a replay (which ends at the recorded tick count) can say.
+  std::string stopped = loop.stats().stopped_because;  // the loop's own: "devices ended", "fault limit", ...
+  if (person.ended()) stopped = person.reason();
+  if (goal.met()) stopped = "goal met";
+  if (stopped.empty()) stopped = loop.tick_count() >= max_ticks ? "duration" : "ended";
+  result.end_reason = spec.recorded_end_reason.empty() ? stopped : spec.recorded_end_reason;
+  loop.add_event(hw::EventKind::custom, -1, kEndReasonEvent, result.end_reason);
   if (recorder) recorder->close();
   loop.finish(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   result.stats = loop.stats();
-  if (ended_by_signal != 0) result.stats.stopped_because = signal_name(ended_by_signal);
-  if (result.stats.stopped_because.empty()) {
-    result.stats.stopped_because = loop.tick_count() >= max_ticks ? "duration" : "ended";
-  }
+  result.stats.stopped_because = stopped;
   result.events = loop.events();
   result.tick = spec.loop.tick;
   result.guided = spec.guidance.active();

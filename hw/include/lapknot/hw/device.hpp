@@ -29,6 +29,12 @@ struct DeviceSample {
   std::uint32_t buttons = 0;                         // bit i = button i pressed
 };
 
+// Buttons with a meaning to the session (docs/devices.md, "Buttons"): the grip button closes the
+// jaw of a device that has none (OpenIGTLink); the end-of-attempt button ends the session as the
+// trainee's (as Ctrl-C does).
+inline constexpr std::uint32_t kGripButton = 1u << 0;
+inline constexpr std::uint32_t kEndAttemptButton = 1u << 3;
+
 // Tip position in D (the pivot is D's origin) and in a frame where the pivot sits at p_pivot.
 Eigen::Vector3d tip_position_D(const DeviceSample& sample);
 Eigen::Vector3d tip_position(const DeviceSample& sample, const Eigen::Vector3d& p_pivot);

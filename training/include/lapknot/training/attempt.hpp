@@ -69,6 +69,7 @@ struct TrainOptions {
   // A session a signal ended is not stored and its recording is removed (else it is stored as an
   // incomplete attempt).
   bool discard_if_ended_early = false;
+  bool end_on_goal = false;                   // the session ends when the exercise's goal is met (SessionSpec::goal)
   // Passed on to the session (SessionSpec): e.g. a test checking every physics step of the attempt.
   std::function<void(const engine::RealtimeLoop&)> on_tick;
   std::function<void(const physics::ThreadState&)> on_substep;

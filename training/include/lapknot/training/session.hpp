@@ -7,6 +7,7 @@
 // recorded attempt can be rebuilt at any time and re-scored under a new rubric.
 #include <array>
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -17,6 +18,10 @@
 #include "lapknot/assess/knot_throws.hpp"
 #include "lapknot/assess/trace.hpp"
 #include "lapknot/engine/realtime.hpp"
+
+namespace lapknot::curriculum {
+struct Exercise;
+}
 
 namespace lapknot::training {
 
@@ -29,6 +34,50 @@ struct GuidanceSpec {
   bool active() const { return !reference[0].empty() || !reference[1].empty(); }
 };
 
+// When an exercise's goal is met the session ends by itself (issue 26.1): the required knot tied
+// (the classifier's reading of the thread at a knot-tracker frame, as the attempt is scored) with
+// both instruments off the thread, or the needle handed over the required number of times and held
+// by the required instrument alone; either held for settle_s, so that a knot still being dressed
+// or a needle caught for a moment by both jaws does not end the attempt.
+struct SessionGoal {
+  std::string knot;          // the required knot type ("square"); "" = no knot asked
+  int needle_transfers = 0;  // hand-offs of the needle between the instruments (0: none asked)
+  int needle_holder = -1;    // the instrument that must hold it at the end (-1: either)
+  double settle_s = 0.5;     // s the goal must hold before the session ends
+  bool active() const { return !knot.empty() || needle_transfers > 0; }
+  std::string describe() const;  // "square knot tied, both instruments off the thread for 0.5 s"
+};
+// The goal of an exercise: its required knot, or the needle hand-offs and the holder its rubric asks
+// (criteria on needle.transfers and left/right.holds_needle_at_end); none when it asks neither.
+SessionGoal exercise_goal(const curriculum::Exercise& exercise);
+
+// Watches a session for its goal, a tick at a time (GL-free and physics-free, so testable alone).
+class GoalWatch {
+ public:
+  explicit GoalWatch(SessionGoal goal) : goal_(std::move(goal)) {}
+  // Every tick: which instruments hold the thread and which the needle.
+  void observe_tick(double t, const std::array<bool, 2>& holds_thread, const std::array<bool, 2>& holds_needle);
+  // Every knot-tracker frame: the classifier's knot type of the thread ("" when unread: parted).
+  void observe_knot(double t, const std::string& type);
+  bool met() const { return met_; }
+  int needle_transfers() const { return transfers_; }
+  const SessionGoal& goal() const { return goal_; }
+
+ private:
+  SessionGoal goal_;
+  bool met_ = false;
+  double free_since_ = -1;   // both off the thread since (-1: not now)
+  double knot_since_ = -1;   // the required knot read since (-1: not now)
+  int holder_ = -1;          // the instrument last holding the needle alone
+  double held_alone_since_ = -1;
+  int transfers_ = 0;
+};
+
+// Why a person ended the session, set from another thread (the live window's): the session ends at
+// the next tick boundary as one the trainee ended, as on a signal.
+enum class EndRequest : int { none = 0, key = 1, window_closed = 2 };
+
+
 struct SessionSpec {
   std::string scene_path;
   std::array<std::string, 2> devices;  // "scripted:PATH", "replay:PATH#left", ... ("" = none)
@@ -39,15 +88,30 @@ struct SessionSpec {
   double max_duration = 600;           // s (the FLS cutoff)
   double frame_interval = 0.01;        // s between knot-tracker frames (100 Hz)
   engine::LoopOptions loop;
-  engine::SnapshotBuffer* snapshots = nullptr;  // for a live viewer
+  engine::SnapshotBuffer* snapshots = nullptr;  // for a live viewer (every loop.snapshot_every ticks)
   bool keep_snapshots = false;                  // a Snapshot per frame in the result (replay view)
   std::string exercise;                         // shown on the heads-up display
+  // Called on the session's thread on each snapshot it publishes to `snapshots` or keeps, after its
+  // own HUD fields (exercise, the throws so far and the one forming): the caller's (the step after
+  // throws_formed throws, the target, the force limit, the last event's message; LiveHud).
+  std::function<void(engine::Snapshot&, const engine::RealtimeLoop&, std::size_t throws_formed)> on_snapshot;
   const std::atomic<bool>* stop = nullptr;      // set from another thread to end the session
   // Set to a signal's number (SIGINT, SIGTERM) by the program's handler: the session ends at the
   // next tick boundary as one the trainee ended (SessionResult::ended_early, kept in the recording).
   const std::atomic<int>* stop_signal = nullptr;
-  // A replay: how the recorded session was ended early ("" if it was not), from its recording.
+  const std::atomic<int>* end_request = nullptr;  // an EndRequest, from the live window
+  // The exercise's goal: met, the session ends ("goal met"). None by default: a scripted run ends
+  // as its script does, so its results and hashes are unchanged (run/train turn it on for live
+  // devices, and with --end-on-goal yes).
+  SessionGoal goal;
+  // A device's end-of-attempt button (hw::kEndAttemptButton: a device button, a scripted
+  // keyframe's "buttons", OpenIGTLink STRING "end=1") ends the session as the trainee's. On by default; a replay
+  // ends where its recording does either way.
+  bool end_on_button = true;
+  // A replay: how the recorded session was ended early ("" if it was not), and why it ended
+  // ("goal met", "duration", ...; "" in recordings made before it was recorded), from its recording.
   std::string recorded_end;
+  std::string recorded_end_reason;
   // Called after every tick (e.g. a test checking each physics step); the loop is read-only.
   std::function<void(const engine::RealtimeLoop&)> on_tick;
   // Called after every accepted physics sub-step (a tick may take many: the simulator's adaptive
@@ -91,6 +155,11 @@ struct SessionResult {
   // "ended by the trainee (SIGINT) at 3.214 s" when a signal ended the session (or, replayed, the
   // recorded session); "" when it ran to its own end (duration, the streams' end, the fault limit).
   std::string ended_early;
+  // Why the session ended: "goal met", "duration", "devices ended", "fault limit", "recording
+  // failed", "SIGINT", "SIGTERM", "key", "window closed", "end button"; a replay reports the
+  // recorded session's (its own ending is the recorded tick count).
+  std::string end_reason;
+  std::string goal_text;  // when the goal was met: SessionGoal::describe() and when
 };
 
 // Throws InputError for a bad scene, device spec or recording.
@@ -106,6 +175,7 @@ struct RecordingInfo {
   bool coupled_instruments = false;  // the session ran the coupled instrument model (replayed with it)
   GuidanceSpec guidance;             // the guidance the session ran with (replayed with it)
   std::string ended_early;           // SessionResult::ended_early of the recorded session
+  std::string end_reason;            // SessionResult::end_reason of the recorded session ("": older)
   // Complete: the file ends with the end record the writer adds at close. Without it the attempt
   // was cut short (crash, power cut, a copy stopped early): replayable up to valid_bytes, never
   // to be scored as if whole.
