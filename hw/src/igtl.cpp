@@ -201,8 +201,10 @@ bool set_non_blocking(int fd) {
   return flags >= 0 && fcntl(fd, F_SETFL, flags | O_NONBLOCK) == 0;
 }
 
-// Parses "jaw=0.42;buttons=3" into the sample; unknown keys and bad numbers are ignored.
-void apply_string_message(std::string_view text, DeviceSample& sample) {
+// Parses "jaw=0.42;buttons=3;end=1" into the sample; unknown keys and bad numbers are ignored.
+// Returns true when it held a jaw opening.
+bool apply_string_message(std::string_view text, DeviceSample& sample) {
+  bool jaw_given = false;
   while (!text.empty()) {
     const auto end = text.find(';');
     const std::string_view item = text.substr(0, end);
@@ -212,16 +214,23 @@ void apply_string_message(std::string_view text, DeviceSample& sample) {
       if (key == "jaw") {
         double jaw = 0.0;
         const auto [p, error] = std::from_chars(value.data(), value.data() + value.size(), jaw);
-        if (error == std::errc() && std::isfinite(jaw)) sample.jaw_opening = std::clamp(jaw, 0.0, 1.0);
+        if (error == std::errc() && std::isfinite(jaw)) {
+          sample.jaw_opening = std::clamp(jaw, 0.0, 1.0);
+          jaw_given = true;
+        }
       } else if (key == "buttons") {
         std::uint32_t buttons = 0;
         const auto [p, error] = std::from_chars(value.data(), value.data() + value.size(), buttons);
         if (error == std::errc()) sample.buttons = buttons;
+      } else if (key == "end") {
+        // The end-of-attempt button, latched (a person asks once; the session ends at the next tick).
+        if (value == "1") sample.buttons |= kEndAttemptButton;
       }
     }
     if (end == std::string_view::npos) break;
     text.remove_prefix(end + 1);
   }
+  return jaw_given;
 }
 
 // Strips a protocol v3 body (header version 2) to its content: extended header (its size first),
@@ -464,12 +473,16 @@ void IgtlDevice::decode_other(std::string_view type, const unsigned char* header
   if (!crc_ok(header, body, body_size) || !content_of(header, body, body_size)) return;
   if (type == "STRING" && body_size >= 4) {
     const std::size_t length = std::min<std::size_t>(igtl::get_be(body + 2, 2), body_size - 4);
-    apply_string_message({reinterpret_cast<const char*>(body + 4), length}, current_);
+    jaw_from_peer_ = apply_string_message({reinterpret_cast<const char*>(body + 4), length}, current_) || jaw_from_peer_;
+    // A pure tracker has no jaw: until the peer sends one, the grip button (button 0) holds it
+    // closed while pressed and open when released (docs/devices.md, "Jaw and buttons").
+    if (!jaw_from_peer_) current_.jaw_opening = (current_.buttons & kGripButton) != 0 ? 0.0 : 1.0;
     new_sample_ = new_sample_ || have_transform_;
   } else if (type == "SENSOR" && body_size >= 18 && body[0] >= 1) {
     const double jaw = std::bit_cast<double>(igtl::get_be(body + 10, 8));
     if (std::isfinite(jaw)) {
       current_.jaw_opening = std::clamp(jaw, 0.0, 1.0);
+      jaw_from_peer_ = true;
       new_sample_ = new_sample_ || have_transform_;
     }
   } else if (type == "STATUS" && body_size >= 30) {

@@ -22,6 +22,7 @@ constexpr std::pair<int, Key> kKeyMap[] = {
     {GLFW_KEY_SPACE, Key::Space}, {GLFW_KEY_LEFT, Key::Left},   {GLFW_KEY_RIGHT, Key::Right},
     {GLFW_KEY_UP, Key::Up},       {GLFW_KEY_DOWN, Key::Down},   {GLFW_KEY_HOME, Key::Home},
     {GLFW_KEY_END, Key::End},     {GLFW_KEY_TAB, Key::Tab},     {GLFW_KEY_ESCAPE, Key::Escape},
+    {GLFW_KEY_ENTER, Key::Enter},
 };
 
 void on_scroll(GLFWwindow* window, double, double y_offset) {
@@ -87,7 +88,8 @@ MouseState ViewerWindow::take_mouse() {
   return taken;
 }
 
-bool ViewerWindow::should_close() const { return glfwWindowShouldClose(handle_->window) || keys_[Key::Escape]; }
+bool ViewerWindow::should_close() const { return close_requested() || keys_[Key::Escape]; }
+bool ViewerWindow::close_requested() const { return glfwWindowShouldClose(handle_->window); }
 void ViewerWindow::request_close() { glfwSetWindowShouldClose(handle_->window, GLFW_TRUE); }
 
 int ViewerWindow::framebuffer_width() const {
@@ -141,7 +143,7 @@ ViewStats live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, Camera
   engine::Snapshot snapshot;  // reused: its vectors keep their capacity across frames
   const auto start = Clock::now();
   auto previous = start;
-  while (!window.should_close() && (!keep_going || keep_going())) {
+  while (!window.should_close() && !end_key_pressed(window.keys()) && (!keep_going || keep_going())) {
     window.poll();
     const auto now = Clock::now();
     const double dt = seconds_between(previous, now);
@@ -160,6 +162,8 @@ ViewStats live_view(engine::SnapshotBuffer& buffer, ViewerWindow& window, Camera
     ++stats.frames_drawn;
   }
   stats.seconds = seconds_between(start, Clock::now());
+  stats.end_key = end_key_pressed(window.keys());
+  stats.window_closed = window.close_requested();
   return stats;
 }
 

@@ -14,6 +14,7 @@
 #include <igtlSensorMessage.h>
 #include <igtlServerSocket.h>
 #include <igtlStatusMessage.h>
+#include <igtlStringMessage.h>
 #include <igtlTrackingDataMessage.h>
 #include <igtlTransformMessage.h>
 #include <igtlUnit.h>
@@ -260,6 +261,35 @@ TEST_F(IgtlPeer, JawFromSensorAndStatusTextAsAMessage) {
   ASSERT_EQ(read_until(1, sample), ReadStatus::ok);
   ASSERT_TRUE(devices_[1]->take_message(text));
   EXPECT_EQ(text, "igtl: STATUS from 'Right': OK");
+}
+
+// Issue 26.1/26.2: a pure tracker's pedal or switch, through the library's STRING: until a jaw
+// opening comes, the grip button is the jaw (pressed closed, released open); "end=1" sets the
+// end-of-attempt button, which ends the session (tests/training: Session.AnEndButton...).
+TEST_F(IgtlPeer, TheGripButtonIsTheJawAndEndOneIsTheEndButtonOverTheLibrarysString) {
+  send_transform("Left", pose_of(0.2, 0.1, 0.0, 0.12));
+  auto text = ::igtl::StringMessage::New();
+  text->SetDeviceName("Left");
+  DeviceSample sample;
+  sample.jaw_opening = 0.5;
+  const auto send_and_read = [&](const char* content, auto done) {
+    text->SetString(content);
+    pack_and_send<::igtl::StringMessage>(peers_[0], text);
+    const double deadline = now_s() + kTimeout;
+    while (!done() && now_s() < deadline) devices_[0]->read(now_s(), sample);
+  };
+  send_and_read("buttons=1", [&] { return sample.buttons == 1u; });
+  EXPECT_EQ(sample.buttons, kGripButton);
+  EXPECT_EQ(sample.jaw_opening, 0.0) << "pressed: closed";
+  send_and_read("buttons=0", [&] { return sample.buttons == 0u; });
+  EXPECT_EQ(sample.jaw_opening, 1.0) << "released: open";
+  send_and_read("end=1", [&] { return (sample.buttons & kEndAttemptButton) != 0; });
+  EXPECT_EQ(sample.buttons, kEndAttemptButton);
+  // A jaw opening from the peer rules from then on: the button is only a button.
+  send_and_read("jaw=0.25;buttons=1", [&] { return sample.jaw_opening == 0.25; });
+  EXPECT_EQ(sample.jaw_opening, 0.25);
+  send_and_read("buttons=0", [&] { return sample.buttons == 0u; });
+  EXPECT_EQ(sample.jaw_opening, 0.25);
 }
 
 // Each device's write() is a SENSOR the library parses: device name "<tool>-force", three values,

@@ -19,8 +19,11 @@
 //              the element named NAME, or the first element of a message whose device name is
 //              NAME (or of any, when no name is chosen). A type-3 (tip only) element is a POSITION
 //              without quaternion.
-//   STRING     (encoding u16, length u16, bytes) with text "jaw=0.42;buttons=3" (either key may be
-//              missing): the jaw opening and buttons of the same device name (lapknot's convention).
+//   STRING     (encoding u16, length u16, bytes) with text "jaw=0.42;buttons=3;end=1" (any key may
+//              be missing): the jaw opening, the buttons and the end-of-attempt button
+//              (kEndAttemptButton, latched) of the same device name (lapknot's convention). Until a
+//              jaw opening comes (STRING or SENSOR), the grip button (kGripButton) is the jaw:
+//              pressed closed (0), released open (1).
 //   SENSOR     (count u8, status u8, unit u64, count float64) from the tool's name: the first value
 //              is the jaw opening, 0 closed .. 1 open, clamped.
 //   STATUS     code u16 (1 = OK), subcode i64, error name char[20], message: any code other than
@@ -222,6 +225,7 @@ class IgtlDevice final : public InstrumentDevice {
   DeviceSample current_;
   bool have_transform_ = false;
   bool new_sample_ = false;
+  bool jaw_from_peer_ = false;  // a SENSOR or STRING jaw= has come: it rules the jaw, not the grip button
   bool crc_error_this_read_ = false;
   bool status_fault_ = false;
   std::array<char, 128> status_message_{};

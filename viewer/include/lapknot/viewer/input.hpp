@@ -24,6 +24,7 @@ enum class Key : int {
   I, J, K, L, U, O, N, M, B,
   R, F,  // the scope's angled view (ScopeControls)
   Space, Left, Right, Up, Down, Home, End, Tab, Escape,
+  Enter,  // with Escape: ends a live session (end_key_pressed)
   Count
 };
 
@@ -32,6 +33,10 @@ struct KeyStates {
   bool operator[](Key key) const { return down[std::size_t(key)]; }
   void set(Key key, bool pressed) { down[std::size_t(key)] = pressed; }
 };
+
+// The keys that end a live session as Ctrl-C does (and leave the score at its end): Escape or Enter.
+inline bool end_key_pressed(const KeyStates& keys) { return keys[Key::Escape] || keys[Key::Enter]; }
+inline constexpr const char* kEndKeyHint = "Esc or Enter: end the attempt";
 
 struct MouseState {
   double dx_px = 0, dy_px = 0;  // motion since the previous update

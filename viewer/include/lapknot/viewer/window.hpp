@@ -33,7 +33,8 @@ class ViewerWindow {
 
   // Processes window events and refreshes keys() and the mouse deltas.
   void poll();
-  bool should_close() const;
+  bool should_close() const;     // closed, or Escape held
+  bool close_requested() const;  // the window's close button (or request_close())
   void request_close();
   const KeyStates& keys() const { return keys_; }
   // Mouse motion and wheel since the previous call.
@@ -60,11 +61,13 @@ struct ViewStats {
   long frames_drawn = 0;
   long fresh_snapshots = 0;  // frames for which the buffer held a newer snapshot
   double seconds = 0;
+  bool end_key = false;        // the live view ended on an end key (end_key_pressed: Escape, Enter)
+  bool window_closed = false;  // ... or because the window was closed
   double frames_per_second() const { return seconds > 0 ? frames_drawn / seconds : 0; }
 };
 
-// Draws the newest snapshot of `buffer` until the window closes, Escape is pressed or
-// keep_going() returns false. With `input`, the keys drive it every frame (the caller reads its
+// Draws the newest snapshot of `buffer` until the window closes, an end key (Escape, Enter) is
+// pressed or keep_going() returns false (ViewStats says which). With `input`, the keys drive it every frame (the caller reads its
 // samples from another thread only through its own synchronisation; the lead wires this).
 // after_input (optional) runs right after the input's update each frame: the place to hand its
 // samples to the loop's thread under the caller's lock.
