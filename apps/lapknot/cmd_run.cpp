@@ -4,6 +4,9 @@
 
 #include "command.hpp"
 #include "session_cli.hpp"
+#include "training_cli.hpp"
+#include "pictures.hpp"
+#include "lapknot/training/attempt.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/training/session.hpp"
 #include "lapknot/training/tying.hpp"
@@ -13,6 +16,8 @@
 #include "lapknot/viewer/window.hpp"
 
 #include <atomic>
+#include <chrono>
+#include <optional>
 #include <mutex>
 #include <thread>
 
@@ -38,6 +43,7 @@ void print_session(const training::SessionResult& r) {
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(r.state_hash));
   std::cout << "\nfinal state hash " << hex << "\n";
   if (!r.ended_early.empty()) std::cout << "the session was " << r.ended_early << "\n";
+  std::cout << "session ended: " << r.end_reason << (r.goal_text.empty() ? "" : ": ") << r.goal_text << "\n";
 }
 
 void print_policy(const training::TyingPolicy& policy, const training::SessionResult& r) {
@@ -57,6 +63,12 @@ void write_frames(const training::SessionResult& r, const std::string& out) {
   std::ofstream file(out);
   if (!file) throw InputError(out, "", "cannot write the result file");
   file << engine::to_json(run, r.scene).dump() << "\n";
+}
+
+// The attempt's score under --exercise, with its reasons.
+void print_score(const assess::ScoreResult& score) {
+  std::printf("score %.1f / 100, %s\n", score.score, score.passed ? "PASSED" : "not passed");
+  for (const auto& reason : score.reasons) std::printf("  - %s\n", reason.c_str());
 }
 
 // The keyboard and mouse as instruments (lapknot run --view without devices): the window thread
@@ -87,14 +99,44 @@ class KeyboardDevice final : public hw::InstrumentDevice {
   hw::DeviceLimits limits_;
 };
 
-// The session in a worker thread, paced to the wall clock, while this thread draws its snapshots.
-// Without devices the keyboard and mouse drive both instruments (keys in docs/viewer.md).
-training::SessionResult run_with_view(training::SessionSpec spec) {
+// After a live session under an exercise: its end (score, reasons, why it ended) until the trainee
+// leaves with an end key or closes the window. An end key still held from ending the session must
+// be let go first, so the score is not skipped.
+void show_until_left(viewer::ViewerWindow& window, viewer::ScopeControls& scope, const engine::Snapshot& shown) {
+  bool armed = false;
+  auto previous = std::chrono::steady_clock::now();
+  while (!window.close_requested()) {
+    window.poll();
+    const bool pressed = viewer::end_key_pressed(window.keys());
+    if (armed && pressed) break;
+    armed = armed || !pressed;
+    const auto now = std::chrono::steady_clock::now();
+    scope.update(window.keys(), window.take_mouse(), std::chrono::duration<double>(now - previous).count(), false);
+    previous = now;
+    window.draw(shown, scope.camera());
+    window.present();
+  }
+}
+
+struct ViewedSession {
+  training::SessionResult session;
+  std::optional<assess::ScoreResult> score;  // under --exercise
+};
+
+// The session in a worker thread, paced to the wall clock, while this thread draws its snapshots
+// with the live HUD (LiveHud: the exercise, its step, time against the target, force bars with the
+// limit, the throws so far; at the end the score and its reasons). An end key (Escape, Enter) or
+// closing the window ends the session as the trainee's. Without devices the keyboard and mouse
+// drive both instruments (keys in docs/viewer.md).
+ViewedSession run_with_view(training::SessionSpec spec, const curriculum::Exercise* exercise) {
   engine::SnapshotBuffer buffer;
-  std::atomic<bool> done{false}, stop{false};
+  std::atomic<bool> done{false};
+  std::atomic<int> end_request{0};
   spec.snapshots = &buffer;
   spec.paced = true;
-  spec.stop = &stop;
+  spec.end_request = &end_request;
+  const engine::Scene scene = engine::load_scene(spec.scene_path);
+  spec.on_snapshot = LiveHud(trainee_hud(exercise, &scene));
   std::unique_ptr<viewer::ViewerWindow> window;
   try {
     window = std::make_unique<viewer::ViewerWindow>();
@@ -110,27 +152,33 @@ training::SessionResult run_with_view(training::SessionSpec spec) {
     for (int i = 0; i < 2; ++i) keyboard_devices.push_back(std::make_unique<KeyboardDevice>(handoff, i));
     spec.device_objects = {keyboard_devices[0].get(), keyboard_devices[1].get()};
   }
-  training::SessionResult result;
+  ViewedSession out;
   std::exception_ptr failure;
   std::thread worker([&] {
     try {
-      result = training::run_session(spec);
+      out.session = training::run_session(spec);
     } catch (...) {
       failure = std::current_exception();
     }
     done = true;
   });
   viewer::ScopeControls scope;  // placed behind the instrument ports by the first snapshot
-  viewer::run_live_view(buffer, *window, scope, keyboard ? &input : nullptr,
-                        [&] { return !done.load(); },
-                        [&] {
-                          std::lock_guard<std::mutex> guard(handoff.lock);
-                          for (int i = 0; i < 2; ++i) handoff.samples[i] = input.sample(i);
-                        });
-  stop = true;  // the window was closed: end the session too
+  const viewer::ViewStats view = viewer::run_live_view(buffer, *window, scope, keyboard ? &input : nullptr,
+                                                       [&] { return !done.load(); },
+                                                       [&] {
+                                                         std::lock_guard<std::mutex> guard(handoff.lock);
+                                                         for (int i = 0; i < 2; ++i) handoff.samples[i] = input.sample(i);
+                                                       });
+  if (!done) end_request = static_cast<int>(view.end_key ? training::EndRequest::key : training::EndRequest::window_closed);
   worker.join();
   if (failure) std::rethrow_exception(failure);
-  return result;
+  if (exercise) out.score = training::assess_session(out.session, *exercise).score;
+  if (exercise && !view.window_closed) {
+    engine::Snapshot last;
+    buffer.latest(last);
+    show_until_left(*window, scope, live_end_snapshot(std::move(last), out.session, out.score ? &*out.score : nullptr));
+  }
+  return out;
 }
 
 int run(const Args& input) {
@@ -147,6 +195,16 @@ int run(const Args& input) {
   const std::string tie = take_option(args, "--tie");
   const std::string skill = take_option(args, "--skill");
   const std::string seed = take_option(args, "--seed");
+  const std::string exercise_id = take_option(args, "--exercise");
+  const std::string end_on_goal = take_option(args, "--end-on-goal");
+  std::optional<curriculum::Curriculum> course;
+  const curriculum::Exercise* exercise = nullptr;
+  if (!exercise_id.empty()) {
+    course = load_curriculum_option(args);
+    exercise = &exercise_option(*course, exercise_id);
+  }
+  // With --exercise the scene may be left out: the exercise's own.
+  if (exercise && args.empty()) args.push_back(exercise->scene_path.string());
   expect_positionals(args, 1, "one scene file");
   spec.max_duration = parse_session_duration(duration);
   // --view paces the session itself.
@@ -163,6 +221,11 @@ int run(const Args& input) {
                      "drive the instruments with the keyboard and mouse");
   }
   spec.scene_path = args[0];
+  if (!exercise && end_on_goal == "yes") {
+    throw InputError("command line", "--end-on-goal", "needs --exercise ID (the goal is the exercise's)");
+  }
+  if (exercise && parse_end_on_goal(end_on_goal, spec.devices)) spec.goal = training::exercise_goal(*exercise);
+  if (exercise) spec.exercise = exercise->title;
   std::unique_ptr<training::TyingPolicy> policy;
   if (!tie.empty()) {
     const engine::Scene scene = engine::load_scene(spec.scene_path);
@@ -173,9 +236,12 @@ int run(const Args& input) {
   }
   const SessionSignals signals;
   spec.stop_signal = signals.flag();
-  const auto result = view ? run_with_view(spec) : training::run_session(spec);
+  ViewedSession viewed = view ? run_with_view(spec, exercise) : ViewedSession{training::run_session(spec), std::nullopt};
+  training::SessionResult& result = viewed.session;
+  if (exercise && !viewed.score) viewed.score = training::assess_session(result, *exercise).score;
   print_session(result);
   if (policy) print_policy(*policy, result);
+  if (viewed.score) print_score(*viewed.score);
   if (!spec.record_path.empty()) std::cout << "recording: " << spec.record_path << "\n";
   write_frames(result, out);
   return result.stats.stopped_because == "fault limit" ? kFailed : kOk;
@@ -228,7 +294,13 @@ int replay(const Args& input) {
 
 const Registrar run_registrar({"run", "run a scene with instrument devices (real-time loop)",
                                "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE] [--realtime] [--coupled]\n"
-                               "                  [--duration S] [--out RESULT.json] [--view]\n\n"
+                               "                  [--duration S] [--out RESULT.json] [--view]\n"
+                               "                  [--exercise ID [--curriculum FILE] [--end-on-goal yes|no]]\n\n"
+                               "--exercise runs the session as that exercise (SCENE.json may then be left out: the exercise's):\n"
+                               "its name, steps, target time and score on the --view HUD, its score printed at the end.\n"
+                               "--end-on-goal: the session ends 0.5 s after the exercise's goal is met (its knot tied and both\n"
+                               "instruments off the thread; the needle handed over as its rubric asks); default yes with a\n"
+                               "live device, no otherwise (a scripted run ends as its script does).\n"
                                "--view opens a 3-D window (docs/viewer.md) and paces the session to the wall clock; with --view and\n"
                                "no devices, the keyboard and mouse drive both instruments.\n"
                                "DEVICE is scripted:PATH, replay:PATH[#left|#right], igtl:HOST:PORT[#NAME], igtl-listen:PORT[#NAME] or xitact:N (docs/devices.md).\n"
@@ -236,7 +308,8 @@ const Registrar run_registrar({"run", "run a scene with instrument devices (real
                                "--coupled uses the coupled instrument model (docs/devices.md, \"Coupling\"; docs/robustness.md).\n"
                                "The session ends when every device's stream ends, after --duration (default 600 s), or on\n"
                                "SIGINT (Ctrl-C) or SIGTERM: the force is ramped to zero and the recording closed, and\n"
-                               "`lapknot replay` reproduces it. A live device (igtl:, igtl-listen:, xitact:) needs --realtime (or --view).",
+                               "`lapknot replay` reproduces it. A device's end button (bit 3: STRING end=1 over OpenIGTLink)\n"
+                               "ends it as Ctrl-C does. A live device (igtl:, igtl-listen:, xitact:) needs --realtime (or --view).",
                                run});
 const Registrar replay_registrar({"replay", "re-run a recorded session and check it reproduces bit for bit",
                                   "usage: lapknot replay RECORDING [--scene SCENE.json] [--out RESULT.json] [--view]\n\n"

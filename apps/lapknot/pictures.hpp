@@ -17,6 +17,7 @@
 #include "lapknot/training/tying.hpp"
 #include "lapknot/viewer/camera.hpp"
 #include "lapknot/viewer/coaching.hpp"
+#include "lapknot/viewer/input.hpp"
 #include "lapknot/viewer/offscreen.hpp"
 #include "lapknot/viewer/scene_mesh.hpp"
 
@@ -66,6 +67,27 @@ inline std::string trainee_message(const engine::LoopEvent& e) {
     default: return "";
   }
 }
+
+// The last event worth telling the trainee (trainee_message), for 3 s after it: fed the session's
+// events (a growing list) and the frame's time, in time order.
+class EventTeller {
+ public:
+  const std::string& at(const std::vector<engine::LoopEvent>& events, double t) {
+    for (; next_ < events.size() && events[next_].t <= t; ++next_) {
+      std::string said = trainee_message(events[next_]);
+      if (said.empty()) continue;
+      message_ = std::move(said);
+      until_ = events[next_].t + 3.0;
+    }
+    return t <= until_ ? message_ : kNothing;
+  }
+
+ private:
+  inline static const std::string kNothing;
+  std::size_t next_ = 0;
+  std::string message_;
+  double until_ = -1;
+};
 
 // The HUD lines of one frame: exercise, the step after `throws_done` throws, target, limit.
 inline void apply_trainee_hud(engine::Snapshot& s, const TraineeHud& hud, std::size_t throws_done) {
@@ -137,27 +159,46 @@ inline ReplayedAttempt attempt_frames(training::SessionResult session, const cur
   out.session = std::move(session);
   const TraineeHud hud = trainee_hud(exercise, &out.session.scene);
   out.frames = std::move(out.session.snapshots);
-  std::size_t next_event = 0;
-  std::string message;
-  double message_until = -1;
-  const auto& events = out.session.events;
+  EventTeller teller;
   for (engine::Snapshot& s : out.frames) {
     // knot_summary is already the session's crossing-tracker reading.
     apply_trainee_hud(s, hud, throws_formed_by(out.session.knot.tracked_events, s.t));
-    // The last event worth telling, for 3 s.
-    for (; next_event < events.size() && events[next_event].t <= s.t; ++next_event) {
-      std::string said = trainee_message(events[next_event]);
-      if (said.empty()) continue;
-      message = std::move(said);
-      message_until = events[next_event].t + 3.0;
-    }
-    s.message = s.t <= message_until ? message : std::string();
+    s.message = teller.at(out.session.events, s.t);
   }
   if (exercise && !out.frames.empty()) {
     out.score = training::assess_session(out.session, *exercise).score;
     apply_score(out.frames.back(), *out.score);
   }
   return out;
+}
+
+// The live HUD (`run --view`, issue 26.3), filled on the session's thread in each snapshot it
+// publishes (SessionSpec::on_snapshot): the exercise's lines (title, the step after the throws the
+// tracker has formed, the time against the target, the force limit), the last event worth telling
+// and the end key's hint. The session has put in the throws so far (knot_summary).
+class LiveHud {
+ public:
+  explicit LiveHud(TraineeHud hud) : hud_(std::move(hud)) {}
+  void operator()(engine::Snapshot& s, const engine::RealtimeLoop& loop, std::size_t throws_formed) {
+    apply_trainee_hud(s, hud_, throws_formed);
+    s.message = teller_.at(loop.events(), s.t);
+    s.hint = viewer::kEndKeyHint;
+  }
+
+ private:
+  TraineeHud hud_;
+  EventTeller teller_;
+};
+
+// What the live window shows once the session is over: its last moment with, under an exercise,
+// the score and its reasons, why it ended as the message, and how to leave.
+inline engine::Snapshot live_end_snapshot(engine::Snapshot last, const training::SessionResult& session,
+                                          const assess::ScoreResult* score) {
+  if (score) apply_score(last, *score);
+  last.finished = true;
+  last.message = "session ended: " + (session.ended_early.empty() ? session.end_reason : session.ended_early);
+  last.hint = "Esc, Enter or close the window to leave";
+  return last;
 }
 
 inline ReplayedAttempt replay_attempt(const std::string& recording, const curriculum::Exercise* exercise,

@@ -120,7 +120,7 @@ add_test(NAME cli.train_guidance
 # SIGTERM sent by the script), each replayed bit for bit; `train` storing an interrupted attempt as
 # incomplete or discarding it; a live device without --realtime refused; progress lines on stderr
 # and none with --quiet. One ctest entry per case, a few seconds each (the signalled ones are paced).
-foreach(ending run_duration run_stream_end run_sigint run_sigterm train_duration train_sigint train_sigint_discard
+foreach(ending run_duration run_stream_end run_goal_met train_goal_met run_sigint run_sigterm train_duration train_sigint train_sigint_discard
                live_device_unpaced progress review_not_measured study_progress)
   add_test(NAME cli.session_endings.${ending}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/session_endings.sh ${lapknot_cli} ${PROJECT_SOURCE_DIR}/data ${work} ${ending})

@@ -48,6 +48,44 @@ case $case in
     grep -q 'stopped: devices ended' out.txt || fail "not stopped by the streams' end"
     replays a.lkrec
     ;;
+  run_goal_met)
+    # Issue 26.1: the needle hand-off ends 0.5 s after its second hand-off (goal met), is scored,
+    # and replays bit for bit saying how it ended; without --end-on-goal a scripted run goes on to
+    # its script's end; --end-on-goal needs an exercise and takes yes or no.
+    handoff="--left scripted:$data/trajectories/needle-handoff-expert-left.json --right scripted:$data/trajectories/needle-handoff-expert-right.json"
+    "$lapknot" run --exercise needle-handoff $handoff --end-on-goal yes --record a.lkrec > out.txt 2>&1 || fail "run exited $?"
+    grep -q ': 4193 ticks (.*stopped: goal met' out.txt || fail "not ended by its goal at 4.193 s"
+    grep -q 'session ended: goal met: needle handed over 2 times, held by the right alone for 0.5 s (met at 4.193 s)' out.txt ||
+      fail "no goal line"
+    grep -q 'score .* PASSED' out.txt || fail "not scored as passed"
+    replays a.lkrec
+    grep -q 'session ended: goal met' replay.txt || fail "the replay does not know how it ended"
+    "$lapknot" run --exercise needle-handoff $handoff > plain.txt 2>&1 || fail "run without a goal exited $?"
+    grep -q 'stopped: devices ended' plain.txt || fail "a scripted run without --end-on-goal ended otherwise"
+    "$lapknot" run "$scene" $devices --end-on-goal yes 2> err.txt; test $? -eq 2 || fail "--end-on-goal without --exercise accepted"
+    grep -qF -- '--end-on-goal: needs --exercise ID' err.txt || fail "--end-on-goal without --exercise: no reason"
+    "$lapknot" run --exercise needle-handoff $handoff --end-on-goal maybe 2> err.txt; test $? -eq 2 || fail "--end-on-goal maybe accepted"
+    grep -qF -- "--end-on-goal: must be yes or no, got 'maybe'" err.txt || fail "--end-on-goal maybe: no reason"
+    ;;
+  train_goal_met)
+    # train --end-on-goal yes: the attempt ends with its goal, is stored complete and passed.
+    # A curriculum of the hand-off alone (in the bundled one it opens after thread handling).
+    cat > handoff.json <<EOF
+{"schema_version": 1, "id": "handoff-only", "title": "Hand-off", "modules": [{"id": "m", "title": "M", "exercises": [
+ {"id": "needle-handoff", "title": "Needle hand-off", "scene": "$data/scenes/needle-handoff.json",
+  "instruments": {"left": "grasper", "right": "needle_driver"}, "task": {"start": "first_grasp", "end": "last_event"},
+  "rubric": {"version": 1, "cutoff_s": 300, "criteria": [{"metric": "needle.transfers", "op": ">=", "threshold": 2},
+   {"metric": "right.holds_needle_at_end", "op": "==", "threshold": 1}]},
+  "proficiency": {"consecutive": 2, "additional": 3}, "practice_cap": 30}]}]}
+EOF
+    new_trainee
+    "$lapknot" train --trainee 1 --curriculum handoff.json --end-on-goal yes --db t.db \
+      --left scripted:$data/trajectories/needle-handoff-expert-left.json --right scripted:$data/trajectories/needle-handoff-expert-right.json \
+      > out.txt 2> err.txt || fail "train exited $?"
+    grep -q 'PASSED' out.txt || fail "not passed"
+    grep -q 'session ended: goal met' out.txt || fail "not ended by its goal"
+    replays t.db.recordings/*.lkrec
+    ;;
   run_sigint | run_sigterm)
     signal=INT
     [ "$case" = run_sigterm ] && signal=TERM

@@ -11,7 +11,13 @@
 set(gl_tests ${CMAKE_CURRENT_SOURCE_DIR}/test_renderer.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_offscreen.cpp
              ${CMAKE_CURRENT_SOURCE_DIR}/test_window.cpp ${CMAKE_CURRENT_SOURCE_DIR}/test_screenshots.cpp)
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM sources ${gl_tests})
+list(REMOVE_ITEM sources ${gl_tests} ${CMAKE_CURRENT_SOURCE_DIR}/test_live_hud.cpp)
+
+# The live `run --view` HUD as the session fills it (issue 26.3), GL-free: sessions, hence training
+# and the app's pictures.hpp.
+lapknot_test(test_live_hud SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_live_hud.cpp
+             LIBS lapknot::viewer lapknot::training lapknot::curriculum)
+target_include_directories(test_live_hud PRIVATE ${PROJECT_SOURCE_DIR}/apps/lapknot)
 
 lapknot_test(test_viewer SOURCES ${sources} LIBS lapknot::viewer)
 

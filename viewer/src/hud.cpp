@@ -129,6 +129,12 @@ void layout_hud(const engine::Snapshot& snapshot, int width, int height, HudLayo
     layout_bar(layout, k, tool, snapshot.force_limit, x, bars_top, bar_w, bar_h, scale);
   }
 
+  if (!snapshot.hint.empty()) {
+    // Between the force bars, on their label's row (the bars take 30 % of the width each side).
+    const float room = W - 2 * (margin + 4 + bar_w) - 2 * margin;
+    add_text(layout, HudRole::Hint, snapshot.hint, W / 2, bars_top, scale, std::max(room, 0.3f * W), kWhite, 2);
+  }
+
   if (snapshot.finished && snapshot.score >= 0) {
     // The end of the attempt: the score, then the rubric's reasons, in a panel standing on the
     // force bars (the knot, at the view's centre, stays in sight).

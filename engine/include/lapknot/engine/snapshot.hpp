@@ -60,6 +60,7 @@ struct Snapshot {
   double score = -1;                                    // 0..100 once scored (< 0: not scored)
   bool passed = false;
   std::vector<std::string> score_reasons;               // the rubric's lines ("time 130 s > 112 s")
+  std::string hint;                                     // what the trainee can do now ("Esc or Enter: end the attempt")
 };
 
 // Single writer, single reader. publish() copies into a free slot and swaps it in; latest() hands

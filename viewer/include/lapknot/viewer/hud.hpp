@@ -9,6 +9,7 @@
 //                 the limit marked (Snapshot::force_limit: the exercise's, else the thread's
 //                 breaking load); the bar turns amber above kForceBarWarning and red above
 //                 kForceBarDanger or the limit.
+//   bottom centre the hint (Snapshot::hint: "Esc or Enter: end the attempt"), between the bars
 //   centre        at the end (Snapshot::finished): the score out of 100, passed or not, and the
 //                 rubric's reasons, one per line.
 // Every line is fitted into the window: drawn smaller, then cut with "..", never off-screen.
@@ -28,7 +29,7 @@ inline constexpr double kForceBarWarning = 3.0;
 inline constexpr double kForceBarDanger = 5.0;
 inline constexpr int kMaxReasonLines = 6;
 
-enum class HudRole { Exercise, Step, Time, Throws, Message, ForceLabel, Score, Reason };
+enum class HudRole { Exercise, Step, Time, Throws, Message, ForceLabel, Score, Reason, Hint };
 
 struct HudText {
   HudRole role = HudRole::Exercise;
