@@ -516,7 +516,10 @@ void IgtlDevice::post_message(const char* text) {
     return;
   }
   auto& slot = messages_text_[(message_first_ + message_count_) % kMaxMessages];
-  std::snprintf(slot.data(), slot.size(), "%s", text);
+  // Cut to the slot (a copy, not a format: GCC cannot see every caller's line fits and warns).
+  const std::size_t length = strnlen(text, slot.size() - 1);
+  std::memcpy(slot.data(), text, length);
+  slot[length] = '\0';
   ++message_count_;
 }
 
