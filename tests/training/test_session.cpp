@@ -539,3 +539,17 @@ TEST(Session, AnEndKeyFromTheWindowEndsTheSessionAndReplaysBitForBit) {
   EXPECT_EQ(live.end_reason, "key");
   EXPECT_EQ(live.ended_early, "ended by the trainee (key) at 0.250 s");
 }
+
+// A one-handed session (the needle pass: no left device) replays as it ran: the instrument with no
+// device stays out of the way in the replay too. Before, the replay gave it its empty recorded
+// stream, which put it at a default pose in the tissue: a physics blow-up at the first tick, the
+// fault limit at 0.05 s, and `replay` said DIFFERS.
+TEST(Replay, AnInstrumentThatHadNoDeviceHasNoneInTheReplay) {
+  training::SessionSpec spec;
+  spec.scene_path = kRoot + "/data/scenes/needle-pass.json";
+  spec.devices = {"", "scripted:" + kRoot + "/data/trajectories/needle-pass-expert-right.json"};
+  spec.max_duration = 0.5;
+  const training::SessionResult live = record_and_replay(spec, "one-handed.lkrec");
+  EXPECT_EQ(live.stats.ticks, 500u);
+  EXPECT_EQ(live.stats.physics_faults, 0u);
+}

@@ -231,7 +231,10 @@ struct TrackedKnot {
 RecordingInfo recording_info(const std::string& recording_path) {
   const hw::Recording recording = hw::read_recording(recording_path);
   RecordingInfo info;
-  for (const auto& i : recording.header.instruments) info.instrument_names.push_back(i.name);
+  for (const auto& i : recording.header.instruments) {
+    info.instrument_names.push_back(i.name);
+    info.instrument_kinds.push_back(i.kind);
+  }
   for (const auto& e : recording.events) {
     if (e.kind != hw::EventKind::custom) continue;
     if (e.code == kSceneEvent) info.scene_path = e.text;
@@ -272,7 +275,11 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
   spec.recorded_end = info.ended_early;
   spec.recorded_end_reason = info.end_reason;
   for (std::size_t i = 0; i < info.instrument_names.size() && i < spec.devices.size(); ++i) {
-    if (info.instrument_names[i] != "none") spec.devices[i] = "replay:" + recording_path + "#" + info.instrument_names[i];
+    // An instrument that had no device (kind "none": a one-handed session) stays out of the way as it
+    // did live; replaying its empty stream would put it at a default pose, in the scene's tissue
+    // (the needle pass blew up at its first tick and replayed DIFFERS).
+    const bool had_device = i >= info.instrument_kinds.size() || info.instrument_kinds[i] != "none";
+    if (info.instrument_names[i] != "none" && had_device) spec.devices[i] = "replay:" + recording_path + "#" + info.instrument_names[i];
   }
   // A replay runs the recorded ticks, no more: one with no devices to replay (instruments named
   // "none") would otherwise run the default 600 s (issue 28.9), and a session the clock ended

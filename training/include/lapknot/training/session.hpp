@@ -172,6 +172,7 @@ struct RecordingInfo {
   std::string scene_hash;
   std::optional<std::uint64_t> final_state_hash;
   std::vector<std::string> instrument_names;
+  std::vector<std::string> instrument_kinds;  // each one's device kind ("none": it had no device)
   bool coupled_instruments = false;  // the session ran the coupled instrument model (replayed with it)
   GuidanceSpec guidance;             // the guidance the session ran with (replayed with it)
   std::string ended_early;           // SessionResult::ended_early of the recorded session
