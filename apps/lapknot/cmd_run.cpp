@@ -100,12 +100,13 @@ class KeyboardDevice final : public hw::InstrumentDevice {
 };
 
 // After a live session under an exercise: its end (score, reasons, why it ended) until the trainee
-// leaves with an end key or closes the window. An end key still held from ending the session must
+// leaves with an end key, closes the window or sends a signal. An end key still held from ending the session must
 // be let go first, so the score is not skipped.
-void show_until_left(viewer::ViewerWindow& window, viewer::ScopeControls& scope, const engine::Snapshot& shown) {
+void show_until_left(viewer::ViewerWindow& window, viewer::ScopeControls& scope, const engine::Snapshot& shown,
+                     const std::atomic<int>* stop_signal) {
   bool armed = false;
   auto previous = std::chrono::steady_clock::now();
-  while (!window.close_requested()) {
+  while (!window.close_requested() && !(stop_signal && stop_signal->load() != 0)) {
     window.poll();
     const bool pressed = viewer::end_key_pressed(window.keys());
     if (armed && pressed) break;
@@ -176,7 +177,8 @@ ViewedSession run_with_view(training::SessionSpec spec, const curriculum::Exerci
   if (exercise && !view.window_closed) {
     engine::Snapshot last;
     buffer.latest(last);
-    show_until_left(*window, scope, live_end_snapshot(std::move(last), out.session, out.score ? &*out.score : nullptr));
+    show_until_left(*window, scope, live_end_snapshot(std::move(last), out.session, out.score ? &*out.score : nullptr),
+                    spec.stop_signal);
   }
   return out;
 }

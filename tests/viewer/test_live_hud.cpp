@@ -73,7 +73,7 @@ TEST(LiveHud, AKnotExercisesSnapshotsCarryItsTitleStepTargetLimitAndTheEndKey) {
 
 TEST(LiveHud, TheEndShowsTheScoreItsReasonsAndWhyItEnded) {
   const curriculum::Exercise& exercise = exercise_of("needle-handoff");
-  LiveRun run = live_run(exercise, "needle-handoff-expert-left.json", "needle-handoff-expert-right.json", 3.0);
+  LiveRun run = live_run(exercise, "needle-handoff-expert-left.json", "needle-handoff-expert-right.json", 1.0);
   // The hand-off's events are told in the trainee's words while they are fresh (3 s).
   bool told = false;
   for (const auto& s : run.session.snapshots) told = told || !s.message.empty();
