@@ -223,7 +223,8 @@ bool apply_string_message(std::string_view text, DeviceSample& sample) {
         const auto [p, error] = std::from_chars(value.data(), value.data() + value.size(), buttons);
         if (error == std::errc()) sample.buttons = buttons;
       } else if (key == "end") {
-        // The end-of-attempt button, latched (a person asks once; the session ends at the next tick).
+        // The end-of-attempt button, kept until a buttons= replaces the mask (a person asks once; the
+        // session ends at the next tick).
         if (value == "1") sample.buttons |= kEndAttemptButton;
       }
     }

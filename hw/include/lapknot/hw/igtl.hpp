@@ -21,7 +21,7 @@
 //              without quaternion.
 //   STRING     (encoding u16, length u16, bytes) with text "jaw=0.42;buttons=3;end=1" (any key may
 //              be missing): the jaw opening, the buttons and the end-of-attempt button
-//              (kEndAttemptButton, latched) of the same device name (lapknot's convention). Until a
+//              (kEndAttemptButton, kept until a buttons= replaces the mask) of the same device name (lapknot's convention). Until a
 //              jaw opening comes (STRING or SENSOR), the grip button (kGripButton) is the jaw:
 //              pressed closed (0), released open (1).
 //   SENSOR     (count u8, status u8, unit u64, count float64) from the tool's name: the first value
