@@ -940,8 +940,13 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
         // and the skin) of the held node along the thread it is inside the jaws' envelope by
         // construction. Pushed out of one jaw there, it was pulled back in by the link to the
         // held node at every sub-step: a projection-against-stretch cycle at 8 kHz that pumped
-        // the knot to 10 m/s and a blow-up (surgeon's knot, seed 1, docs/robustness.md).
-        if (held >= 0 && object % 3 != 0 && m.grip_length(held, link) < m.capsules[object].radius + r + skin) continue;
+        // the knot to 10 m/s and a blow-up (surgeon's knot, seed 1, docs/robustness.md). Part of
+        // the coupled instrument model, like the pinched link below (the rigid scripts' ties were
+        // tuned without it).
+        if (m.def.jaws_hold_pinched_thread && held >= 0 && object % 3 != 0 &&
+            m.grip_length(held, link) < m.capsules[object].radius + r + skin) {
+          continue;
+        }
         // Jaws that hold something (a node, the needle) are closed on it: a link in the skin of
         // both jaws, on the inner side of each (between them), is pinched, held by their grip,
         // and not pushed out by both faces (that squeezed the thread between two hard layers
