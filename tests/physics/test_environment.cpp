@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <span>
 
 #include "lapknot/physics/environment.hpp"
 #include "lapknot/physics/forces.hpp"
@@ -231,6 +232,14 @@ InstrumentDefinition jaws_over_thread() {
   tool.pose.jaw_opening = 1;
   return tool;
 }
+// Closes the instrument's jaws over the thread in 0.1 s (1 ms steps), the thread's ends held.
+void close_jaws(Environment& env, Simulator& sim, ThreadState& s, std::span<const ControlNode> ends, TrocarPose& pose) {
+  for (int k = 0; k < 100; ++k) {
+    pose.jaw_opening = std::max(0.0, 1 - k / 80.0);
+    env.set_instrument_pose(0, pose);
+    ASSERT_EQ(env.step(sim, s, ends, 1e-3).status, StepStatus::Ok);
+  }
+}
 }  // namespace
 
 TEST(Environment, GraspFollowsJawsAndReleases) {
@@ -245,11 +254,8 @@ TEST(Environment, GraspFollowsJawsAndReleases) {
   const ControlNode ends[2] = {pin(0, s.position[0]), pin(n - 1, s.position[n - 1])};
   TrocarPose pose = tool.pose;
   const double dt = 1e-3;
-  for (int k = 0; k < 100; ++k) {  // close in 0.1 s
-    pose.jaw_opening = std::max(0.0, 1 - k / 80.0);
-    env.set_instrument_pose(0, pose);
-    ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok);
-  }
+  close_jaws(env, sim, s, ends, pose);
+  if (::testing::Test::HasFatalFailure()) return;
   const int held = env.grasp().instruments[0].grasped_node;
   ASSERT_EQ(held, n / 2);  // the node on the jaws' axis
   const double z_grasped = s.position[held].z();
@@ -298,11 +304,8 @@ TEST(Environment, ThreadLeavingAGripAlongAJawComesToRest) {
   ControlNode ends[2] = {pin(0, s.position[0]), pin(n - 1, s.position[n - 1])};
   TrocarPose pose = tool.pose;
   const double dt = 1e-3;
-  for (int k = 0; k < 100; ++k) {  // close in 0.1 s
-    pose.jaw_opening = std::max(0.0, 1 - k / 80.0);
-    env.set_instrument_pose(0, pose);
-    ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok);
-  }
+  close_jaws(env, sim, s, ends, pose);
+  if (::testing::Test::HasFatalFailure()) return;
   ASSERT_EQ(env.grasp().instruments[0].grasped_node, n / 2);
   // The far end is carried up beside the closed jaws in 0.4 s, to 2 mm off their axis 6 mm up
   // (the hinge is 7 mm up): the half from the grip runs back along a jaw, inside its skin.
