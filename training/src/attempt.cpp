@@ -1,9 +1,11 @@
 #include "lapknot/training/attempt.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string_view>
@@ -261,6 +263,32 @@ void refresh_progress(db::Database& database, const curriculum::Curriculum& curr
   database.set_progress(rows);
 }
 
+namespace {
+
+// Claims the recording's file name by creating it: two trains of one trainee in the same
+// millisecond (two simulators on one central database) were given one name and wrote one file,
+// interleaved, which the signature then refused. The second gets NAME-1.lkrec, and so on.
+std::string claim_recording_path(const std::string& wanted) {
+  const std::filesystem::path path(wanted);
+  for (int k = 0; k < 1000; ++k) {
+    std::filesystem::path candidate = path;
+    if (k > 0) {
+      std::string stem = path.stem().string();
+      stem += '-';
+      stem += std::to_string(k);
+      candidate.replace_filename(stem + path.extension().string());
+    }
+    if (std::FILE* f = std::fopen(candidate.c_str(), "wx")) {
+      std::fclose(f);
+      return candidate.string();
+    }
+    if (errno != EEXIST) break;  // the writer reports the real error
+  }
+  return wanted;
+}
+
+}  // namespace
+
 TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
                   const TrainOptions& options) {
   register_curriculum(database, curriculum);
@@ -319,7 +347,16 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   } else if (!exercise.guidance && options.guidance == GuidanceChoice::full) {
     throw InputError("command line", "--guidance", "exercise '" + exercise.id + "' declares no guidance (allowed for it: off, stage)");
   }
-  SessionResult session = run_session(spec);
+  result.recording_path = claim_recording_path(result.recording_path);
+  spec.record_path = result.recording_path;
+  SessionResult session;
+  try {
+    session = run_session(spec);
+  } catch (...) {
+    std::error_code ec;  // a session refused before it wrote anything leaves no empty file behind
+    if (std::filesystem::file_size(result.recording_path, ec) == 0 && !ec) std::filesystem::remove(result.recording_path, ec);
+    throw;
+  }
   result.ended_early = session.ended_early;
   if (!session.ended_early.empty() && options.discard_if_ended_early) {
     std::filesystem::remove(result.recording_path);
