@@ -940,10 +940,9 @@ void Environment::collide(const ThreadState& s, std::span<const char> is_control
         // and the skin) of the held node along the thread it is inside the jaws' envelope by
         // construction. Pushed out of one jaw there, it was pulled back in by the link to the
         // held node at every sub-step: a projection-against-stretch cycle at 8 kHz that pumped
-        // the knot to 10 m/s and a blow-up (surgeon's knot, seed 1, docs/robustness.md). Part of
-        // the coupled instrument model, like the pinched link below (the rigid scripts' ties were
-        // tuned without it).
-        if (m.def.jaws_hold_pinched_thread && held >= 0 && object % 3 != 0 &&
+        // the knot to 10 m/s and a blow-up (surgeon's knot, seed 1, docs/robustness.md). An option,
+        // off: it costs the single throws (environment.hpp).
+        if (m.def.jaws_leave_grip_alone && held >= 0 && object % 3 != 0 &&
             m.grip_length(held, link) < m.capsules[object].radius + r + skin) {
           continue;
         }

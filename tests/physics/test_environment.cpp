@@ -285,8 +285,10 @@ TEST(Environment, GraspFollowsJawsAndReleases) {
 // The thread leaving a grip along a jaw (issue 19): the nodes next to the held one lie inside the
 // jaws' envelope by construction, and pushing them out of one jaw fought the stiff link to the held
 // node at every sub-step, a cycle that pumped them to metres per second (the surgeon's knot blew up
-// that way, docs/robustness.md). Held still, the thread must come to rest and stay intact.
-TEST(Environment, ThreadLeavingAGripAlongAJawComesToRest) {
+// that way, docs/robustness.md "The grip's ring"). With jaws_leave_grip_alone, held still, the
+// thread comes to rest intact; without it (the default, kept for the single throws' rates) it does
+// not: the case the option is for.
+TEST(Environment, ThreadLeavingAGripAlongAJawComesToRestWhenTheJawsLeaveTheGripAlone) {
   ThreadMaterial material;
   material.node_count = 61;
   material.length = 0.8e-3 * 60;  // the tie scenes' 0.8 mm links
@@ -297,37 +299,46 @@ TEST(Environment, ThreadLeavingAGripAlongAJawComesToRest) {
   def.jaws_hold_pinched_thread = true;
   const InstrumentDefinition tool = jaws_over_thread();
   def.instruments.push_back(tool);
-  Environment env(def, model);
-  ThreadState s = make_straight_state(model, Vec3(-0.024, 0, 0), Vec3::UnitX());
-  Simulator sim(model);
-  const int n = model.node_count;
-  ControlNode ends[2] = {pin(0, s.position[0]), pin(n - 1, s.position[n - 1])};
-  TrocarPose pose = tool.pose;
-  const double dt = 1e-3;
-  close_jaws(env, sim, s, ends, pose);
-  if (::testing::Test::HasFatalFailure()) return;
-  ASSERT_EQ(env.grasp().instruments[0].grasped_node, n / 2);
-  // The far end is carried up beside the closed jaws in 0.4 s, to 2 mm off their axis 6 mm up
-  // (the hinge is 7 mm up): the half from the grip runs back along a jaw, inside its skin.
-  const Vec3 from = ends[1].position, to(2e-3, 0, 6e-3);
-  for (int k = 1; k <= 400; ++k) {
-    ends[1].position = from + (k / 400.0) * (to - from);
-    ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok) << "t = " << s.time;
-  }
-  double fastest = 0, strain = 0;
-  for (int k = 0; k < 300; ++k) {  // held still for 0.3 s; the last 0.1 s is judged
-    ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok) << "t = " << s.time;
-    if (k < 200) continue;
-    for (int i = 0; i < n; ++i) fastest = std::max(fastest, s.velocity[i].norm());
-    for (int i = 0; i + 1 < n; ++i) {
-      strain = std::max(strain, (s.position[i + 1] - s.position[i]).norm() / model.link_rest_length[i] - 1);
+  for (const bool leave_grip_alone : {false, true}) {
+    SCOPED_TRACE(leave_grip_alone ? "jaws_leave_grip_alone" : "the default");
+    def.jaws_leave_grip_alone = leave_grip_alone;
+    Environment env(def, model);
+    ThreadState s = make_straight_state(model, Vec3(-0.024, 0, 0), Vec3::UnitX());
+    Simulator sim(model);
+    const int n = model.node_count;
+    ControlNode ends[2] = {pin(0, s.position[0]), pin(n - 1, s.position[n - 1])};
+    TrocarPose pose = tool.pose;
+    const double dt = 1e-3;
+    close_jaws(env, sim, s, ends, pose);
+    if (::testing::Test::HasFatalFailure()) return;
+    ASSERT_EQ(env.grasp().instruments[0].grasped_node, n / 2);
+    // The far end is carried up beside the closed jaws in 0.4 s, to 2 mm off their axis 6 mm up
+    // (the hinge is 7 mm up): the half from the grip runs back along a jaw, inside its skin.
+    const Vec3 from = ends[1].position, to(2e-3, 0, 6e-3);
+    for (int k = 1; k <= 400; ++k) {
+      ends[1].position = from + (k / 400.0) * (to - from);
+      ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok) << "t = " << s.time;
+    }
+    double fastest = 0, strain = 0;
+    for (int k = 0; k < 300; ++k) {  // held still for 0.3 s; the last 0.1 s is judged
+      ASSERT_EQ(env.step(sim, s, ends, dt).status, StepStatus::Ok) << "t = " << s.time;
+      if (k < 200) continue;
+      for (int i = 0; i < n; ++i) fastest = std::max(fastest, s.velocity[i].norm());
+      for (int i = 0; i + 1 < n; ++i) {
+        strain = std::max(strain, (s.position[i + 1] - s.position[i]).norm() / model.link_rest_length[i] - 1);
+      }
+    }
+    if (leave_grip_alone) {
+      // At rest: the slowest creep a 0.1 s window of a settling thread shows is far below 1 cm/s;
+      // the cycle ran at 3-10 m/s. Intact: no link beyond 3-0 nylon's 1% working strain.
+      EXPECT_LT(fastest, 0.01);
+      EXPECT_LT(strain, 0.01);
+      EXPECT_TRUE(s.parted.empty());
+    } else {
+      // Measured: torn next to the grip, a node still at 8 cm/s.
+      EXPECT_TRUE(!s.parted.empty() || fastest > 0.01) << "fastest " << fastest << " m/s";
     }
   }
-  // At rest: the slowest creep a 0.1 s window of a settling thread shows is far below 1 cm/s;
-  // the cycle ran at 3-10 m/s. Intact: no link beyond 3-0 nylon's 1% working strain.
-  EXPECT_LT(fastest, 0.01);
-  EXPECT_LT(strain, 0.01);
-  EXPECT_TRUE(s.parted.empty());
 }
 
 // A failed tick changes nothing in the world (issue 19): the grasp it made is undone, the thread is
