@@ -10,6 +10,7 @@
 #include <span>
 
 #include "lapknot/assess/accuracy.hpp"
+#include "lapknot/assess/error_metrics.hpp"
 #include "lapknot/assess/force_metrics.hpp"
 #include "lapknot/assess/motion_metrics.hpp"
 
@@ -154,38 +155,6 @@ double add_instrument_metrics(MetricSet& set, int side, const InstrumentTrack& t
   return path;
 }
 
-struct NeedleHandling {
-  int transfers = 0;  // in the task interval
-  int drops = 0;      // in the task interval
-  int holder_at_end = -1;
-  bool seen = false;  // any needle grasp or release at all
-};
-
-// Who holds the needle, followed through the needle's grasp and release events. Events of one
-// instant are taken together: a hand-off reports the taker's grasp and the giver's release at the
-// same time, in instrument order, so one of them always comes first.
-NeedleHandling needle_handling(const AttemptTrace& trace, const TaskInterval& interval) {
-  NeedleHandling out;
-  int holder = -1;
-  for (std::size_t k = 0; k < trace.events.size();) {
-    const double time = trace.events[k].time;
-    const int before = holder;
-    for (; k < trace.events.size() && trace.events[k].time == time; ++k) {
-      const Event& e = trace.events[k];
-      if (e.object != GraspedObject::needle) continue;
-      out.seen = true;
-      if (e.kind == EventKind::grasp) holder = e.instrument;
-      if (e.kind == EventKind::release && holder == e.instrument) holder = -1;
-    }
-    if (time > interval.end) continue;  // the holder at the end is the one before this instant
-    out.holder_at_end = holder;
-    if (time < interval.start) continue;
-    if (before >= 0 && holder >= 0 && holder != before) ++out.transfers;
-    if (before >= 0 && holder < 0) ++out.drops;
-  }
-  return out;
-}
-
 }  // namespace
 
 MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& options, const AttemptTrace* expert) {
@@ -207,13 +176,7 @@ MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& option
     }));
     set.set(prefixed(side, "grasps"), grasps, "count");
   }
-  if (const NeedleHandling needle = needle_handling(trace, interval); needle.seen) {
-    set.set("needle.transfers", static_cast<double>(needle.transfers), "count");
-    set.set("needle.drops", static_cast<double>(needle.drops), "count");
-    for (int side = 0; side < 2; ++side) {
-      set.set(prefixed(side, "holds_needle_at_end"), needle.holder_at_end == side ? 1.0 : 0.0, "flag");
-    }
-  }
+  add_error_metrics(set, trace, interval, options);  // grasp bookkeeping, collisions, needle angles
   set.set("total.path_length", (paths[0] + paths[1]) * kMm, "mm");
   if (present[0] && present[1]) {
     set.set("ratio.path_length", ratio(paths[0], paths[1]), "ratio");
@@ -300,6 +263,12 @@ const std::vector<MetricInfo>& metric_catalog() {
       {"<side>.holds_needle_at_end", "flag", "this instrument holds the needle at the task end"},
       {"needle.transfers", "count", "hand-offs of the needle from one instrument straight to the other"},
       {"needle.drops", "count", "releases of the needle that leave it in neither instrument"},
+      {"<side>.missed_grasps", "count", "jaw closures within 5 mm of the thread or needle that grasped nothing"},
+      {"<side>.regrasps", "count", "grasps of what this instrument let go of at most regrasp_window_s before"},
+      {"thread.drops", "count", "thread releases that leave neither thread nor needle in any instrument"},
+      {"thread.hand_changes", "count", "the thread held by one instrument alone, then by the other alone, not let go between"},
+      {"instruments.collisions", "count", "episodes of the two instruments' shafts or jaws touching (hysteresis)"},
+      {"instruments.closest_gap", "mm", "smallest surface gap between the two instruments (negative: overlap)"},
       {"<side>.thread_force_peak", "N", "peak force on the thread at this grasp"},
       {"<side>.thread_force_rms", "N", "RMS force while grasping"},
       {"<side>.thread_force_impulse", "N s", "integral of |F| dt while grasping"},
@@ -317,10 +286,15 @@ const std::vector<MetricInfo>& metric_catalog() {
       {"tissue.force_impulse", "N s", "integral of tissue |F| dt"},
       {"tissue.force_time_above", "s", "time with tissue |F| above its threshold"},
       {"tissue.avulsion", "flag", "the tissue was torn off its base"},
+      {"tissue.excess_force_episodes", "count", "episodes of tissue |F| above its threshold, ending below tissue_force_release"},
       {"puncture.count", "count", "needle punctures"},
       {"puncture.error_max", "mm", "largest puncture distance from its nearest mark"},
       {"puncture.error_mean", "mm", "mean puncture distance from the nearest mark"},
       {"puncture.error_total", "mm", "sum of puncture distances from the nearest marks"},
+      {"puncture.entry_angle_mean", "deg", "mean angle of the needle from perpendicular to the surface at entry"},
+      {"puncture.entry_angle_max", "deg", "largest angle of the needle from perpendicular at entry"},
+      {"puncture.exit_angle_mean", "deg", "mean angle of the needle from perpendicular to the surface at exit"},
+      {"puncture.exit_angle_max", "deg", "largest angle of the needle from perpendicular at exit"},
       {"slit_gap", "mm", "gap left in the slit after tying"},
       {"knot.tied", "flag", "a knot was recognised"},
       {"knot.throws", "count", "throws in the tied knot"},

@@ -23,6 +23,7 @@ void InstrumentTrack::push_back(const InstrumentSample& sample) {
   jaw_opening.push_back(sample.jaw_opening);
   thread_force.push_back(sample.thread_force);
   grasping.push_back(sample.grasping ? 1 : 0);
+  object_distance.push_back(sample.object_distance);
 }
 
 std::vector<std::string> validate_trace(const AttemptTrace& trace) {
@@ -43,12 +44,17 @@ std::vector<std::string> validate_trace(const AttemptTrace& trace) {
     check(t.jaw_opening.size(), "jaw_opening");
     check(t.thread_force.size(), "thread_force");
     check(t.grasping.size(), "grasping");
+    if (!t.object_distance.empty()) check(t.object_distance.size(), "object_distance");  // empty: not recorded
     check_increasing(t.time, names[side], problems);
   }
   if (trace.tissue.force.size() != trace.tissue.time.size())
     problems.push_back("tissue.force has " + std::to_string(trace.tissue.force.size()) + " samples, time has " +
                        std::to_string(trace.tissue.time.size()));
   check_increasing(trace.tissue.time, "tissue", problems);
+  if (trace.instrument_gap.gap.size() != trace.instrument_gap.time.size())
+    problems.push_back("instrument_gap.gap has " + std::to_string(trace.instrument_gap.gap.size()) + " samples, time has " +
+                       std::to_string(trace.instrument_gap.time.size()));
+  check_increasing(trace.instrument_gap.time, "instrument_gap", problems);
   for (std::size_t i = 1; i < trace.events.size(); ++i) {
     if (trace.events[i].time < trace.events[i - 1].time) {
       problems.push_back("events are not in time order at event " + std::to_string(i));

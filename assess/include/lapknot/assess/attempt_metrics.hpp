@@ -37,6 +37,21 @@ struct MetricOptions {
   std::vector<int> speed_peak_thresholds_mm_s = {100, 200};  // whole mm/s (they name metrics)
   double thread_force_threshold = 3.0;     // N, between expert (2.6) and novice (4.7) peak means
   double tissue_force_threshold = 2.5;     // N
+  // Error counts (issue 22.3; docs/metrics.md, "Errors"). An excess-force episode begins above
+  // tissue_force_threshold and ends below this (hysteresis: a force hovering at the threshold is one).
+  double tissue_force_release = 2.0;       // N
+  double tissue_force_smoothing_s = 0.02;  // s, centred moving average of |F| before episodes are read
+  // A jaw closure: the opening falls below grasp_close_below, having risen above grasp_open_above
+  // since the last one (the loop's GraspParams). A closure is a missed grasp when it forms no grasp
+  // and the thread or needle was within missed_grasp_distance of the jaws' centre as it closed.
+  double grasp_close_below = 0.2;
+  double grasp_open_above = 0.35;
+  double missed_grasp_distance = 5e-3;     // m
+  double regrasp_window_s = 1.0;           // s, a grasp this soon after the same hand let the same object go
+  // Instrument collisions: an episode begins when the two instruments' surfaces come within
+  // collision_contact_gap and ends when they are collision_release_gap apart again.
+  double collision_contact_gap = 0.0;      // m
+  double collision_release_gap = 1e-3;     // m
   double knot_slip_tolerance = 0.001;      // m, more slip than this makes the knot insecure
   SparcOptions sparc;
   // The whole task's SPARC is taken on the speed at this rate (sparc_resampled): a 600 s task at

@@ -29,6 +29,7 @@ struct InstrumentSample {
   double jaw_opening = 0.0;
   Vec3 thread_force{0.0, 0.0, 0.0};
   bool grasping = false;
+  double object_distance = kNotMeasured;
 };
 
 // One instrument (left or right) sampled at the device rate.
@@ -41,6 +42,9 @@ struct InstrumentTrack {
   std::vector<double> jaw_opening;       // [n] 0 closed .. 1 open
   std::vector<Vec3> thread_force;        // [n] N, force on the thread at this grasp (0 if none)
   std::vector<std::uint8_t> grasping;    // [n] 1 while the jaws hold the thread or needle
+  // [n] or empty: m from the jaws' centre to the nearest point of the thread or the needle (NaN or
+  // empty: not recorded; traces made before issue 22 lack it, and missed grasps are then not measured)
+  std::vector<double> object_distance;
 
   std::size_t size() const { return time.size(); }
   void push_back(const InstrumentSample& sample);  // appends to every array, keeping them equal
@@ -69,6 +73,23 @@ struct Event {
   bool premade = false;              // puncture: of the scene's own stitch, there before the attempt
 };
 
+// The surface gap between the two instruments' bodies (shafts from the trocar and both jaws, as
+// the scene defines them), sampled at the device rate; empty when the scene has no instrument
+// bodies or the trace was made before it was recorded (issue 22).
+struct InstrumentGapTrack {
+  std::vector<double> time;  // [g] s
+  std::vector<double> gap;   // [g] m, negative where the bodies overlap
+  std::size_t size() const { return time.size(); }
+};
+
+// How the needle met the tissue at a puncture the attempt made (not the scene's pre-made stitch).
+struct PunctureGeometry {
+  double time = 0.0;                   // s
+  bool entry = true;                   // entry (into the face) or exit (out of it)
+  Vec3 normal{0.0, 0.0, 1.0};          // unit outward normal of the face punctured
+  Vec3 needle_direction{0.0, 0.0, 1.0};  // unit tangent of the needle's arc where it crosses the face
+};
+
 // One throw of the tied knot, as plain data (the knot-topology layer's view, copied).
 struct ThrowRecord {
   int wraps = 1;      // 1 single, 2 double (surgeon's) throw
@@ -83,6 +104,9 @@ struct AttemptTrace {
   std::vector<Vec3> puncture_positions;        // [p] m, where the needle entered/exited the tissue in
                                                // the attempt (not the scene's pre-made stitch)
   std::vector<Vec3> target_marks;              // [q] m, the marks the trainee aimed for
+  std::vector<PunctureGeometry> puncture_geometry;  // the attempt's punctures with the needle's
+                                               // direction (empty: not recorded, or none made)
+  InstrumentGapTrack instrument_gap;
 
   double slit_gap = kNotMeasured;              // m, gap left in the slit after tying
   double thread_breaking_load = kNotMeasured;  // N, from the suture material (knot-pull strength)
