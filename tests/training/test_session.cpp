@@ -9,13 +9,16 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include "lapknot/assess/error_metrics.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/hw/recording.hpp"
 #include "lapknot/training/session.hpp"
@@ -160,6 +163,92 @@ TEST(NeedlePass, TheScriptedPassPuncturesNearBothMarksAndPasses) {
   EXPECT_NEAR(*a.metrics.value("puncture.error_mean"), 0.5, 0.05);
   EXPECT_LT(*a.metrics.value("tissue.force_peak"), 2.5);
   EXPECT_TRUE(a.score.passed) << assess::to_json_text(a.score);
+}
+
+// The error counts (issue 22.3) on the bundled scripted hand-offs: the expert drops, misses and
+// re-grasps nothing; the novice's one early close
+// (tools/make_needle_trajectories.py: "closes once too early, with the arc still beyond its
+// jaws") is its one missed grasp, and it still hands over twice.
+TEST(ErrorCounts, TheExpertsHandOffHasNoErrorsAndTheNovicesEarlyCloseIsItsOneMissedGrasp) {
+  const curriculum::Exercise& exercise = *fls().find("needle-handoff");
+  auto expert = expert_handoff();
+  const auto a = training::assess_session(expert, exercise);
+  EXPECT_EQ(*a.metrics.value("needle.transfers"), 2.0);
+  EXPECT_EQ(*a.metrics.value("needle.drops"), 0.0);
+  EXPECT_EQ(*a.metrics.value("thread.drops"), 0.0);
+  for (const std::string side : {"left", "right"}) {
+    EXPECT_EQ(*a.metrics.value(side + ".missed_grasps"), 0.0) << side;
+    EXPECT_EQ(*a.metrics.value(side + ".regrasps"), 0.0) << side;
+  }
+  // The scene has instrument bodies, so collisions are measured. The scripts were written without
+  // contact between the instruments (the physics has none): the grasper's jaws, opening beside the
+  // driver's, overlap it by 2.3 mm, and that shows. What must hold: an overlap is an episode.
+  const double collisions = *a.metrics.value("instruments.collisions");
+  ASSERT_TRUE(std::isfinite(collisions));
+  EXPECT_EQ(collisions >= 1, *a.metrics.value("instruments.closest_gap") < 0);
+  EXPECT_EQ(*a.metrics.value("tissue.excess_force_episodes"), 0.0);  // nothing touches the pad
+
+  auto novice = handoff("novice");
+  const auto b = training::assess_session(novice, exercise);
+  EXPECT_EQ(closings(novice.trace.instruments[0]), 2);
+  EXPECT_EQ(*b.metrics.value("left.missed_grasps"), 1.0);
+  EXPECT_EQ(*b.metrics.value("right.missed_grasps"), 0.0);
+  EXPECT_EQ(*b.metrics.value("needle.transfers"), 2.0);
+  EXPECT_EQ(*b.metrics.value("needle.drops"), 0.0);
+}
+
+// The instrument's tip frame from its shaft direction and roll, as physics/instrument.hpp defines
+// it: e1 = unit(z x d) (x x d for a vertical d), e2 = d x e1, u = cos(roll) e1 + sin(roll) e2;
+// columns u, d x u, d.
+Eigen::Matrix3d tool_frame(const assess::Vec3& direction, double roll) {
+  const Eigen::Vector3d d = Eigen::Vector3d(direction[0], direction[1], direction[2]).normalized();
+  Eigen::Vector3d e1 = Eigen::Vector3d::UnitZ().cross(d);
+  if (e1.norm() < 1e-6) e1 = Eigen::Vector3d::UnitX().cross(d);
+  e1.normalize();
+  const Eigen::Vector3d e2 = d.cross(e1);
+  const Eigen::Vector3d u = std::cos(roll) * e1 + std::sin(roll) * e2;
+  Eigen::Matrix3d frame;
+  frame << u, d.cross(u), d;
+  return frame;
+}
+
+// The scripted pass's needle angles against an independent reckoning from the script's own poses:
+// the driver carries the needle rigidly, so its tip's tangent at time t is the scene's tangent at
+// the tip (the arc's end, needle.cpp's frame turned by the scene's orientation) turned by the
+// driver's rotation from its first sample to t (from the trace's device direction and roll). The
+// measured direction is a chord of the 33-point arc near the tip, 2.1 degrees (half a chord's turn)
+// off the tangent at most: 3 degrees allowed. The script drives the tip along a circle but cannot
+// turn the needle along it (its comment says so), and the angles show it: about 30 degrees off
+// perpendicular at both marks, where the tip's path itself meets the surface at 65.
+TEST(ErrorCounts, TheNeedlePassEntersAndExitsAtTheAnglesItsDriverPosesGive) {
+  auto session = attempt("needle-pass.json", "knot-tying-hold-left.json", "needle-pass-expert-right.json");
+  const auto a = training::assess_session(session, *fls().find("needle-pass"));
+  std::ifstream file(kRoot + "/data/scenes/needle-pass.json");
+  const nlohmann::json needle = nlohmann::json::parse(file)["environment"]["needle"];
+  ASSERT_EQ(needle.value("held_by", ""), "right");
+  const double arc = 2 * M_PI * (needle.value("type", "3/8") == "1/2" ? 0.5 : 0.375);
+  const auto& q = needle["orientation"];
+  const Eigen::Quaterniond orientation(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+  const Eigen::Vector3d tangent0 = orientation.normalized() * Eigen::Vector3d(-std::sin(arc / 2), std::cos(arc / 2), 0);
+  const assess::InstrumentTrack& right = session.trace.instruments[1];
+  const Eigen::Matrix3d start = tool_frame(right.trocar_direction[0], right.roll[0]);
+  ASSERT_EQ(session.trace.puncture_geometry.size(), 2u);
+  EXPECT_TRUE(session.trace.puncture_geometry[0].entry);
+  EXPECT_FALSE(session.trace.puncture_geometry[1].entry);
+  std::vector<double> expected;
+  for (const assess::PunctureGeometry& p : session.trace.puncture_geometry) {
+    // The direction is read at the end of the tick the puncture was made in.
+    const std::size_t k = static_cast<std::size_t>(std::lower_bound(right.time.begin(), right.time.end(), p.time + 0.5e-3) - right.time.begin());
+    ASSERT_LT(k, right.size());
+    const Eigen::Vector3d tangent = tool_frame(right.trocar_direction[k], right.roll[k]) * start.transpose() * tangent0;
+    const Eigen::Vector3d normal(p.normal[0], p.normal[1], p.normal[2]);
+    expected.push_back(std::acos(std::min(1.0, std::abs(tangent.dot(normal)))) * 180 / M_PI);
+    EXPECT_NEAR(assess::needle_angle_from_perpendicular_deg(p), expected.back(), 3.0) << p.time;
+  }
+  EXPECT_NEAR(*a.metrics.value("puncture.entry_angle_mean"), expected[0], 3.0);
+  EXPECT_NEAR(*a.metrics.value("puncture.exit_angle_max"), expected[1], 3.0);
+  EXPECT_GT(*a.metrics.value("puncture.entry_angle_mean"), 20.0);  // the script's limitation, measured
+  EXPECT_EQ(*a.metrics.value("needle.drops"), 0.0);
 }
 
 TEST(Session, OnSubstepSeesEverySubstepBeforeTheTicksOnTickAndChangesNothing) {

@@ -1,6 +1,9 @@
 #include "lapknot/training/session.hpp"
 
+#include <algorithm>
+#include <array>
 #include <charconv>
+#include <limits>
 #include <csignal>
 #include <cmath>
 #include <fstream>
@@ -10,12 +13,14 @@
 #include <chrono>
 #include <ctime>
 
+#include "lapknot/assess/error_metrics.hpp"
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
 #include "lapknot/curriculum/curriculum.hpp"
 #include "lapknot/hw/guidance.hpp"
 #include "lapknot/hw/recording.hpp"
+#include "lapknot/physics/forces.hpp"
 
 namespace lapknot::training {
 
@@ -226,6 +231,66 @@ struct TrackedKnot {
   }
 };
 
+// What the error counts need beside the loop's own samples (issue 22.3), read from the loop's
+// state only, so the physics runs as without it: the distance from each instrument's jaws to the
+// thread or needle (for missed grasps), the gap between the two instruments' bodies (collisions),
+// and the needle's direction where it crossed the tissue at each puncture (entry and exit angles).
+struct ErrorProbe {
+  std::vector<assess::PunctureGeometry> punctures;  // one per environment puncture, in its order
+  std::vector<Vec3> needle;                         // the needle's polyline this tick, reused
+
+  static double segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
+    const Vec3 ab = b - a;
+    const double length2 = ab.squaredNorm();
+    const double s = length2 > 0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
+    return (a + s * ab - p).norm();
+  }
+  static double segments_distance(const Vec3& a0, const Vec3& a1, const Vec3& b0, const Vec3& b1) {
+    if ((b1 - b0).squaredNorm() == 0) return segment_distance(b0, a0, a1);  // a link or arc piece of no length
+    return physics::forces::closest_points(a0, a1, b0, b1).distance;
+  }
+  // m from the jaws of instrument i (the segment from its tip a jaw length along its shaft) to the
+  // nearest point of the thread or the needle.
+  double object_distance(const engine::RealtimeLoop& loop, int i, const Vec3& direction, double jaw_length) const {
+    const Vec3 hinge = loop.tip_world(i), end = hinge + jaw_length * direction;
+    const physics::ThreadState& thread = loop.state();
+    double best = std::numeric_limits<double>::infinity();
+    for (int link = 0; link + 1 < static_cast<int>(thread.position.size()); ++link) {
+      if (thread.intact(link)) best = std::min(best, segments_distance(hinge, end, thread.position[link], thread.position[link + 1]));
+    }
+    for (std::size_t k = 1; k < needle.size(); ++k) best = std::min(best, segments_distance(hinge, end, needle[k - 1], needle[k]));
+    return best;
+  }
+  void step(const engine::RealtimeLoop& loop, assess::AttemptTrace& trace) {
+    needle.clear();
+    const physics::Environment* env = loop.environment();
+    if (!env) return;
+    if (env->instrument_count() >= 2 && loop.has_device(0) && loop.has_device(1)) {
+      trace.instrument_gap.time.push_back(loop.time());
+      trace.instrument_gap.gap.push_back(assess::instrument_gap(env->instrument(0), env->instrument(1)));
+    }
+    if (env->has_needle()) needle = env->needle_points();
+    const auto& made = env->punctures();
+    if (made.size() < punctures.size()) punctures.resize(made.size());  // a tick undone
+    for (std::size_t k = punctures.size(); k < made.size(); ++k) {
+      // The needle's direction along the piece of its arc nearest the puncture.
+      Vec3 direction = Vec3::Zero();
+      double nearest = std::numeric_limits<double>::infinity();
+      for (std::size_t j = 1; j < needle.size(); ++j) {
+        const double d = segment_distance(made[k].position, needle[j - 1], needle[j]);
+        if (d < nearest) nearest = d, direction = (needle[j] - needle[j - 1]).normalized();
+      }
+      punctures.push_back({made[k].time, made[k].entry, arr(made[k].normal), arr(direction)});
+    }
+  }
+  // The attempt's own punctures (the scene's stitch is made at time 0), with the needle's direction.
+  void finish(assess::AttemptTrace& trace) const {
+    for (const auto& p : punctures) {
+      if (p.time > 0) trace.puncture_geometry.push_back(p);
+    }
+  }
+};
+
 }  // namespace
 
 RecordingInfo recording_info(const std::string& recording_path) {
@@ -427,6 +492,13 @@ SessionResult run_session(const SessionSpec& spec) {
   const auto max_ticks = static_cast<std::uint64_t>(std::llround(spec.max_duration / spec.loop.tick));
   assess::AttemptTrace& trace = result.trace;
   trace.thread_breaking_load = scene.model.breaking_load;
+  ErrorProbe errors;
+  std::array<double, 2> jaw_length = {spec.loop.grasp.jaw_length, spec.loop.grasp.jaw_length};
+  if (const physics::Environment* env = loop.environment()) {
+    for (int i = 0; i < std::min(2, env->instrument_count()); ++i) {
+      jaw_length[i] = env->instrument(i).geometry().jaw_length;
+    }
+  }
   const auto start = std::chrono::steady_clock::now();
   // The snapshots for a viewer are the session's (not the loop's own publishing), so that they carry
   // the HUD's fields: the throws so far and what the caller adds (on_snapshot). Read-only.
@@ -453,18 +525,21 @@ SessionResult run_session(const SessionSpec& spec) {
       spec.snapshots->publish(live);
     }
     const double t = loop.time();
+    errors.step(loop, trace);
     for (int i = 0; i < 2; ++i) {
       if (!loop.has_device(i)) continue;
       const hw::DeviceSample& s = loop.sample(i);
       assess::InstrumentSample sample;
       sample.time = t;
       sample.tip_position = arr(loop.tip_world(i));
-      sample.trocar_direction = arr(loop.mount(i).R_world_D * s.direction_D);
+      const Vec3 direction_world = loop.mount(i).R_world_D * s.direction_D;
+      sample.trocar_direction = arr(direction_world);
       sample.insertion_depth = s.insertion_depth_m;
       sample.roll = s.roll_rad;
       sample.jaw_opening = s.jaw_opening;
       sample.thread_force = arr(-loop.thread_force(i));  // force on the thread at the grasp
       sample.grasping = loop.held_node(i) >= 0 || loop.holds_needle(i);  // the thread, or the needle on it
+      sample.object_distance = errors.object_distance(loop, i, direction_world, jaw_length[i]);
       trace.instruments[i].push_back(sample);
     }
     if (const physics::Environment* env = loop.environment(); env && env->definition().pad) {
@@ -551,6 +626,7 @@ SessionResult run_session(const SessionSpec& spec) {
     if (env->definition().pad) {
       for (const auto& m : env->definition().pad->marks) trace.target_marks.push_back(arr(m));
     }
+    errors.finish(trace);
     // The gap the stitch leaves in the slit as the attempt ends.
     if (env->pad().slit_gap >= 0) trace.slit_gap = env->pad().slit_gap;
   }
