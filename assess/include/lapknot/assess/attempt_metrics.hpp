@@ -43,7 +43,7 @@ struct MetricOptions {
   double tissue_force_smoothing_s = 0.02;  // s, centred moving average of |F| before episodes are read
   // A jaw closure: the opening falls below grasp_close_below, having risen above grasp_open_above
   // since the last one (the loop's GraspParams). A closure is a missed grasp when it forms no grasp
-  // and the thread or needle was within missed_grasp_distance of the jaws' centre as it closed.
+  // and the thread or needle was within missed_grasp_distance of the jaws as they closed.
   double grasp_close_below = 0.2;
   double grasp_open_above = 0.35;
   double missed_grasp_distance = 5e-3;     // m

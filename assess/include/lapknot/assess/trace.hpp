@@ -42,8 +42,9 @@ struct InstrumentTrack {
   std::vector<double> jaw_opening;       // [n] 0 closed .. 1 open
   std::vector<Vec3> thread_force;        // [n] N, force on the thread at this grasp (0 if none)
   std::vector<std::uint8_t> grasping;    // [n] 1 while the jaws hold the thread or needle
-  // [n] or empty: m from the jaws' centre to the nearest point of the thread or the needle (NaN or
-  // empty: not recorded; traces made before issue 22 lack it, and missed grasps are then not measured)
+  // [n] or empty: m from the jaws (hinge to a jaw length along the shaft) to the nearest point of
+  // the thread or the needle. NaN or empty: not recorded (traces made before issue 22), and missed
+  // grasps are then not measured.
   std::vector<double> object_distance;
 
   std::size_t size() const { return time.size(); }
