@@ -6,3 +6,6 @@ if(LAPKNOT_SANITIZE)
 endif()
 lapknot_test(test_virtual_trainee SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_virtual_trainee.cpp LIBS lapknot::training
              LABELS slow)
+# The knot-security pull on the scripted ties' knots (issue 22.4): four whole sessions, once.
+lapknot_test(test_knot_security SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_knot_security.cpp LIBS lapknot::training
+             LABELS slow)

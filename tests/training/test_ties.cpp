@@ -2,7 +2,8 @@
 // written by tools/make_ties.py: instruments with jaws, thread-instrument contact and friction,
 // grasping, the thread through a tissue bite (its nodes pinned). For each scripted knot: the type
 // the classifier gives the final state, the throws the tracker saw during the attempt, no link
-// passing through another at any physics step, no fault, no breakage, and the knot-security pull.
+// passing through another at any physics step, no fault, no breakage, and the knot-security pull
+// runs on the knot.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -193,11 +194,14 @@ TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
   EXPECT_NEAR(knot.throws[0].formed_at, knot.throws[0].time, 0.02);
   EXPECT_EQ(knot.throws[0].instrument, 0);
   EXPECT_EQ(knot.tracker_disagreements, 0);
-  // Pulled at 2 N without the tissue, the single throw stays an overhand (it jams, it cannot untie).
+  // Loaded as the wound loads it (training/security.hpp), a single throw does not hold: its ears
+  // run through it.
   const auto security = training::knot_security(run.session.scene, run.session.final_state);
+  EXPECT_TRUE(security.bite_found);
   EXPECT_TRUE(security.completed);
-  EXPECT_FALSE(security.untied);
-  EXPECT_EQ(security.type_after, "overhand");
+  EXPECT_FALSE(security.broke);
+  EXPECT_FALSE(security.held);
+  EXPECT_GT(security.slip, 0.001);
 }
 
 TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
@@ -206,7 +210,9 @@ TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
   const auto& r = stored.trained;
   EXPECT_EQ(r.knot_type, "overhand");
   ASSERT_TRUE(r.assessment.security);
-  EXPECT_FALSE(r.assessment.security->untied);
+  // A single throw does not hold under the wound's pull (training/security.hpp), and the stored
+  // attempt is the tie as tied.
+  EXPECT_FALSE(r.assessment.security->held);
   const auto& attempts = stored.attempts;
   ASSERT_EQ(attempts.size(), 1u);
   EXPECT_EQ(attempts[0].record.knot_type, "overhand");
@@ -291,10 +297,11 @@ void expect_tied_as_scripted(const TieRun& run, const std::string& type, const s
     if (e.kind == hw::EventKind::grasp) ++grasps[e.instrument];
   EXPECT_EQ(grasps[0], static_cast<int>(script.size()));
   EXPECT_EQ(grasps[1], 1);
+  // The security pull runs on the knot (its order over the knots: tests/ties/test_knot_security.cpp;
+  // the FLS knot's pull parts a link, a failure by breakage it reports).
   const auto security = training::knot_security(run.session.scene, run.session.final_state);
+  EXPECT_TRUE(security.bite_found);
   EXPECT_TRUE(security.completed);
-  EXPECT_FALSE(security.untied);
-  EXPECT_EQ(security.type_after, type);
 }
 
 // A tie run as an attempt at an exercise that asks for the knot it ties (`tied`): a passing

@@ -253,23 +253,6 @@ TEST(Training, ConcurrentTrainsForOneTraineeCountEveryStoredAttempt) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(Training, KnotSecurityPullKeepsATightOverhandKnot) {
-  // The bundled overhand scene, tightened, then pulled at 2 N: the knot holds (it cannot untie:
-  // an overhand knot with both tails pulled only jams) and slips little.
-  engine::Scene scene = engine::load_scene(kRoot + "/data/scenes/overhand-tighten.json");
-  const auto run = engine::run_scene(scene);
-  ASSERT_TRUE(run.stats.completed);
-  physics::ThreadState state = scene.initial;
-  state.position = run.frames.back().points;
-  const auto before = assess::classify_knot(state.position);
-  EXPECT_EQ(before.type, "overhand");
-  const auto security = training::knot_security(scene, state, 2.0, 0.2);
-  EXPECT_TRUE(security.completed);
-  EXPECT_FALSE(security.untied);
-  EXPECT_EQ(security.type_after, "overhand");
-  EXPECT_LT(security.slip, 0.01);
-}
-
 TEST(Training, OverhandKnotPulledTightAtHalfAMetrePerSecondStaysAnOverhandKnot) {
   // The physics test of the same name checks gaps and pass-throughs; here the knot module reads
   // the topology of every 10 ms frame while both ends are pulled apart at 0.5 m/s until it jams.

@@ -42,12 +42,17 @@ std::pair<db::AttemptStatus, std::string> attempt_status(const SessionResult& se
 Assessment assess_session(SessionResult& session, const curriculum::Exercise& exercise, const assess::AttemptTrace* expert) {
   Assessment a;
   assess::AttemptTrace& trace = session.trace;
-  if (!exercise.required_knot.empty() && !trace.knot_type.empty()) {
-    a.security = knot_security(session.scene, session.final_state);
-    trace.knot_slip = a.security->slip;
-    trace.knot_untied_under_load = a.security->untied;
-  }
   const assess::MetricOptions options = curriculum::metric_options(exercise);
+  if (!exercise.required_knot.empty() && !trace.knot_type.empty()) {
+    SecurityPull pull;
+    pull.slip_tolerance = options.knot_slip_tolerance;
+    a.security = knot_security(session.scene, session.final_state, pull);
+    // Without a bite there is nothing to load the loop against: not measured (absent, not 0).
+    if (a.security->bite_found) {
+      trace.knot_slip = a.security->slip;
+      trace.knot_untied_under_load = a.security->untied || a.security->broke;
+    }
+  }
   a.metrics = assess::compute_metrics(trace, options, expert);
   a.score = assess::score_attempt(exercise.rubric, a.metrics, trace.knot_type);
   // A torn suture says where and how: the physics' own record ("suture broken at t, link k,
@@ -82,8 +87,16 @@ nlohmann::json assessment_json(const Assessment& a, const SessionResult& session
   const nlohmann::json throws = nlohmann::json::parse(assess::throws_json(session.knot.throws));
   nlohmann::json knot = {{"type", session.knot.final.type}, {"throws", throws}, {"summary", session.knot.summary}};
   if (a.security) {
-    knot["security"] = {{"slip_mm", a.security->slip * 1e3}, {"untied", a.security->untied}, {"type_after", a.security->type_after},
-                        {"completed", a.security->completed}};
+    const SecurityResult& sec = *a.security;
+    knot["security"] = {{"slip_mm", sec.slip * 1e3},
+                        {"untied", sec.untied},
+                        {"type_after", sec.type_after},
+                        {"completed", sec.completed},
+                        {"held", sec.held},
+                        {"broke", sec.broke},
+                        {"peak_force_N", sec.peak_force},
+                        {"failure_force_N", sec.failure_force >= 0 ? nlohmann::json(sec.failure_force) : nlohmann::json(nullptr)},
+                        {"cpu_seconds", sec.cpu_seconds}};
   }
   if (session.guided) {
     // The guidance the attempt ran with (issue 31), beside the metrics the rubric reads: the level,

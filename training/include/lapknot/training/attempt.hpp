@@ -17,6 +17,7 @@
 #include "lapknot/curriculum/proficiency.hpp"
 #include "lapknot/db/database.hpp"
 #include "lapknot/hw/recording_key.hpp"
+#include "lapknot/training/security.hpp"
 #include "lapknot/training/session.hpp"
 #include "lapknot/training/tying.hpp"
 

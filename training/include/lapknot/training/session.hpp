@@ -193,17 +193,4 @@ RecordingInfo recording_info(const std::string& recording_path);
 // instrument, and at most the recorded time plus a second (bad input: InputError naming the field).
 SessionSpec replay_spec(const std::string& recording_path, const std::string& scene_override = "");
 
-// Knot security by physics: from the final state, the two free tails are pulled apart with
-// `tension` newtons for `duration` seconds. Slip is how much further apart the tail ends moved
-// than the thread's elastic stretch explains; a knot that falls apart (its type changes to
-// unknot) is untied.
-struct SecurityResult {
-  double slip = 0;             // m
-  bool untied = false;
-  std::string type_after;
-  bool completed = true;       // false when the physics stopped with a fault (reported, not hidden)
-};
-SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadState& state,
-                             double tension = 2.0, double duration = 0.3);
-
 }  // namespace lapknot::training
