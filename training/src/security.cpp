@@ -1,6 +1,7 @@
 #include "lapknot/training/security.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <ctime>
 #include <span>
@@ -34,6 +35,58 @@ Vec3 centroid(const physics::ThreadState& state, int first, int last) {
   Vec3 sum = Vec3::Zero();
   for (int i = first; i <= last; ++i) sum += state.position[i];
   return sum / static_cast<double>(last - first + 1);
+}
+
+// The two wound edges of the bite [first, last] cut after node `cut`, and the controls that pin
+// their nodes (in edge order), each edge to move away from the other along the line between them.
+void make_edges(const physics::ThreadState& state, int first, int cut, int last, std::array<WoundEdge, 2>& edges,
+                std::vector<physics::ControlNode>& controls) {
+  edges[0].first = first;
+  edges[0].last = cut;
+  edges[1].first = cut + 1;
+  edges[1].last = last;
+  const Vec3 across = (centroid(state, cut + 1, last) - centroid(state, first, cut)).normalized();
+  edges[0].outward = -across;
+  edges[1].outward = across;
+  for (WoundEdge& edge : edges) {
+    for (int i = edge.first; i <= edge.last; ++i) {
+      edge.rest.push_back(state.position[i]);
+      physics::ControlNode c;
+      c.node = i;
+      c.kind = physics::ControlNode::Kind::Pose;
+      c.position = state.position[i];
+      controls.push_back(c);
+    }
+  }
+}
+
+// Each edge moves on under the ramp's force against the thread's pull of the last step.
+void move_edges(std::array<WoundEdge, 2>& edges, std::vector<physics::ControlNode>& controls, double force,
+                const SecurityPull& pull, double dt) {
+  std::size_t ci = 0;
+  for (WoundEdge& edge : edges) {
+    const double speed = std::clamp((force - edge.pull) / pull.edge_damping, -pull.max_edge_speed, pull.max_edge_speed);
+    edge.opening += speed * dt;
+    for (const Vec3& p : edge.rest) controls[ci++].position = p + edge.opening * edge.outward;
+  }
+}
+
+// The thread's pull on each edge (against its outward direction) from the forces on its nodes.
+void read_edge_pulls(std::array<WoundEdge, 2>& edges, std::span<const Vec3> control_forces) {
+  std::size_t ci = 0;
+  for (WoundEdge& edge : edges) {
+    Vec3 on_edge = Vec3::Zero();
+    for (int i = edge.first; i <= edge.last; ++i) on_edge += control_forces[ci++];
+    edge.pull = -on_edge.dot(edge.outward);
+  }
+}
+
+double max_link_tension(const physics::ThreadModel& model, const physics::ThreadState& state) {
+  double peak = 0;
+  for (int link = 0; link + 1 < state.node_count(); ++link) {
+    if (state.intact(link)) peak = std::max(peak, physics::link_tension(model, state, link));
+  }
+  return peak;
 }
 
 // Material (rest-length) coordinates where the two standing parts enter the knot: on the side of
@@ -146,25 +199,9 @@ SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadSt
     state.parted.insert(std::upper_bound(state.parted.begin(), state.parted.end(), cut), cut);
   }
   const std::size_t parted_before = state.parted.size();
-  WoundEdge edges[2];
-  edges[0].first = bite_first;
-  edges[0].last = cut;
-  edges[1].first = cut + 1;
-  edges[1].last = bite_last;
-  const Vec3 across = (centroid(state, edges[1].first, edges[1].last) - centroid(state, edges[0].first, edges[0].last)).normalized();
-  edges[0].outward = -across;
-  edges[1].outward = across;
+  std::array<WoundEdge, 2> edges;
   std::vector<physics::ControlNode> controls;
-  for (WoundEdge& edge : edges) {
-    for (int i = edge.first; i <= edge.last; ++i) {
-      edge.rest.push_back(state.position[i]);
-      physics::ControlNode c;
-      c.node = i;
-      c.kind = physics::ControlNode::Kind::Pose;
-      c.position = state.position[i];
-      controls.push_back(c);
-    }
-  }
+  make_edges(state, bite_first, cut, bite_last, edges, controls);
 
   std::vector<double> arc(n, 0.0);
   for (int i = 1; i < n; ++i) arc[i] = arc[i - 1] + model.link_rest_length[i - 1];
@@ -190,27 +227,13 @@ SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadSt
   if (out.completed && pull.set_force > 0 && pull.set_time > 0) out.completed = set_knot(sim, state, controls, pull, scene.dt);
   for (long k = 1; k <= steps && out.completed; ++k) {
     const double force = pull.peak_force * static_cast<double>(k) / static_cast<double>(steps);
-    // Each edge moves on under the ramp's force against the thread's pull of the last step.
-    std::size_t ci = 0;
-    for (WoundEdge& edge : edges) {
-      const double speed = std::clamp((force - edge.pull) / pull.edge_damping, -pull.max_edge_speed, pull.max_edge_speed);
-      edge.opening += speed * scene.dt;
-      for (const Vec3& p : edge.rest) controls[ci++].position = p + edge.opening * edge.outward;
-    }
+    move_edges(edges, controls, force, pull, scene.dt);
     if (sim.step(state, controls, scene.dt).status != physics::StepStatus::Ok) {
       out.completed = false;
       break;
     }
-    const auto forces = sim.control_forces();
-    ci = 0;
-    for (WoundEdge& edge : edges) {
-      Vec3 on_edge = Vec3::Zero();
-      for (int i = edge.first; i <= edge.last; ++i) on_edge += forces[ci++];
-      edge.pull = -on_edge.dot(edge.outward);
-    }
-    for (int link = 0; link + 1 < n; ++link) {
-      if (state.intact(link)) out.peak_tension = std::max(out.peak_tension, physics::link_tension(model, state, link));
-    }
+    read_edge_pulls(edges, sim.control_forces());
+    out.peak_tension = std::max(out.peak_tension, max_link_tension(model, state));
     if (state.parted.size() > parted_before) {
       out.broke = true;
       out.break_force = force;
