@@ -1,4 +1,5 @@
-// Users, their cohorts and the audit log (schema version 5), for `lapknot serve`. The database
+// Users, their cohorts and the audit log (schema version 5) and login sessions (version 8), for
+// `lapknot serve`. The database
 // stores what the server decided: it never sees a password (only libsodium's Argon2id string) and
 // grants nothing itself; the server checks a user's role against what they ask for (web/).
 #include <algorithm>
@@ -198,6 +199,87 @@ std::vector<AuditEntry> Database::list_audit(std::optional<Id> attempt_id, int l
     entries.push_back(std::move(entry));
   }
   return entries;
+}
+
+// ---- login sessions ----------------------------------------------------------------------------
+
+namespace {
+
+void validate_session(const LoginSession& session) {
+  const auto& hash = session.token_hash;
+  if (hash.size() != 64 || !std::all_of(hash.begin(), hash.end(), [](char c) {
+        return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f');
+      })) {
+    throw InputError("session", "token_hash", "must be 64 lowercase hex digits (a SHA-256 of the token), never the token");
+  }
+  if (session.csrf.empty()) throw InputError("session", "csrf", "must not be empty");
+  require_utf8("session", "csrf", session.csrf);
+  if (session.expires_at <= session.created_at) {
+    throw InputError("session", "expires_at", "must be after created_at (" + format_timestamp(session.created_at) + ")");
+  }
+}
+
+}  // namespace
+
+void Database::open_session(const LoginSession& session) {
+  validate_session(session);
+  run_write_transaction(*connection_, [&] {
+    if (!find_user(session.user_id)) throw InputError(path(), "sessions.user_id", "no user " + std::to_string(session.user_id));
+    auto expired = connection_->prepare("DELETE FROM sessions WHERE expires_at <= ?1");
+    expired.bind(1, format_timestamp(session.created_at)).run();
+    auto insert = connection_->prepare(
+        "INSERT INTO sessions (token_hash, user_id, csrf, created_at, last_seen_at, expires_at) "
+        "VALUES (?1, ?2, ?3, ?4, ?4, ?5)");
+    insert.bind(1, session.token_hash)
+        .bind(2, session.user_id)
+        .bind(3, session.csrf)
+        .bind(4, format_timestamp(session.created_at))
+        .bind(5, format_timestamp(session.expires_at))
+        .run();
+  });
+}
+
+std::optional<LoginSession> Database::find_session(const std::string& token_hash, TimePoint now) {
+  auto row = connection_->prepare(
+      "SELECT token_hash, user_id, csrf, created_at, last_seen_at, expires_at FROM sessions "
+      "WHERE token_hash = ?1 AND expires_at > ?2");
+  row.bind(1, token_hash).bind(2, format_timestamp(now));
+  if (!row.step()) return std::nullopt;
+  LoginSession session;
+  session.token_hash = row.column_text(0);
+  session.user_id = row.column_int(1);
+  session.csrf = row.column_text(2);
+  session.created_at = parse_timestamp(row.column_text(3), path(), "sessions.created_at");
+  session.last_seen_at = parse_timestamp(row.column_text(4), path(), "sessions.last_seen_at");
+  session.expires_at = parse_timestamp(row.column_text(5), path(), "sessions.expires_at");
+  return session;
+}
+
+void Database::touch_session(const std::string& token_hash, TimePoint now) {
+  run_write_transaction(*connection_, [&] {
+    auto update = connection_->prepare("UPDATE sessions SET last_seen_at = ?2 WHERE token_hash = ?1");
+    update.bind(1, token_hash).bind(2, format_timestamp(now)).run();
+  });
+}
+
+bool Database::close_session(const std::string& token_hash) {
+  return run_write_transaction(*connection_, [&] {
+    auto removed = connection_->prepare("DELETE FROM sessions WHERE token_hash = ?1 RETURNING user_id");
+    removed.bind(1, token_hash);
+    bool any = false;
+    while (removed.step()) any = true;
+    return any;
+  });
+}
+
+int Database::delete_expired_sessions(TimePoint now) {
+  return run_write_transaction(*connection_, [&] {
+    auto removed = connection_->prepare("DELETE FROM sessions WHERE expires_at <= ?1 RETURNING token_hash");
+    removed.bind(1, format_timestamp(now));
+    int count = 0;
+    while (removed.step()) ++count;
+    return count;
+  });
 }
 
 }  // namespace lapknot::db

@@ -1039,7 +1039,8 @@ std::string rescore_audit_detail(const Attempt& before, const ScoreVersion& afte
 }
 }  // namespace
 
-void Database::add_rescore(Id attempt_id, const ScoreVersion& score, const AuditActor& actor) {
+void Database::add_rescore(Id attempt_id, const ScoreVersion& score, const AuditActor& actor,
+                           const ProgressFromStored& progress) {
   validate_score(score.score, "rescore", "score");
   if (score.rubric_version.empty()) throw InputError("rescore", "rubric_version", "must not be empty");
   run_write_transaction(*connection_, [&] {
@@ -1055,6 +1056,9 @@ void Database::add_rescore(Id attempt_id, const ScoreVersion& score, const Audit
     const TimePoint scored_at = score.scored_at == TimePoint{} ? std::chrono::system_clock::now() : score.scored_at;
     rows::insert_rescore(*connection_, attempt_id, score, scored_at);
     write_audit({actor.user_id, AuditAction::kRescore, attempt_id, rescore_audit_detail(*attempt, score, actor.description)});
+    if (progress) {
+      for (const auto& record : progress(*this, attempt_id)) write_progress(record);
+    }
   });
 }
 

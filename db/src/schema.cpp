@@ -242,11 +242,31 @@ UPDATE attempts SET status = 'incomplete',
                 WHERE r.type = 'text' AND r.value LIKE '%: the attempt is incomplete');
 )sql";
 
+// Version 8 (issue 25): the login sessions of `lapknot serve`, in the database so that a restart
+// logs nobody out and two servers on one database share them. A row holds the SHA-256 of the
+// session's token (hex), never the token: a copy of the database (a backup, a .bak left by a
+// migration) lets nobody log in as anyone. The CSRF token is stored as it is: it only works
+// together with the session cookie. Times are the usual ISO text, which sorts as time does, so
+// "expired" is a text comparison that the index on expires_at answers. A session belongs to its
+// user: no user is ever deleted by lapknot, so the reference never dangles.
+constexpr const char* kMigration8 = R"sql(
+CREATE TABLE sessions (
+  token_hash   TEXT PRIMARY KEY CHECK (length(token_hash) = 64),
+  user_id      INTEGER NOT NULL REFERENCES users (id),
+  csrf         TEXT NOT NULL CHECK (length(csrf) > 0),
+  created_at   TEXT NOT NULL,
+  last_seen_at TEXT NOT NULL,
+  expires_at   TEXT NOT NULL CHECK (expires_at > created_at)
+);
+CREATE INDEX sessions_by_expiry ON sessions (expires_at);
+CREATE INDEX sessions_by_user ON sessions (user_id);
+)sql";
+
 constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2, kMigration3, kMigration4,
-                                                                 kMigration5, kMigration6, kMigration7};
+                                                                 kMigration5, kMigration6, kMigration7, kMigration8};
 
 // PostgreSQL has the same versions, tables and columns (check_schema compares them with SQLite's).
-// Migrations 1, 2, 4 and 5 are SQLite's text with PostgreSQL's spelling of a few types (postgres_ddl): an
+// Migrations 1, 2, 4, 5 and 8 are SQLite's text with PostgreSQL's spelling of a few types (postgres_ddl): an
 // INTEGER PRIMARY KEY becomes an identity column, REAL (PostgreSQL's is 24-bit) DOUBLE PRECISION,
 // json_valid(x) a cast to json, BLOB BYTEA, and a count of missing OSATS items adds integers, not booleans.
 // Before them comes lapknot_schema, whose one row is the version and which marks the database as
@@ -326,6 +346,7 @@ std::string postgres_migration(int version) {
     case 5: return postgres_ddl(kMigration5);
     case 6: return kPgMigration6;
     case 7: return kPgMigration7;
+    case 8: return postgres_ddl(kMigration8);
   }
   throw std::logic_error("schema version " + std::to_string(version) + " has no PostgreSQL migration");
 }

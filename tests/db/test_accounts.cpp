@@ -1,8 +1,10 @@
 // Users, cohorts, the audit log and override reasons (schema version 5, accounts.cpp), on both
-// engines; migration 5 keeping a version-4 database's rows, and migration 6 (rescores audited)
-// keeping a version-5 database's audit log.
+// engines; migration 5 keeping a version-4 database's rows, migration 6 (rescores audited)
+// keeping a version-5 database's audit log, and migration 8 (login sessions) keeping a version-7
+// database's rows; sessions stored by hash, expired and cleaned.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <memory>
 
 #include "db_test_support.hpp"
@@ -253,6 +255,136 @@ TEST_P(AccountsTest, ARescoreAndItsAuditEntryAreOneTransaction) {
   EXPECT_THROW(db.add_rescore(attempt + 9, {"rubric-9", 10.0, false, {}, {}}, {user.id, "x"}), InputError);
   EXPECT_EQ(db.list_audit().size(), 3u) << "user_add and the two rescores";
   EXPECT_EQ(db.get_attempt(attempt)->rescores.size(), 2u);
+}
+
+// Migration 8 adds the sessions table and touches nothing else: a version-7 database's users,
+// cohorts, audit log, reviews, rescores and attempt status are all there afterwards, unchanged.
+TEST_P(AccountsTest, AVersion7DatabaseIsMigratedKeepingItsRowsAndThenTakesSessions) {
+  {
+    auto c = older_database(
+        7, "UPDATE attempts SET status = 'incomplete', status_reason = 'SIGINT at 3.2 s' WHERE id = 1;"
+           "INSERT INTO instructors (name, created_at) VALUES ('Dr. Halsted', '2026-01-05T08:00:00.000Z');"
+           "INSERT INTO users (name, password_hash, role, instructor_id, created_at) "
+           "  VALUES ('halsted', '$argon2id$x', 'instructor', 1, '2026-01-05T08:00:00.000Z');"
+           "INSERT INTO user_cohorts (user_id, cohort) VALUES (1, 'c1');"
+           "INSERT INTO reviews (attempt_id, instructor_id, comment, created_at, override_score, "
+           "  override_instructor_id, override_at, override_reason) "
+           "  VALUES (1, 1, 'fine', '2026-01-05T10:00:00.000Z', 70, 1, '2026-01-05T10:00:00.000Z', 'video');"
+           "INSERT INTO attempt_scores (attempt_id, rubric_version, score, passed, score_breakdown_json, scored_at) "
+           "  VALUES (1, 'rubric-2', 40, 0, '{}', '2026-01-05T11:00:00.000Z');"
+           "INSERT INTO audit_log (at, user_id, action, attempt_id, detail) VALUES "
+           "  ('2026-01-05T08:00:00.000Z', 1, 'user_add', NULL, 'role instructor'),"
+           "  ('2026-01-05T11:00:00.000Z', 1, 'rescore', 1, 'from 10.0.0.1: rubric rubric-1 -> rubric-2');");
+    EXPECT_THROW(c->execute_script("SELECT count(*) FROM sessions"), DatabaseError) << "version 7 has no sessions";
+  }
+  auto db = Database::open(target_);
+  EXPECT_EQ(db.schema_version(), 8);
+  const auto attempt = db.get_attempt(1);
+  ASSERT_TRUE(attempt);
+  EXPECT_DOUBLE_EQ(attempt->record.score, 61.5);
+  EXPECT_EQ(attempt->record.status, AttemptStatus::kIncomplete);
+  EXPECT_EQ(attempt->record.status_reason, "SIGINT at 3.2 s");
+  ASSERT_EQ(attempt->rescores.size(), 1u);
+  EXPECT_DOUBLE_EQ(attempt->rescores[0].score, 40.0);
+  EXPECT_EQ(attempt->override_score, 70.0);
+  const auto reviews = db.reviews_for_attempt(1);
+  ASSERT_EQ(reviews.size(), 1u);
+  EXPECT_EQ(reviews[0].override_reason, "video");
+  const auto user = db.find_user_by_name("halsted");
+  ASSERT_TRUE(user);
+  EXPECT_EQ(user->cohorts, std::vector<std::string>{"c1"});
+  const auto audit = db.list_audit();
+  ASSERT_EQ(audit.size(), 2u);
+  EXPECT_EQ(audit[0].id, 2);
+  EXPECT_EQ(audit[0].action, AuditAction::kRescore);
+  EXPECT_EQ(audit[1].detail, "role instructor");
+  EXPECT_EQ(count(db.connection(), "SELECT count(*) FROM sessions"), 0);
+  if (!postgres()) {
+    SqliteConnection backup(target_ + ".v7.bak", SqliteConnection::Mode::kReadOnly);
+    EXPECT_EQ(read_user_version(backup), 7) << "the backup is the version-7 file";
+  }
+  const TimePoint now = std::chrono::floor<std::chrono::milliseconds>(std::chrono::system_clock::now());  // as stored
+  db.open_session({std::string(64, 'a'), user->id, "csrf-1", now, now, now + std::chrono::hours(8)});
+  const auto session = db.find_session(std::string(64, 'a'), now);
+  ASSERT_TRUE(session);
+  EXPECT_EQ(session->user_id, user->id);
+  EXPECT_EQ(session->csrf, "csrf-1");
+  EXPECT_EQ(session->expires_at, now + std::chrono::hours(8));
+}
+
+// A session is found until it expires, by its hash only; log out deletes it; expired rows are
+// deleted when another session opens, or on demand; bad sessions are refused naming the field.
+TEST_P(AccountsTest, SessionsAreFoundByHashUntilTheyExpireAndAreCleanedAway) {
+  auto db = Database::open(target_);
+  const auto [halsted, user, attempt] = instructor_and_attempt(db, 1);
+  const auto t0 = parse_timestamp("2026-06-01T08:00:00.000Z", "test", "t0");
+  const std::string a(64, 'a'), b(64, 'b'), c(64, 'c');
+  db.open_session({a, user.id, "csrf-a", t0, t0, t0 + std::chrono::hours(1)});
+  db.open_session({b, user.id, "csrf-b", t0, t0, t0 + std::chrono::hours(8)});
+  EXPECT_TRUE(db.find_session(a, t0 + std::chrono::minutes(59)));
+  EXPECT_FALSE(db.find_session(a, t0 + std::chrono::hours(1))) << "expired at expires_at";
+  EXPECT_FALSE(db.find_session(std::string(64, 'd'), t0)) << "no such hash";
+  db.touch_session(b, t0 + std::chrono::hours(2));
+  EXPECT_EQ(db.find_session(b, t0 + std::chrono::hours(2))->last_seen_at, t0 + std::chrono::hours(2));
+  EXPECT_EQ(count(db.connection(), "SELECT count(*) FROM sessions"), 2) << "an expired row waits for a clean-up";
+  db.open_session({c, user.id, "csrf-c", t0 + std::chrono::hours(2), t0 + std::chrono::hours(2),
+                   t0 + std::chrono::hours(10)});
+  EXPECT_EQ(count(db.connection(), "SELECT count(*) FROM sessions"), 2) << "opening one deleted the expired one";
+  EXPECT_TRUE(db.close_session(b));
+  EXPECT_FALSE(db.close_session(b)) << "logged out already";
+  EXPECT_FALSE(db.find_session(b, t0 + std::chrono::hours(2)));
+  EXPECT_EQ(db.delete_expired_sessions(t0 + std::chrono::hours(9)), 0);
+  EXPECT_EQ(db.delete_expired_sessions(t0 + std::chrono::hours(10)), 1);
+  EXPECT_EQ(count(db.connection(), "SELECT count(*) FROM sessions"), 0);
+
+  expect_refused_field([&] { db.open_session({"abc", user.id, "x", t0, t0, t0 + std::chrono::hours(1)}); },
+                       "token_hash", "64 lowercase hex digits");
+  expect_refused_field([&] { db.open_session({std::string(64, 'A'), user.id, "x", t0, t0, t0 + std::chrono::hours(1)}); },
+                       "token_hash", "never the token");
+  expect_refused_field([&] { db.open_session({a, user.id, "", t0, t0, t0 + std::chrono::hours(1)}); }, "csrf",
+                       "must not be empty");
+  expect_refused_field([&] { db.open_session({a, user.id, "x", t0, t0, t0}); }, "expires_at", "after created_at");
+  expect_refused_field([&] { db.open_session({a, user.id + 9, "x", t0, t0, t0 + std::chrono::hours(1)}); },
+                       "sessions.user_id", "no user");
+  EXPECT_EQ(count(db.connection(), "SELECT count(*) FROM sessions"), 0);
+  EXPECT_THROW(db.connection().execute_script("INSERT INTO sessions (token_hash, user_id, csrf, created_at, last_seen_at, "
+                                              "expires_at) VALUES ('short', 1, 'x', 'a', 'a', 'b')"),
+               DatabaseError)
+      << "the table's CHECK holds for writers other than lapknot";
+}
+
+// A rescore's progress rows are written in its transaction (the web server's one short write).
+TEST_P(AccountsTest, ARescoreWritesTheProgressItsCallbackComputesInItsTransaction) {
+  auto db = Database::open(target_);
+  const auto [halsted, user, attempt] = instructor_and_attempt(db, 2);
+  const Id trainee = db.get_attempt(attempt)->record.trainee_id;
+  int calls = 0;
+  db.add_rescore(attempt, {"rubric-2", 30.0, false, nlohmann::json::object(), {}}, {user.id, "web"},
+                 [&](Database& stored, Id id) {
+                   ++calls;
+                   EXPECT_EQ(id, attempt);
+                   EXPECT_EQ(stored.get_attempt(id)->rescores.size(), 1u) << "the callback sees the new score";
+                   ProgressRecord row;
+                   row.trainee_id = trainee;
+                   row.exercise_id = "square-knot";
+                   row.status = ProgressStatus::kOpen;
+                   row.attempts = 1;
+                   return std::vector<ProgressRecord>{row};
+                 });
+  EXPECT_GE(calls, 1);
+  const auto progress = db.get_progress(trainee, "square-knot");
+  ASSERT_TRUE(progress);
+  EXPECT_EQ(progress->status, ProgressStatus::kOpen);
+  // Refused (the version is there): neither the score nor the progress callback's rows are written.
+  calls = 0;
+  EXPECT_THROW(db.add_rescore(attempt, {"rubric-2", 99.0, true, {}, {}}, {user.id, "web"},
+                              [&](Database&, Id) {
+                                ++calls;
+                                return std::vector<ProgressRecord>{};
+                              }),
+               InputError);
+  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(db.get_attempt(attempt)->rescores.size(), 1u);
 }
 
 LAPKNOT_ON_BOTH_BACKENDS(AccountsTest);

@@ -254,13 +254,18 @@ bool verify_recording_signature(const std::string& recording_path, const std::st
   return verify_signature_bytes(bytes, recording_path, key);
 }
 
-void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id) {
+std::vector<db::ProgressRecord> progress_rows(db::Database& database, const curriculum::Curriculum& curriculum,
+                                              db::Id trainee_id) {
   auto history = pass_history(database, trainee_id, curriculum);
   std::vector<db::ProgressRecord> rows;
   for (const auto& s : curriculum::evaluate_curriculum(curriculum, history)) {
     rows.push_back(progress_record(trainee_id, s, history[s.exercise_id]));
   }
-  database.set_progress(rows);
+  return rows;
+}
+
+void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id) {
+  database.set_progress(progress_rows(database, curriculum, trainee_id));
 }
 
 namespace {

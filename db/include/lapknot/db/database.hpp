@@ -241,6 +241,18 @@ struct AuditEntry {
   std::string detail;
 };
 
+// A login session of `lapknot serve` (schema version 8). The database holds a hash of the
+// session's token, never the token (the cookie is the only copy), and the session's CSRF token.
+// A session lasts until expires_at (fixed when it opens) or until its user logs out.
+struct LoginSession {
+  std::string token_hash;  // 64 lowercase hex digits: SHA-256 of the cookie's token
+  Id user_id = 0;
+  std::string csrf;
+  TimePoint created_at{};
+  TimePoint last_seen_at{};  // the latest request made with it (to the minute: see touch_session)
+  TimePoint expires_at{};
+};
+
 struct AttemptFilter {
   std::optional<Id> trainee_id;
   std::optional<std::string> cohort;
@@ -309,10 +321,14 @@ class Database {
   std::optional<Attempt> get_attempt(Id id);
   // Ordered by trainee, then exercise, then end time.
   std::vector<Attempt> list_attempts(const AttemptFilter& filter = {});
-  // Stores a score under another rubric version; the same (attempt, version) twice is refused. Its
-  // rescore audit entry (by `actor`; the rubric versions, scores and passes before and after) is
-  // written in the same transaction.
-  void add_rescore(Id attempt_id, const ScoreVersion& score, const AuditActor& actor = {});
+  // Stores a score under another rubric version; the same (attempt, version) twice is refused
+  // (InputError naming attempt_scores.rubric_version: also when a concurrent rescore stored it
+  // first). Its rescore audit entry (by `actor`; the rubric versions, scores and passes before and
+  // after) is written in the same transaction, and so are the progress rows `progress` computes
+  // from the attempts as stored with the new score (given the attempt's id; as for
+  // insert_attempt_with_progress, it may read but not write, and may run more than once).
+  void add_rescore(Id attempt_id, const ScoreVersion& score, const AuditActor& actor = {},
+                   const ProgressFromStored& progress = {});
 
   // ---- reviews ----
   // With `audit`, its entry (attempt_id set to the review's) is written in the review's transaction.
@@ -335,6 +351,21 @@ class Database {
   void add_audit(const AuditEvent& event);
   // Newest first; only the attempt's entries when attempt_id is given.
   std::vector<AuditEntry> list_audit(std::optional<Id> attempt_id = std::nullopt, int limit = 200);
+
+  // ---- login sessions (accounts.cpp, schema version 8) ----
+  // Stores a new session and, in the same transaction, deletes every session expired by its
+  // created_at (so that expired rows do not pile up). Refuses (InputError naming the field) a
+  // token_hash that is not 64 lowercase hex digits, an empty csrf, an expiry not after creation
+  // and a user that does not exist.
+  void open_session(const LoginSession& session);
+  // The session, unless there is none under token_hash or it expired by `now`.
+  std::optional<LoginSession> find_session(const std::string& token_hash, TimePoint now);
+  // Sets last_seen_at to `now` (one short write; callers throttle it).
+  void touch_session(const std::string& token_hash, TimePoint now);
+  // Deletes the session (a logout); false when there was none.
+  bool close_session(const std::string& token_hash);
+  // Deletes every session expired by `now`; returns how many.
+  int delete_expired_sessions(TimePoint now);
 
   // ---- recordings ----
   // A database shared by several machines keeps a copy of each recording, so that rescore and

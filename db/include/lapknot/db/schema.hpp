@@ -12,13 +12,15 @@
 //   4: recordings and recording_parts: recordings kept in the database (issue 24.3).
 //   5: users, user_cohorts, audit_log and reviews.override_reason: logins for lapknot serve (issue 25).
 //   6: audit_log rebuilt so that its action takes 'rescore' (issue 25).
+//   7: attempts.status and status_reason (issue 22.5).
+//   8: sessions: lapknot serve's logins, by a hash of their token (issue 25).
 #include <string>
 
 #include "lapknot/db/sqlite.hpp"
 
 namespace lapknot::db {
 
-constexpr int kSchemaVersion = 7;
+constexpr int kSchemaVersion = 8;
 // PRAGMA application_id marks a file as a lapknot database ("LKNT"), so that opening somebody
 // else's SQLite file gives a clear refusal instead of a confusing missing-table error.
 constexpr int kApplicationId = 0x4C4B4E54;

@@ -114,6 +114,10 @@ struct TrainResult {
 TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
                   const TrainOptions& options);
 
+// The trainee's progress rows as the stored attempts give them (reads only: for a write
+// transaction's progress callback, e.g. Database::add_rescore's).
+std::vector<db::ProgressRecord> progress_rows(db::Database& database, const curriculum::Curriculum& curriculum,
+                                              db::Id trainee_id);
 // Recomputes and stores a trainee's progress on every exercise from the attempts' effective
 // pass/fail (after rescores), e.g. when a rescore changed a pass.
 void refresh_progress(db::Database& database, const curriculum::Curriculum& curriculum, db::Id trainee_id);
