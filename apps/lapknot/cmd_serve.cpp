@@ -8,6 +8,8 @@
 #include "command.hpp"
 #include "db_cli.hpp"
 #include "lapknot/db/postgres.hpp"
+#include "lapknot/engine/realtime.hpp"
+#include "lapknot/engine/scene.hpp"
 #include "lapknot/hw/recording.hpp"
 #include "lapknot/web/server.hpp"
 #include "pictures.hpp"
@@ -19,13 +21,16 @@ namespace lapknot::cli::serve_command {
 namespace {
 
 const std::string kHelp = std::string(
-                               "usage: lapknot serve [--listen HOST:PORT] [--secure-cookies] [--pictures DIR] [--curriculum FILE]\n"
-                               "                     [--db PATH]\n\n"
+                               "usage: lapknot serve [--listen HOST:PORT] [--secure-cookies] [--trusted-proxy ADDR[,ADDR...]]...\n"
+                               "                     [--pictures DIR] [--curriculum FILE] [--db PATH]\n\n"
                                "Serves the database's pages to trainees, instructors, directors and admins, each\n"
                                "after logging in (add users with `lapknot user add`). --listen defaults to\n"
                                "127.0.0.1:8080 (port 0: any free port, printed). The server speaks plain HTTP:\n"
                                "serve other machines through a TLS reverse proxy and give --secure-cookies, so\n"
-                               "browsers send the session cookie over HTTPS only (docs/web.md). An attempt's page\n"
+                               "browsers send the session cookie over HTTPS only (docs/web.md); --trusted-proxy\n"
+                               "names the proxy's address, whose X-Forwarded-For then gives the client's address\n"
+                               "for the login limit and the audit log (from any other peer it is ignored). Logins\n"
+                               "are kept in the database: a restart logs nobody out. An attempt's page\n"
                                "shows the final knot from the top and the side, rendered offscreen from its\n"
                                "recording at the first request and kept in --pictures (default PATH.pictures\n"
                                "beside a SQLite database, ./lapknot-pictures for PostgreSQL), and the\n"
@@ -41,20 +46,31 @@ int run(const Args& all) {
   options.database = take_database_path(args);
   const auto [host, port] = web::parse_listen_address(take_option(args, "--listen", "127.0.0.1:8080"));
   options.secure_cookies = take_flag(args, "--secure-cookies");
+  for (std::string proxies; !(proxies = take_option(args, "--trusted-proxy")).empty();) {
+    options.trusted_proxies.push_back(proxies);
+  }
+  web::parse_trusted_proxies(options.trusted_proxies);  // a bad address is a usage error now
   const bool postgres = db::is_postgres_target(options.database);
   options.picture_dir = take_option(args, "--pictures", postgres ? "lapknot-pictures" : options.database + ".pictures");
   options.attempt_pictures = [](db::Database& database, const db::Attempt& attempt, const std::string& prefix) {
     return render_attempt_pictures(local_recording(database, attempt.record), prefix);
   };
+  // In the scene's frame W, as the session placed each instrument (its trocar's mount: W = pivot +
+  // R_world_D * D), so that both instruments share one plot and its axes mean what the scene says.
   options.attempt_tool_paths = [](db::Database& database, const db::Attempt& attempt) {
-    const hw::Recording recording = hw::read_recording(local_recording(database, attempt.record));
+    const std::string file = local_recording(database, attempt.record);
+    const hw::Recording recording = hw::read_recording(file);
+    const std::vector<engine::InstrumentMount> mounts =
+        engine::scene_mounts(engine::load_scene(training::recording_info(file).scene_path));
     std::vector<web::ToolPath> paths;
-    for (std::size_t i = 0; i < recording.header.instruments.size(); ++i) {
-      web::ToolPath path{recording.header.instruments[i].name, {}};
+    for (std::size_t i = 0; i < recording.header.instruments.size() && i < mounts.size(); ++i) {
+      const engine::InstrumentMount& mount = mounts[i];
+      const Eigen::Vector3d port_mm = 1000.0 * mount.pivot_world;
+      web::ToolPath path{recording.header.instruments[i].name, {}, {port_mm.x(), port_mm.y(), port_mm.z()}};
       path.points_mm.reserve(recording.samples[i].size());
       for (const auto& tick : recording.samples[i]) {
-        const Eigen::Vector3d tip_mm = 1000.0 * hw::tip_position_D(tick.sample);
-        path.points_mm.push_back({tip_mm.x(), tip_mm.y(), tip_mm.z()});
+        const Eigen::Vector3d tip_W_mm = 1000.0 * (mount.pivot_world + mount.R_world_D * hw::tip_position_D(tick.sample));
+        path.points_mm.push_back({tip_W_mm.x(), tip_W_mm.y(), tip_W_mm.z()});
       }
       paths.push_back(std::move(path));
     }
@@ -62,11 +78,21 @@ int run(const Args& all) {
   };
   // Loaded before serving: a bad file is exit 3 now, not a failed rescore later.
   const curriculum::Curriculum rubrics = load_curriculum_option(args);
-  options.attempt_rescore = [&rubrics](db::Database& database, const db::Attempt& attempt, const db::AuditActor& actor) {
-    const RescoreResult result = rescore_attempt(database, rubrics, attempt, actor);
-    const bool stored = result.outcome == RescoreOutcome::kRescored;
-    if (stored) training::refresh_progress(database, rubrics, attempt.record.trainee_id);
-    return web::RescoreReply{stored, result.message};
+  // The replay runs outside the server's database lock; the plan and the store (score, audit entry
+  // and the trainee's progress, one transaction) inside it.
+  options.attempt_rescore = [&rubrics](const web::ServerOptions::WithDatabase& with_database, const db::Attempt& attempt,
+                                       const db::AuditActor& actor) {
+    RescorePlan plan;
+    with_database([&](db::Database& database) { plan = plan_rescore(database, rubrics, attempt); });
+    if (plan.refused) return web::RescoreReply{false, plan.refused->message};
+    const db::ScoreVersion version = replay_score(plan);
+    RescoreResult result;
+    with_database([&](db::Database& database) {
+      result = store_rescore(database, attempt, version, actor, [&](db::Database& stored, db::Id) {
+        return training::progress_rows(stored, rubrics, attempt.record.trainee_id);
+      });
+    });
+    return web::RescoreReply{result.outcome == RescoreOutcome::kRescored, result.message};
   };
   expect_positionals(args, 0, "no positional arguments");
   // Blocked before any thread starts, so every thread inherits the mask and only sigwait sees them.

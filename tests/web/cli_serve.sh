@@ -81,8 +81,13 @@ curl -s -b jar -o /dev/null -w '%{http_code} %{redirect_url}\n' "$url" | grep -q
 curl -s -b jar "${url}review" | grep -q "Attempts to review" || { kill $pid; fail "review page"; }
 curl -s -b jar "${url}attempts/1" > attempt.html
 grep -q "<img src='/attempts/1/pictures/top.png'" attempt.html || { kill $pid; fail "attempt page"; }
-[ "$(grep -o "class='tool-path'><title>[a-z]* tip path" attempt.html | sort -u | tr '\n' ' ')" = \
-  "class='tool-path'><title>left tip path class='tool-path'><title>right tip path " ] || { kill $pid; fail "tool paths"; }
+# both instruments' tip paths and ports, on each of the two plots (from above, from the side)
+for hand in left right; do
+  [ "$(grep -o "class='tool-path' data-instrument='$hand'" attempt.html | wc -l)" -eq 2 ] || { kill $pid; fail "tool paths: $hand"; }
+done
+# in the scene's frame: the left port (trocar) is left of the right one, 160 mm apart (the default mounts)
+ports=$(grep -o "class='port' data-instrument='[a-z]*' cx='[-0-9.]*'" attempt.html | head -n 2 | sed "s/.*cx='//; s/'//" | tr '\n' ' ')
+awk -v p="$ports" 'BEGIN { split(p, x, " "); exit !(x[1] < x[2]) }' || { kill $pid; fail "ports: $ports"; }
 curl -s -b jar -o top.png -w '%{http_code} %{content_type}\n' "${url}attempts/1/pictures/top.png" > picture.txt
 grep -q "^200 image/png$" picture.txt || { kill $pid; fail "picture: $(cat picture.txt) $(head -c 300 top.png)"; }
 head -c 4 top.png | od -An -c | grep -q 'P   N   G' || { kill $pid; fail "not a PNG"; }
@@ -101,5 +106,19 @@ curl -s -b jar -o again.html -w '%{http_code}\n' --data-urlencode "csrf=$csrf" "
   && grep -q "scored under rubric 3 already" again.html || { kill $pid; fail "second rescore: $(cat again.html)"; }
 kill -TERM $pid
 wait $pid || fail "serve exited $? on SIGTERM"
+# sessions are in the database: after a restart the same cookie is still logged in
+"$lapknot" serve --listen 127.0.0.1:0 --trusted-proxy 127.0.0.1 --db w.db > serve2.out 2>&1 &
+pid=$!
+for i in $(seq 50); do grep -q "^lapknot serve: http://" serve2.out && break; sleep 0.1; done
+url=$(sed -n 's|^lapknot serve: \(http://127.0.0.1:[0-9]*/\).*|\1|p' serve2.out)
+[ -n "$url" ] || { kill $pid; fail "no address printed after the restart"; }
+curl -s -b jar "${url}review" | grep -q "Attempts to review" || { kill $pid; fail "the restart logged halsted out"; }
+[ "$(sqlite3 w.db "SELECT count(*) FROM sessions")" = 1 ] || { kill $pid; fail "sessions"; }
+kill -TERM $pid
+wait $pid || fail "serve exited $? on SIGTERM after the restart"
+set +e
+"$lapknot" serve --trusted-proxy localhost --db w.db 2> err.txt; code=$?
+set -e
+[ $code -eq 2 ] && grep -q -- "--trusted-proxy: expects IPv4 or IPv6 addresses" err.txt || fail "--trusted-proxy localhost: $code $(cat err.txt)"
 sqlite3 w.db "SELECT action FROM audit_log ORDER BY id" | tr '\n' ' ' | grep -q "user_add user_add review rescore login rescore" || fail "audit"
 echo ok

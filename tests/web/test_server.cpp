@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <regex>
+#include <sstream>
 
 #include "lapknot/common/error.hpp"
 #include "lapknot/db/report.hpp"
@@ -391,8 +393,93 @@ TEST_F(WebServerTest, BehindTlsEveryCookieIsSecure) {
   thread.join();
 }
 
+// A known trajectory in the scene's frame (mm): the left tip on a circle of radius 15 about
+// (-40, 10) at height 30, 2000 points; the right tip on a straight line from (20, 0, 10) to (60, 40,
+// 50), 500 points; their ports at (-80, 0, 120) and (80, 0, 120).
+std::vector<ToolPath> known_tool_paths() {
+  ToolPath left{"left", {}, {-80.0, 0.0, 120.0}}, right{"right", {}, {80.0, 0.0, 120.0}};
+  for (int i = 0; i < 2000; ++i) {
+    left.points_mm.push_back({-40 + 15 * std::cos(i * 0.01), 10 + 15 * std::sin(i * 0.01), 30.0});
+  }
+  for (int i = 0; i < 500; ++i) {
+    const double s = i / 499.0;
+    right.points_mm.push_back({20 + 40 * s, 40 * s, 10 + 40 * s});
+  }
+  return {left, right};
+}
+
+// Pixel -> mm along one axis, from the plot's own tick labels (value at pixel): the first and last.
+struct AxisMap {
+  double pixel0 = 0, mm0 = 0, mm_per_pixel = 0;
+  double mm(double pixel) const { return mm0 + (pixel - pixel0) * mm_per_pixel; }
+};
+
+AxisMap axis_map(const std::string& svg, const std::string& tick_class, const std::string& coordinate) {
+  const std::regex tick("class='" + tick_class + "' x='([-0-9.]+)' y='([-0-9.]+)'[^>]*>([-0-9.]+)</text>");
+  std::vector<std::pair<double, double>> ticks;  // pixel, mm
+  for (std::sregex_iterator it(svg.begin(), svg.end(), tick), end; it != end; ++it) {
+    ticks.emplace_back(std::stod((*it)[coordinate == "x" ? 1 : 2].str()), std::stod((*it)[3].str()));
+  }
+  EXPECT_GE(ticks.size(), 3u) << tick_class << " in " << svg.substr(0, 400);
+  if (ticks.size() < 2) return {};
+  const auto& [p0, v0] = ticks.front();
+  const auto& [p1, v1] = ticks.back();
+  return {p0, v0, (v1 - v0) / (p1 - p0)};
+}
+
+// The points of one instrument's polyline, or of its port's circle, mapped back to mm.
+std::vector<std::array<double, 2>> drawn_points(const std::string& svg, const std::string& instrument,
+                                                const AxisMap& x, const AxisMap& v) {
+  std::smatch match;
+  const std::regex line("class='tool-path' data-instrument='" + instrument + "'[^>]*points='([^']*)'");
+  std::vector<std::array<double, 2>> points;
+  if (!std::regex_search(svg, match, line)) return points;
+  std::istringstream in(match[1].str());
+  for (std::string pair; in >> pair;) {
+    const auto comma = pair.find(',');
+    points.push_back({x.mm(std::stod(pair.substr(0, comma))), v.mm(std::stod(pair.substr(comma + 1)))});
+  }
+  return points;
+}
+
+std::array<double, 2> drawn_port(const std::string& svg, const std::string& instrument, const AxisMap& x, const AxisMap& v) {
+  std::smatch match;
+  const std::regex port("class='port' data-instrument='" + instrument + "' cx='([-0-9.]+)' cy='([-0-9.]+)'");
+  if (!std::regex_search(svg, match, port)) return {1e9, 1e9};
+  return {x.mm(std::stod(match[1].str())), v.mm(std::stod(match[2].str()))};
+}
+
+// The plot (axis 1: x-y from above; 2: x-z from the side), read back through its ticks, is the
+// known trajectory: one scale on both axes, every drawn point where the trajectory is (to the
+// drawing's 0.01 px), both ends of the line, the ports.
+void expect_drawn_as_known(const std::string& svg, int axis) {
+  const AxisMap x = axis_map(svg, "tick-x", "x"), v = axis_map(svg, "tick-y", "y");
+  EXPECT_NEAR(x.mm_per_pixel, -v.mm_per_pixel, 1e-3 * std::abs(x.mm_per_pixel)) << "one scale on both axes (y grows upwards)";
+  const double tolerance = 0.02 * std::abs(x.mm_per_pixel) + 1e-6;
+  const auto left = drawn_points(svg, "left", x, v);
+  EXPECT_EQ(left.size(), 668u) << "2000 points drawn as every third and the last";
+  for (const auto& p : left) {
+    if (axis == 1) {
+      EXPECT_NEAR(std::hypot(p[0] + 40, p[1] - 10), 15.0, tolerance) << "off the circle";
+    } else {
+      EXPECT_NEAR(p[1], 30.0, tolerance) << "off the circle's height";
+    }
+  }
+  const auto right = drawn_points(svg, "right", x, v);
+  ASSERT_EQ(right.size(), 500u);
+  for (const auto& p : right) EXPECT_NEAR(p[1], axis == 1 ? p[0] - 20 : p[0] - 10, 2 * tolerance) << "off the line";
+  EXPECT_NEAR(right.front()[0], 20.0, tolerance);
+  EXPECT_NEAR(right.back()[0], 60.0, tolerance);
+  EXPECT_NEAR(right.back()[1], axis == 1 ? 40.0 : 50.0, tolerance);
+  const auto port = drawn_port(svg, "left", x, v);
+  EXPECT_NEAR(port[0], -80.0, tolerance);
+  EXPECT_NEAR(port[1], axis == 1 ? 0.0 : 120.0, tolerance);
+  EXPECT_NE(svg.find(axis == 1 ? "y (mm)" : "z (mm)"), std::string::npos);
+  EXPECT_NE(svg.find("x (mm)"), std::string::npos);
+}
+
 // The pictures and tool paths come from the program (callbacks); here ones that write marked bytes
-// and a circle of radius 10 mm.
+// and the known trajectory above.
 TEST_F(WebServerTest, AttemptPicturesAndToolPathsAreShownOnlyToWhoMaySeeTheAttempt) {
   ServerOptions options;
   options.database = database_path_;
@@ -410,9 +497,7 @@ TEST_F(WebServerTest, AttemptPicturesAndToolPathsAreShownOnlyToWhoMaySeeTheAttem
   };
   options.attempt_tool_paths = [&](db::Database&, const db::Attempt& attempt) {
     if (attempt.id != ada_attempt_) throw std::runtime_error("recording gone");
-    ToolPath circle{"left", {}};
-    for (int i = 0; i < 2000; ++i) circle.points_mm.push_back({10 * std::cos(i * 0.01), 10 * std::sin(i * 0.01), -50.0});
-    return std::vector<ToolPath>{circle};
+    return known_tool_paths();
   };
   Server server(options);
   const int port = server.bind("127.0.0.1", 0);
@@ -423,13 +508,13 @@ TEST_F(WebServerTest, AttemptPicturesAndToolPathsAreShownOnlyToWhoMaySeeTheAttem
   const auto halsted = who.headers();
   auto page = c.Get(attempt_path(ada_attempt_).c_str(), halsted);
   EXPECT_NE(page->body.find("<img src='" + top + "'"), std::string::npos);
-  // The tool path: from above and from the side, 2000 points drawn as at most about 600.
-  const auto path_at = page->body.find("class='tool-path'><title>left tip path");
-  ASSERT_NE(path_at, std::string::npos) << page->body;
-  const std::string svg = page->body.substr(path_at, page->body.find("</svg>", path_at) - path_at);
-  EXPECT_EQ(std::count(svg.begin(), svg.end(), ','), 667) << "points drawn";
-  EXPECT_NE(svg.find("20 mm across"), std::string::npos) << svg;
-  EXPECT_NE(page->body.find("left, from the side"), std::string::npos);
+  EXPECT_NE(page->body.find("in the scene's frame"), std::string::npos);
+  // From above and from the side, both instruments on each plot.
+  for (const auto& [axis, other] : {std::pair{"y", 1}, std::pair{"z", 2}}) {
+    const auto at = page->body.find("class='tool-paths' data-axis='" + std::string(axis) + "'");
+    ASSERT_NE(at, std::string::npos) << page->body;
+    expect_drawn_as_known(page->body.substr(at, page->body.find("</svg>", at) - at), other);
+  }
   auto without = c.Get(attempt_path(bob_attempt_).c_str(), halsted);
   EXPECT_EQ(without->status, 200) << "an unreadable recording failed the page";
   EXPECT_EQ(without->body.find("Tool paths"), std::string::npos);
@@ -448,6 +533,193 @@ TEST_F(WebServerTest, AttemptPicturesAndToolPathsAreShownOnlyToWhoMaySeeTheAttem
   EXPECT_EQ(made, before) << "a refused request rendered";
   server.stop();
   thread.join();
+}
+
+// Sessions live in the database (schema version 8) as a hash of their token: a restart of the
+// server logs nobody out, a second server on the same database takes them (and their CSRF
+// tokens), and a logout on one ends the session on both.
+TEST_F(WebServerTest, SessionsAreStoredAsAHashSurviveARestartAndAreSharedByServers) {
+  const Login halsted = login("halsted");
+  {
+    auto db = db::Database::open(database_path_, reader());
+    auto row = db.connection().prepare("SELECT token_hash, csrf, user_id FROM sessions");
+    ASSERT_TRUE(row.step());
+    EXPECT_EQ(row.column_text(0), token_hash(halsted.session));
+    EXPECT_NE(row.column_text(0), halsted.session);
+    EXPECT_EQ(row.column_text(1), halsted.csrf);
+    EXPECT_EQ(row.column_int(2), db.find_user_by_name("halsted")->id);
+    EXPECT_FALSE(row.step()) << "one session";
+  }
+  for (const char* suffix : {"", "-wal"}) {  // the token is in no byte the database wrote
+    std::ifstream in(database_path_ + suffix, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_EQ(bytes.find(halsted.session), std::string::npos) << "the token is stored in lapknot.db" << suffix;
+  }
+  start(options());  // a restart
+  EXPECT_EQ(get("/review", halsted)->status, 200) << "the restart logged halsted out";
+
+  Server other(options());
+  const int other_port = other.bind("127.0.0.1", 0);
+  std::thread other_thread([&] { other.run(); });
+  auto c = client(other_port);
+  EXPECT_EQ(c.Get("/review", halsted.headers())->status, 200) << "the second server refused the session";
+  auto reviewed = c.Post(attempt_path(bob_attempt_).append("/review").c_str(), halsted.headers(),
+                         httplib::Params{{"csrf", halsted.csrf}, {"comment", "seen on the other server"}});
+  EXPECT_EQ(reviewed->status, 303) << reviewed->body;
+  EXPECT_EQ(c.Post("/logout", halsted.headers(), httplib::Params{{"csrf", halsted.csrf}})->status, 303);
+  other.stop();
+  other_thread.join();
+  auto after = get("/review", halsted);
+  EXPECT_EQ(after->status, 303) << "logged out on one server, still in on the other";
+  EXPECT_EQ(after->get_header_value("Location"), "/login?next=/review");
+  auto db = db::Database::open(database_path_, reader());
+  auto count = db.connection().prepare("SELECT count(*) FROM sessions");
+  count.step();
+  EXPECT_EQ(count.column_int(0), 0) << "log out deletes the row";
+}
+
+// An expired session opens nothing and changes nothing; its row goes at the next login.
+TEST_F(WebServerTest, AnExpiredSessionIsRefusedAndItsRowCleanedAway) {
+  const std::string token = random_token();
+  const std::string csrf = random_token();
+  {
+    auto db = db::Database::open(database_path_);
+    const auto now = std::chrono::time_point_cast<db::TimePoint::duration>(std::chrono::system_clock::now());
+    db.open_session({token_hash(token), db.find_user_by_name("halsted")->id, csrf, now - std::chrono::hours(9),
+                     now - std::chrono::hours(9), now - std::chrono::hours(1)});
+  }
+  const Login expired{token, csrf};
+  auto page = get("/review", expired);
+  EXPECT_EQ(page->status, 303);
+  EXPECT_EQ(page->get_header_value("Location"), "/login?next=/review");
+  expect_refused_unchanged(403, [&] {
+    return post(attempt_path(bob_attempt_) + "/review", expired, {{"csrf", csrf}, {"comment", "late"}});
+  }, "a review with an expired session");
+  login("ada");
+  auto db = db::Database::open(database_path_, reader());
+  EXPECT_FALSE(db.find_session(token_hash(token), db::TimePoint{})) << "the expired row was not cleaned away";
+}
+
+// Without --trusted-proxy, X-Forwarded-For is anybody's text: every refusal counts against the
+// peer's address whatever the header says, and the audit log names the peer only.
+TEST_F(WebServerTest, AForgedForwardedForFromAnUntrustedPeerChangesNothing) {
+  for (int i = 0; i < 3; ++i) {
+    const httplib::Headers forged{{"X-Forwarded-For", "198.51.100." + std::to_string(i)}};
+    EXPECT_EQ(post_login("nobody-" + std::to_string(i), kPassword, "/", 0, forged)->status, 401);
+  }
+  auto blocked = post_login("halsted", kPassword, "/", 0, {{"X-Forwarded-For", "198.51.100.200"}});
+  EXPECT_EQ(blocked->status, 429) << "a forged header escaped the per-address limit";
+  auto db = db::Database::open(database_path_, reader());
+  for (const auto& entry : db.list_audit(std::nullopt, 4)) {
+    EXPECT_NE(entry.detail.find("from 127.0.0.1:"), std::string::npos) << entry.detail;
+    EXPECT_EQ(entry.detail.find("198.51.100"), std::string::npos) << entry.detail;
+  }
+}
+
+// Behind a trusted proxy (the test's client plays it, from 127.0.0.1) the limit keys on the
+// address the proxy forwarded for: one client locked out leaves another logging in, and what a
+// client wrote into the header itself (left of the proxy's entry) counts for nothing.
+TEST_F(WebServerTest, BehindATrustedProxyTheLoginLimitKeysOnTheForwardedAddress) {
+  ServerOptions o = options();
+  o.trusted_proxies = {"127.0.0.1"};
+  start(o);
+  for (int i = 0; i < 3; ++i) {
+    const httplib::Headers hops{{"X-Forwarded-For", "6.6.6." + std::to_string(i) + ", 198.51.100.7"}};
+    EXPECT_EQ(post_login("nobody-" + std::to_string(i), kPassword, "/", 0, hops)->status, 401);
+  }
+  EXPECT_EQ(post_login("halsted", kPassword, "/", 0, {{"X-Forwarded-For", "198.51.100.7"}})->status, 429)
+      << "the client refused three times got in";
+  EXPECT_EQ(post_login("halsted", kPassword, "/", 0, {{"X-Forwarded-For", "198.51.100.8"}})->status, 303)
+      << "another client behind the same proxy was locked out";
+  auto db = db::Database::open(database_path_, reader());
+  const auto audit = db.list_audit(std::nullopt, 5);
+  EXPECT_EQ(audit[0].detail, "from 198.51.100.8 (via 127.0.0.1)");
+  EXPECT_EQ(audit[1].detail, "user 'halsted' from 198.51.100.7 (via 127.0.0.1): too many refused logins");
+  EXPECT_EQ(audit[2].detail.find("6.6.6"), std::string::npos) << audit[2].detail;
+}
+
+TEST(ClientAddress, IsTheRightMostUntrustedForwardedAddressAndOnlyFromATrustedPeer) {
+  const auto proxies = parse_trusted_proxies({"127.0.0.1,10.0.0.2", "::1"});
+  EXPECT_EQ(proxies, (std::vector<std::string>{"127.0.0.1", "10.0.0.2", "::1"}));
+  EXPECT_EQ(client_address("203.0.113.9", {"198.51.100.7"}, proxies), "203.0.113.9") << "an untrusted peer's header";
+  EXPECT_EQ(client_address("203.0.113.9", {"198.51.100.7"}, {}), "203.0.113.9") << "no proxy trusted";
+  EXPECT_EQ(client_address("127.0.0.1", {"198.51.100.7"}, proxies), "198.51.100.7");
+  EXPECT_EQ(client_address("127.0.0.1", {"6.6.6.6, 198.51.100.7"}, proxies), "198.51.100.7") << "the client's own text";
+  EXPECT_EQ(client_address("127.0.0.1", {"6.6.6.6,198.51.100.7, 10.0.0.2"}, proxies), "198.51.100.7")
+      << "past a trusted inner proxy";
+  EXPECT_EQ(client_address("127.0.0.1", {"6.6.6.6", "198.51.100.7"}, proxies), "198.51.100.7") << "two headers, one list";
+  EXPECT_EQ(client_address("127.0.0.1", {}, proxies), "127.0.0.1") << "no header";
+  EXPECT_EQ(client_address("127.0.0.1", {"10.0.0.2"}, proxies), "10.0.0.2") << "only trusted hops: the left-most";
+  EXPECT_EQ(client_address("127.0.0.1", {"6.6.6.6, bogus"}, proxies), "127.0.0.1") << "not an address";
+  EXPECT_EQ(client_address("::1", {"2001:DB8:0::1"}, proxies), "2001:db8::1") << "IPv6, in one spelling";
+  for (const char* bad : {"localhost", "10.0.0.0/8", "", "127.0.0.1,,10.0.0.2", "300.1.1.1"}) {
+    try {
+      parse_trusted_proxies({bad});
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "--trusted-proxy") << e.what();
+    }
+  }
+}
+
+// A rescore's replay runs outside the database lock: while one replays, other requests (a page,
+// a review) are answered at once, and a second rescore of the same attempt is refused (409) with
+// nothing changed; the first then stores its one score.
+TEST_F(WebServerTest, ARescoreReplaysOutsideTheLockAndASecondOfTheSameAttemptGets409) {
+  const Login halsted = login("halsted");
+  const std::string path = attempt_path(bob_attempt_);
+  hold_replays();
+  int first_status = 0;
+  std::thread first([&] {
+    auto result = post(path + "/rescore", halsted, {{"csrf", halsted.csrf}});
+    first_status = result ? result->status : -1;
+  });
+  const bool held = wait_for_held_replays(1);
+  EXPECT_TRUE(held) << "the rescore never reached its replay";
+  auto c = client();
+  c.set_read_timeout(5);
+  auto page = c.Get(attempt_path(ada_attempt_).c_str(), halsted.headers());
+  EXPECT_TRUE(page && page->status == 200) << "a page waited for the replay";
+  auto review = c.Post(attempt_path(ada_attempt_).append("/review").c_str(), halsted.headers(),
+                       httplib::Params{{"csrf", halsted.csrf}, {"comment", "during a replay"}});
+  EXPECT_TRUE(review && review->status == 303) << "a review waited for the replay";
+  const std::string before = database_state();
+  auto second = c.Post((path + "/rescore").c_str(), halsted.headers(), httplib::Params{{"csrf", halsted.csrf}});
+  EXPECT_TRUE(second && second->status == 409);
+  if (second) {
+    EXPECT_NE(second->body.find("is being rescored by another request"), std::string::npos) << second->body;
+  }
+  EXPECT_EQ(database_state(), before) << "the refused rescore changed the database";
+  release_replays();
+  first.join();
+  EXPECT_EQ(first_status, 303);
+  EXPECT_EQ(rescores_asked_, 1) << "the second reached the rescore";
+  auto db = db::Database::open(database_path_, reader());
+  EXPECT_EQ(db.get_attempt(bob_attempt_)->rescores.size(), 1u);
+  const auto audit = db.list_audit(bob_attempt_);
+  EXPECT_EQ(std::count_if(audit.begin(), audit.end(), [](const db::AuditEntry& e) { return e.action == db::AuditAction::kRescore; }), 1);
+}
+
+// Two servers (or `lapknot rescore`) on one database: this server's guard cannot see the other, so
+// the store decides. Here another writer stores the attempt's rubric-2 score while this one
+// replays: it wins, this one gets 409 and stores nothing.
+TEST_F(WebServerTest, ARescoreStoredElsewhereDuringTheReplayWinsAndThisOneGets409) {
+  const Login halsted = login("halsted");
+  during_replay_ = [this] {
+    auto db = db::Database::open(database_path_);
+    db.add_rescore(bob_attempt_, {"rubric-2", 12.0, false, nlohmann::json::object(), {}}, {std::nullopt, "elsewhere"});
+  };
+  auto result = post(attempt_path(bob_attempt_) + "/rescore", halsted, {{"csrf", halsted.csrf}});
+  ASSERT_TRUE(result);
+  EXPECT_EQ(result->status, 409);
+  EXPECT_NE(result->body.find("already has a score under rubric"), std::string::npos) << result->body;
+  auto db = db::Database::open(database_path_, reader());
+  const auto attempt = db.get_attempt(bob_attempt_);
+  ASSERT_EQ(attempt->rescores.size(), 1u);
+  EXPECT_DOUBLE_EQ(attempt->rescores[0].score, 12.0) << "the first store won";
+  const auto audit = db.list_audit(bob_attempt_);
+  ASSERT_EQ(audit.size(), 1u);
+  EXPECT_EQ(audit[0].detail.rfind("elsewhere:", 0), 0u) << audit[0].detail;
 }
 
 TEST(ListenAddress, IsHostAndPortOrAClearError) {

@@ -14,12 +14,16 @@
 
 #include <algorithm>
 #include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
 #include <filesystem>
 #include <map>
 #include <regex>
 #include <string>
 #include <thread>
 
+#include "lapknot/common/error.hpp"
 #include "lapknot/db/database.hpp"
 #include "lapknot/web/password.hpp"
 #include "lapknot/web/server.hpp"
@@ -61,21 +65,36 @@ class ServerTest : public ::testing::Test {
     dir_ = pattern;
     database_path_ = (dir_ / "lapknot.db").string();
     populate();
-    ServerOptions options;
-    options.database = database_path_;
-    options.login_failures_allowed = 3;
-    options.attempt_rescore = [this](db::Database& database, const db::Attempt& attempt, const db::AuditActor& actor) {
-      return fake_rescore(database, attempt, actor);
-    };
-    server_ = std::make_unique<Server>(options);
-    port_ = server_->bind("127.0.0.1", 0);
-    thread_ = std::thread([this] { server_->run(); });
+    start(options());
   }
   void TearDown() override {
+    stop();
+    std::filesystem::remove_all(dir_);
+  }
+
+  // The test server's options: its database, 3 refused logins allowed, the stand-in rescore.
+  ServerOptions options() {
+    ServerOptions o;
+    o.database = database_path_;
+    o.login_failures_allowed = 3;
+    o.attempt_rescore = [this](const ServerOptions::WithDatabase& with_database, const db::Attempt& attempt,
+                               const db::AuditActor& actor) { return fake_rescore(with_database, attempt, actor); };
+    return o;
+  }
+  // (Re)starts the test's server with `o` on a new ephemeral port (port_).
+  void start(const ServerOptions& o) {
+    stop();
+    server_ = std::make_unique<Server>(o);
+    port_ = server_->bind("127.0.0.1", 0);
+    thread_ = std::thread([this] { server_->run(); });
+    // Until it answers: cpp-httplib's stop() before its listen loop has started is lost, and a
+    // stop() right after start() (a test restarting the server) would then wait forever.
+    for (int i = 0; i < 200 && !client().Get("/login"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  void stop() {
     if (server_) server_->stop();
     if (thread_.joinable()) thread_.join();
     server_.reset();
-    std::filesystem::remove_all(dir_);
   }
 
   // A client of the test's server, or of another one on `port`.
@@ -87,12 +106,15 @@ class ServerTest : public ::testing::Test {
   }
 
   // POST /login as a browser does: GET the form (its cookie and token), then submit it.
+  // `extra` headers go with the POST (e.g. X-Forwarded-For).
   httplib::Result post_login(const std::string& user, const std::string& password, const std::string& next = "/",
-                             int port = 0) {
+                             int port = 0, const httplib::Headers& extra = {}) {
     auto c = client(port);
     auto form = c.Get("/login");
     const std::string login_cookie = set_cookie_value(form, "lapknot_login");
-    return c.Post("/login", {{"Cookie", "lapknot_login=" + login_cookie}},
+    httplib::Headers headers = extra;
+    headers.emplace("Cookie", "lapknot_login=" + login_cookie);
+    return c.Post("/login", headers,
                   httplib::Params{{"csrf", csrf_in(form->body)}, {"user", user}, {"password", password}, {"next", next}});
   }
 
@@ -111,7 +133,7 @@ class ServerTest : public ::testing::Test {
     auto db = db::Database::open(database_path_, reader());
     std::string state;
     for (const char* table : {"trainees", "instructors", "attempts", "attempt_scores", "reviews", "progress", "users",
-                              "user_cohorts", "audit_log"}) {
+                              "user_cohorts", "audit_log", "sessions"}) {
       auto row = db.connection().prepare(std::string("SELECT count(*) FROM ") + table);
       row.step();
       state += std::string(table) + "=" + std::to_string(row.column_int(0)) + " ";
@@ -121,15 +143,49 @@ class ServerTest : public ::testing::Test {
   }
 
   // The program replays and scores (rescore_cli.hpp, tested by cli.serve); here rubric-2 takes 20
-  // points off and passes from 50. A second rescore under it is refused, as the program's is.
-  RescoreReply fake_rescore(db::Database& database, const db::Attempt& attempt, const db::AuditActor& actor) {
+  // points off and passes from 50. As the program's, it checks and stores through with_database
+  // (under the server's lock) and "replays" between, without it: there the test may hold it at
+  // replay_gate_ (while replay_held_ is set) and write to the database meanwhile (during_replay_).
+  // A rescore under rubric-2 that is there by the store is refused, as the program's is.
+  RescoreReply fake_rescore(const ServerOptions::WithDatabase& with_database, const db::Attempt& attempt,
+                            const db::AuditActor& actor) {
     ++rescores_asked_;
     for (const auto& s : attempt.rescores) {
       if (s.rubric_version == "rubric-2") return {false, "scored under rubric rubric-2 already"};
     }
+    {
+      std::unique_lock lock(replay_mutex_);
+      ++replays_running_;
+      replay_changed_.notify_all();
+      replay_changed_.wait(lock, [this] { return !replay_held_; });
+      --replays_running_;
+    }
+    if (during_replay_) during_replay_();
     const double score = std::max(0.0, attempt.record.score - 20.0);
-    database.add_rescore(attempt.id, {"rubric-2", score, score >= 50.0, {{"reasons", nlohmann::json::array()}}, {}}, actor);
-    return {true, "rescored under rubric rubric-2"};
+    RescoreReply reply{true, "rescored under rubric rubric-2"};
+    with_database([&](db::Database& database) {
+      try {
+        database.add_rescore(attempt.id, {"rubric-2", score, score >= 50.0, {{"reasons", nlohmann::json::array()}}, {}},
+                             actor);
+      } catch (const InputError& e) {
+        reply = {false, std::string("stored meanwhile: ") + e.what()};
+      }
+    });
+    return reply;
+  }
+  // Holds the stand-in's replays until release_replays(); waits for `n` to be held.
+  void hold_replays() {
+    std::lock_guard lock(replay_mutex_);
+    replay_held_ = true;
+  }
+  bool wait_for_held_replays(int n) {
+    std::unique_lock lock(replay_mutex_);
+    return replay_changed_.wait_for(lock, std::chrono::seconds(10), [&] { return replays_running_ >= n; });
+  }
+  void release_replays() {
+    std::lock_guard lock(replay_mutex_);
+    replay_held_ = false;
+    replay_changed_.notify_all();
   }
 
   // A square knot's two throws as assess::throws_json stores them: the first wrapped by the right
@@ -206,6 +262,11 @@ class ServerTest : public ::testing::Test {
   std::thread thread_;
   int port_ = 0;
   std::atomic<int> rescores_asked_{0};  // calls of fake_rescore (from the server's threads)
+  std::mutex replay_mutex_;
+  std::condition_variable replay_changed_;
+  bool replay_held_ = false;
+  int replays_running_ = 0;
+  std::function<void()> during_replay_;  // runs in fake_rescore after the replay, before the store
   db::Id ada_ = 0, bob_ = 0, cy_ = 0;
   db::Id ada_attempt_ = 0, bob_attempt_ = 0, other_cohort_attempt_ = 0;  // the last of each
 };

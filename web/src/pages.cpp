@@ -1,6 +1,8 @@
 #include "pages.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -317,30 +319,78 @@ std::string metric_svg(const MetricChart& chart) {
   return svg.str();
 }
 
-// A tip path projected on x and the given axis (1: y, from above; 2: z, from the side), at most
-// about 600 points (every n-th), with equal scales on both axes.
-std::string tool_path_svg(const ToolPath& path, int axis) {
-  const double size = 220, margin = 10;
-  double x_low = 0, x_high = 0, y_low = 0, y_high = 0;
-  for (std::size_t i = 0; i < path.points_mm.size(); ++i) {
-    const double x = path.points_mm[i][0], y = path.points_mm[i][static_cast<std::size_t>(axis)];
-    if (i == 0) x_low = x_high = x, y_low = y_high = y;
-    x_low = std::min(x_low, x), x_high = std::max(x_high, x), y_low = std::min(y_low, y), y_high = std::max(y_high, y);
+// A tick step of 1, 2 or 5 times a power of ten giving at most about six ticks over `span`.
+double tick_step(double span) {
+  const double raw = span / 6.0;
+  const double power = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0}) {
+    if (m * power >= raw) return m * power;
   }
-  const double span = std::max({x_high - x_low, y_high - y_low, 1.0});
-  const auto px = [&](double x) { return margin + (x - x_low) / span * (size - 2 * margin); };
-  const auto py = [&](double y) { return size - margin - (y - y_low) / span * (size - 2 * margin); };
-  const std::size_t step = std::max<std::size_t>(1, path.points_mm.size() / 600);
+  return 10.0 * power;
+}
+
+// Every instrument's tip path and port in the scene's frame W, projected on x and the given axis
+// (1: y, from above; 2: z, from the side), on one plot with equal scales (mm), ticks and a grid.
+// A tick's text is its value at its pixel (class tick-x / tick-y), so a reader (and the test) can
+// map any drawn point back to mm. At most about 600 points per instrument (every n-th, and the last).
+std::string tool_paths_svg(const std::vector<ToolPath>& paths, int axis) {
+  const auto a = static_cast<std::size_t>(axis);
+  double x_low = 0, x_high = 0, v_low = 0, v_high = 0;
+  bool first = true;
+  const auto extend = [&](const std::array<double, 3>& p) {
+    if (first) x_low = x_high = p[0], v_low = v_high = p[a], first = false;
+    x_low = std::min(x_low, p[0]), x_high = std::max(x_high, p[0]);
+    v_low = std::min(v_low, p[a]), v_high = std::max(v_high, p[a]);
+  };
+  for (const auto& path : paths) {
+    extend(path.port_mm);
+    for (const auto& p : path.points_mm) extend(p);
+  }
+  const double step = tick_step(std::max({x_high - x_low, v_high - v_low, 1.0}));
+  x_low = std::floor(x_low / step) * step, v_low = std::floor(v_low / step) * step;
+  const double span = std::max(std::ceil(x_high / step) * step - x_low, std::ceil(v_high / step) * step - v_low);
+  const double plot = 300, left = 48, top = 10, bottom = 36, right = 10;
+  const double scale = plot / span;  // pixels per mm, both axes
+  const auto px = [&](double x) { return left + (x - x_low) * scale; };
+  const auto py = [&](double v) { return top + plot - (v - v_low) * scale; };
+  const char* axis_name = axis == 1 ? "y" : "z";
   std::ostringstream svg;
-  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << size << "' height='" << size
-      << "' role='img' class='tool-path'><title>" << html_escape(path.instrument) << " tip path</title>"
-      << "<rect x='0.5' y='0.5' width='" << size - 1 << "' height='" << size - 1 << "' fill='none' stroke='#ddd'/>"
-      << "<polyline fill='none' stroke='#36c' stroke-width='1' points='";
-  for (std::size_t i = 0; i < path.points_mm.size(); i += step) {
-    svg << fixed(px(path.points_mm[i][0])) << ',' << fixed(py(path.points_mm[i][static_cast<std::size_t>(axis)])) << ' ';
+  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << left + plot + right << "' height='" << top + plot + bottom
+      << "' role='img' class='tool-paths' data-axis='" << axis_name << "'><title>tool paths, x and " << axis_name
+      << " in mm, scene frame</title>";
+  for (double t = 0; t <= span + 1e-9; t += step) {
+    const double gx = px(x_low + t), gy = py(v_low + t);
+    svg << "<line x1='" << fixed(gx, 2) << "' x2='" << fixed(gx, 2) << "' y1='" << top << "' y2='" << top + plot
+        << "' stroke='#eee'/><text class='tick-x' x='" << fixed(gx, 2) << "' y='" << top + plot + 14
+        << "' text-anchor='middle'>" << fixed(x_low + t, step < 1 ? 1 : 0) << "</text>"
+        << "<line x1='" << left << "' x2='" << left + plot << "' y1='" << fixed(gy, 2) << "' y2='" << fixed(gy, 2)
+        << "' stroke='#eee'/><text class='tick-y' x='" << left - 4 << "' y='" << fixed(gy, 2)
+        << "' text-anchor='end' dominant-baseline='middle'>" << fixed(v_low + t, step < 1 ? 1 : 0) << "</text>";
   }
-  svg << "'/><text x='" << size - margin << "' y='" << size - 2 << "' text-anchor='end'>" << fixed(span, 0)
-      << " mm across</text></svg>";
+  svg << "<rect x='" << left << "' y='" << top << "' width='" << plot << "' height='" << plot
+      << "' fill='none' stroke='#999'/><text x='" << left + plot / 2 << "' y='" << top + plot + 30
+      << "' text-anchor='middle'>x (mm)</text><text x='12' y='" << top + plot / 2 << "' text-anchor='middle' transform='rotate(-90 12 "
+      << top + plot / 2 << ")'>" << axis_name << " (mm)</text>";
+  static constexpr const char* kColours[] = {"#36c", "#c63", "#393", "#939"};
+  std::size_t colour = 0;
+  for (const auto& path : paths) {
+    const char* stroke = kColours[colour++ % 4];
+    const std::size_t every = std::max<std::size_t>(1, path.points_mm.size() / 600);
+    svg << "<polyline class='tool-path' data-instrument='" << html_escape(path.instrument) << "' fill='none' stroke='"
+        << stroke << "' stroke-width='1' points='";
+    for (std::size_t i = 0; i < path.points_mm.size(); i += every) {
+      svg << fixed(px(path.points_mm[i][0]), 2) << ',' << fixed(py(path.points_mm[i][a]), 2) << ' ';
+    }
+    if (!path.points_mm.empty() && (path.points_mm.size() - 1) % every != 0) {
+      svg << fixed(px(path.points_mm.back()[0]), 2) << ',' << fixed(py(path.points_mm.back()[a]), 2);
+    }
+    svg << "'><title>" << html_escape(path.instrument) << " tip path</title></polyline><circle class='port' data-instrument='"
+        << html_escape(path.instrument) << "' cx='" << fixed(px(path.port_mm[0]), 2) << "' cy='"
+        << fixed(py(path.port_mm[a]), 2) << "' r='4' fill='" << stroke << "'><title>" << html_escape(path.instrument)
+        << " port</title></circle><text class='legend' x='" << left + 6 << "' y='" << top + 14 * colour << "' fill='"
+        << stroke << "'>" << html_escape(path.instrument) << "</text>";
+  }
+  svg << "</svg>";
   return svg.str();
 }
 
@@ -444,13 +494,11 @@ std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::
     body << "</p>";
   }
   if (!tool_paths.empty()) {
-    body << "<h2>Tool paths</h2><p class='meta'>Each instrument's tip in its own device frame (the pivot at "
-            "0), from above (x, y) and from the side (x, z), in mm.</p><div class='curves'>";
-    for (const auto& path : tool_paths) {
-      for (const auto& [view, axis] : {std::pair{"from above", 1}, std::pair{"from the side", 2}}) {
-        body << "<div class='curve'><div>" << html_escape(path.instrument) << ", " << view << "</div>"
-             << tool_path_svg(path, axis) << "</div>";
-      }
+    body << "<h2>Tool paths</h2><p class='meta'>Each instrument's tip over the attempt in the scene's frame (the frame "
+            "the scene places the pad and the trocars in; z up), with its port (the trocar's pivot) as a dot: from "
+            "above (x, y) and from the side (x, z), in mm, one scale on both axes.</p><div class='curves'>";
+    for (const auto& [view, axis] : {std::pair{"from above", 1}, std::pair{"from the side", 2}}) {
+      body << "<div class='curve'><div>" << view << "</div>" << tool_paths_svg(tool_paths, axis) << "</div>";
     }
     body << "</div>";
   }

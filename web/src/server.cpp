@@ -6,6 +6,8 @@
 
 #include <httplib.h>
 
+#include <arpa/inet.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -30,42 +32,6 @@ namespace lapknot::web {
 namespace login_state {
 
 using Clock = std::chrono::steady_clock;
-
-struct Session {
-  db::Id user_id = 0;
-  std::string csrf;
-  Clock::time_point expires;
-};
-
-// Sessions of this process, by token.
-class Sessions {
- public:
-  std::string open(db::Id user_id, std::chrono::seconds lifetime) {
-    std::lock_guard lock(mutex_);
-    std::erase_if(sessions_, [](const auto& entry) { return entry.second.expires < Clock::now(); });
-    std::string token = random_token();
-    sessions_[token] = {user_id, random_token(), Clock::now() + lifetime};
-    return token;
-  }
-  std::optional<Session> find(const std::string& token) {
-    std::lock_guard lock(mutex_);
-    const auto found = sessions_.find(token);
-    if (found == sessions_.end()) return std::nullopt;
-    if (found->second.expires < Clock::now()) {
-      sessions_.erase(found);
-      return std::nullopt;
-    }
-    return found->second;
-  }
-  void close(const std::string& token) {
-    std::lock_guard lock(mutex_);
-    sessions_.erase(token);
-  }
-
- private:
-  std::mutex mutex_;
-  std::map<std::string, Session> sessions_;
-};
 
 // Refused logins per key ("name:..." and "address:...") within a sliding window.
 class LoginLimiter {
@@ -230,8 +196,10 @@ struct Server::Impl {
   ServerOptions options;
   db::Database database;
   std::mutex database_mutex;  // the Database is one connection: one request at a time uses it
-  login_state::Sessions sessions;
   login_state::LoginLimiter limiter;
+  std::vector<std::string> trusted_proxies;  // canonical spellings
+  std::mutex rescoring_mutex;
+  std::set<db::Id> rescoring;  // attempts whose rescore runs now (its replay is outside the lock)
   std::string dummy_hash;  // verified against for unknown names, so they take as long as known ones
   httplib::Server http;
 
@@ -239,8 +207,23 @@ struct Server::Impl {
       : options(o),
         database(db::Database::open(o.database)),
         limiter(o.login_failures_allowed, o.login_window),
+        trusted_proxies(parse_trusted_proxies(o.trusted_proxies)),
         dummy_hash(hash_password(random_token(16))) {
+    database.delete_expired_sessions(std::chrono::system_clock::now());
     routes();
+  }
+
+  // Where the request is from (a trusted proxy's X-Forwarded-For, else the peer), as the login
+  // limit keys on it and the audit log names it.
+  std::string from(const httplib::Request& request) const {
+    std::vector<std::string> forwarded;
+    const auto range = request.headers.equal_range("X-Forwarded-For");
+    for (auto it = range.first; it != range.second; ++it) forwarded.push_back(it->second);
+    return client_address(request.remote_addr, forwarded, trusted_proxies);
+  }
+  std::string from_text(const httplib::Request& request) const {
+    const std::string client = from(request);
+    return "from " + client + (client == request.remote_addr ? "" : " (via " + request.remote_addr + ")");
   }
 
   std::string cookie_attributes(int max_age_seconds) const {
@@ -267,13 +250,19 @@ struct Server::Impl {
     response.set_header("Location", to);
   }
 
+  // The session's user, from the database: a session opened by this server before a restart, or
+  // by another server on the same database, is as good. last_seen_at is written at most once a
+  // minute per session, so that reading pages costs no write each.
   std::optional<Caller> caller(const httplib::Request& request) {
     const auto token = cookie(request, kSessionCookie);
-    if (!token) return std::nullopt;
-    const auto session = sessions.find(*token);
+    if (!token || token->empty()) return std::nullopt;
+    const auto now = std::chrono::system_clock::now();
+    const std::string hash = token_hash(*token);
+    const auto session = database.find_session(hash, now);
     if (!session) return std::nullopt;
     auto user = database.find_user(session->user_id);
     if (!user) return std::nullopt;
+    if (now - session->last_seen_at > std::chrono::minutes(1)) database.touch_session(hash, now);
     return Caller{*user, *token, session->csrf};
   }
 
@@ -281,10 +270,11 @@ struct Server::Impl {
   // goes to the login page; a POST without one, or without its session's CSRF token, is refused
   // before the handler runs.
   using Handler = std::function<void(const httplib::Request&, httplib::Response&, const Caller&)>;
-  httplib::Server::Handler page(Handler handler, bool post = false) {
-    return [this, handler, post](const httplib::Request& request, httplib::Response& response) {
+  // A handler made with `locked` false runs without the lock (it takes it itself, briefly).
+  httplib::Server::Handler page(Handler handler, bool post = false, bool locked = true) {
+    return [this, handler, post, locked](const httplib::Request& request, httplib::Response& response) {
       security_headers(response);
-      std::lock_guard lock(database_mutex);
+      std::unique_lock lock(database_mutex);
       std::optional<Caller> who;
       try {
         who = caller(request);
@@ -295,6 +285,7 @@ struct Server::Impl {
         if (post && !equal_in_constant_time(request.get_param_value("csrf"), who->csrf)) {
           throw Refusal{403, "the form's CSRF token is missing or wrong: reload the page and submit it again"};
         }
+        if (!locked) lock.unlock();
         handler(request, response, *who);
       } catch (const Refusal& refusal) {
         const auto viewer = who ? std::optional(who->viewer()) : std::nullopt;
@@ -348,7 +339,7 @@ struct Server::Impl {
       }
     });
     http.Post("/logout", page([this](const httplib::Request&, httplib::Response& response, const Caller& who) {
-      sessions.close(who.token);
+      database.close_session(token_hash(who.token));
       database.add_audit({who.user.id, db::AuditAction::kLogout, std::nullopt, ""});
       response.set_header("Set-Cookie", std::string(kSessionCookie) + "=" + cookie_attributes(0));
       redirect(response, "/login");
@@ -366,7 +357,7 @@ struct Server::Impl {
                                                 true));
     http.Post(R"(/attempts/(\d+)/rescore)", page([this](const httplib::Request& request, httplib::Response& response,
                                                         const Caller& who) { post_rescore(request, response, who); },
-                                                 true));
+                                                 true, false));
     http.Get(R"(/attempts/(\d+)/pictures/(top|side)\.png)",
              page([this](const httplib::Request& request, httplib::Response& response, const Caller& who) {
                attempt_picture(request, response, who);
@@ -404,10 +395,10 @@ struct Server::Impl {
       return login_form(response, next, "The login form had expired or was not this server's; log in again.", 403);
     }
     const std::string name_key = "name:" + name;
-    const std::string address_key = "address:" + request.remote_addr;
+    const std::string address_key = "address:" + from(request);
     if (limiter.blocked(name_key) || limiter.blocked(address_key)) {
       database.add_audit({std::nullopt, db::AuditAction::kLoginRefused, std::nullopt,
-                          "user '" + name + "' from " + request.remote_addr + ": too many refused logins"});
+                          "user '" + name + "' " + from_text(request) + ": too many refused logins"});
       return login_form(response, next, "Too many refused logins; wait a few minutes and try again.", 429);
     }
     const auto user = database.find_user_by_name(name);
@@ -416,11 +407,13 @@ struct Server::Impl {
       limiter.refused(name_key);
       limiter.refused(address_key);
       database.add_audit({user ? std::optional(user->id) : std::nullopt, db::AuditAction::kLoginRefused, std::nullopt,
-                          "user '" + name + "' from " + request.remote_addr + ": wrong user or password"});
+                          "user '" + name + "' " + from_text(request) + ": wrong user or password"});
       return login_form(response, next, "Wrong user or password.", 401);
     }
-    const std::string token = sessions.open(user->id, options.session_lifetime);
-    database.add_audit({user->id, db::AuditAction::kLogin, std::nullopt, "from " + request.remote_addr});
+    const std::string token = random_token();
+    const auto now = std::chrono::time_point_cast<db::TimePoint::duration>(std::chrono::system_clock::now());
+    database.open_session({token_hash(token), user->id, random_token(), now, now, now + options.session_lifetime});
+    database.add_audit({user->id, db::AuditAction::kLogin, std::nullopt, from_text(request)});
     response.set_header("Set-Cookie", std::string(kSessionCookie) + "=" + token +
                                           cookie_attributes(static_cast<int>(options.session_lifetime.count())));
     redirect(response, local_path(next));
@@ -500,14 +493,37 @@ struct Server::Impl {
     redirect(response, "/attempts/" + std::to_string(attempt.id));
   }
 
-  // A rescore is an instructor's, as a review is (directors read, admins read the log).
+  // A rescore is an instructor's, as a review is (directors read, admins read the log). Its replay
+  // runs outside the database lock (the handler is registered unlocked): the checks, then the
+  // caller's rescore, which takes the lock only for its own short reads and its one write. One
+  // rescore of an attempt at a time: a second is refused while the first replays.
   void post_rescore(const httplib::Request& request, httplib::Response& response, const Caller& who) {
     if (!options.attempt_rescore) throw Refusal{404, "this server does not rescore"};
+    std::unique_lock lock(database_mutex);
     const auto [attempt, trainee] = attempt_or_refuse(id_in_path(request), who.user);
     if (!may_review(who.user, trainee)) {
       throw Refusal{403, "only an instructor of cohort " + trainee.cohort + " rescores attempt " + std::to_string(attempt.id)};
     }
-    const RescoreReply reply = options.attempt_rescore(database, attempt, {who.user.id, "from " + request.remote_addr});
+    lock.unlock();
+    {
+      std::lock_guard claim(rescoring_mutex);
+      if (!rescoring.insert(attempt.id).second) {
+        throw Refusal{409, "attempt " + std::to_string(attempt.id) + " is being rescored by another request; reload its page in a moment"};
+      }
+    }
+    struct Release {
+      Impl& impl;
+      db::Id id;
+      ~Release() {
+        std::lock_guard claim(impl.rescoring_mutex);
+        impl.rescoring.erase(id);
+      }
+    } release{*this, attempt.id};
+    const ServerOptions::WithDatabase with_database = [this](const std::function<void(db::Database&)>& body) {
+      std::lock_guard locked(database_mutex);
+      body(database);
+    };
+    const RescoreReply reply = options.attempt_rescore(with_database, attempt, {who.user.id, from_text(request)});
     if (!reply.stored) throw Refusal{409, reply.message};
     redirect(response, "/attempts/" + std::to_string(attempt.id));
   }
@@ -651,6 +667,69 @@ int Server::bind(const std::string& host, int port) {
 
 void Server::run() { impl_->http.listen_after_bind(); }
 void Server::stop() { impl_->http.stop(); }
+
+namespace {
+
+// An address in one spelling (inet_ntop's), or "" when the text is no IPv4 or IPv6 address.
+std::string canonical_address(std::string text) {
+  const auto first = text.find_first_not_of(" \t"), last = text.find_last_not_of(" \t");
+  text = first == std::string::npos ? "" : text.substr(first, last - first + 1);
+  char out[INET6_ADDRSTRLEN] = {};
+  unsigned char raw[sizeof(in6_addr)] = {};
+  if (inet_pton(AF_INET, text.c_str(), raw) == 1 && inet_ntop(AF_INET, raw, out, sizeof out)) return out;
+  if (inet_pton(AF_INET6, text.c_str(), raw) == 1 && inet_ntop(AF_INET6, raw, out, sizeof out)) return out;
+  return "";
+}
+
+}  // namespace
+
+std::vector<std::string> parse_trusted_proxies(const std::vector<std::string>& texts) {
+  std::vector<std::string> addresses;
+  for (const auto& text : texts) {
+    std::size_t at = 0;
+    while (at <= text.size()) {
+      const std::size_t end = std::min(text.find(',', at), text.size());
+      const std::string item = text.substr(at, end - at);
+      const std::string address = canonical_address(item);
+      if (address.empty()) {
+        throw InputError("command line", "--trusted-proxy",
+                         "expects IPv4 or IPv6 addresses (repeated, or separated by commas), e.g. 127.0.0.1, got '" +
+                             item + "'");
+      }
+      addresses.push_back(address);
+      at = end + 1;
+    }
+  }
+  return addresses;
+}
+
+std::string client_address(const std::string& peer, const std::vector<std::string>& forwarded_for_headers,
+                           const std::vector<std::string>& trusted_proxies) {
+  const auto trusted = [&](const std::string& address) {
+    return std::find(trusted_proxies.begin(), trusted_proxies.end(), address) != trusted_proxies.end();
+  };
+  if (!trusted(canonical_address(peer))) return peer;
+  // Each proxy appends the address it was connected from, so read from the right: past the
+  // trusted proxies, the first address is the client as the nearest untrusted hop saw it; what
+  // lies further left anyone could have written.
+  std::vector<std::string> hops;
+  for (const auto& header : forwarded_for_headers) {
+    std::size_t at = 0;
+    while (at <= header.size()) {
+      const std::size_t end = std::min(header.find(',', at), header.size());
+      hops.push_back(header.substr(at, end - at));
+      at = end + 1;
+    }
+  }
+  std::string client = peer;
+  for (auto hop = hops.rbegin(); hop != hops.rend(); ++hop) {
+    const std::string address = canonical_address(*hop);
+    if (address.empty()) return peer;
+    client = address;
+    if (!trusted(address)) break;
+  }
+  return client;
+}
 
 std::pair<std::string, int> parse_listen_address(const std::string& text) {
   const auto colon = text.rfind(':');

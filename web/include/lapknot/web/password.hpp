@@ -20,6 +20,9 @@ bool verify_password(const std::string& hash, std::string_view password);
 
 // `bytes` random bytes (libsodium's CSPRNG) as lowercase hex.
 std::string random_token(std::size_t bytes = 32);
+// SHA-256 of a session token, as lowercase hex: what the database keeps instead of the token. A
+// token is 256 random bits, so a fast hash suffices (nothing to guess); a KDF is for passwords.
+std::string token_hash(std::string_view token);
 // Compares in time independent of where the texts differ (tokens, CSRF fields).
 bool equal_in_constant_time(std::string_view a, std::string_view b);
 

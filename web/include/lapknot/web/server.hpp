@@ -10,12 +10,14 @@
 //
 // Design. One process holds one Database (a writer: annotations and the audit log) behind a
 // mutex, so the handlers of cpp-httplib's thread pool use it one at a time; every page is built
-// from one read snapshot. Sessions live in this process only (a restart logs everyone out): a
-// random 256-bit token in a cookie (HttpOnly, SameSite=Strict, Secure when served behind TLS) maps
-// to the user and that session's CSRF token, which every form carries and every POST must return.
+// from one read snapshot. The one long request, a rescore's replay, runs outside that lock
+// (attempt_rescore below). Sessions live in the database (schema version 8), so a restart logs
+// nobody out and servers on one database share them: a random 256-bit token in a cookie
+// (HttpOnly, SameSite=Strict, Secure when served behind TLS), stored only as its SHA-256, maps to
+// the user and that session's CSRF token, which every form carries and every POST must return.
 // The login form has its own CSRF token in a short-lived cookie. Refused logins are counted per
-// login name and per client address; past the limit a name or address is refused for the window
-// even with the right password. Authorisation is checked per request against the user read from
+// login name and per client address (behind a trusted proxy, the address it forwarded for); past
+// the limit a name or address is refused for the window even with the right password. Authorisation is checked per request against the user read from
 // the database, so a role or cohort changed there applies at the next request. A refused request
 // changes nothing in the database; a login, a refused login, a logout, every review and every
 // rescore are written to the audit log with who and when.
@@ -30,10 +32,13 @@
 
 namespace lapknot::web {
 
-// One instrument's tip over an attempt, as the attempt page draws it (from above and from the side).
+// One instrument's tip over an attempt, as the attempt page draws it: in the scene's world frame W
+// (the frame the scene file places the pad and the trocars in, z up), from above (x, y) and from
+// the side (x, z), every instrument on one plot with its port, in mm (docs/web.md, "Tool paths").
 struct ToolPath {
   std::string instrument;                        // "left", "right"
-  std::vector<std::array<double, 3>> points_mm;  // tip positions in the device frame (pivot at 0), in order
+  std::vector<std::array<double, 3>> points_mm;  // tip positions in the scene's frame W, in mm, in order
+  std::array<double, 3> port_mm{};               // the instrument's trocar pivot in W, in mm
 };
 
 // What became of a rescore asked for from the browser.
@@ -58,13 +63,32 @@ struct ServerOptions {
   // The instruments' tip paths of an attempt, read by the caller from its recording (this library
   // reads no recordings). Unset: attempt pages have none. Read at each page view.
   std::function<std::vector<ToolPath>(db::Database& database, const db::Attempt& attempt)> attempt_tool_paths;
+  // Addresses of reverse proxies (--trusted-proxy; IPv4 or IPv6, exact). Only a request whose peer
+  // is one of them has its X-Forwarded-For read: the client is the right-most address there that
+  // is not a trusted proxy. From any other peer the header is ignored (a client can write it).
+  std::vector<std::string> trusted_proxies;
   // Rescores an attempt under its exercise's current rubric, made by the caller (the program
   // replays the recording and scores it; this library does neither): stores the score with
-  // Database::add_rescore, audited as by `actor`, and refreshes progress. Unset: attempt pages offer
-  // no rescore. Runs in the request (a replay: seconds; other requests wait meanwhile).
-  std::function<RescoreReply(db::Database& database, const db::Attempt& attempt, const db::AuditActor& actor)>
+  // Database::add_rescore, audited as by `actor`, with the progress it changes. Unset: attempt
+  // pages offer no rescore. It runs WITHOUT the database lock, so that a replay (seconds) holds up
+  // no other request: every use of the database goes through with_database, which runs its body
+  // under the lock (keep those short: the checks before the replay, the one write after). The
+  // server lets one rescore of an attempt run at a time (another is refused with 409); the store
+  // must refuse a score under a rubric version the attempt has by then (another server's rescore).
+  using WithDatabase = std::function<void(const std::function<void(db::Database& database)>& body)>;
+  std::function<RescoreReply(const WithDatabase& with_database, const db::Attempt& attempt, const db::AuditActor& actor)>
       attempt_rescore;
 };
+
+// The address a request is from: the peer's, or, when the peer is a trusted proxy, the right-most
+// address of X-Forwarded-For (all its headers, in order) that is not a trusted proxy (the left-most
+// one if every one is). An entry that is not an IP address ends the search with the peer's address.
+// Exposed for tests.
+std::string client_address(const std::string& peer, const std::vector<std::string>& forwarded_for_headers,
+                           const std::vector<std::string>& trusted_proxies);
+// Each of --trusted-proxy's addresses in a canonical spelling; InputError naming --trusted-proxy
+// for one that is not an IPv4 or IPv6 address.
+std::vector<std::string> parse_trusted_proxies(const std::vector<std::string>& texts);
 
 class Server {
  public:
