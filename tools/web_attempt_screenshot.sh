@@ -29,5 +29,5 @@ python3 -m http.server 18126 --bind 127.0.0.1 > http.out 2>&1 &
 hpid=$!
 sleep 1.5
 HOME=$W chromium --headless --no-sandbox --disable-gpu --no-first-run --user-data-dir=$W/profile --virtual-time-budget=20000 \
-  --hide-scrollbars --window-size=1100,1400 --screenshot=$repo/docs/web/attempt-real.png http://127.0.0.1:18126/go.html 2> /dev/null
+  --hide-scrollbars --window-size=1100,1900 --screenshot=$repo/docs/web/attempt-real.png http://127.0.0.1:18126/go.html 2> /dev/null
 echo "wrote docs/web/attempt-real.png"

@@ -81,9 +81,9 @@ curl -s -b jar -o /dev/null -w '%{http_code} %{redirect_url}\n' "$url" | grep -q
 curl -s -b jar "${url}review" | grep -q "Attempts to review" || { kill $pid; fail "review page"; }
 curl -s -b jar "${url}attempts/1" > attempt.html
 grep -q "<img src='/attempts/1/pictures/top.png'" attempt.html || { kill $pid; fail "attempt page"; }
-# both instruments' tip paths and ports, on each of the two plots (from above, from the side)
+# both instruments' tip paths on each of the four plots (from above, from the side; with the ports, the work area)
 for hand in left right; do
-  [ "$(grep -o "class='tool-path' data-instrument='$hand'" attempt.html | wc -l)" -eq 2 ] || { kill $pid; fail "tool paths: $hand"; }
+  [ "$(grep -o "class='tool-path' data-instrument='$hand'" attempt.html | wc -l)" -eq 4 ] || { kill $pid; fail "tool paths: $hand"; }
 done
 # in the scene's frame: the left port (trocar) is left of the right one, 160 mm apart (the default mounts)
 ports=$(grep -o "class='port' data-instrument='[a-z]*' cx='[-0-9.]*'" attempt.html | head -n 2 | sed "s/.*cx='//; s/'//" | tr '\n' ' ')

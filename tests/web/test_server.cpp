@@ -451,8 +451,8 @@ std::array<double, 2> drawn_port(const std::string& svg, const std::string& inst
 
 // The plot (axis 1: x-y from above; 2: x-z from the side), read back through its ticks, is the
 // known trajectory: one scale on both axes, every drawn point where the trajectory is (to the
-// drawing's 0.01 px), both ends of the line, the ports.
-void expect_drawn_as_known(const std::string& svg, int axis) {
+// drawing's 0.01 px), both ends of the line, and the ports (or, in the work area, none).
+void expect_drawn_as_known(const std::string& svg, int axis, bool with_ports) {
   const AxisMap x = axis_map(svg, "tick-x", "x"), v = axis_map(svg, "tick-y", "y");
   EXPECT_NEAR(x.mm_per_pixel, -v.mm_per_pixel, 1e-3 * std::abs(x.mm_per_pixel)) << "one scale on both axes (y grows upwards)";
   const double tolerance = 0.02 * std::abs(x.mm_per_pixel) + 1e-6;
@@ -471,9 +471,15 @@ void expect_drawn_as_known(const std::string& svg, int axis) {
   EXPECT_NEAR(right.front()[0], 20.0, tolerance);
   EXPECT_NEAR(right.back()[0], 60.0, tolerance);
   EXPECT_NEAR(right.back()[1], axis == 1 ? 40.0 : 50.0, tolerance);
-  const auto port = drawn_port(svg, "left", x, v);
-  EXPECT_NEAR(port[0], -80.0, tolerance);
-  EXPECT_NEAR(port[1], axis == 1 ? 0.0 : 120.0, tolerance);
+  if (with_ports) {
+    const auto port = drawn_port(svg, "left", x, v);
+    EXPECT_NEAR(port[0], -80.0, tolerance);
+    EXPECT_NEAR(port[1], axis == 1 ? 0.0 : 120.0, tolerance);
+  } else {
+    EXPECT_EQ(svg.find("class='port'"), std::string::npos) << "the work area has no ports";
+    EXPECT_LT(x.mm(48.0), -55.0 + 1e-9) << "the work area starts at the tips, not at the ports";
+    EXPECT_GT(x.mm(48.0), -80.0) << "the work area starts at the tips, not at the ports";
+  }
   EXPECT_NE(svg.find(axis == 1 ? "y (mm)" : "z (mm)"), std::string::npos);
   EXPECT_NE(svg.find("x (mm)"), std::string::npos);
 }
@@ -510,10 +516,13 @@ TEST_F(WebServerTest, AttemptPicturesAndToolPathsAreShownOnlyToWhoMaySeeTheAttem
   EXPECT_NE(page->body.find("<img src='" + top + "'"), std::string::npos);
   EXPECT_NE(page->body.find("in the scene's frame"), std::string::npos);
   // From above and from the side, both instruments on each plot.
-  for (const auto& [axis, other] : {std::pair{"y", 1}, std::pair{"z", 2}}) {
-    const auto at = page->body.find("class='tool-paths' data-axis='" + std::string(axis) + "'");
-    ASSERT_NE(at, std::string::npos) << page->body;
-    expect_drawn_as_known(page->body.substr(at, page->body.find("</svg>", at) - at), other);
+  for (const char* view : {"scene", "tips"}) {
+    for (const auto& [axis, other] : {std::pair{"y", 1}, std::pair{"z", 2}}) {
+      const auto at = page->body.find("class='tool-paths' data-axis='" + std::string(axis) + "' data-view='" + view + "'");
+      ASSERT_NE(at, std::string::npos) << view << " " << axis << ": " << page->body;
+      SCOPED_TRACE(std::string(view) + ", x-" + axis);
+      expect_drawn_as_known(page->body.substr(at, page->body.find("</svg>", at) - at), other, std::string(view) == "scene");
+    }
   }
   auto without = c.Get(attempt_path(bob_attempt_).c_str(), halsted);
   EXPECT_EQ(without->status, 200) << "an unreadable recording failed the page";

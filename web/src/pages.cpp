@@ -329,11 +329,13 @@ double tick_step(double span) {
   return 10.0 * power;
 }
 
-// Every instrument's tip path and port in the scene's frame W, projected on x and the given axis
-// (1: y, from above; 2: z, from the side), on one plot with equal scales (mm), ticks and a grid.
-// A tick's text is its value at its pixel (class tick-x / tick-y), so a reader (and the test) can
-// map any drawn point back to mm. At most about 600 points per instrument (every n-th, and the last).
-std::string tool_paths_svg(const std::vector<ToolPath>& paths, int axis) {
+// Every instrument's tip path in the scene's frame W, projected on x and the given axis (1: y,
+// from above; 2: z, from the side), on one plot with one scale on both axes (mm), ticks and a
+// grid. `scene`: the ports too (where the tips are relative to the trocars); else only the tips,
+// filling the plot (the work area). A tick's text is its value at its pixel (class tick-x /
+// tick-y), so a reader (and the test) can map any drawn point back to mm. At most about 600
+// points per instrument (every n-th, and the last).
+std::string tool_paths_svg(const std::vector<ToolPath>& paths, int axis, bool scene) {
   const auto a = static_cast<std::size_t>(axis);
   double x_low = 0, x_high = 0, v_low = 0, v_high = 0;
   bool first = true;
@@ -343,34 +345,41 @@ std::string tool_paths_svg(const std::vector<ToolPath>& paths, int axis) {
     v_low = std::min(v_low, p[a]), v_high = std::max(v_high, p[a]);
   };
   for (const auto& path : paths) {
-    extend(path.port_mm);
+    if (scene) extend(path.port_mm);
     for (const auto& p : path.points_mm) extend(p);
   }
   const double step = tick_step(std::max({x_high - x_low, v_high - v_low, 1.0}));
   x_low = std::floor(x_low / step) * step, v_low = std::floor(v_low / step) * step;
-  const double span = std::max(std::ceil(x_high / step) * step - x_low, std::ceil(v_high / step) * step - v_low);
-  const double plot = 300, left = 48, top = 10, bottom = 36, right = 10;
-  const double scale = plot / span;  // pixels per mm, both axes
+  const double x_span = std::max(std::ceil(x_high / step) * step - x_low, step);
+  const double v_span = std::max(std::ceil(v_high / step) * step - v_low, step);
+  const double most_wide = 420, most_high = 300, left = 48, top = 10, bottom = 36, right = 10;
+  const double scale = std::min(most_wide / x_span, most_high / v_span);  // pixels per mm, both axes
+  const double wide = x_span * scale, high = v_span * scale;
   const auto px = [&](double x) { return left + (x - x_low) * scale; };
-  const auto py = [&](double v) { return top + plot - (v - v_low) * scale; };
+  const auto py = [&](double v) { return top + high - (v - v_low) * scale; };
   const char* axis_name = axis == 1 ? "y" : "z";
+  const int decimals = step < 1 ? 1 : 0;
   std::ostringstream svg;
-  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << left + plot + right << "' height='" << top + plot + bottom
-      << "' role='img' class='tool-paths' data-axis='" << axis_name << "'><title>tool paths, x and " << axis_name
-      << " in mm, scene frame</title>";
-  for (double t = 0; t <= span + 1e-9; t += step) {
-    const double gx = px(x_low + t), gy = py(v_low + t);
-    svg << "<line x1='" << fixed(gx, 2) << "' x2='" << fixed(gx, 2) << "' y1='" << top << "' y2='" << top + plot
-        << "' stroke='#eee'/><text class='tick-x' x='" << fixed(gx, 2) << "' y='" << top + plot + 14
-        << "' text-anchor='middle'>" << fixed(x_low + t, step < 1 ? 1 : 0) << "</text>"
-        << "<line x1='" << left << "' x2='" << left + plot << "' y1='" << fixed(gy, 2) << "' y2='" << fixed(gy, 2)
-        << "' stroke='#eee'/><text class='tick-y' x='" << left - 4 << "' y='" << fixed(gy, 2)
-        << "' text-anchor='end' dominant-baseline='middle'>" << fixed(v_low + t, step < 1 ? 1 : 0) << "</text>";
+  svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << fixed(left + wide + right, 0) << "' height='"
+      << fixed(top + high + bottom, 0) << "' role='img' class='tool-paths' data-axis='" << axis_name << "' data-view='"
+      << (scene ? "scene" : "tips") << "'><title>tool paths, x and " << axis_name << " in mm, scene frame</title>";
+  for (double t = 0; t <= x_span + 1e-9; t += step) {
+    const double gx = px(x_low + t);
+    svg << "<line x1='" << fixed(gx, 2) << "' x2='" << fixed(gx, 2) << "' y1='" << top << "' y2='" << fixed(top + high, 2)
+        << "' stroke='#eee'/><text class='tick-x' x='" << fixed(gx, 2) << "' y='" << fixed(top + high + 14, 2)
+        << "' text-anchor='middle'>" << fixed(x_low + t, decimals) << "</text>";
   }
-  svg << "<rect x='" << left << "' y='" << top << "' width='" << plot << "' height='" << plot
-      << "' fill='none' stroke='#999'/><text x='" << left + plot / 2 << "' y='" << top + plot + 30
-      << "' text-anchor='middle'>x (mm)</text><text x='12' y='" << top + plot / 2 << "' text-anchor='middle' transform='rotate(-90 12 "
-      << top + plot / 2 << ")'>" << axis_name << " (mm)</text>";
+  for (double t = 0; t <= v_span + 1e-9; t += step) {
+    const double gy = py(v_low + t);
+    svg << "<line x1='" << left << "' x2='" << fixed(left + wide, 2) << "' y1='" << fixed(gy, 2) << "' y2='" << fixed(gy, 2)
+        << "' stroke='#eee'/><text class='tick-y' x='" << left - 4 << "' y='" << fixed(gy, 2)
+        << "' text-anchor='end' dominant-baseline='middle'>" << fixed(v_low + t, decimals) << "</text>";
+  }
+  svg << "<rect x='" << left << "' y='" << top << "' width='" << fixed(wide, 2) << "' height='" << fixed(high, 2)
+      << "' fill='none' stroke='#999'/><text x='" << fixed(left + wide / 2, 2) << "' y='" << fixed(top + high + 30, 2)
+      << "' text-anchor='middle'>x (mm)</text><text x='12' y='" << fixed(top + high / 2, 2)
+      << "' text-anchor='middle' transform='rotate(-90 12 " << fixed(top + high / 2, 2) << ")'>" << axis_name
+      << " (mm)</text>";
   static constexpr const char* kColours[] = {"#36c", "#c63", "#393", "#939"};
   std::size_t colour = 0;
   for (const auto& path : paths) {
@@ -384,11 +393,16 @@ std::string tool_paths_svg(const std::vector<ToolPath>& paths, int axis) {
     if (!path.points_mm.empty() && (path.points_mm.size() - 1) % every != 0) {
       svg << fixed(px(path.points_mm.back()[0]), 2) << ',' << fixed(py(path.points_mm.back()[a]), 2);
     }
-    svg << "'><title>" << html_escape(path.instrument) << " tip path</title></polyline><circle class='port' data-instrument='"
-        << html_escape(path.instrument) << "' cx='" << fixed(px(path.port_mm[0]), 2) << "' cy='"
-        << fixed(py(path.port_mm[a]), 2) << "' r='4' fill='" << stroke << "'><title>" << html_escape(path.instrument)
-        << " port</title></circle><text class='legend' x='" << left + 6 << "' y='" << top + 14 * colour << "' fill='"
-        << stroke << "'>" << html_escape(path.instrument) << "</text>";
+    svg << "'><title>" << html_escape(path.instrument) << " tip path</title></polyline>";
+    if (scene) {
+      svg << "<circle class='port' data-instrument='" << html_escape(path.instrument) << "' cx='"
+          << fixed(px(path.port_mm[0]), 2) << "' cy='" << fixed(py(path.port_mm[a]), 2) << "' r='4' fill='" << stroke
+          << "'><title>" << html_escape(path.instrument) << " port</title></circle>";
+    }
+    const double legend_y = top + 14.0 * static_cast<double>(colour);
+    svg << "<line x1='" << left + 6 << "' x2='" << left + 20 << "' y1='" << legend_y - 4 << "' y2='" << legend_y - 4
+        << "' stroke='" << stroke << "' stroke-width='2'/><text class='legend' x='" << left + 24 << "' y='" << legend_y
+        << "'>" << html_escape(path.instrument) << "</text>";
   }
   svg << "</svg>";
   return svg.str();
@@ -495,12 +509,17 @@ std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::
   }
   if (!tool_paths.empty()) {
     body << "<h2>Tool paths</h2><p class='meta'>Each instrument's tip over the attempt in the scene's frame (the frame "
-            "the scene places the pad and the trocars in; z up), with its port (the trocar's pivot) as a dot: from "
-            "above (x, y) and from the side (x, z), in mm, one scale on both axes.</p><div class='curves'>";
-    for (const auto& [view, axis] : {std::pair{"from above", 1}, std::pair{"from the side", 2}}) {
-      body << "<div class='curve'><div>" << view << "</div>" << tool_paths_svg(tool_paths, axis) << "</div>";
+            "the scene places the pad and the trocars in; z up), in mm, one scale on both axes of a plot: from above "
+            "(x, y) and from the side (x, z); first with the ports (the trocars' pivots, as dots), then the work "
+            "area (the tips only, larger).</p>";
+    for (const bool scene : {true, false}) {
+      body << "<div class='curves'>";
+      for (const auto& [view, axis] : {std::pair{"from above", 1}, std::pair{"from the side", 2}}) {
+        body << "<div class='curve'><div>" << view << (scene ? ", with the ports" : ", the work area") << "</div>"
+             << tool_paths_svg(tool_paths, axis, scene) << "</div>";
+      }
+      body << "</div>";
     }
-    body << "</div>";
   }
   body << "<details><summary>All " << r.metrics.size() << " metrics</summary>" << metrics_table(r.metrics)
        << "</details>" << reviews_section(reviews);
