@@ -549,16 +549,7 @@ TEST_F(WebServerTest, AttemptPicturesAndToolPathsAreShownOnlyToWhoMaySeeTheAttem
 // tokens), and a logout on one ends the session on both.
 TEST_F(WebServerTest, SessionsAreStoredAsAHashSurviveARestartAndAreSharedByServers) {
   const Login halsted = login("halsted");
-  {
-    auto db = db::Database::open(database_path_, reader());
-    auto row = db.connection().prepare("SELECT token_hash, csrf, user_id FROM sessions");
-    ASSERT_TRUE(row.step());
-    EXPECT_EQ(row.column_text(0), token_hash(halsted.session));
-    EXPECT_NE(row.column_text(0), halsted.session);
-    EXPECT_EQ(row.column_text(1), halsted.csrf);
-    EXPECT_EQ(row.column_int(2), db.find_user_by_name("halsted")->id);
-    EXPECT_FALSE(row.step()) << "one session";
-  }
+  expect_only_session(halsted, "halsted");
   for (const char* suffix : {"", "-wal"}) {  // the token is in no byte the database wrote
     std::ifstream in(database_path_ + suffix, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), {});
@@ -581,10 +572,7 @@ TEST_F(WebServerTest, SessionsAreStoredAsAHashSurviveARestartAndAreSharedByServe
   auto after = get("/review", halsted);
   EXPECT_EQ(after->status, 303) << "logged out on one server, still in on the other";
   EXPECT_EQ(after->get_header_value("Location"), "/login?next=/review");
-  auto db = db::Database::open(database_path_, reader());
-  auto count = db.connection().prepare("SELECT count(*) FROM sessions");
-  count.step();
-  EXPECT_EQ(count.column_int(0), 0) << "log out deletes the row";
+  EXPECT_EQ(session_rows(), 0) << "log out deletes the row";
 }
 
 // An expired session opens nothing and changes nothing; its row goes at the next login.

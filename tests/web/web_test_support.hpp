@@ -63,7 +63,8 @@ class ServerTest : public ::testing::Test {
     std::string pattern = (std::filesystem::temp_directory_path() / "lapknot-web-XXXXXX").string();
     ASSERT_NE(mkdtemp(pattern.data()), nullptr);
     dir_ = pattern;
-    database_path_ = (dir_ / "lapknot.db").string();
+    database_path_ = database_target();
+    if (database_path_.empty()) return;  // the subclass failed, saying why
     populate();
     start(options());
   }
@@ -71,6 +72,9 @@ class ServerTest : public ::testing::Test {
     stop();
     std::filesystem::remove_all(dir_);
   }
+
+  // The database the test's server serves: a fresh SQLite file (a subclass may give another).
+  virtual std::string database_target() { return (dir_ / "lapknot.db").string(); }
 
   // The test server's options: its database, 3 refused logins allowed, the stand-in rescore.
   ServerOptions options() {
@@ -126,6 +130,24 @@ class ServerTest : public ::testing::Test {
     login.csrf = csrf_in(home->body);
     EXPECT_FALSE(login.csrf.empty()) << home->body;
     return login;
+  }
+
+  // The sessions table holds `user`'s session `who` and no other, by the hash of its token.
+  void expect_only_session(const Login& who, const std::string& user) {
+    auto db = db::Database::open(database_path_, reader());
+    auto row = db.connection().prepare("SELECT token_hash, csrf, user_id FROM sessions");
+    ASSERT_TRUE(row.step()) << "no session stored";
+    EXPECT_EQ(row.column_text(0), token_hash(who.session));
+    EXPECT_NE(row.column_text(0), who.session) << "the token itself is stored";
+    EXPECT_EQ(row.column_text(1), who.csrf);
+    EXPECT_EQ(row.column_int(2), db.find_user_by_name(user)->id);
+    EXPECT_FALSE(row.step()) << "more than one session";
+  }
+  std::int64_t session_rows() {
+    auto db = db::Database::open(database_path_, reader());
+    auto count = db.connection().prepare("SELECT count(*) FROM sessions");
+    count.step();
+    return count.column_int(0);
   }
 
   // Everything a request could change, to compare before and after a refused one.
