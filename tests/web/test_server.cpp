@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include "lapknot/common/error.hpp"
@@ -414,11 +413,23 @@ struct AxisMap {
   double mm(double pixel) const { return mm0 + (pixel - pixel0) * mm_per_pixel; }
 };
 
+// The value of attribute `name` in the element that starts at `at` ("" when it has none).
+std::string attribute(const std::string& svg, std::size_t at, const std::string& name) {
+  const auto end = svg.find('>', at);
+  const auto found = svg.find(" " + name + "='", at);
+  if (found == std::string::npos || found > end) return "";
+  const auto from = found + name.size() + 3;
+  return svg.substr(from, svg.find('\'', from) - from);
+}
+
+// Plain searches, not std::regex: libstdc++'s recursion per character overflows the stack (under
+// ASan) on a polyline's thousands of characters, and <regex> warns in the sanitizer build.
 AxisMap axis_map(const std::string& svg, const std::string& tick_class, const std::string& coordinate) {
-  const std::regex tick("class='" + tick_class + "' x='([-0-9.]+)' y='([-0-9.]+)'[^>]*>([-0-9.]+)</text>");
   std::vector<std::pair<double, double>> ticks;  // pixel, mm
-  for (std::sregex_iterator it(svg.begin(), svg.end(), tick), end; it != end; ++it) {
-    ticks.emplace_back(std::stod((*it)[coordinate == "x" ? 1 : 2].str()), std::stod((*it)[3].str()));
+  const std::string marker = "class='" + tick_class + "'";
+  for (auto at = svg.find(marker); at != std::string::npos; at = svg.find(marker, at + 1)) {
+    const auto text = svg.find('>', at) + 1;
+    ticks.emplace_back(std::stod(attribute(svg, at, coordinate)), std::stod(svg.substr(text, svg.find('<', text) - text)));
   }
   EXPECT_GE(ticks.size(), 3u) << tick_class << " in " << svg.substr(0, 400);
   if (ticks.size() < 2) return {};
@@ -427,14 +438,13 @@ AxisMap axis_map(const std::string& svg, const std::string& tick_class, const st
   return {p0, v0, (v1 - v0) / (p1 - p0)};
 }
 
-// The points of one instrument's polyline, or of its port's circle, mapped back to mm.
+// The points of one instrument's polyline, mapped back to mm.
 std::vector<std::array<double, 2>> drawn_points(const std::string& svg, const std::string& instrument,
                                                 const AxisMap& x, const AxisMap& v) {
-  std::smatch match;
-  const std::regex line("class='tool-path' data-instrument='" + instrument + "'[^>]*points='([^']*)'");
   std::vector<std::array<double, 2>> points;
-  if (!std::regex_search(svg, match, line)) return points;
-  std::istringstream in(match[1].str());
+  const auto line = svg.find("class='tool-path' data-instrument='" + instrument + "'");
+  if (line == std::string::npos) return points;
+  std::istringstream in(attribute(svg, line, "points"));
   for (std::string pair; in >> pair;) {
     const auto comma = pair.find(',');
     points.push_back({x.mm(std::stod(pair.substr(0, comma))), v.mm(std::stod(pair.substr(comma + 1)))});
@@ -442,11 +452,11 @@ std::vector<std::array<double, 2>> drawn_points(const std::string& svg, const st
   return points;
 }
 
+// The centre of one instrument's port, mapped back to mm.
 std::array<double, 2> drawn_port(const std::string& svg, const std::string& instrument, const AxisMap& x, const AxisMap& v) {
-  std::smatch match;
-  const std::regex port("class='port' data-instrument='" + instrument + "' cx='([-0-9.]+)' cy='([-0-9.]+)'");
-  if (!std::regex_search(svg, match, port)) return {1e9, 1e9};
-  return {x.mm(std::stod(match[1].str())), v.mm(std::stod(match[2].str()))};
+  const auto port = svg.find("class='port' data-instrument='" + instrument + "'");
+  if (port == std::string::npos) return {1e9, 1e9};
+  return {x.mm(std::stod(attribute(svg, port, "cx"))), v.mm(std::stod(attribute(svg, port, "cy")))};
 }
 
 // The plot (axis 1: x-y from above; 2: x-z from the side), read back through its ticks, is the

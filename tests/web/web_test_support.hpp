@@ -19,7 +19,6 @@
 #include <mutex>
 #include <filesystem>
 #include <map>
-#include <regex>
 #include <string>
 #include <thread>
 
@@ -51,10 +50,15 @@ inline db::OpenOptions reader() {
   return options;
 }
 
+// The first form's CSRF token in a page (a plain search: <regex> warns in the sanitizer build).
 inline std::string csrf_in(const std::string& page) {
-  std::smatch match;
-  static const std::regex field("name='csrf' value='([0-9a-f]+)'");
-  return std::regex_search(page, match, field) ? match[1].str() : std::string();
+  const std::string field = "name='csrf' value='";
+  const auto at = page.find(field);
+  if (at == std::string::npos) return {};
+  const auto from = at + field.size();
+  const std::string token = page.substr(from, page.find('\'', from) - from);
+  const bool hex = !token.empty() && token.find_first_not_of("0123456789abcdef") == std::string::npos;
+  return hex ? token : std::string();
 }
 
 class ServerTest : public ::testing::Test {
