@@ -22,10 +22,13 @@ void validate_cue_gains(const CueGains& gains, double dt, const std::string& sou
   detail::check_safe_range(gains.warn_fraction, 0.1, 1, "", source, field_prefix + "warn_fraction");
   detail::check_safe_range(gains.release_fraction, 0.1, gains.warn_fraction, "", source, field_prefix + "release_fraction");
   detail::check_safe_range(gains.fade_s, 0.001, 0.2, "s", source, field_prefix + "fade_s");
+  detail::check_safe_range(gains.square_N, 0, kCueMaxAmplitudeN, "N", source, field_prefix + "square_N");
+  detail::check_safe_range(gains.square_s, 0.015, 0.3, "s", source, field_prefix + "square_s");
 }
 
 EventCues::EventCues(const CueGains& gains, double dt)
-    : gains_(gains), dt_(dt), detent_ticks_(ticks_of(gains.detent_s, dt)), fade_ticks_(ticks_of(gains.fade_s, dt)) {}
+    : gains_(gains), dt_(dt), detent_ticks_(ticks_of(gains.detent_s, dt)), fade_ticks_(ticks_of(gains.fade_s, dt)),
+      tap_ticks_(ticks_of(gains.square_s / 3, dt)) {}
 
 const Eigen::Vector3d& EventCues::update(bool grasped, double tension_ratio, const Eigen::Vector3d& shaft_D, double level,
                                          bool fault) {
@@ -33,7 +36,8 @@ const Eigen::Vector3d& EventCues::update(bool grasped, double tension_ratio, con
   if (!gains_.enabled) return force_D_;
   if (fault) {
     // Zero at once, and nothing left to resume: a cue after a fault would be a surprise.
-    detent_tick_ = vibration_tick_ = -1;
+    detent_tick_ = vibration_tick_ = square_tick_ = -1;
+    square_pending_ = false;
     warning_ = false;
     fade_left_ = 0;
     return force_D_;
@@ -48,6 +52,18 @@ const Eigen::Vector3d& EventCues::update(bool grasped, double tension_ratio, con
     const double phase = (static_cast<double>(detent_tick_) + 0.5) / static_cast<double>(detent_ticks_);
     towards_hand_N += gains_.detent_N * std::sin(std::numbers::pi * phase);
     if (++detent_tick_ >= detent_ticks_) detent_tick_ = -1;
+  }
+  if (square_pending_) {
+    square_pending_ = false;
+    square_tick_ = 0;
+    ++stats_.squares;
+  }
+  if (square_tick_ >= 0) {
+    // Tap, gap, tap: each a half sine (or nothing) of tap_ticks_, sampled at the tick's middle.
+    const std::int64_t part = square_tick_ / tap_ticks_;
+    const double phase = (static_cast<double>(square_tick_ % tap_ticks_) + 0.5) / static_cast<double>(tap_ticks_);
+    if (part != 1) towards_hand_N += gains_.square_N * std::sin(std::numbers::pi * phase);
+    if (++square_tick_ >= 3 * tap_ticks_) square_tick_ = -1;
   }
   // NaN compares false: an unknown load starts no warning and ends a running one.
   const bool over = warning_ ? tension_ratio >= gains_.release_fraction : tension_ratio >= gains_.warn_fraction;

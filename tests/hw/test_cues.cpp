@@ -1,5 +1,5 @@
-// Event cues (hw/cues.hpp, issue 31): the detent at a grasp and the warning near the breaking load
-// each appear within a tick of their event, stay within their amplitude, decay to zero, and are
+// Event cues (hw/cues.hpp, issue 31): the detent at a grasp, the warning near the breaking load and
+// the double tap of a square throw each appear within a tick of their event, stay within their amplitude, decay to zero, and are
 // absent when disabled, at level 0 and on a fault.
 #include "lapknot/hw/cues.hpp"
 
@@ -78,6 +78,47 @@ TEST(EventCues, NearTheBreakingLoadABoundedVibrationStartsAtOnceAndFadesToZeroBe
   EXPECT_EQ(cues.stats().warning_ticks, 220u);
 }
 
+TEST(EventCues, ASquareThrowIsADoubleTapTowardsTheHandFromTheNextTick) {
+  const CueGains gains;  // 0.5 N, 60 ms: 20 ms tap, 20 ms gap, 20 ms tap
+  EventCues cues(gains, kCueTick);
+  EXPECT_EQ(cues.update(false, 0, kShaft_D, 1, false).norm(), 0.0);
+  cues.square_throw_laid();
+  double impulse = 0, peak = 0;
+  for (int k = 0; k < 100; ++k) {
+    const Eigen::Vector3d f = cues.update(false, 0, kShaft_D, 1, false);
+    EXPECT_NEAR(f.x(), 0, 1e-15);
+    EXPECT_NEAR(f.y(), 0, 1e-15);
+    // The closed form: a half sine on ticks 0-19 and 40-59, sampled at each tick's middle.
+    const int part = k / 20;
+    const double expected = k < 60 && part != 1 ? gains.square_N * std::sin(std::numbers::pi * ((k % 20) + 0.5) / 20) : 0.0;
+    ASSERT_NEAR(f.z(), expected, 1e-15) << "tick " << k;
+    if (k < 60 && part != 1) {
+      EXPECT_GT(f.z(), 0.0) << "felt on every tick of a tap, towards the hand";
+    }
+    impulse += f.z() * kCueTick;
+    peak = std::max(peak, f.norm());
+  }
+  EXPECT_LE(peak, gains.square_N);
+  EXPECT_GT(peak, 0.99 * gains.square_N);
+  // Two half sines sampled at 20 tick middles each: sum sin(pi (i + 1/2) / 20) = 1 / sin(pi / 40).
+  EXPECT_NEAR(impulse, 2 * gains.square_N * kCueTick / std::sin(std::numbers::pi / 40), 1e-15) << "two taps' area";
+  EXPECT_EQ(cues.stats().squares, 1u);
+  // At half a level, half the tap; a fault on the tap's first tick cancels it for good.
+  EventCues half(gains, kCueTick), faulted(gains, kCueTick);
+  half.square_throw_laid();
+  EXPECT_NEAR(half.update(false, 0, kShaft_D, 0.5, false).z(), 0.5 * gains.square_N * std::sin(std::numbers::pi * 0.5 / 20), 1e-15);
+  faulted.square_throw_laid();
+  EXPECT_EQ(faulted.update(false, 0, kShaft_D, 1, true).norm(), 0.0);
+  for (int k = 0; k < 80; ++k) EXPECT_EQ(faulted.update(false, 0, kShaft_D, 1, false).norm(), 0.0) << k;
+  EXPECT_EQ(faulted.stats().squares, 0u);
+  // Disabled cues ignore it.
+  CueGains off;
+  off.enabled = false;
+  EventCues disabled(off, kCueTick);
+  disabled.square_throw_laid();
+  EXPECT_EQ(disabled.update(false, 0, kShaft_D, 1, false).norm(), 0.0);
+}
+
 TEST(EventCues, AbsentWhenDisabledAtLevelZeroAndOnAFault) {
   CueGains off;
   off.enabled = false;
@@ -119,6 +160,12 @@ TEST(EventCues, GainsOutsideTheirSafeRangesAreRefusedByName) {
   g = {};
   g.fade_s = std::nan("");
   refused(g, "fade_s");
+  g = {};
+  g.square_N = 1.5;
+  refused(g, "square_N");
+  g = {};
+  g.square_s = 0.01;  // taps under 5 ms
+  refused(g, "square_s");
 }
 
 }  // namespace
