@@ -63,12 +63,24 @@ GuidanceField::GuidanceField(std::shared_ptr<const ReferencePath> path, const Gu
     : path_(std::move(path)), gains_(gains) {
   const double dt = path_ && path_->dt > 0 ? path_->dt : 1e-3;
   look_ahead_samples_ = static_cast<std::size_t>(std::max(1.0, std::round(gains_.look_ahead_s / dt)));
+  if (!active() || gains_.mode != GuidanceMode::nearest_ahead) return;
+  // moving[j]: the moving samples in [1, j]; a window ends look_ahead_samples_ of them on.
+  const std::size_t n = path_->tip_D.size();
+  std::vector<std::size_t> moving(n, 0);
+  for (std::size_t j = 1; j < n; ++j) moving[j] = moving[j - 1] + (path_->velocity_D[j].norm() > kGuidanceStillSpeed ? 1 : 0);
+  window_end_.assign(n, 0);
+  for (std::size_t j = 0, end = 0; j < n; ++j) {
+    end = std::max(end, j);
+    while (end + 1 < n && moving[end + 1] - moving[j] <= look_ahead_samples_) ++end;
+    window_end_[j] = end;
+  }
 }
 
 std::size_t GuidanceField::nearest_ahead(const Eigen::Vector3d& tip_D) {
-  // The nearest point in [cursor, cursor + look-ahead]; the first of equals, so a hand at rest on
-  // a still stretch of the path keeps its cursor.
-  const std::size_t last = std::min(path_->tip_D.size() - 1, cursor_ + look_ahead_samples_);
+  // The nearest point in [cursor, the window's end]; the first of equals, so a hand at rest on a
+  // still stretch of the path keeps its cursor (and, the stretch looked across whole, still finds
+  // the path when it moves on).
+  const std::size_t last = window_end_[cursor_];
   std::size_t best = cursor_;
   double best_distance = (path_->tip_D[cursor_] - tip_D).squaredNorm();
   for (std::size_t j = cursor_ + 1; j <= last; ++j) {

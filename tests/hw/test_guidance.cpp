@@ -117,6 +117,36 @@ TEST(Guidance, TheCursorNeverGoesBackAndLooksOnlyAsFarAheadAsAllowed) {
   EXPECT_NEAR(field.force_D().x(), 3.0, 1e-12);  // pulled forward to the cursor (20 mm: 4 N asked, 3 N cap)
 }
 
+TEST(Guidance, APauseLongerThanTheLookAheadIsLookedAcrossSoAHandOnThePathStaysOnIt) {
+  // 0.5 s along x at 0.1 m/s, 1 s still (a hand waiting: four look-aheads), 0.5 s on along y.
+  std::vector<Vector3d> points;
+  for (int j = 0; j <= 500; ++j) points.emplace_back(0.1 * j * kGuidanceDt, 0, -0.12);
+  for (int j = 1; j <= 1000; ++j) points.push_back(points.back());
+  const Vector3d corner = points.back();
+  for (int j = 1; j <= 500; ++j) points.push_back(corner + Vector3d(0, 0.1 * j * kGuidanceDt, 0));
+  const auto path = std::make_shared<const hw::ReferencePath>(hw::reference_from_points(std::move(points), kGuidanceDt));
+  hw::GuidanceGains g = gains(hw::GuidanceMode::nearest_ahead, 200, 2);
+  g.look_ahead_s = 0.25;
+  hw::GuidanceField field(path, g);
+  // A hand on the path at its pace feels nothing and is never off it.
+  for (std::size_t tick = 0; tick < path->tip_D.size(); ++tick) {
+    const Vector3d& f = field.update(tick, path->tip_D[tick], path->velocity_D[tick], false);
+    ASSERT_NEAR(f.norm(), 0.0, 1e-9) << tick;
+    if (tick >= 501 && tick <= 1500) {
+      ASSERT_EQ(field.cursor(), 500u) << "at rest on the still stretch: its first sample, tick " << tick;
+    }
+  }
+  EXPECT_EQ(field.stats().deviation_max_m, 0.0);
+  EXPECT_EQ(field.cursor(), path->tip_D.size() - 1);
+  // Counting every sample, the search from the pause's start would reach only 250 still ones
+  // ahead, and the hand leaving the pause would be pulled back to the corner, 10 mm after 0.1 s.
+  hw::GuidanceField again(path, g);
+  for (std::size_t tick = 0; tick <= 1500; ++tick) again.update(tick, path->tip_D[tick], path->velocity_D[tick], false);
+  again.update(1600, path->tip_D[1600], path->velocity_D[1600], false);
+  EXPECT_EQ(again.cursor(), 1600u);
+  EXPECT_NEAR(again.force_D().norm(), 0.0, 1e-9);
+}
+
 TEST(Guidance, TheCueIsCappedAndZeroAtOnceOnAFault) {
   const auto path = straight_path();
   hw::GuidanceField field(path, gains(hw::GuidanceMode::time_indexed, 500, 0));

@@ -11,7 +11,10 @@
 //   nearest_ahead  the nearest reference point within look_ahead_s ahead of the last one chosen
 //                  (the cursor never goes back): F = k (p_ref - p) - c v_across, where v_across is
 //                  the hand's velocity across the path (along it the hand is free). A slower hand
-//                  is guided along the path, not dragged in time.
+//                  is guided along the path, not dragged in time. The look-ahead counts the
+//                  path's moving samples only: a still stretch (the reference's hand waiting,
+//                  slower than kGuidanceStillSpeed) is looked across whole, so a cursor at the start
+//                  of a pause longer than look_ahead_s still sees where the path goes on.
 //
 // The cue is scaled by the stage's level (0..1), capped at max_force_N, and is zero at once on any
 // fault (device, physics or watchdog). The real-time loop adds it to the coupling force before
@@ -43,6 +46,7 @@ inline constexpr double kGuidanceMaxDampingNsPerM = 5.0;
 inline constexpr double kGuidanceMaxForceN = 5.0;
 inline constexpr double kGuidanceMinLookAheadS = 0.01;
 inline constexpr double kGuidanceMaxLookAheadS = 2.0;
+inline constexpr double kGuidanceStillSpeed = 1e-3;  // m/s: a reference sample slower than this is still
 
 struct GuidanceGains {
   GuidanceMode mode = GuidanceMode::nearest_ahead;
@@ -110,6 +114,9 @@ class GuidanceField {
   GuidanceGains gains_;
   std::size_t cursor_ = 0;
   std::size_t look_ahead_samples_ = 0;
+  // nearest_ahead: per cursor, the last sample its search reaches (look_ahead_samples_ moving
+  // samples on), computed once with the path.
+  std::vector<std::size_t> window_end_;
   Eigen::Vector3d force_D_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d reference_D_ = Eigen::Vector3d::Zero();
   double deviation_m_ = 0;
