@@ -123,6 +123,9 @@ const hw::DeviceSample& RealtimeLoop::sample(int i) const { return instruments_[
 const InstrumentMount& RealtimeLoop::mount(int i) const { return instruments_[i].mount; }
 const hw::GuidanceField& RealtimeLoop::guidance(int i) const { return instruments_[i].guidance; }
 const hw::EventCues& RealtimeLoop::cues(int i) const { return instruments_[i].cues; }
+void RealtimeLoop::cue_square_throw() {
+  for (Instrument& inst : instruments_) inst.cues.square_throw_laid();  // disabled without guidance
+}
 Vec3 RealtimeLoop::thread_force(int i) const { return instruments_[i].held != -1 ? instruments_[i].thread_force : Vec3::Zero(); }
 bool RealtimeLoop::has_device(int i) const { return instruments_[i].device != nullptr; }
 

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <numbers>
 #include <filesystem>
 #include <atomic>
 #include <random>
@@ -588,4 +589,120 @@ TEST(RealtimeGuidance, ARecordingMadeWithGuidanceReplaysToTheSameForcesBitForBit
   EXPECT_TRUE(felt_cue);
   EXPECT_EQ(again.state_hash(), recorded_hash);
   std::filesystem::remove(path);
+}
+
+namespace {
+
+// The tension warning (issue 31) through the loop: the thread of hanging_scene (3-0 nylon, 31 N
+// breaking load) pinned at x = 0, its end grasped by a tool coming along +x from a trocar at
+// x = 0.30 (the mount turns D's trocar axis, -z_D, onto -x), drawn out until the most loaded link
+// carries more than 80% of the breaking load, held, then let back below 75%.
+engine::InstrumentMount mount_beyond_end() {
+  engine::InstrumentMount m;
+  m.name = "left";
+  m.pivot_world = Vec3(0.30, 0, 0);
+  m.R_world_D = Eigen::AngleAxisd(std::numbers::pi / 2, Vec3::UnitY()).toRotationMatrix();  // z_D onto +x
+  return m;
+}
+
+// The jaws' centre starts on the end (tip at x = 0.1575, the centre 7.5 mm beyond it along the
+// tool); the tool then backs out of its trocar: the hand draws the thread along +x.
+std::string pull_script(double draw_m) {
+  char text[1024];
+  std::snprintf(text, sizeof text, R"({"keyframes": [
+    {"t": 0.0, "trocar": {"direction": [0, 0, -1], "depth": 0.1425}, "jaw": 1.0},
+    {"t": 0.02, "trocar": {"direction": [0, 0, -1], "depth": 0.1425}, "jaw": 0.0},
+    {"t": 1.2, "trocar": {"direction": [0, 0, -1], "depth": %.6f}, "jaw": 0.0},
+    {"t": 1.5, "trocar": {"direction": [0, 0, -1], "depth": %.6f}, "jaw": 0.0},
+    {"t": 2.0, "trocar": {"direction": [0, 0, -1], "depth": %.6f}, "jaw": 0.0},
+    {"t": 2.3, "trocar": {"direction": [0, 0, -1], "depth": %.6f}, "jaw": 0.0}]})",
+                0.1425 - draw_m, 0.1425 - draw_m, 0.1425 - 0.5 * draw_m, 0.1425 - 0.5 * draw_m);
+  return text;
+}
+constexpr double kPullDraw_m = 0.125;
+
+}  // namespace
+
+// Past 80% of the breaking load the guided hand feels the warning, exactly its closed form: 0.3 N
+// at 100 Hz along the shaft from the crossing's tick, on through the hysteresis, faded linearly
+// over 20 ms once the load falls below 75%, then nothing; the force felt is the unguided run's
+// plus the cue at every tick. Without guidance nothing, and the physics is the same bit for bit.
+TEST(RealtimeGuidance, ASuturePulledPastEightyPercentOfItsBreakingLoadBuzzesUntilItFallsBelowSeventyFive) {
+  const engine::Scene scene = hanging_scene();
+  const std::string script = pull_script(kPullDraw_m);
+  hw::ScriptedDevice plain_device(hw::parse_trajectory(script, "pull"));
+  hw::ScriptedDevice guided_device(hw::parse_trajectory(script, "pull"));
+  hw::ScriptedDevice reference_device(hw::parse_trajectory(script, "pull"));
+  reference_device.open();
+  auto reference = std::make_shared<const hw::ReferencePath>(hw::reference_from_device(reference_device, 1e-3, 3.0, "pull"));
+  engine::RealtimeLoop plain(scene, {mount_beyond_end()}, {&plain_device});
+  engine::RealtimeLoop cued(scene, {mount_beyond_end()}, {&guided_device}, guided(reference, 0, 0));
+  const hw::CueGains gains;
+  const Vec3 towards_hand_D(0, 0, 1);  // against the shaft's direction (0, 0, -1) in D
+  std::int64_t on_tick = -1, off_tick = -1, in_hysteresis = 0;
+  double peak_ratio = 0, peak = 0;
+  for (std::int64_t k = 0; plain.time() < 2.3 - 1e-9; ++k) {
+    plain.tick();
+    cued.tick();
+    const double ratio = cued.tension_ratio();
+    ASSERT_EQ(ratio, plain.tension_ratio()) << "the physics felt the cue, tick " << k;
+    ASSERT_LT(ratio, 1.0) << "the pull must not tear the suture, tick " << k;
+    peak_ratio = std::max(peak_ratio, ratio);
+    if (on_tick < 0 && ratio >= gains.warn_fraction) on_tick = k;
+    if (on_tick >= 0 && off_tick < 0 && ratio < gains.release_fraction) off_tick = k;
+    if (on_tick >= 0 && off_tick < 0 && ratio < gains.warn_fraction) ++in_hysteresis;
+    ASSERT_EQ(plain.cues(0).force_D().norm(), 0.0) << "a cue without guidance, tick " << k;
+    const Vec3 cue = cued.cues(0).force_D();
+    ASSERT_NEAR((cued.force_sent(0).tip_force_D - (plain.force_sent(0).tip_force_D + cue)).norm(), 0.0, 1e-9) << k;
+    if (k < 100) continue;  // the grasp's detent (40 ms from 20 ms) is over; only the warning is left
+    // The closed form: ticks since the crossing n, sampled at the middle of the tick.
+    double expected = 0;
+    if (on_tick >= 0) {
+      const double n = static_cast<double>(k - on_tick) + 0.5;
+      const double envelope = off_tick < 0 ? 1.0 : std::max(0.0, 1.0 - static_cast<double>(k - off_tick) / 20.0);
+      expected = gains.vibration_N * envelope * std::sin(2 * std::numbers::pi * gains.vibration_Hz * n * 1e-3);
+    }
+    ASSERT_NEAR((cue - expected * towards_hand_D).norm(), 0.0, 1e-12) << "tick " << k << " on " << on_tick << " off " << off_tick;
+    if (off_tick >= 0 && k >= off_tick + 20) {
+      ASSERT_EQ(cue.norm(), 0.0) << "tick " << k << ": 20 ms after the release the warning is over";
+    }
+    peak = std::max(peak, cue.norm());
+  }
+  ASSERT_GT(on_tick, 100) << "the pull never reached 80% of the breaking load (peak " << peak_ratio << ")";
+  ASSERT_GT(off_tick, on_tick + 100) << "the warning should last; peak " << peak_ratio;
+  EXPECT_GT(peak, 0.99 * gains.vibration_N);
+  EXPECT_LE(peak, gains.vibration_N);
+  EXPECT_GT(in_hysteresis, 20) << "ticks between 75% and 80% with the warning still on";
+  EXPECT_EQ(cued.cues(0).stats().warnings, 1u) << "the hysteresis keeps one warning";
+  EXPECT_EQ(cued.cues(0).stats().warning_ticks, static_cast<std::uint64_t>(off_tick - on_tick + 20));
+  EXPECT_EQ(cued.state_hash(), plain.state_hash());
+}
+
+// A fault during the warning: the cue is zero from the fault's first tick and the force sent ramps
+// to zero; the sum never needed the cue to get there.
+TEST(RealtimeGuidance, TheTensionWarningIsZeroAtOnceOnAFault) {
+  const engine::Scene scene = hanging_scene();
+  const std::string script = pull_script(kPullDraw_m);
+  const double fault_from = 1.3, fault_to = 1.45;  // while the thread is held past 80%
+  FaultyDevice device(hw::parse_trajectory(script, "pull"), FaultyDevice::Fault::NaN, fault_from, fault_to);
+  hw::ScriptedDevice reference_device(hw::parse_trajectory(script, "pull"));
+  reference_device.open();
+  auto reference = std::make_shared<const hw::ReferencePath>(hw::reference_from_device(reference_device, 1e-3, 3.0, "pull"));
+  engine::RealtimeLoop loop(scene, {mount_beyond_end()}, {&device}, guided(reference, 0, 0));
+  bool warned_before = false, zero_within_ramp = false;
+  while (loop.time() < fault_to - 1e-9) {
+    const double read_at = loop.time();  // the tick's samples are read at this time
+    loop.tick();
+    if (read_at < fault_from - 1e-9) {
+      warned_before = warned_before || loop.cues(0).warning();
+      continue;
+    }
+    ASSERT_EQ(loop.cues(0).force_D().norm(), 0.0) << read_at;
+    ASSERT_FALSE(loop.cues(0).warning()) << read_at;
+    if (read_at > fault_from + 0.05 + 2e-3) zero_within_ramp = zero_within_ramp || device.last.tip_force_D.norm() == 0;
+  }
+  EXPECT_TRUE(warned_before) << "the pull reached the warning before the fault";
+  EXPECT_GE(loop.tension_ratio(), hw::CueGains{}.warn_fraction) << "the held pose keeps the load: only the fault zeroes the cue";
+  EXPECT_TRUE(zero_within_ramp);
+  EXPECT_EQ(device.last.tip_force_D.norm(), 0.0);
 }

@@ -11,7 +11,8 @@
 //   force out the coupling force in the device frame, shaped by ForceOutput (clamped to the device
 //             limits, rate-limited, ramped to zero on any fault), written to the device; with
 //             guidance, the cue towards the reference path and the event cues (a detent at a
-//             grasp of the thread, a buzz near its breaking load) are added before the shaping
+//             grasp of the thread, a buzz near its breaking load, a double tap when the caller
+//             says a throw was laid square) are added before the shaping
 //             (the hand feels them, the physics never sees them)
 //   record    raw samples, statuses, the force sent and every event go to the recording
 //   publish   every few ticks a Snapshot for readers (viewer, tracker), without locks
@@ -174,6 +175,13 @@ class RealtimeLoop {
   const hw::GuidanceField& guidance(int instrument) const;
   // The event cue this tick (device frame, before shaping; zero without guidance) and its counts.
   const hw::EventCues& cues(int instrument) const;
+  // A throw was laid square (the caller's knot tracker says so, after a tick): every instrument
+  // with guidance feels the square-throw double tap from the next tick (hw::EventCues). The loop
+  // tracks no knots itself; the session does (training/session.cpp), so a replay taps alike.
+  void cue_square_throw();
+  // The most loaded intact link's tension over the suture's breaking load (0 without one), read
+  // from the state after the step: what the tension warning compares with its lines.
+  double tension_ratio() const;
   bool has_device(int instrument) const;
   // A session-level event (scene identity, outcome, ...), recorded like the loop's own.
   void add_event(hw::EventKind kind, int instrument, std::uint32_t code, std::string text) {
@@ -205,7 +213,6 @@ class RealtimeLoop {
   bool avulsion_seen_ = false;
   void tick_environment_instruments();
   void add_guidance(Instrument& inst, bool fault, hw::ForceCommand& desired);
-  double tension_ratio() const;
   void pose_environment_instrument(Instrument& inst, int index, const Vec3& tip_velocity);
   physics::ThreadState state_;
   std::vector<Instrument> instruments_;
