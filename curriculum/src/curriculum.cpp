@@ -274,6 +274,9 @@ class Validator {
 
     if (const json* guidance = get_object(value, path, "guidance", false)) {
       exercise.guidance = read_guidance(*guidance, child_path(path, "guidance"));
+      if (exercise.guidance->planned && exercise.required_knot.empty()) {
+        problem(child_path(child_path(path, "guidance"), "reference"), "\"planned\" follows the virtual trainee's plan for the required knot: the exercise has no required_knot");
+      }
     }
 
     if (const json* prerequisites = get_array(value, path, "prerequisites", false)) {
@@ -290,8 +293,15 @@ class Validator {
 
   GuidancePlan read_guidance(const json& guidance, const std::string& path) {
     GuidancePlan plan;
-    check_keys(guidance, path, {"reference", "mode", "stiffness_N_per_m", "damping_Ns_per_m", "max_force_N", "look_ahead_s", "stages"});
-    if (const json* reference = get_object(guidance, path, "reference", true)) {
+    check_keys(guidance, path, {"reference", "mode", "stiffness_N_per_m", "damping_Ns_per_m", "max_force_N", "look_ahead_s", "cues", "stages"});
+    const json* reference_value = member(guidance, path, "reference", true);
+    if (reference_value && reference_value->is_string()) {
+      plan.planned = reference_value->get<std::string>() == "planned";
+      if (!plan.planned) {
+        problem(child_path(path, "reference"), "'" + reference_value->get<std::string>() +
+                                                   "': a reference is an object {left, right} of files, or \"planned\" (the virtual trainee's path)");
+      }
+    } else if (const json* reference = get_object(guidance, path, "reference", false)) {
       const std::string at = child_path(path, "reference");
       check_keys(*reference, at, {"left", "right"});
       for (int hand = 0; hand < 2; ++hand) {
@@ -318,6 +328,7 @@ class Validator {
     g.damping_Ns_per_m = get_number(guidance, path, "damping_Ns_per_m", false, 0, false, hw::kGuidanceMaxDampingNsPerM).value_or(g.damping_Ns_per_m);
     g.max_force_N = get_number(guidance, path, "max_force_N", false, 0, false, hw::kGuidanceMaxForceN).value_or(g.max_force_N);
     g.look_ahead_s = get_number(guidance, path, "look_ahead_s", false, hw::kGuidanceMinLookAheadS, false, hw::kGuidanceMaxLookAheadS).value_or(g.look_ahead_s);
+    read_cues(guidance, path, plan.cues);
     if (const json* stages = get_array(guidance, path, "stages", true)) {
       const std::string at = child_path(path, "stages");
       if (stages->size() < 2) problem(at, "needs at least two stages (a guided one, then the unguided last)");
@@ -325,8 +336,10 @@ class Validator {
         const json& item = (*stages)[i];
         const std::string item_path = element_path(at, i);
         if (!expect(item, item_path, item.is_object(), "an object")) continue;
-        check_keys(item, item_path, {"level", "passes"});
+        check_keys(item, item_path, {"level", "passes", "cues"});
         GuidanceStage stage;
+        stage.cues = plan.cues;
+        read_cues(item, item_path, stage.cues);
         stage.level = get_number(item, item_path, "level", true, 0, false, 1).value_or(0);
         const bool last = i + 1 == stages->size();
         if (last) {
@@ -344,6 +357,17 @@ class Validator {
       }
     }
     return plan;
+  }
+
+  // `cues` of a guidance plan or stage: the event cues' amplitudes, each within hw::validate_cue_gains's range.
+  void read_cues(const json& owner, const std::string& owner_path, hw::CueGains& cues) {
+    const json* object = get_object(owner, owner_path, "cues", false);
+    if (!object) return;
+    const std::string path = child_path(owner_path, "cues");
+    check_keys(*object, path, {"detent_N", "vibration_N", "square_N"});
+    cues.detent_N = get_number(*object, path, "detent_N", false, 0, false, hw::kCueMaxAmplitudeN).value_or(cues.detent_N);
+    cues.vibration_N = get_number(*object, path, "vibration_N", false, 0, false, hw::kCueMaxAmplitudeN).value_or(cues.vibration_N);
+    cues.square_N = get_number(*object, path, "square_N", false, 0, false, hw::kCueMaxAmplitudeN).value_or(cues.square_N);
   }
 
   void read_task(const json& task, const std::string& path, Exercise& exercise) {

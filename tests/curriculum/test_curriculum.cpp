@@ -446,6 +446,62 @@ TEST_F(GuidedCurriculumFiles, ReferencesMustExistAndBeTrajectoriesOrRecordings) 
   EXPECT_NE(p.find(at + ": required key missing"), std::string::npos) << p;
 }
 
+TEST_F(GuidedCurriculumFiles, CueAmplitudesAreSetForThePlanAndOverriddenByAStageKeyByKey) {
+  const std::string text = with_guidance(R"({"reference": {"left": "expert-left.json"},
+      "cues": {"detent_N": 0.4, "vibration_N": 0.2, "square_N": 0.7},
+      "stages": [{"level": 1, "passes": 2}, {"level": 0.5, "passes": 1, "cues": {"square_N": 1, "detent_N": 0}}, {"level": 0}]})");
+  const Curriculum c = load_curriculum(write("curriculum.json", text));
+  const GuidancePlan& plan = *c.find("tie")->guidance;
+  EXPECT_EQ(plan.cues.detent_N, 0.4);
+  EXPECT_EQ(plan.cues.vibration_N, 0.2);
+  EXPECT_EQ(plan.cues.square_N, 0.7);
+  EXPECT_EQ(plan.stages[0].cues.square_N, 0.7);  // the plan's
+  EXPECT_EQ(plan.stages[1].cues.square_N, 1.0);  // its own
+  EXPECT_EQ(plan.stages[1].cues.detent_N, 0.0);
+  EXPECT_EQ(plan.stages[1].cues.vibration_N, 0.2);  // not overridden: the plan's
+  EXPECT_EQ(plan.stages[2].cues.detent_N, 0.4);
+  // The timings are not curriculum fields: the defaults.
+  EXPECT_EQ(plan.stages[1].cues.square_s, hw::CueGains{}.square_s);
+  EXPECT_EQ(plan.stages[1].cues.vibration_Hz, hw::CueGains{}.vibration_Hz);
+  // Without `cues`: the defaults of hw/cues.hpp.
+  const Curriculum plain = load_curriculum(write("plain.json", with_guidance(R"({"reference": {"left": "expert-left.json"}, )" + std::string(kStages) + "}")));
+  EXPECT_EQ(plain.find("tie")->guidance->stages[0].cues.square_N, hw::CueGains{}.square_N);
+}
+
+TEST_F(GuidedCurriculumFiles, CueAmplitudesOutsideZeroToOneNewtonNameTheFileTheFieldAndTheRange) {
+  const std::vector<Problem> problems = problems_of(with_guidance(R"({"reference": {"left": "expert-left.json"},
+      "cues": {"detent_N": 1.5, "buzz_N": 0.1},
+      "stages": [{"level": 1, "passes": 2, "cues": {"square_N": -0.2, "vibration_N": "loud"}}, {"level": 0}]})"));
+  const std::string p = listed(problems);
+  const std::string at = "modules[0].exercises[0].guidance.";
+  EXPECT_NE(p.find(at + "cues.detent_N: must be >= 0 and <= 1, found 1.5"), std::string::npos) << p;
+  EXPECT_NE(p.find(at + "cues.buzz_N: unknown key"), std::string::npos) << p;
+  EXPECT_NE(p.find(at + "stages[0].cues.square_N: must be >= 0 and <= 1, found -0.2"), std::string::npos) << p;
+  EXPECT_NE(p.find(at + "stages[0].cues.vibration_N: expected a number"), std::string::npos) << p;
+  for (const Problem& problem : problems) {
+    EXPECT_EQ(fs::path(problem.file).filename(), "curriculum.json");
+    EXPECT_GT(problem.line, 0);
+  }
+}
+
+TEST_F(GuidedCurriculumFiles, APlannedReferenceFollowsTheVirtualTraineeAndNeedsARequiredKnot) {
+  const std::string planned = R"({"reference": "planned", )" + std::string(kStages) + "}";
+  std::string text = with_guidance(planned);
+  const std::string knotless = listed(problems_of(text));
+  EXPECT_NE(knotless.find("modules[0].exercises[0].guidance.reference: \"planned\" follows the virtual trainee's plan for the required knot: "
+                          "the exercise has no required_knot"),
+            std::string::npos)
+      << knotless;
+  text.replace(text.find(R"("rubric")"), 0, R"("required_knot": "square", )");
+  const Curriculum c = load_curriculum(write("curriculum.json", text));
+  const GuidancePlan& plan = *c.find("tie")->guidance;
+  EXPECT_TRUE(plan.planned);
+  EXPECT_EQ(plan.device_spec(0), "");
+  EXPECT_EQ(plan.device_spec(1), "");
+  const std::string other = listed(problems_of(with_guidance(R"({"reference": "expert", )" + std::string(kStages) + "}")));
+  EXPECT_NE(other.find("guidance.reference: 'expert': a reference is an object {left, right} of files, or \"planned\""), std::string::npos) << other;
+}
+
 TEST(BundledCurriculum, TheGuidedTiesLoadWithAFadingSingleThrow) {
   const Curriculum c = load_bundled("guided-ties.json");
   ASSERT_FALSE(c.exercises.empty());
@@ -457,6 +513,16 @@ TEST(BundledCurriculum, TheGuidedTiesLoadWithAFadingSingleThrow) {
   EXPECT_EQ(e->guidance->stages.back().level, 0.0);
   EXPECT_TRUE(fs::is_regular_file(e->guidance->reference_path[0]));
   EXPECT_TRUE(fs::is_regular_file(e->guidance->reference_path[1]));
+  // The square knot follows the virtual trainee's plan, its tap lighter at the half stage.
+  const Exercise* planned = c.find("tie-square-knot-planned");
+  ASSERT_NE(planned, nullptr);
+  ASSERT_TRUE(planned->guidance);
+  EXPECT_TRUE(planned->guidance->planned);
+  EXPECT_EQ(planned->required_knot, "square");
+  ASSERT_EQ(planned->guidance->stages.size(), 3u);
+  EXPECT_EQ(planned->guidance->stages[0].cues.square_N, 0.6);
+  EXPECT_EQ(planned->guidance->stages[1].cues.square_N, 0.4);
+  EXPECT_EQ(planned->prerequisites, std::vector<std::string>{"tie-single-throw-guided"});
 }
 
 }  // namespace

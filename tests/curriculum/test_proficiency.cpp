@@ -159,7 +159,7 @@ TEST(Status, Names) {
 // Guidance fading (issue 31).
 GuidancePlan three_stages() {
   GuidancePlan plan;
-  plan.stages = {{1.0, 2}, {0.5, 1}, {0.0, 0}};
+  plan.stages = {{1.0, 2, {}}, {0.5, 1, {}}, {0.0, 0, {}}};
   return plan;
 }
 

@@ -15,6 +15,7 @@
 #include "lapknot/assess/attempt_metrics.hpp"
 #include "lapknot/assess/rubric.hpp"
 #include "lapknot/common/error.hpp"
+#include "lapknot/hw/cues.hpp"
 #include "lapknot/hw/guidance.hpp"
 
 namespace lapknot::curriculum {
@@ -35,18 +36,26 @@ struct InstrumentSetup {
 // gains, and stages of decreasing level. A trainee starts at the first stage and moves to the next
 // after `passes` passed attempts at the stage's level; the last stage has level 0 (unguided), and
 // only unguided passes count towards proficiency.
+// The event cues' amplitudes (hw/cues.hpp: detent_N, vibration_N, square_N, each 0-1 N) may be
+// set for the whole plan (`cues`) and per stage (a stage's `cues` overrides the plan's, key by
+// key); the rest of hw::CueGains keeps its defaults.
 struct GuidanceStage {
   double level = 0;   // 0..1, the share of the cue
   int passes = 0;     // passed attempts at this stage that move the trainee on (0 on the last stage)
+  hw::CueGains cues;  // resolved: the plan's, then the stage's own
 };
 
 struct GuidancePlan {
   std::array<std::string, 2> reference;                 // as written (left, right; "" = none)
   std::array<std::filesystem::path, 2> reference_path;  // resolved: existing files
+  // "reference": "planned": both hands are guided along the virtual trainee's path for the
+  // exercise's required knot (training/tying.hpp); reference and reference_path are then empty.
+  bool planned = false;
   hw::GuidanceGains gains;                              // level: the stage's, set per attempt
+  hw::CueGains cues;                                    // the plan's cue amplitudes (stages start from them)
   std::vector<GuidanceStage> stages;
   // The device spec that reads a hand's reference: "scripted:PATH" for a trajectory (.json),
-  // "replay:PATH#left" for a recording (.lkrec); "" when the hand has none.
+  // "replay:PATH#left" for a recording (.lkrec); "" when the hand has none (or the plan is planned).
   std::string device_spec(int hand) const;
 };
 
