@@ -537,7 +537,8 @@ TEST(TrainingGuidance, AReferenceOffByFiveMillimetresIsFeltAsKTimesTheOffset) {
     FAIL() << "a live reference accepted";
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "guidance: reference.left: 'igtl:localhost:18944': a reference is a trajectory or a recording (scripted:PATH, replay:PATH#STREAM)");
+              "guidance: reference.left: 'igtl:localhost:18944': a reference is a trajectory, a recording or the virtual trainee's plan "
+              "(scripted:PATH, replay:PATH#STREAM, planned:PLAN)");
   }
   std::filesystem::remove_all(dir);
 }

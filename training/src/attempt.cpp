@@ -341,11 +341,24 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
     const curriculum::GuidancePlan& plan = *exercise.guidance;
     result.guidance_stage = curriculum::guidance_progress(plan, guided_history(database, trainee.id, exercise.id));
     spec.guidance.reference = {plan.device_spec(0), plan.device_spec(1)};
+    if (plan.planned || options.guidance_reference == "planned") {
+      // The virtual trainee's path for the exercise's knot, both hands (training/tying.hpp).
+      const std::string planned = std::string(kPlannedReference) + plan_for_knot(exercise.required_knot, exercise.id);
+      spec.guidance.reference = {planned, planned};
+    }
     spec.guidance.gains = plan.gains;
     spec.guidance.gains.level = options.guidance == GuidanceChoice::full ? 1.0 : result.guidance_stage->level;
+    // The stage's cue amplitudes; `full` (an instructor's override) takes the first, fullest stage's.
+    spec.guidance.cues = plan.stages.empty() ? plan.cues
+                         : options.guidance == GuidanceChoice::full ? plan.stages.front().cues
+                                                                    : plan.stages[result.guidance_stage->stage].cues;
     result.guidance_level = spec.guidance.gains.level;
   } else if (!exercise.guidance && options.guidance == GuidanceChoice::full) {
     throw InputError("command line", "--guidance", "exercise '" + exercise.id + "' declares no guidance (allowed for it: off, stage)");
+  }
+  if (!options.guidance_reference.empty() && !exercise.guidance) {
+    throw InputError("command line", "--guidance-reference",
+                     "exercise '" + exercise.id + "' declares no guidance (its stages and gains): nothing to guide along the planned path");
   }
   result.recording_path = claim_recording_path(result.recording_path);
   spec.record_path = result.recording_path;

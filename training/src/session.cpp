@@ -16,6 +16,7 @@
 #include "lapknot/curriculum/curriculum.hpp"
 #include "lapknot/hw/guidance.hpp"
 #include "lapknot/hw/recording.hpp"
+#include "lapknot/training/tying.hpp"
 
 namespace lapknot::training {
 
@@ -32,6 +33,9 @@ constexpr std::uint32_t kInstrumentModelEvent = 4;
 // instrument (the event's instrument) the device spec of its reference. A replay guides as the live
 // run did, so the forces it sends are the recorded ones bit for bit.
 constexpr std::uint32_t kGuidanceEvent = 5, kGuidanceReferenceEvent = 6;
+// The event cues' gains (hw::CueGains) of a guided session, every number round-trip exact: a
+// replay taps and buzzes as the live run did. A recording without it cued with the defaults.
+constexpr std::uint32_t kCueGainsEvent = 9;
 // A session a signal ended (SessionResult::ended_early): its text, so that a replay, `assess` and
 // `rescore` know the attempt was cut short by the trainee.
 constexpr std::uint32_t kEndedEarlyEvent = 7;
@@ -58,6 +62,40 @@ hw::GuidanceGains parse_guidance_text(const std::string& text, const std::string
   }
   g.mode = *hw::guidance_mode_from_string(mode);
   hw::validate_guidance_gains(g, recording_path, "events: guidance: ");
+  return g;
+}
+
+std::string cue_text(const hw::CueGains& g) {
+  // Shortest round-trip form (std::to_chars): the whole record stays well inside an event's 255 bytes.
+  std::string text = g.enabled ? "on=1" : "on=0";
+  const auto add = [&text](const char* key, double value) {
+    char number[32];
+    const auto end = std::to_chars(number, number + sizeof number, value).ptr;
+    text += std::string(" ") + key + "=" + std::string(number, end);
+  };
+  add("detent", g.detent_N);
+  add("detent_s", g.detent_s);
+  add("vibration", g.vibration_N);
+  add("hz", g.vibration_Hz);
+  add("warn", g.warn_fraction);
+  add("release", g.release_fraction);
+  add("fade", g.fade_s);
+  add("square", g.square_N);
+  add("square_s", g.square_s);
+  return text;
+}
+
+hw::CueGains parse_cue_text(const std::string& text, const std::string& recording_path, double tick) {
+  hw::CueGains g;
+  int on = 0;
+  if (std::sscanf(text.c_str(), "on=%d detent=%lg detent_s=%lg vibration=%lg hz=%lg warn=%lg release=%lg fade=%lg square=%lg square_s=%lg",
+                  &on, &g.detent_N, &g.detent_s, &g.vibration_N, &g.vibration_Hz, &g.warn_fraction, &g.release_fraction,
+                  &g.fade_s, &g.square_N, &g.square_s) != 10 ||
+      (on != 0 && on != 1)) {
+    throw InputError(recording_path, "events: cues", "'" + text + "' is not a cue gains record");
+  }
+  g.enabled = on == 1;
+  hw::validate_cue_gains(g, tick, recording_path, "events: cues: ");
   return g;
 }
 
@@ -207,6 +245,25 @@ struct TrackedKnot {
       stepped = false;
     }
   }
+  // Whether a throw was laid down since the last call whose sense is opposite to the throw's before
+  // it (the latest not undone): a square throw, which the guided hands feel as a double tap.
+  std::size_t events_seen = 0;
+  bool laid_square() {
+    const auto& events = sequence.events();
+    const auto& throws = sequence.throws();
+    bool square = false;
+    for (; events_seen < events.size(); ++events_seen) {
+      const assess::ThrowEvent& e = events[events_seen];
+      if (e.kind != assess::ThrowEventKind::laid_down) continue;
+      for (int k = e.throw_index - 1; k >= 0; --k) {
+        const assess::TrackedThrow& before = throws[static_cast<std::size_t>(k)];
+        if (before.undone) continue;
+        square = square || (!before.sense.empty() && !e.state.sense.empty() && before.sense != e.state.sense);
+        break;
+      }
+    }
+    return square;
+  }
   void check(double time, const assess::KnotReport& reference) {
     if (!stepped || reference.type == "too-complex") return;
     ++out->tracker_checks;
@@ -235,6 +292,7 @@ RecordingInfo recording_info(const std::string& recording_path) {
     info.instrument_names.push_back(i.name);
     info.instrument_kinds.push_back(i.kind);
   }
+  std::string cue_record;
   for (const auto& e : recording.events) {
     if (e.kind != hw::EventKind::custom) continue;
     if (e.code == kSceneEvent) info.scene_path = e.text;
@@ -244,12 +302,17 @@ RecordingInfo recording_info(const std::string& recording_path) {
     if (e.code == kEndedEarlyEvent) info.ended_early = e.text;
     if (e.code == kEndReasonEvent) info.end_reason = e.text;
     if (e.code == kGuidanceEvent) info.guidance.gains = parse_guidance_text(e.text, recording_path);
+    if (e.code == kCueGainsEvent) cue_record = e.text;
     if (e.code == kGuidanceReferenceEvent && e.instrument < info.guidance.reference.size()) {
       info.guidance.reference[e.instrument] = e.text;
     }
   }
   if (info.scene_path.empty()) {
     throw InputError(recording_path, "events", "names no scene (not a lapknot session recording); give --scene");
+  }
+  if (!cue_record.empty()) {
+    const double rate = recording.header.tick_rate_hz;
+    info.guidance.cues = parse_cue_text(cue_record, recording_path, std::isfinite(rate) && rate > 0 ? 1.0 / rate : 1e-3);
   }
   info.complete = !recording.truncated;
   info.valid_bytes = recording.valid_bytes;
@@ -370,17 +433,31 @@ SessionResult run_session(const SessionSpec& spec) {
   engine::LoopOptions loop_options = spec.loop;
   if (spec.guidance.active()) {
     hw::validate_guidance_gains(spec.guidance.gains, "guidance", "guidance.");
+    hw::validate_cue_gains(spec.guidance.cues, spec.loop.tick, "guidance", "guidance.cues.");
     loop_options.guidance = spec.guidance.gains;
+    loop_options.cues = spec.guidance.cues;
     loop_options.guidance_paths.resize(2);
+    std::string planned_spec;  // the planned path is tied once for both hands
+    std::array<std::shared_ptr<const hw::ReferencePath>, 2> planned;
     for (int i = 0; i < 2; ++i) {
       const std::string& reference = spec.guidance.reference[i];
       if (reference.empty()) continue;
       if (reference.size() > hw::kMaxEventText) {
         throw InputError("guidance", std::string("reference.") + names[i], "longer than 255 bytes (the recording keeps the spec)");
       }
+      if (reference.rfind(kPlannedReference, 0) == 0) {
+        if (reference != planned_spec) {
+          const ThrowPlan plan = parse_throw_plan(reference.substr(kPlannedReference.size()), std::string("guidance reference.") + names[i]);
+          planned = planned_reference(spec.scene_path, plan, spec.loop.tick);
+          planned_spec = reference;
+        }
+        loop_options.guidance_paths[i] = planned[static_cast<std::size_t>(i)];
+        continue;
+      }
       if (reference.rfind("scripted:", 0) != 0 && reference.rfind("replay:", 0) != 0) {
         throw InputError("guidance", std::string("reference.") + names[i],
-                         "'" + reference + "': a reference is a trajectory or a recording (scripted:PATH, replay:PATH#STREAM)");
+                         "'" + reference + "': a reference is a trajectory, a recording or the virtual trainee's plan "
+                         "(scripted:PATH, replay:PATH#STREAM, planned:PLAN)");
       }
       const auto device = hw::make_device(reference, std::string("guidance reference (") + names[i] + ")", names[i]);
       device->open();
@@ -414,6 +491,7 @@ SessionResult run_session(const SessionSpec& spec) {
   loop.add_event(hw::EventKind::custom, -1, kInstrumentModelEvent, spec.loop.couple_instruments ? "coupled" : "rigid");
   if (spec.guidance.active()) {
     loop.add_event(hw::EventKind::custom, -1, kGuidanceEvent, guidance_text(spec.guidance.gains));
+    loop.add_event(hw::EventKind::custom, -1, kCueGainsEvent, cue_text(spec.guidance.cues));
     for (int i = 0; i < 2; ++i) {
       if (!spec.guidance.reference[i].empty()) loop.add_event(hw::EventKind::custom, i, kGuidanceReferenceEvent, spec.guidance.reference[i]);
     }
@@ -446,6 +524,7 @@ SessionResult run_session(const SessionSpec& spec) {
     if (person.poll(spec)) break;
     const bool more = loop.tick();
     tracked.step(loop);
+    if (tracked.laid_square()) loop.cue_square_throw();
     if (spec.on_tick) spec.on_tick(loop);
     if (spec.end_on_button) person.read_buttons(loop);
     if (spec.snapshots && (loop.tick_count() - 1) % snapshot_every == 0) {

@@ -1205,6 +1205,39 @@ TieResult run_tie(const std::string& scene_path, const ThrowPlan& plan, const Sk
   return result;
 }
 
+SkillProfile steady_hand_profile() {
+  SkillProfile steady = expert_profile();
+  steady.name = "steady";
+  steady.tempo_jitter = 0;
+  steady.tremor_m = 0;
+  steady.wander_m = 0;
+  steady.aim_m = 0;
+  steady.overshoot = 0;
+  return steady;
+}
+
+std::array<std::shared_ptr<const hw::ReferencePath>, 2> planned_reference(const std::string& scene_path, const ThrowPlan& plan,
+                                                                          double tick, SessionSpec base) {
+  // The tip as the loop reads it each tick (the device's sample after the guard), from tick 0.
+  std::array<std::vector<Vec3>, 2> tips;
+  auto user = std::move(base.on_tick);
+  base.on_tick = [&tips, user](const engine::RealtimeLoop& loop) {
+    for (int i = 0; i < 2; ++i) {
+      if (loop.has_device(i)) tips[static_cast<std::size_t>(i)].push_back(hw::tip_position_D(loop.sample(i)));
+    }
+    if (user) user(loop);
+  };
+  base.loop.tick = tick;
+  run_tie(scene_path, plan, steady_hand_profile(), 0, std::move(base));
+  std::array<std::shared_ptr<const hw::ReferencePath>, 2> paths;
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (tips[i].empty()) continue;
+    paths[i] = std::make_shared<const hw::ReferencePath>(
+        hw::reference_from_points(std::move(tips[i]), tick, std::string(kPlannedReference) + plan.text));
+  }
+  return paths;
+}
+
 void attach_policy(SessionSpec& spec, TyingPolicy& policy) {
   spec.devices = {"", ""};
   spec.device_objects = {policy.device(0), policy.device(1)};

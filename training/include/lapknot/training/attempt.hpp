@@ -87,6 +87,9 @@ struct TrainOptions {
   std::function<void(const engine::RealtimeLoop&)> on_tick;
   std::function<void(const physics::ThreadState&)> on_substep;
   GuidanceChoice guidance = GuidanceChoice::stage;
+  // "planned" (lapknot train --guidance-reference planned): guide along the virtual trainee's path
+  // for the exercise's knot instead of the exercise's own reference; "": the exercise's.
+  std::string guidance_reference;
   // Signs the attempt's recording (lapknot train: the installation's key, recording_key_path), and
   // train() then checks the signature of the bytes it stores the checksum of; nullptr: unsigned.
   const hw::RecordingKey* recording_key = nullptr;

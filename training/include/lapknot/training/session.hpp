@@ -26,11 +26,18 @@ struct Exercise;
 namespace lapknot::training {
 
 // Guidance for a session (hw/guidance.hpp, issue 31): per hand the device spec of its reference
-// motion ("scripted:PATH", "replay:PATH#left"; "" = none) and the gains, level included. Recorded
+// motion ("scripted:PATH", "replay:PATH#left", "planned:PLAN": the virtual trainee's path for a
+// throw plan on the session's scene, training/tying.hpp; "" = none) and the gains, level and event
+// cues included. Recorded
 // in the session's recording, so a replay guides exactly as the live run did.
+// A reference spec "planned:PLAN" (a throw plan, training::parse_throw_plan): both hands follow the
+// virtual trainee's path for PLAN on the session's scene (training::planned_reference).
+inline constexpr std::string_view kPlannedReference = "planned:";
+
 struct GuidanceSpec {
   std::array<std::string, 2> reference;
   hw::GuidanceGains gains;
+  hw::CueGains cues;  // the event cues' gains (hw/cues.hpp), recorded too
   bool active() const { return !reference[0].empty() || !reference[1].empty(); }
 };
 

@@ -129,6 +129,16 @@ struct TieResult {
 TieResult run_tie(const std::string& scene_path, const ThrowPlan& plan, const SkillProfile& skill, std::uint64_t seed,
                   SessionSpec base = {});
 
+// The virtual trainee's planned path (issue 31), a guidance reference: each hand's tip in D, one
+// sample a tick of `tick` s, as the policy carries out `plan` on the scene with a steady hand
+// (steady_hand_profile: the expert's tempo without tremor, wandering, aim scatter, tempo jitter,
+// hesitations or errors, so no draw of the seed moves it). Deterministic: the same build, scene
+// and plan give the same path, so a recording that names it ("planned:PLAN") replays alike. It
+// costs one tie session, run first. A hand the plan does not move has none (null).
+SkillProfile steady_hand_profile();
+std::array<std::shared_ptr<const hw::ReferencePath>, 2> planned_reference(const std::string& scene_path, const ThrowPlan& plan,
+                                                                          double tick = 1e-3, SessionSpec base = {});
+
 // A session tied by the policy: the spec's devices become the policy's, and its on_tick reads
 // the world for it (a test's own on_tick still runs after). The policy must outlive the session.
 void attach_policy(SessionSpec& spec, TyingPolicy& policy);
