@@ -1,4 +1,6 @@
 // lapknot run / lapknot replay: a session with instrument devices through the real-time loop.
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -46,6 +48,13 @@ void print_session(const training::SessionResult& r) {
   std::cout << "\nfinal state hash " << hex << "\n";
   if (!r.ended_early.empty()) std::cout << "the session was " << r.ended_early << "\n";
   std::cout << "session ended: " << r.end_reason << (r.goal_text.empty() ? "" : ": ") << r.goal_text << "\n";
+  if (r.guided) {
+    const auto& g = r.guidance;
+    std::printf("guidance: level %.2f, on %.1f s, mean cue %.2f N, deviation from the reference mean %.1f mm, max %.1f mm\n",
+                r.guidance_level, static_cast<double>(std::max(g[0].guided_ticks, g[1].guided_ticks)) * r.tick,
+                std::max(g[0].mean_force_N(), g[1].mean_force_N()), 1e3 * std::max(g[0].mean_deviation_m(), g[1].mean_deviation_m()),
+                1e3 * std::max(g[0].deviation_max_m, g[1].deviation_max_m));
+  }
 }
 
 void print_policy(const training::TyingPolicy& policy, const training::SessionResult& r) {
@@ -202,6 +211,7 @@ int run(const Args& input) {
   const std::string seed = take_option(args, "--seed");
   const std::string exercise_id = take_option(args, "--exercise");
   const std::string end_on_goal = take_option(args, "--end-on-goal");
+  const std::string guidance_reference = take_option(args, "--guidance-reference");
   std::optional<curriculum::Curriculum> course;
   const curriculum::Exercise* exercise = nullptr;
   if (!exercise_id.empty()) {
@@ -238,6 +248,21 @@ int run(const Args& input) {
                                                      training::skill_profile(skill.empty() ? "expert" : skill),
                                                      parse_seed_option(seed));
     training::attach_policy(spec, *policy);
+  }
+  if (!guidance_reference.empty()) {
+    // The virtual trainee's planned path as the reference of both hands, the default gains at level
+    // 1 (docs/devices.md, "Guidance forces"): planned (the --tie plan, or the --exercise's knot) or
+    // planned:PLAN.
+    std::string plan_text;
+    if (guidance_reference.rfind(training::kPlannedReference, 0) == 0) plan_text = guidance_reference.substr(training::kPlannedReference.size());
+    else if (guidance_reference != "planned") {
+      throw InputError("command line", "--guidance-reference", "'" + guidance_reference + "': allowed: planned or planned:PLAN");
+    } else if (!tie.empty()) plan_text = tie;
+    else if (exercise && !exercise->required_knot.empty()) plan_text = training::plan_for_knot(exercise->required_knot, exercise->id);
+    else throw InputError("command line", "--guidance-reference", "planned needs a plan: give --tie PLAN, --exercise ID or planned:PLAN");
+    training::parse_throw_plan(plan_text, "--guidance-reference");  // refused here, before the planned tie is run
+    const std::string reference = std::string(training::kPlannedReference) + plan_text;
+    spec.guidance.reference = {reference, reference};
   }
   std::optional<hw::RecordingKey> key;
   if (!spec.record_path.empty()) {
@@ -305,7 +330,12 @@ int replay(const Args& input) {
 const Registrar run_registrar({"run", "run a scene with instrument devices (real-time loop)",
                                "usage: lapknot run SCENE.json --left DEVICE --right DEVICE [--record FILE [--db PATH]] [--realtime]\n"
                                "                  [--coupled] [--duration S] [--out RESULT.json] [--view]\n"
-                               "                  [--exercise ID [--curriculum FILE] [--end-on-goal yes|no]]\n\n"
+                               "                  [--exercise ID [--curriculum FILE] [--end-on-goal yes|no]]\n"
+                               "                  [--tie PLAN [--skill PROFILE] [--seed N]] [--guidance-reference planned[:PLAN]]\n\n"
+                               "--guidance-reference planned: both hands are pulled towards the virtual trainee's planned path\n"
+                               "(its plan tied with a steady hand, run first) with the default guidance gains at level 1; the plan\n"
+                               "is --tie's, the --exercise's knot's, or PLAN (docs/devices.md, \"Guidance forces\"). The physics\n"
+                               "is the same with it or without: only the force sent to the devices changes.\n"
                                "--record signs the recording with the installation's key: the --db's (PATH.key, default\n"
                                "lapknot.db.key), or $LAPKNOT_KEY; made at first use (docs/recording.md, \"Signatures\").\n"
                                "--exercise runs the session as that exercise (SCENE.json may then be left out: the exercise's):\n"

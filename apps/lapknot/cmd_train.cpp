@@ -63,6 +63,10 @@ int train_command(const Args& input) {
   if (const std::string guidance = take_option(args, "--guidance"); !guidance.empty()) {
     options.guidance = training::parse_guidance_choice(guidance);
   }
+  options.guidance_reference = take_option(args, "--guidance-reference");
+  if (!options.guidance_reference.empty() && options.guidance_reference != "planned") {
+    throw InputError("command line", "--guidance-reference", "'" + options.guidance_reference + "': allowed: planned");
+  }
   const std::string plan = take_option(args, "--tie");
   const std::string skill = take_option(args, "--skill");
   const std::string seed = take_option(args, "--seed");
@@ -119,6 +123,7 @@ int train_command(const Args& input) {
 const Registrar registrar({"train", "run a trainee's next open exercise and store the attempt",
                            std::string("usage: lapknot train --trainee ID --left DEVICE --right DEVICE [--exercise ID]\n"
                                        "                    [--curriculum FILE] [--realtime] [--guidance off|stage|full] [--db PATH]\n"
+                                       "                    [--guidance-reference planned]\n"
                                        "                    [--duration S] [--end-on-goal yes|no] [--discard-on-interrupt] [--quiet]\n"
                                        "       lapknot train --trainee ID --tie PLAN|exercise [--skill PROFILE] [--seed N] ...\n\n"
                                        "--tie: the virtual trainee ties the exercise's knot (PLAN \"exercise\") or PLAN (single, square,\n"
@@ -132,6 +137,8 @@ const Registrar registrar({"train", "run a trainee's next open exercise and stor
                                        "the trainee's fading stage (stage, the default); off never guides, full guides at level 1\n"
                                        "(an instructor's override). Guided passes do not count towards proficiency\n"
                                        "(docs/curriculum.md, \"Guidance\").\n"
+                                       "--guidance-reference planned: the reference is the virtual trainee's planned path for the\n"
+                                       "exercise's knot instead of the exercise's own (its stages and gains still apply).\n"
                                        "--duration: the session ends after S seconds (default 600; the virtual trainee: the exercise's\n"
                                        "cutoff). It also ends when every device's stream ends, or on SIGINT (Ctrl-C) or SIGTERM: the\n"
                                        "force is ramped to zero, the recording closed and the attempt stored as incomplete (score 0,\n"

@@ -130,3 +130,10 @@ foreach(ending run_duration run_stream_end run_goal_met train_goal_met run_sigin
   add_test(NAME cli.session_endings.${ending}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/session_endings.sh ${lapknot_cli} ${PROJECT_SOURCE_DIR}/data ${work} ${ending})
 endforeach()
+# Guidance along the virtual trainee's planned path (issue 31): the physics is the same with it (the
+# square tie's hash), the run says how it guided; a reference that is not a plan is refused (exit 2).
+add_test(NAME cli.run_guidance_reference_planned
+         COMMAND sh -c "mkdir -p ${work} && d='${PROJECT_SOURCE_DIR}/data' && '${lapknot_cli}' run $d/scenes/instrument-tie-long.json --tie square --seed 1 --guidance-reference planned > ${work}/planned.txt && grep -q 'final state hash 02a0880da4edea28' ${work}/planned.txt && grep -q '^guidance: level 1.00, on ' ${work}/planned.txt")
+set_tests_properties(cli.run_guidance_reference_planned PROPERTIES LABELS slow TIMEOUT 600)
+add_test(NAME cli.run_guidance_reference_refused
+         COMMAND sh -c "mkdir -p ${work} && d='${PROJECT_SOURCE_DIR}/data' && '${lapknot_cli}' run $d/scenes/instrument-tie-long.json --tie square --guidance-reference expert 2> ${work}/reference-err.txt; test $? -eq 2 && grep -q -- \"--guidance-reference: 'expert': allowed: planned or planned:PLAN\" ${work}/reference-err.txt && '${lapknot_cli}' run $d/scenes/thread-handling.json --left scripted:$d/trajectories/still.json --guidance-reference planned 2> ${work}/reference-err2.txt; test $? -eq 2 && grep -q 'planned needs a plan: give --tie PLAN, --exercise ID or planned:PLAN' ${work}/reference-err2.txt && '${lapknot_cli}' run $d/scenes/thread-handling.json --left scripted:$d/trajectories/still.json --guidance-reference planned:3R 2> ${work}/reference-err3.txt; test $? -eq 2 && grep -q -- '--guidance-reference: .3R. is not a throw plan' ${work}/reference-err3.txt")
