@@ -79,10 +79,7 @@ RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> moun
   sim_ = std::make_unique<physics::Simulator>(scene.model, scene.options);
   if (scene.environment) {
     physics::EnvironmentDefinition definition = *scene.environment;
-    // The coupled instrument model holds a pinched link and leaves the thread beside a grip alone
-    // (docs/robustness.md, "The grip's ring").
     definition.jaws_hold_pinched_thread = definition.jaws_hold_pinched_thread || options_.couple_instruments;
-    definition.jaws_leave_grip_alone = definition.jaws_leave_grip_alone || options_.couple_instruments;
     environment_ = std::make_unique<physics::Environment>(std::move(definition), scene.model);
   }
   instruments_.resize(mounts.size());
