@@ -28,6 +28,18 @@ double node_stretch_stiffness(const physics::ThreadModel& model, int node) {
   if (node + 1 < model.node_count) k += model.stretch_stiffness[node];
   return k;
 }
+
+// Where a failed step failed, for its fault event: " (node 12)" or " (node 12, link 12 at 45.2 N)".
+std::string fault_place(const physics::StepReport& report) {
+  if (report.node < 0) return "";
+  char text[64];
+  if (report.link >= 0) {
+    std::snprintf(text, sizeof text, " (node %d, link %d at %.1f N)", report.node, report.link, report.tension);
+  } else {
+    std::snprintf(text, sizeof text, " (node %d)", report.node);
+  }
+  return text;
+}
 }  // namespace
 
 struct RealtimeLoop::Instrument {
@@ -80,6 +92,9 @@ RealtimeLoop::RealtimeLoop(const Scene& scene, std::vector<InstrumentMount> moun
   if (scene.environment) {
     physics::EnvironmentDefinition definition = *scene.environment;
     definition.jaws_hold_pinched_thread = definition.jaws_hold_pinched_thread || options_.couple_instruments;
+    // The coupled instrument model holds a pinched link and leaves the thread beside a grip alone
+    // (docs/robustness.md, "The grip's ring").
+    definition.jaws_leave_grip_alone = definition.jaws_leave_grip_alone || options_.couple_instruments;
     environment_ = std::make_unique<physics::Environment>(std::move(definition), scene.model);
   }
   instruments_.resize(mounts.size());
@@ -285,7 +300,7 @@ bool RealtimeLoop::tick() {
       ++fault_streak_;
       emit(hw::EventKind::fault, -1, 100 + static_cast<std::uint32_t>(report.status),
            "physics " + std::string(physics::to_string(report.status)) + " at " + std::string(report.stage) +
-               ": state restored, force to zero");
+               fault_place(report) + ": state restored, force to zero");
       if (fault_streak_ >= options_.fault_limit) {
         over_ = true;
         stats_.stopped_because = "fault limit";

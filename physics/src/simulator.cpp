@@ -1,7 +1,9 @@
 #include "lapknot/physics/simulator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "lapknot/physics/environment.hpp"
@@ -10,6 +12,12 @@
 namespace lapknot::physics {
 
 using Mat3 = Eigen::Matrix3d;
+
+namespace {
+// The most links one jerk may part before its step counts as failed (step): two
+// sides of a grip, a bite and one more.
+constexpr int kMaxTearsPerStep = 8;
+}  // namespace
 
 std::string_view to_string(Integrator integrator) {
   switch (integrator) {
@@ -184,21 +192,31 @@ StepReport Simulator::step(ThreadState& s, std::span<const ControlNode> controls
   } else {
     substeps_hint_ = hint;  // a failed step changes nothing
     if (environment_) environment_->restore(Environment::Checkpoint::Step);
-    if (options_.breakage && options_.tear_on_blowup && model_.breaking_load > 0 && report.status == StepStatus::BlowUp &&
-        report.link >= 0 && report.tension > model_.breaking_load && s.intact(report.link)) {
-      // Torn by the jerk: the link parts at the step's start, and the step is taken again.
-      s.parted.insert(std::upper_bound(s.parted.begin(), s.parted.end(), report.link), report.link);
-      StepReport torn = advance(s, controls, dt);
+    // Torn by the jerk: each link the failed step stretched past the blow-up strain under more
+    // than the breaking load parts at the step's start, and the step is taken again. A hand that
+    // yanks a thread held on both sides of a grip (the other hand's grip, a bite) overloads both
+    // sides: the step taken again with the first link parted fails on the next one, so up to
+    // kMaxTearsPerStep links part before the step counts as failed.
+    std::array<int, kMaxTearsPerStep> torn_links{};
+    int torn_count = 0;
+    StepReport failed = report;
+    while (options_.breakage && options_.tear_on_blowup && model_.breaking_load > 0 && failed.status == StepStatus::BlowUp &&
+           failed.link >= 0 && failed.tension > model_.breaking_load && s.intact(failed.link) &&
+           torn_count < kMaxTearsPerStep) {
+      torn_links[torn_count++] = failed.link;
+      s.parted.insert(std::upper_bound(s.parted.begin(), s.parted.end(), failed.link), failed.link);
+      const StepReport torn = advance(s, controls, dt);
       if (torn.status == StepStatus::Ok) {
         s.overload_steps = 0;
-        last_break_ = {report.link, report.tension, s.time};
+        last_break_ = {torn_links[0], report.tension, s.time};
         return torn;
       }
-      // Not even torn: the step changes nothing.
-      s.parted.erase(std::find(s.parted.begin(), s.parted.end(), report.link));
       substeps_hint_ = hint;
       if (environment_) environment_->restore(Environment::Checkpoint::Step);
+      failed = torn;
     }
+    // Not even torn: the step changes nothing.
+    for (int k = 0; k < torn_count; ++k) s.parted.erase(std::find(s.parted.begin(), s.parted.end(), torn_links[k]));
   }
   return report;
 }

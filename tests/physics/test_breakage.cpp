@@ -234,6 +234,30 @@ TEST(Breakage, AJerkTooFastForTheSolverTearsTheSutureInsteadOfFaulting) {
   }
 }
 
+TEST(Breakage, AJerkBetweenTwoHoldsTearsBothSidesAndTheStepGoesOn) {
+  // Both ends pinned and the middle node jerked 40 mm sideways in one 1 ms step: each half (25 mm)
+  // would have to stretch to 47 mm at once, 89%, past the blow-up strain. Parting one link is not
+  // enough: the step taken again fails on the other half, which the jerk stretches as much. Each
+  // side parts (at the step's start) and the step goes on: Ok, three pieces, nothing stretched
+  // after. The first link to part is the one last_break() reports.
+  const ThreadModel model = five_centimetres(false);
+  Simulator sim(model, SimulatorOptions{});
+  ThreadState s = make_straight_state(model, Vec3::Zero(), Vec3::UnitX());
+  const int last = model.node_count - 1, middle = last / 2;
+  const std::vector<ControlNode> controls = {pin(0, s.position[0]), pin(middle, s.position[middle] + Vec3(0, 0.04, 0)),
+                                             pin(last, s.position[last])};
+  const StepReport report = sim.step(s, controls, 1e-3);
+  ASSERT_EQ(report.status, StepStatus::Ok);
+  ASSERT_EQ(s.parted.size(), 2u);
+  EXPECT_LT(s.parted[0], middle);
+  EXPECT_GE(s.parted[1], middle);
+  EXPECT_TRUE(sim.last_break().link == s.parted[0] || sim.last_break().link == s.parted[1]);
+  EXPECT_GT(sim.last_break().tension, 1.5 * model.breaking_load);
+  for (int k = 0; k < 300; ++k) ASSERT_EQ(sim.step(s, controls, 1e-3).status, StepStatus::Ok) << "step " << k;
+  EXPECT_EQ(s.parted.size(), 2u);
+  EXPECT_LT(sim.max_strain(), 1e-3);
+}
+
 TEST(Breakage, WithBreakageOffOrNoBreakingLoadTheThreadHolds) {
   // The same pull taken 20% past the breaking extension (strain 40%, inside the 50% blow-up
   // limit): unbreakable, the thread stays whole and carries 1.2 T_b.

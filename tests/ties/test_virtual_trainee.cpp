@@ -196,3 +196,18 @@ TEST(VirtualTrainee, TheSingleThrowScoreTellsAnExpertFromANoviceOnUnseenSeeds) {
   EXPECT_GE(summary.passes.at("expert"), 11) << "of 12";
   EXPECT_LE(summary.passes.count("novice") ? summary.passes.at("novice") : 0, 2) << "of 12";
 }
+
+// The C-loop's wrap looked at (docs/ties.md, "The wrap looked at"): on the long-end scene, seed 6,
+// the expert's first orbit slips off the left's jaw tips (the loop is pierced once by the left's
+// axis, not twice) and no knot would form. The hand sees it, winds again nearer the hinge, and the
+// throw is tied, with the redone wrap in its log.
+TEST(VirtualTrainee, AnOrbitThatSlipsOffTheJawsIsWoundAgainAndTheThrowTied) {
+  const training::TieResult r = training::run_tie(kRoot + "/data/scenes/instrument-tie-long.json", training::parse_throw_plan("single"),
+                                                  training::skill_profile("expert"), 6);
+  EXPECT_GE(r.log.rewraps, 1) << r.log.describe();
+  bool seen = false;
+  for (const std::string& p : r.log.phases) seen = seen || p.find("slipped off the jaws; wraps again") != std::string::npos;
+  EXPECT_TRUE(seen);
+  EXPECT_TRUE(r.as_planned) << r.session.knot.final.type;
+  EXPECT_EQ(r.session.stats.physics_faults, 0u);
+}

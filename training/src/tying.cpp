@@ -235,6 +235,10 @@ constexpr double kHold = 0.25;        // the left's jaws on the tail
 constexpr double kDropped = 0.6;      // jaws that let the tail slip (above release_above, 0.3)
 constexpr double kReleaseBack = 0.012, kReleaseLift = 0.005, kReleaseDwell = 0.5, kTakeBackOff = 0.006;
 constexpr int kMaxGraspRetries = 2;
+// How much nearer the left's hinge each C-loop wrap made again is (m; look_at_cloop): on the long-end
+// scene, seed 6, an orbit at the first wrap's place slipped off the tips again twice, and one 8 mm
+// nearer caught.
+constexpr double kRewrapTowardHinge = 0.008;
 // The held later throw (later_held): the wrap's centre on the left's shaft, behind the hinge (m);
 // the furthest the left draws back; how far into the shaft a loop still counts as on the
 // instrument; the force the right lets through as it gives way (N).
@@ -844,18 +848,45 @@ struct TyingPolicy::Impl {
     });
   }
 
+  // After the C-loop's wrap and its slack: the long end's loop must be pierced by the left's axis
+  // (loop_piercings: 2 after every wrap that went on to tie, over 40 seeds of both scenes; 1 when
+  // the orbit slipped off the jaws' tips and no knot formed, docs/ties.md "The wrap looked at").
+  // Less, the right winds once more in the same sense, each time kRewrapTowardHinge nearer the
+  // left's hinge, and gives the slack again; at most twice.
+  void look_at_cloop(const PlannedThrow& t, std::shared_ptr<Vec3> centre, std::shared_ptr<double> sense, int tries) {
+    phase("look at the wrap", [this, t, centre, sense, tries] {
+      if (std::abs(loop_piercings(0.03)) >= 2) return;
+      if (tries >= 2) {
+        note("throw 1: the wrap does not hold on the jaws; goes on");
+        return;
+      }
+      ++log.rewraps;
+      note("throw 1: the orbit slipped off the jaws; wraps again nearer the hinge");
+      const CLoop& c = cloop;
+      *centre = circle_left_jaws(c.wrap_along - kRewrapTowardHinge * (tries + 1), c.orbit, *sense * 2 * M_PI, 0.3, 1.2 + 0.6 * t.wraps);
+      std::deque<Phase> rest;
+      rest.swap(phases);
+      phase("slack", [this, centre, c] { line(1, grip_after(1) + c.slack * (*centre - grip_after(1)), 0.3); });
+      look_at_cloop(t, centre, sense, tries + 1);
+      for (Phase& p : rest) phases.push_back(std::move(p));
+    });
+  }
+
   void first_cloop(const PlannedThrow& t) {
     const CLoop& c = cloop;
     take_long_end();
     auto centre = std::make_shared<Vec3>();
-    phase("wrap", [this, t, centre, c] {
+    auto sense = std::make_shared<double>(1.0);
+    phase("wrap", [this, t, centre, sense, c] {
       hesitate();
-      const double turn = orbit_sense(t, 0) * (2 * M_PI * t.wraps + 60 * M_PI / 180);
+      *sense = orbit_sense(t, 0);
+      const double turn = *sense * (2 * M_PI * t.wraps + 60 * M_PI / 180);
       // Slower than the searched script's 1.1 s: at that pace half the
       // varied hands' orbits slipped off the jaw tips before the wrap caught (seen in the wrap angle).
       *centre = circle_left_jaws(c.wrap_along, c.orbit, turn, 0.4, 1.2 + 0.6 * t.wraps);
     });
     phase("slack", [this, centre, c] { line(1, grip_after(1) + c.slack * (*centre - grip_after(1)), 0.3); });
+    look_at_cloop(t, centre, sense, 0);
     phase("open", [this, centre, c] {
       jaws(0, c.open, 0.2);
       line(1, grip_after(1) + c.slack * (*centre - grip_after(1)), 0.2);

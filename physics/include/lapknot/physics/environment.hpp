@@ -66,10 +66,11 @@ struct EnvironmentDefinition {
   bool jaws_hold_pinched_thread = false;
   // Jaws that hold a node have no contact with the thread within a jaw radius plus the thread's
   // radius and the skin of that node along the thread (it lies in the jaws by construction; the
-  // projection against one jaw there rang against the link to the held node). Off everywhere
-  // (docs/robustness.md, "The grip's ring"): it ended the surgeon's-knot blow-up it was made for,
-  // but its single throws lost their first orbit off the jaws' tips (17 and 18 of 20), and with a
-  // hand that winds again a held double first throw (seed 7) ended by the fault limit.
+  // projection against one jaw there rang against the link to the held node). Part of the coupled
+  // instrument model, off by default like it (docs/robustness.md, "The grip's ring"): it ended the
+  // surgeon's-knot blow-up it was made for; the single throws it cost (orbits that slipped off the
+  // jaws' tips) the virtual trainee now sees and winds again, and the held double's blow-up with it
+  // (seed 7: the long end's stub stretched past the blow-up strain) now tears the stub instead.
   bool jaws_leave_grip_alone = false;
 };
 
