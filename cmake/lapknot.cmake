@@ -28,13 +28,81 @@ function(lapknot_library name)
   add_library(lapknot::${name} ALIAS lapknot_${name})
 endfunction()
 
-# lapknot_test(NAME SOURCES... LIBS ... [LABELS ...]): one GoogleTest executable, its tests
-# discovered by ctest (with the labels, e.g. `slow`: `ctest -LE slow` leaves them out).
+# lapknot_test(NAME SOURCES... LIBS ... [LABELS ...] [COST SECONDS] [TOGETHER ...] [LONG_PHYSICS ...]):
+# one GoogleTest executable, its tests discovered by ctest as lapknot_discover_tests does.
 function(lapknot_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "COST" "SOURCES;LIBS;LABELS;TOGETHER;LONG_PHYSICS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "LAPKNOT_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-                       LABELS "${ARG_LABELS}")
+  lapknot_discover_tests(${name} ENVIRONMENT "LAPKNOT_SOURCE_DIR=${PROJECT_SOURCE_DIR}" COST "${ARG_COST}"
+                         LABELS ${ARG_LABELS} TOGETHER ${ARG_TOGETHER} LONG_PHYSICS ${ARG_LONG_PHYSICS})
+endfunction()
+
+# lapknot_discover_tests(TARGET [ENVIRONMENT VAR=VALUE...] [LABELS ...] [COST SECONDS]
+#                        [TOGETHER CTEST_NAME FILTER ...] [LONG_PHYSICS CTEST_NAME ...]):
+# the GoogleTest executable's tests, one ctest test each, with the labels (e.g. `slow`: `ctest -LE
+# slow` leaves them out).
+#   COST       the seconds a test takes, so that a fresh clone's ctest -j (no timing data yet)
+#              starts the long ones first and both cores stay busy to the end.
+#   TOGETHER   pairs of a ctest name and a gtest filter: the tests that filter selects run as that
+#              one ctest test, in one process, so an expensive session they share (a function-local
+#              static) runs once; they are left out of the discovered tests.
+#   LONG_PHYSICS ctest names (discovered or TOGETHER) labelled `long-physics`: long whole-physics
+#              runs whose code shorter tests already take through the sanitizers; the sanitizer run
+#              (make test-asan) leaves them out. A name that no longer exists fails ctest.
+function(lapknot_discover_tests name)
+  cmake_parse_arguments(ARG "" "COST" "ENVIRONMENT;LABELS;TOGETHER;LONG_PHYSICS" ${ARGN})
+  # LABELS last: gtest_discover_tests flattens the list, and an empty LABELS must not swallow COST.
+  set(properties "")
+  if(ARG_ENVIRONMENT)
+    list(APPEND properties ENVIRONMENT "${ARG_ENVIRONMENT}")
+  endif()
+  if(ARG_COST)
+    list(APPEND properties COST ${ARG_COST})
+  endif()
+  list(APPEND properties LABELS "${ARG_LABELS}")
+  set(together_names "")
+  set(together_filters "")
+  while(ARG_TOGETHER)
+    list(POP_FRONT ARG_TOGETHER together_name together_filter)
+    if(NOT together_filter)
+      message(FATAL_ERROR "lapknot_discover_tests(${name}): TOGETHER ${together_name} has no gtest filter")
+    endif()
+    add_test(NAME ${together_name} COMMAND ${name} --gtest_filter=${together_filter})
+    foreach(property ENVIRONMENT COST LABELS)
+      if(ARG_${property})
+        set_tests_properties(${together_name} PROPERTIES ${property} "${ARG_${property}}")
+      endif()
+    endforeach()
+    list(APPEND together_names ${together_name})
+    string(APPEND together_filters ":${together_filter}")
+  endwhile()
+  if(together_filters)
+    string(SUBSTRING "${together_filters}" 1 -1 together_filters)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 TEST_FILTER "-${together_filters}" PROPERTIES ${properties})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ${properties})
+  endif()
+  # A discovered test's LABELS can hold one label only when passed through gtest_discover_tests (it
+  # flattens the list into the property list), so a script that ctest runs after the discovered
+  # tests are added labels the long-physics ones.
+  set(long_labels ${ARG_LABELS} long-physics)
+  set(script "")
+  foreach(test ${ARG_LONG_PHYSICS})
+    if(test IN_LIST together_names)
+      set_tests_properties(${test} PROPERTIES LABELS "${long_labels}")
+    else()
+      string(APPEND script "list(FIND ${name}_TESTS [==[${test}]==] index)\n"
+                           "if(index EQUAL -1)\n"
+                           "  message(FATAL_ERROR [==[${name}: no test ${test} to label long-physics (tests/*/CMakeLists.txt)]==])\n"
+                           "endif()\n"
+                           "set_tests_properties([==[${test}]==] PROPERTIES LABELS [==[${long_labels}]==])\n")
+    endif()
+  endforeach()
+  if(ARG_LONG_PHYSICS)
+    set(script_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_long_physics.cmake)
+    file(WRITE ${script_file} "${script}")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script_file})
+  endif()
 endfunction()

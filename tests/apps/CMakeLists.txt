@@ -24,6 +24,8 @@ add_test(NAME cli.needle_handoff_passes_and_holding_still_fails
 add_test(NAME cli.demo
          COMMAND sh -c "mkdir -p ${work} && rm -rf ${work}/demo && '${lapknot_cli}' demo --out ${work}/demo --attempts 2 --cohort-attempts 2 > ${work}/demo.txt 2> ${work}/demo-err.txt && grep -q 'cohort report written' ${work}/demo.txt && grep -q '^demo: Noa Novice (demo): attempt 2 of 2 of thread-handling$' ${work}/demo-err.txt && grep -q '^demo: Alex Expert (demo): tie-square-knot: 10 s of 600 s$' ${work}/demo-err.txt && grep -q '^demo: synthetic trainee 4 of 4: ' ${work}/demo-err.txt && grep -q 'Eve Expert (synthetic) *tie-single-throw: scores [0-9]*P [0-9]*P; times ' ${work}/demo.txt && test $(grep -c '(synthetic) *tie-single-throw: scores' ${work}/demo.txt) -eq 4 && grep -q 'Pat Plateau (synthetic)' ${work}/demo/cohort-report.html && grep -q 'Alex Expert (demo) *attempt 1 of tie-square-knot: .*square tied' ${work}/demo.txt && grep -q 'Noa Novice (demo) *attempt 1 of tie-square-knot: .*square tied, path [0-9.]* times the expert' ${work}/demo.txt && grep -q '<svg' ${work}/demo/cohort-report.html && '${lapknot_cli}' review list --db ${work}/demo/lapknot-demo.db | grep -q 'Noa Novice' && test $(stat -c %a ${work}/demo/lapknot-demo.db.key) = 600 && '${lapknot_cli}' assess $(ls ${work}/demo/lapknot-demo.db.recordings/trainee-1-thread-handling-*.lkrec | head -n 1) --exercise thread-handling --db ${work}/demo/lapknot-demo.db --require-signature | grep -q '\"signature\": \"verified\"'")
 set_tests_properties(cli.demo cli.run_record_replay PROPERTIES TIMEOUT 600)
+# COST (seconds, as measured): a fresh clone's ctest -j has no timing data and starts the long ones first.
+set_tests_properties(cli.demo PROPERTIES COST 60)
 # A mistyped cohort option is refused (exit 2) before the old demo database is removed.
 add_test(NAME cli.demo_bad_cohort_option_keeps_the_old_demo
          COMMAND sh -c "rm -rf ${work}/demo-keep && mkdir -p ${work}/demo-keep && echo old > ${work}/demo-keep/lapknot-demo.db && '${lapknot_cli}' demo --out ${work}/demo-keep --cohort-exercises tie-single 2> ${work}/demo-keep.txt; test $? -eq 2 && grep -q -- '--cohort-exercises: no exercise .tie-single. in .*(there are: tie-single-throw' ${work}/demo-keep.txt && grep -q old ${work}/demo-keep/lapknot-demo.db && '${lapknot_cli}' demo --out ${work}/demo-keep --cohort-attempts 31 2> ${work}/demo-keep.txt; test $? -eq 2 && grep -q -- '--cohort-attempts: expects a whole number from 1 to 30' ${work}/demo-keep.txt")
@@ -33,7 +35,7 @@ add_test(NAME cli.instrument_tie_single_throw
 # and, from the frames, the throw sequence.
 add_test(NAME cli.instrument_tie_fls_classify
          COMMAND sh -c "mkdir -p ${work} && d='${PROJECT_SOURCE_DIR}/data' && '${lapknot_cli}' run $d/scenes/instrument-tie-long.json --left scripted:$d/trajectories/tie-fls-left.json --right scripted:$d/trajectories/tie-fls-right.json --out ${work}/fls.json > /dev/null && '${lapknot_cli}' knot classify ${work}/fls.json > ${work}/fls-knot.json && grep -q '\"type\": *\"fls-intracorporeal\"' ${work}/fls-knot.json && grep -q 'first throw double (right); second throw single, alternating; third throw single, alternating' ${work}/fls-knot.json")
-set_tests_properties(cli.instrument_tie_fls_classify PROPERTIES TIMEOUT 600)
+set_tests_properties(cli.instrument_tie_fls_classify PROPERTIES TIMEOUT 600 COST 25)
 # Issue 22.5: `run --record` signs with the --db's key (made 0600 at first use); `assess` verifies it,
 # refuses the recording with one byte changed (exit 3, naming the file) and refuses a key others
 # may read.

@@ -4,8 +4,9 @@
 if(LAPKNOT_SANITIZE)
   return()  # whole sessions: ASan would make them ~20 times slower; tests/training covers the code
 endif()
+# COST: 60-190 s each, the longest tests of the Release run, so they start first.
 lapknot_test(test_virtual_trainee SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_virtual_trainee.cpp LIBS lapknot::training
-             LABELS slow)
+             LABELS slow COST 120)
 # The knot-security pull on the scripted ties' knots (issue 22.4): four whole sessions, once.
 lapknot_test(test_knot_security SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_knot_security.cpp LIBS lapknot::training
-             LABELS slow)
+             LABELS slow COST 40)
