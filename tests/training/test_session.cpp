@@ -45,9 +45,16 @@ training::SessionResult handoff(const std::string& level) {
   return attempt("needle-handoff.json", "needle-handoff-" + level + "-left.json", "needle-handoff-" + level + "-right.json");
 }
 
-// The expert's hand-off, run once for the tests that need it (a copy each: assessing may add to it).
+// The expert's and the novice's hand-offs, each run once per process for the tests that need it (a
+// copy each: assessing may add to it). Those tests are one ctest test (tests/training/CMakeLists.txt,
+// TOGETHER), so each hand-off runs once.
 training::SessionResult expert_handoff() {
   static const training::SessionResult session = handoff("expert");
+  return session;
+}
+
+training::SessionResult novice_handoff() {
+  static const training::SessionResult session = handoff("novice");
   return session;
 }
 
@@ -104,7 +111,7 @@ TEST(NeedleHandoff, DoingNothingFailsForWantOfHandOffsNotForTime) {
 TEST(NeedleHandoff, TheNoviceIsSlowerAndTravelsFurtherThanTheExpert) {
   const curriculum::Exercise& exercise = *fls().find("needle-handoff");
   auto expert = expert_handoff();
-  auto novice = handoff("novice");
+  auto novice = novice_handoff();
   EXPECT_EQ(novice.stats.physics_faults, 0u);
   const auto a = training::assess_session(expert, exercise);
   const auto b = training::assess_session(novice, exercise, &expert.trace);
@@ -188,7 +195,7 @@ TEST(ErrorCounts, TheExpertsHandOffHasNoErrorsAndTheNovicesEarlyCloseIsItsOneMis
   EXPECT_EQ(collisions >= 1, *a.metrics.value("instruments.closest_gap") < 0);
   EXPECT_EQ(*a.metrics.value("tissue.excess_force_episodes"), 0.0);  // nothing touches the pad
 
-  auto novice = handoff("novice");
+  auto novice = novice_handoff();
   const auto b = training::assess_session(novice, exercise);
   EXPECT_EQ(closings(novice.trace.instruments[0]), 2);
   EXPECT_EQ(*b.metrics.value("left.missed_grasps"), 1.0);

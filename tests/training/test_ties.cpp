@@ -144,16 +144,29 @@ void expect_physically_sound(const TieRun& run, double tension_limit) {
   EXPECT_LT(run.peak_tension, tension_limit * run.session.scene.model.breaking_load);
 }
 
-// The expert single throw, run once per test process (three tests look at it).
+// The expert single throw as an attempt at tie-single-throw, run once per test process: the three
+// tests that look at it are one ctest test (tests/training/CMakeLists.txt, TOGETHER), so it is tied
+// once. Its session is the plain session's bit for bit (`lapknot train` and `lapknot run` with the
+// same scripts end in the same final state hash, 48ebcc07dfe4235c), so the tests of the tie itself
+// read it too.
 const TieRun& expert_single() {
-  static const TieRun run = run_tie("single");
+  static const TieRun run = run_tie("single", kRoot + "/data/scenes/instrument-tie.json", 600, "tie-single-throw");
   return run;
 }
 
-// Under AddressSanitizer a tie session runs about 20 times slower (27 s for the expert's 5.4 s);
-// the sanitizer build runs the expert tie through every code path these tests reach and leaves the
-// further whole sessions (the novice's 10 s, the stored attempt) to the Release build, as the CLI
-// tests do (tests/apps/CMakeLists.txt).
+// The expert square knot on the long-end scene as an attempt at tie-square-knot, the same way (the
+// trained and the plain sessions end in 5bd813436a29bacd): the stored attempt's test and the
+// novice's comparison read it.
+const TieRun& expert_square() {
+  static const TieRun run = run_tie("square", kLongScene, 600, "tie-square-knot");
+  return run;
+}
+
+// Under AddressSanitizer a tie session runs 20-40 times slower (135 s for the expert's 3.5 s);
+// the sanitizer build can run the expert tie through every code path these tests reach (ctest -L
+// long-physics; make test-asan leaves it out, tests/training/CMakeLists.txt says what covers its
+// code there) and leaves the further whole sessions (the novice's 10 s, the stored attempt) to the
+// Release build, as the CLI tests do (tests/apps/CMakeLists.txt).
 #if defined(__SANITIZE_ADDRESS__)
 constexpr bool kSanitizerBuild = true;
 #else
@@ -206,7 +219,7 @@ TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
 
 TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const TieRun stored = run_tie("single", kRoot + "/data/scenes/instrument-tie.json", 600, "tie-single-throw");
+  const TieRun& stored = expert_single();
   const auto& r = stored.trained;
   EXPECT_EQ(r.knot_type, "overhand");
   ASSERT_TRUE(r.assessment.security);
@@ -347,7 +360,7 @@ TEST(InstrumentTie, SquareKnotIsTwoThrowsOfOppositeSenseStoredAsAPassingAttempt)
   // half a turn round them when it starts); the hands do not cross, so the knot is square.
   // Measured peak tension 6.5 N (granny 7.7 N).
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
-  const TieRun run = run_tie("square", kLongScene, 600, "tie-square-knot");
+  const TieRun& run = expert_square();
   expect_tied_as_scripted(run, "square", {{1, "right"}, {1, "left"}});
   const db::AttemptRecord record = expect_stored_as_passing(run, "square", 2);
   ASSERT_EQ(record.throw_sequence.size(), 2u);
@@ -409,7 +422,7 @@ TEST(InstrumentTie, NoviceSquareKnotIsSlowerWithMoreMotionAndForce) {
   if (kSanitizerBuild) GTEST_SKIP() << "two whole sessions: run in the Release build";
   const curriculum::Curriculum ties = curriculum::load_curriculum(kRoot + "/data/curricula/instrument-ties.json");
   const curriculum::Exercise& exercise = *ties.find("tie-square-knot");
-  TieRun expert = run_tie("square", kLongScene);
+  TieRun expert = expert_square();  // a copy: assess_session fills in its trace
   TieRun novice = run_tie("square-novice", kLongScene);
   expect_tied_as_scripted(novice, "square", {{1, "right"}, {1, "left"}});
   EXPECT_GT(novice.peak_tension, expert.peak_tension);

@@ -28,5 +28,7 @@ target_link_libraries(test_viewer_gl PRIVATE lapknot::viewer lapknot::physics la
                                              GTest::gtest GTest::gtest_main)
 target_include_directories(test_viewer_gl PRIVATE ${PROJECT_SOURCE_DIR}/apps/lapknot)
 target_compile_definitions(test_viewer_gl PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(test_viewer_gl DISCOVERY_TIMEOUT 120
-  PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+# The screenshots share one simulated attempt (test_screenshots.cpp, attempt()): one ctest test, so
+# it is tied once.
+lapknot_discover_tests(test_viewer_gl ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1"
+                       TOGETHER Screenshots.OfOneSimulatedAttempt "Screenshots.*")
