@@ -1,10 +1,15 @@
 # Tests for lapknot::physics: one file per source file, all in one executable.
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(sources)
-  # Extreme.TenfoldNodeCountInAKnot: 1,200 nodes, 2.5 s in Release but about 60 s under the
-  # sanitizers, for the code the other Extreme knot tests (120 nodes) take through them.
+  # long-physics (left out of the sanitizer run; seconds there, and what takes the same code through
+  # the sanitizers): Extreme.TenfoldNodeCountInAKnot (61 s; 1,200 nodes, where the other Extreme
+  # knot tests pull 120), Simulator.RealNylonAtOneMillisecondForTenSeconds (21 s; 10,000 steps of
+  # the terms Simulator.StableAtTwoMilliseconds and the other hanging threads step),
+  # SelfFriction.AnOverhandWhoseLoopCannotReachAFreeTipTightensWithFriction (31 s; the friction of
+  # SelfFriction.ADrapeOverAPinnedPart..., SlidingSlows... and TheDrapeHolds..., 30 s there).
   lapknot_test(test_physics SOURCES ${sources} LIBS lapknot::physics nlohmann_json::nlohmann_json
-               LONG_PHYSICS Extreme.TenfoldNodeCountInAKnot)
+               LONG_PHYSICS Extreme.TenfoldNodeCountInAKnot Simulator.RealNylonAtOneMillisecondForTenSeconds
+                            SelfFriction.AnOverhandWhoseLoopCannotReachAFreeTipTightensWithFriction)
 endif()
 # Unity builds: test_environment.cpp has its own nylon() and pin() helpers, which would meet the
 # ones of physics_scenes.hpp that the other files use, and alloc_counter.cpp must stay alone so the
