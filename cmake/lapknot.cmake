@@ -50,7 +50,8 @@ endfunction()
 #              static) runs once; they are left out of the discovered tests.
 #   LONG_PHYSICS ctest names (discovered or TOGETHER) labelled `long-physics`: long whole-physics
 #              runs whose code shorter tests already take through the sanitizers; the sanitizer run
-#              (make test-asan) leaves them out. A name that no longer exists fails ctest.
+#              (make test-asan) leaves them out. A name that no longer exists among the built
+#              executable's tests fails ctest.
 function(lapknot_discover_tests name)
   cmake_parse_arguments(ARG "" "COST" "ENVIRONMENT;LABELS;TOGETHER;LONG_PHYSICS" ${ARGN})
   # LABELS last: gtest_discover_tests flattens the list, and an empty LABELS must not swallow COST.
@@ -93,11 +94,14 @@ function(lapknot_discover_tests name)
     if(test IN_LIST together_names)
       set_tests_properties(${test} PROPERTIES LABELS "${long_labels}")
     else()
-      string(APPEND script "list(FIND ${name}_TESTS [==[${test}]==] index)\n"
-                           "if(index EQUAL -1)\n"
-                           "  message(FATAL_ERROR [==[${name}: no test ${test} to label long-physics (tests/*/CMakeLists.txt)]==])\n"
-                           "endif()\n"
-                           "set_tests_properties([==[${test}]==] PROPERTIES LABELS [==[${long_labels}]==])\n")
+      # ${name}_TESTS is set once the executable is built and its tests discovered.
+      string(APPEND script "if(DEFINED ${name}_TESTS)\n"
+                           "  list(FIND ${name}_TESTS [==[${test}]==] index)\n"
+                           "  if(index EQUAL -1)\n"
+                           "    message(FATAL_ERROR [==[${name}: no test ${test} to label long-physics (tests/*/CMakeLists.txt)]==])\n"
+                           "  endif()\n"
+                           "  set_tests_properties([==[${test}]==] PROPERTIES LABELS [==[${long_labels}]==])\n"
+                           "endif()\n")
     endif()
   endforeach()
   if(ARG_LONG_PHYSICS)
