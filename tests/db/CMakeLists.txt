@@ -26,7 +26,8 @@ gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 TEST_FILTER "${postgres_tests
                      PROPERTIES ENVIRONMENT "LAPKNOT_TEST_PG_STATE=${pg_state}" FIXTURES_REQUIRED postgres)
 
 # The program against the central database (cli_central.sh): not in the sanitizer build, which does
-# not build the program (tests/apps says why). demo_same_report runs the demo twice (about 2 min).
+# not build the program (tests/apps says why). demo_same_report runs the demo on PostgreSQL (about a
+# minute) and compares its report with the SQLite one of tests/apps' cli.demo, which runs first.
 if(NOT LAPKNOT_SANITIZE)
   foreach(case migrate_twice password_refused server_unreachable concurrent_trains recordings_from_another_machine
                demo_same_report)
@@ -35,5 +36,10 @@ if(NOT LAPKNOT_SANITIZE)
                      ${CMAKE_CURRENT_BINARY_DIR}/cli-work ${pg_state} ${case})
     set_tests_properties(cli.central.${case} PROPERTIES FIXTURES_REQUIRED postgres TIMEOUT 300)
   endforeach()
-  set_tests_properties(cli.central.demo_same_report PROPERTIES LABELS slow TIMEOUT 900 COST 80)
+  get_property(cli_demo GLOBAL PROPERTY lapknot_cli_demo)
+  list(GET cli_demo 0 cli_demo_dir)
+  list(GET cli_demo 1 cli_demo_args)
+  set_tests_properties(cli.central.demo_same_report PROPERTIES LABELS slow TIMEOUT 900 COST 60
+                       FIXTURES_REQUIRED "postgres;cli_demo"
+                       ENVIRONMENT "LAPKNOT_CLI_DEMO_DIR=${cli_demo_dir};LAPKNOT_CLI_DEMO_ARGS=${cli_demo_args}")
 endif()

@@ -94,13 +94,14 @@ case "$case" in
     ;;
   demo_same_report)
     # The demo against PostgreSQL writes the report the SQLite demo writes (the database's name and
-    # the time of writing aside).
-    args="--attempts 1 --cohort-attempts 1 --cohort-exercises tie-single-throw"
-    "$lapknot" demo --out sqlite $args > sqlite.txt || fail "the SQLite demo failed"
+    # the time of writing aside). The SQLite demo is tests/apps' cli.demo (ctest runs it first: the
+    # fixture cli_demo), whose folder and arguments come in LAPKNOT_CLI_DEMO_DIR and _ARGS.
+    sqlite=${LAPKNOT_CLI_DEMO_DIR:-} args=${LAPKNOT_CLI_DEMO_ARGS:-}
+    [ -f "$sqlite/cohort-report.html" ] || fail "no SQLite demo report in '$sqlite' (cli.demo writes it)"
     "$lapknot" demo --out central $args --db "$url" > central.txt || fail "the PostgreSQL demo failed"
-    for r in sqlite central; do
-      sed -E 's/[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9:.]+Z//g; s/Generated [^<]*//g' $r/cohort-report.html > $r.html
-    done
+    timeless() { sed -E 's/[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9:.]+Z//g; s/Generated [^<]*//g' "$1/cohort-report.html"; }
+    timeless "$sqlite" > sqlite.html
+    timeless central > central.html
     cmp -s sqlite.html central.html || fail "the reports differ: $(diff sqlite.html central.html | head -20)"
     grep -q 'cohort report written' central.txt || fail "$(cat central.txt)"
     "$lapknot" demo --out central $args --db "$url" 2> again.txt; test $? -eq 3 || fail "a second demo into the same database"
