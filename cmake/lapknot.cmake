@@ -39,10 +39,11 @@ function(lapknot_test name)
                          LABELS ${ARG_LABELS} TOGETHER ${ARG_TOGETHER} LONG_PHYSICS ${ARG_LONG_PHYSICS})
 endfunction()
 
-# lapknot_discover_tests(TARGET [ENVIRONMENT VAR=VALUE...] [LABELS ...] [COST SECONDS]
+# lapknot_discover_tests(TARGET [ENVIRONMENT VAR=VALUE] [LABELS ...] [COST SECONDS]
 #                        [TOGETHER CTEST_NAME FILTER ...] [LONG_PHYSICS CTEST_NAME ...]):
 # the GoogleTest executable's tests, one ctest test each, with the labels (e.g. `slow`: `ctest -LE
 # slow` leaves them out).
+#   ENVIRONMENT one variable (gtest_discover_tests would split a list).
 #   COST       the seconds a test takes, so that a fresh clone's ctest -j (no timing data yet)
 #              starts the long ones first and both cores stay busy to the end.
 #   TOGETHER   pairs of a ctest name and a gtest filter: the tests that filter selects run as that
