@@ -28,19 +28,20 @@ function(lapknot_library name)
   add_library(lapknot::${name} ALIAS lapknot_${name})
 endfunction()
 
-# lapknot_test(NAME SOURCES... LIBS ... [LABELS ...] [COST SECONDS] [TOGETHER ...] [LONG_PHYSICS ...]):
+# lapknot_test(NAME SOURCES... LIBS ... [LABELS ...] [COST SECONDS] [TOGETHER ...] [SLOW ...]
+#              [LONG_PHYSICS ...]):
 # one GoogleTest executable, its tests discovered by ctest as lapknot_discover_tests does.
 function(lapknot_test name)
-  cmake_parse_arguments(ARG "" "COST" "SOURCES;LIBS;LABELS;TOGETHER;LONG_PHYSICS" ${ARGN})
+  cmake_parse_arguments(ARG "" "COST" "SOURCES;LIBS;LABELS;TOGETHER;SLOW;LONG_PHYSICS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   lapknot_discover_tests(${name} ENVIRONMENT "LAPKNOT_SOURCE_DIR=${PROJECT_SOURCE_DIR}" COST "${ARG_COST}"
-                         LABELS ${ARG_LABELS} TOGETHER ${ARG_TOGETHER} LONG_PHYSICS ${ARG_LONG_PHYSICS})
+                         LABELS ${ARG_LABELS} TOGETHER ${ARG_TOGETHER} SLOW ${ARG_SLOW} LONG_PHYSICS ${ARG_LONG_PHYSICS})
 endfunction()
 
 # lapknot_discover_tests(TARGET [ENVIRONMENT VAR=VALUE] [LABELS ...] [COST SECONDS]
-#                        [TOGETHER CTEST_NAME FILTER ...] [LONG_PHYSICS CTEST_NAME ...]):
+#                        [TOGETHER CTEST_NAME FILTER ...] [SLOW CTEST_NAME ...] [LONG_PHYSICS CTEST_NAME ...]):
 # the GoogleTest executable's tests, one ctest test each, with the labels (e.g. `slow`: `ctest -LE
 # slow` leaves them out).
 #   ENVIRONMENT one variable (gtest_discover_tests would split a list).
@@ -49,12 +50,14 @@ endfunction()
 #   TOGETHER   pairs of a ctest name and a gtest filter: the tests that filter selects run as that
 #              one ctest test, in one process, so an expensive session they share (a function-local
 #              static) runs once; they are left out of the discovered tests.
+#   SLOW       ctest names (discovered or TOGETHER) also labelled `slow`, in an executable whose other
+#              tests are not.
 #   LONG_PHYSICS ctest names (discovered or TOGETHER) labelled `long-physics`: long whole-physics
 #              runs whose code shorter tests already take through the sanitizers; the sanitizer run
-#              (make test-asan) leaves them out. A name that no longer exists among the built
-#              executable's tests fails ctest.
+#              (make test-asan) leaves them out.
+#   A SLOW or LONG_PHYSICS name that no longer exists among the built executable's tests fails ctest.
 function(lapknot_discover_tests name)
-  cmake_parse_arguments(ARG "" "COST" "ENVIRONMENT;LABELS;TOGETHER;LONG_PHYSICS" ${ARGN})
+  cmake_parse_arguments(ARG "" "COST" "ENVIRONMENT;LABELS;TOGETHER;SLOW;LONG_PHYSICS" ${ARGN})
   # LABELS last: gtest_discover_tests flattens the list, and an empty LABELS must not swallow COST.
   set(properties "")
   if(ARG_ENVIRONMENT)
@@ -88,25 +91,33 @@ function(lapknot_discover_tests name)
   endif()
   # A discovered test's LABELS can hold one label only when passed through gtest_discover_tests (it
   # flattens the list into the property list), so a script that ctest runs after the discovered
-  # tests are added labels the long-physics ones.
-  set(long_labels ${ARG_LABELS} long-physics)
+  # tests are added labels the slow and long-physics ones.
   set(script "")
-  foreach(test ${ARG_LONG_PHYSICS})
+  set(named ${ARG_SLOW} ${ARG_LONG_PHYSICS})
+  list(REMOVE_DUPLICATES named)
+  foreach(test ${named})
+    set(labels ${ARG_LABELS})
+    if(test IN_LIST ARG_SLOW)
+      list(APPEND labels slow)
+    endif()
+    if(test IN_LIST ARG_LONG_PHYSICS)
+      list(APPEND labels long-physics)
+    endif()
     if(test IN_LIST together_names)
-      set_tests_properties(${test} PROPERTIES LABELS "${long_labels}")
+      set_tests_properties(${test} PROPERTIES LABELS "${labels}")
     else()
       # ${name}_TESTS is set once the executable is built and its tests discovered.
       string(APPEND script "if(DEFINED ${name}_TESTS)\n"
                            "  list(FIND ${name}_TESTS [==[${test}]==] index)\n"
                            "  if(index EQUAL -1)\n"
-                           "    message(FATAL_ERROR [==[${name}: no test ${test} to label long-physics (tests/*/CMakeLists.txt)]==])\n"
+                           "    message(FATAL_ERROR [==[${name}: no test ${test} to label ${labels} (tests/*/CMakeLists.txt)]==])\n"
                            "  endif()\n"
-                           "  set_tests_properties([==[${test}]==] PROPERTIES LABELS [==[${long_labels}]==])\n"
+                           "  set_tests_properties([==[${test}]==] PROPERTIES LABELS [==[${labels}]==])\n"
                            "endif()\n")
     endif()
   endforeach()
-  if(ARG_LONG_PHYSICS)
-    set(script_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_long_physics.cmake)
+  if(named)
+    set(script_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
     file(WRITE ${script_file} "${script}")
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script_file})
   endif()

@@ -8,6 +8,7 @@ if(sources)
   # run there in TyingPolicy.* (a second of the same scene) and
   # Session.TheCrossingTrackerIsCheckedAgainstTheClassifierAtEveryFrame, the jaw contact in
   # Environment.*, the security pull in KnotSecurity.*.
+  # SLOW: whole ties of 10-45 s each in Release (about 245 s in all), which `ctest -LE slow` leaves out.
   set(tie InstrumentTie)
   lapknot_test(test_training SOURCES ${sources} LIBS lapknot::training nlohmann_json::nlohmann_json
                TOGETHER ${tie}.TheExpertsSingleThrowAndTheNovicesAgainstIt
@@ -16,6 +17,16 @@ if(sources)
                         "${tie}.SquareKnotIsTwoThrowsOfOppositeSenseStoredAsAPassingAttempt:${tie}.NoviceSquareKnotIsSlowerWithMoreMotionAndForce"
                         NeedleHandoff.TheExpertsAndTheNovicesHandOffsAndTheirGoals
                         "NeedleHandoff.TheExpertHandsTheNeedleLeftAndBackAndPasses:NeedleHandoff.TheNoviceIsSlowerAndTravelsFurtherThanTheExpert:ErrorCounts.TheExpertsHandOffHasNoErrorsAndTheNovicesEarlyCloseIsItsOneMissedGrasp:Goal.TheHandOffEndsOnceHandedBackAndReplaysBitForBitSayingGoalMet:Goal.WithoutAGoalAScriptedSessionRunsAsItsScriptDoes"
+               SLOW ${tie}.TheExpertsSquareKnotAndTheNovicesAgainstIt
+                    ${tie}.FlsKnotIsADoubleThrowThenTwoSinglesEachOfTheOtherSenseStoredAsAPassingAttempt
+                    ${tie}.SurgeonsKnotIsADoubleThrowThenASingleOfTheOtherSenseStoredAsAPassingAttempt
+                    ${tie}.GrannyKnotIsTwoThrowsOfTheSameSenseAndFailsTheSquareKnot
+                    ${tie}.ATangledDoubleThrowIsStoredAsTheFailedAttemptItIs
+                    ${tie}.ATailDroppedInTheSecondThrowIsStoredAsTheFailedAttemptItIs
+                    ${tie}.SelfFrictionHoldsTheLaidDownFirstThrowOnceTheTailIsLetGo
+                    Cohort.TwoTraineesTrainIntoTheDatabaseAndTheExpertScoresHigher
+                    SquareThrowCue.TheSecondThrowOfASquareTieIsTappedAsTheTrackerLaysItDownAndTheReplayTapsAlike
+                    SquareThrowCue.AGrannysSecondThrowIsLaidDownUntapped
                LONG_PHYSICS ${tie}.TheExpertsSingleThrowAndTheNovicesAgainstIt)
 endif()
 # Its files share file-local names (kRoot, fls(), temp_dir(), kSanitizerBuild): no unity build.
