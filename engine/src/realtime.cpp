@@ -169,17 +169,56 @@ void RealtimeLoop::recording_failed(const std::string& why) {
   ramp_force_down(options_.paced);
 }
 
-bool RealtimeLoop::tick() {
+// One tick, top-down: read the devices (guard, grasp, couple), step the physics, send the force,
+// record, publish, watch the budget. Any exception from a step ends the session as a failed
+// recording does (tick_failed): it never leaves the loop with a force still on the hand.
+bool RealtimeLoop::tick() noexcept {
   if (over_) return false;
   const auto wall_start = Clock::now();
-  if (tick_ == 0) paced_start_ = 0;
-  const double dt = options_.tick;
-  const double t = time();
-  const physics::ThreadModel& model = scene_.model;
-  bool all_ended = !instruments_.empty();
-  bool any_device = false;
+  try {
+    const bool devices_ended = read_devices();
+    const bool physics_fault = step_physics();
+    send_force(physics_fault);
+    if (recorder_) record_tick();
+    if (snapshots_ && tick_ % static_cast<std::uint64_t>(options_.snapshot_every) == 0) publish_snapshot();
+    ++tick_;
+    ++stats_.ticks;
+    watch_tick_time(seconds_since(wall_start));
+    if (devices_ended && !over_) {
+      over_ = true;
+      stats_.stopped_because = "devices ended";
+    }
+  } catch (const std::exception& failure) {
+    tick_failed(failure.what());
+  } catch (...) {
+    tick_failed("an exception that is not a std::exception");
+  }
+  return !over_;
+}
 
-  // read, guard, grasp, couple
+void RealtimeLoop::tick_failed(const char* why) noexcept {
+  // The tick stopped part way (a device, the physics or a writer threw): the state is what the
+  // step left, which no replay would reproduce, so the session ends here, as when the recording
+  // fails: one event, a counter, the force ramped to zero. Nothing in here may throw again.
+  ++stats_.tick_failures;
+  over_ = true;
+  try {
+    if (stats_.stopped_because.empty()) stats_.stopped_because = "tick failed";
+    emit(hw::EventKind::fault, -1, kTickFailedFault, std::string("tick failed: ") + why + "; force to zero, the session ends here");
+  } catch (...) {
+    // Out of memory for the event: the counter and the end say it.
+  }
+  try {
+    ramp_force_down(options_.paced);
+  } catch (...) {
+    // A device that cannot be written to cannot be given zero force either; the others were.
+  }
+}
+
+bool RealtimeLoop::read_devices() {
+  // Returns whether every device's stream has ended (instruments without a device do not count).
+  const double t = time();
+  bool any_device = false, all_ended = true;
   for (std::size_t i = 0; i < instruments_.size(); ++i) {
     Instrument& inst = instruments_[i];
     if (!inst.device) {
@@ -187,133 +226,180 @@ bool RealtimeLoop::tick() {
       continue;
     }
     any_device = true;
-    hw::DeviceSample raw = inst.sample;
-    statuses_[i] = inst.device->read(t, raw);
-    raw_samples_[i] = raw;
-    inst.sample = raw;
-    const hw::GuardVerdict verdict = inst.guard->check(statuses_[i], inst.sample, t);
-    if (verdict.fault_began) {
-      ++stats_.device_faults;
-      emit(hw::EventKind::fault, static_cast<int>(i), static_cast<std::uint32_t>(verdict.fault),
-           std::string("device ") + std::string(hw::to_string(verdict.fault)) + ": holding the last good pose, force to zero");
-    }
-    if (verdict.fault_ended) emit(hw::EventKind::custom, static_cast<int>(i), 0, "device recovered");
-    // What the device has to say (a tracker's STATUS text, a tool name nobody sends) is an event.
-    for (std::string text; inst.device->take_message(text);) {
-      emit(hw::EventKind::custom, static_cast<int>(i), hw::kDeviceMessageEvent, std::move(text));
-    }
-    inst.fault = verdict.fault_active;
-    inst.ended = statuses_[i] == hw::ReadStatus::end_of_stream;
+    read_device(inst, static_cast<int>(i), t);
     all_ended = all_ended && inst.ended;
-
-    inst.previous_tip = inst.tip;
-    inst.tip = inst.mount.pivot_world + inst.mount.R_world_D * hw::tip_position_D(inst.sample);
-    const Eigen::Matrix3d R_world_tool =
-        inst.mount.R_world_D * hw::tool_rotation_D(inst.sample.direction_D, inst.sample.roll_rad);
-    const Vec3 tip_velocity = inst.have_tip ? Vec3((inst.tip - inst.previous_tip) / dt) : Vec3::Zero();
-    inst.have_tip = true;
-    const double jaw = inst.sample.jaw_opening;
-    if (environment_) {
-      if (static_cast<int>(i) < environment_->instrument_count()) pose_environment_instrument(inst, static_cast<int>(i), tip_velocity);
-      continue;
-    }
-    if (!inst.fault) {
-      if (inst.held < 0 && jaw < options_.grasp.close_below && inst.previous_jaw >= options_.grasp.close_below) {
-        const Vec3 direction = inst.mount.R_world_D * inst.sample.direction_D;
-        const Vec3 centre = inst.tip + 0.5 * options_.grasp.jaw_length * direction;
-        int best = -1;
-        double best_distance = options_.grasp.reach;
-        for (int n = 0; n < model.node_count; ++n) {
-          bool taken = false;
-          for (const Instrument& other : instruments_) taken = taken || other.held == n;
-          const double d = (state_.position[n] - centre).norm();
-          if (!taken && d <= best_distance) best = n, best_distance = d;
-        }
-        if (best >= 0) {
-          inst.held = best;
-          // The node is held where it was taken (no jump): its offset from the tip turns with the tool.
-          inst.grip_offset_T = R_world_tool.transpose() * (state_.position[best] - inst.tip);
-          inst.coupling.reset(state_.position[best]);
-          inst.thread_force.setZero();
-          emit(hw::EventKind::grasp, static_cast<int>(i), static_cast<std::uint32_t>(best),
-               "node " + std::to_string(best) + " grasped");
-        }
-      } else if (inst.held >= 0 && jaw > options_.grasp.open_above) {
-        emit(hw::EventKind::release, static_cast<int>(i), static_cast<std::uint32_t>(inst.held),
-             "node " + std::to_string(inst.held) + " released");
-        inst.held = -1;
-      }
-      inst.previous_jaw = jaw;
-    }
-    inst.hand_force_world.setZero();
-    if (inst.held >= 0) {
-      // The held node's proxy, pulled by the coupling and by the thread (its stiffness bounded by
-      // the node's two links' stretch stiffness).
-      const Vec3 grip = inst.tip + R_world_tool * inst.grip_offset_T;
-      inst.coupling.advance(grip, tip_velocity, inst.thread_force, node_stretch_stiffness(model, inst.held), dt);
-      inst.hand_force_world = inst.coupling.force_on_handle(grip, tip_velocity);
-    }
+    move_instrument(inst, static_cast<int>(i));
   }
+  return any_device && all_ended;
+}
 
-  // step the physics
+void RealtimeLoop::read_device(Instrument& inst, int i, double t) {
+  // The sample at t, checked by the guard (a fault holds the last good pose); what the device has
+  // to say (a tracker's STATUS text, a tool name nobody sends) is an event.
+  hw::DeviceSample raw = inst.sample;
+  statuses_[i] = inst.device->read(t, raw);
+  raw_samples_[i] = raw;
+  inst.sample = raw;
+  const hw::GuardVerdict verdict = inst.guard->check(statuses_[i], inst.sample, t);
+  if (verdict.fault_began) {
+    ++stats_.device_faults;
+    emit(hw::EventKind::fault, i, static_cast<std::uint32_t>(verdict.fault),
+         std::string("device ") + std::string(hw::to_string(verdict.fault)) + ": holding the last good pose, force to zero");
+  }
+  if (verdict.fault_ended) emit(hw::EventKind::custom, i, 0, "device recovered");
+  for (std::string text; inst.device->take_message(text);) {
+    emit(hw::EventKind::custom, i, hw::kDeviceMessageEvent, std::move(text));
+  }
+  inst.fault = verdict.fault_active;
+  inst.ended = statuses_[i] == hw::ReadStatus::end_of_stream;
+}
+
+void RealtimeLoop::move_instrument(Instrument& inst, int i) {
+  // The tip where the sample puts it; with an environment, the environment's instrument is posed
+  // (and grasps itself); else the jaws take or let go a node and the held node's proxy is coupled.
+  inst.previous_tip = inst.tip;
+  inst.tip = inst.mount.pivot_world + inst.mount.R_world_D * hw::tip_position_D(inst.sample);
+  const Eigen::Matrix3d R_world_tool =
+      inst.mount.R_world_D * hw::tool_rotation_D(inst.sample.direction_D, inst.sample.roll_rad);
+  const Vec3 tip_velocity = inst.have_tip ? Vec3((inst.tip - inst.previous_tip) / options_.tick) : Vec3::Zero();
+  inst.have_tip = true;
+  if (environment_) {
+    if (i < environment_->instrument_count()) pose_environment_instrument(inst, i, tip_velocity);
+    return;
+  }
+  if (!inst.fault) grasp_or_release(inst, i, R_world_tool);
+  couple_held_node(inst, R_world_tool, tip_velocity);
+}
+
+void RealtimeLoop::grasp_or_release(Instrument& inst, int i, const Eigen::Matrix3d& R_world_tool) {
+  // Jaws closing past close_below take the nearest free node within reach of their centre;
+  // opening past open_above lets it go (the gap between the two is the hysteresis).
+  const double jaw = inst.sample.jaw_opening;
+  if (inst.held < 0 && jaw < options_.grasp.close_below && inst.previous_jaw >= options_.grasp.close_below) {
+    const Vec3 direction = inst.mount.R_world_D * inst.sample.direction_D;
+    const Vec3 centre = inst.tip + 0.5 * options_.grasp.jaw_length * direction;
+    int best = -1;
+    double best_distance = options_.grasp.reach;
+    for (int n = 0; n < scene_.model.node_count; ++n) {
+      bool taken = false;
+      for (const Instrument& other : instruments_) taken = taken || other.held == n;
+      const double d = (state_.position[n] - centre).norm();
+      if (!taken && d <= best_distance) best = n, best_distance = d;
+    }
+    if (best >= 0) {
+      inst.held = best;
+      // The node is held where it was taken (no jump): its offset from the tip turns with the tool.
+      inst.grip_offset_T = R_world_tool.transpose() * (state_.position[best] - inst.tip);
+      inst.coupling.reset(state_.position[best]);
+      inst.thread_force.setZero();
+      emit(hw::EventKind::grasp, i, static_cast<std::uint32_t>(best), "node " + std::to_string(best) + " grasped");
+    }
+  } else if (inst.held >= 0 && jaw > options_.grasp.open_above) {
+    emit(hw::EventKind::release, i, static_cast<std::uint32_t>(inst.held), "node " + std::to_string(inst.held) + " released");
+    inst.held = -1;
+  }
+  inst.previous_jaw = jaw;
+}
+
+void RealtimeLoop::couple_held_node(Instrument& inst, const Eigen::Matrix3d& R_world_tool, const Vec3& tip_velocity) {
+  // The held node's proxy, pulled by the coupling and by the thread (its stiffness bounded by the
+  // node's two links' stretch stiffness); the hand feels the coupling spring.
+  inst.hand_force_world.setZero();
+  if (inst.held < 0) return;
+  const Vec3 grip = inst.tip + R_world_tool * inst.grip_offset_T;
+  inst.coupling.advance(grip, tip_velocity, inst.thread_force, node_stretch_stiffness(scene_.model, inst.held),
+                        options_.tick);
+  inst.hand_force_world = inst.coupling.force_on_handle(grip, tip_velocity);
+}
+
+bool RealtimeLoop::step_physics() {
+  // As many physics steps as the scene's dt asks per tick; the first fault ends the tick's
+  // stepping. Returns whether there was one.
+  const double dt = options_.tick;
+  const double t = time();
   const int steps = std::max(1, static_cast<int>(std::lround(dt / scene_.dt)));
   const double h = dt / steps;
   bool physics_fault = false;
   for (int s = 1; s <= steps && !physics_fault; ++s) {
-    controls_at(scene_, scene_.initial, t + s * h, scene_controls_);
-    controls_.clear();
-    for (const physics::ControlNode& c : scene_controls_) {
-      bool held = false;
-      for (const Instrument& inst : instruments_) held = held || (!environment_ && inst.held == c.node);
-      if (!held) controls_.push_back(c);
-    }
-    const std::size_t first_grasp = controls_.size();
-    for (const Instrument& inst : instruments_) {
-      if (environment_ || inst.held < 0) continue;  // the environment adds its own grasp controls
-      physics::ControlNode c;
-      c.node = inst.held;
-      const physics::Coupling& proxy = inst.coupling;
-      c.position = proxy.before() + (static_cast<double>(s) / steps) * (proxy.position() - proxy.before());
-      controls_.push_back(c);
-    }
+    const std::size_t first_grasp = gather_controls(t + s * h, static_cast<double>(s) / steps);
     const physics::StepReport report =
         environment_ ? environment_->step(*sim_, state_, controls_, h) : sim_->step(state_, controls_, h);
     ++stats_.physics_steps;
-    if (report.status != physics::StepStatus::Ok) {
-      physics_fault = true;
-      ++stats_.physics_faults;
-      ++fault_streak_;
-      emit(hw::EventKind::fault, -1, 100 + static_cast<std::uint32_t>(report.status),
-           "physics " + std::string(physics::to_string(report.status)) + " at " + std::string(report.stage) +
-               ": state restored, force to zero");
-      if (fault_streak_ >= options_.fault_limit) {
-        over_ = true;
-        stats_.stopped_because = "fault limit";
-      }
+    physics_fault = report.status != physics::StepStatus::Ok;
+    if (physics_fault) {
+      physics_step_failed(report);
     } else {
-      fault_streak_ = 0;
-      if (const physics::LinkBreak& b = sim_->last_break(); b.link >= 0) {
-        char text[128];
-        std::snprintf(text, sizeof text, "suture broken at %.3f s, link %d, tension %.1f N", b.time, b.link, b.tension);
-        emit(hw::EventKind::breakage, -1, static_cast<std::uint32_t>(b.link), text);
-      }
-      std::size_t k = first_grasp;
-      for (Instrument& inst : instruments_) {
-        if (!environment_ && inst.held >= 0) inst.thread_force = sim_->control_forces()[k++];
-      }
+      physics_step_taken(first_grasp);
     }
   }
   if (physics_fault) {
-    for (Instrument& inst : instruments_) {
-      inst.thread_force.setZero();
-      // The world did not take the step: an instrument's tip stays where the world has it (the
-      // hand moves on; the coupling stretches and takes the tip there once the world can follow).
-      if (environment_ && options_.couple_instruments && inst.coupled) inst.coupling.undo();
-    }
+    hold_after_physics_fault();
+  } else if (environment_) {
+    tick_environment_instruments();
   }
-  if (environment_ && !physics_fault) tick_environment_instruments();
+  return physics_fault;
+}
 
-  // force out
+std::size_t RealtimeLoop::gather_controls(double at, double fraction) {
+  // The scene's controls at `at` (but not on a node an instrument holds), then one per held node
+  // at its proxy, `fraction` of the way through this tick's motion. Returns where the grasps begin.
+  controls_at(scene_, scene_.initial, at, scene_controls_);
+  controls_.clear();
+  for (const physics::ControlNode& c : scene_controls_) {
+    bool held = false;
+    for (const Instrument& inst : instruments_) held = held || (!environment_ && inst.held == c.node);
+    if (!held) controls_.push_back(c);
+  }
+  const std::size_t first_grasp = controls_.size();
+  for (const Instrument& inst : instruments_) {
+    if (environment_ || inst.held < 0) continue;  // the environment adds its own grasp controls
+    physics::ControlNode c;
+    c.node = inst.held;
+    const physics::Coupling& proxy = inst.coupling;
+    c.position = proxy.before() + fraction * (proxy.position() - proxy.before());
+    controls_.push_back(c);
+  }
+  return first_grasp;
+}
+
+void RealtimeLoop::physics_step_failed(const physics::StepReport& report) {
+  ++stats_.physics_faults;
+  ++fault_streak_;
+  emit(hw::EventKind::fault, -1, 100 + static_cast<std::uint32_t>(report.status),
+       "physics " + std::string(physics::to_string(report.status)) + " at " + std::string(report.stage) +
+           ": state restored, force to zero");
+  if (fault_streak_ >= options_.fault_limit) {
+    over_ = true;
+    stats_.stopped_because = "fault limit";
+  }
+}
+
+void RealtimeLoop::physics_step_taken(std::size_t first_grasp) {
+  // A break is an event; each held node's control force is the thread's pull on it.
+  fault_streak_ = 0;
+  if (const physics::LinkBreak& b = sim_->last_break(); b.link >= 0) {
+    char text[128];
+    std::snprintf(text, sizeof text, "suture broken at %.3f s, link %d, tension %.1f N", b.time, b.link, b.tension);
+    emit(hw::EventKind::breakage, -1, static_cast<std::uint32_t>(b.link), text);
+  }
+  std::size_t k = first_grasp;
+  for (Instrument& inst : instruments_) {
+    if (!environment_ && inst.held >= 0) inst.thread_force = sim_->control_forces()[k++];
+  }
+}
+
+void RealtimeLoop::hold_after_physics_fault() {
+  for (Instrument& inst : instruments_) {
+    inst.thread_force.setZero();
+    // The world did not take the step: an instrument's tip stays where the world has it (the
+    // hand moves on; the coupling stretches and takes the tip there once the world can follow).
+    if (environment_ && options_.couple_instruments && inst.coupled) inst.coupling.undo();
+  }
+}
+
+void RealtimeLoop::send_force(bool physics_fault) {
+  // The coupling force in the device frame (plus the cues under guidance), shaped by ForceOutput:
+  // ramped to zero on a device or physics fault, when the watchdog says so, or once over.
   const bool watchdog_zero = options_.paced && overrun_streak_ >= options_.overrun_limit;
   // Over already (a recording that failed this tick, its force ramped down): it stays at zero.
   const bool ended_zero = over_;
@@ -323,17 +409,15 @@ bool RealtimeLoop::tick() {
     desired.tip_force_D = inst.mount.R_world_D.transpose() * inst.hand_force_world;
     const bool zero = inst.fault || physics_fault || watchdog_zero || ended_zero;
     if (inst.device && inst.guidance.active()) add_guidance(inst, zero, desired);
-    inst.sent = inst.output->shape(desired, zero, dt);
+    inst.sent = inst.output->shape(desired, zero, options_.tick);
     sent_[i] = inst.sent;
     if (inst.device) inst.device->write(inst.sent);
   }
-  if (recorder_) record_tick();
-  if (snapshots_ && tick_ % static_cast<std::uint64_t>(options_.snapshot_every) == 0) publish_snapshot();
-  ++tick_;
-  ++stats_.ticks;
+}
 
-  // watchdog and pacing
-  const double elapsed = seconds_since(wall_start);
+void RealtimeLoop::watch_tick_time(double elapsed) {
+  // The watchdog: a tick over its budget is an overrun; overrun_limit of them in a row (paced)
+  // zero the force until a tick keeps its budget again.
   if (tick_seconds_.size() < tick_seconds_.capacity()) tick_seconds_.push_back(static_cast<float>(elapsed));
   if (elapsed > options_.tick_budget) {
     ++stats_.overruns;
@@ -344,11 +428,6 @@ bool RealtimeLoop::tick() {
   } else {
     overrun_streak_ = 0;
   }
-  if (any_device && all_ended && !over_) {
-    over_ = true;
-    stats_.stopped_because = "devices ended";
-  }
-  return !over_;
 }
 
 void RealtimeLoop::add_guidance(Instrument& inst, bool fault, hw::ForceCommand& desired) {

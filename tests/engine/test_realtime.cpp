@@ -15,7 +15,9 @@
 #include <filesystem>
 #include <atomic>
 #include <random>
+#include <stdexcept>
 #include <thread>
+#include <utility>
 #include <unistd.h>
 
 #include "lapknot/hw/cues.hpp"
@@ -78,7 +80,7 @@ std::uint64_t record_lift(const engine::Scene& scene, const std::string& path, c
 // A device that serves a scripted pose, with faults injected at chosen ticks.
 class FaultyDevice : public hw::InstrumentDevice {
  public:
-  enum class Fault { None, NaN, Stall, Disconnect };
+  enum class Fault { None, NaN, Stall, Disconnect, Throw };
   FaultyDevice(hw::ScriptedTrajectory trajectory, Fault fault, double from, double to)
       : trajectory_(std::move(trajectory)), fault_(fault), from_(from), to_(to) {}
   void open() override {}
@@ -86,6 +88,7 @@ class FaultyDevice : public hw::InstrumentDevice {
     const bool faulty = t >= from_ && t < to_;
     if (faulty && fault_ == Fault::Stall) return hw::ReadStatus::no_data;
     if (faulty && fault_ == Fault::Disconnect) return hw::ReadStatus::disconnected;
+    if (faulty && fault_ == Fault::Throw) throw std::runtime_error("the driver lost the device");
     sample = trajectory_.evaluate(t);
     if (faulty && fault_ == Fault::NaN) sample.insertion_depth_m = std::nan("");
     return t > trajectory_.end_time_s() ? hw::ReadStatus::end_of_stream : hw::ReadStatus::ok;
@@ -257,6 +260,56 @@ TEST(RealtimeLoop, AnEventThatCannotBeWrittenMidTickLeavesTheForceAtZeroToo) {
   EXPECT_NO_THROW(writer.close());
   EXPECT_EQ(hw::read_recording(path).ticks.size(), recovery);
   std::filesystem::remove(path);
+}
+
+// Issue 27: a tick never throws. An exception from one of its steps is one fault event "tick
+// failed: <why>", a counter and zero force on the hand, and the session ends cleanly.
+static_assert(noexcept(std::declval<engine::RealtimeLoop&>().tick()));
+
+namespace {
+void expect_one_failed_tick(const engine::RealtimeLoop& loop, const FaultyDevice& device, const std::string& why) {
+  EXPECT_EQ(loop.stats().tick_failures, 1u);
+  EXPECT_EQ(loop.stats().stopped_because, "tick failed");
+  EXPECT_EQ(device.last.tip_force_D, Vec3::Zero());
+  EXPECT_EQ(device.last.roll_torque_Nm, 0.0);
+  int reported = 0;
+  for (const engine::LoopEvent& e : loop.events()) {
+    if (e.code != engine::kTickFailedFault) continue;
+    ++reported;
+    EXPECT_EQ(e.kind, hw::EventKind::fault);
+    EXPECT_EQ(e.text, "tick failed: " + why + "; force to zero, the session ends here");
+  }
+  EXPECT_EQ(reported, 1);
+}
+}  // namespace
+
+TEST(RealtimeLoop, ADeviceThatThrowsMidLiftEndsTheSessionAtZeroForceAndIsCounted) {
+  const engine::Scene scene = hanging_scene();
+  FaultyDevice device(hw::parse_trajectory(kLift, "lift"), FaultyDevice::Fault::Throw, 0.3, 1.0);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  while (loop.tick_count() < 300) ASSERT_TRUE(loop.tick());
+  ASSERT_GT(device.last.tip_force_D.norm(), 1e-4);  // the hand feels the thread
+  EXPECT_FALSE(loop.tick());
+  EXPECT_EQ(loop.tick_count(), 300u);  // the failed tick is not counted as a tick
+  expect_one_failed_tick(loop, device, "the driver lost the device");
+  EXPECT_FALSE(loop.tick());  // over, and says so
+  EXPECT_EQ(loop.stats().tick_failures, 1u);
+}
+
+TEST(RealtimeLoop, APhysicsStepThatThrowsEndsTheSessionAtZeroForceAndIsCounted) {
+  // The sub-step observer runs inside the physics step: it throws on the 301st tick's.
+  const engine::Scene scene = hanging_scene();
+  FaultyDevice device(hw::parse_trajectory(kLift, "lift"), FaultyDevice::Fault::None, 0, 0);
+  engine::RealtimeLoop loop(scene, {mount_above_end()}, {&device});
+  loop.set_substep_observer([&loop](const physics::ThreadState&) {
+    if (loop.tick_count() == 300) throw std::logic_error("a step that went wrong");
+  });
+  while (loop.tick_count() < 300) ASSERT_TRUE(loop.tick());
+  ASSERT_GT(device.last.tip_force_D.norm(), 1e-4);
+  EXPECT_FALSE(loop.tick());
+  EXPECT_EQ(loop.tick_count(), 300u);
+  EXPECT_EQ(loop.stats().physics_faults, 0u);  // not a numerical fault: a failed tick
+  expect_one_failed_tick(loop, device, "a step that went wrong");
 }
 
 TEST(RealtimeLoop, ReplayOfARecordingReproducesThePhysicsBitForBit) {

@@ -21,8 +21,10 @@
 // state, the force ramps to zero, the event is recorded and the loop goes on; after fault_limit
 // faults in a row it stops cleanly. A recording that cannot be written (a full disk) is one
 // event "recording stopped: <why>", a counter and zero force, and the session stops cleanly with
-// what was written so far readable. A watchdog counts ticks that overrun their budget. Offline
-// (batch) runs go as fast as they can; paced runs sleep to the wall clock.
+// what was written so far readable. Any exception from a step of a tick (a device, the physics, a
+// writer) is handled the same way: the tick never throws; the failure is one event "tick failed:
+// <why>", a counter, zero force and a clean end. A watchdog counts ticks that overrun their budget.
+// Offline (batch) runs go as fast as they can; paced runs sleep to the wall clock.
 //
 // Determinism: a tick's inputs are the devices' samples at t = tick * dt (never the wall clock), so
 // replaying a recording through the same build reproduces the physics bit for bit.
@@ -120,14 +122,17 @@ struct LoopStats {
   std::uint64_t physics_faults = 0;
   std::uint64_t device_faults = 0;
   std::uint64_t recording_failures = 0;  // 0 or 1: the first failed write ends the session
+  std::uint64_t tick_failures = 0;       // 0 or 1: a tick that threw ends the session
   double wall_seconds = 0;
   TickTimes tick_times;
-  std::string stopped_because;  // "duration", "devices ended", "fault limit", "recording failed"
+  std::string stopped_because;  // "duration", "devices ended", "fault limit", "recording failed", "tick failed"
 };
 
 // The code of the fault event "recording stopped: <why>" (physics faults are 100 + status, the
 // watchdog 200).
 inline constexpr std::uint32_t kRecordingFailedFault = 300;
+// The code of the fault event "tick failed: <why>" (an exception from a step of a tick).
+inline constexpr std::uint32_t kTickFailedFault = 400;
 
 class RealtimeLoop {
  public:
@@ -144,8 +149,9 @@ class RealtimeLoop {
   // An empty function removes it.
   void set_substep_observer(physics::Simulator::SubstepObserver observer);
 
-  // One tick. Returns false when the session is over (every device ended, or the fault limit).
-  bool tick();
+  // One tick. Returns false when the session is over (every device ended, the fault limit, a
+  // failed recording or a failed tick). Never throws: a step that does is a failed tick.
+  bool tick() noexcept;
   // Ticks until max_duration of simulated time or the session ends.
   const LoopStats& run(double max_duration);
   // For callers that tick themselves: fills the wall time and the tick-time distribution.
@@ -203,6 +209,20 @@ class RealtimeLoop {
   void emit(hw::EventKind kind, int instrument, std::uint32_t code, std::string text);
   void record_tick();
   void recording_failed(const std::string& why);
+  void tick_failed(const char* why) noexcept;
+  // The steps of a tick, in order.
+  bool read_devices();
+  void read_device(Instrument& inst, int index, double t);
+  void move_instrument(Instrument& inst, int index);
+  void grasp_or_release(Instrument& inst, int index, const Eigen::Matrix3d& R_world_tool);
+  void couple_held_node(Instrument& inst, const Eigen::Matrix3d& R_world_tool, const Vec3& tip_velocity);
+  bool step_physics();
+  std::size_t gather_controls(double at, double fraction);
+  void physics_step_failed(const physics::StepReport& report);
+  void physics_step_taken(std::size_t first_grasp);
+  void hold_after_physics_fault();
+  void send_force(bool physics_fault);
+  void watch_tick_time(double elapsed);
   void publish_snapshot();
 
   const Scene& scene_;
@@ -231,7 +251,6 @@ class RealtimeLoop {
   int overrun_streak_ = 0;
   bool over_ = false;
   LoopStats stats_;
-  double paced_start_ = 0;
 };
 
 // Default mounts of the two instruments for scenes that do not place them: trocars 16 cm apart,
