@@ -17,9 +17,6 @@ namespace lapknot::engine {
 namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-void sleep_until_elapsed(Clock::time_point start, double seconds) {
-  std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)));
-}
 
 // An upper bound of the thread's stiffness at a node: its links' stretch stiffness.
 double node_stretch_stiffness(const physics::ThreadModel& model, int node) {
@@ -29,6 +26,12 @@ double node_stretch_stiffness(const physics::ThreadModel& model, int node) {
   return k;
 }
 }  // namespace
+
+void WallClockPacer::wait_until(double seconds) const {
+  std::this_thread::sleep_until(start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)));
+}
+
+double WallClockPacer::elapsed() const { return seconds_since(start_); }
 
 struct RealtimeLoop::Instrument {
   InstrumentMount mount;
@@ -538,14 +541,14 @@ void RealtimeLoop::tick_environment_instruments() {
 }
 
 const LoopStats& RealtimeLoop::run(double max_duration) {
-  const auto start = Clock::now();
+  const WallClockPacer pacer;
   const auto ticks = static_cast<std::uint64_t>(std::llround(max_duration / options_.tick));
   while (tick_ < ticks) {
     if (!tick()) break;
-    if (options_.paced) sleep_until_elapsed(start, static_cast<double>(tick_) * options_.tick);
+    if (options_.paced) pacer.wait_until(static_cast<double>(tick_) * options_.tick);
   }
   if (stats_.stopped_because.empty()) stats_.stopped_because = "duration";
-  finish(seconds_since(start));
+  finish(pacer.elapsed());
   return stats_;
 }
 
@@ -553,7 +556,7 @@ int RealtimeLoop::ramp_force_down(bool paced) {
   // The ramp reaches zero within fault_ramp_time_s (its step is fixed at its start); the bound
   // only guards against a configuration that would not.
   const int most = 2 + static_cast<int>(std::ceil(std::max(0.0, options_.force.fault_ramp_time_s) / options_.tick));
-  const auto start = Clock::now();
+  const WallClockPacer pacer;
   int ticks = 0;
   for (bool any_force = true; any_force && ticks < most; ++ticks) {
     any_force = false;
@@ -563,7 +566,7 @@ int RealtimeLoop::ramp_force_down(bool paced) {
       inst.device->write(out);
       any_force = any_force || !out.tip_force_D.isZero(0.0) || out.roll_torque_Nm != 0.0;
     }
-    if (paced) sleep_until_elapsed(start, (ticks + 1) * options_.tick);
+    if (paced) pacer.wait_until((ticks + 1) * options_.tick);
   }
   return ticks;
 }

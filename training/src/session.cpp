@@ -9,8 +9,6 @@
 #include <fstream>
 #include <memory>
 #include <sstream>
-#include <thread>
-#include <chrono>
 #include <ctime>
 
 #include "lapknot/assess/error_metrics.hpp"
@@ -577,7 +575,7 @@ SessionResult run_session(const SessionSpec& spec) {
       jaw_length[i] = env->instrument(i).geometry().jaw_length;
     }
   }
-  const auto start = std::chrono::steady_clock::now();
+  const engine::WallClockPacer pacer;
   // The snapshots for a viewer are the session's (not the loop's own publishing), so that they carry
   // the HUD's fields: the throws so far and what the caller adds (on_snapshot). Read-only.
   engine::Snapshot live;  // reused: its vectors keep their capacity
@@ -650,10 +648,7 @@ SessionResult run_session(const SessionSpec& spec) {
     if (spec.goal.active()) {
       goal.observe_tick(t, {loop.held_node(0) >= 0, loop.held_node(1) >= 0}, {loop.holds_needle(0), loop.holds_needle(1)});
     }
-    if (spec.paced) {
-      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(t)));
-    }
+    if (spec.paced) pacer.wait_until(t);
     if (!more || goal.met() || person.ended()) break;
   }
   // However the session ended, the hands are left with no force on them (the fault ramp, off the
@@ -687,7 +682,7 @@ SessionResult run_session(const SessionSpec& spec) {
   result.end_reason = spec.recorded_end_reason.empty() ? stopped : spec.recorded_end_reason;
   loop.add_event(hw::EventKind::custom, -1, kEndReasonEvent, result.end_reason);
   if (recorder) recorder->close();
-  loop.finish(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  loop.finish(pacer.elapsed());
   result.stats = loop.stats();
   result.stats.stopped_because = stopped;
   result.events = loop.events();

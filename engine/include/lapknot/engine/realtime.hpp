@@ -24,11 +24,12 @@
 // what was written so far readable. Any exception from a step of a tick (a device, the physics, a
 // writer) is handled the same way: the tick never throws; the failure is one event "tick failed:
 // <why>", a counter, zero force and a clean end. A watchdog counts ticks that overrun their budget.
-// Offline (batch) runs go as fast as they can; paced runs sleep to the wall clock.
+// Offline (batch) runs go as fast as they can; paced runs sleep to the wall clock (WallClockPacer).
 //
 // Determinism: a tick's inputs are the devices' samples at t = tick * dt (never the wall clock), so
 // replaying a recording through the same build reproduces the physics bit for bit.
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -133,6 +134,17 @@ struct LoopStats {
 inline constexpr std::uint32_t kRecordingFailedFault = 300;
 // The code of the fault event "tick failed: <why>" (an exception from a step of a tick).
 inline constexpr std::uint32_t kTickFailedFault = 400;
+
+// Pacing to the wall clock, one way for the loop's run(), its force ramp and a session
+// (training/session.cpp): from its start, wait_until(s) sleeps until s seconds have passed.
+class WallClockPacer {
+ public:
+  WallClockPacer() : start_(std::chrono::steady_clock::now()) {}
+  void wait_until(double seconds) const;
+  double elapsed() const;  // s since the start
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
 
 class RealtimeLoop {
  public:
