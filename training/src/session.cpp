@@ -474,258 +474,363 @@ void GoalWatch::observe_knot(double t, const std::string& type) {
   else if (knot_since_ < 0) knot_since_ = t;
 }
 
-SessionResult run_session(const SessionSpec& spec) {
-  SessionResult result;
-  const std::string scene_text = read_file(spec.scene_path);
-  result.scene = engine::load_scene(spec.scene_path);
-  result.scene_hash = content_hash(scene_text);
-  const engine::Scene& scene = result.scene;
+namespace {
 
+// The devices of a session, one per instrument: made from their specs and opened, or the
+// caller's (nullptr: none).
+struct SessionDevices {
   std::vector<std::unique_ptr<hw::InstrumentDevice>> owned;
-  std::vector<hw::InstrumentDevice*> devices;
-  const std::array<const char*, 2> names = {"left", "right"};
+  std::vector<hw::InstrumentDevice*> used;
+};
+
+constexpr std::array<const char*, 2> kInstrumentNames = {"left", "right"};
+
+SessionDevices open_devices(const SessionSpec& spec) {
+  SessionDevices devices;
   for (int i = 0; i < 2; ++i) {
     if (spec.devices[i].empty()) {
-      devices.push_back(spec.device_objects[i]);
+      devices.used.push_back(spec.device_objects[i]);
       continue;
     }
-    owned.push_back(hw::make_device(spec.devices[i], std::string("--") + names[i], names[i]));
-    owned.back()->open();
-    devices.push_back(owned.back().get());
+    devices.owned.push_back(hw::make_device(spec.devices[i], std::string("--") + kInstrumentNames[i], kInstrumentNames[i]));
+    devices.owned.back()->open();
+    devices.used.push_back(devices.owned.back().get());
   }
+  return devices;
+}
+
+// The virtual trainee's planned path, tied once for both hands: the last plan's spec and paths.
+struct PlannedPaths {
+  std::string spec;
+  std::array<std::shared_ptr<const hw::ReferencePath>, 2> paths;
+};
+
+// Instrument i's guidance reference: a plan (planned:PLAN), a trajectory or a recording.
+std::shared_ptr<const hw::ReferencePath> reference_path_for(const SessionSpec& spec, int i, PlannedPaths& planned) {
+  const std::string& reference = spec.guidance.reference[i];
+  const char* name = kInstrumentNames[i];
+  if (reference.size() > hw::kMaxEventText) {
+    throw InputError("guidance", std::string("reference.") + name, "longer than 255 bytes (the recording keeps the spec)");
+  }
+  if (reference.rfind(kPlannedReference, 0) == 0) {
+    if (reference != planned.spec) {
+      const ThrowPlan plan = parse_throw_plan(reference.substr(kPlannedReference.size()), std::string("guidance reference.") + name);
+      planned.paths = planned_reference(spec.scene_path, plan, spec.loop.tick);
+      planned.spec = reference;
+    }
+    return planned.paths[static_cast<std::size_t>(i)];
+  }
+  if (reference.rfind("scripted:", 0) != 0 && reference.rfind("replay:", 0) != 0) {
+    throw InputError("guidance", std::string("reference.") + name,
+                     "'" + reference + "': a reference is a trajectory, a recording or the virtual trainee's plan "
+                     "(scripted:PATH, replay:PATH#STREAM, planned:PLAN)");
+  }
+  const auto device = hw::make_device(reference, std::string("guidance reference (") + name + ")", name);
+  device->open();
+  // The whole reference, not cut at this session's length: a replay (which runs only the
+  // recorded ticks) then looks ahead along the same path as the live run did.
+  return std::make_shared<const hw::ReferencePath>(hw::reference_from_device(*device, spec.loop.tick, kMaxReferenceSeconds, reference));
+}
+
+// The spec's loop options, with its guidance (checked) and each hand's reference path.
+engine::LoopOptions session_loop_options(const SessionSpec& spec) {
   engine::LoopOptions loop_options = spec.loop;
-  if (spec.guidance.active()) {
-    hw::validate_guidance_gains(spec.guidance.gains, "guidance", "guidance.");
-    hw::validate_cue_gains(spec.guidance.cues, spec.loop.tick, "guidance", "guidance.cues.");
-    loop_options.guidance = spec.guidance.gains;
-    loop_options.cues = spec.guidance.cues;
-    loop_options.guidance_paths.resize(2);
-    std::string planned_spec;  // the planned path is tied once for both hands
-    std::array<std::shared_ptr<const hw::ReferencePath>, 2> planned;
-    for (int i = 0; i < 2; ++i) {
-      const std::string& reference = spec.guidance.reference[i];
-      if (reference.empty()) continue;
-      if (reference.size() > hw::kMaxEventText) {
-        throw InputError("guidance", std::string("reference.") + names[i], "longer than 255 bytes (the recording keeps the spec)");
-      }
-      if (reference.rfind(kPlannedReference, 0) == 0) {
-        if (reference != planned_spec) {
-          const ThrowPlan plan = parse_throw_plan(reference.substr(kPlannedReference.size()), std::string("guidance reference.") + names[i]);
-          planned = planned_reference(spec.scene_path, plan, spec.loop.tick);
-          planned_spec = reference;
-        }
-        loop_options.guidance_paths[i] = planned[static_cast<std::size_t>(i)];
-        continue;
-      }
-      if (reference.rfind("scripted:", 0) != 0 && reference.rfind("replay:", 0) != 0) {
-        throw InputError("guidance", std::string("reference.") + names[i],
-                         "'" + reference + "': a reference is a trajectory, a recording or the virtual trainee's plan "
-                         "(scripted:PATH, replay:PATH#STREAM, planned:PLAN)");
-      }
-      const auto device = hw::make_device(reference, std::string("guidance reference (") + names[i] + ")", names[i]);
-      device->open();
-      // The whole reference, not cut at this session's length: a replay (which runs only the
-      // recorded ticks) then looks ahead along the same path as the live run did.
-      loop_options.guidance_paths[i] = std::make_shared<const hw::ReferencePath>(
-          hw::reference_from_device(*device, spec.loop.tick, kMaxReferenceSeconds, reference));
-    }
+  if (!spec.guidance.active()) return loop_options;
+  hw::validate_guidance_gains(spec.guidance.gains, "guidance", "guidance.");
+  hw::validate_cue_gains(spec.guidance.cues, spec.loop.tick, "guidance", "guidance.cues.");
+  loop_options.guidance = spec.guidance.gains;
+  loop_options.cues = spec.guidance.cues;
+  loop_options.guidance_paths.resize(2);
+  PlannedPaths planned;
+  for (int i = 0; i < 2; ++i) {
+    if (!spec.guidance.reference[i].empty()) loop_options.guidance_paths[i] = reference_path_for(spec, i, planned);
   }
-  engine::RealtimeLoop loop(scene, engine::scene_mounts(scene), devices, loop_options);
-  if (spec.on_substep) loop.set_substep_observer(spec.on_substep);
+  return loop_options;
+}
 
-  std::unique_ptr<hw::RecordingWriter> recorder;
-  if (!spec.record_path.empty()) {
-    hw::RecordingHeader header;
-    header.scene_hash = fnv1a64(scene_text);
-    header.program_version = LAPKNOT_PROGRAM_VERSION;
-    header.tick_rate_hz = 1.0 / spec.loop.tick;
-    header.start_time_unix_s = static_cast<double>(std::time(nullptr));
-    for (int i = 0; i < 2; ++i) {
-      header.instruments.push_back({names[i], devices[i] ? std::string(devices[i]->kind()) : std::string("none"),
-                                    devices[i] ? devices[i]->limits() : hw::DeviceLimits{}});
-    }
-    hw::RecordingWriterConfig record_config;
-    record_config.signing_key = spec.recording_key;
-    recorder = std::make_unique<hw::RecordingWriter>(spec.record_path, header, record_config);
-    loop.attach_recorder(recorder.get());
+// The recording's writer (null without a record path): the scene's hash, the program, the tick
+// rate, the start, and each instrument's device kind and limits.
+std::unique_ptr<hw::RecordingWriter> start_recording(const SessionSpec& spec, const std::string& scene_text,
+                                                     const std::vector<hw::InstrumentDevice*>& devices) {
+  if (spec.record_path.empty()) return nullptr;
+  hw::RecordingHeader header;
+  header.scene_hash = fnv1a64(scene_text);
+  header.program_version = LAPKNOT_PROGRAM_VERSION;
+  header.tick_rate_hz = 1.0 / spec.loop.tick;
+  header.start_time_unix_s = static_cast<double>(std::time(nullptr));
+  for (int i = 0; i < 2; ++i) {
+    header.instruments.push_back({kInstrumentNames[i], devices[i] ? std::string(devices[i]->kind()) : std::string("none"),
+                                  devices[i] ? devices[i]->limits() : hw::DeviceLimits{}});
   }
+  hw::RecordingWriterConfig record_config;
+  record_config.signing_key = spec.recording_key;
+  return std::make_unique<hw::RecordingWriter>(spec.record_path, header, record_config);
+}
+
+// What a replay needs to run the session again as it ran: the scene, its hash, the instrument
+// model, and the guidance (its gains, the cues' and each hand's reference).
+void add_session_events(const SessionSpec& spec, const std::string& scene_hash, engine::RealtimeLoop& loop) {
   loop.add_event(hw::EventKind::custom, -1, kSceneEvent, spec.scene_path);
-  loop.add_event(hw::EventKind::custom, -1, kSceneHashEvent, result.scene_hash);
+  loop.add_event(hw::EventKind::custom, -1, kSceneHashEvent, scene_hash);
   loop.add_event(hw::EventKind::custom, -1, kInstrumentModelEvent, spec.loop.couple_instruments ? "coupled" : "rigid");
-  if (spec.guidance.active()) {
-    loop.add_event(hw::EventKind::custom, -1, kGuidanceEvent, guidance_text(spec.guidance.gains));
-    loop.add_event(hw::EventKind::custom, -1, kCueGainsEvent, cue_text(spec.guidance.cues));
-    for (int i = 0; i < 2; ++i) {
-      if (!spec.guidance.reference[i].empty()) loop.add_event(hw::EventKind::custom, i, kGuidanceReferenceEvent, spec.guidance.reference[i]);
-    }
+  if (!spec.guidance.active()) return;
+  loop.add_event(hw::EventKind::custom, -1, kGuidanceEvent, guidance_text(spec.guidance.gains));
+  loop.add_event(hw::EventKind::custom, -1, kCueGainsEvent, cue_text(spec.guidance.cues));
+  for (int i = 0; i < 2; ++i) {
+    if (!spec.guidance.reference[i].empty()) loop.add_event(hw::EventKind::custom, i, kGuidanceReferenceEvent, spec.guidance.reference[i]);
   }
+}
 
-  assess::ThrowTracker tracker;
-  TrackedKnot tracked;
-  tracked.out = &result.knot;
-  tracked.pad_reach = scene.model.diameter;
-  const auto frame_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.frame_interval / spec.loop.tick)));
-  const auto max_ticks = static_cast<std::uint64_t>(std::llround(spec.max_duration / spec.loop.tick));
-  assess::AttemptTrace& trace = result.trace;
-  trace.thread_breaking_load = scene.model.breaking_load;
-  ErrorProbe errors;
-  std::array<double, 2> jaw_length = {spec.loop.grasp.jaw_length, spec.loop.grasp.jaw_length};
-  if (const physics::Environment* env = loop.environment()) {
-    for (int i = 0; i < std::min(2, env->instrument_count()); ++i) {
-      jaw_length[i] = env->instrument(i).geometry().jaw_length;
-    }
-  }
-  const engine::WallClockPacer pacer;
+// A session while it runs and as it ends: what watches the loop (the knot trackers, the error
+// probe, the goal, the person's ending; each only reads the loop, so the physics runs as without
+// them) and what they fill in the result (the trace, the frames, the knot, the events).
+class SessionRun {
+ public:
+  SessionRun(const SessionSpec& spec, SessionResult& result, engine::RealtimeLoop& loop);
+  // Ticks until the duration, the loop's own end, the goal, the trainee or the caller's stop.
+  void run();
+  // However the session ended: the force to zero, the ending recorded, the result filled.
+  void end(hw::RecordingWriter* recorder);
+
+ private:
+  void observe_tick();
+  void sample_instruments(double t);
+  void sample_tissue(double t);
+  void keep_frame(double t);
+  void hud_snapshot(engine::Snapshot& s);
+  void record_how_it_ended();
+  void record_final_state();
+  std::string record_why_it_ended();
+  void fill_loop_results(const std::string& stopped);
+  void trace_tissue();
+  void read_knot();
+  void trace_events();
+
+  const SessionSpec& spec_;
+  SessionResult& result_;
+  assess::AttemptTrace& trace_;
+  engine::RealtimeLoop& loop_;
+  assess::ThrowTracker tracker_;
+  TrackedKnot tracked_;
+  ErrorProbe errors_;
+  std::array<double, 2> jaw_length_;
+  std::uint64_t frame_every_, max_ticks_, snapshot_every_;
   // The snapshots for a viewer are the session's (not the loop's own publishing), so that they carry
   // the HUD's fields: the throws so far and what the caller adds (on_snapshot). Read-only.
-  engine::Snapshot live;  // reused: its vectors keep their capacity
-  const auto hud_snapshot = [&](engine::Snapshot& s) {
-    loop.fill_snapshot(s);
-    s.exercise = spec.exercise;
-    s.knot_summary = tracker.summary();
-    // The HUD's current throw, from the crossing tracker (issue 23.5).
-    if (const std::string now = tracked.sequence.current_text(); !now.empty()) s.knot_summary += "; now " + now;
-    if (spec.on_snapshot) spec.on_snapshot(s, loop, tracker.throws().size());
-  };
-  const auto snapshot_every = static_cast<std::uint64_t>(std::max(1, spec.loop.snapshot_every));
-  PersonEnding person;  // checked at each tick boundary, never within a tick
-  GoalWatch goal(spec.goal);
-  while (loop.tick_count() < max_ticks && !(spec.stop && spec.stop->load())) {
-    if (person.poll(spec)) break;
-    const bool more = loop.tick();
-    tracked.step(loop);
-    if (tracked.laid_square()) loop.cue_square_throw();
-    if (spec.on_tick) spec.on_tick(loop);
-    if (spec.end_on_button) person.read_buttons(loop);
-    if (spec.snapshots && (loop.tick_count() - 1) % snapshot_every == 0) {
-      hud_snapshot(live);
-      spec.snapshots->publish(live);
+  engine::Snapshot live_;  // reused: its vectors keep their capacity
+  PersonEnding person_;  // checked at each tick boundary, never within a tick
+  GoalWatch goal_;
+  engine::WallClockPacer pacer_;  // started last: the session's wall clock
+};
+
+SessionRun::SessionRun(const SessionSpec& spec, SessionResult& result, engine::RealtimeLoop& loop)
+    : spec_(spec),
+      result_(result),
+      trace_(result.trace),
+      loop_(loop),
+      jaw_length_{spec.loop.grasp.jaw_length, spec.loop.grasp.jaw_length},
+      frame_every_(std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec.frame_interval / spec.loop.tick)))),
+      max_ticks_(static_cast<std::uint64_t>(std::llround(spec.max_duration / spec.loop.tick))),
+      snapshot_every_(static_cast<std::uint64_t>(std::max(1, spec.loop.snapshot_every))),
+      goal_(spec.goal) {
+  tracked_.out = &result.knot;
+  tracked_.pad_reach = result.scene.model.diameter;
+  trace_.thread_breaking_load = result.scene.model.breaking_load;
+  if (const physics::Environment* env = loop.environment()) {
+    for (int i = 0; i < std::min(2, env->instrument_count()); ++i) {
+      jaw_length_[i] = env->instrument(i).geometry().jaw_length;
     }
-    const double t = loop.time();
-    errors.step(loop, trace);
-    for (int i = 0; i < 2; ++i) {
-      if (!loop.has_device(i)) continue;
-      const hw::DeviceSample& s = loop.sample(i);
-      assess::InstrumentSample sample;
-      sample.time = t;
-      sample.tip_position = arr(loop.tip_world(i));
-      const Vec3 direction_world = loop.mount(i).R_world_D * s.direction_D;
-      sample.trocar_direction = arr(direction_world);
-      sample.insertion_depth = s.insertion_depth_m;
-      sample.roll = s.roll_rad;
-      sample.jaw_opening = s.jaw_opening;
-      sample.thread_force = arr(-loop.thread_force(i));  // force on the thread at the grasp
-      sample.grasping = loop.held_node(i) >= 0 || loop.holds_needle(i);  // the thread, or the needle on it
-      sample.object_distance = errors.object_distance(loop, i, direction_world, jaw_length[i]);
-      trace.instruments[i].push_back(sample);
-    }
-    if (const physics::Environment* env = loop.environment(); env && env->definition().pad) {
-      const Vec3 pull = env->pad().pull;
-      trace.tissue.time.push_back(t);
-      trace.tissue.force.push_back(arr(pull));
-    }
-    if (loop.tick_count() % frame_every == 0) {
-      engine::Frame f;
-      f.t = t;
-      f.points = loop.state().position;
-      for (const auto& c : loop.simulator().contacts()) f.contacts.push_back({c.link_a, c.link_b});
-      // Throws are tracked on the whole suture; after a tear the attempt has failed, and the
-      // pieces' ends are no longer one curve (the final knot is read piece by piece).
-      if (loop.state().parted.empty()) {
-        tracker.add_frame(t, f.points, contact_pairs(loop.simulator()));
-        tracked.check(t, tracker.last_frame());
-        goal.observe_knot(t, tracker.last_frame().type);
-      } else {
-        goal.observe_knot(t, "");
-      }
-      result.frames.push_back(std::move(f));
-      if (spec.keep_snapshots) {
-        engine::Snapshot s;
-        hud_snapshot(s);
-        result.snapshots.push_back(std::move(s));
-      }
-    }
-    if (spec.goal.active()) {
-      goal.observe_tick(t, {loop.held_node(0) >= 0, loop.held_node(1) >= 0}, {loop.holds_needle(0), loop.holds_needle(1)});
-    }
-    if (spec.paced) pacer.wait_until(t);
-    if (!more || goal.met() || person.ended()) break;
   }
+}
+
+void SessionRun::run() {
+  while (loop_.tick_count() < max_ticks_ && !(spec_.stop && spec_.stop->load())) {
+    if (person_.poll(spec_)) break;
+    const bool more = loop_.tick();
+    observe_tick();
+    if (spec_.paced) pacer_.wait_until(loop_.time());
+    if (!more || goal_.met() || person_.ended()) break;
+  }
+}
+
+void SessionRun::observe_tick() {
+  tracked_.step(loop_);
+  if (tracked_.laid_square()) loop_.cue_square_throw();
+  if (spec_.on_tick) spec_.on_tick(loop_);
+  if (spec_.end_on_button) person_.read_buttons(loop_);
+  if (spec_.snapshots && (loop_.tick_count() - 1) % snapshot_every_ == 0) {
+    hud_snapshot(live_);
+    spec_.snapshots->publish(live_);
+  }
+  const double t = loop_.time();
+  errors_.step(loop_, trace_);
+  sample_instruments(t);
+  sample_tissue(t);
+  if (loop_.tick_count() % frame_every_ == 0) keep_frame(t);
+  if (spec_.goal.active()) {
+    goal_.observe_tick(t, {loop_.held_node(0) >= 0, loop_.held_node(1) >= 0}, {loop_.holds_needle(0), loop_.holds_needle(1)});
+  }
+}
+
+void SessionRun::sample_instruments(double t) {
+  for (int i = 0; i < 2; ++i) {
+    if (!loop_.has_device(i)) continue;
+    const hw::DeviceSample& s = loop_.sample(i);
+    assess::InstrumentSample sample;
+    sample.time = t;
+    sample.tip_position = arr(loop_.tip_world(i));
+    const Vec3 direction_world = loop_.mount(i).R_world_D * s.direction_D;
+    sample.trocar_direction = arr(direction_world);
+    sample.insertion_depth = s.insertion_depth_m;
+    sample.roll = s.roll_rad;
+    sample.jaw_opening = s.jaw_opening;
+    sample.thread_force = arr(-loop_.thread_force(i));  // force on the thread at the grasp
+    sample.grasping = loop_.held_node(i) >= 0 || loop_.holds_needle(i);  // the thread, or the needle on it
+    sample.object_distance = errors_.object_distance(loop_, i, direction_world, jaw_length_[i]);
+    trace_.instruments[i].push_back(sample);
+  }
+}
+
+void SessionRun::sample_tissue(double t) {
+  if (const physics::Environment* env = loop_.environment(); env && env->definition().pad) {
+    const Vec3 pull = env->pad().pull;
+    trace_.tissue.time.push_back(t);
+    trace_.tissue.force.push_back(arr(pull));
+  }
+}
+
+void SessionRun::keep_frame(double t) {
+  engine::Frame f;
+  f.t = t;
+  f.points = loop_.state().position;
+  for (const auto& c : loop_.simulator().contacts()) f.contacts.push_back({c.link_a, c.link_b});
+  // Throws are tracked on the whole suture; after a tear the attempt has failed, and the
+  // pieces' ends are no longer one curve (the final knot is read piece by piece).
+  if (loop_.state().parted.empty()) {
+    tracker_.add_frame(t, f.points, contact_pairs(loop_.simulator()));
+    tracked_.check(t, tracker_.last_frame());
+    goal_.observe_knot(t, tracker_.last_frame().type);
+  } else {
+    goal_.observe_knot(t, "");
+  }
+  result_.frames.push_back(std::move(f));
+  if (spec_.keep_snapshots) {
+    engine::Snapshot s;
+    hud_snapshot(s);
+    result_.snapshots.push_back(std::move(s));
+  }
+}
+
+void SessionRun::hud_snapshot(engine::Snapshot& s) {
+  loop_.fill_snapshot(s);
+  s.exercise = spec_.exercise;
+  s.knot_summary = tracker_.summary();
+  // The HUD's current throw, from the crossing tracker (issue 23.5).
+  if (const std::string now = tracked_.sequence.current_text(); !now.empty()) s.knot_summary += "; now " + now;
+  if (spec_.on_snapshot) spec_.on_snapshot(s, loop_, tracker_.throws().size());
+}
+
+void SessionRun::end(hw::RecordingWriter* recorder) {
   // However the session ended, the hands are left with no force on them (the fault ramp, off the
   // recording: a replay is unchanged by it).
-  loop.ramp_force_down(spec.paced);
-  if (person.ended()) {
-    char text[128];
-    std::snprintf(text, sizeof text, "ended by the trainee (%s) at %.3f s", person.how().c_str(), loop.time());
-    result.ended_early = text;
-    loop.add_event(hw::EventKind::custom, -1, kEndedEarlyEvent, text);
-  } else {
-    result.ended_early = spec.recorded_end;
-  }
-  if (goal.met()) {
-    char at[48];
-    std::snprintf(at, sizeof at, " (met at %.3f s)", loop.time());
-    result.goal_text = spec.goal.describe() + at;
-  }
-  result.final_state = loop.state();
-  result.state_hash = loop.state_hash();
-  {
-    char hex[32];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(result.state_hash));
-    loop.add_event(hw::EventKind::custom, -1, kStateHashEvent, hex);
-  }
-  // Why it ended, recorded so that a replay (which ends at the recorded tick count) can say.
-  std::string stopped = loop.stats().stopped_because;  // the loop's own: "devices ended", "fault limit", ...
-  if (person.ended()) stopped = person.reason();
-  if (goal.met()) stopped = "goal met";
-  if (stopped.empty()) stopped = loop.tick_count() >= max_ticks ? "duration" : "ended";
-  result.end_reason = spec.recorded_end_reason.empty() ? stopped : spec.recorded_end_reason;
-  loop.add_event(hw::EventKind::custom, -1, kEndReasonEvent, result.end_reason);
+  loop_.ramp_force_down(spec_.paced);
+  record_how_it_ended();
+  record_final_state();
+  const std::string stopped = record_why_it_ended();
   if (recorder) recorder->close();
-  loop.finish(pacer.elapsed());
-  result.stats = loop.stats();
-  result.stats.stopped_because = stopped;
-  result.events = loop.events();
-  result.tick = spec.loop.tick;
-  result.guided = spec.guidance.active();
-  result.guidance_level = result.guided ? spec.guidance.gains.level : 0.0;
-  for (int i = 0; i < 2; ++i) result.guidance[i] = loop.guidance(i).stats();
+  loop_.finish(pacer_.elapsed());
+  fill_loop_results(stopped);
+  trace_tissue();
+  read_knot();
+  trace_events();
+}
 
+void SessionRun::record_how_it_ended() {
+  if (person_.ended()) {
+    char text[128];
+    std::snprintf(text, sizeof text, "ended by the trainee (%s) at %.3f s", person_.how().c_str(), loop_.time());
+    result_.ended_early = text;
+    loop_.add_event(hw::EventKind::custom, -1, kEndedEarlyEvent, text);
+  } else {
+    result_.ended_early = spec_.recorded_end;
+  }
+  if (goal_.met()) {
+    char at[48];
+    std::snprintf(at, sizeof at, " (met at %.3f s)", loop_.time());
+    result_.goal_text = spec_.goal.describe() + at;
+  }
+}
+
+void SessionRun::record_final_state() {
+  result_.final_state = loop_.state();
+  result_.state_hash = loop_.state_hash();
+  char hex[32];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(result_.state_hash));
+  loop_.add_event(hw::EventKind::custom, -1, kStateHashEvent, hex);
+}
+
+std::string SessionRun::record_why_it_ended() {
+  // Why it ended, recorded so that a replay (which ends at the recorded tick count) can say.
+  std::string stopped = loop_.stats().stopped_because;  // the loop's own: "devices ended", "fault limit", ...
+  if (person_.ended()) stopped = person_.reason();
+  if (goal_.met()) stopped = "goal met";
+  if (stopped.empty()) stopped = loop_.tick_count() >= max_ticks_ ? "duration" : "ended";
+  result_.end_reason = spec_.recorded_end_reason.empty() ? stopped : spec_.recorded_end_reason;
+  loop_.add_event(hw::EventKind::custom, -1, kEndReasonEvent, result_.end_reason);
+  return stopped;
+}
+
+void SessionRun::fill_loop_results(const std::string& stopped) {
+  result_.stats = loop_.stats();
+  result_.stats.stopped_because = stopped;
+  result_.events = loop_.events();
+  result_.tick = spec_.loop.tick;
+  result_.guided = spec_.guidance.active();
+  result_.guidance_level = result_.guided ? spec_.guidance.gains.level : 0.0;
+  for (int i = 0; i < 2; ++i) result_.guidance[i] = loop_.guidance(i).stats();
+}
+
+void SessionRun::trace_tissue() {
   // Where the needle went through the tissue, and where it should have.
-  if (const physics::Environment* env = loop.environment()) {
-    // Only the attempt's own punctures: the scene's pre-made stitch (time 0) is not the trainee's.
-    for (const auto& p : env->punctures()) {
-      if (p.time > 0) trace.puncture_positions.push_back(arr(p.position));
-    }
-    if (env->definition().pad) {
-      for (const auto& m : env->definition().pad->marks) trace.target_marks.push_back(arr(m));
-    }
-    errors.finish(trace);
-    // The gap the stitch leaves in the slit as the attempt ends.
-    if (env->pad().slit_gap >= 0) trace.slit_gap = env->pad().slit_gap;
+  const physics::Environment* env = loop_.environment();
+  if (!env) return;
+  // Only the attempt's own punctures: the scene's pre-made stitch (time 0) is not the trainee's.
+  for (const auto& p : env->punctures()) {
+    if (p.time > 0) trace_.puncture_positions.push_back(arr(p.position));
   }
-  // The knot as tied.
-  KnotOutcome& knot = result.knot;
-  knot.final = classify_pieces(result.final_state, contact_pairs(loop.simulator()));
-  tracked.finish(tracker.throws());
-  knot.summary = tracker.summary();
-  if (knot.final.type != "unknot" && knot.final.type != "too-complex") {
-    knot.complete_time = knot.throws.empty() ? loop.time() : knot.throws.back().time;
+  if (env->definition().pad) {
+    for (const auto& m : env->definition().pad->marks) trace_.target_marks.push_back(arr(m));
   }
-  trace.knot_type = knot.final.type == "unknot" ? "" : knot.final.type;
-  for (const auto& th : knot.throws) trace.throws.push_back({th.wraps, th.sense == "right" ? +1 : -1});
+  errors_.finish(trace_);
+  // The gap the stitch leaves in the slit as the attempt ends.
+  if (env->pad().slit_gap >= 0) trace_.slit_gap = env->pad().slit_gap;
+}
 
+void SessionRun::read_knot() {
+  // The knot as tied.
+  KnotOutcome& knot = result_.knot;
+  knot.final = classify_pieces(result_.final_state, contact_pairs(loop_.simulator()));
+  tracked_.finish(tracker_.throws());
+  knot.summary = tracker_.summary();
+  if (knot.final.type != "unknot" && knot.final.type != "too-complex") {
+    knot.complete_time = knot.throws.empty() ? loop_.time() : knot.throws.back().time;
+  }
+  trace_.knot_type = knot.final.type == "unknot" ? "" : knot.final.type;
+  for (const auto& th : knot.throws) trace_.throws.push_back({th.wraps, th.sense == "right" ? +1 : -1});
+}
+
+void SessionRun::trace_events() {
   // Events for the assessment, in time order.
-  for (const engine::LoopEvent& e : result.events) {
+  for (const engine::LoopEvent& e : result_.events) {
     if (e.kind == hw::EventKind::custom) continue;
     assess::Event a;
     a.time = e.t;
     a.kind = to_assess(e.kind);
     a.instrument = e.instrument;
-    if (e.instrument >= 0 && e.instrument < 2 && !trace.instruments[e.instrument].time.empty()) {
+    if (e.instrument >= 0 && e.instrument < 2 && !trace_.instruments[e.instrument].time.empty()) {
       // nearest sample's tip position
-      const auto& track = trace.instruments[e.instrument];
-      std::size_t k = std::min(track.size() - 1, static_cast<std::size_t>(std::max(0.0, e.t / spec.loop.tick)));
+      const auto& track = trace_.instruments[e.instrument];
+      std::size_t k = std::min(track.size() - 1, static_cast<std::size_t>(std::max(0.0, e.t / spec_.loop.tick)));
       a.position = track.tip_position[k];
     }
     a.detail = e.text;
@@ -733,16 +838,36 @@ SessionResult run_session(const SessionSpec& spec) {
       a.object = e.needle ? assess::GraspedObject::needle : assess::GraspedObject::thread;
     }
     a.premade = e.premade;
-    trace.events.push_back(a);
+    trace_.events.push_back(a);
   }
-  if (knot.complete_time >= 0) {
+  if (result_.knot.complete_time >= 0) {
     assess::Event done;
-    done.time = knot.complete_time;
+    done.time = result_.knot.complete_time;
     done.kind = assess::EventKind::knot_complete;
-    done.detail = knot.final.type;
-    trace.events.push_back(done);
+    done.detail = result_.knot.final.type;
+    trace_.events.push_back(done);
   }
-  std::stable_sort(trace.events.begin(), trace.events.end(), [](const assess::Event& a, const assess::Event& b) { return a.time < b.time; });
+  std::stable_sort(trace_.events.begin(), trace_.events.end(), [](const assess::Event& a, const assess::Event& b) { return a.time < b.time; });
+}
+
+}  // namespace
+
+SessionResult run_session(const SessionSpec& spec) {
+  SessionResult result;
+  const std::string scene_text = read_file(spec.scene_path);
+  result.scene = engine::load_scene(spec.scene_path);
+  result.scene_hash = content_hash(scene_text);
+  const engine::Scene& scene = result.scene;
+  const SessionDevices devices = open_devices(spec);
+  const engine::LoopOptions loop_options = session_loop_options(spec);
+  engine::RealtimeLoop loop(scene, engine::scene_mounts(scene), devices.used, loop_options);
+  if (spec.on_substep) loop.set_substep_observer(spec.on_substep);
+  const std::unique_ptr<hw::RecordingWriter> recorder = start_recording(spec, scene_text, devices.used);
+  if (recorder) loop.attach_recorder(recorder.get());
+  add_session_events(spec, result.scene_hash, loop);
+  SessionRun session(spec, result, loop);
+  session.run();
+  session.end(recorder.get());
   return result;
 }
 
