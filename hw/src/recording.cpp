@@ -282,9 +282,16 @@ Recording read_recording(const std::string& path) {
   return parse_recording(file, path);
 }
 
-Recording parse_recording(std::span<const unsigned char> file, const std::string& path) {
-  const std::size_t size = file.size();
+namespace {
 
+// Where the header's payload lies in the file (its CRC follows it).
+struct HeaderBytes {
+  std::size_t start = 0, end = 0;
+};
+
+// The magic, the format version, the flags, and the header's length and CRC.
+HeaderBytes check_preamble(std::span<const unsigned char> file, const std::string& path, std::uint16_t& version) {
+  const std::size_t size = file.size();
   if (size < sizeof kRecordingMagic || std::memcmp(file.data(), kRecordingMagic, sizeof kRecordingMagic) != 0) {
     const bool prefix = size < sizeof kRecordingMagic && std::memcmp(file.data(), kRecordingMagic, size) == 0;
     if (!prefix) damaged(path, 0, "not a lapknot recording (the file does not start with \"LAPKREC\")");
@@ -292,7 +299,7 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
   }
   Decoder d{file.data(), sizeof kRecordingMagic};
   if (size < kPreambleBytes + 4) damaged(path, size, "the file ends inside the preamble: nothing was recorded");
-  const std::uint16_t version = d.u16();
+  version = d.u16();
   if (version < kOldestRecordingVersion || version > kRecordingVersion) {
     damaged(path, 8, "recording format version " + std::to_string(version) + " is not supported; this build reads versions " +
                          std::to_string(kOldestRecordingVersion) + " to " + std::to_string(kRecordingVersion));
@@ -311,13 +318,15 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
     // Reported at the length field: a damaged length is as likely as a damaged payload.
     damaged(path, 12, "header CRC mismatch (stored " + hex(stored) + ", computed " + hex(header_crc) + ")");
   }
+  return {header_start, header_start + header_bytes};
+}
 
-  Recording recording;
-  recording.format_version = version;
-  RecordingHeader& header = recording.header;
+// The header's fields: the scene hash, the tick rate, the start, the program, the instruments.
+void read_header(std::span<const unsigned char> file, const std::string& path, HeaderBytes bytes, RecordingHeader& header) {
+  Decoder d{file.data(), bytes.start};
   // The CRC matched, so lengths inside the header are what the writer wrote; still bound-check
   // them, a CRC collision must not become an out-of-bounds read.
-  const std::size_t header_end = header_start + header_bytes;
+  const std::size_t header_end = bytes.end;
   auto need = [&](std::size_t n) {
     if (d.pos + n > header_end) damaged(path, d.pos, "header fields run past the header length");
   };
@@ -351,34 +360,104 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
     }
     header.instruments.push_back(instrument);
   }
-  recording.samples.resize(instrument_count);
-  recording.forces.resize(instrument_count);
+}
 
-  std::size_t offset = header_end + 4;
+// Whether a record frame's length fits its type (a type that is not one, or a signature record
+// before the end record, is damage).
+bool record_length_fits(std::uint8_t type, std::uint32_t length, std::size_t tick_payload, bool signature_here,
+                        const std::string& path, std::size_t offset) {
+  switch (type) {
+    case kTickRecord: return length == tick_payload;
+    case kEventRecord: return length >= kEventFixedBytes && length <= kEventFixedBytes + kMaxEventText;
+    case kEndRecord: return length == 8;
+    case kSignatureRecord:
+      if (!signature_here) damaged(path, offset, "a signature record before the end record");
+      return length == kSignaturePayloadBytes;
+    default: damaged(path, offset, "unknown record type " + std::to_string(type));
+  }
+}
+
+void read_tick_record(Decoder& r, std::size_t offset, const std::string& path, Recording& recording) {
+  const std::uint64_t tick = r.u64();
+  if (!recording.ticks.empty() && tick <= recording.ticks.back()) {
+    damaged(path, offset, "tick " + std::to_string(tick) + " does not follow tick " + std::to_string(recording.ticks.back()));
+  }
+  recording.ticks.push_back(tick);
+  for (std::size_t i = 0; i < recording.samples.size(); ++i) {
+    RecordedSample recorded;
+    DeviceSample& s = recorded.sample;
+    s.timestamp_s = r.f64();
+    for (int k = 0; k < 3; ++k) s.direction_D[k] = r.f64();
+    s.insertion_depth_m = r.f64();
+    s.roll_rad = r.f64();
+    s.jaw_opening = r.f64();
+    s.buttons = r.u32();
+    const std::uint8_t status = r.u8();
+    if (status > static_cast<std::uint8_t>(ReadStatus::fault)) damaged(path, r.pos - 1, "unknown read status " + std::to_string(status));
+    recorded.status = static_cast<ReadStatus>(status);
+    ForceCommand force;
+    for (int k = 0; k < 3; ++k) force.tip_force_D[k] = r.f64();
+    force.roll_torque_Nm = r.f64();
+    recording.samples[i].push_back(recorded);
+    recording.forces[i].push_back(force);
+  }
+}
+
+void read_event_record(Decoder& r, std::uint32_t length, const std::string& path, Recording& recording) {
+  const std::size_t instrument_count = recording.header.instruments.size();
+  RecordedEvent event;
+  event.tick = r.u64();
+  const std::uint8_t kind = r.u8();
+  if (kind < 1 || kind > static_cast<std::uint8_t>(EventKind::custom)) damaged(path, r.pos - 1, "unknown event kind " + std::to_string(kind));
+  event.kind = static_cast<EventKind>(kind);
+  event.instrument = r.u8();
+  if (event.instrument != kNoInstrument && event.instrument >= instrument_count) {
+    damaged(path, r.pos - 1, "event names instrument " + std::to_string(event.instrument) + " of " + std::to_string(instrument_count));
+  }
+  event.code = r.u32();
+  const std::uint8_t text_length = r.u8();
+  if (kEventFixedBytes + text_length != length) damaged(path, r.pos - 1, "event text length does not match the record length");
+  event.text = r.text(text_length);
+  recording.events.push_back(std::move(event));
+}
+
+void read_signature_record(Decoder& r, std::size_t offset, const std::string& path, Recording& recording) {
+  if (const std::uint8_t algorithm = r.u8(); algorithm != kHmacSha256) {
+    std::string what = "unknown signature algorithm ";
+    what += std::to_string(algorithm);
+    damaged(path, r.pos - 1, what);
+  }
+  recording.is_signed = true;
+  recording.signing_key_id = r.u64();
+  recording.signed_bytes = offset;
+}
+
+void read_end_record(Decoder& r, std::size_t offset, const std::string& path, const Recording& recording) {
+  const std::uint64_t count = r.u64();
+  if (count != recording.ticks.size()) {
+    damaged(path, offset, "end record counts " + std::to_string(count) + " ticks, the file holds " + std::to_string(recording.ticks.size()));
+  }
+}
+
+// The records from `offset` on: ticks and events, then the end record (and, from version 2, its
+// signature). A file cut inside a record (a power cut) is a truncated recording, not damage.
+void read_records(std::span<const unsigned char> file, const std::string& path, std::size_t offset, Recording& recording) {
+  const std::size_t size = file.size();
   recording.valid_bytes = offset;
-  const std::size_t tick_payload = 8 + instrument_count * kSampleBytes;
+  const std::size_t tick_payload = 8 + recording.header.instruments.size() * kSampleBytes;
   bool ended = false;
   while (offset < size) {
     if (recording.is_signed) damaged(path, offset, "data after the signature record");
     // Version 2: the end record may be followed by one signature record, and nothing else.
-    const bool signature_here = ended && version >= 2 && file[offset] == kSignatureRecord;
+    const bool signature_here = ended && recording.format_version >= 2 && file[offset] == kSignatureRecord;
     if (ended && !signature_here) damaged(path, offset, "data after the end record");
     if (size - offset < 5) break;  // cut inside a record frame
     Decoder r{file.data(), offset};
     const std::uint8_t type = r.u8();
     const std::uint32_t length = r.u32();
-    bool length_ok = false;
-    switch (type) {
-      case kTickRecord: length_ok = length == tick_payload; break;
-      case kEventRecord: length_ok = length >= kEventFixedBytes && length <= kEventFixedBytes + kMaxEventText; break;
-      case kEndRecord: length_ok = length == 8; break;
-      case kSignatureRecord:
-        if (!signature_here) damaged(path, offset, "a signature record before the end record");
-        length_ok = length == kSignaturePayloadBytes;
-        break;
-      default: damaged(path, offset, "unknown record type " + std::to_string(type));
+    if (!record_length_fits(type, length, tick_payload, signature_here, path, offset)) {
+      damaged(path, offset + 1, "record length " + std::to_string(length) + " does not fit record type " + std::to_string(type));
     }
-    if (!length_ok) damaged(path, offset + 1, "record length " + std::to_string(length) + " does not fit record type " + std::to_string(type));
     if (size - offset < kRecordFrameBytes + length) break;  // cut inside the record: a power cut
     const std::uint32_t computed = crc32(file.data() + offset, 5 + length);
     Decoder crc_at{file.data(), offset + 5 + length};
@@ -386,64 +465,30 @@ Recording parse_recording(std::span<const unsigned char> file, const std::string
       damaged(path, offset, "record CRC mismatch (stored " + hex(stored) + ", computed " + hex(computed) + "); the file is damaged here");
     }
     if (type == kTickRecord) {
-      const std::uint64_t tick = r.u64();
-      if (!recording.ticks.empty() && tick <= recording.ticks.back()) {
-        damaged(path, offset, "tick " + std::to_string(tick) + " does not follow tick " + std::to_string(recording.ticks.back()));
-      }
-      recording.ticks.push_back(tick);
-      for (std::size_t i = 0; i < instrument_count; ++i) {
-        RecordedSample recorded;
-        DeviceSample& s = recorded.sample;
-        s.timestamp_s = r.f64();
-        for (int k = 0; k < 3; ++k) s.direction_D[k] = r.f64();
-        s.insertion_depth_m = r.f64();
-        s.roll_rad = r.f64();
-        s.jaw_opening = r.f64();
-        s.buttons = r.u32();
-        const std::uint8_t status = r.u8();
-        if (status > static_cast<std::uint8_t>(ReadStatus::fault)) damaged(path, r.pos - 1, "unknown read status " + std::to_string(status));
-        recorded.status = static_cast<ReadStatus>(status);
-        ForceCommand force;
-        for (int k = 0; k < 3; ++k) force.tip_force_D[k] = r.f64();
-        force.roll_torque_Nm = r.f64();
-        recording.samples[i].push_back(recorded);
-        recording.forces[i].push_back(force);
-      }
+      read_tick_record(r, offset, path, recording);
     } else if (type == kEventRecord) {
-      RecordedEvent event;
-      event.tick = r.u64();
-      const std::uint8_t kind = r.u8();
-      if (kind < 1 || kind > static_cast<std::uint8_t>(EventKind::custom)) damaged(path, r.pos - 1, "unknown event kind " + std::to_string(kind));
-      event.kind = static_cast<EventKind>(kind);
-      event.instrument = r.u8();
-      if (event.instrument != kNoInstrument && event.instrument >= instrument_count) {
-        damaged(path, r.pos - 1, "event names instrument " + std::to_string(event.instrument) + " of " + std::to_string(instrument_count));
-      }
-      event.code = r.u32();
-      const std::uint8_t text_length = r.u8();
-      if (kEventFixedBytes + text_length != length) damaged(path, r.pos - 1, "event text length does not match the record length");
-      event.text = r.text(text_length);
-      recording.events.push_back(std::move(event));
+      read_event_record(r, length, path, recording);
     } else if (type == kSignatureRecord) {
-      if (const std::uint8_t algorithm = r.u8(); algorithm != kHmacSha256) {
-        std::string what = "unknown signature algorithm ";
-        what += std::to_string(algorithm);
-        damaged(path, r.pos - 1, what);
-      }
-      recording.is_signed = true;
-      recording.signing_key_id = r.u64();
-      recording.signed_bytes = offset;
+      read_signature_record(r, offset, path, recording);
     } else {
-      const std::uint64_t count = r.u64();
-      if (count != recording.ticks.size()) {
-        damaged(path, offset, "end record counts " + std::to_string(count) + " ticks, the file holds " + std::to_string(recording.ticks.size()));
-      }
+      read_end_record(r, offset, path, recording);
       ended = true;
     }
     offset += kRecordFrameBytes + length;
     if (type != kSignatureRecord) recording.valid_bytes = offset;
   }
   recording.truncated = !ended;
+}
+
+}  // namespace
+
+Recording parse_recording(std::span<const unsigned char> file, const std::string& path) {
+  Recording recording;
+  const HeaderBytes header = check_preamble(file, path, recording.format_version);
+  read_header(file, path, header, recording.header);
+  recording.samples.resize(recording.header.instruments.size());
+  recording.forces.resize(recording.header.instruments.size());
+  read_records(file, path, header.end + 4, recording);
   return recording;
 }
 
