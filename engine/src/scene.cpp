@@ -105,26 +105,11 @@ void check_run_size(const Reader& root, const Scene& scene) {
   }
 }
 
-}  // namespace
-
-Scene load_scene(const std::string& path) { return parse_scene(Reader::parse_file(path), path); }
-
-Scene parse_scene(const nlohmann::json& document, const std::string& source) {
-  const Reader root(document, source);
-  root.expect_object({"version", "name", "description", "thread", "shape", "gravity", "integrator", "duration",
-                      "output_interval", "controls", "switches", "environment"});
-  if (root.has("version")) root.at("version").integer_in(1, 1);
-  Scene scene;
-  scene.source = source;
-  scene.name = root.has("name") ? root.at("name").string() : source;
-  if (root.has("description")) root.at("description").string();  // text for people; must be text
-  scene.model = read_thread(root.at("thread"));
-  physics::ThreadModel& model = scene.model;
+// The initial state from "shape": a straight line or given points, the torsion rising evenly
+// from 0 at the first node to "twist" at the last. Returns the twist (0 without one).
+double read_shape(const Reader& shape, Scene& scene) {
+  const physics::ThreadModel& model = scene.model;
   const int n = model.node_count;
-  model.gravity = root.has("gravity") ? root.at("gravity").vector3() : Vec3(0, 0, -9.81);
-
-  // Shape.
-  const Reader shape = root.at("shape");
   shape.expect_object({"straight", "points", "twist"});
   if (shape.has("straight") == shape.has("points")) shape.fail("give exactly one of \"straight\" or \"points\"");
   try {
@@ -145,53 +130,67 @@ Scene parse_scene(const nlohmann::json& document, const std::string& source) {
   }
   const double initial_twist = shape.has("twist") ? shape.at("twist").number_in(-1e4, 1e4) : 0.0;
   for (int i = 0; i < n; ++i) scene.initial.torsion[i] = initial_twist * i / std::max(1, n - 1);
+  return initial_twist;
+}
 
-  // Controls.
-  bool any_torsion = initial_twist != 0, any_moving = false;
-  if (root.has("controls")) {
-    const Reader controls = root.at("controls");
-    std::vector<char> used(static_cast<std::size_t>(n), 0);
-    for (std::size_t k = 0; k < controls.size(); ++k) {
-      const Reader c = controls.at(k);
-      c.expect_object({"node", "kind", "keyframes", "force"});
-      SceneControl control;
-      control.node = resolve_node(c.at("node"), n);
-      if (used[control.node]) c.at("node").fail("node " + std::to_string(control.node) + " is controlled twice");
-      used[control.node] = 1;
-      const std::string kind = c.at("kind").one_of({"pinned", "keyframes", "force"});
-      if (kind == "pinned") {
-        control.kind = SceneControl::Kind::Pinned;
-      } else if (kind == "force") {
-        control.kind = SceneControl::Kind::Force;
-        control.force = c.at("force").vector3();
-        any_moving = true;
-      } else {
-        control.kind = SceneControl::Kind::Keyframes;
-        const Reader frames = c.at("keyframes");
-        if (frames.size() == 0) frames.fail("needs at least one keyframe");
-        for (std::size_t j = 0; j < frames.size(); ++j) {
-          const Reader f = frames.at(j);
-          f.expect_object({"t", "position", "offset", "torsion"});
-          Keyframe key;
-          key.t = f.at("t").number_in(0, 1e6);
-          if (j > 0 && key.t <= control.keyframes.back().t) f.at("t").fail("keyframe times must increase strictly");
-          if (f.has("position") == f.has("offset")) f.fail("give exactly one of \"position\" or \"offset\" (from the node's start)");
-          key.position = f.has("position") ? f.at("position").vector3()
-                                           : Vec3(scene.initial.position[control.node] + f.at("offset").vector3());
-          if (f.has("torsion")) {
-            key.torsion = f.at("torsion").number_in(-1e4, 1e4);
-            any_torsion = true;
-          }
-          control.keyframes.push_back(key);
-        }
-        any_moving = true;
-      }
-      scene.controls.push_back(control);
+// What the scene does beyond hanging still, which decides the default switches: twist (an
+// initial twist or a torsion keyframe) and motion (a keyframe or a force).
+struct SceneActivity {
+  bool any_torsion = false, any_moving = false;
+};
+
+// A keyframed control's keyframes, strictly increasing in time, each at a position or at an
+// offset from the node's start.
+void read_keyframes(const Reader& frames, const Vec3& start, SceneControl& control, SceneActivity& activity) {
+  if (frames.size() == 0) frames.fail("needs at least one keyframe");
+  for (std::size_t j = 0; j < frames.size(); ++j) {
+    const Reader f = frames.at(j);
+    f.expect_object({"t", "position", "offset", "torsion"});
+    Keyframe key;
+    key.t = f.at("t").number_in(0, 1e6);
+    if (j > 0 && key.t <= control.keyframes.back().t) f.at("t").fail("keyframe times must increase strictly");
+    if (f.has("position") == f.has("offset")) f.fail("give exactly one of \"position\" or \"offset\" (from the node's start)");
+    key.position = f.has("position") ? f.at("position").vector3() : Vec3(start + f.at("offset").vector3());
+    if (f.has("torsion")) {
+      key.torsion = f.at("torsion").number_in(-1e4, 1e4);
+      activity.any_torsion = true;
     }
+    control.keyframes.push_back(key);
   }
+}
 
-  // Integrator.
-  const Reader integrator = root.at("integrator");
+// The "controls": each node controlled at most once, pinned, keyframed or pushed by a force.
+void read_controls(const Reader& root, Scene& scene, SceneActivity& activity) {
+  if (!root.has("controls")) return;
+  const int n = scene.model.node_count;
+  const Reader controls = root.at("controls");
+  std::vector<char> used(static_cast<std::size_t>(n), 0);
+  for (std::size_t k = 0; k < controls.size(); ++k) {
+    const Reader c = controls.at(k);
+    c.expect_object({"node", "kind", "keyframes", "force"});
+    SceneControl control;
+    control.node = resolve_node(c.at("node"), n);
+    if (used[control.node]) c.at("node").fail("node " + std::to_string(control.node) + " is controlled twice");
+    used[control.node] = 1;
+    const std::string kind = c.at("kind").one_of({"pinned", "keyframes", "force"});
+    if (kind == "pinned") {
+      control.kind = SceneControl::Kind::Pinned;
+    } else if (kind == "force") {
+      control.kind = SceneControl::Kind::Force;
+      control.force = c.at("force").vector3();
+      activity.any_moving = true;
+    } else {
+      control.kind = SceneControl::Kind::Keyframes;
+      read_keyframes(c.at("keyframes"), scene.initial.position[control.node], control, activity);
+      activity.any_moving = true;
+    }
+    scene.controls.push_back(control);
+  }
+}
+
+// The "integrator": its method, dt, Newton iterations and sub-steps. Returns the sub-steps
+// choice ("auto" or "none").
+std::string read_integrator(const Reader& integrator, Scene& scene) {
   integrator.expect_object({"method", "dt", "newton_iterations", "substeps"});
   const std::string method = integrator.at("method").one_of({"implicit-euler", "semi-implicit-euler"});
   scene.options.integrator =
@@ -200,41 +199,71 @@ Scene parse_scene(const nlohmann::json& document, const std::string& source) {
   if (integrator.has("newton_iterations")) scene.options.newton_iterations = integrator.at("newton_iterations").integer_in(1, 50);
   const std::string substeps = integrator.has("substeps") ? integrator.at("substeps").one_of({"auto", "none"}) : "auto";
   scene.options.adaptive_substeps = substeps == "auto";
+  return substeps;
+}
+
+// The force terms: defaults derived from what the scene contains, then the file's own "switches".
+void read_switches(const Reader& root, bool shaped_by_points, const SceneActivity& activity, physics::ThreadModel& model) {
+  physics::TermSwitches& terms = model.terms;
+  terms.gravity = model.gravity.norm() > 0;
+  terms.twist = terms.twist_coupling = activity.any_torsion;
+  terms.self_contact = terms.contact_projection = shaped_by_points || activity.any_moving;
+  if (!root.has("switches")) return;
+  const Reader sw = root.at("switches");
+  sw.expect_object({"stretch", "bend", "twist", "twist_coupling", "gravity", "damping", "self_contact", "contact_projection"});
+  terms.stretch = sw.boolean_or("stretch", terms.stretch);
+  terms.bend = sw.boolean_or("bend", terms.bend);
+  terms.twist = sw.boolean_or("twist", terms.twist);
+  terms.twist_coupling = sw.boolean_or("twist_coupling", terms.twist && terms.twist_coupling) && terms.twist;
+  terms.gravity = sw.boolean_or("gravity", terms.gravity);
+  terms.damping = sw.boolean_or("damping", terms.damping);
+  terms.self_contact = sw.boolean_or("self_contact", terms.self_contact);
+  terms.contact_projection = sw.boolean_or("contact_projection", terms.self_contact) && terms.self_contact;
+}
+
+// The explicit scheme: sub-steps to its stability limit ("auto"), or a dt within it.
+void check_explicit_stability(const Reader& integrator, const std::string& substeps, Scene& scene) {
+  if (scene.options.integrator != physics::Integrator::SemiImplicitEuler) return;
+  const auto limit = physics::explicit_stability_limit(scene.model);
+  if (substeps == "auto") {
+    scene.options.explicit_auto_substeps = true;
+  } else if (scene.dt > limit.dt_max) {
+    std::ostringstream message;
+    message << "dt = " << scene.dt << " s exceeds the explicit scheme's stability limit " << limit.dt_max
+            << " s (set by " << limit.limited_by << "); use dt <= " << limit.dt_max
+            << ", \"substeps\": \"auto\", the implicit-euler method, or a softened material";
+    integrator.at("dt").fail(message.str());
+  }
+}
+
+}  // namespace
+
+Scene load_scene(const std::string& path) { return parse_scene(Reader::parse_file(path), path); }
+
+Scene parse_scene(const nlohmann::json& document, const std::string& source) {
+  const Reader root(document, source);
+  root.expect_object({"version", "name", "description", "thread", "shape", "gravity", "integrator", "duration",
+                      "output_interval", "controls", "switches", "environment"});
+  if (root.has("version")) root.at("version").integer_in(1, 1);
+  Scene scene;
+  scene.source = source;
+  scene.name = root.has("name") ? root.at("name").string() : source;
+  if (root.has("description")) root.at("description").string();  // text for people; must be text
+  scene.model = read_thread(root.at("thread"));
+  scene.model.gravity = root.has("gravity") ? root.at("gravity").vector3() : Vec3(0, 0, -9.81);
+  const Reader shape = root.at("shape");
+  SceneActivity activity;
+  activity.any_torsion = read_shape(shape, scene) != 0;
+  read_controls(root, scene, activity);
+  const Reader integrator = root.at("integrator");
+  const std::string substeps = read_integrator(integrator, scene);
   scene.duration = root.at("duration").number_in(0, 1e5, true);
   scene.output_interval = root.has("output_interval") ? root.at("output_interval").number_in(0, 1e5, true) : scene.duration / 100;
   check_run_size(root, scene);
-
-  // Switches: defaults derived from what the scene contains, then the file's own.
-  physics::TermSwitches& terms = model.terms;
-  terms.gravity = model.gravity.norm() > 0;
-  terms.twist = terms.twist_coupling = any_torsion;
-  terms.self_contact = terms.contact_projection = shape.has("points") || any_moving;
-  if (root.has("switches")) {
-    const Reader sw = root.at("switches");
-    sw.expect_object({"stretch", "bend", "twist", "twist_coupling", "gravity", "damping", "self_contact", "contact_projection"});
-    terms.stretch = sw.boolean_or("stretch", terms.stretch);
-    terms.bend = sw.boolean_or("bend", terms.bend);
-    terms.twist = sw.boolean_or("twist", terms.twist);
-    terms.twist_coupling = sw.boolean_or("twist_coupling", terms.twist && terms.twist_coupling) && terms.twist;
-    terms.gravity = sw.boolean_or("gravity", terms.gravity);
-    terms.damping = sw.boolean_or("damping", terms.damping);
-    terms.self_contact = sw.boolean_or("self_contact", terms.self_contact);
-    terms.contact_projection = sw.boolean_or("contact_projection", terms.self_contact) && terms.self_contact;
-  }
-  if (scene.options.integrator == physics::Integrator::SemiImplicitEuler) {
-    const auto limit = physics::explicit_stability_limit(model);
-    if (substeps == "auto") {
-      scene.options.explicit_auto_substeps = true;
-    } else if (scene.dt > limit.dt_max) {
-      std::ostringstream message;
-      message << "dt = " << scene.dt << " s exceeds the explicit scheme's stability limit " << limit.dt_max
-              << " s (set by " << limit.limited_by << "); use dt <= " << limit.dt_max
-              << ", \"substeps\": \"auto\", the implicit-euler method, or a softened material";
-      integrator.at("dt").fail(message.str());
-    }
-  }
-  scene.stiffness_treatment = model.softening.empty() ? "real" : model.softening;
-  scene.environment = parse_environment(root, model, scene.initial);
+  read_switches(root, shape.has("points"), activity, scene.model);
+  check_explicit_stability(integrator, substeps, scene);
+  scene.stiffness_treatment = scene.model.softening.empty() ? "real" : scene.model.softening;
+  scene.environment = parse_environment(root, scene.model, scene.initial);
   scene.deformable_pad = parse_deformable_pad(root, scene.environment);
   return scene;
 }
