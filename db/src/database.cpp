@@ -693,7 +693,10 @@ Database Database::open(const std::string& path, const OpenOptions& options) {
   return is_postgres_target(path) ? open_postgres(path, options) : open_sqlite(path, options);
 }
 
-Database Database::open_sqlite(const std::string& path, const OpenOptions& options) {
+namespace {
+
+// The file opened as the options ask: read-only, read-write, or created when missing.
+std::unique_ptr<SqliteConnection> open_sqlite_file(const std::string& path, const OpenOptions& options) {
   const bool exists = path == ":memory:" || std::filesystem::exists(path);
   if (!exists && (options.read_only || !options.create_if_missing)) throw InputError(path, "", kNoDatabase);
   using Mode = SqliteConnection::Mode;
@@ -701,15 +704,20 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
   if (!options.read_only) mode = options.create_if_missing ? Mode::kReadWriteCreate : Mode::kReadWrite;
   auto connection = std::make_unique<SqliteConnection>(path, mode);
   connection->set_busy_timeout(options.busy_timeout_ms);
+  return connection;
+}
 
+// The file's schema version (0: empty), once it is known to be a SQLite database that is a
+// lapknot one (or empty) of a version this build reads.
+int read_sqlite_version(SqliteConnection& connection, const std::string& path) {
   int version = 0;
   int application_id = 0;
   int objects = 0;
   try {
-    connection->execute_script("PRAGMA foreign_keys = ON");
-    version = read_user_version(*connection);
-    application_id = read_application_id(*connection);
-    objects = count_schema_objects(*connection);
+    connection.execute_script("PRAGMA foreign_keys = ON");
+    version = read_user_version(connection);
+    application_id = read_application_id(connection);
+    objects = count_schema_objects(connection);
   } catch (const SqliteError& e) {
     if ((e.code() & 0xff) == SQLITE_NOTADB) throw InputError(path, "", "is not a SQLite database");
     throw;
@@ -729,44 +737,64 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
                      "is " + std::to_string(version) + ", not a lapknot schema version (0 to " + std::to_string(kSchemaVersion) +
                          "); " + kVersionRemedy);
   }
-  // A migration that fails on a file whose tables are not those of its user_version (the pragma
-  // set by hand, or a copy from another program) is the file's fault, not lapknot's.
-  const auto migrate = [&](Connection& target, const std::string& backup) {
-    try {
-      apply_migrations(target, version, kSchemaVersion);
-    } catch (const SqliteError& e) {
-      // Each migration is one transaction: the file is left at the last version that completed.
-      throw InputError(path, "PRAGMA user_version",
-                       "migration from schema version " + std::to_string(version) + " to " +
-                           std::to_string(kSchemaVersion) + " failed (" + e.what() +
-                           "): its tables are not those of schema version " + std::to_string(version) + "; " + kVersionRemedy +
-                           (backup.empty() ? std::string() : "; a copy of the original is at " + backup));
-    }
-  };
+  return version;
+}
+
+// Everything is checked before anything is written: a writer never builds on a damaged file, and
+// a bad stored value is named here rather than failing a migration's CHECK later.
+void check_sqlite_file(SqliteConnection& connection, const std::string& path, int version, const OpenOptions& options) {
   // An empty file (0 bytes, or SQLite's header only) becomes a database only by a command that adds.
   if (options.read_only && version == 0) throw InputError(path, "", std::string("is empty: ") + kNoDatabase);
-
-  // Everything is checked before anything is written: a writer never builds on a damaged file, and
-  // a bad stored value is named here rather than failing a migration's CHECK later.
-  const std::string failed_check = !options.read_only && options.quick_check ? run_quick_check(*connection) : "";
+  const std::string failed_check = !options.read_only && options.quick_check ? run_quick_check(connection) : "";
   if (version > 0) {
-    check_schema(*connection, version);
-    check_content(*connection, version);
+    check_schema(connection, version);
+    check_content(connection, version);
   }
   if (!failed_check.empty()) {  // a CHECK that check_content has no rule for
     throw InputError(path, "PRAGMA quick_check", "reports \"" + failed_check + "\"; " + kContentRemedy);
   }
+}
 
+// A migration that fails on a file whose tables are not those of its user_version (the pragma
+// set by hand, or a copy from another program) is the file's fault, not lapknot's.
+void migrate_sqlite_file(Connection& target, const std::string& path, int version, const std::string& backup) {
+  try {
+    apply_migrations(target, version, kSchemaVersion);
+  } catch (const SqliteError& e) {
+    // Each migration is one transaction: the file is left at the last version that completed.
+    throw InputError(path, "PRAGMA user_version",
+                     "migration from schema version " + std::to_string(version) + " to " +
+                         std::to_string(kSchemaVersion) + " failed (" + e.what() +
+                         "): its tables are not those of schema version " + std::to_string(version) + "; " + kVersionRemedy +
+                         (backup.empty() ? std::string() : "; a copy of the original is at " + backup));
+  }
+}
+
+// WAL: readers (an instructor's `review list`) never block the writer, nor it them.
+void switch_sqlite_to_wal(SqliteConnection& connection, const std::string& path) {
+  auto journal_mode = connection.prepare("PRAGMA journal_mode = WAL");
+  journal_mode.step();
+  const std::string journal = journal_mode.column_text(0);
+  if (journal != "wal" && journal != "memory") {
+    throw InputError(path, "PRAGMA journal_mode", "cannot switch to WAL (got " + journal + ")");
+  }
+}
+
+}  // namespace
+
+Database Database::open_sqlite(const std::string& path, const OpenOptions& options) {
+  auto connection = open_sqlite_file(path, options);
+  const int version = read_sqlite_version(*connection, path);
+  check_sqlite_file(*connection, path, version, options);
   if (options.read_only) {
     // A reader changes no file: an older file is migrated in a copy in memory, which refuses writes.
     if (version < kSchemaVersion) {
       connection = connection->copy_to_memory();
-      migrate(*connection, "");
+      migrate_sqlite_file(*connection, path, version, "");
       connection->execute_script("PRAGMA foreign_keys = ON; PRAGMA query_only = ON");
     }
     return Database(std::move(connection));
   }
-
   // The backup comes first, so that it is the file exactly as the older lapknot left it (switching
   // to WAL already rewrites two header bytes).
   std::string backup;
@@ -774,17 +802,8 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
     backup = backup_path_for(path, version);
     connection->backup_to(backup);
   }
-  // WAL: readers (an instructor's `review list`) never block the writer, nor it them.
-  {
-    auto journal_mode = connection->prepare("PRAGMA journal_mode = WAL");
-    journal_mode.step();
-    const std::string journal = journal_mode.column_text(0);
-    if (journal != "wal" && journal != "memory") {
-      throw InputError(path, "PRAGMA journal_mode", "cannot switch to WAL (got " + journal + ")");
-    }
-  }
-
-  if (version < kSchemaVersion) migrate(*connection, backup);
+  switch_sqlite_to_wal(*connection, path);
+  if (version < kSchemaVersion) migrate_sqlite_file(*connection, path, version, backup);
   return Database(std::move(connection));
 }
 
