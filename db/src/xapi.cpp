@@ -148,7 +148,67 @@ std::string statement_id(const XapiOptions& options, const Attempt& attempt, con
 
 namespace {
 
-// The reads of xapi_statements, inside its snapshot.
+// A statement's context: the registration, the curriculum as its parent activity, the platform,
+// the devices, and the reviewing instructor (each instructor's name read once).
+nlohmann::json xapi_context(Database& database, const XapiOptions& options, const Attempt& attempt, const Curriculum& curriculum,
+                            const std::string& curriculum_iri, const std::string& account_name,
+                            std::map<Id, std::string>& instructor_names) {
+  const AttemptRecord& r = attempt.record;
+  nlohmann::json context = {
+      {"registration", uuid_v5(kUrlNamespace, options.activity_base + "/registrations/" +
+                                                  percent_encode(account_name) + "/" + r.curriculum_hash)},
+      {"contextActivities",
+       {{"parent",
+         nlohmann::json::array({{{"objectType", "Activity"},
+                                 {"id", curriculum_iri},
+                                 {"definition",
+                                  {{"name", language_map(curriculum.name + " " + curriculum.version)},
+                                   {"type", "http://adlnet.gov/expapi/activities/course"}}}}})}}},
+      {"platform", "lapknot"},
+      {"extensions",
+       {{options.activity_base + "/extensions/curriculum-hash", r.curriculum_hash},
+        {options.activity_base + "/extensions/devices",
+         {{"left", device_kind(r.device_left)}, {"right", device_kind(r.device_right)}}}}}};
+  if (attempt.reviewing_instructor_id) {
+    const Id instructor_id = *attempt.reviewing_instructor_id;
+    if (!instructor_names.count(instructor_id)) instructor_names[instructor_id] = database.find_instructor(instructor_id)->name;
+    context["instructor"] = agent(instructor_names[instructor_id], options.account_home_page,
+                                  "instructor-" + std::to_string(instructor_id));
+  }
+  return context;
+}
+
+// A statement's result. Statements of complete and incomplete attempts are as before schema
+// version 7: an LRS holds them under their ids and refuses the same id with other content. Invalid
+// attempts are new in version 7 (no stored row became invalid), so theirs can say so: terminated,
+// no score, no success, not completed, and the status with its reason.
+nlohmann::json xapi_result(const XapiOptions& options, const Attempt& attempt, bool invalid, bool passed) {
+  const AttemptRecord& r = attempt.record;
+  const double score = attempt.effective_score();
+  const double seconds = std::chrono::duration<double>(r.ended_at - r.started_at).count();
+  nlohmann::json result = {
+      {"completion", !invalid},
+      {"duration", iso8601_duration(seconds)},
+      {"extensions",
+       {{options.activity_base + "/extensions/rubric-version", attempt.effective_rubric_version()},
+        {options.activity_base + "/extensions/knot-type", r.knot_type},
+        {options.activity_base + "/extensions/metrics", r.metrics}}}};
+  if (invalid) {
+    result["extensions"][options.activity_base + "/extensions/attempt-status"] = {{"status", to_string(r.status)},
+                                                                                  {"reason", r.status_reason}};
+  } else {
+    result["score"] = {{"scaled", score / 100.0}, {"raw", score}, {"min", 0}, {"max", 100}};
+    result["success"] = passed;
+  }
+  if (attempt.override_score) {
+    result["extensions"][options.activity_base + "/extensions/computed-score"] =
+        attempt.rescores.empty() ? r.score : attempt.rescores.back().score;
+  }
+  return result;
+}
+
+// The reads of xapi_statements, inside its snapshot: one statement per attempt of the cohort, in
+// the order they ended.
 nlohmann::json collect_xapi_statements(Database& database, const std::string& cohort, const XapiOptions& options) {
   const auto trainees = database.list_trainees(cohort);
   if (trainees.empty()) {
@@ -182,54 +242,8 @@ nlohmann::json collect_xapi_statements(Database& database, const std::string& co
     // success and no score, so that an LRS counts it neither as a pass nor as a fail.
     const bool invalid = r.status == AttemptStatus::kInvalid;
     const std::string verb = invalid ? "terminated" : passed ? "passed" : "failed";
-    const double score = attempt.effective_score();
-    const double seconds = std::chrono::duration<double>(r.ended_at - r.started_at).count();
-
-    nlohmann::json context = {
-        {"registration", uuid_v5(kUrlNamespace, options.activity_base + "/registrations/" +
-                                                    percent_encode(account_name) + "/" + r.curriculum_hash)},
-        {"contextActivities",
-         {{"parent",
-           nlohmann::json::array({{{"objectType", "Activity"},
-                                   {"id", curriculum_iri},
-                                   {"definition",
-                                    {{"name", language_map(curriculum.name + " " + curriculum.version)},
-                                     {"type", "http://adlnet.gov/expapi/activities/course"}}}}})}}},
-        {"platform", "lapknot"},
-        {"extensions",
-         {{options.activity_base + "/extensions/curriculum-hash", r.curriculum_hash},
-          {options.activity_base + "/extensions/devices",
-           {{"left", device_kind(r.device_left)}, {"right", device_kind(r.device_right)}}}}}};
-    if (attempt.reviewing_instructor_id) {
-      const Id instructor_id = *attempt.reviewing_instructor_id;
-      if (!instructor_names.count(instructor_id)) instructor_names[instructor_id] = database.find_instructor(instructor_id)->name;
-      context["instructor"] = agent(instructor_names[instructor_id], options.account_home_page,
-                                    "instructor-" + std::to_string(instructor_id));
-    }
-
-    // Statements of complete and incomplete attempts are as before schema version 7: an LRS holds
-    // them under their ids and refuses the same id with other content. Invalid attempts are new in
-    // version 7 (no stored row became invalid), so theirs can say so: terminated, no score, no
-    // success, not completed, and the status with its reason.
-    nlohmann::json result = {
-        {"completion", !invalid},
-        {"duration", iso8601_duration(seconds)},
-        {"extensions",
-         {{options.activity_base + "/extensions/rubric-version", attempt.effective_rubric_version()},
-          {options.activity_base + "/extensions/knot-type", r.knot_type},
-          {options.activity_base + "/extensions/metrics", r.metrics}}}};
-    if (invalid) {
-      result["extensions"][options.activity_base + "/extensions/attempt-status"] = {{"status", to_string(r.status)},
-                                                                                    {"reason", r.status_reason}};
-    } else {
-      result["score"] = {{"scaled", score / 100.0}, {"raw", score}, {"min", 0}, {"max", 100}};
-      result["success"] = passed;
-    }
-    if (attempt.override_score) {
-      result["extensions"][options.activity_base + "/extensions/computed-score"] =
-          attempt.rescores.empty() ? r.score : attempt.rescores.back().score;
-    }
-
+    nlohmann::json context = xapi_context(database, options, attempt, curriculum, curriculum_iri, account_name, instructor_names);
+    nlohmann::json result = xapi_result(options, attempt, invalid, passed);
     statements.push_back(
         {{"id", statement_id(options, attempt, result_versions(database, attempt).back().id_suffix)},
          {"version", "1.0.3"},
