@@ -140,6 +140,18 @@ bool set_knot(physics::Simulator& sim, physics::ThreadState& state, const std::v
   return true;
 }
 
+// The knot at rest with its wound open: the bite cut at its middle link into two edges that pull
+// apart. Returns the cut link.
+int open_wound(physics::ThreadState& state, int bite_first, int bite_last) {
+  for (auto& v : state.velocity) v.setZero();
+  std::fill(state.torsion_rate.begin(), state.torsion_rate.end(), 0.0);
+  const int cut = (bite_first + bite_last) / 2;
+  if (state.intact(cut)) {
+    state.parted.insert(std::upper_bound(state.parted.begin(), state.parted.end(), cut), cut);
+  }
+  return cut;
+}
+
 }  // namespace
 
 double strand_stretch(const physics::ThreadModel& model, const physics::ThreadState& state, int first, int last) {
@@ -190,14 +202,7 @@ SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadSt
   const physics::ThreadModel& model = scene.model;
   const int n = model.node_count;
   physics::ThreadState state = start;
-  for (auto& v : state.velocity) v.setZero();
-  std::fill(state.torsion_rate.begin(), state.torsion_rate.end(), 0.0);
-
-  // The wound: the bite cut at its middle link into two edges that pull apart.
-  const int cut = (bite_first + bite_last) / 2;
-  if (state.intact(cut)) {
-    state.parted.insert(std::upper_bound(state.parted.begin(), state.parted.end(), cut), cut);
-  }
+  const int cut = open_wound(state, bite_first, bite_last);
   const std::size_t parted_before = state.parted.size();
   std::array<WoundEdge, 2> edges;
   std::vector<physics::ControlNode> controls;
