@@ -1,4 +1,4 @@
-# Tests for lapknot::common (header-only): the error tiers.
+# Tests for lapknot::common (header-only): the error tiers, the knot types and throw senses.
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(sources)
   lapknot_test(test_common SOURCES ${sources} LIBS lapknot::common)
