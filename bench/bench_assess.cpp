@@ -53,7 +53,7 @@ AttemptTrace ten_minute_attempt() {
   trace.events.push_back({599.9, EventKind::knot_complete, -1, {}, ""});
   trace.puncture_positions = {{0.0, 0.0, 0.0}, {0.02, 0.0, 0.0}};
   trace.target_marks = {{0.0, 0.0005, 0.0}, {0.0205, 0.0, 0.0}};
-  trace.knot_type = "square";
+  trace.knot_type = lapknot::KnotType::kSquare;
   trace.knot_slip = 0.0002;
   return trace;
 }
@@ -61,7 +61,7 @@ AttemptTrace ten_minute_attempt() {
 void BM_AllMetricsTenMinutes1kHz(benchmark::State& state) {
   const AttemptTrace trace = ten_minute_attempt();
   MetricOptions options;
-  options.required_knot = "square";
+  options.required_knot = lapknot::KnotType::kSquare;
   for (auto _ : state) {
     MetricSet metrics = compute_metrics(trace, options);
     benchmark::DoNotOptimize(metrics);

@@ -45,7 +45,7 @@ AttemptRecord bench_attempt(Id trainee, int n) {
   a.passed = a.score >= 50.0;
   a.rubric_version = "3";
   a.score_breakdown = {{"cutoff_s", 600}, {"time_s", 60 + n % 90}, {"penalty", n % 5}};
-  a.knot_type = "square";
+  a.knot_type = lapknot::KnotType::kSquare;
   a.throw_sequence = nlohmann::json::array({"double", "single-left", "single-right"});
   return a;
 }

@@ -34,7 +34,7 @@ void run(benchmark::State& state, const std::vector<Eigen::Vector3d>& points, co
   for (auto _ : state) {
     const auto report = lapknot::assess::classify_knot(points);
     benchmark::DoNotOptimize(report.crossings);
-    if (report.type != expected) state.SkipWithError(("classified as " + report.type).c_str());
+    if (to_string(report.type) != expected) state.SkipWithError(("classified as " + std::string(to_string(report.type))).c_str());
   }
 }
 

@@ -49,7 +49,7 @@ void tie_session(benchmark::State& st, const std::string& scene, const std::stri
   for (int k = 0; k < physics::kStageCount; ++k) {
     st.counters[std::string("pct_") + std::string(physics::kStageNames[k])] = total > 0 ? 100 * profile.seconds[k] / total : 0;
   }
-  st.SetLabel(last.knot.final.type);
+  st.SetLabel(std::string(to_string(last.knot.final.type)));
 }
 
 void BM_TieSingle(benchmark::State& st) { tie_session(st, "instrument-tie.json", "single"); }

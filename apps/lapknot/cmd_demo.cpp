@@ -27,7 +27,7 @@ std::string trajectory(const std::string& name, const char* side) {
 void print_attempt(const db::Trainee& trainee, int k, const training::TrainResult& r) {
   std::printf("demo: %-20s attempt %d of %s: score %5.1f %s", trainee.display_name.c_str(), k, r.exercise_id.c_str(),
               r.assessment.score.score, r.assessment.score.passed ? "passed" : "not passed");
-  if (r.knot_type != "unknot" && !r.knot_type.empty()) std::printf(", %s tied", r.knot_type.c_str());
+  if (r.knot_type != KnotType::kUnknot) std::printf(", %s tied", std::string(to_string(r.knot_type)).c_str());
   if (const auto economy = r.assessment.metrics.value("economy.path_length"); economy && std::isfinite(*economy)) {
     std::printf(", path %.2f times the expert's", *economy);
   }

@@ -459,7 +459,7 @@ void prepare_database(const fs::path& work) {
   const std::vector<std::string> cohorts = {"2026-a", "2026-b"};
   const auto start = db::TimePoint{} + std::chrono::seconds(1798000000);
   // Named once: GCC 12 warns falsely (-Wrestrict) on literals assigned to strings in this loop.
-  const std::string rubric = "1", overhand = "overhand", square = "square";
+  const std::string rubric = "1";
   for (int t = 0; t < 4; ++t) {
     const auto trainee = database.add_trainee({"Trainee " + std::to_string(t), cohorts[t % 2], "staff-" + std::to_string(t)});
     for (int a = 0; a < 3; ++a) {
@@ -481,7 +481,7 @@ void prepare_database(const fs::path& work) {
       record.score = 60 + 10 * a;
       record.passed = a > 0;
       record.rubric_version = rubric;
-      record.knot_type = a < 2 ? overhand : square;
+      record.knot_type = a < 2 ? KnotType::kOverhand : KnotType::kSquare;
       record.throw_sequence = json::array({"single (right)"});
       db::ProgressRecord progress;
       progress.trainee_id = trainee.id;

@@ -258,7 +258,7 @@ int run(const Args& input) {
     else if (guidance_reference != "planned") {
       throw InputError("command line", "--guidance-reference", "'" + guidance_reference + "': allowed: planned or planned:PLAN");
     } else if (!tie.empty()) plan_text = tie;
-    else if (exercise && !exercise->required_knot.empty()) plan_text = training::plan_for_knot(exercise->required_knot, exercise->id);
+    else if (exercise && exercise->required_knot) plan_text = training::plan_for_knot(exercise->required_knot, exercise->id);
     else throw InputError("command line", "--guidance-reference", "planned needs a plan: give --tie PLAN, --exercise ID or planned:PLAN");
     training::parse_throw_plan(plan_text, "--guidance-reference");  // refused here, before the planned tie is run
     const std::string reference = std::string(training::kPlannedReference) + plan_text;

@@ -15,7 +15,7 @@ namespace {
 
 struct Row {
   std::uint64_t seed = 0;
-  std::string knot;
+  std::string knot;  // its spelling: the table sorts by it
   bool as_planned = false, breakage = false;
   std::uint64_t faults = 0;
   double seconds = 0, wall = 0;
@@ -26,7 +26,7 @@ Row run_one(const std::string& scene, const training::ThrowPlan& plan, const tra
   const training::TieResult r = training::run_tie(scene, plan, skill, seed);
   Row row;
   row.seed = seed;
-  row.knot = r.session.knot.final.type;
+  row.knot = to_string(r.session.knot.final.type);
   row.as_planned = r.as_planned;
   for (const auto& e : r.session.events) row.breakage = row.breakage || e.kind == hw::EventKind::breakage;
   row.faults = r.session.stats.physics_faults;
@@ -71,7 +71,7 @@ int ties(const Args& input) {
     loose += r.log.air_knot, hard += r.log.tear_pull, gave_up += r.log.gave_up;
   }
   std::printf("\n%s, %s on %s: %d/%d tied as planned (%s); %d torn, %d with a physics fault\nknots:", skill.name.c_str(),
-              plan.text.c_str(), scene.c_str(), tied, count, plan.knot.c_str(), torn, faulted);
+              plan.text.c_str(), scene.c_str(), tied, count, std::string(to_string(plan.knot)).c_str(), torn, faulted);
   for (const auto& [k, n] : knots) std::printf(" %s %d", k.c_str(), n);
   std::printf("\nerrors made (seeds): missed grasp %d, dropped tail %d, wrong sense %d, left loose %d, pulled to tearing %d, gave up %d\n",
               missed, dropped, wrong, loose, hard, gave_up);

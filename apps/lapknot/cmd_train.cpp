@@ -19,7 +19,7 @@ void print_result(const training::TrainResult& r, const curriculum::Curriculum& 
   const curriculum::Exercise* e = c.find(r.exercise_id);
   std::printf("attempt %lld: %s: score %.1f / 100, %s\n", static_cast<long long>(r.attempt_id), e ? e->title.c_str() : r.exercise_id.c_str(),
               s.score, s.passed ? "PASSED" : "not passed");
-  std::printf("  time %.1f s, knot %s\n", s.time, r.knot_type.c_str());
+  std::printf("  time %.1f s, knot %s\n", s.time, std::string(to_string(r.knot_type)).c_str());
   for (const auto& reason : s.reasons) std::printf("  - %s\n", reason.c_str());
   if (r.guidance_level > 0 || r.guidance_stage) {
     std::printf("  guidance: level %.2f", r.guidance_level);

@@ -30,8 +30,9 @@ std::string variation_text(const training::VariedRun& r) {
 }
 
 std::string knot_text(const training::ExpertRun& expert, const training::VariedRun& r) {
-  if (expert.knot.empty()) return r.knot_type == "unknot" ? "-" : r.knot_type;
-  return r.knot_type + (r.knot_tied ? " (tied)" : " (not " + expert.knot + ")");
+  const std::string tied(to_string(r.knot_type));
+  if (!expert.knot) return r.knot_type == KnotType::kUnknot ? "-" : tied;
+  return tied + (r.knot_tied ? " (tied)" : " (not " + std::string(to_string(*expert.knot)) + ")");
 }
 
 void print_run(const Job& job, const training::VariedRun& r) {
@@ -54,7 +55,7 @@ void print_summary(const std::vector<const training::ExpertRun*>& chosen, const 
       tied += results[k].knot_tied;
     }
     const std::string tied_text =
-        expert->knot.empty() ? "-" : std::to_string(tied) + "/" + std::to_string(runs) + " " + expert->knot;
+        !expert->knot ? "-" : std::to_string(tied) + "/" + std::to_string(runs) + " " + std::string(to_string(*expert->knot));
     std::printf("| %s | %d | %d/%d | %s |\n", expert->exercise.c_str(), runs, clean, runs, tied_text.c_str());
   }
 }

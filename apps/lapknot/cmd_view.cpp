@@ -157,7 +157,7 @@ std::vector<engine::Snapshot> result_snapshots(const std::string& path, const st
     apply_trainee_hud(s, hud, tracker.throws().size());
     // The throws so far; before any, the tracker's stable knot type (a simulate result of a
     // pre-tied knot).
-    if (track) s.knot_summary = tracker.throws().empty() ? tracker.current().type : tracker.summary();
+    if (track) s.knot_summary = tracker.throws().empty() ? std::string(to_string(tracker.current().type)) : tracker.summary();
     out.push_back(std::move(s));
   }
   return out;

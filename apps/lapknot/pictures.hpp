@@ -39,7 +39,7 @@ inline TraineeHud trainee_hud(const curriculum::Exercise* exercise, const engine
   }
   if (!exercise) return hud;
   hud.exercise = exercise->title;
-  if (!exercise->required_knot.empty())
+  if (exercise->required_knot)
     for (const auto& t : training::parse_throw_plan(training::plan_for_knot(exercise->required_knot), "required_knot").throws)
       hud.plan.push_back({t.wraps, t.right});
   const auto& rubric = exercise->rubric;

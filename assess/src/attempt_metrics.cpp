@@ -214,13 +214,13 @@ MetricSet compute_metrics(const AttemptTrace& trace, const MetricOptions& option
   if (std::isfinite(trace.slit_gap)) set.set("slit_gap", trace.slit_gap * kMm, "mm");
 
   // Knot.
-  set.set("knot.tied", trace.knot_type.empty() ? 0.0 : 1.0, "flag");
+  set.set("knot.tied", trace.knot_type == KnotType::kUnknot ? 0.0 : 1.0, "flag");
   set.set("knot.throws", static_cast<double>(trace.throws.size()), "count");
-  if (!options.required_knot.empty())
-    set.set("knot.type_correct", trace.knot_type == options.required_knot ? 1.0 : 0.0, "flag");
+  if (options.required_knot)
+    set.set("knot.type_correct", trace.knot_type == *options.required_knot ? 1.0 : 0.0, "flag");
   if (std::isfinite(trace.knot_slip)) set.set("knot.slip", trace.knot_slip * kMm, "mm");
   if (std::isfinite(trace.knot_slip) || trace.knot_untied_under_load) {
-    const bool secure = !trace.knot_untied_under_load && !trace.knot_type.empty() &&
+    const bool secure = !trace.knot_untied_under_load && trace.knot_type != KnotType::kUnknot &&
                         trace.knot_slip <= options.knot_slip_tolerance;
     set.set("knot.secure", secure ? 1.0 : 0.0, "flag");
     set.set("knot.insecure", secure ? 0.0 : 1.0, "flag");  // for rubrics: a penalty weight per slip

@@ -11,7 +11,7 @@
 
 namespace lapknot::assess {
 
-std::string surgical_name(const std::vector<KnotFactor>& factors) {
+KnotType surgical_name(const std::vector<KnotFactor>& factors) {
   int right_trefoils = 0, left_trefoils = 0, right_52 = 0, left_52 = 0, figure_eights = 0, others = 0;
   for (const KnotFactor& f : factors) {
     const std::string& n = f.knot->name;
@@ -27,22 +27,22 @@ std::string surgical_name(const std::vector<KnotFactor>& factors) {
   }
   const int trefoils = right_trefoils + left_trefoils;
   const int doubles = right_52 + left_52;
-  if (others > 0) return "other";
-  if (figure_eights > 0) return (figure_eights == 1 && trefoils == 0 && doubles == 0) ? "figure-eight" : "other";
+  if (others > 0) return KnotType::kOther;
+  if (figure_eights > 0) return (figure_eights == 1 && trefoils == 0 && doubles == 0) ? KnotType::kFigureEight : KnotType::kOther;
   if (doubles == 0) {
-    if (trefoils == 0) return "unknot";
-    if (trefoils == 1) return "overhand";
-    if (trefoils == 2) return right_trefoils == 1 ? "square" : "granny";
-    return "other";
+    if (trefoils == 0) return KnotType::kUnknot;
+    if (trefoils == 1) return KnotType::kOverhand;
+    if (trefoils == 2) return right_trefoils == 1 ? KnotType::kSquare : KnotType::kGranny;
+    return KnotType::kOther;
   }
-  if (doubles > 1) return "other";
+  if (doubles > 1) return KnotType::kOther;
   // One double throw of sense s (right for 5_2, left for 5_2*).
   const int same = right_52 == 1 ? right_trefoils : left_trefoils;
   const int opposite = trefoils - same;
-  if (trefoils == 0) return "double-overhand";
-  if (trefoils == 1) return opposite == 1 ? "surgeon" : "surgeon-granny";
-  if (trefoils == 2 && same == 1 && opposite == 1) return "fls-intracorporeal";
-  return "other";
+  if (trefoils == 0) return KnotType::kDoubleOverhand;
+  if (trefoils == 1) return opposite == 1 ? KnotType::kSurgeon : KnotType::kSurgeonGranny;
+  if (trefoils == 2 && same == 1 && opposite == 1) return KnotType::kFlsIntracorporeal;
+  return KnotType::kOther;
 }
 
 namespace {
@@ -110,7 +110,7 @@ KnotReport classify_knot(std::span<const Eigen::Vector3d> points, std::span<cons
     report.nodes_classified = static_cast<int>(nodes.size());
     return report;
   };
-  auto solved = [](const KnotReport& r) { return r.type != "too-complex"; };
+  auto solved = [](const KnotReport& r) { return r.type != KnotType::kTooComplex; };
   if (options.projection_direction) {
     chosen = evaluate(project_thread(nodes, contacts, *options.projection_direction));
   } else {
@@ -157,7 +157,7 @@ KnotReport knot_of_diagram(const GaussCode& code, const KnotOptions& options) {
   report.crossings = reduced.crossing_count();
   report.writhe = writhe(reduced);
   if (!jones) {
-    report.type = "too-complex";
+    report.type = KnotType::kTooComplex;
     report.jones_text = "";
     return report;
   }
@@ -169,7 +169,7 @@ KnotReport knot_of_diagram(const GaussCode& code, const KnotOptions& options) {
   report.identified = factorisation.found;
   report.ambiguous = factorisation.ambiguous;
   if (!factorisation.found) {
-    report.type = "other";
+    report.type = KnotType::kOther;
     return report;
   }
   for (const KnotFactor& f : factorisation.factors) {

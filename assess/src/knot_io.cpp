@@ -80,7 +80,7 @@ json report_object(const KnotReport& report) {
     chirality.push_back(f.chirality);
     details.push_back({{"name", f.name}, {"chirality", f.chirality}, {"crossing_number", f.crossing_number}});
   }
-  return {{"type", report.type},
+  return {{"type", to_string(report.type)},
           {"identified", report.identified},
           {"ambiguous", report.ambiguous},
           {"factors", factors},
@@ -149,7 +149,7 @@ std::string knot_classification_json(const std::vector<ThreadFrame>& frames, int
     for (const ThreadFrame& f : frames) tracker.add_frame(f.time, f.points);
     json throws = json::array();
     for (const Throw& t : tracker.throws()) {
-      throws.push_back({{"t", t.time}, {"wraps", t.wraps}, {"sense", t.sense}, {"alternates", t.alternates}, {"factor", t.factor}});
+      throws.push_back({{"t", t.time}, {"wraps", t.wraps}, {"sense", to_string(t.sense)}, {"alternates", t.alternates}, {"factor", t.factor}});
     }
     out["throws"] = throws;
     out["summary"] = tracker.summary();
@@ -161,7 +161,7 @@ std::string knot_classification_json(const std::vector<ThreadFrame>& frames, int
 std::string throws_json(std::span<const Throw> throws, int indent) {
   json out = json::array();
   for (const Throw& t : throws) {
-    json item = {{"time", t.time}, {"wraps", t.wraps}, {"sense", t.sense}, {"alternates", t.alternates}, {"factor", t.factor},
+    json item = {{"time", t.time}, {"wraps", t.wraps}, {"sense", to_string(t.sense)}, {"alternates", t.alternates}, {"factor", t.factor},
                  {"tracked", t.tracked}};
     if (t.tracked) {
       item["formed_at"] = t.formed_at;

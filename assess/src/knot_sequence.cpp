@@ -21,8 +21,6 @@ std::string_view throw_event_name(ThrowEventKind kind) {
 
 namespace {
 
-std::string throw_sense_of(const std::string& factor) { return factor.ends_with('*') ? "left" : "right"; }
-
 // Index into tracker.crossings() of the crossing with this id, -1 if it is gone.
 int find_crossing(const CrossingTracker& tracker, int id) {
   const auto& list = tracker.crossings();
@@ -69,7 +67,7 @@ std::string ThrowSequence::current_text() const {
   int live = 0;
   for (std::size_t k = 0; k <= index; ++k) live += throws_[k].undone ? 0 : 1;
   const std::string state = t->laid ? "laid down" : t->laid_at >= 0 ? "slipped" : "loose";
-  return "throw " + std::to_string(live) + " " + wrap_words[std::clamp(t->wraps, 1, 3)] + " (" + t->sense + "), " + state;
+  return "throw " + std::to_string(live) + " " + wrap_words[std::clamp(t->wraps, 1, 3)] + " (" + std::string(to_string(t->sense)) + "), " + state;
 }
 
 void ThrowSequence::observe(const CrossingTracker& tracker, std::span<const int> grasped_nodes, std::span<const int> pad_nodes) {
@@ -77,7 +75,7 @@ void ThrowSequence::observe(const CrossingTracker& tracker, std::span<const int>
   for (int node : pad_nodes) {
     if (node >= 0 && node <= tracker.link_count()) pad_[static_cast<std::size_t>(node)] = 1;
   }
-  if (tracker.knot().type != "too-complex") {
+  if (tracker.knot().type != KnotType::kTooComplex) {
     const std::vector<std::string> names = sorted_factor_names(tracker.knot());
     if (names == stable_factors_) {
       candidate_since_ = -1;
@@ -110,7 +108,7 @@ void ThrowSequence::accept(const CrossingTracker& tracker, std::span<const int> 
     }
     TrackedThrow t;
     t.wraps = throw_wraps(factor);
-    t.sense = throw_sense_of(factor);
+    t.sense = throw_sense(factor);
     t.factor = factor;
     t.formed_at = candidate_since_;
     throws_.push_back(t);
@@ -128,7 +126,7 @@ void ThrowSequence::accept(const CrossingTracker& tracker, std::span<const int> 
   if (lost.empty() && gained.size() == 1 && throw_wraps(gained[0]) > 0) {
     form(gained[0], true);
   } else if (gained.size() == 1 && lost.size() == 1 && throw_wraps(lost[0]) > 0 &&
-             throw_wraps(gained[0]) > throw_wraps(lost[0]) && throw_sense_of(gained[0]) == throw_sense_of(lost[0]) && latest_with(lost[0]) >= 0) {
+             throw_wraps(gained[0]) > throw_wraps(lost[0]) && throw_sense(gained[0]) == throw_sense(lost[0]) && latest_with(lost[0]) >= 0) {
     const int k = latest_with(lost[0]);
     TrackedThrow& t = throws_[static_cast<std::size_t>(k)];
     t.factor = gained[0];

@@ -26,9 +26,9 @@ std::vector<std::string> factors_minus(const std::vector<std::string>& a, const 
   return out;
 }
 
-namespace {
+ThrowSense throw_sense(const std::string& factor) { return factor.ends_with('*') ? ThrowSense::kLeft : ThrowSense::kRight; }
 
-std::string sense_of(const std::string& factor) { return factor.ends_with('*') ? "left" : "right"; }
+namespace {
 
 std::string time_text(double t) {
   char buffer[32];
@@ -45,7 +45,7 @@ bool ThrowTracker::add_frame(double time, std::span<const Eigen::Vector3d> point
   ++frames_;
   last_ = classify_knot(points, contact_pairs, options_.knot);
   const KnotReport& report = last_;
-  if (report.type == "too-complex") return false;  // no information: keep what we had
+  if (report.type == KnotType::kTooComplex) return false;  // no information: keep what we had
   const std::vector<std::string> names = sorted_factor_names(report);
   if (names == stable_factors_ && report.type == stable_.type) {
     candidate_count_ = 0;
@@ -73,7 +73,7 @@ void ThrowTracker::accept(double time, const KnotReport& report) {
     return std::all_of(list.begin(), list.end(), [](const std::string& f) { return throw_wraps(f) > 0; });
   };
   if (lost.empty() && gained.size() == 1 && throw_wraps(gained[0]) > 0) {
-    throws_.push_back({time, throw_wraps(gained[0]), sense_of(gained[0]), false, gained[0]});
+    throws_.push_back({time, throw_wraps(gained[0]), throw_sense(gained[0]), false, gained[0]});
   } else if (gained.empty() && lost.size() == 1) {
     // Undo the latest throw that made this factor.
     for (auto it = throws_.rbegin(); it != throws_.rend(); ++it) {
@@ -84,7 +84,7 @@ void ThrowTracker::accept(double time, const KnotReport& report) {
     }
     notes_.push_back("at " + time_text(time) + " a throw came undone (" + lost[0] + ")");
   } else if (gained.size() == 1 && lost.size() == 1 && throw_wraps(gained[0]) > throw_wraps(lost[0]) &&
-             throw_wraps(lost[0]) > 0 && sense_of(gained[0]) == sense_of(lost[0])) {
+             throw_wraps(lost[0]) > 0 && throw_sense(gained[0]) == throw_sense(lost[0])) {
     for (auto it = throws_.rbegin(); it != throws_.rend(); ++it) {
       if (it->factor == lost[0]) {
         it->factor = gained[0];
@@ -99,10 +99,10 @@ void ThrowTracker::accept(double time, const KnotReport& report) {
     } else if (!all_throws(names)) {
       why = "; it is not a sequence of throws";
     }
-    notes_.push_back("at " + time_text(time) + " the knot changed to " + report.type + why);
+    notes_.push_back("at " + time_text(time) + " the knot changed to " + std::string(to_string(report.type)) + why);
     throws_.clear();
     for (const std::string& f : names) {
-      if (throw_wraps(f) > 0) throws_.push_back({time, throw_wraps(f), sense_of(f), false, f});
+      if (throw_wraps(f) > 0) throws_.push_back({time, throw_wraps(f), throw_sense(f), false, f});
     }
   }
   stable_ = report;
@@ -117,7 +117,7 @@ void ThrowTracker::refresh_alternation() {
 std::string ThrowTracker::summary() const {
   static const char* ordinals[] = {"first", "second", "third", "fourth", "fifth", "sixth"};
   static const char* wrap_words[] = {"", "single", "double", "triple"};
-  if (throws_.empty()) return stable_.type == "unknot" ? "no throw yet" : "no throws recognised: " + stable_.type;
+  if (throws_.empty()) return stable_.type == KnotType::kUnknot ? "no throw yet" : "no throws recognised: " + std::string(to_string(stable_.type));
   std::string text;
   for (std::size_t k = 0; k < throws_.size(); ++k) {
     const Throw& t = throws_[k];
@@ -126,12 +126,12 @@ std::string ThrowTracker::summary() const {
     text += " throw ";
     text += wrap_words[std::clamp(t.wraps, 1, 3)];
     if (k == 0) {
-      text += " (" + t.sense + ")";
+      text += " (" + std::string(to_string(t.sense)) + ")";
     } else {
       text += t.alternates ? ", alternating" : ", same hand";
     }
   }
-  return text + ": " + stable_.type;
+  return text + ": " + std::string(to_string(stable_.type));
 }
 
 }  // namespace lapknot::assess

@@ -24,12 +24,12 @@ json events_array(const std::vector<ThrowEvent>& events) {
   json list = json::array();
   for (const ThrowEvent& e : events) {
     const TrackedThrow& t = e.state;
-    json thrown = {{"index", e.throw_index}, {"wraps", t.wraps}, {"sense", t.sense}, {"factor", t.factor}, {"instrument", t.instrument}};
+    json thrown = {{"index", e.throw_index}, {"wraps", t.wraps}, {"sense", to_string(t.sense)}, {"factor", t.factor}, {"instrument", t.instrument}};
     thrown["laid_down_at"] = t.laid_at >= 0 ? json(t.laid_at) : json(nullptr);
     list.push_back({{"time", e.time},
                     {"event", std::string(throw_event_name(e.kind))},
                     {"throw", thrown},
-                    {"knot", e.knot_type},
+                    {"knot", to_string(e.knot_type)},
                     {"gauss", e.gauss},
                     {"tight_crossings", e.tight_crossings}});
   }
@@ -56,7 +56,7 @@ std::string knot_track_json(const std::vector<ThreadFrame>& frames, const std::s
   sequence.finish(tracker);
   const Eigen::Vector3d& d = tracker.direction();
   json out = {{"frames", frames.size()}, {"direction", {d.x(), d.y(), d.z()}}, {"events", events_array(sequence.events())}};
-  out["final"] = {{"knot", tracker.knot().type},
+  out["final"] = {{"knot", to_string(tracker.knot().type)},
                   {"gauss", tracker.gauss_text()},
                   {"crossings", tracker.crossings().size()},
                   {"tight_crossings", tight_numbers(tracker)}};

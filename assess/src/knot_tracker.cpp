@@ -372,7 +372,7 @@ void CrossingTracker::mark_tight(std::span<const std::pair<int, int>> contact_pa
 }
 
 void CrossingTracker::evaluate() {
-  const std::string before = knot_.type;
+  const KnotType before = knot_.type;
   const std::vector<std::string> before_factors = sorted_factor_names(knot_);
   knot_ = knot_of_diagram(code_, options_.knot);
   knot_.projection_direction = direction_;

@@ -59,7 +59,7 @@ std::string format_number(double value) {
   return buffer;
 }
 
-ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, std::string_view tied_knot_type) {
+ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, KnotType tied_knot_type) {
   ScoreResult result;
   result.rubric_version = rubric.version;
   std::vector<std::string>& reasons = result.reasons;
@@ -116,14 +116,14 @@ ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, std::s
     result.zero_conditions.push_back(c);
   }
 
-  result.knot_required = !rubric.required_knot.empty();
-  if (result.knot_required && tied_knot_type != rubric.required_knot) {
+  result.knot_required = rubric.required_knot.has_value();
+  if (result.knot_required && tied_knot_type != *rubric.required_knot) {
     result.knot_type_correct = false;
     result.zeroed = true;
-    reasons.push_back(tied_knot_type.empty()
-                          ? "score zero: no knot tied, " + rubric.required_knot + " required"
-                          : "score zero: " + std::string(tied_knot_type) + " tied, " + rubric.required_knot +
-                                " required");
+    const std::string required(to_string(*rubric.required_knot));
+    reasons.push_back(tied_knot_type == KnotType::kUnknot
+                          ? "score zero: no knot tied, " + required + " required"
+                          : "score zero: " + std::string(to_string(tied_knot_type)) + " tied, " + required + " required");
   }
 
   const double normaliser = rubric.normaliser_s > 0.0 ? rubric.normaliser_s : rubric.cutoff_s;

@@ -21,13 +21,6 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-const std::vector<std::string>& known_knot_types() {
-  // The knot-topology layer's surgical names (assess/knot_classify.hpp, KnotReport::type).
-  static const std::vector<std::string> names = {"overhand", "square",         "granny",       "double-overhand",
-                                                 "surgeon",  "surgeon-granny", "figure-eight", "fls-intracorporeal"};
-  return names;
-}
-
 std::string join(const std::vector<std::string>& items, const char* separator = ", ") {
   std::string out;
   for (std::size_t i = 0; i < items.size(); ++i) out += (i ? separator : "") + items[i];
@@ -244,11 +237,10 @@ class Validator {
 
     if (const json* knot = member(value, path, "required_knot", false); knot && !knot->is_null()) {
       if (auto name = get_string(value, path, "required_knot", false)) {
-        const auto& known = known_knot_types();
-        if (std::find(known.begin(), known.end(), *name) == known.end())
-          problem(child_path(path, "required_knot"), "unknown knot type '" + *name + "' (allowed: " + join(known) + ")");
-        else
-          exercise.required_knot = *name;
+        // The knots a person can be asked to tie, spelt as the classifier names them (common/knot_type.hpp).
+        std::string refusal;
+        exercise.required_knot = find_knot_type(*name, kNamedKnots, &refusal);
+        if (!exercise.required_knot) problem(child_path(path, "required_knot"), refusal);
       }
     }
 
@@ -274,7 +266,7 @@ class Validator {
 
     if (const json* guidance = get_object(value, path, "guidance", false)) {
       exercise.guidance = read_guidance(*guidance, child_path(path, "guidance"));
-      if (exercise.guidance->planned && exercise.required_knot.empty()) {
+      if (exercise.guidance->planned && !exercise.required_knot) {
         problem(child_path(child_path(path, "guidance"), "reference"), "\"planned\" follows the virtual trainee's plan for the required knot: the exercise has no required_knot");
       }
     }

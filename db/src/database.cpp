@@ -68,6 +68,14 @@ struct ContentRule {
   std::string allowed;  // for the message
 };
 
+// SQL true when knot_type is one of the spellings (SQLite adds no CHECK to an existing column, and
+// rebuilding attempts, which other tables refer to, is not worth it: the rule is checked on open).
+std::string knot_type_in() {
+  std::string in = "knot_type IN (";
+  for (const KnotType type : kKnotTypes) in += (in.back() == '(' ? "'" : ", '") + std::string(to_string(type)) + "'";
+  return in + ")";
+}
+
 const std::vector<ContentRule>& content_rules() {
   static const std::vector<ContentRule> rules = [] {
     const std::string progress_row = "'row (trainee ' || trainee_id || ', exercise ' || quote(exercise_id) || ')'";
@@ -124,6 +132,7 @@ const std::vector<ContentRule>& content_rules() {
                  "a trainee_id for (only for) a trainee and an instructor_id for (only for) an instructor"});
     r.push_back({7, "attempts", "status", "'attempt ' || id", "status IN ('complete', 'incomplete', 'invalid')",
                  "quote(status)", kAttemptStatusValues});
+    r.push_back({9, "attempts", "knot_type", "'attempt ' || id", knot_type_in(), "quote(knot_type)", spellings(kKnotTypes)});
     r.push_back({5, "reviews", "override_reason", "'review ' || id",
                  "override_reason IS NULL OR override_score IS NOT NULL", "quote(override_reason)",
                  "a reason only with an override_score"});
@@ -303,7 +312,9 @@ Attempt read_attempt_row(const Statement& row, const std::string& path) {
   r.passed = stored_whole_number(row, 12, 0, 1, path, "attempts.passed", which) != 0;
   r.rubric_version = row.column_text(13);
   r.score_breakdown = parse_json_column(row, 14, path, "attempts.score_breakdown_json");
-  r.knot_type = row.column_text(15);
+  const std::optional<KnotType> knot_type = find_knot_type(row.column_text(15));
+  if (!knot_type) bad_stored_value(row, 15, path, "attempts.knot_type", which, spellings(kKnotTypes));
+  r.knot_type = *knot_type;
   r.throw_sequence = parse_json_column(row, 16, path, "attempts.throw_sequence_json");
   const std::string status = row.column_text(17);
   if (status != "complete" && status != "incomplete" && status != "invalid") {
@@ -516,7 +527,7 @@ Id rows::insert_attempt(Connection& connection, const AttemptRecord& a) {
           .bind(12, a.passed ? 1 : 0)
           .bind(13, a.rubric_version)
           .bind(14, a.score_breakdown.dump())
-          .bind(15, a.knot_type)
+          .bind(15, to_string(a.knot_type))
           .bind(16, a.throw_sequence.dump())
           .bind(17, to_string(a.status))
           .bind(18, a.status_reason));

@@ -262,8 +262,20 @@ CREATE INDEX sessions_by_expiry ON sessions (expires_at);
 CREATE INDEX sessions_by_user ON sessions (user_id);
 )sql";
 
-constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2, kMigration3, kMigration4,
-                                                                 kMigration5, kMigration6, kMigration7, kMigration8};
+// Version 9 (issue 27): one spelling of a knot type, the classifier's (common/knot_type.hpp).
+// Attempts stored before said "none" for no knot (and a writer that followed database.hpp's old
+// comment may have written "" or "surgeons"): those rows now say "unknot" and "surgeon". SQLite
+// cannot add a CHECK to an existing column without rebuilding attempts, which other tables refer to,
+// so there Database::open checks the column (database.cpp's content rules); PostgreSQL adds the
+// CHECK (kPgAfter9).
+constexpr const char* kMigration9 = R"sql(
+UPDATE attempts SET knot_type = CASE knot_type WHEN 'surgeons' THEN 'surgeon' ELSE 'unknot' END
+  WHERE knot_type IN ('none', '', 'surgeons');
+)sql";
+
+constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kMigration2, kMigration3,
+                                                                 kMigration4, kMigration5, kMigration6,
+                                                                 kMigration7, kMigration8, kMigration9};
 
 // PostgreSQL has the same versions, tables and columns (check_schema compares them with SQLite's).
 // Migrations 1, 2, 4, 5 and 8 are SQLite's text with PostgreSQL's spelling of a few types (postgres_ddl): an
@@ -273,7 +285,9 @@ constexpr std::array<const char*, kSchemaVersion> kMigrations = {kMigration1, kM
 // lapknot's (SQLite's application_id); attempt_scores gets a seq column, since PostgreSQL has no rowid
 // to order rescores stored in the same millisecond. Migration 3 adds the progress CHECKs in place,
 // which PostgreSQL can do without SQLite's table rebuild; so does migration 6 with audit_log's action
-// CHECK, which PostgreSQL named audit_log_action_check when migration 5 made the column.
+// CHECK, which PostgreSQL named audit_log_action_check when migration 5 made the column; migration 9 is SQLite's
+// UPDATE, then the CHECK on knot_type that SQLite cannot add (its list is the spellings of KnotType as
+// of version 9; a new knot type needs a migration of its own).
 constexpr const char* kPgBefore1 = R"sql(
 CREATE TABLE lapknot_schema (version INTEGER NOT NULL);
 INSERT INTO lapknot_schema (version) VALUES (0);
@@ -313,6 +327,12 @@ UPDATE attempts SET status = 'incomplete', status_reason = e.reason
   WHERE attempts.id = e.id;
 )sql";
 
+constexpr const char* kPgAfter9 = R"sql(
+ALTER TABLE attempts ADD CONSTRAINT attempts_knot_type_check
+  CHECK (knot_type IN ('unknot', 'overhand', 'square', 'granny', 'double-overhand', 'surgeon', 'surgeon-granny',
+                       'figure-eight', 'fls-intracorporeal', 'other', 'too-complex'));
+)sql";
+
 void replace_all(std::string& text, const std::string& from, const std::string& to) {
   for (auto at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) text.replace(at, from.size(), to);
 }
@@ -347,6 +367,7 @@ std::string postgres_migration(int version) {
     case 6: return kPgMigration6;
     case 7: return kPgMigration7;
     case 8: return postgres_ddl(kMigration8);
+    case 9: return std::string(kMigration9) + kPgAfter9;
   }
   throw std::logic_error("schema version " + std::to_string(version) + " has no PostgreSQL migration");
 }

@@ -216,7 +216,7 @@ nlohmann::json collect_xapi_statements(Database& database, const std::string& co
         {"duration", iso8601_duration(seconds)},
         {"extensions",
          {{options.activity_base + "/extensions/rubric-version", attempt.effective_rubric_version()},
-          {options.activity_base + "/extensions/knot-type", r.knot_type},
+          {options.activity_base + "/extensions/knot-type", to_string(r.knot_type)},
           {options.activity_base + "/extensions/metrics", r.metrics}}}};
     if (invalid) {
       result["extensions"][options.activity_base + "/extensions/attempt-status"] = {{"status", to_string(r.status)},

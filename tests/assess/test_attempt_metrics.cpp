@@ -36,8 +36,8 @@ AttemptTrace synthetic_attempt() {
   trace.events.push_back({4.0, EventKind::grasp, 1, {}, ""});
   trace.events.push_back({9.0, EventKind::knot_complete, -1, {}, ""});
   trace.events.push_back({9.5, EventKind::release, 1, {}, ""});
-  trace.knot_type = "square";
-  trace.throws = {{1, +1}, {1, -1}};
+  trace.knot_type = KnotType::kSquare;
+  trace.throws = {{1, ThrowSense::kRight}, {1, ThrowSense::kLeft}};
   trace.knot_slip = 0.0004;
   trace.slit_gap = 0.0015;
   trace.target_marks = {{0.0, 0.0, 0.0}, {0.02, 0.0, 0.0}};
@@ -68,7 +68,7 @@ TEST(TaskInterval, WithoutKnotEndsAtTheLastEvent) {
 TEST(ComputeMetrics, SyntheticAttemptHasItsKnownAnswers) {
   const AttemptTrace trace = synthetic_attempt();
   MetricOptions options;
-  options.required_knot = "square";
+  options.required_knot = KnotType::kSquare;
   const MetricSet m = compute_metrics(trace, options);
   EXPECT_DOUBLE_EQ(*m.value("time"), 8.0);
   // 4 circles of radius 20 mm as 8000 chords: 8000 * 2 r sin(pi / 2000). The positions are
@@ -170,7 +170,7 @@ TEST(ComputeMetrics, BreakageAvulsionAndInsecureKnotAreFlagged) {
   trace.events.insert(trace.events.begin() + 3, Event{6.0, EventKind::avulsion, -1, {}, ""});
   trace.knot_slip = 0.003;
   MetricOptions options;
-  options.required_knot = "surgeon";
+  options.required_knot = KnotType::kSurgeon;
   const MetricSet m = compute_metrics(trace, options);
   EXPECT_EQ(*m.value("thread.breakage"), 1.0);
   EXPECT_EQ(*m.value("tissue.avulsion"), 1.0);
@@ -274,7 +274,7 @@ TEST(ComputeMetrics, RatiosNeedBothTools) {
 TEST(MetricCatalog, NamesEveryMetricComputed) {
   const AttemptTrace trace = synthetic_attempt();
   MetricOptions options;
-  options.required_knot = "square";
+  options.required_knot = KnotType::kSquare;
   const MetricSet all = compute_metrics(trace, options, &trace);
   for (const Metric& metric : all.metrics())
     EXPECT_TRUE(is_known_metric(metric.name)) << metric.name;

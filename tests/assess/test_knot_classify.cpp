@@ -27,7 +27,7 @@ std::vector<Eigen::Vector3d> double_throw(bool right) {
 
 TEST(KnotClassify, TorusKnots) {
   const KnotReport right = classify_knot(opened_at_hull(torus_knot(2, 3, 60)));
-  EXPECT_EQ(right.type, "overhand");
+  EXPECT_EQ(to_string(right.type), "overhand");
   EXPECT_EQ(factor_names(right), Names{"3_1"});
   ASSERT_EQ(right.factors.size(), 1u);
   EXPECT_EQ(right.factors[0].chirality, "right");
@@ -47,7 +47,7 @@ TEST(KnotClassify, TorusKnots) {
   EXPECT_EQ(factor_names(classify_knot(opened_at_hull(mirror_image(torus_knot(2, 7, 140))))), Names{"7_1*"});
   // T(3,4) is 8_19, beyond the table: a knot, but not identified. Its Jones is t^3 + t^5 - t^8.
   const KnotReport t34 = classify_knot(opened_at_hull(torus_knot(3, 4, 150)));
-  EXPECT_EQ(t34.type, "other");
+  EXPECT_EQ(to_string(t34.type), "other");
   EXPECT_FALSE(t34.identified);
   EXPECT_EQ(t34.jones, LaurentPolynomial::from_terms({{3, 1}, {5, 1}, {8, -1}}));
 }
@@ -110,7 +110,7 @@ TEST(KnotClassify, SurgicalKnotsTiedAlongALine) {
                                           Eigen::Vector3d(0.1, -0.2, 0.3));
         ++seed;
         const KnotReport report = classify_knot(moved);
-        EXPECT_EQ(report.type, c.type) << c.type << " nodes " << layout.node_count << " trial " << trial;
+        EXPECT_EQ(to_string(report.type), c.type) << c.type << " nodes " << layout.node_count << " trial " << trial;
         EXPECT_EQ(factor_names(report), c.factors) << c.type << " nodes " << layout.node_count;
         EXPECT_FALSE(report.ambiguous);
       }
@@ -130,7 +130,7 @@ TEST(KnotClassify, PulledTightWithContacts) {
     EXPECT_FALSE(contacts.empty());
     const auto moved = testing::transformed(thread, testing::random_rotation(seed++));
     const KnotReport report = classify_knot(moved, contacts);
-    EXPECT_EQ(report.type, c.type);
+    EXPECT_EQ(to_string(report.type), c.type);
     EXPECT_EQ(factor_names(report), c.factors) << c.type;
   }
 }
@@ -156,7 +156,7 @@ TEST(KnotClassify, TailsPointingAnyWay) {
     }
     for (std::uint32_t seed = 0; seed < 3; ++seed) {
       const KnotReport report = classify_knot(testing::transformed(bent, testing::random_rotation(900 + seed)));
-      EXPECT_EQ(report.type, "square") << left_up << " " << right_up;
+      EXPECT_EQ(to_string(report.type), "square") << left_up << " " << right_up;
     }
   }
 }
@@ -169,7 +169,7 @@ TEST(KnotClassify, SameAnswerFromEveryGenericDirection) {
     KnotOptions options;
     options.projection_direction = Eigen::Vector3d(normal(random), normal(random), normal(random));
     const KnotReport report = classify_knot(thread, {}, options);
-    EXPECT_EQ(report.type, "fls-intracorporeal") << options.projection_direction->transpose();
+    EXPECT_EQ(to_string(report.type), "fls-intracorporeal") << options.projection_direction->transpose();
   }
 }
 
@@ -178,7 +178,7 @@ TEST(KnotClassify, TangledUnknotsWithManyCrossings) {
   for (std::uint32_t seed = 1; seed <= 12; ++seed) {
     const auto thread = tangled_unknot(seed % 2 ? 80 : 200, seed);
     const KnotReport report = classify_knot(testing::transformed(thread, testing::random_rotation(seed)));
-    EXPECT_EQ(report.type, "unknot") << "seed " << seed;
+    EXPECT_EQ(to_string(report.type), "unknot") << "seed " << seed;
     EXPECT_TRUE(report.factors.empty());
     EXPECT_EQ(report.jones, LaurentPolynomial::monomial(1, 0));
     most_crossings = std::max(most_crossings, report.raw_crossings);
@@ -205,7 +205,7 @@ TEST(KnotClassify, ALongThreadIsResampledSoTheCostIsBounded) {
 
   const auto square = tied_along_line({right_throw(), left_throw()}, LineLayout{300, 40, 3.0});
   const KnotReport as_is = classify_knot(square);
-  EXPECT_EQ(as_is.type, "square");
+  EXPECT_EQ(to_string(as_is.type), "square");
   EXPECT_EQ(as_is.nodes_classified, static_cast<int>(square.size()));  // below the bound: as it is
   KnotOptions unbounded;
   unbounded.max_nodes = 0;
@@ -213,16 +213,16 @@ TEST(KnotClassify, ALongThreadIsResampledSoTheCostIsBounded) {
   EXPECT_EQ(whole.raw_crossings, as_is.raw_crossings);
   EXPECT_EQ(whole.jones, as_is.jones);
   const KnotReport fine = classify_knot(resampled(square, 20000, false));
-  EXPECT_EQ(fine.type, "square");
+  EXPECT_EQ(to_string(fine.type), "square");
   EXPECT_EQ(factor_names(fine), (Names{"3_1", "3_1*"}));
 }
 
 TEST(KnotClassify, StraightAndWavyThreadsAreUnknots) {
-  EXPECT_EQ(classify_knot(std::vector<Eigen::Vector3d>{{0, 0, 0}, {1, 0, 0}}).type, "unknot");
+  EXPECT_EQ(to_string(classify_knot(std::vector<Eigen::Vector3d>{{0, 0, 0}, {1, 0, 0}}).type), "unknot");
   std::vector<Eigen::Vector3d> helix;
   for (int k = 0; k < 120; ++k) helix.emplace_back(std::cos(0.5 * k), std::sin(0.5 * k), 0.02 * k);
   const KnotReport coil = classify_knot(helix);
-  EXPECT_EQ(coil.type, "unknot");
+  EXPECT_EQ(to_string(coil.type), "unknot");
   EXPECT_EQ(coil.crossings, 0);
 }
 
@@ -231,7 +231,7 @@ TEST(KnotClassify, TooComplexIsSaidPlainly) {
   tiny.max_boundary_states = 1;
   const auto thread = opened_at_hull(strand_polyline(rational_knot_word({2, 1, 1, 1, 2}), 5));
   const KnotReport report = classify_knot(thread, {}, tiny);
-  EXPECT_EQ(report.type, "too-complex");
+  EXPECT_EQ(to_string(report.type), "too-complex");
   EXPECT_FALSE(report.identified);
   EXPECT_GT(report.crossings, 0);
 }
@@ -253,23 +253,23 @@ TEST(KnotClassify, RejectsBadThreads) {
   auto thread = tied_along_line({right_throw(), left_throw()}, LineLayout{120, 20, 3.0});
   thread.insert(thread.begin() + 50, thread[50]);
   const std::vector<std::pair<int, int>> odd_contacts{{50, 70}, {-1, 3}, {2, 500}, {10, 11}};
-  EXPECT_EQ(classify_knot(thread, odd_contacts).type, "square");
+  EXPECT_EQ(to_string(classify_knot(thread, odd_contacts).type), "square");
 }
 
 TEST(KnotClassify, SurgicalNames) {
   auto f = [](const char* name, bool mirror) { return KnotFactor{find_prime_knot(name), mirror}; };
-  EXPECT_EQ(surgical_name({}), "unknot");
-  EXPECT_EQ(surgical_name({f("3_1", true)}), "overhand");
-  EXPECT_EQ(surgical_name({f("3_1", false), f("3_1", true)}), "square");
-  EXPECT_EQ(surgical_name({f("3_1", true), f("3_1", true)}), "granny");
-  EXPECT_EQ(surgical_name({f("5_2", true), f("3_1", false)}), "surgeon");
-  EXPECT_EQ(surgical_name({f("5_2", true), f("3_1", true)}), "surgeon-granny");
-  EXPECT_EQ(surgical_name({f("5_2", false), f("3_1", false), f("3_1", true)}), "fls-intracorporeal");
-  EXPECT_EQ(surgical_name({f("5_2", false), f("3_1", false), f("3_1", false)}), "other");
-  EXPECT_EQ(surgical_name({f("5_2", false), f("5_2", true)}), "other");
-  EXPECT_EQ(surgical_name({f("4_1", false)}), "figure-eight");
-  EXPECT_EQ(surgical_name({f("7_4", false)}), "other");
-  EXPECT_EQ(surgical_name({f("3_1", false), f("3_1", true), f("3_1", false)}), "other");
+  EXPECT_EQ(to_string(surgical_name({})), "unknot");
+  EXPECT_EQ(to_string(surgical_name({f("3_1", true)})), "overhand");
+  EXPECT_EQ(to_string(surgical_name({f("3_1", false), f("3_1", true)})), "square");
+  EXPECT_EQ(to_string(surgical_name({f("3_1", true), f("3_1", true)})), "granny");
+  EXPECT_EQ(to_string(surgical_name({f("5_2", true), f("3_1", false)})), "surgeon");
+  EXPECT_EQ(to_string(surgical_name({f("5_2", true), f("3_1", true)})), "surgeon-granny");
+  EXPECT_EQ(to_string(surgical_name({f("5_2", false), f("3_1", false), f("3_1", true)})), "fls-intracorporeal");
+  EXPECT_EQ(to_string(surgical_name({f("5_2", false), f("3_1", false), f("3_1", false)})), "other");
+  EXPECT_EQ(to_string(surgical_name({f("5_2", false), f("5_2", true)})), "other");
+  EXPECT_EQ(to_string(surgical_name({f("4_1", false)})), "figure-eight");
+  EXPECT_EQ(to_string(surgical_name({f("7_4", false)})), "other");
+  EXPECT_EQ(to_string(surgical_name({f("3_1", false), f("3_1", true), f("3_1", false)})), "other");
 }
 
 }  // namespace

@@ -31,7 +31,7 @@ TEST(KnotSamples, CoarseningKeepsTheKnot) {
   const auto fine = resampled(torus_knot(2, 3, 400), 80, true);
   const auto coarse = coarsened(fine, 9);
   EXPECT_LE(coarse.size(), 12u);  // near the trefoil's stick number 6, but greedy
-  EXPECT_EQ(classify_knot(opened_at_hull(coarse)).type, "overhand");
+  EXPECT_EQ(to_string(classify_knot(opened_at_hull(coarse)).type), "overhand");
   EXPECT_EQ(testing::factor_names(classify_knot(opened_at_hull(coarse))), std::vector<std::string>{"3_1"});
 }
 

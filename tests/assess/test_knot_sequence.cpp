@@ -59,7 +59,7 @@ TEST(KnotSequence, FormedLaidDownSlippedAndAnAirKnot) {
   ASSERT_EQ(run.sequence.throws().size(), 1u);
   const TrackedThrow& one = run.sequence.throws()[0];
   EXPECT_EQ(one.wraps, 1);
-  EXPECT_EQ(one.sense, "right");
+  EXPECT_EQ(to_string(one.sense), "right");
   EXPECT_EQ(one.crossing_ids.size(), 3u);
   // The first throw is nearer node 0: its short tail is the left instrument's.
   EXPECT_EQ(one.instrument, 0);
@@ -77,14 +77,14 @@ TEST(KnotSequence, FormedLaidDownSlippedAndAnAirKnot) {
   run.hold(both, 0.05, false);
   run.sequence.finish(run.tracker);
   ASSERT_EQ(run.sequence.throws().size(), 2u) << ::testing::PrintToString(run.kinds());
-  EXPECT_EQ(run.sequence.throws()[1].sense, "left");
+  EXPECT_EQ(to_string(run.sequence.throws()[1].sense), "left");
   EXPECT_EQ(run.sequence.throws()[1].instrument, 1);
   EXPECT_EQ(run.sequence.current_text(), "throw 2 single (left), loose");
   EXPECT_EQ(run.kinds(), (std::vector<std::string>{"formed", "laid-down", "slipped", "formed", "air-knot"}));
   // The first throw was laid down once, so forming the second makes no air knot of it.
   const ThrowEvent& air = run.sequence.events().back();
   EXPECT_EQ(air.throw_index, 1);
-  EXPECT_EQ(air.knot_type, "square");
+  EXPECT_EQ(to_string(air.knot_type), "square");
   EXPECT_FALSE(air.gauss.empty());
   EXPECT_TRUE(air.tight_crossings.empty());
   const ThrowEvent& laid = run.sequence.events()[1];
@@ -119,7 +119,7 @@ TEST(KnotSequence, APulledOutThrowIsUndone) {
   for (const Thread& s : morphing(knot, line, 200)) run.step(s);
   run.hold(line, 0.05, false);
   EXPECT_EQ(run.kinds(), (std::vector<std::string>{"formed", "undone"}));
-  EXPECT_EQ(run.sequence.throws()[0].sense, "left");
+  EXPECT_EQ(to_string(run.sequence.throws()[0].sense), "left");
   EXPECT_EQ(run.sequence.current(), nullptr);
   EXPECT_EQ(run.sequence.current_text(), "");
 }
@@ -194,7 +194,7 @@ Throw reference_throw(double time, const std::string& factor) {
   Throw t;
   t.time = time;
   t.wraps = throw_wraps(factor);
-  t.sense = factor.ends_with('*') ? "left" : "right";
+  t.sense = factor.ends_with('*') ? ThrowSense::kLeft : ThrowSense::kRight;
   t.factor = factor;
   return t;
 }
@@ -204,7 +204,7 @@ TrackedThrow tracked_throw(double formed_at, const std::string& factor, int inst
   t.formed_at = formed_at;
   t.factor = factor;
   t.wraps = throw_wraps(factor);
-  t.sense = factor.ends_with('*') ? "left" : "right";
+  t.sense = factor.ends_with('*') ? ThrowSense::kLeft : ThrowSense::kRight;
   t.instrument = instrument;
   t.laid_at = laid_at;
   t.slips = slips;
@@ -228,7 +228,7 @@ TEST(ScoredThrows, AreTheTrackedOnesWithTheClassifiersTimesWhereBothAgree) {
   EXPECT_FALSE(scored[0].air_knot);
   EXPECT_DOUBLE_EQ(scored[0].laid_at, 5.2);
   EXPECT_EQ(scored[0].slips, 1);
-  EXPECT_EQ(scored[1].sense, "left");
+  EXPECT_EQ(to_string(scored[1].sense), "left");
   EXPECT_TRUE(scored[1].air_knot);
   EXPECT_EQ(scored[1].instrument, 1);
 }
@@ -241,7 +241,7 @@ TEST(ScoredThrows, AreTheClassifiersWhenTheKnotTypesDisagree) {
   const std::vector<Throw> scored = scored_throws(reference, tracked, &disagreement);
   EXPECT_EQ(disagreement, "the tracker's throws 3_1,3_1, the classifier's 3_1,3_1*: the classifier's are scored");
   ASSERT_EQ(scored.size(), 2u);
-  EXPECT_EQ(scored[1].sense, "left");
+  EXPECT_EQ(to_string(scored[1].sense), "left");
   // The first matched and keeps the tracker's state; the second did not and has none.
   EXPECT_TRUE(scored[0].tracked);
   EXPECT_DOUBLE_EQ(scored[0].laid_at, 5.0);

@@ -34,13 +34,13 @@ TEST(KnotThrows, SquareIsTwoAlternatingSingles) {
   const ThrowTracker tracker = run({straight(), tied_along_line({right_throw()}), tied_along_line({right_throw(), left_throw()})});
   ASSERT_EQ(tracker.throws().size(), 2u);
   EXPECT_EQ(tracker.throws()[0].wraps, 1);
-  EXPECT_EQ(tracker.throws()[0].sense, "right");
+  EXPECT_EQ(to_string(tracker.throws()[0].sense), "right");
   EXPECT_FALSE(tracker.throws()[0].alternates);
-  EXPECT_EQ(tracker.throws()[1].sense, "left");
+  EXPECT_EQ(to_string(tracker.throws()[1].sense), "left");
   EXPECT_TRUE(tracker.throws()[1].alternates);
   // The second throw completed when the third stage began (t = 0.08 s), once it had held for 3 frames.
   EXPECT_NEAR(tracker.throws()[1].time, 0.08, 1e-9);
-  EXPECT_EQ(tracker.current().type, "square");
+  EXPECT_EQ(to_string(tracker.current().type), "square");
   EXPECT_EQ(tracker.summary(), "first throw single (right); second throw single, alternating: square");
 }
 
@@ -55,16 +55,16 @@ TEST(KnotThrows, SurgeonAndFlsKnots) {
   const ThrowTracker surgeon = run({tied_along_line({right_double()}), tied_along_line({right_double(), left_throw()})});
   ASSERT_EQ(surgeon.throws().size(), 2u);
   EXPECT_EQ(surgeon.throws()[0].wraps, 2);
-  EXPECT_EQ(surgeon.throws()[0].sense, "right");
+  EXPECT_EQ(to_string(surgeon.throws()[0].sense), "right");
   EXPECT_TRUE(surgeon.throws()[1].alternates);
-  EXPECT_EQ(surgeon.current().type, "surgeon");
+  EXPECT_EQ(to_string(surgeon.current().type), "surgeon");
 
   const ThrowTracker fls = run({tied_along_line({right_double()}), tied_along_line({right_double(), left_throw()}),
                                 tied_along_line({right_double(), left_throw(), right_throw()})});
   ASSERT_EQ(fls.throws().size(), 3u);
   EXPECT_TRUE(fls.throws()[1].alternates);
   EXPECT_TRUE(fls.throws()[2].alternates);
-  EXPECT_EQ(fls.current().type, "fls-intracorporeal");
+  EXPECT_EQ(to_string(fls.current().type), "fls-intracorporeal");
   EXPECT_EQ(fls.summary(), "first throw double (right); second throw single, alternating; third throw single, alternating: fls-intracorporeal");
 }
 

@@ -57,12 +57,12 @@ Agreement follow(const std::vector<Thread>& states, int check_every = 1) {
     ++a.steps;
     const ThreadProjection reference = project_thread(states[k], {}, tracker.direction());
     if (same_code(in_order_of_appearance(reference.code), tracker.gauss_code())) ++a.same_diagram;
-    a.types.push_back(tracker.knot().type);
+    a.types.emplace_back(to_string(tracker.knot().type));
     if (k % static_cast<std::size_t>(check_every) != 0) continue;
-    const std::string classified = classify_knot(states[k]).type;
-    if (classified == "too-complex" || tracker.knot().type == "too-complex") continue;
+    const std::string classified(to_string(classify_knot(states[k]).type));
+    if (classified == "too-complex" || to_string(tracker.knot().type) == "too-complex") continue;
     ++a.both_typed;
-    if (classified == tracker.knot().type) ++a.same_type;
+    if (classified == to_string(tracker.knot().type)) ++a.same_type;
   }
   a.stats = tracker.stats();
   return a;
@@ -108,7 +108,7 @@ TEST(KnotTracker, ReidemeisterMovesKeepTheTypeWithoutEvaluating) {
     seen.reidemeister_2 += c.reidemeister_2;
     seen.reordered = seen.reordered || c.reordered;
     seen.slid += c.slid;
-    EXPECT_EQ(tracker.knot().type, "overhand") << "step " << k;
+    EXPECT_EQ(to_string(tracker.knot().type), "overhand") << "step " << k;
   }
   EXPECT_GT(seen.reidemeister_2, 0);
   EXPECT_GT(seen.slid, 0);
@@ -126,14 +126,14 @@ TEST(KnotTracker, AStrandThroughTheThreadFlipsACrossingAndReEvaluates) {
   for (std::size_t k = 0; k < states.size(); ++k) {
     const DiagramChange& c = tracker.update(1e-3 * static_cast<double>(k), states[k]);
     if (k == 0) {
-      EXPECT_EQ(tracker.knot().type, "unknot");
+      EXPECT_EQ(to_string(tracker.knot().type), "unknot");
     }
     if (c.type_changed && k > 0) {
       ++changes;
       EXPECT_TRUE(c.flipped > 0 || c.unexplained);
     }
   }
-  EXPECT_EQ(tracker.knot().type, "overhand");
+  EXPECT_EQ(to_string(tracker.knot().type), "overhand");
   EXPECT_GE(changes, 1);
   EXPECT_GT(tracker.stats().flips, 0);
 }
@@ -174,8 +174,8 @@ TEST(KnotTracker, ContactPairsTellTightCrossingsFromLooseOnes) {
     EXPECT_EQ(c.tight, listed) << c.segment_a << "-" << c.segment_b;
   }
   EXPECT_EQ(loose.gauss_text(), tight.gauss_text());
-  EXPECT_EQ(loose.knot().type, "square");
-  EXPECT_EQ(tight.knot().type, "square");
+  EXPECT_EQ(to_string(loose.knot().type), "square");
+  EXPECT_EQ(to_string(tight.knot().type), "square");
   EXPECT_EQ(classify_knot(square, some).type, classify_knot(square).type);
 }
 

@@ -49,19 +49,19 @@ CaseRun run_case(const std::string& relative_path) {
     tracker.update(state.time, state.position, pairs);
     sequence.observe(tracker);
     ++out.steps;
-    if (out.tight_first < 0) out.tight_first = tracker.tight_count(), out.type_first = tracker.knot().type;
+    if (out.tight_first < 0) out.tight_first = tracker.tight_count(), out.type_first = to_string(tracker.knot().type);
     if (k % 10 == 0) {
-      const std::string reference = classify_knot(state.position, pairs).type;
-      if (reference != "too-complex" && tracker.knot().type != "too-complex") {
+      const std::string reference(to_string(classify_knot(state.position, pairs).type));
+      if (reference != "too-complex" && to_string(tracker.knot().type) != "too-complex") {
         ++out.checked;
-        out.agreed += reference == tracker.knot().type;
+        out.agreed += reference == to_string(tracker.knot().type);
       }
     }
   }
   sequence.finish(tracker);
   out.tight_last = tracker.tight_count();
   out.crossings_last = static_cast<int>(tracker.crossings().size());
-  out.type_last = tracker.knot().type;
+  out.type_last = to_string(tracker.knot().type);
   out.stats = tracker.stats();
   for (const ThrowEvent& e : sequence.events()) out.events.emplace_back(throw_event_name(e.kind));
   std::printf("%s: %d steps, %d/%d checks agree, %ld evaluations, %ld builds, tight %d -> %d of %d, events:",

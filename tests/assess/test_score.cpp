@@ -18,7 +18,7 @@ Rubric fls_rubric() {
                 {"puncture.error_max", CompareOp::less_equal, 1.0},
                 {"knot.secure", CompareOp::equal, 1.0}};
   r.zero_if = {{"tissue.avulsion", CompareOp::equal, 1.0}};
-  r.required_knot = "fls-intracorporeal";
+  r.required_knot = KnotType::kFlsIntracorporeal;
   return r;
 }
 
@@ -34,7 +34,7 @@ MetricSet good_attempt(double time) {
   return m;
 }
 
-const std::string kKnot = "fls-intracorporeal";
+constexpr KnotType kKnot = KnotType::kFlsIntracorporeal;
 
 TEST(Score, ArithmeticFollowsTheRubric) {
   const ScoreResult r = score_attempt(fls_rubric(), good_attempt(100.0), kKnot);
@@ -90,7 +90,7 @@ TEST(Score, StrictAndLowerBoundOperatorsAtTheirEdges) {
     m.set("left.movements", movements, "count");
     m.set("left.sparc", sparc_value, "");
     m.set("economy.time", economy, "ratio");
-    return score_attempt(r, m, "").passed;
+    return score_attempt(r, m, KnotType::kUnknot).passed;
   };
   EXPECT_TRUE(passes(49.0, -2.9, 0.5));
   EXPECT_FALSE(passes(50.0, -2.9, 0.5));    // at a strict bound fails
@@ -102,7 +102,7 @@ TEST(Score, StrictAndLowerBoundOperatorsAtTheirEdges) {
   m.set("left.movements", 50.0, "count");
   m.set("left.sparc", -3.5, "");
   m.set("economy.time", 0.2, "ratio");
-  const ScoreResult result = score_attempt(r, m, "");
+  const ScoreResult result = score_attempt(r, m, KnotType::kUnknot);
   ASSERT_EQ(result.reasons.size(), 3u);
   EXPECT_EQ(result.reasons[0], "left.movements 50 >= 50");
   EXPECT_EQ(result.reasons[1], "left.sparc -3.5 <= -3");
@@ -131,16 +131,16 @@ TEST(Score, AvulsionZeroesTheScore) {
 }
 
 TEST(Score, WrongOrMissingKnotZeroesTheScore) {
-  const ScoreResult granny = score_attempt(fls_rubric(), good_attempt(100.0), "granny");
+  const ScoreResult granny = score_attempt(fls_rubric(), good_attempt(100.0), KnotType::kGranny);
   EXPECT_TRUE(granny.zeroed);
   EXPECT_FALSE(granny.knot_type_correct);
   EXPECT_EQ(granny.score, 0.0);
   EXPECT_EQ(granny.reasons.back(), "score zero: granny tied, fls-intracorporeal required");
-  EXPECT_EQ(score_attempt(fls_rubric(), good_attempt(100.0), "").reasons.back(),
+  EXPECT_EQ(score_attempt(fls_rubric(), good_attempt(100.0), KnotType::kUnknot).reasons.back(),
             "score zero: no knot tied, fls-intracorporeal required");
   Rubric no_knot = fls_rubric();
-  no_knot.required_knot.clear();
-  EXPECT_TRUE(score_attempt(no_knot, good_attempt(100.0), "granny").passed);
+  no_knot.required_knot.reset();
+  EXPECT_TRUE(score_attempt(no_knot, good_attempt(100.0), KnotType::kGranny).passed);
 }
 
 TEST(Score, NormalisesAndClamps) {

@@ -109,8 +109,8 @@ TEST_F(CurriculumFiles, ValidFileLoadsEveryField) {
   EXPECT_EQ(a.rubric.criteria[0].threshold, 60.0);
   EXPECT_TRUE(a.prerequisites.empty());  // the first exercise follows nothing
   const Exercise& b = *c.find("b");
-  EXPECT_EQ(b.required_knot, "square");
-  EXPECT_EQ(b.rubric.required_knot, "square");
+  EXPECT_EQ(b.required_knot, KnotType::kSquare);
+  EXPECT_EQ(b.rubric.required_knot, KnotType::kSquare);
   EXPECT_EQ(b.rubric.version, 2);
   EXPECT_EQ(b.rubric.normaliser_s, 400.0);
   EXPECT_EQ(b.rubric.penalties[0].metric, "knot.insecure");
@@ -119,7 +119,7 @@ TEST_F(CurriculumFiles, ValidFileLoadsEveryField) {
   EXPECT_EQ(b.task_start, assess::TaskStart::first_sample);
   const assess::MetricOptions options = metric_options(b);
   EXPECT_EQ(options.task_end, assess::TaskEnd::last_sample);
-  EXPECT_EQ(options.required_knot, "square");
+  EXPECT_EQ(options.required_knot, KnotType::kSquare);
   EXPECT_EQ(c.find("zzz"), nullptr);
 }
 
@@ -318,7 +318,7 @@ TEST(BundledCurriculum, LoadsCleanlyWithTheFlsTargets) {
   EXPECT_EQ(ids, (std::vector<std::string>{"thread-handling", "needle-handoff", "needle-pass", "single-throw",
                                            "square-knot", "surgeons-knot", "fls-intracorporeal"}));
   const Exercise& fls = *c.find("fls-intracorporeal");
-  EXPECT_EQ(fls.required_knot, "fls-intracorporeal");
+  EXPECT_EQ(fls.required_knot, KnotType::kFlsIntracorporeal);
   EXPECT_EQ(fls.rubric.cutoff_s, 600.0);
   EXPECT_EQ(fls.proficiency.consecutive, 2);
   EXPECT_EQ(fls.proficiency.additional, 10);
@@ -335,8 +335,8 @@ TEST(BundledCurriculum, LoadsCleanlyWithTheFlsTargets) {
   EXPECT_EQ(criterion("puncture.error_max")->threshold, 1.0);
   ASSERT_NE(criterion("knot.secure"), nullptr);
   EXPECT_EQ(criterion("knot.secure")->op, assess::CompareOp::equal);
-  EXPECT_EQ(c.find("square-knot")->required_knot, "square");
-  EXPECT_EQ(c.find("surgeons-knot")->required_knot, "surgeon");
+  EXPECT_EQ(c.find("square-knot")->required_knot, KnotType::kSquare);
+  EXPECT_EQ(c.find("surgeons-knot")->required_knot, KnotType::kSurgeon);
   for (const Exercise& e : c.exercises) EXPECT_TRUE(fs::is_regular_file(e.scene_path)) << e.id;
   EXPECT_EQ(c.find("fls-intracorporeal")->scene_path.filename(), "fls-suture.json");  // the whole task: pass, then tie
 
@@ -518,7 +518,7 @@ TEST(BundledCurriculum, TheGuidedTiesLoadWithAFadingSingleThrow) {
   ASSERT_NE(planned, nullptr);
   ASSERT_TRUE(planned->guidance);
   EXPECT_TRUE(planned->guidance->planned);
-  EXPECT_EQ(planned->required_knot, "square");
+  EXPECT_EQ(planned->required_knot, KnotType::kSquare);
   ASSERT_EQ(planned->guidance->stages.size(), 3u);
   EXPECT_EQ(planned->guidance->stages[0].cues.square_N, 0.6);
   EXPECT_EQ(planned->guidance->stages[1].cues.square_N, 0.4);

@@ -8,11 +8,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "lapknot/db/database.hpp"
 #include "lapknot/db/postgres.hpp"
+#include "lapknot/db/sqlite.hpp"
 
 namespace lapknot::db::testing {
 
@@ -88,6 +90,11 @@ class BackendTest : public ScratchDir, public ::testing::WithParamInterface<Back
     ScratchDir::TearDown();
   }
   bool postgres() const { return GetParam() == Backend::kPostgres; }
+  // A connection to the test's database past lapknot's Database (raw SQL, e.g. an older schema).
+  std::unique_ptr<Connection> raw_connection() {
+    if (postgres()) return std::make_unique<PgConnection>(target_, false);
+    return std::make_unique<SqliteConnection>(target_, SqliteConnection::Mode::kReadWriteCreate);
+  }
   // The cluster's test database with another schema (e.g. the second database of a migration).
   std::string postgres_target(const std::string& schema) const { return server_ + " options='-csearch_path=" + schema + "'"; }
 
@@ -116,6 +123,26 @@ inline std::string backend_name(const ::testing::TestParamInfo<Backend>& info) {
                                                               ::lapknot::db::Backend::kPostgres),        \
                            ::lapknot::db::testing::backend_name)
 
+// Trainee 1 (Ada, cohort c1) and curriculum h1 in raw SQL, for the rows of an older schema.
+inline const std::string kTraineeAndCurriculumSql =
+    "INSERT INTO trainees (display_name, cohort, created_at) VALUES ('Ada', 'c1', '2026-01-05T08:00:00.000Z');"
+    "INSERT INTO curricula (name, version, content_hash, path, loaded_at) "
+    "  VALUES ('fls', '1', 'h1', 'c.json', '2026-01-05T08:00:00.000Z');";
+
+// Attempt n (1-9) of trainee 1 as an older lapknot wrote it, in raw SQL with the columns every schema
+// version has: ended at 09:0n:30 under the curriculum with this hash, with this "score, passed",
+// score breakdown (JSON text) and knot_type.
+inline std::string attempt_row_sql(int n, const std::string& exercise, const std::string& curriculum_hash,
+                                   const std::string& score_and_passed, const std::string& breakdown,
+                                   const std::string& knot_type) {
+  const std::string k = std::to_string(n);
+  return "INSERT INTO attempts (trainee_id, exercise_id, curriculum_hash, started_at, ended_at, recording_path, "
+         "  recording_checksum, metrics_json, score, passed, rubric_version, score_breakdown_json, knot_type, "
+         "  throw_sequence_json) VALUES (1, '" + exercise + "', '" + curriculum_hash + "', '2026-01-05T09:0" + k +
+         ":00.000Z', '2026-01-05T09:0" + k + ":30.000Z', 'r" + k + ".lkrec', 'fnv1a64:" + k + "', '{}', " +
+         score_and_passed + ", '1', '" + breakdown + "', '" + knot_type + "', '[]');";
+}
+
 inline const CurriculumDef kTestCurriculum{"fls-knot-tying", "1.0", "sha256:test-curriculum", "data/curricula/test.json"};
 
 // Attempt number `n` of a trainee: every field is a function of n, so a reader can tell whether a
@@ -137,7 +164,7 @@ inline AttemptRecord make_attempt(Id trainee_id, const std::string& exercise, in
   a.passed = a.score >= 50.0;
   a.rubric_version = "rubric-1";
   a.score_breakdown = {{"cutoff_s", 600}, {"time_s", 60 + n % 90}, {"penalty", n % 5}};
-  a.knot_type = n % 2 ? "square" : "surgeons";
+  a.knot_type = n % 2 ? KnotType::kSquare : KnotType::kSurgeon;
   a.throw_sequence = nlohmann::json::array({"double", n % 2 ? "single-left" : "single-right"});
   return a;
 }

@@ -33,10 +33,6 @@ const std::string kOneAttempt =
 
 class AccountsTest : public testing::BackendTest {
  protected:
-  std::unique_ptr<Connection> raw_connection() {
-    if (postgres()) return std::make_unique<PgConnection>(target_, false);
-    return std::make_unique<SqliteConnection>(target_, SqliteConnection::Mode::kReadWriteCreate);
-  }
   // A database at an older schema version holding kOneAttempt and `rows`, written with raw SQL.
   std::unique_ptr<Connection> older_database(int version, const std::string& rows) {
     auto c = raw_connection();
@@ -278,7 +274,7 @@ TEST_P(AccountsTest, AVersion7DatabaseIsMigratedKeepingItsRowsAndThenTakesSessio
     EXPECT_THROW(c->execute_script("SELECT count(*) FROM sessions"), DatabaseError) << "version 7 has no sessions";
   }
   auto db = Database::open(target_);
-  EXPECT_EQ(db.schema_version(), 8);
+  EXPECT_EQ(db.schema_version(), kSchemaVersion);
   const auto attempt = db.get_attempt(1);
   ASSERT_TRUE(attempt);
   EXPECT_DOUBLE_EQ(attempt->record.score, 61.5);

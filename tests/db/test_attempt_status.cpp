@@ -22,23 +22,12 @@ namespace {
 using testing::kTestCurriculum;
 using testing::make_attempt;
 
-class AttemptStatusTest : public testing::BackendTest {
- protected:
-  std::unique_ptr<Connection> raw_connection() {
-    if (postgres()) return std::make_unique<PgConnection>(target_, false);
-    return std::make_unique<SqliteConnection>(target_, SqliteConnection::Mode::kReadWriteCreate);
-  }
-};
+using AttemptStatusTest = testing::BackendTest;
 LAPKNOT_ON_BOTH_BACKENDS(AttemptStatusTest);
 
 // A version-6 attempt row with this score breakdown (raw SQL, as lapknot 6 wrote them).
 std::string version_6_attempt(int n, const std::string& breakdown) {
-  return "INSERT INTO attempts (trainee_id, exercise_id, curriculum_hash, started_at, ended_at, recording_path, "
-         "  recording_checksum, metrics_json, score, passed, rubric_version, score_breakdown_json, knot_type, "
-         "  throw_sequence_json) VALUES (1, 'thread-handling', 'h1', '2026-01-05T09:0" +
-         std::to_string(n) + ":00.000Z', '2026-01-05T09:0" + std::to_string(n) + ":30.000Z', 'r" + std::to_string(n) +
-         ".lkrec', 'fnv1a64:" + std::to_string(n) + "', '{}', " + (n == 1 ? "88.5, 1" : "0, 0") + ", '1', '" + breakdown +
-         "', 'none', '[]');";
+  return testing::attempt_row_sql(n, "thread-handling", "h1", n == 1 ? "88.5, 1" : "0, 0", breakdown, "none");
 }
 
 TEST_P(AttemptStatusTest, AVersion6DatabaseGetsEachAttemptsStatusFromWhatItStored) {
@@ -46,9 +35,7 @@ TEST_P(AttemptStatusTest, AVersion6DatabaseGetsEachAttemptsStatusFromWhatItStore
     auto c = raw_connection();
     apply_migrations(*c, 0, 6);
     c->execute_script(
-        "INSERT INTO trainees (display_name, cohort, created_at) VALUES ('Ada', 'c1', '2026-01-05T08:00:00.000Z');"
-        "INSERT INTO curricula (name, version, content_hash, path, loaded_at) "
-        "  VALUES ('fls', '1', 'h1', 'c.json', '2026-01-05T08:00:00.000Z');" +
+        testing::kTraineeAndCurriculumSql +
         // 1: complete, with reasons of its own; 2: ended early by the trainee (train's reason first);
         // 3: "reasons" not an array; 4: no reasons at all; 5: the phrase not at the end of a reason.
         version_6_attempt(1, R"({"reasons": ["time 12.0 s against 600 s"]})") +

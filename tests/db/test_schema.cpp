@@ -107,7 +107,7 @@ TEST_F(SchemaTest, NewerVersionIsRefusedNamingFileAndVersions) {
   { Database::open(path); }
   {
     SqliteConnection c(path, SqliteConnection::Mode::kReadWrite);
-    c.execute_script("PRAGMA user_version = 9");
+    c.execute_script("PRAGMA user_version = " + std::to_string(kSchemaVersion + 1));
   }
   try {
     Database::open(path);
@@ -115,7 +115,7 @@ TEST_F(SchemaTest, NewerVersionIsRefusedNamingFileAndVersions) {
   } catch (const InputError& e) {
     const std::string message = e.what();
     EXPECT_NE(message.find(path), std::string::npos) << message;
-    EXPECT_NE(message.find("version 9"), std::string::npos) << message;
+    EXPECT_NE(message.find("version " + std::to_string(kSchemaVersion + 1)), std::string::npos) << message;
     EXPECT_NE(message.find("(" + std::to_string(kSchemaVersion) + ")"), std::string::npos) << message;
   }
 }

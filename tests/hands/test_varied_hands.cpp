@@ -51,11 +51,11 @@ TEST_P(VariedHands, NoFaultNoBreakageAndTheKnotTied) {
     EXPECT_FALSE(r.breakage);
     EXPECT_NE(r.stopped_because, "fault limit");
     tied += r.knot_tied;
-    if (!expert->knot.empty() && !r.knot_tied) missed += "seed " + std::to_string(r.seed) + " " + r.knot_type + "; ";
+    if (expert->knot && !r.knot_tied) missed += "seed " + std::to_string(r.seed) + " " + std::string(to_string(r.knot_type)) + "; ";
   }
-  if (!expert->knot.empty()) {
+  if (expert->knot) {
     const int needed = static_cast<int>(std::ceil(kTiedRate * kPeople));
-    EXPECT_GE(tied, needed) << expert->knot << " tied in " << tied << " of " << kPeople << " runs; missed: " << missed;
+    EXPECT_GE(tied, needed) << *expert->knot << " tied in " << tied << " of " << kPeople << " runs; missed: " << missed;
   }
 }
 

@@ -74,7 +74,7 @@ inline JamOutcome pull_into_jam(const JamPull& spec) {
   const double length = model.total_length();
 
   JamOutcome out;
-  auto type_of = [](const std::vector<Vec3>& points) { return assess::classify_knot(points).type; };
+  auto type_of = [](const std::vector<Vec3>& points) { return std::string(to_string(assess::classify_knot(points).type)); };
   out.start_type = type_of(state.position);
 
   std::vector<Vec3> previous = state.position, step_start = state.position;

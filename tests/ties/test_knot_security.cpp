@@ -37,8 +37,8 @@ const Tied& tied(const std::string& knot) {
   t.security = training::knot_security(t.session.scene, t.session.final_state);
   const auto& s = t.security;
   std::printf("%-12s %-10s slip %6.2f mm, held %d, untied %d, broke %d, failed at %5.2f N, after: %s, peak link %.1f N, cpu %.2f s\n",
-              knot.c_str(), t.session.knot.final.type.c_str(), s.slip * 1e3, s.held, s.untied, s.broke, s.failure_force,
-              s.type_after.c_str(), s.peak_tension, s.cpu_seconds);
+              knot.c_str(), std::string(to_string(t.session.knot.final.type)).c_str(), s.slip * 1e3, s.held, s.untied, s.broke, s.failure_force,
+              std::string(to_string(s.type_after)).c_str(), s.peak_tension, s.cpu_seconds);
   return cache.emplace(knot, std::move(t)).first->second;
 }
 
@@ -49,10 +49,10 @@ TEST(KnotSecurityOrder, ScriptedKnotsUnderAWoundsPull) {
   const Tied& square = tied("square");
   const Tied& granny = tied("granny");
   const Tied& surgeon = tied("surgeon");
-  ASSERT_EQ(single.session.knot.final.type, "overhand");
-  ASSERT_EQ(square.session.knot.final.type, "square");
-  ASSERT_EQ(granny.session.knot.final.type, "granny");
-  ASSERT_EQ(surgeon.session.knot.final.type, "surgeon");
+  ASSERT_EQ(to_string(single.session.knot.final.type), "overhand");
+  ASSERT_EQ(to_string(square.session.knot.final.type), "square");
+  ASSERT_EQ(to_string(granny.session.knot.final.type), "granny");
+  ASSERT_EQ(to_string(surgeon.session.knot.final.type), "surgeon");
   const double tolerance = training::SecurityPull{}.slip_tolerance;
   for (const Tied* t : {&single, &square, &granny, &surgeon}) {
     EXPECT_TRUE(t->security.bite_found);

@@ -55,7 +55,7 @@ std::vector<Outcome> cohort(const std::string& scene, const std::string& plan, c
     o.as_planned = r.as_planned;
     for (const auto& e : r.session.events) o.broken = o.broken || e.kind == hw::EventKind::breakage;
     o.faults = r.session.stats.physics_faults;
-    o.knot = r.session.knot.final.type;
+    o.knot = to_string(r.session.knot.final.type);
     o.log = r.log;
     if (exercise) {
       const training::Assessment a = training::assess_session(r.session, *exercise);

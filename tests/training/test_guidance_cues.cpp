@@ -85,7 +85,7 @@ TEST(SquareThrowCue, TheSecondThrowOfASquareTieIsTappedAsTheTrackerLaysItDownAnd
   TapWatch taps;
   spec.on_tick = [&taps](const engine::RealtimeLoop& loop) { taps.observe(loop); };
   const training::SessionResult r = training::run_session(spec);
-  ASSERT_EQ(r.knot.final.type, "square");
+  ASSERT_EQ(to_string(r.knot.final.type), "square");
   const auto laid = laid_down(r);
   ASSERT_GE(laid.size(), 2u) << "both throws laid down";
   // The first laid-down event of a throw of the other sense than the first throw's.
@@ -94,8 +94,8 @@ TEST(SquareThrowCue, TheSecondThrowOfASquareTieIsTappedAsTheTrackerLaysItDownAnd
     if (!second && e->state.sense != laid.front()->state.sense) second = e;
   }
   ASSERT_NE(second, nullptr);
-  EXPECT_EQ(laid.front()->state.sense, "right");
-  EXPECT_EQ(second->state.sense, "left");
+  EXPECT_EQ(to_string(laid.front()->state.sense), "right");
+  EXPECT_EQ(to_string(second->state.sense), "left");
   for (int i = 0; i < 2; ++i) {
     ASSERT_FALSE(taps.starts[i].empty()) << "hand " << i << " felt no tap";
     // From the tick after the tracker's verdict: within 1 ms of its laid-down time.
@@ -133,10 +133,10 @@ TEST(SquareThrowCue, AGrannysSecondThrowIsLaidDownUntapped) {
   TapWatch taps;
   spec.on_tick = [&taps](const engine::RealtimeLoop& loop) { taps.observe(loop); };
   const training::SessionResult r = training::run_session(spec);
-  ASSERT_EQ(r.knot.final.type, "granny");
+  ASSERT_EQ(to_string(r.knot.final.type), "granny");
   const auto laid = laid_down(r);
   ASSERT_GE(laid.size(), 2u) << "both throws laid down: the cue had its chance";
-  for (const auto* e : laid) EXPECT_EQ(e->state.sense, "right");
+  for (const auto* e : laid) EXPECT_EQ(to_string(e->state.sense), "right");
   EXPECT_TRUE(taps.starts[0].empty());
   EXPECT_TRUE(taps.starts[1].empty());
 }

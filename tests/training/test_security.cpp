@@ -89,7 +89,7 @@ TEST(KnotSecurity, ALoopClosedByACrossingIsPulledRightThrough) {
   EXPECT_TRUE(r.completed);
   EXPECT_FALSE(r.broke);
   EXPECT_FALSE(r.held);
-  EXPECT_EQ(r.type_after, "unknot");
+  EXPECT_EQ(to_string(r.type_after), "unknot");
   const double mm = 1e-3;
   const double ear = std::hypot(5 * mm, 6 * mm);  // each ear's length beyond the crossing
   const auto [first, last] = training::find_bite(scene, scene.initial);

@@ -490,10 +490,10 @@ training::SessionResult record_and_replay(training::SessionSpec spec, const std:
 
 TEST(Goal, AnExercisesGoalIsItsRequiredKnotOrTheHandOffsItsRubricAsks) {
   const training::SessionGoal square = training::exercise_goal(*fls().find("square-knot"));
-  EXPECT_EQ(square.knot, "square");
+  EXPECT_EQ(square.knot, KnotType::kSquare);
   EXPECT_EQ(square.needle_transfers, 0);
   const training::SessionGoal handoff = training::exercise_goal(*fls().find("needle-handoff"));
-  EXPECT_EQ(handoff.knot, "");
+  EXPECT_FALSE(handoff.knot);
   EXPECT_EQ(handoff.needle_transfers, 2);
   EXPECT_EQ(handoff.needle_holder, 1);  // right.holds_needle_at_end == 1
   EXPECT_EQ(handoff.describe(), "needle handed over 2 times, held by the right alone for 0.5 s");
@@ -502,14 +502,14 @@ TEST(Goal, AnExercisesGoalIsItsRequiredKnotOrTheHandOffsItsRubricAsks) {
 
 TEST(Goal, TheKnotGoalWantsTheKnotAndBothHandsOffTheThreadForTheSettleTime) {
   training::SessionGoal goal;
-  goal.knot = "square";
+  goal.knot = KnotType::kSquare;
   training::GoalWatch watch(goal);
   const std::array<bool, 2> none{false, false}, left_holds{true, false};
-  watch.observe_knot(1.0, "granny");
+  watch.observe_knot(1.0, KnotType::kGranny);
   watch.observe_tick(1.0, none, none);
   watch.observe_tick(2.0, none, none);
   EXPECT_FALSE(watch.met());  // a granny, however long released
-  watch.observe_knot(2.0, "square");
+  watch.observe_knot(2.0, KnotType::kSquare);
   watch.observe_tick(2.4, none, none);
   EXPECT_FALSE(watch.met());  // 0.4 s of the square
   watch.observe_tick(2.45, left_holds, none);  // taken up again: the settle starts over
@@ -562,11 +562,11 @@ TEST(Goal, AKnotTiedAndLetGoEndsTheSessionAndReplaysBitForBit) {
   training::SessionSpec spec;
   spec.scene_path = kRoot + "/data/scenes/instrument-tie.json";
   spec.devices = {"scripted:" + released_trajectory("tie-single-left.json"), "scripted:" + released_trajectory("tie-single-right.json")};
-  spec.goal.knot = "overhand";
+  spec.goal.knot = KnotType::kOverhand;
   training::SessionResult live = record_and_replay(spec, "goal-knot.lkrec");
   for (const char* side : {"left", "right"}) std::filesystem::remove(temp_path(std::string("released-tie-single-") + side + ".json"));
   EXPECT_EQ(live.end_reason, "goal met");
-  EXPECT_EQ(live.knot.final.type, "overhand");
+  EXPECT_EQ(to_string(live.knot.final.type), "overhand");
   // The jaws open at 6.5 s; the thread is let go within a few ms, and the session ends 0.5 s later
   // (the script runs to 8.2 s).
   EXPECT_GT(live.stats.ticks, 7000u - 1000u);

@@ -182,11 +182,11 @@ TEST(InstrumentTie, SingleThrowIsAnOverhandTiedRoundTheLeftJaws) {
   EXPECT_EQ(grasps[0], 1);
   EXPECT_EQ(grasps[1], 1);
   const auto& knot = run.session.knot;
-  EXPECT_EQ(knot.final.type, "overhand");
+  EXPECT_EQ(to_string(knot.final.type), "overhand");
   ASSERT_EQ(knot.throws.size(), 1u);
   EXPECT_EQ(knot.throws[0].wraps, 1);
   // Sense +1 in the script (anticlockwise about the left jaws' axis) gives positive crossings here.
-  EXPECT_EQ(knot.throws[0].sense, "right");
+  EXPECT_EQ(to_string(knot.throws[0].sense), "right");
   // The scored throw is the crossing tracker's (issue 23): followed, formed within two of the
   // classifier's 10 ms frames of the throw's time, wrapped round the left (the instrument that
   // holds the tail on the throw's shorter side; the right's orbit made the wrap).
@@ -208,14 +208,14 @@ TEST(InstrumentTie, TrainingStoresTheScriptedSingleThrowAsAnOverhandAttempt) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
   const TieRun stored = run_tie("single", kRoot + "/data/scenes/instrument-tie.json", 600, "tie-single-throw");
   const auto& r = stored.trained;
-  EXPECT_EQ(r.knot_type, "overhand");
+  EXPECT_EQ(to_string(r.knot_type), "overhand");
   ASSERT_TRUE(r.assessment.security);
   // A single throw does not hold under the wound's pull (training/security.hpp), and the stored
   // attempt is the tie as tied.
   EXPECT_FALSE(r.assessment.security->held);
   const auto& attempts = stored.attempts;
   ASSERT_EQ(attempts.size(), 1u);
-  EXPECT_EQ(attempts[0].record.knot_type, "overhand");
+  EXPECT_EQ(to_string(attempts[0].record.knot_type), "overhand");
   ASSERT_EQ(attempts[0].record.throw_sequence.size(), 1u);
   EXPECT_EQ(attempts[0].record.throw_sequence[0]["wraps"], 1);
   EXPECT_EQ(attempts[0].record.throw_sequence[0]["sense"], "right");
@@ -230,9 +230,9 @@ TEST(InstrumentTie, NoviceSingleThrowIsSlowerWithMoreMotionAndForce) {
   // The novice pulls harder (measured peak 26.6 N against the expert's 9.2 N), still short of breaking it.
   expect_physically_sound(novice, 1.0);
   EXPECT_GT(novice.peak_tension, expert.peak_tension);
-  EXPECT_EQ(novice.session.knot.final.type, "overhand");
+  EXPECT_EQ(to_string(novice.session.knot.final.type), "overhand");
   ASSERT_EQ(novice.session.knot.throws.size(), 1u);
-  EXPECT_EQ(novice.session.knot.throws[0].sense, "right");
+  EXPECT_EQ(to_string(novice.session.knot.throws[0].sense), "right");
   const auto a = training::assess_session(expert.session, exercise);
   const auto b = training::assess_session(novice.session, exercise, &expert.session.trace);
   // Scripted 1.5 times slower plus the wandering; measured 4.4 s against 8.7 s, and 165 against
@@ -262,8 +262,8 @@ TEST(InstrumentTie, SelfFrictionHoldsTheLaidDownFirstThrowOnceTheTailIsLetGo) {
     EXPECT_TRUE(released);  // the left let the tail go
     expect_physically_sound(*run, 0.5);
   }
-  EXPECT_EQ(with.session.knot.final.type, "overhand");
-  EXPECT_EQ(without.session.knot.final.type, "unknot");
+  EXPECT_EQ(to_string(with.session.knot.final.type), "overhand");
+  EXPECT_EQ(to_string(without.session.knot.final.type), "unknot");
   std::filesystem::remove_all(dir);
 }
 
@@ -281,12 +281,12 @@ void expect_tied_as_scripted(const TieRun& run, const std::string& type, const s
                              double tension_limit = 0.5) {
   expect_physically_sound(run, tension_limit);
   const auto& knot = run.session.knot;
-  EXPECT_EQ(knot.final.type, type);
+  EXPECT_EQ(to_string(knot.final.type), type);
   ASSERT_EQ(knot.throws.size(), script.size());
   for (std::size_t i = 0; i < script.size(); ++i) {
     SCOPED_TRACE("throw " + std::to_string(i + 1));
     EXPECT_EQ(knot.throws[i].wraps, script[i].wraps);
-    EXPECT_EQ(knot.throws[i].sense, script[i].sense);
+    EXPECT_EQ(to_string(knot.throws[i].sense), script[i].sense);
     if (i > 0) {
       EXPECT_EQ(knot.throws[i].alternates, script[i].sense != script[i - 1].sense);
     }
@@ -308,13 +308,13 @@ void expect_tied_as_scripted(const TieRun& run, const std::string& type, const s
 // attempt, stored with its `throws` throws. Returns the stored attempt's record.
 db::AttemptRecord expect_stored_as_passing(const TieRun& run, const std::string& tied, std::size_t throws) {
   const auto& r = run.trained;
-  EXPECT_EQ(r.knot_type, tied);
+  EXPECT_EQ(to_string(r.knot_type), tied);
   EXPECT_TRUE(r.assessment.score.knot_type_correct);
   EXPECT_FALSE(r.assessment.score.zeroed);
   EXPECT_GT(r.assessment.score.score, 0.0);
   EXPECT_EQ(run.attempts.size(), 1u);
   if (run.attempts.empty()) return {};
-  EXPECT_EQ(run.attempts[0].record.knot_type, tied);
+  EXPECT_EQ(to_string(run.attempts[0].record.knot_type), tied);
   EXPECT_EQ(run.attempts[0].record.throw_sequence.size(), throws);
   return run.attempts[0].record;
 }
@@ -324,7 +324,7 @@ db::AttemptRecord expect_stored_as_passing(const TieRun& run, const std::string&
 // attempt's record.
 db::AttemptRecord expect_stored_as_failed(const TieRun& run, const std::string& required, const std::string& tied) {
   const auto& r = run.trained;
-  EXPECT_EQ(r.knot_type, tied);
+  EXPECT_EQ(to_string(r.knot_type), tied);
   EXPECT_EQ(r.assessment.score.score, 0.0);
   EXPECT_TRUE(r.assessment.score.zeroed);
   EXPECT_FALSE(r.assessment.score.knot_type_correct);
@@ -334,7 +334,7 @@ db::AttemptRecord expect_stored_as_failed(const TieRun& run, const std::string& 
   EXPECT_NE(r.status, curriculum::ExerciseStatus::proficient);
   EXPECT_EQ(run.attempts.size(), 1u);
   if (run.attempts.empty()) return {};
-  EXPECT_EQ(run.attempts[0].record.knot_type, tied);
+  EXPECT_EQ(to_string(run.attempts[0].record.knot_type), tied);
   EXPECT_EQ(run.attempts[0].record.score, 0.0);
   return run.attempts[0].record;
 }
@@ -443,7 +443,7 @@ TEST(InstrumentTie, ATangledDoubleThrowIsStoredAsTheFailedAttemptItIs) {
   if (kSanitizerBuild) GTEST_SKIP() << "a whole session: run in the Release build";
   const TieRun run = run_tie("surgeon-tangled", kLongScene, 600, "tie-surgeons-knot");
   expect_physically_sound(run, 1.0);  // a tangle, not a break: measured peak 24.4 N
-  EXPECT_EQ(run.session.knot.final.type, "other");
+  EXPECT_EQ(to_string(run.session.knot.final.type), "other");
   EXPECT_TRUE(run.session.knot.throws.empty());
   EXPECT_TRUE(expect_stored_as_failed(run, "surgeon", "other").throw_sequence.empty());
 }
@@ -460,9 +460,9 @@ TEST(InstrumentTie, TheLongEndSceneLeavesWhatASecondWrapNeedsFree) {
   const TieRun run = run_tie("single-long", kLongScene);
   expect_physically_sound(run, 0.5);  // measured peak 6.2 N
   const auto& knot = run.session.knot;
-  EXPECT_EQ(knot.final.type, "overhand");
+  EXPECT_EQ(to_string(knot.final.type), "overhand");
   ASSERT_EQ(knot.throws.size(), 1u);
-  EXPECT_EQ(knot.throws[0].sense, "right");
+  EXPECT_EQ(to_string(knot.throws[0].sense), "right");
   // Free ends: from each end to the first node within 2.5 diameters of a part of the thread more
   // than 4 links away along it (where the knot starts).
   const auto& x = run.session.final_state.position;

@@ -37,7 +37,7 @@ TEST(ThrowPlan, KnotNamesAreTheirThrows) {
   ASSERT_EQ(single.throws.size(), 1u);
   EXPECT_EQ(single.throws[0].wraps, 1);
   EXPECT_TRUE(single.throws[0].right);
-  EXPECT_EQ(single.knot, "overhand");
+  EXPECT_EQ(to_string(single.knot), "overhand");
 
   const auto fls = training::parse_throw_plan("fls");
   ASSERT_EQ(fls.throws.size(), 3u);
@@ -45,20 +45,20 @@ TEST(ThrowPlan, KnotNamesAreTheirThrows) {
   EXPECT_TRUE(fls.throws[0].right);
   EXPECT_FALSE(fls.throws[1].right);
   EXPECT_TRUE(fls.throws[2].right);
-  EXPECT_EQ(fls.knot, "fls-intracorporeal");
-  EXPECT_EQ(training::parse_throw_plan("granny").knot, "granny");
-  EXPECT_EQ(training::parse_throw_plan("surgeon").knot, "surgeon");
+  EXPECT_EQ(to_string(fls.knot), "fls-intracorporeal");
+  EXPECT_EQ(to_string(training::parse_throw_plan("granny").knot), "granny");
+  EXPECT_EQ(to_string(training::parse_throw_plan("surgeon").knot), "surgeon");
 }
 
 TEST(ThrowPlan, ThrowsNameTheKnotTheyTie) {
-  EXPECT_EQ(training::parse_throw_plan("1R,1L").knot, "square");
-  EXPECT_EQ(training::parse_throw_plan("1L,1R").knot, "square");
-  EXPECT_EQ(training::parse_throw_plan("1R,1R").knot, "granny");
-  EXPECT_EQ(training::parse_throw_plan("2R,1L").knot, "surgeon");
-  EXPECT_EQ(training::parse_throw_plan("2R,1R").knot, "surgeon-granny");
-  EXPECT_EQ(training::parse_throw_plan("2R,1L,1R").knot, "fls-intracorporeal");
-  EXPECT_EQ(training::parse_throw_plan("2L").knot, "double-overhand");
-  EXPECT_EQ(training::parse_throw_plan("1R,1L,1L").knot, "other");
+  EXPECT_EQ(to_string(training::parse_throw_plan("1R,1L").knot), "square");
+  EXPECT_EQ(to_string(training::parse_throw_plan("1L,1R").knot), "square");
+  EXPECT_EQ(to_string(training::parse_throw_plan("1R,1R").knot), "granny");
+  EXPECT_EQ(to_string(training::parse_throw_plan("2R,1L").knot), "surgeon");
+  EXPECT_EQ(to_string(training::parse_throw_plan("2R,1R").knot), "surgeon-granny");
+  EXPECT_EQ(to_string(training::parse_throw_plan("2R,1L,1R").knot), "fls-intracorporeal");
+  EXPECT_EQ(to_string(training::parse_throw_plan("2L").knot), "double-overhand");
+  EXPECT_EQ(to_string(training::parse_throw_plan("1R,1L,1L").knot), "other");
 }
 
 TEST(ThrowPlan, BadPlansNameTheOptionAndWhatIsAllowed) {
@@ -71,9 +71,9 @@ TEST(ThrowPlan, BadPlansNameTheOptionAndWhatIsAllowed) {
 }
 
 TEST(ThrowPlan, ExercisesKnotsHavePlans) {
-  EXPECT_EQ(training::plan_for_knot("overhand"), "single");
-  EXPECT_EQ(training::plan_for_knot("fls-intracorporeal"), "fls");
-  const InputError e = error_of([] { training::plan_for_knot("figure-eight", "curriculum.json"); });
+  EXPECT_EQ(training::plan_for_knot(KnotType::kOverhand), "single");
+  EXPECT_EQ(training::plan_for_knot(KnotType::kFlsIntracorporeal), "fls");
+  const InputError e = error_of([] { training::plan_for_knot(KnotType::kFigureEight, "curriculum.json"); });
   EXPECT_EQ(e.field(), "required_knot");
 }
 

@@ -179,7 +179,7 @@ TEST_F(Screenshots, TheInstructorsCloseUpFramesTheKnot) {
   EXPECT_GT(close_fraction, 0) << "the thread is in the close-up";
   // Once there is a knot (the whole tie: square), the close-up is of it, not of the whole thread.
   if (kWholeTie) {
-    EXPECT_EQ(a.session.knot.final.type, "square");
+    EXPECT_EQ(to_string(a.session.knot.final.type), "square");
     EXPECT_TRUE(close.knot);
     EXPECT_EQ(close.options.scene.thread_radius_scale, 1.0);  // true size
     EXPECT_GT(close_fraction, 3 * scope_fraction) << "close-up " << close_fraction << ", scope " << scope_fraction;

@@ -218,9 +218,9 @@ class ServerTest : public ::testing::Test {
   // hand, laid down at 14.25 s and slipped once; the second wrapped by the left, an air knot.
   static nlohmann::json tracked_throws() {
     assess::Throw first, second;
-    first.time = 12.5, first.sense = "left", first.factor = "3_1*", first.tracked = true, first.formed_at = 12.48;
+    first.time = 12.5, first.sense = ThrowSense::kLeft, first.factor = "3_1*", first.tracked = true, first.formed_at = 12.48;
     first.instrument = 1, first.laid_at = 14.25, first.slips = 1;
-    second.time = 30.0, second.sense = "right", second.factor = "3_1", second.alternates = true, second.tracked = true;
+    second.time = 30.0, second.sense = ThrowSense::kRight, second.factor = "3_1", second.alternates = true, second.tracked = true;
     second.formed_at = 29.97, second.instrument = 0, second.air_knot = true;
     const std::vector<assess::Throw> throws = {first, second};
     return nlohmann::json::parse(assess::throws_json(throws));
@@ -255,7 +255,7 @@ class ServerTest : public ::testing::Test {
           {"zero_conditions", {{{"metric", "thread.breakage"}, {"op", "=="}, {"threshold", 1.0},
                                 {"value", a.passed ? 0.0 : 1.0}, {"unit", "flag"}, {"measured", true},
                                 {"passed", !a.passed}}}}};
-      a.knot_type = a.passed ? "square" : "granny";
+      a.knot_type = a.passed ? KnotType::kSquare : KnotType::kGranny;
       // Ada's attempts and Bob's first (the one the screenshots show) store their throws as a
       // session does (with the crossing tracker's state); the others as attempts stored before it.
       a.throw_sequence = trainee == ada_ || n == 4 ? tracked_throws()

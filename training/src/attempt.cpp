@@ -43,7 +43,7 @@ Assessment assess_session(SessionResult& session, const curriculum::Exercise& ex
   Assessment a;
   assess::AttemptTrace& trace = session.trace;
   const assess::MetricOptions options = curriculum::metric_options(exercise);
-  if (!exercise.required_knot.empty() && !trace.knot_type.empty()) {
+  if (exercise.required_knot && trace.knot_type != KnotType::kUnknot) {
     SecurityPull pull;
     pull.slip_tolerance = options.knot_slip_tolerance;
     a.security = knot_security(session.scene, session.final_state, pull);
@@ -85,12 +85,12 @@ nlohmann::json assessment_json(const Assessment& a, const SessionResult& session
     metrics[m.name] = {{"value", std::isfinite(m.value) ? nlohmann::json(m.value) : nlohmann::json(nullptr)}, {"unit", m.unit}};
   }
   const nlohmann::json throws = nlohmann::json::parse(assess::throws_json(session.knot.throws));
-  nlohmann::json knot = {{"type", session.knot.final.type}, {"throws", throws}, {"summary", session.knot.summary}};
+  nlohmann::json knot = {{"type", to_string(session.knot.final.type)}, {"throws", throws}, {"summary", session.knot.summary}};
   if (a.security) {
     const SecurityResult& sec = *a.security;
     knot["security"] = {{"slip_mm", sec.slip * 1e3},
                         {"untied", sec.untied},
-                        {"type_after", sec.type_after},
+                        {"type_after", to_string(sec.type_after)},
                         {"completed", sec.completed},
                         {"held", sec.held},
                         {"broke", sec.broke},
@@ -426,7 +426,7 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.passed = result.assessment.score.passed;
   record.rubric_version = std::to_string(exercise.rubric.version);
   record.score_breakdown = summary["score"];
-  record.knot_type = session.knot.final.type == "unknot" ? "none" : session.knot.final.type;
+  record.knot_type = session.knot.final.type;
   record.throw_sequence = summary["knot"]["throws"];
   record.status = result.assessment.status;
   record.status_reason = result.assessment.status_reason;

@@ -129,7 +129,7 @@ std::vector<const curriculum::Exercise*> checked_exercises(const curriculum::Cur
       for (const auto& x : c.exercises) known += (known.empty() ? "" : ", ") + x.id;
       throw InputError("command line", field, "no exercise '" + id + "' in " + c.file + " (there are: " + known + "; or all, or none)");
     }
-    if (e->required_knot.empty()) {
+    if (!e->required_knot) {
       throw InputError("command line", field, "exercise '" + id + "' of " + c.file + " ties no knot: the synthetic cohort trains exercises with a required_knot");
     }
     plan_for_knot(e->required_knot, c.file + ": exercise " + e->id);  // a knot the policy cannot tie is refused up front

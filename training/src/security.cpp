@@ -252,14 +252,14 @@ SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadSt
     if (out.broke) break;
     // Pulled on after it came apart: the slip then reaches the whole ears.
     if (!out.untied && k % classify_every == 0 && k < steps &&
-        assess::classify_knot(state.position, pairs_now()).type == "unknot") {
+        assess::classify_knot(state.position, pairs_now()).type == KnotType::kUnknot) {
       out.untied = true;
       if (out.failure_force < 0) out.failure_force = force;
     }
   }
   const auto report = assess::classify_knot(state.position, pairs_now());
   out.type_after = report.type;
-  out.untied = out.untied || report.type == "unknot";
+  out.untied = out.untied || report.type == KnotType::kUnknot;
   if (out.untied && out.failure_force < 0) out.failure_force = out.curve.empty() ? 0.0 : out.curve.back().force;
   out.elastic_stretch = strand_stretch(model, state, 0, bite_first) + strand_stretch(model, state, bite_last, n - 1);
   out.held = out.completed && !out.broke && !out.untied && out.slip <= pull.slip_tolerance;

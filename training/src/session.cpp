@@ -263,18 +263,19 @@ struct TrackedKnot {
       for (int k = e.throw_index - 1; k >= 0; --k) {
         const assess::TrackedThrow& before = throws[static_cast<std::size_t>(k)];
         if (before.undone) continue;
-        square = square || (!before.sense.empty() && !e.state.sense.empty() && before.sense != e.state.sense);
+        square = square || before.sense != e.state.sense;
         break;
       }
     }
     return square;
   }
   void check(double time, const assess::KnotReport& reference) {
-    if (!stepped || reference.type == "too-complex") return;
+    if (!stepped || reference.type == KnotType::kTooComplex) return;
     ++out->tracker_checks;
     if (tracker.knot().type == reference.type) return;
     ++out->tracker_disagreements;
-    note("at " + std::to_string(time) + " s the tracker had " + tracker.knot().type + ", the classifier " + reference.type);
+    note("at " + std::to_string(time) + " s the tracker had " + std::string(to_string(tracker.knot().type)) + ", the classifier " +
+         std::string(to_string(reference.type)));
     tracker.adopt(reference);
   }
   // The attempt ended: the last throw's fate, then the scored throws from the tracked ones and
@@ -420,7 +421,7 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
 std::string SessionGoal::describe() const {
   char text[160];
   std::string what;
-  if (!knot.empty()) what = knot + " knot tied, both instruments off the thread";
+  if (knot) what = std::string(to_string(*knot)) + " knot tied, both instruments off the thread";
   if (needle_transfers > 0) {
     std::snprintf(text, sizeof text, "needle handed over %d time%s, held by %s alone", needle_transfers,
                   needle_transfers == 1 ? "" : "s", needle_holder == 0 ? "the left" : needle_holder == 1 ? "the right" : "one instrument");
@@ -463,7 +464,7 @@ void GoalWatch::observe_tick(double t, const std::array<bool, 2>& holds_thread, 
     holder_ = alone;
   }
   bool knot_done = true, needle_done = true;
-  if (!goal_.knot.empty()) knot_done = free_since_ >= 0 && knot_since_ >= 0 && t - std::max(free_since_, knot_since_) >= goal_.settle_s;
+  if (goal_.knot) knot_done = free_since_ >= 0 && knot_since_ >= 0 && t - std::max(free_since_, knot_since_) >= goal_.settle_s;
   if (goal_.needle_transfers > 0) {
     needle_done = transfers_ >= goal_.needle_transfers && held_alone_since_ >= 0 &&
                   (goal_.needle_holder < 0 || holder_ == goal_.needle_holder) && t - held_alone_since_ >= goal_.settle_s;
@@ -471,8 +472,8 @@ void GoalWatch::observe_tick(double t, const std::array<bool, 2>& holds_thread, 
   met_ = goal_.active() && knot_done && needle_done;
 }
 
-void GoalWatch::observe_knot(double t, const std::string& type) {
-  if (type != goal_.knot || type.empty()) knot_since_ = -1;
+void GoalWatch::observe_knot(double t, KnotType type) {
+  if (type != goal_.knot) knot_since_ = -1;
   else if (knot_since_ < 0) knot_since_ = t;
 }
 
@@ -638,7 +639,7 @@ SessionResult run_session(const SessionSpec& spec) {
         tracked.check(t, tracker.last_frame());
         goal.observe_knot(t, tracker.last_frame().type);
       } else {
-        goal.observe_knot(t, "");
+        goal.observe_knot(t, KnotType::kUnknot);
       }
       result.frames.push_back(std::move(f));
       if (spec.keep_snapshots) {
@@ -714,11 +715,11 @@ SessionResult run_session(const SessionSpec& spec) {
   knot.final = classify_pieces(result.final_state, contact_pairs(loop.simulator()));
   tracked.finish(tracker.throws());
   knot.summary = tracker.summary();
-  if (knot.final.type != "unknot" && knot.final.type != "too-complex") {
+  if (knot.final.type != KnotType::kUnknot && knot.final.type != KnotType::kTooComplex) {
     knot.complete_time = knot.throws.empty() ? loop.time() : knot.throws.back().time;
   }
-  trace.knot_type = knot.final.type == "unknot" ? "" : knot.final.type;
-  for (const auto& th : knot.throws) trace.throws.push_back({th.wraps, th.sense == "right" ? +1 : -1});
+  trace.knot_type = knot.final.type;
+  for (const auto& th : knot.throws) trace.throws.push_back({th.wraps, th.sense});
 
   // Events for the assessment, in time order.
   for (const engine::LoopEvent& e : result.events) {
@@ -744,7 +745,7 @@ SessionResult run_session(const SessionSpec& spec) {
     assess::Event done;
     done.time = knot.complete_time;
     done.kind = assess::EventKind::knot_complete;
-    done.detail = knot.final.type;
+    done.detail = to_string(knot.final.type);
     trace.events.push_back(done);
   }
   std::stable_sort(trace.events.begin(), trace.events.end(), [](const assess::Event& a, const assess::Event& b) { return a.time < b.time; });

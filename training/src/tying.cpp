@@ -22,16 +22,17 @@ ThrowPlan parse_throw_plan(const std::string& text, const std::string& field) {
   struct Named {
     const char* name;
     const char* throws;
-    const char* knot;
+    KnotType knot;
   };
-  static const Named kNamed[] = {{"single", "1R", "overhand"},   {"square", "1R,1L", "square"},
-                                 {"granny", "1R,1R", "granny"},  {"surgeon", "2R,1L", "surgeon"},
-                                 {"fls", "2R,1L,1R", "fls-intracorporeal"}};
+  static const Named kNamed[] = {{"single", "1R", KnotType::kOverhand},  {"square", "1R,1L", KnotType::kSquare},
+                                 {"granny", "1R,1R", KnotType::kGranny}, {"surgeon", "2R,1L", KnotType::kSurgeon},
+                                 {"fls", "2R,1L,1R", KnotType::kFlsIntracorporeal}};
   ThrowPlan plan;
   plan.text = text;
   std::string throws = text;
+  bool named = false;
   for (const Named& n : kNamed) {
-    if (text == n.name) throws = n.throws, plan.knot = n.knot;
+    if (text == n.name) throws = n.throws, plan.knot = n.knot, named = true;
   }
   const std::string allowed =
       "a knot (single, square, granny, surgeon, fls) or 1-3 throws such as 2R,1L,1R (wraps 1 or 2, then R or L)";
@@ -46,24 +47,26 @@ ThrowPlan parse_throw_plan(const std::string& text, const std::string& field) {
     at = comma + 1;
   }
   if (plan.throws.size() > 3) throw InputError("command line", field, "'" + text + "' has more than 3 throws: give " + allowed);
-  if (plan.knot.empty()) {
+  if (!named) {
     // The knot the throws make (docs/knots.md): what the classifier will call it.
     const auto& t = plan.throws;
     const bool alternate1 = t.size() > 1 && t[1].right != t[0].right;
-    if (t.size() == 1) plan.knot = t[0].wraps == 1 ? "overhand" : "double-overhand";
-    else if (t.size() == 2 && t[1].wraps == 1) plan.knot = t[0].wraps == 1 ? (alternate1 ? "square" : "granny") : (alternate1 ? "surgeon" : "surgeon-granny");
-    else if (t.size() == 3 && t[0].wraps == 2 && t[1].wraps == 1 && t[2].wraps == 1 && alternate1 && t[2].right != t[1].right) plan.knot = "fls-intracorporeal";
-    else plan.knot = "other";
+    if (t.size() == 1) plan.knot = t[0].wraps == 1 ? KnotType::kOverhand : KnotType::kDoubleOverhand;
+    else if (t.size() == 2 && t[1].wraps == 1)
+      plan.knot = t[0].wraps == 1 ? (alternate1 ? KnotType::kSquare : KnotType::kGranny) : (alternate1 ? KnotType::kSurgeon : KnotType::kSurgeonGranny);
+    else if (t.size() == 3 && t[0].wraps == 2 && t[1].wraps == 1 && t[2].wraps == 1 && alternate1 && t[2].right != t[1].right) plan.knot = KnotType::kFlsIntracorporeal;
+    else plan.knot = KnotType::kOther;
   }
   return plan;
 }
 
-std::string plan_for_knot(const std::string& knot, const std::string& source) {
-  if (knot == "overhand") return "single";
-  if (knot == "square" || knot == "granny" || knot == "surgeon") return knot;
-  if (knot == "fls-intracorporeal") return "fls";
-  throw InputError(source, "required_knot", "the virtual trainee ties overhand, square, granny, surgeon or fls-intracorporeal; this exercise asks for '" +
-                                                knot + "'");
+std::string plan_for_knot(std::optional<KnotType> knot, const std::string& source) {
+  if (knot == KnotType::kOverhand) return "single";
+  if (knot == KnotType::kSquare || knot == KnotType::kGranny || knot == KnotType::kSurgeon) return std::string(to_string(*knot));
+  if (knot == KnotType::kFlsIntracorporeal) return "fls";
+  throw InputError(source, "required_knot",
+                   std::string("the virtual trainee ties overhand, square, granny, surgeon or fls-intracorporeal; this exercise asks for ") +
+                       (knot ? "'" + std::string(to_string(*knot)) + "'" : std::string("no knot")));
 }
 
 // ------------------------------------------------------------------------------------ skill
@@ -648,14 +651,14 @@ struct TyingPolicy::Impl {
   }
 
   // The knot the plan's first k + 1 throws make, and the knot the thread makes now.
-  std::string knot_after(int k) const {
+  KnotType knot_after(int k) const {
     ThrowPlan prefix;
     prefix.throws.assign(plan.throws.begin(), plan.throws.begin() + k + 1);
     std::string text;
     for (const PlannedThrow& t : prefix.throws) text += std::string(text.empty() ? "" : ",") + char('0' + t.wraps) + (t.right ? 'R' : 'L');
     return parse_throw_plan(text, "plan").knot;
   }
-  std::string knot_now() const { return assess::classify_knot(thread).type; }
+  KnotType knot_now() const { return assess::classify_knot(thread).type; }
 
   // A tail node, counted from the tail's end (0 is the end).
   Vec3 tail_node(int from_end) const { return thread[static_cast<std::size_t>(nodes - 1 - from_end)]; }
@@ -1069,8 +1072,8 @@ struct TyingPolicy::Impl {
   // What the throw made, for the log (runs after look_at_throw, which lay_down queues before it).
   void look_at_knot(int k) {
     phase_next("look at the knot", [this, k] {
-      const std::string seen = knot_now();
-      note("throw " + std::to_string(k + 1) + ": the knot is " + (seen == knot_after(k) ? "as planned, " : "not as planned, ") + seen);
+      const KnotType seen = knot_now();
+      note("throw " + std::to_string(k + 1) + ": the knot is " + (seen == knot_after(k) ? "as planned, " : "not as planned, ") + std::string(to_string(seen)));
     });
   }
 

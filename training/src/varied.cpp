@@ -33,7 +33,11 @@ std::vector<ExpertRun> load_experts(const std::string& path) {
     }
     run.scene_path = resolve(e.at("scene"));
     run.trajectory_paths = {resolve(e.at("left")), resolve(e.at("right"))};
-    if (!e.at("knot").value().is_null()) run.knot = e.at("knot").string();
+    if (!e.at("knot").value().is_null()) {
+      std::string refusal;
+      run.knot = find_knot_type(e.at("knot").string(), kNamedKnots, &refusal);
+      if (!run.knot) e.at("knot").fail(refusal);
+    }
     run.duration_s = e.at("duration").number_in(0, 3600, true);
     experts.push_back(std::move(run));
   }
@@ -68,7 +72,7 @@ VariedRun run_varied(const ExpertRun& expert, std::uint64_t seed, const hw::Vari
                              [](const engine::LoopEvent& e) { return e.kind == hw::EventKind::breakage; });
   run.stopped_because = session.stats.stopped_because;
   run.knot_type = session.knot.final.type;
-  run.knot_tied = !expert.knot.empty() && run.knot_type == expert.knot;
+  run.knot_tied = expert.knot && run.knot_type == *expert.knot;
   run.wall_s = session.stats.wall_seconds;
   for (auto& device : devices) device->close();
   return run;

@@ -456,7 +456,7 @@ std::string trainee(const Viewer& viewer, const db::TraineeSummary& summary, con
   for (const auto& a : attempts) {
     body << "<tr><td><a href='/attempts/" << a.id << "'>" << a.id << "</a></td><td>" << html_escape(a.record.exercise_id)
          << "</td><td>" << when(a.record.ended_at) << "</td>" << score_cell(a) << "<td>"
-         << html_escape(a.record.knot_type) << "</td><td class='text'>" << html_escape(reasons_text(effective_breakdown(a)))
+         << html_escape(std::string(to_string(a.record.knot_type))) << "</td><td class='text'>" << html_escape(reasons_text(effective_breakdown(a)))
          << "</td></tr>";
   }
   body << "</table>";
@@ -498,7 +498,7 @@ std::string attempt(const Viewer& viewer, const db::Trainee& trainee, const db::
        << "</td><td>" << html_escape(a.effective_rubric_version()) << "</td></tr></table>"
        << "<p id='reasons'>Why: " << html_escape(reasons_text(effective_breakdown(a))) << "</p>"
        << "<h2>Metrics against the rubric's targets</h2>" << criteria_table(effective_breakdown(a))
-       << "<h2>The knot: " << html_escape(r.knot_type) << "</h2>" << throws_list(r.throw_sequence);
+       << "<h2>The knot: " << html_escape(std::string(to_string(r.knot_type))) << "</h2>" << throws_list(r.throw_sequence);
   if (pictures) {
     body << "<p class='pictures'>";
     for (const char* view : {"top", "side"}) {

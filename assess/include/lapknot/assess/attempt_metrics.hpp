@@ -4,6 +4,7 @@
 // Every metric is computed over the task interval only (first grasp to knot complete by default,
 // configurable per exercise), so time spent before picking up the thread does not count. Names and
 // units are listed in metric_catalog() and defined in docs/metrics.md; rubrics refer to them.
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -57,7 +58,7 @@ struct MetricOptions {
   // The whole task's SPARC is taken on the speed at this rate (sparc_resampled): a 600 s task at
   // 1 kHz would otherwise outgrow the FFT's padding. The per-movement SPARC uses the full rate.
   double sparc_resample_hz = 50.0;
-  std::string required_knot;               // if set, adds knot.type_correct
+  std::optional<KnotType> required_knot;   // if set, adds knot.type_correct
 };
 
 struct TaskInterval {

@@ -19,6 +19,7 @@
 #include "lapknot/assess/knot_diagram.hpp"
 #include "lapknot/assess/knot_polynomial.hpp"
 #include "lapknot/assess/knot_table.hpp"
+#include "lapknot/common/knot_type.hpp"
 
 namespace lapknot::assess {
 
@@ -43,10 +44,10 @@ struct KnotFactorReport {
 };
 
 struct KnotReport {
-  // Surgical name: unknot, overhand, square, granny, double-overhand, surgeon, surgeon-granny,
-  // figure-eight, fls-intracorporeal; "other" for any other knot; "too-complex" when the diagram
-  // could not be reduced within the limits (nothing is then known).
-  std::string type = "unknot";
+  // Surgical name (common/knot_type.hpp): unknot, overhand, square, granny, double-overhand,
+  // surgeon, surgeon-granny, figure-eight, fls-intracorporeal; kOther for any other knot;
+  // kTooComplex when the diagram could not be reduced within the limits (nothing is then known).
+  KnotType type = KnotType::kUnknot;
   bool identified = false;                 // the Jones polynomial factorised over the table
   bool ambiguous = false;                  // it factorised in more than one way
   std::vector<KnotFactorReport> factors;   // empty for the unknot
@@ -74,7 +75,7 @@ KnotReport classify_knot(std::span<const Eigen::Vector3d> points,
 // nodes_classified are left at their defaults.
 KnotReport knot_of_diagram(const GaussCode& code, const KnotOptions& options = {});
 
-// The surgical name of a factor list ("other" when it is none of them).
-std::string surgical_name(const std::vector<KnotFactor>& factors);
+// The surgical name of a factor list (KnotType::kOther when it is none of them).
+KnotType surgical_name(const std::vector<KnotFactor>& factors);
 
 }  // namespace lapknot::assess

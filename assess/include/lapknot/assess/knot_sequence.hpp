@@ -30,7 +30,7 @@ std::string_view throw_event_name(ThrowEventKind kind);  // "formed", "wrapped",
 
 struct TrackedThrow {
   int wraps = 1;
-  std::string sense;        // "right" or "left"
+  ThrowSense sense = ThrowSense::kRight;
   std::string factor;       // "3_1", "5_2*", ...
   int instrument = -1;      // index of the grasp that wrapped (0 left, 1 right), -1 unknown
   double formed_at = 0;     // s
@@ -48,7 +48,7 @@ struct ThrowEvent {
   ThrowEventKind kind = ThrowEventKind::formed;
   int throw_index = 0;      // into ThrowSequence::throws()
   TrackedThrow state;       // the throw as it was at the event
-  std::string knot_type;    // the tracked knot at the event
+  KnotType knot_type = KnotType::kUnknot;  // the tracked knot at the event
   std::string gauss;        // the tracker's Gauss code at the event (CrossingTracker::gauss_text)
   std::vector<int> tight_crossings;  // crossing numbers (1-based, as in gauss) that were tight
 };

@@ -27,7 +27,7 @@ struct ThrowTrackerOptions {
 struct Throw {
   double time = 0.0;        // s, the first frame of the stable state that completed the throw
   int wraps = 1;            // 1 single, 2 double (surgeon's), 3 triple
-  std::string sense;        // "right" or "left"
+  ThrowSense sense = ThrowSense::kRight;
   bool alternates = false;  // opposite sense to the previous throw (false for the first)
   std::string factor;       // the knot factor it added: "3_1", "5_2*", ...
   // From the crossing tracker (scored_throws in knot_sequence.hpp; unset for a throw it did not
@@ -81,5 +81,7 @@ std::vector<std::string> factors_minus(const std::vector<std::string>& a, const 
 
 // Wrap count of a throw factor ("3_1*" -> 1, "5_2" -> 2, "7_2" -> 3), 0 if it is not one.
 int throw_wraps(const std::string& factor);
+// Sense of a throw factor: kLeft for a starred (mirror) factor ("3_1*"), kRight otherwise.
+ThrowSense throw_sense(const std::string& factor);
 
 }  // namespace lapknot::assess

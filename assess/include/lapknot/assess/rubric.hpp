@@ -5,9 +5,12 @@
 // clamped to [0, 100]; zero when a zero condition holds (e.g. tissue avulsion) or the wrong knot
 // was tied. Pass needs every criterion met, no zero condition and the right knot. The curriculum
 // reads rubrics from JSON (curriculum/rubric_json); this header has no JSON.
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "lapknot/common/knot_type.hpp"
 
 namespace lapknot::assess {
 
@@ -38,7 +41,7 @@ struct Rubric {
   std::vector<Penalty> penalties;
   std::vector<Criterion> criteria;   // all must hold to pass
   std::vector<Criterion> zero_if;    // any holding sets the score to 0 and fails
-  std::string required_knot;         // empty: no knot required
+  std::optional<KnotType> required_knot;  // none: no knot required
 };
 
 }  // namespace lapknot::assess

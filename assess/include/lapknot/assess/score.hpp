@@ -45,8 +45,8 @@ struct ScoreResult {
   std::vector<std::string> reasons;  // one sentence per failure, penalty or zeroing
 };
 
-// tied_knot_type: the knot-topology layer's name for the tied knot ("" when none).
-ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, std::string_view tied_knot_type);
+// tied_knot_type: the knot-topology layer's name for the tied knot (kUnknot when none).
+ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, KnotType tied_knot_type);
 
 // The whole result as JSON text (for `lapknot assess` and the database).
 std::string to_json_text(const ScoreResult& result, int indent = 2);

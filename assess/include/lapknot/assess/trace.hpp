@@ -6,12 +6,14 @@
 // it. That is what makes re-scoring an old attempt under a new rubric possible without the trainee.
 // All quantities are SI (s, m, rad, N); metrics convert lengths to mm for people.
 // Struct-of-arrays: within one track every array has the same length (n samples), checked by
-// validate_trace(). Knot results are plain strings and integers so this header needs no knot code.
+// validate_trace(). Knot results are plain values (common/knot_type.hpp) so this header needs no knot code.
 #include <array>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
+
+#include "lapknot/common/knot_type.hpp"
 
 namespace lapknot::assess {
 
@@ -94,7 +96,7 @@ struct PunctureGeometry {
 // One throw of the tied knot, as plain data (the knot-topology layer's view, copied).
 struct ThrowRecord {
   int wraps = 1;      // 1 single, 2 double (surgeon's) throw
-  int sense = +1;     // +1 or -1: rotation sense; opposite senses between throws give square type
+  ThrowSense sense = ThrowSense::kRight;  // opposite senses between throws give square type
 };
 
 struct AttemptTrace {
@@ -112,8 +114,8 @@ struct AttemptTrace {
   double slit_gap = kNotMeasured;              // m, gap left in the slit after tying
   double thread_breaking_load = kNotMeasured;  // N, from the suture material (knot-pull strength)
 
-  // Final knot, filled from the knot-topology layer; empty type when no knot was tied.
-  std::string knot_type;                       // e.g. "square", "granny", "surgeon"
+  // Final knot, filled from the knot-topology layer; kUnknot when no knot was tied.
+  KnotType knot_type = KnotType::kUnknot;
   std::vector<ThrowRecord> throws;             // in the order they were tied
   bool knot_untied_under_load = false;         // the security re-simulation pulled it apart
   double knot_slip = kNotMeasured;             // m, slip under the security pull, if computed

@@ -67,7 +67,7 @@ struct Exercise {
   std::string scene;                  // as written in the file
   std::filesystem::path scene_path;   // resolved: an existing file
   InstrumentSetup instruments;
-  std::string required_knot;          // "" when the exercise ties no knot (also in rubric)
+  std::optional<KnotType> required_knot;  // none when the exercise ties no knot (also in rubric)
   assess::TaskStart task_start = assess::TaskStart::first_grasp;
   assess::TaskEnd task_end = assess::TaskEnd::knot_complete;
   assess::Rubric rubric;

@@ -31,6 +31,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lapknot/common/knot_type.hpp"
 #include "lapknot/db/connection.hpp"
 
 namespace lapknot::db {
@@ -116,7 +117,7 @@ struct AttemptRecord {
   bool passed = false;
   std::string rubric_version;
   nlohmann::json score_breakdown = nlohmann::json::object();
-  std::string knot_type;                               // e.g. "square", "surgeons", "none"
+  KnotType knot_type = KnotType::kUnknot;  // the final knot; stored as its spelling (common/knot_type.hpp)
   nlohmann::json throw_sequence = nlohmann::json::array();
   AttemptStatus status = AttemptStatus::kComplete;
   std::string status_reason;  // why incomplete or invalid, e.g. "ended by the trainee (SIGINT) at 3.214 s"; "" if complete

@@ -14,13 +14,14 @@
 //   6: audit_log rebuilt so that its action takes 'rescore' (issue 25).
 //   7: attempts.status and status_reason (issue 22.5).
 //   8: sessions: lapknot serve's logins, by a hash of their token (issue 25).
+//   9: attempts.knot_type in one spelling: "none" (and "") become "unknot" (issue 27).
 #include <string>
 
 #include "lapknot/db/sqlite.hpp"
 
 namespace lapknot::db {
 
-constexpr int kSchemaVersion = 8;
+constexpr int kSchemaVersion = 9;
 // PRAGMA application_id marks a file as a lapknot database ("LKNT"), so that opening somebody
 // else's SQLite file gives a clear refusal instead of a confusing missing-table error.
 constexpr int kApplicationId = 0x4C4B4E54;

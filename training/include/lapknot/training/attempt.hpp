@@ -103,7 +103,7 @@ struct TrainResult {
   std::string recording_path;
   std::vector<std::string> unlocked;          // exercises newly opened by this attempt
   curriculum::ExerciseStatus status = curriculum::ExerciseStatus::open;
-  std::string knot_type;
+  KnotType knot_type = KnotType::kUnknot;
   double guidance_level = 0;                  // the level the attempt ran at (0: unguided)
   std::optional<curriculum::GuidanceProgress> guidance_stage;  // before the attempt, when the exercise fades guidance
   std::string ended_early;                    // SessionResult::ended_early

@@ -24,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include "lapknot/common/knot_type.hpp"
 #include "lapknot/engine/scene.hpp"
 #include "lapknot/physics/thread_state.hpp"
 
@@ -51,7 +52,7 @@ struct SecuritySample {
 struct SecurityResult {
   double slip = 0;              // m, at the end of the pull
   bool untied = false;          // the knot came apart (unknot), during the ramp or at its end
-  std::string type_after;       // classifier's name at the end
+  KnotType type_after = KnotType::kUnknot;  // classifier's name at the end
   bool completed = true;        // false when the physics stopped with a fault (reported, not hidden)
   bool bite_found = true;       // false: no bite in the scene, nothing to load the loop against
   bool broke = false;           // a link parted: the knot failed by breakage, not slip

@@ -47,11 +47,11 @@ struct GuidanceSpec {
 // by the required instrument alone; either held for settle_s, so that a knot still being dressed
 // or a needle caught for a moment by both jaws does not end the attempt.
 struct SessionGoal {
-  std::string knot;          // the required knot type ("square"); "" = no knot asked
+  std::optional<KnotType> knot;  // the required knot type; none = no knot asked
   int needle_transfers = 0;  // hand-offs of the needle between the instruments (0: none asked)
   int needle_holder = -1;    // the instrument that must hold it at the end (-1: either)
   double settle_s = 0.5;     // s the goal must hold before the session ends
-  bool active() const { return !knot.empty() || needle_transfers > 0; }
+  bool active() const { return knot || needle_transfers > 0; }
   std::string describe() const;  // "square knot tied, both instruments off the thread for 0.5 s"
 };
 // The goal of an exercise: its required knot, or the needle hand-offs and the holder its rubric asks
@@ -65,7 +65,7 @@ class GoalWatch {
   // Every tick: which instruments hold the thread and which the needle.
   void observe_tick(double t, const std::array<bool, 2>& holds_thread, const std::array<bool, 2>& holds_needle);
   // Every knot-tracker frame: the classifier's knot type of the thread ("" when unread: parted).
-  void observe_knot(double t, const std::string& type);
+  void observe_knot(double t, KnotType type);
   bool met() const { return met_; }
   int needle_transfers() const { return transfers_; }
   const SessionGoal& goal() const { return goal_; }

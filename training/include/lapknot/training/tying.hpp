@@ -26,6 +26,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,7 +44,7 @@ struct PlannedThrow {
 struct ThrowPlan {
   std::string text;                  // as given: "square", "2R,1L,1R"
   std::vector<PlannedThrow> throws;
-  std::string knot;                  // the classifier's name of the knot the plan ties
+  KnotType knot = KnotType::kOther;  // the classifier's name of the knot the plan ties
 };
 
 // Knot names: single (1R), square (1R,1L), granny (1R,1R), surgeon (2R,1L), fls (2R,1L,1R); or
@@ -53,8 +54,8 @@ ThrowPlan parse_throw_plan(const std::string& text, const std::string& field = "
 
 // The plan that ties a knot the classifier names (overhand, square, granny, surgeon,
 // fls-intracorporeal): "single", "square", ... InputError(source, "required_knot") for a knot
-// the policy has no plan for.
-std::string plan_for_knot(const std::string& knot, const std::string& source = "exercise");
+// the policy has no plan for (or none: an exercise that asks for no knot).
+std::string plan_for_knot(std::optional<KnotType> knot, const std::string& source = "exercise");
 
 // How a person ties: the hand over the plan, and the errors they make. Rates are per throw.
 struct SkillProfile {

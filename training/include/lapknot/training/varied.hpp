@@ -7,9 +7,11 @@
 // tests/hands asserts their rates.
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "lapknot/common/knot_type.hpp"
 #include "lapknot/hw/variation.hpp"
 
 namespace lapknot::training {
@@ -19,7 +21,7 @@ struct ExpertRun {
   std::string exercise;    // a curriculum exercise id
   std::string scene_path;
   std::array<std::string, 2> trajectory_paths;  // left, right (scripted trajectories)
-  std::string knot;        // the knot the exercise requires; "" when it requires none
+  std::optional<KnotType> knot;  // the knot the exercise requires; none when it requires none
   double duration_s = 0;   // the script's end plus settle time
 };
 
@@ -33,7 +35,7 @@ struct VariedRun {
   std::uint64_t physics_faults = 0;
   bool breakage = false;                   // a breakage event: the thread's tension past its breaking load
   std::string stopped_because;             // "devices ended", "duration", "fault limit"
-  std::string knot_type;                   // the classifier's type of the final state
+  KnotType knot_type = KnotType::kUnknot;  // the classifier's type of the final state
   bool knot_tied = false;                  // knot_type is the required knot (false when none is required)
   double wall_s = 0;
 
