@@ -191,7 +191,7 @@ nlohmann::json xapi_result(const XapiOptions& options, const Attempt& attempt, b
       {"duration", iso8601_duration(seconds)},
       {"extensions",
        {{options.activity_base + "/extensions/rubric-version", attempt.effective_rubric_version()},
-        {options.activity_base + "/extensions/knot-type", r.knot_type},
+        {options.activity_base + "/extensions/knot-type", to_string(r.knot_type)},
         {options.activity_base + "/extensions/metrics", r.metrics}}}};
   if (invalid) {
     result["extensions"][options.activity_base + "/extensions/attempt-status"] = {{"status", to_string(r.status)},

@@ -261,18 +261,19 @@ struct TrackedKnot {
       for (int k = e.throw_index - 1; k >= 0; --k) {
         const assess::TrackedThrow& before = throws[static_cast<std::size_t>(k)];
         if (before.undone) continue;
-        square = square || (!before.sense.empty() && !e.state.sense.empty() && before.sense != e.state.sense);
+        square = square || before.sense != e.state.sense;
         break;
       }
     }
     return square;
   }
   void check(double time, const assess::KnotReport& reference) {
-    if (!stepped || reference.type == "too-complex") return;
+    if (!stepped || reference.type == KnotType::kTooComplex) return;
     ++out->tracker_checks;
     if (tracker.knot().type == reference.type) return;
     ++out->tracker_disagreements;
-    note("at " + std::to_string(time) + " s the tracker had " + tracker.knot().type + ", the classifier " + reference.type);
+    note("at " + std::to_string(time) + " s the tracker had " + std::string(to_string(tracker.knot().type)) + ", the classifier " +
+         std::string(to_string(reference.type)));
     tracker.adopt(reference);
   }
   // The attempt ended: the last throw's fate, then the scored throws from the tracked ones and
@@ -418,7 +419,7 @@ SessionSpec replay_spec(const std::string& recording_path, const std::string& sc
 std::string SessionGoal::describe() const {
   char text[160];
   std::string what;
-  if (!knot.empty()) what = knot + " knot tied, both instruments off the thread";
+  if (knot) what = std::string(to_string(*knot)) + " knot tied, both instruments off the thread";
   if (needle_transfers > 0) {
     std::snprintf(text, sizeof text, "needle handed over %d time%s, held by %s alone", needle_transfers,
                   needle_transfers == 1 ? "" : "s", needle_holder == 0 ? "the left" : needle_holder == 1 ? "the right" : "one instrument");
@@ -461,7 +462,7 @@ void GoalWatch::observe_tick(double t, const std::array<bool, 2>& holds_thread, 
     holder_ = alone;
   }
   bool knot_done = true, needle_done = true;
-  if (!goal_.knot.empty()) knot_done = free_since_ >= 0 && knot_since_ >= 0 && t - std::max(free_since_, knot_since_) >= goal_.settle_s;
+  if (goal_.knot) knot_done = free_since_ >= 0 && knot_since_ >= 0 && t - std::max(free_since_, knot_since_) >= goal_.settle_s;
   if (goal_.needle_transfers > 0) {
     needle_done = transfers_ >= goal_.needle_transfers && held_alone_since_ >= 0 &&
                   (goal_.needle_holder < 0 || holder_ == goal_.needle_holder) && t - held_alone_since_ >= goal_.settle_s;
@@ -469,8 +470,8 @@ void GoalWatch::observe_tick(double t, const std::array<bool, 2>& holds_thread, 
   met_ = goal_.active() && knot_done && needle_done;
 }
 
-void GoalWatch::observe_knot(double t, const std::string& type) {
-  if (type != goal_.knot || type.empty()) knot_since_ = -1;
+void GoalWatch::observe_knot(double t, KnotType type) {
+  if (type != goal_.knot) knot_since_ = -1;
   else if (knot_since_ < 0) knot_since_ = t;
 }
 
@@ -711,7 +712,7 @@ void SessionRun::keep_frame(double t) {
     tracked_.check(t, tracker_.last_frame());
     goal_.observe_knot(t, tracker_.last_frame().type);
   } else {
-    goal_.observe_knot(t, "");
+    goal_.observe_knot(t, KnotType::kUnknot);
   }
   result_.frames.push_back(std::move(f));
   if (spec_.keep_snapshots) {
@@ -812,11 +813,11 @@ void SessionRun::read_knot() {
   knot.final = classify_pieces(result_.final_state, contact_pairs(loop_.simulator()));
   tracked_.finish(tracker_.throws());
   knot.summary = tracker_.summary();
-  if (knot.final.type != "unknot" && knot.final.type != "too-complex") {
+  if (knot.final.type != KnotType::kUnknot && knot.final.type != KnotType::kTooComplex) {
     knot.complete_time = knot.throws.empty() ? loop_.time() : knot.throws.back().time;
   }
-  trace_.knot_type = knot.final.type == "unknot" ? "" : knot.final.type;
-  for (const auto& th : knot.throws) trace_.throws.push_back({th.wraps, th.sense == "right" ? +1 : -1});
+  trace_.knot_type = knot.final.type;
+  for (const auto& th : knot.throws) trace_.throws.push_back({th.wraps, th.sense});
 }
 
 void SessionRun::trace_events() {
@@ -844,7 +845,7 @@ void SessionRun::trace_events() {
     assess::Event done;
     done.time = result_.knot.complete_time;
     done.kind = assess::EventKind::knot_complete;
-    done.detail = result_.knot.final.type;
+    done.detail = to_string(result_.knot.final.type);
     trace_.events.push_back(done);
   }
   std::stable_sort(trace_.events.begin(), trace_.events.end(), [](const assess::Event& a, const assess::Event& b) { return a.time < b.time; });
