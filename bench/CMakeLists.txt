@@ -2,7 +2,7 @@
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(bench_sources)
   add_executable(lapknot_bench ${bench_sources})
-  target_link_libraries(lapknot_bench PRIVATE lapknot::physics lapknot::assess lapknot::engine
+  target_link_libraries(lapknot_bench PRIVATE lapknot::physics lapknot::topology lapknot::assess lapknot::engine
                                               lapknot::hw lapknot::training lapknot::db benchmark::benchmark
                                               benchmark::benchmark_main)
   target_compile_definitions(lapknot_bench PRIVATE LAPKNOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

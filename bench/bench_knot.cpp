@@ -4,25 +4,25 @@
 
 #include <Eigen/Geometry>
 
-#include "lapknot/assess/knot_classify.hpp"
-#include "lapknot/assess/knot_samples.hpp"
-#include "lapknot/assess/knot_strands.hpp"
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_classify.hpp"
+#include "lapknot/topology/knot_samples.hpp"
+#include "lapknot/topology/knot_strands.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 
 namespace {
 
-using lapknot::assess::LineLayout;
+using lapknot::topology::LineLayout;
 
-std::vector<Eigen::Vector3d> right_throw() { return lapknot::assess::torus_knot(2, 3, 60); }
-std::vector<Eigen::Vector3d> left_throw() { return lapknot::assess::mirror_image(right_throw()); }
+std::vector<Eigen::Vector3d> right_throw() { return lapknot::topology::torus_knot(2, 3, 60); }
+std::vector<Eigen::Vector3d> left_throw() { return lapknot::topology::mirror_image(right_throw()); }
 std::vector<Eigen::Vector3d> double_throw() {
-  return lapknot::assess::mirror_image(lapknot::assess::strand_polyline(lapknot::assess::rational_knot_word({3, 2}), 5));
+  return lapknot::topology::mirror_image(lapknot::topology::strand_polyline(lapknot::topology::rational_knot_word({3, 2}), 5));
 }
 
 // A thread of 120 nodes, 0.3 m long like a 3-0 suture, with the knot in `nodes_per_throw` nodes
 // per throw, turned off the axes.
 std::vector<Eigen::Vector3d> thread(const std::vector<std::vector<Eigen::Vector3d>>& throws, int nodes_per_throw) {
-  auto points = lapknot::assess::tied_along_line(throws, LineLayout{120, nodes_per_throw, 3.0});
+  auto points = lapknot::topology::tied_along_line(throws, LineLayout{120, nodes_per_throw, 3.0});
   double length = 0;
   for (std::size_t i = 1; i < points.size(); ++i) length += (points[i] - points[i - 1]).norm();
   const Eigen::Matrix3d turn = (Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized())).toRotationMatrix();
@@ -32,7 +32,7 @@ std::vector<Eigen::Vector3d> thread(const std::vector<std::vector<Eigen::Vector3
 
 void run(benchmark::State& state, const std::vector<Eigen::Vector3d>& points, const std::string& expected) {
   for (auto _ : state) {
-    const auto report = lapknot::assess::classify_knot(points);
+    const auto report = lapknot::topology::classify_knot(points);
     benchmark::DoNotOptimize(report.crossings);
     if (report.type != expected) state.SkipWithError(("classified as " + report.type).c_str());
   }
@@ -61,7 +61,7 @@ void BM_KnotClassifyStraight120(benchmark::State& state) {
 BENCHMARK(BM_KnotClassifyStraight120)->Unit(benchmark::kMicrosecond);
 
 void BM_KnotClassifyTangledUnknot200(benchmark::State& state) {
-  run(state, lapknot::assess::tangled_unknot(200, 1), "unknot");
+  run(state, lapknot::topology::tangled_unknot(200, 1), "unknot");
 }
 BENCHMARK(BM_KnotClassifyTangledUnknot200)->Unit(benchmark::kMicrosecond);
 

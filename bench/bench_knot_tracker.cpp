@@ -4,14 +4,14 @@
 // node at 0.1 m/s), played forward and back so that the motion never jumps.
 #include <benchmark/benchmark.h>
 
-#include "../tests/assess/knot_motion_support.hpp"
-#include "../tests/assess/knot_test_support.hpp"
-#include "lapknot/assess/knot_tracker.hpp"
+#include "../tests/topology/knot_motion_support.hpp"
+#include "../tests/topology/knot_test_support.hpp"
+#include "lapknot/topology/knot_tracker.hpp"
 
 namespace {
 
-using namespace lapknot::assess;
-using namespace lapknot::assess::testing;
+using namespace lapknot::topology;
+using namespace lapknot::topology::testing;
 
 struct Motion {
   std::vector<Thread> states;

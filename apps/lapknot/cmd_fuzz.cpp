@@ -28,8 +28,8 @@
 
 #include "command.hpp"
 #include "db_cli.hpp"
-#include "lapknot/assess/knot_io.hpp"
-#include "lapknot/assess/knot_track_io.hpp"
+#include "lapknot/topology/knot_io.hpp"
+#include "lapknot/topology/knot_track_io.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
 #include "lapknot/common/json_text.hpp"
@@ -320,10 +320,10 @@ void use_curriculum(const fs::path& file, const fs::path&) {
 }
 
 void use_result(const fs::path& file, const fs::path&) {
-  const auto frames = assess::load_thread_frames(file.string());
-  const json report = json::parse(assess::knot_classification_json(frames));
+  const auto frames = topology::load_thread_frames(file.string());
+  const json report = json::parse(topology::knot_classification_json(frames));
   if (!report.contains("type")) throw WrongResult("the classification has no type");
-  (void)assess::knot_track_json(frames, file.string());
+  (void)topology::knot_track_json(frames, file.string());
 }
 
 // A recording is replayed for at most 50 ticks, through the real-time loop and its guards.

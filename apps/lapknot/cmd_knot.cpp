@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "lapknot/assess/knot_io.hpp"
-#include "lapknot/assess/knot_track_io.hpp"
+#include "lapknot/topology/knot_io.hpp"
+#include "lapknot/topology/knot_track_io.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/training/session.hpp"
 
@@ -46,7 +46,7 @@ int run_track(Args args) {
   const std::string& path = args[0];
   if (is_json_file(path)) {
     if (!scene.empty()) throw lapknot::InputError("command line", "--scene", "applies to a recording, not to a RESULT.json");
-    std::cout << lapknot::assess::knot_track_json(lapknot::assess::load_thread_frames(path), path) << "\n";
+    std::cout << lapknot::topology::knot_track_json(lapknot::topology::load_thread_frames(path), path) << "\n";
     return lapknot::cli::kOk;
   }
   const auto info = lapknot::training::recording_info(path);
@@ -55,7 +55,7 @@ int run_track(Args args) {
   std::cout << "{\"recording\": " << nlohmann::json(path).dump() << ", \"complete\": " << (info.complete ? "true" : "false")
             << ", \"checks\": " << knot.tracker_checks << ", \"disagreements\": " << knot.tracker_disagreements
             << ", \"notes\": " << nlohmann::json(knot.tracker_notes).dump()
-            << ", \"events\": " << lapknot::assess::throw_events_json(knot.tracked_events, -1) << "}\n";
+            << ", \"events\": " << lapknot::topology::throw_events_json(knot.tracked_events, -1) << "}\n";
   return lapknot::cli::kOk;
 }
 
@@ -71,8 +71,8 @@ int run_knot(const Args& arguments) {
   if (sub == "track") return run_track(args);
   if (sub != "classify") throw lapknot::InputError("command line", sub, "unknown subcommand (allowed: classify, track)");
   lapknot::cli::expect_positionals(args, 1, "one thread file (JSON)");
-  const auto frames = lapknot::assess::load_thread_frames(args[0]);
-  std::cout << lapknot::assess::knot_classification_json(frames) << "\n";
+  const auto frames = lapknot::topology::load_thread_frames(args[0]);
+  std::cout << lapknot::topology::knot_classification_json(frames) << "\n";
   return lapknot::cli::kOk;
 }
 

@@ -4,7 +4,7 @@
 
 #include "command.hpp"
 #include "lapknot/common/error.hpp"
-#include "lapknot/engine/study.hpp"
+#include "lapknot/study/study.hpp"
 #include "lapknot/training/validity.hpp"
 #include "db_cli.hpp"
 #include "parallel.hpp"
@@ -13,8 +13,6 @@
 
 namespace lapknot::cli::study_command {
 namespace {
-
-namespace study = engine::study;
 
 const char* const kUsage =
     "usage: lapknot study [--scene S ...] [--out DIR] [--quick] [--no-stability] [--no-precision] [--verbose] [--quiet]\n\n"

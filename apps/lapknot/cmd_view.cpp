@@ -14,8 +14,8 @@
 #include "command.hpp"
 #include "pictures.hpp"
 #include "training_cli.hpp"
-#include "lapknot/assess/knot_io.hpp"
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_io.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/viewer/offscreen.hpp"
 #include "lapknot/viewer/scene_mesh.hpp"
@@ -141,13 +141,13 @@ bool is_recording(const std::string& path) {
 // the HUD's lines from the exercise and the throw tracker's reading up to each frame.
 std::vector<engine::Snapshot> result_snapshots(const std::string& path, const std::string& scene_path,
                                                const curriculum::Exercise* exercise, double diameter, bool track) {
-  const auto frames = assess::load_thread_frames(path);
+  const auto frames = topology::load_thread_frames(path);
   std::optional<engine::Scene> scene;
   const std::string scene_file = scene_path.empty() && exercise ? exercise->scene_path.string() : scene_path;
   if (!scene_file.empty()) scene = engine::load_scene(scene_file);
   TraineeHud hud = trainee_hud(exercise, scene ? &*scene : nullptr);
   if (hud.exercise.empty()) hud.exercise = std::filesystem::path(path).stem().string();
-  assess::ThrowTracker tracker;
+  topology::ThrowTracker tracker;
   std::vector<engine::Snapshot> out;
   for (const auto& f : frames) {
     engine::Snapshot s = viewer::snapshot_from_points(f.points, diameter);

@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/curriculum/curriculum.hpp"
 #include "lapknot/training/attempt.hpp"
@@ -98,12 +98,12 @@ inline void apply_trainee_hud(engine::Snapshot& s, const TraineeHud& hud, std::s
 }
 
 // Throws the crossing tracker had formed by time t (formed, less undone).
-inline std::size_t throws_formed_by(const std::vector<assess::ThrowEvent>& events, double t) {
+inline std::size_t throws_formed_by(const std::vector<topology::ThrowEvent>& events, double t) {
   long count = 0;
   for (const auto& e : events) {
     if (e.time > t) break;
-    if (e.kind == assess::ThrowEventKind::formed) ++count;
-    if (e.kind == assess::ThrowEventKind::undone) --count;
+    if (e.kind == topology::ThrowEventKind::formed) ++count;
+    if (e.kind == topology::ThrowEventKind::undone) --count;
   }
   return std::size_t(std::max(0L, count));
 }

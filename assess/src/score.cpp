@@ -6,10 +6,10 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "lapknot/assess/trace.hpp"  // kNotMeasured
+
 namespace lapknot::assess {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 const char* negated(CompareOp op) {
   switch (op) {
@@ -33,7 +33,7 @@ CriterionResult evaluate(const Criterion& criterion, const MetricSet& metrics) {
   result.criterion = criterion;
   const Metric* metric = metrics.find(criterion.metric);
   result.measured = metric != nullptr && !std::isnan(metric->value);
-  result.value = metric ? metric->value : kNaN;
+  result.value = metric ? metric->value : kNotMeasured;
   result.unit = metric ? metric->unit : "";
   result.passed = result.measured && compare(result.value, criterion.op, criterion.threshold);
   return result;
@@ -66,7 +66,7 @@ ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, std::s
 
   const Metric* time = metrics.find(rubric.time_metric);
   const bool time_measured = time != nullptr && std::isfinite(time->value);
-  result.time = time_measured ? time->value : kNaN;
+  result.time = time_measured ? time->value : kNotMeasured;
   if (!time_measured) {
     result.complete = false;
     reasons.push_back(rubric.time_metric + " not measured: no score");
@@ -78,7 +78,7 @@ ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, std::s
     applied.weight = penalty.weight;
     const Metric* metric = metrics.find(penalty.metric);
     applied.measured = metric != nullptr && std::isfinite(metric->value);
-    applied.value = metric ? metric->value : kNaN;
+    applied.value = metric ? metric->value : kNotMeasured;
     applied.unit = metric ? metric->unit : "";
     if (applied.measured) {
       applied.points = penalty.weight * applied.value;
@@ -127,7 +127,7 @@ ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, std::s
   }
 
   const double normaliser = rubric.normaliser_s > 0.0 ? rubric.normaliser_s : rubric.cutoff_s;
-  result.raw = time_measured ? rubric.cutoff_s - result.time - result.penalty_points : kNaN;
+  result.raw = time_measured ? rubric.cutoff_s - result.time - result.penalty_points : kNotMeasured;
   if (time_measured && result.time > rubric.cutoff_s)
     reasons.push_back(rubric.time_metric + " " + with_unit(result.time, time->unit) + " > cutoff " +
                       format_number(rubric.cutoff_s) + " s");

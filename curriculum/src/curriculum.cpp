@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 const std::vector<std::string>& known_knot_types() {
-  // The knot-topology layer's surgical names (assess/knot_classify.hpp, KnotReport::type).
+  // The knot-topology layer's surgical names (topology/knot_classify.hpp, KnotReport::type).
   static const std::vector<std::string> names = {"overhand", "square",         "granny",       "double-overhand",
                                                  "surgeon",  "surgeon-granny", "figure-eight", "fls-intracorporeal"};
   return names;

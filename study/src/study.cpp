@@ -1,7 +1,7 @@
 // The work-precision and stability study (see study.hpp for the design). The scenes are built in
 // code: their shapes are closed-form curves and their controls functions of time, so the study
 // needs no data files and a scene change is a code review.
-#include "lapknot/engine/study.hpp"
+#include "lapknot/study/study.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -19,7 +19,7 @@
 
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::engine::study {
+namespace lapknot::study {
 
 using physics::ControlNode;
 using physics::ThreadModel;
@@ -724,4 +724,4 @@ void write_file(const std::string& path, const std::string& text) {
   if (!file.flush()) throw InputError(path, "", "write failed");
 }
 
-}  // namespace lapknot::engine::study
+}  // namespace lapknot::study

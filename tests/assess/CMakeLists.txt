@@ -1,9 +1,5 @@
 # Tests for lapknot::assess: one file per source file, all in one executable.
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(sources)
-  # The physics tests' allocation counter (it replaces operator new for the whole executable): the
-  # crossing tracker's no-allocation test reads it. Alone in its unity batch, as in tests/physics.
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/tests/physics/alloc_counter.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-  lapknot_test(test_assess SOURCES ${sources} ${PROJECT_SOURCE_DIR}/tests/physics/alloc_counter.cpp
-               LIBS lapknot::assess lapknot::engine nlohmann_json::nlohmann_json)
+  lapknot_test(test_assess SOURCES ${sources} LIBS lapknot::assess nlohmann_json::nlohmann_json)
 endif()

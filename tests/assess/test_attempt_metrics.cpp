@@ -9,8 +9,6 @@
 namespace lapknot::assess {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 // Left tool: circles of radius 20 mm once per 2 s for 10 s at 1 kHz; right tool: still.
 // Grasp at 1 s, knot complete at 9 s, so the task window holds exactly 4 circles of the left tool.
 AttemptTrace synthetic_attempt() {
@@ -22,7 +20,7 @@ AttemptTrace synthetic_attempt() {
       const double time = i * 0.001;
       InstrumentSample sample;
       sample.time = time;
-      const double a = 2 * kPi * time / 2.0;
+      const double a = 2 * std::numbers::pi * time / 2.0;
       sample.tip_position = side == 0 ? Vec3{r * std::cos(a), r * std::sin(a), 0.1} : Vec3{0.05, 0.0, 0.1};
       sample.insertion_depth = 0.1;
       // Right tool pulls the thread with 2 N during [4 s, 6 s] while grasping.
@@ -76,9 +74,9 @@ TEST(ComputeMetrics, SyntheticAttemptHasItsKnownAnswers) {
   // there, 1 / (1 + w^4) at the pre-warped frequency ratio w, without turning it: the chords shrink
   // alike. The task window is 1 s from either end of the track, where the filter's start-up
   // transient (pole radius 0.974 a sample) has decayed below 1e-10.
-  const double w = std::tan(kPi * 0.5 / 1000) / std::tan(kPi * 6.0 / 1000);
+  const double w = std::tan(std::numbers::pi * 0.5 / 1000) / std::tan(std::numbers::pi * 6.0 / 1000);
   const double gain = 1.0 / (1.0 + std::pow(w, 4));
-  const double chords = 8000 * 2 * 20.0 * std::sin(kPi / 2000) * gain;
+  const double chords = 8000 * 2 * 20.0 * std::sin(std::numbers::pi / 2000) * gain;
   EXPECT_NEAR(*m.value("left.path_length"), chords, 1e-6);
   EXPECT_NEAR(*m.value("total.path_length"), chords, 1e-6);
   EXPECT_NEAR(*m.value("left.mean_speed"), chords / 8.0, 1e-6);
@@ -87,7 +85,7 @@ TEST(ComputeMetrics, SyntheticAttemptHasItsKnownAnswers) {
   EXPECT_NEAR(*m.value("left.idle_time"), 0.0, 1e-12);      // 62.8 mm/s, never idle
   EXPECT_EQ(*m.value("left.movements"), 1.0);               // constant speed: one long movement
   EXPECT_EQ(*m.value("right.movements"), 0.0);
-  EXPECT_NEAR(*m.value("left.peak_speed"), 2 * kPi * 20.0 / 2.0 * gain, 0.01);
+  EXPECT_NEAR(*m.value("left.peak_speed"), 2 * std::numbers::pi * 20.0 / 2.0 * gain, 0.01);
   EXPECT_TRUE(std::isnan(*m.value("ratio.path_length")));  // right path is zero
   EXPECT_EQ(*m.value("right.grasps"), 1.0);
   EXPECT_EQ(*m.value("left.grasps"), 1.0);
@@ -145,9 +143,10 @@ TEST(ComputeMetrics, SensorNoiseChangesNeitherPathNorIdleTime) {
 TEST(ComputeMetrics, TremorIsMeasuredBetweenTheMotionBandAndTheNoise) {
   AttemptTrace trace = synthetic_attempt();
   auto& left = trace.instruments[0];
-  for (std::size_t i = 0; i < left.time.size(); ++i) left.tip_position[i][2] += 0.001 * std::sin(2 * kPi * 10 * left.time[i]);
+  for (std::size_t i = 0; i < left.time.size(); ++i) left.tip_position[i][2] += 0.001 * std::sin(2 * std::numbers::pi * 10 * left.time[i]);
   const MetricSet m = compute_metrics(trace);
-  const double w15 = std::tan(kPi * 10 / 1000) / std::tan(kPi * 15.0 / 1000), w6 = std::tan(kPi * 10 / 1000) / std::tan(kPi * 6.0 / 1000);
+  const double w15 = std::tan(std::numbers::pi * 10 / 1000) / std::tan(std::numbers::pi * 15.0 / 1000);
+  const double w6 = std::tan(std::numbers::pi * 10 / 1000) / std::tan(std::numbers::pi * 6.0 / 1000);
   const double expected = (1 / (1 + std::pow(w15, 4)) - 1 / (1 + std::pow(w6, 4))) * 1.0 / std::sqrt(2.0);
   EXPECT_NEAR(*m.value("left.tremor"), expected, 0.01 * expected);
   EXPECT_NEAR(*m.value("right.tremor"), 0.0, 1e-9);

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 #include "lapknot/physics/simulator.hpp"
 #include "../physics/crossing_check.hpp"
 
@@ -74,7 +74,7 @@ inline JamOutcome pull_into_jam(const JamPull& spec) {
   const double length = model.total_length();
 
   JamOutcome out;
-  auto type_of = [](const std::vector<Vec3>& points) { return assess::classify_knot(points).type; };
+  auto type_of = [](const std::vector<Vec3>& points) { return topology::classify_knot(points).type; };
   out.start_type = type_of(state.position);
 
   std::vector<Vec3> previous = state.position, step_start = state.position;

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "lapknot/assess/knot_samples.hpp"
+#include "lapknot/topology/knot_samples.hpp"
 #include "jam_pull.hpp"
 
 namespace lapknot::knots_testing {
@@ -38,11 +38,11 @@ inline void PrintTo(Start s, std::ostream* out) { *out << name_of(s); }
 // A compact closed-braid diagram 20 mm across (smooth, or with the corners of a hand-drawn
 // diagram), or a loose one 32 mm across, with 60 mm straight tails.
 inline std::vector<physics::Vec3> start_shape(const KnotCase& knot, Start start) {
-  assess::BraidLayout layout;  // unit-free: scaled to metres below
+  topology::BraidLayout layout;  // unit-free: scaled to metres below
   layout.sharp = start == Start::Sharp;
   const double across = 2 * (layout.inner_radius + (knot.strands - 1) * layout.spacing);
   const double scale = (start == Start::Loose ? 0.032 : 0.020) / across;
-  std::vector<physics::Vec3> line = assess::braid_long_knot(knot.word, knot.strands, layout, 0.060 / scale);
+  std::vector<physics::Vec3> line = topology::braid_long_knot(knot.word, knot.strands, layout, 0.060 / scale);
   for (auto& p : line) p *= scale;
   return line;
 }

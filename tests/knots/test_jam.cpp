@@ -16,7 +16,7 @@ using namespace lapknot::knots_testing;
 TEST(JamShapes, EveryStartShapeIsItsKnot) {
   for (const KnotCase& knot : kKnots) {
     for (Start start : {Start::Smooth, Start::Sharp, Start::Loose}) {
-      EXPECT_EQ(assess::classify_knot(start_shape(knot, start)).type, knot.name) << knot.name << " " << name_of(start);
+      EXPECT_EQ(topology::classify_knot(start_shape(knot, start)).type, knot.name) << knot.name << " " << name_of(start);
     }
   }
 }
@@ -72,7 +72,7 @@ TEST(JamReproduction, TheSharedTrefoilKeepsItsKnotToTheEnd) {
     if (physics::testing::find_pass_through(previous, s.position).found()) ++pass_throughs;
     previous = s.position;
   });
-  ASSERT_EQ(assess::classify_knot(state.position).type, "overhand");
+  ASSERT_EQ(topology::classify_knot(state.position).type, "overhand");
   std::vector<physics::ControlNode> controls;
   const long steps = std::lround(scene.duration / scene.dt);
   int frames = 0, changed = 0;
@@ -84,7 +84,7 @@ TEST(JamReproduction, TheSharedTrefoilKeepsItsKnotToTheEnd) {
     ASSERT_EQ(report.status, physics::StepStatus::Ok) << "t = " << state.time << " s, stage " << report.stage;
     max_strain = std::max(max_strain, sim.max_strain());
     ++frames;
-    if (assess::classify_knot(state.position).type != "overhand") ++changed;
+    if (topology::classify_knot(state.position).type != "overhand") ++changed;
   }
   EXPECT_EQ(changed, 0) << "of " << frames << " frames";
   EXPECT_EQ(pass_throughs, 0);

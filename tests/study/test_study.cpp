@@ -1,6 +1,6 @@
 // The study on its reduced (CI) grid: convergence orders of the Euler-type methods on the smooth
 // scene, the stability map against the predicted explicit limit, and the writers' output parsed back.
-#include "lapknot/engine/study.hpp"
+#include "lapknot/study/study.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 
 #include "lapknot/common/error.hpp"
 
-using namespace lapknot::engine::study;
+using namespace lapknot::study;
 
 namespace {
 

@@ -7,10 +7,10 @@
 
 #include <Eigen/Geometry>
 
-#include "lapknot/assess/knot_samples.hpp"
-#include "lapknot/assess/knot_strands.hpp"
+#include "lapknot/topology/knot_samples.hpp"
+#include "lapknot/topology/knot_strands.hpp"
 
-namespace lapknot::assess::testing {
+namespace lapknot::topology::testing {
 
 using Thread = std::vector<Eigen::Vector3d>;
 
@@ -66,4 +66,4 @@ inline std::vector<Thread> morphing(const Thread& from, const Thread& to, int st
   return states;
 }
 
-}  // namespace lapknot::assess::testing
+}  // namespace lapknot::topology::testing

@@ -10,9 +10,9 @@
 
 #include <Eigen/Geometry>
 
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 
-namespace lapknot::assess::testing {
+namespace lapknot::topology::testing {
 
 inline Eigen::Matrix3d random_rotation(std::uint32_t seed) {
   std::mt19937 random(seed);
@@ -82,4 +82,4 @@ inline std::vector<std::string> factor_names(const KnotReport& report) {
   return names;
 }
 
-}  // namespace lapknot::assess::testing
+}  // namespace lapknot::topology::testing

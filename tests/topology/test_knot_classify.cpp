@@ -1,17 +1,17 @@
 // Identification of synthetic threads: torus knots, table knots in random orientations, surgical
 // knots tied along a line (mirrored, noisy, rotated, coarse and fine, loose and tight) and tangled
 // unknots. The expected answers come from how each curve is built, never from the classifier.
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 
 #include <gtest/gtest.h>
 
 
 #include "knot_test_support.hpp"
-#include "lapknot/assess/knot_samples.hpp"
-#include "lapknot/assess/knot_strands.hpp"
+#include "lapknot/topology/knot_samples.hpp"
+#include "lapknot/topology/knot_strands.hpp"
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 using testing::factor_names;
@@ -273,4 +273,4 @@ TEST(KnotClassify, SurgicalNames) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

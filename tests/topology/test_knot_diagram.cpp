@@ -1,12 +1,12 @@
 // Gauss codes, Reidemeister simplification and the Kauffman bracket / Jones polynomial.
-#include "lapknot/assess/knot_diagram.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
 
 #include <gtest/gtest.h>
 
-#include "lapknot/assess/knot_strands.hpp"
-#include "lapknot/assess/knot_table.hpp"
+#include "lapknot/topology/knot_strands.hpp"
+#include "lapknot/topology/knot_table.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 LaurentPolynomial one() { return LaurentPolynomial::monomial(1, 0); }
@@ -96,4 +96,4 @@ TEST(KnotDiagram, TooComplexIsReportedNotGroundThrough) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

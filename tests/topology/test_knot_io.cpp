@@ -1,5 +1,5 @@
 // Reading thread files and writing the classification JSON.
-#include "lapknot/assess/knot_io.hpp"
+#include "lapknot/topology/knot_io.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -9,11 +9,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "lapknot/assess/knot_samples.hpp"
+#include "lapknot/topology/knot_samples.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 std::string field_of(const std::string& text) {
@@ -140,4 +140,4 @@ TEST(KnotIo, ClassificationJsonCarriesTheRequiredFields) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

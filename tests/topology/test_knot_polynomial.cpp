@@ -1,10 +1,10 @@
 // Laurent polynomial arithmetic.
-#include "lapknot/assess/knot_polynomial.hpp"
+#include "lapknot/topology/knot_polynomial.hpp"
 #include "lapknot/common/error.hpp"
 
 #include <gtest/gtest.h>
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 using P = LaurentPolynomial;
@@ -67,4 +67,4 @@ TEST(KnotPolynomial, BrokenPreconditionsAreBugErrors) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -1,12 +1,12 @@
 // Closure at infinity, the broad phase and the crossing test.
-#include "lapknot/assess/knot_projection.hpp"
+#include "lapknot/topology/knot_projection.hpp"
 
 #include <gtest/gtest.h>
 
-#include "lapknot/assess/knot_samples.hpp"
-#include "lapknot/assess/knot_strands.hpp"
+#include "lapknot/topology/knot_samples.hpp"
+#include "lapknot/topology/knot_strands.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 TEST(KnotProjection, ClosureStaysOutsideTheBallOfTheThread) {
@@ -58,4 +58,4 @@ TEST(KnotProjection, CandidateDirectionsAreGeneric) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -1,12 +1,12 @@
 // The synthetic curves themselves: counts, spacing, monotone heights, safe coarsening.
-#include "lapknot/assess/knot_samples.hpp"
+#include "lapknot/topology/knot_samples.hpp"
 
 #include <gtest/gtest.h>
 
 #include "knot_test_support.hpp"
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 TEST(KnotSamples, ResamplingSpacesEvenly) {
@@ -54,4 +54,4 @@ TEST(KnotSamples, TangledUnknotRisesMonotonically) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -3,7 +3,7 @@
 // slips when they let go, and a throw never laid down is an air knot; a throw whose strands are
 // held against the pad is laid down too; the grasps say which instrument wrapped. The scored
 // throws: the tracked ones where the classifier's agree, the classifier's where not.
-#include "lapknot/assess/knot_sequence.hpp"
+#include "lapknot/topology/knot_sequence.hpp"
 
 #include <array>
 
@@ -12,9 +12,9 @@
 
 #include "knot_motion_support.hpp"
 #include "knot_test_support.hpp"
-#include "lapknot/assess/knot_io.hpp"
+#include "lapknot/topology/knot_io.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 using namespace testing;
@@ -279,4 +279,4 @@ TEST(ScoredThrows, AreStoredWithTheTrackersState) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

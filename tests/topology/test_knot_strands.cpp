@@ -1,15 +1,15 @@
 // Braid and plat words: tracing, links rejected, and the polyline matching the exact diagram.
-#include "lapknot/assess/knot_strands.hpp"
+#include "lapknot/topology/knot_strands.hpp"
 
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 
-#include "lapknot/assess/knot_projection.hpp"
-#include "lapknot/assess/knot_samples.hpp"
-#include "lapknot/assess/knot_table.hpp"
+#include "lapknot/topology/knot_projection.hpp"
+#include "lapknot/topology/knot_samples.hpp"
+#include "lapknot/topology/knot_table.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 TEST(KnotStrands, EveryCrossingIsMetOnceOverAndOnceUnder) {
@@ -55,4 +55,4 @@ TEST(KnotStrands, PolylineHasNoRepeatedPoints) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -1,14 +1,14 @@
 // The prime-knot table against published facts, and the Jones factorisation.
-#include "lapknot/assess/knot_table.hpp"
+#include "lapknot/topology/knot_table.hpp"
 
 #include <gtest/gtest.h>
 
 #include <map>
 
-#include "lapknot/assess/knot_diagram.hpp"
-#include "lapknot/assess/knot_strands.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
+#include "lapknot/topology/knot_strands.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 TEST(KnotTable, DeterminantsMatchTheKnotTables) {
@@ -103,4 +103,4 @@ TEST(KnotTable, MoreWrapsOfOneSenseKeepTheChirality) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

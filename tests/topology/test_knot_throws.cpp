@@ -1,13 +1,13 @@
 // The throw sequence read from frames of an attempt, built from synthetic snapshots of a knot
 // being tied throw by throw.
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 
 #include <gtest/gtest.h>
 
-#include "lapknot/assess/knot_samples.hpp"
-#include "lapknot/assess/knot_strands.hpp"
+#include "lapknot/topology/knot_samples.hpp"
+#include "lapknot/topology/knot_strands.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 using Curve = std::vector<Eigen::Vector3d>;
@@ -107,4 +107,4 @@ TEST(KnotThrows, NonThrowKnotsAreNoted) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -1,6 +1,6 @@
 // `lapknot knot track` on a RESULT.json: frames with their contact pairs through the tracker, the
 // throw events printed; bad contact pairs named by frame and index.
-#include "lapknot/assess/knot_track_io.hpp"
+#include "lapknot/topology/knot_track_io.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include "knot_test_support.hpp"
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 using namespace testing;
@@ -64,4 +64,4 @@ TEST(KnotTrackIo, BadContactPairsAndFramesAreNamed) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

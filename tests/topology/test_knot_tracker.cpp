@@ -2,7 +2,7 @@
 // type it carries agrees with the full classifier, Reidemeister moves keep the type without an
 // evaluation, a strand passed through another re-evaluates it, and the contact pairs tell tight
 // crossings from loose ones.
-#include "lapknot/assess/knot_tracker.hpp"
+#include "lapknot/topology/knot_tracker.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,10 +10,10 @@
 
 #include "knot_motion_support.hpp"
 #include "knot_test_support.hpp"
-#include "lapknot/assess/knot_projection.hpp"
+#include "lapknot/topology/knot_projection.hpp"
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 using namespace testing;
@@ -206,11 +206,11 @@ TEST(KnotTracker, BadInputIsNamed) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology
 
 long allocation_count();  // tests/physics/alloc_counter.cpp, linked into this executable
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 TEST(KnotTracker, AStepAllocatesNothingAfterWarmUpUnlessItEvaluates) {
@@ -238,4 +238,4 @@ TEST(KnotTracker, AStepAllocatesNothingAfterWarmUpUnlessItEvaluates) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -7,11 +7,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "lapknot/assess/knot_sequence.hpp"
+#include "lapknot/topology/knot_sequence.hpp"
 #include "lapknot/engine/scene.hpp"
 #include "lapknot/physics/simulator.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 namespace {
 
 // Whole simulations: about 1 s in Release, 35 s under ASan+UBSan (CI's budget), where the
@@ -100,4 +100,4 @@ TEST(KnotTrackerPhysics, OverhandTightened) {
 }
 
 }  // namespace
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -63,10 +63,10 @@ struct TapWatch {
 };
 
 // The tracker's laid-down events, by the throw's order among the throws not undone.
-std::vector<const assess::ThrowEvent*> laid_down(const training::SessionResult& r) {
-  std::vector<const assess::ThrowEvent*> laid;
+std::vector<const topology::ThrowEvent*> laid_down(const training::SessionResult& r) {
+  std::vector<const topology::ThrowEvent*> laid;
   for (const auto& e : r.knot.tracked_events) {
-    if (e.kind == assess::ThrowEventKind::laid_down) laid.push_back(&e);
+    if (e.kind == topology::ThrowEventKind::laid_down) laid.push_back(&e);
   }
   return laid;
 }
@@ -89,7 +89,7 @@ TEST(SquareThrowCue, TheSecondThrowOfASquareTieIsTappedAsTheTrackerLaysItDownAnd
   const auto laid = laid_down(r);
   ASSERT_GE(laid.size(), 2u) << "both throws laid down";
   // The first laid-down event of a throw of the other sense than the first throw's.
-  const assess::ThrowEvent* second = nullptr;
+  const topology::ThrowEvent* second = nullptr;
   for (const auto* e : laid) {
     if (!second && e->state.sense != laid.front()->state.sense) second = e;
   }

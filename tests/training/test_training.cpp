@@ -277,7 +277,7 @@ TEST(Training, OverhandKnotPulledTightAtHalfAMetrePerSecondStaysAnOverhandKnot) 
     if (k % 10 == 0) {
       std::vector<std::pair<int, int>> pairs;
       for (const auto& c : sim.contacts()) pairs.emplace_back(c.link_a, c.link_b);
-      ASSERT_EQ(assess::classify_knot(state.position, pairs).type, "overhand") << "at t = " << state.time << " s";
+      ASSERT_EQ(topology::classify_knot(state.position, pairs).type, "overhand") << "at t = " << state.time << " s";
       ++frames;
     }
   }

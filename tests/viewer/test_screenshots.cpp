@@ -102,7 +102,7 @@ const engine::Snapshot& mid_tie(const cli::ReplayedAttempt& a) {
   const auto& events = a.session.knot.tracked_events;
   double t = a.frames.back().t / 2;
   for (const auto& e : events)
-    if (e.kind == assess::ThrowEventKind::formed) {
+    if (e.kind == topology::ThrowEventKind::formed) {
       t = e.time + 0.5;
       break;
     }

@@ -6,7 +6,7 @@
 // cookie and token, then the session cookie).
 // Eigen (through knot_io.hpp) before httplib: httplib brings <resolv.h>, whose macro `_res`
 // renames a parameter of Eigen's products.
-#include "lapknot/assess/knot_io.hpp"
+#include "lapknot/topology/knot_io.hpp"
 
 #include <gtest/gtest.h>
 #include <httplib.h>
@@ -214,16 +214,16 @@ class ServerTest : public ::testing::Test {
     replay_changed_.notify_all();
   }
 
-  // A square knot's two throws as assess::throws_json stores them: the first wrapped by the right
+  // A square knot's two throws as topology::throws_json stores them: the first wrapped by the right
   // hand, laid down at 14.25 s and slipped once; the second wrapped by the left, an air knot.
   static nlohmann::json tracked_throws() {
-    assess::Throw first, second;
+    topology::Throw first, second;
     first.time = 12.5, first.sense = "left", first.factor = "3_1*", first.tracked = true, first.formed_at = 12.48;
     first.instrument = 1, first.laid_at = 14.25, first.slips = 1;
     second.time = 30.0, second.sense = "right", second.factor = "3_1", second.alternates = true, second.tracked = true;
     second.formed_at = 29.97, second.instrument = 0, second.air_knot = true;
-    const std::vector<assess::Throw> throws = {first, second};
-    return nlohmann::json::parse(assess::throws_json(throws));
+    const std::vector<topology::Throw> throws = {first, second};
+    return nlohmann::json::parse(topology::throws_json(throws));
   }
 
   void populate() {

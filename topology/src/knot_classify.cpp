@@ -1,15 +1,15 @@
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <map>
 
-#include "lapknot/assess/knot_diagram.hpp"
-#include "lapknot/assess/knot_projection.hpp"
-#include "lapknot/assess/knot_samples.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
+#include "lapknot/topology/knot_projection.hpp"
+#include "lapknot/topology/knot_samples.hpp"
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 std::string surgical_name(const std::vector<KnotFactor>& factors) {
   int right_trefoils = 0, left_trefoils = 0, right_52 = 0, left_52 = 0, figure_eights = 0, others = 0;
@@ -179,4 +179,4 @@ KnotReport knot_of_diagram(const GaussCode& code, const KnotOptions& options) {
   return report;
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -6,7 +6,7 @@
 // absorbed as factors d = -A^2 - A^-2 on the spot. The map stays small when the order keeps the
 // boundary short, which it does for knots tied along a thread (a chain of small tangles); a cap on
 // its size turns a pathological diagram into a clear "too complex" answer instead of a hang.
-#include "lapknot/assess/knot_diagram.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
 
 #include <algorithm>
 #include <array>
@@ -14,7 +14,7 @@
 
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 int writhe(const GaussCode& code) {
   int total = 0;
@@ -260,4 +260,4 @@ std::optional<LaurentPolynomial> jones_polynomial(const GaussCode& code, const J
   return normalised.mirrored().exponents_divided(4);
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

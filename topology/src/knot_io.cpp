@@ -1,4 +1,4 @@
-#include "lapknot/assess/knot_io.hpp"
+#include "lapknot/topology/knot_io.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -9,7 +9,7 @@
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/json_text.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 namespace {
 
@@ -176,4 +176,4 @@ std::string throws_json(std::span<const Throw> throws, int indent) {
   return out.dump(indent);
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

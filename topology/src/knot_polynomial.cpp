@@ -1,11 +1,11 @@
-#include "lapknot/assess/knot_polynomial.hpp"
+#include "lapknot/topology/knot_polynomial.hpp"
 
 #include <algorithm>
 #include <map>
 
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 LaurentPolynomial LaurentPolynomial::monomial(std::int64_t coefficient, int exponent) {
   LaurentPolynomial p;
@@ -180,4 +180,4 @@ std::string LaurentPolynomial::to_text(std::string_view variable) const {
   return text;
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

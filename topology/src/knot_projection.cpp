@@ -11,7 +11,7 @@
 // with orientation predicates. A node's side of another segment's line is computed from the same
 // arguments for both links that share the node, so a crossing through a node is counted exactly
 // once; near-degenerate directions are still avoided by the caller through `margin`.
-#include "lapknot/assess/knot_projection.hpp"
+#include "lapknot/topology/knot_projection.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -20,7 +20,7 @@
 
 #include <Eigen/Geometry>
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 namespace {
 
@@ -215,4 +215,4 @@ ThreadProjection project_thread(std::span<const Eigen::Vector3d> points,
   return result;
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

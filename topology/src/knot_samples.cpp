@@ -1,4 +1,4 @@
-#include "lapknot/assess/knot_samples.hpp"
+#include "lapknot/topology/knot_samples.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <Eigen/Geometry>
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 std::vector<Eigen::Vector3d> torus_knot(int p, int q, int node_count) {
   std::vector<Eigen::Vector3d> out;
@@ -293,4 +293,4 @@ std::vector<Eigen::Vector3d> tangled_unknot(int node_count, std::uint32_t seed) 
   return out;
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

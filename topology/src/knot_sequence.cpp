@@ -1,11 +1,11 @@
 // Throw events from the crossing tracker: see knot_sequence.hpp.
-#include "lapknot/assess/knot_sequence.hpp"
+#include "lapknot/topology/knot_sequence.hpp"
 
 #include <algorithm>
 
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 std::string_view throw_event_name(ThrowEventKind kind) {
   switch (kind) {
@@ -321,4 +321,4 @@ std::vector<Throw> scored_throws(std::span<const Throw> reference, std::span<con
   return out;
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -1,14 +1,14 @@
 // Prime knot table and Jones factorisation. The Jones polynomial is multiplicative under
 // connected sum and the product's span is the sum of the spans, which bounds the search: a
 // depth-first search over table entries in non-decreasing order, dividing exactly at each step.
-#include "lapknot/assess/knot_table.hpp"
+#include "lapknot/topology/knot_table.hpp"
 
 #include <algorithm>
 
-#include "lapknot/assess/knot_diagram.hpp"
-#include "lapknot/assess/knot_strands.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
+#include "lapknot/topology/knot_strands.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 namespace {
 
@@ -107,4 +107,4 @@ JonesFactorisation factorise_jones(const LaurentPolynomial& jones, int max_facto
   return result;
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -1,9 +1,9 @@
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 
 #include <algorithm>
 #include <cstdio>
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 int throw_wraps(const std::string& factor) {
   const std::string base = factor.ends_with('*') ? factor.substr(0, factor.size() - 1) : factor;
@@ -134,4 +134,4 @@ std::string ThrowTracker::summary() const {
   return text + ": " + stable_.type;
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -1,4 +1,4 @@
-#include "lapknot/assess/knot_track_io.hpp"
+#include "lapknot/topology/knot_track_io.hpp"
 
 #include <algorithm>
 
@@ -6,7 +6,7 @@
 
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 namespace {
 
@@ -64,4 +64,4 @@ std::string knot_track_json(const std::vector<ThreadFrame>& frames, const std::s
   return out.dump(indent);
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -6,16 +6,16 @@
 // only when the change was not such a move. Matching is by link pair: the same pair, else a pair
 // whose links are within `slide_links` of the old ones along the closed curve (a crossing slides
 // from link to link as the thread moves, and from an end's last link onto its closure ray).
-#include "lapknot/assess/knot_tracker.hpp"
+#include "lapknot/topology/knot_tracker.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "lapknot/assess/knot_projection.hpp"
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_projection.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 #include "lapknot/common/error.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 namespace {
 
@@ -409,4 +409,4 @@ std::string CrossingTracker::gauss_text() const {
   return text;
 }
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

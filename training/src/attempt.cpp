@@ -12,7 +12,7 @@
 #include <tuple>
 #include <utility>
 
-#include "lapknot/assess/knot_io.hpp"
+#include "lapknot/topology/knot_io.hpp"
 #include "lapknot/common/content_hash.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/input_file.hpp"
@@ -84,7 +84,7 @@ nlohmann::json assessment_json(const Assessment& a, const SessionResult& session
   for (const auto& m : a.metrics.metrics()) {
     metrics[m.name] = {{"value", std::isfinite(m.value) ? nlohmann::json(m.value) : nlohmann::json(nullptr)}, {"unit", m.unit}};
   }
-  const nlohmann::json throws = nlohmann::json::parse(assess::throws_json(session.knot.throws));
+  const nlohmann::json throws = nlohmann::json::parse(topology::throws_json(session.knot.throws));
   nlohmann::json knot = {{"type", session.knot.final.type}, {"throws", throws}, {"summary", session.knot.summary}};
   if (a.security) {
     const SecurityResult& sec = *a.security;

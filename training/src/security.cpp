@@ -6,7 +6,7 @@
 #include <ctime>
 #include <span>
 
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 #include "lapknot/physics/environment.hpp"
 #include "lapknot/physics/simulator.hpp"
 
@@ -252,12 +252,12 @@ SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadSt
     if (out.broke) break;
     // Pulled on after it came apart: the slip then reaches the whole ears.
     if (!out.untied && k % classify_every == 0 && k < steps &&
-        assess::classify_knot(state.position, pairs_now()).type == "unknot") {
+        topology::classify_knot(state.position, pairs_now()).type == "unknot") {
       out.untied = true;
       if (out.failure_force < 0) out.failure_force = force;
     }
   }
-  const auto report = assess::classify_knot(state.position, pairs_now());
+  const auto report = topology::classify_knot(state.position, pairs_now());
   out.type_after = report.type;
   out.untied = out.untied || report.type == "unknot";
   if (out.untied && out.failure_force < 0) out.failure_force = out.curve.empty() ? 0.0 : out.curve.back().force;

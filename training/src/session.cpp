@@ -147,9 +147,9 @@ std::vector<std::pair<int, int>> contact_pairs(const physics::Simulator& sim) {
 // The knot in a thread that may have parted: each piece is classified on its own (its own contact
 // pairs, numbered from its first link), and the piece with the most crossings is the knot reported.
 // A whole thread is one piece, classified as it is.
-assess::KnotReport classify_pieces(const physics::ThreadState& state, const std::vector<std::pair<int, int>>& pairs) {
-  if (state.parted.empty()) return assess::classify_knot(state.position, pairs);
-  assess::KnotReport best;
+topology::KnotReport classify_pieces(const physics::ThreadState& state, const std::vector<std::pair<int, int>>& pairs) {
+  if (state.parted.empty()) return topology::classify_knot(state.position, pairs);
+  topology::KnotReport best;
   for (const auto& [first, last] : state.pieces()) {
     if (last - first < 2) continue;
     const std::span<const Vec3> points(state.position.data() + first, static_cast<std::size_t>(last - first + 1));
@@ -157,7 +157,7 @@ assess::KnotReport classify_pieces(const physics::ThreadState& state, const std:
     for (const auto& [a, b] : pairs) {
       if (a >= first && a < last && b >= first && b < last) own.emplace_back(a - first, b - first);
     }
-    assess::KnotReport report = assess::classify_knot(points, own);
+    topology::KnotReport report = topology::classify_knot(points, own);
     if (report.crossings > best.crossings) best = std::move(report);
   }
   return best;  // unknot when no piece is long enough to hold one
@@ -206,11 +206,11 @@ class PersonEnding {
 // The crossing tracker beside the classifier (issue 23): stepped every tick on the whole thread
 // with the simulator's contact pairs and the nodes against the pad, checked against the
 // classifier at each frame (the classifier wins). Its throws are the ones scored (where the
-// classifier's list agrees: assess::scored_throws). It only reads the loop's state, so the
+// classifier's list agrees: topology::scored_throws). It only reads the loop's state, so the
 // physics runs as without it.
 struct TrackedKnot {
-  assess::CrossingTracker tracker;
-  assess::ThrowSequence sequence;
+  topology::CrossingTracker tracker;
+  topology::ThrowSequence sequence;
   std::vector<std::pair<int, int>> pairs;
   std::vector<int> pad_nodes;
   double pad_reach = 0;  // m: a node this close to the pad's box is in contact (see pad_contacts)
@@ -258,10 +258,10 @@ struct TrackedKnot {
     const auto& throws = sequence.throws();
     bool square = false;
     for (; events_seen < events.size(); ++events_seen) {
-      const assess::ThrowEvent& e = events[events_seen];
-      if (e.kind != assess::ThrowEventKind::laid_down) continue;
+      const topology::ThrowEvent& e = events[events_seen];
+      if (e.kind != topology::ThrowEventKind::laid_down) continue;
       for (int k = e.throw_index - 1; k >= 0; --k) {
-        const assess::TrackedThrow& before = throws[static_cast<std::size_t>(k)];
+        const topology::TrackedThrow& before = throws[static_cast<std::size_t>(k)];
         if (before.undone) continue;
         square = square || (!before.sense.empty() && !e.state.sense.empty() && before.sense != e.state.sense);
         break;
@@ -269,7 +269,7 @@ struct TrackedKnot {
     }
     return square;
   }
-  void check(double time, const assess::KnotReport& reference) {
+  void check(double time, const topology::KnotReport& reference) {
     if (!stepped || reference.type == "too-complex") return;
     ++out->tracker_checks;
     if (tracker.knot().type == reference.type) return;
@@ -279,11 +279,11 @@ struct TrackedKnot {
   }
   // The attempt ended: the last throw's fate, then the scored throws from the tracked ones and
   // the classifier's (`reference`).
-  void finish(const std::vector<assess::Throw>& reference) {
+  void finish(const std::vector<topology::Throw>& reference) {
     if (stepped) sequence.finish(tracker);
     out->tracked_events = sequence.events();
     std::string disagreement;
-    out->throws = assess::scored_throws(reference, sequence.throws(), &disagreement);
+    out->throws = topology::scored_throws(reference, sequence.throws(), &disagreement);
     if (!disagreement.empty()) note(disagreement);
   }
 };
@@ -562,7 +562,7 @@ SessionResult run_session(const SessionSpec& spec) {
     }
   }
 
-  assess::ThrowTracker tracker;
+  topology::ThrowTracker tracker;
   TrackedKnot tracked;
   tracked.out = &result.knot;
   tracked.pad_reach = scene.model.diameter;

@@ -7,7 +7,7 @@
 #include <functional>
 #include <optional>
 
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/common/splitmix.hpp"
 #include "lapknot/engine/json_reader.hpp"
@@ -655,7 +655,7 @@ struct TyingPolicy::Impl {
     for (const PlannedThrow& t : prefix.throws) text += std::string(text.empty() ? "" : ",") + char('0' + t.wraps) + (t.right ? 'R' : 'L');
     return parse_throw_plan(text, "plan").knot;
   }
-  std::string knot_now() const { return assess::classify_knot(thread).type; }
+  std::string knot_now() const { return topology::classify_knot(thread).type; }
 
   // A tail node, counted from the tail's end (0 is the end).
   Vec3 tail_node(int from_end) const { return thread[static_cast<std::size_t>(nodes - 1 - from_end)]; }

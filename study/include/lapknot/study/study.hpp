@@ -21,7 +21,7 @@
 
 #include "lapknot/physics/simulator.hpp"
 
-namespace lapknot::engine::study {
+namespace lapknot::study {
 
 enum class Method { Implicit1, Implicit2, Implicit3, SemiImplicit };
 std::string method_name(Method method);  // "implicit-1", ..., "semi-implicit"
@@ -148,4 +148,4 @@ std::string stability_svg(const std::vector<StabilityCell>& cells);  // one grid
 std::string stability_markdown(const std::vector<StabilityCell>& cells);
 void write_file(const std::string& path, const std::string& text);
 
-}  // namespace lapknot::engine::study
+}  // namespace lapknot::study

@@ -16,11 +16,11 @@
 
 #include <Eigen/Core>
 
-#include "lapknot/assess/knot_diagram.hpp"
-#include "lapknot/assess/knot_polynomial.hpp"
-#include "lapknot/assess/knot_table.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
+#include "lapknot/topology/knot_polynomial.hpp"
+#include "lapknot/topology/knot_table.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 struct KnotOptions {
   // Force one projection direction (tests of direction independence); otherwise the first
@@ -77,4 +77,4 @@ KnotReport knot_of_diagram(const GaussCode& code, const KnotOptions& options = {
 // The surgical name of a factor list ("other" when it is none of them).
 std::string surgical_name(const std::vector<KnotFactor>& factors);
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

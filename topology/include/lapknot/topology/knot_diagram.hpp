@@ -7,9 +7,9 @@
 #include <optional>
 #include <vector>
 
-#include "lapknot/assess/knot_polynomial.hpp"
+#include "lapknot/topology/knot_polynomial.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 struct GaussEvent {
   int crossing = 0;   // index into GaussCode::signs
@@ -50,4 +50,4 @@ std::optional<LaurentPolynomial> jones_polynomial(const GaussCode& code, const J
 // The Kauffman bracket <D> in A, normalised so that the crossing-free circle has <O> = 1.
 std::optional<LaurentPolynomial> kauffman_bracket(const GaussCode& code, const JonesOptions& options = {});
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -9,10 +9,10 @@
 
 #include <Eigen/Core>
 
-#include "lapknot/assess/knot_classify.hpp"
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_classify.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 struct ThreadFrame {
   double time = 0.0;  // s; the frame index when the file gives no "t"
@@ -43,4 +43,4 @@ std::string knot_classification_json(const std::vector<ThreadFrame>& frames, int
 // an air knot), air_knot and slips (scored_throws in knot_sequence.hpp).
 std::string throws_json(std::span<const Throw> throws, int indent = -1);
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 class LaurentPolynomial {
  public:
@@ -50,4 +50,4 @@ class LaurentPolynomial {
   std::vector<std::int64_t> coefficients_;  // coefficients_[k] multiplies x^(lowest_exponent_ + k)
 };
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -9,9 +9,9 @@
 
 #include <Eigen/Core>
 
-#include "lapknot/assess/knot_diagram.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 struct ThreadProjection {
   GaussCode code;                               // every crossing of the closed curve, unsimplified
@@ -78,4 +78,4 @@ ThreadProjection project_thread(std::span<const Eigen::Vector3d> points,
 // coordinate axes and planes (a simulated thread often lies in such a plane).
 const std::vector<Eigen::Vector3d>& candidate_projection_directions();
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -7,7 +7,7 @@
 
 #include <Eigen/Core>
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 // The (p, q) torus knot, p turns around the axis and q through the hole; (2, 3) is the
 // right-handed trefoil (positive crossings) and mirroring z gives the left one.
@@ -72,4 +72,4 @@ std::vector<Eigen::Vector3d> braid_long_knot(const std::vector<int>& word, int s
 // last (at the centre, highest). Deterministic for a seed.
 std::vector<Eigen::Vector3d> tangled_unknot(int node_count, std::uint32_t seed);
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

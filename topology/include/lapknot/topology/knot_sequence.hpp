@@ -20,10 +20,10 @@
 #include <string_view>
 #include <vector>
 
-#include "lapknot/assess/knot_throws.hpp"
-#include "lapknot/assess/knot_tracker.hpp"
+#include "lapknot/topology/knot_throws.hpp"
+#include "lapknot/topology/knot_tracker.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 enum class ThrowEventKind { formed, wrapped, laid_down, slipped, air_knot, undone };
 std::string_view throw_event_name(ThrowEventKind kind);  // "formed", "wrapped", "laid-down", ...
@@ -113,4 +113,4 @@ class ThrowSequence {
 std::vector<Throw> scored_throws(std::span<const Throw> reference, std::span<const TrackedThrow> tracked,
                                  std::string* disagreement = nullptr);
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

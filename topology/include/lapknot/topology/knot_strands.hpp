@@ -8,9 +8,9 @@
 
 #include <Eigen/Core>
 
-#include "lapknot/assess/knot_diagram.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 enum class StrandClosure {
   braid,  // the top of each position joins the bottom of the same position, around the side
@@ -36,4 +36,4 @@ GaussCode gauss_code(const StrandWord& word);
 // through each crossing. Consecutive duplicates are never produced; the last point is not repeated.
 std::vector<Eigen::Vector3d> strand_polyline(const StrandWord& word, int samples_per_letter = 4);
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

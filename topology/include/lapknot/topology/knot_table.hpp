@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "lapknot/assess/knot_polynomial.hpp"
+#include "lapknot/topology/knot_polynomial.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 struct PrimeKnot {
   std::string name;               // Rolfsen name, "5_2"
@@ -43,4 +43,4 @@ struct JonesFactorisation {
 // All ways to write `jones` as a product of table polynomials with at most max_factors factors.
 JonesFactorisation factorise_jones(const LaurentPolynomial& jones, int max_factors = 6);
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -15,9 +15,9 @@
 
 #include <Eigen/Core>
 
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 struct ThrowTrackerOptions {
   int stable_frames = 3;  // frames a new classification must persist before it counts
@@ -82,4 +82,4 @@ std::vector<std::string> factors_minus(const std::vector<std::string>& a, const 
 // Wrap count of a throw factor ("3_1*" -> 1, "5_2" -> 2, "7_2" -> 3), 0 if it is not one.
 int throw_wraps(const std::string& factor);
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

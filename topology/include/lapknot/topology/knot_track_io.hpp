@@ -4,10 +4,10 @@
 #include <string>
 #include <vector>
 
-#include "lapknot/assess/knot_io.hpp"
-#include "lapknot/assess/knot_sequence.hpp"
+#include "lapknot/topology/knot_io.hpp"
+#include "lapknot/topology/knot_sequence.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 // {"time", "event", "throw": {"index", "wraps", "sense", "factor", "instrument", "laid_down_at"},
 //  "knot", "gauss", "tight_crossings"} per event, in time order.
@@ -19,4 +19,4 @@ std::string throw_events_json(const std::vector<ThrowEvent>& events, int indent 
 // cannot read is a lapknot::InputError naming `source` and frames[i].points[j].
 std::string knot_track_json(const std::vector<ThreadFrame>& frames, const std::string& source, int indent = 2);
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

@@ -31,13 +31,13 @@
 
 #include <Eigen/Core>
 
-#include "lapknot/assess/knot_classify.hpp"
-#include "lapknot/assess/knot_diagram.hpp"
-#include "lapknot/assess/knot_projection.hpp"
+#include "lapknot/topology/knot_classify.hpp"
+#include "lapknot/topology/knot_diagram.hpp"
+#include "lapknot/topology/knot_projection.hpp"
 #include "lapknot/common/error.hpp"
 #include "lapknot/physics/sphere_tree.hpp"
 
-namespace lapknot::assess {
+namespace lapknot::topology {
 
 struct CrossingTrackerOptions {
   // Toward the viewer; need not be unit. Default: candidate_projection_directions().front().
@@ -175,4 +175,4 @@ class CrossingTracker {
   KnotReport knot_;
 };
 
-}  // namespace lapknot::assess
+}  // namespace lapknot::topology

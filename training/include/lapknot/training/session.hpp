@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "lapknot/assess/knot_classify.hpp"
-#include "lapknot/assess/knot_sequence.hpp"
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_classify.hpp"
+#include "lapknot/topology/knot_sequence.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 #include "lapknot/assess/trace.hpp"
 #include "lapknot/engine/realtime.hpp"
 
@@ -129,16 +129,16 @@ struct SessionSpec {
 };
 
 struct KnotOutcome {
-  assess::KnotReport final;            // classification of the last state
+  topology::KnotReport final;          // classification of the last state
   // The scored throws: the crossing tracker's, with the classifier's times, or the classifier's
-  // where the two lists disagree (assess::scored_throws; the disagreement is in tracker_notes).
-  std::vector<assess::Throw> throws;
+  // where the two lists disagree (topology::scored_throws; the disagreement is in tracker_notes).
+  std::vector<topology::Throw> throws;
   std::string summary;                 // "first throw double (right); second ..."
   double complete_time = -1;           // s: from here on the final knot type held (-1: no knot)
   // The crossing tracker (issue 23), run every tick and checked against the classifier at each
   // frame: its throw events, how many checks it passed, and what it got wrong (the classifier
   // wins: its type is adopted).
-  std::vector<assess::ThrowEvent> tracked_events;
+  std::vector<topology::ThrowEvent> tracked_events;
   int tracker_checks = 0;
   int tracker_disagreements = 0;
   std::vector<std::string> tracker_notes;  // the first few disagreements and faults
