@@ -1,17 +1,9 @@
 cmake_minimum_required(VERSION 3.25)
 project(lapknot VERSION 0.1.0 LANGUAGES CXX)
 
-# Dependency direction (each arrow: "is used by"), one library per top-level folder:
-#
-#   physics  (Eigen; FCL privately)     <- engine, assess
-#   hw       (devices, recordings)      <- engine
-#   assess   (knot topology, metrics)   <- curriculum
-#   engine   (scenes, real-time loop)   <- apps
-#   curriculum (JSON exercises, rubric) <- apps
-#   db       (SQLite or PostgreSQL progress) <- web, apps
-#   web      (lapknot serve: pages, logins, roles; cpp-httplib, libsodium) <- apps
-#   training (attempts end to end: session, trace, knot, score) <- apps
-#
+# One library per top-level folder (cmake/lapknot.cmake), each linking only libraries below it; the
+# link graph, drawn, and what each library owns and must not do: docs/architecture.md. That picture
+# is generated from these targets (tools/layout.sh) and checked by ctest (layout.diagram_matches_cmake).
 # physics knows nothing of devices, JSON, SQLite or graphics.
 
 set(CMAKE_CXX_STANDARD 20)

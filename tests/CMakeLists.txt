@@ -6,3 +6,8 @@ foreach(dir ${test_dirs})
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# The layout picture in docs/architecture.md against CMake's link graph: tools/layout.sh configures
+# the tree into a scratch folder (a few seconds, nothing built) and diffs the two.
+add_test(NAME layout.diagram_matches_cmake
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tools/layout.sh --check ${PROJECT_SOURCE_DIR}/docs/architecture.md)
