@@ -23,6 +23,29 @@ TEST(KnotDiagram, PositiveTrefoilIsRightHandedWithTheTextbookJones) {
   EXPECT_EQ(*jones_polynomial(braid(2, {-1, -1, -1})), LaurentPolynomial::from_terms({{-1, 1}, {-3, 1}, {-4, -1}}));
 }
 
+TEST(KnotDiagram, ACodeThatNoPlanarCurveDrawsHasNoJonesPolynomial) {
+  // The virtual trefoil O1 O2 U1 U2 (both crossings positive): no closed planar curve meets two
+  // crossings in the order 1 2 1 2, and its normalised bracket (-A^3)^(-2) <D> has exponents of A
+  // that are not multiples of 4, so "V(t)" would have fractional powers of t (virtual knot
+  // theory). A tracker that loses a crossing's partner can make such a code.
+  GaussCode virtual_trefoil;
+  virtual_trefoil.events = {{0, true}, {1, true}, {0, false}, {1, false}};
+  virtual_trefoil.signs = {1, 1};
+  ASSERT_TRUE(kauffman_bracket(virtual_trefoil).has_value());
+  bool quarter_powers = true;
+  for (const auto& [exponent, coefficient] : kauffman_bracket(virtual_trefoil)->shifted(-6).terms()) {
+    quarter_powers = quarter_powers && exponent % 4 == 0;
+  }
+  EXPECT_FALSE(quarter_powers);
+  EXPECT_FALSE(jones_polynomial(virtual_trefoil).has_value());
+  // The same crossings met in a planar order, O1 U1 O2 U2: two kinks of an unknot, V = 1.
+  GaussCode kinks;
+  kinks.events = {{0, true}, {0, false}, {1, true}, {1, false}};
+  kinks.signs = {1, 1};
+  ASSERT_TRUE(jones_polynomial(kinks).has_value());
+  EXPECT_EQ(*jones_polynomial(kinks), LaurentPolynomial::monomial(1, 0));
+}
+
 TEST(KnotDiagram, BraidWordsAgreeWithTheTableFromConwayNotation) {
   // Independent diagrams of the same knots: braid words versus the 4-plats of the table.
   EXPECT_EQ(*jones_polynomial(braid(3, {1, -2, 1, -2})), find_prime_knot("4_1")->jones);

@@ -256,6 +256,12 @@ std::optional<LaurentPolynomial> jones_polynomial(const GaussCode& code, const J
   if (!bracket) return std::nullopt;
   const int w = writhe(code);
   const LaurentPolynomial normalised = bracket->shifted(-3 * w) * LaurentPolynomial::monomial(w % 2 == 0 ? 1 : -1, 0);
+  // A planar diagram's normalised bracket has only exponents that are multiples of 4. A code that
+  // no planar curve draws (a virtual knot: e.g. a tracker whose crossings were matched across a
+  // frame where the thread's projection changed) can have others, and no Jones polynomial.
+  for (const auto& [exponent, coefficient] : normalised.terms()) {
+    if (exponent % 4 != 0) return std::nullopt;
+  }
   // A = t^(-1/4): exponent e of A becomes -e/4 of t.
   return normalised.mirrored().exponents_divided(4);
 }

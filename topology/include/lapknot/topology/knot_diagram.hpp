@@ -44,7 +44,8 @@ struct JonesOptions {
 };
 
 // Jones polynomial V(t) of the diagram's knot, from the Kauffman bracket:
-// V(t) = (-A^3)^(-writhe) <D> at A = t^(-1/4). nullopt when the diagram is too complex.
+// V(t) = (-A^3)^(-writhe) <D> at A = t^(-1/4). nullopt when the diagram is too complex, or when the
+// code is not one of a planar diagram (its bracket then has powers of t that are not whole).
 std::optional<LaurentPolynomial> jones_polynomial(const GaussCode& code, const JonesOptions& options = {});
 
 // The Kauffman bracket <D> in A, normalised so that the crossing-free circle has <O> = 1.
