@@ -129,13 +129,13 @@ StepReport Simulator::substep(ThreadState& s, std::span<const ControlNode> contr
     if (!stage_solve(s, controls, h)) return restore({StepStatus::SolverFailed, "solve", -1});
   }
   if (model_.terms.self_contact && model_.self_friction > 0) {
-    StageTimer t(profile_, kSolve);
+    StageTimer t(profile_, kFriction);
     if (!stage_friction(s, h)) return restore({StepStatus::SolverFailed, "friction", -1});
   }
   { StageTimer t(profile_, kIntegrate); stage_integrate(s, h); }
   if (model_.terms.self_contact && model_.terms.contact_projection) {
     StageTimer t(profile_, kProject);
-    stage_project(s, h);
+    stage_project(s);
   }
   if (environment_) {
     StageTimer t(profile_, kProject);
@@ -352,158 +352,197 @@ void Simulator::stage_collide(const ThreadState& s) {
   }
 }
 
-void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> controls, double h) {
+// The thread's force terms, each written once: stage_forces adds every element's force (and, for the
+// implicit solve, its stiffness) to every node; node_force adds the same elements' forces on one node,
+// in the same order.
+forces::StretchResult Simulator::link_stretch(const ThreadState& s, int link) const {
+  return forces::stretch(s.position[link], s.position[link + 1], model_.link_rest_length[link], model_.stretch_stiffness[link]);
+}
+
+bool Simulator::bends(const ThreadState& s, int vertex) const {
+  return model_.bend_stiffness[vertex] != 0 && s.intact(vertex - 1) && s.intact(vertex);
+}
+
+forces::BendResult Simulator::vertex_bend(const ThreadState& s, int vertex) const {
+  return forces::bend(s.position[vertex - 1], s.position[vertex], s.position[vertex + 1], model_.bend_stiffness[vertex]);
+}
+
+Vec3 Simulator::vertex_twist_coupling(const ThreadState& s, int vertex) const {
+  const int v = vertex;
+  return forces::twist_coupling(s.position[v] - s.position[v - 1], s.position[v + 1] - s.position[v], s.torsion[v + 1] - s.torsion[v],
+                                model_.twist_coupling_stiffness[v], model_.link_rest_length[v]);
+}
+
+double Simulator::link_damping(int link) const {
+  return model_.internal_damping * 0.5 * (model_.node_mass[link] + model_.node_mass[link + 1]);
+}
+
+forces::ContactResult Simulator::contact_push(double distance) const {
   const ThreadModel& m = model_;
+  return forces::capped_contact(distance, m.diameter, m.contact_strength, m.contact_decay, m.min_gap_fraction * m.diameter);
+}
+
+void Simulator::add_stiffness(const ThreadState& s, int a, int b, const Mat3& k, double h) {
+  // The velocity of a node as the stiffness right-hand side sees it: control nodes have already
+  // reached their new pose, so they contribute no further motion within the step.
+  auto free_velocity = [&](int i) -> Vec3 { return is_control_[i] ? Vec3::Zero() : s.velocity[i]; };
+  system_.add(a, b, (h * h) * k);
+  stiff_times_v_[a].noalias() += k * free_velocity(b);
+  if (a != b) stiff_times_v_[b].noalias() += k.transpose() * free_velocity(a);
+}
+
+void Simulator::stage_forces(const ThreadState& s, std::span<const ControlNode> controls, double h) {
   const bool implicit = options_.integrator == Integrator::ImplicitEuler;
-  const double h2 = h * h;
   std::fill(force_.begin(), force_.end(), Vec3::Zero());
   if (implicit) {
     system_.set_zero();
     system_factorized_ = false;
     std::fill(stiff_times_v_.begin(), stiff_times_v_.end(), Vec3::Zero());
-    for (int i = 0; i < n_; ++i) system_.add_diagonal(i, m.node_mass[i]);
+    for (int i = 0; i < n_; ++i) system_.add_diagonal(i, model_.node_mass[i]);
   }
-  // Velocity of a node as the stiffness right-hand side sees it: control nodes have already
-  // reached their new pose, so they contribute no further motion within the step.
-  auto free_velocity = [&](int i) -> Vec3 { return is_control_[i] ? Vec3::Zero() : s.velocity[i]; };
-  auto stiffness = [&](int a, int b, const Mat3& k) {
-    system_.add(a, b, h2 * k);
-    stiff_times_v_[a].noalias() += k * free_velocity(b);
-    if (a != b) stiff_times_v_[b].noalias() += k.transpose() * free_velocity(a);
-  };
-
-  if (m.terms.gravity) {
-    for (int i = 0; i < n_; ++i) force_[i] += m.node_mass[i] * m.gravity;
-  }
-  if (m.terms.stretch) {
-    for (int i = 0; i + 1 < n_; ++i) {
-      if (!s.intact(i)) continue;
-      const auto r = forces::stretch(s.position[i], s.position[i + 1], m.link_rest_length[i], m.stretch_stiffness[i]);
-      force_[i + 1] += r.force_on_b;
-      force_[i] -= r.force_on_b;
-      if (implicit) {
-        stiffness(i, i, r.stiffness);
-        stiffness(i + 1, i + 1, r.stiffness);
-        stiffness(i + 1, i, -r.stiffness);
-      }
-    }
-  }
-  if (m.terms.bend) {
-    for (int i = 1; i + 1 < n_; ++i) {
-      const double kb = m.bend_stiffness[i];
-      if (kb == 0 || !s.intact(i - 1) || !s.intact(i)) continue;
-      const auto r = forces::bend(s.position[i - 1], s.position[i], s.position[i + 1], kb);
-      for (int a = 0; a < 3; ++a) force_[i - 1 + a] += r.force[a];
-      if (implicit) {
-        // Blocks k J_a^T J_b; the J blocks are symmetric (scaled projections).
-        Mat3 scaled[3];
-        for (int a = 0; a < 3; ++a) scaled[a] = kb * r.jacobian[a];
-        for (int a = 0; a < 3; ++a) {
-          for (int b = 0; b <= a; ++b) {
-            Mat3 block;
-            block.noalias() = scaled[a] * r.jacobian[b];
-            stiffness(i - 1 + a, i - 1 + b, block);
-          }
-        }
-      }
-    }
-  }
-  if (m.terms.twist) {
-    std::fill(torque_.begin(), torque_.end(), 0.0);
-    for (int i = 0; i + 1 < n_; ++i) {
-      if (!s.intact(i)) continue;
-      const double tau = forces::torsion_torque_on_a(s.torsion[i], s.torsion[i + 1], m.torsion_stiffness[i]);
-      torque_[i] += tau;
-      torque_[i + 1] -= tau;
-    }
-    if (m.terms.twist_coupling) {
-      for (int i = 1; i + 1 < n_; ++i) {
-        if (!s.intact(i - 1) || !s.intact(i)) continue;
-        const Vec3 f = forces::twist_coupling(s.position[i] - s.position[i - 1], s.position[i + 1] - s.position[i],
-                                              s.torsion[i + 1] - s.torsion[i], m.twist_coupling_stiffness[i],
-                                              m.link_rest_length[i]);
-        force_[i - 1] += f;
-        force_[i] -= f;
-      }
-    }
-  }
-  if (m.terms.damping) {
-    for (int i = 0; i < n_; ++i) {
-      const double c = m.environment_damping * m.node_mass[i];
-      force_[i] -= c * s.velocity[i];
-      if (implicit) system_.add_diagonal(i, h * c);
-    }
-    if (m.internal_damping > 0) {
-      for (int i = 0; i + 1 < n_; ++i) {
-        if (!s.intact(i)) continue;
-        // Relative-velocity damping between linked nodes. The paper's eq. (9) writes the internal
-        // term with the two neighbours' velocities only (v_i - v_{i-2} on node i-1), which is
-        // skew-symmetric and dissipates nothing; the Laplacian form here is dissipative.
-        const double c = m.internal_damping * 0.5 * (m.node_mass[i] + m.node_mass[i + 1]);
-        const Vec3 f = c * (s.velocity[i + 1] - s.velocity[i]);
-        force_[i] += f;
-        force_[i + 1] -= f;
-        if (implicit) {
-          system_.add_diagonal(i, h * c);
-          system_.add_diagonal(i + 1, h * c);
-          system_.add(i + 1, i, -h * c * Mat3::Identity());
-        }
-      }
-    }
-    if (m.terms.twist) {
-      for (int i = 0; i < n_; ++i) torque_[i] -= m.torsion_environment_damping * m.node_inertia[i] * s.torsion_rate[i];
-      if (m.torsion_internal_damping > 0) {
-        for (int i = 0; i + 1 < n_; ++i) {
-          if (!s.intact(i)) continue;
-          const double c = m.torsion_internal_damping * 0.5 * (m.node_inertia[i] + m.node_inertia[i + 1]);
-          const double t = c * (s.torsion_rate[i + 1] - s.torsion_rate[i]);
-          torque_[i] += t;
-          torque_[i + 1] -= t;
-        }
-      }
-    }
-  }
+  const TermSwitches& terms = model_.terms;
+  if (terms.gravity) add_gravity();
+  if (terms.stretch) add_stretch(s, implicit, h);
+  if (terms.bend) add_bend(s, implicit, h);
+  if (terms.twist) add_twist(s);
+  if (terms.damping) add_damping(s, implicit, h);
   contact_energy_ = 0;
-  if (m.terms.self_contact) {
-    for (Contact& c : contacts_) {
-      const auto r = forces::capped_contact(c.distance, m.diameter, m.contact_strength, m.contact_decay, m.min_gap_fraction * m.diameter);
-      c.force = r.magnitude;
-      contact_energy_ += r.energy;
-      const Vec3 f = r.magnitude * c.normal;  // on link b, away from link a
-      force_[c.link_a] -= (1 - c.s) * f;
-      force_[c.link_a + 1] -= c.s * f;
-      force_[c.link_b] += (1 - c.t) * f;
-      force_[c.link_b + 1] += c.t * f;
-      if (implicit) {
-        // The contact stiffness k g g^T (g = [-(1-s), -s, 1-t, t] along the normal) couples
-        // distant nodes and would break the band. Its block-diagonal majorant
-        // diag(|g_i| sum|g_j|) k n n^T (sum |g_j| = 2) is PSD, at least as stiff in every
-        // direction, and banded: the contact is then treated at least as implicitly as exactly,
-        // which keeps it stable at haptic dt (a merely diagonal w_i^2 part would leave the
-        // relative mode oscillating with period two).
-        const Mat3 nn = (2 * r.stiffness) * c.normal * c.normal.transpose();
-        stiffness(c.link_a, c.link_a, (1 - c.s) * nn);
-        stiffness(c.link_a + 1, c.link_a + 1, c.s * nn);
-        stiffness(c.link_b, c.link_b, (1 - c.t) * nn);
-        stiffness(c.link_b + 1, c.link_b + 1, c.t * nn);
+  if (terms.self_contact) add_self_contact(s, implicit, h);
+  add_control_forces(controls);
+  if (environment_) add_environment_loads(s, implicit, h);
+}
+
+void Simulator::add_gravity() {
+  for (int i = 0; i < n_; ++i) force_[i] += model_.node_mass[i] * model_.gravity;
+}
+
+void Simulator::add_stretch(const ThreadState& s, bool implicit, double h) {
+  for (int i = 0; i + 1 < n_; ++i) {
+    if (!s.intact(i)) continue;
+    const auto r = link_stretch(s, i);
+    force_[i + 1] += r.force_on_b;
+    force_[i] -= r.force_on_b;
+    if (implicit) {
+      add_stiffness(s, i, i, r.stiffness, h);
+      add_stiffness(s, i + 1, i + 1, r.stiffness, h);
+      add_stiffness(s, i + 1, i, -r.stiffness, h);
+    }
+  }
+}
+
+void Simulator::add_bend(const ThreadState& s, bool implicit, double h) {
+  for (int i = 1; i + 1 < n_; ++i) {
+    if (!bends(s, i)) continue;
+    const auto r = vertex_bend(s, i);
+    for (int a = 0; a < 3; ++a) force_[i - 1 + a] += r.force[a];
+    if (!implicit) continue;
+    // Blocks k J_a^T J_b; the J blocks are symmetric (scaled projections).
+    const double kb = model_.bend_stiffness[i];
+    Mat3 scaled[3];
+    for (int a = 0; a < 3; ++a) scaled[a] = kb * r.jacobian[a];
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b <= a; ++b) {
+        Mat3 block;
+        block.noalias() = scaled[a] * r.jacobian[b];
+        add_stiffness(s, i - 1 + a, i - 1 + b, block, h);
       }
     }
   }
-  for (std::size_t k = 0; k < controls.size(); ++k) {
-    const ControlNode& c = controls[k];
-    if (c.kind == ControlNode::Kind::Force) {
-      force_[c.node] += c.force;
+}
+
+void Simulator::add_twist(const ThreadState& s) {
+  std::fill(torque_.begin(), torque_.end(), 0.0);
+  for (int i = 0; i + 1 < n_; ++i) {
+    if (!s.intact(i)) continue;
+    const double tau = forces::torsion_torque_on_a(s.torsion[i], s.torsion[i + 1], model_.torsion_stiffness[i]);
+    torque_[i] += tau;
+    torque_[i + 1] -= tau;
+  }
+  if (!model_.terms.twist_coupling) return;
+  for (int i = 1; i + 1 < n_; ++i) {
+    if (!s.intact(i - 1) || !s.intact(i)) continue;
+    const Vec3 f = vertex_twist_coupling(s, i);
+    force_[i - 1] += f;
+    force_[i] -= f;
+  }
+}
+
+void Simulator::add_damping(const ThreadState& s, bool implicit, double h) {
+  const ThreadModel& m = model_;
+  for (int i = 0; i < n_; ++i) {
+    const double c = m.environment_damping * m.node_mass[i];
+    force_[i] -= c * s.velocity[i];
+    if (implicit) system_.add_diagonal(i, h * c);
+  }
+  if (m.internal_damping > 0) {
+    for (int i = 0; i + 1 < n_; ++i) {
+      if (!s.intact(i)) continue;
+      // Relative-velocity damping between linked nodes. The paper's eq. (9) writes the internal
+      // term with the two neighbours' velocities only (v_i - v_{i-2} on node i-1), which is
+      // skew-symmetric and dissipates nothing; the Laplacian form here is dissipative.
+      const double c = link_damping(i);
+      const Vec3 f = c * (s.velocity[i + 1] - s.velocity[i]);
+      force_[i] += f;
+      force_[i + 1] -= f;
+      if (implicit) {
+        system_.add_diagonal(i, h * c);
+        system_.add_diagonal(i + 1, h * c);
+        system_.add(i + 1, i, -h * c * Mat3::Identity());
+      }
     }
   }
-  if (environment_) {
-    // Contacts and friction of the environment: force, and stiffness and damping for the solve.
-    for (const NodeLoad& load : environment_->loads()) {
-      if (is_control_[load.node]) continue;
-      force_[load.node] += load.force;
-      if (implicit) {
-        system_.add(load.node, load.node, h2 * load.stiffness + h * load.damping);
-        stiff_times_v_[load.node].noalias() += load.stiffness * s.velocity[load.node];
-      }
+  if (!m.terms.twist) return;
+  for (int i = 0; i < n_; ++i) torque_[i] -= m.torsion_environment_damping * m.node_inertia[i] * s.torsion_rate[i];
+  if (m.torsion_internal_damping > 0) {
+    for (int i = 0; i + 1 < n_; ++i) {
+      if (!s.intact(i)) continue;
+      const double c = m.torsion_internal_damping * 0.5 * (m.node_inertia[i] + m.node_inertia[i + 1]);
+      const double t = c * (s.torsion_rate[i + 1] - s.torsion_rate[i]);
+      torque_[i] += t;
+      torque_[i + 1] -= t;
+    }
+  }
+}
+
+void Simulator::add_self_contact(const ThreadState& s, bool implicit, double h) {
+  for (Contact& c : contacts_) {
+    const auto r = contact_push(c.distance);
+    c.force = r.magnitude;
+    contact_energy_ += r.energy;
+    const Vec3 f = r.magnitude * c.normal;  // on link b, away from link a
+    force_[c.link_a] -= (1 - c.s) * f;
+    force_[c.link_a + 1] -= c.s * f;
+    force_[c.link_b] += (1 - c.t) * f;
+    force_[c.link_b + 1] += c.t * f;
+    if (!implicit) continue;
+    // The contact stiffness k g g^T (g = [-(1-s), -s, 1-t, t] along the normal) couples
+    // distant nodes and would break the band. Its block-diagonal majorant
+    // diag(|g_i| sum|g_j|) k n n^T (sum |g_j| = 2) is PSD, at least as stiff in every
+    // direction, and banded: the contact is then treated at least as implicitly as exactly,
+    // which keeps it stable at haptic dt (a merely diagonal w_i^2 part would leave the
+    // relative mode oscillating with period two).
+    const Mat3 nn = (2 * r.stiffness) * c.normal * c.normal.transpose();
+    add_stiffness(s, c.link_a, c.link_a, (1 - c.s) * nn, h);
+    add_stiffness(s, c.link_a + 1, c.link_a + 1, c.s * nn, h);
+    add_stiffness(s, c.link_b, c.link_b, (1 - c.t) * nn, h);
+    add_stiffness(s, c.link_b + 1, c.link_b + 1, c.t * nn, h);
+  }
+}
+
+void Simulator::add_control_forces(std::span<const ControlNode> controls) {
+  for (const ControlNode& c : controls) {
+    if (c.kind == ControlNode::Kind::Force) force_[c.node] += c.force;
+  }
+}
+
+void Simulator::add_environment_loads(const ThreadState& s, bool implicit, double h) {
+  // Contacts and friction of the environment: force, and stiffness and damping for the solve.
+  for (const NodeLoad& load : environment_->loads()) {
+    if (is_control_[load.node]) continue;
+    force_[load.node] += load.force;
+    if (implicit) {
+      system_.add(load.node, load.node, (h * h) * load.stiffness + h * load.damping);
+      stiff_times_v_[load.node].noalias() += load.stiffness * s.velocity[load.node];
     }
   }
 }
@@ -631,6 +670,26 @@ bool Simulator::stage_friction(ThreadState& s, double h) {
   // two links, so momentum is kept, and they only reduce slip, so they remove energy. The penalty
   // force's banded majorant cannot be used here: it would damp the knot's motion as a whole, not
   // only the slip.
+  gather_friction_contacts(h);
+  if (friction_.empty()) return true;
+  const bool implicit = options_.integrator == Integrator::ImplicitEuler;
+  // After Newton iterations system_ holds the matrix of their last iterate, assembled but not
+  // factorised: solving with it would answer the impulses through stale factors mixed with raw
+  // entries (a drape held by mu = 0.4 then slid 5-9 times further than allowed). Its factors
+  // are the step's own system at the velocities friction corrects.
+  if (implicit && !system_factorized_ && !(system_factorized_ = system_.factorize())) return false;
+  if (implicit) {
+    assemble_delassus_banded();
+  } else {
+    assemble_delassus_lumped();
+  }
+  solve_friction_impulses(s);
+  apply_friction_impulses(s);
+  return true;
+}
+
+void Simulator::gather_friction_contacts(double h) {
+  // The contacts pressed harder than a thousandth of the contact strength, with a free node.
   const double mu = model_.self_friction;
   friction_.clear();
   const double smallest = 1e-3 * model_.contact_strength;
@@ -648,84 +707,86 @@ bool Simulator::stage_friction(ThreadState& s, double h) {
     f.limit = mu * c.force * h;
     friction_.push_back(f);
   }
-  const int k_count = static_cast<int>(friction_.size());
-  if (k_count == 0) return true;
-  const int dim = 2 * k_count;
-  const bool implicit = options_.integrator == Integrator::ImplicitEuler;
-  // After Newton iterations system_ holds the matrix of their last iterate, assembled but not
-  // factorised: solving with it would answer the impulses through stale factors mixed with raw
-  // entries (a drape held by mu = 0.4 then slid 5-9 times further than allowed). Its factors
-  // are the step's own system at the velocities friction corrects.
-  if (implicit && !system_factorized_ && !(system_factorized_ = system_.factorize())) return false;
+}
+
+void Simulator::respond_to_impulses() {
   // rhs_ = A^-1 rhs_ (free nodes; control nodes do not move).
-  auto respond = [&] {
-    for (int i = 0; i < n_; ++i) {
-      if (is_control_[i]) rhs_[i].setZero();
-    }
-    if (implicit) {
-      system_.solve(rhs_.data());
-    } else {
-      for (int i = 0; i < n_; ++i) rhs_[i] /= model_.node_mass[i];
-    }
-  };
-  auto apply = [&](const FrictionContact& f, int d, double amount) {
-    for (int j = 0; j < 4; ++j) rhs_[f.nodes[j]] += (amount * f.w[j]) * f.tangent[d];
-  };
-  auto measure = [&](const FrictionContact& f, int d, const std::vector<Vec3>& v) {
-    double slip = 0;
-    for (int j = 0; j < 4; ++j) slip += f.w[j] * f.tangent[d].dot(v[f.nodes[j]]);
-    return slip;
-  };
-  delassus_.assign(static_cast<std::size_t>(dim) * dim, 0.0);
+  for (int i = 0; i < n_; ++i) {
+    if (is_control_[i]) rhs_[i].setZero();
+  }
+  if (options_.integrator == Integrator::ImplicitEuler) {
+    system_.solve(rhs_.data());
+  } else {
+    for (int i = 0; i < n_; ++i) rhs_[i] /= model_.node_mass[i];
+  }
+}
+
+void Simulator::add_friction_impulse(const FrictionContact& f, int direction, double amount) {
+  for (int j = 0; j < 4; ++j) rhs_[f.nodes[j]] += (amount * f.w[j]) * f.tangent[direction];
+}
+
+double Simulator::friction_slip(const FrictionContact& f, int direction, const Vec3* velocity) {
+  double slip = 0;
+  for (int j = 0; j < 4; ++j) slip += f.w[j] * f.tangent[direction].dot(velocity[f.nodes[j]]);
+  return slip;
+}
+
+void Simulator::assemble_delassus_banded() {
   // Each column answers a unit impulse at one contact's four nodes, and is read at every contact's
   // nodes: its solve starts at the first of its own nodes and stops at the lowest node read
-  // (BlockBandedSpd::solve_window; the same bits as a whole solve there).
+  // (BlockBandedSpd::solve_window; the same bits as a whole solve there). kMaxColumns columns at a
+  // time, through one pass over the factors.
+  const int dim = 2 * static_cast<int>(friction_.size());
+  delassus_.assign(static_cast<std::size_t>(dim) * dim, 0.0);
+  auto first_node = [](const FrictionContact& f) { return *std::min_element(f.nodes.begin(), f.nodes.end()); };
   int lowest = n_;
-  for (const FrictionContact& f : friction_) lowest = std::min(lowest, *std::min_element(f.nodes.begin(), f.nodes.end()));
-  if (implicit) {
-    // kMaxColumns columns at a time, through one pass over the factors.
-    constexpr int kBatch = BlockBandedSpd::kMaxColumns;
-    delassus_columns_.resize(static_cast<std::size_t>(kBatch) * n_);
-    std::array<Vec3*, kBatch> columns;
-    for (int r = 0; r < kBatch; ++r) columns[r] = delassus_columns_.data() + static_cast<std::size_t>(r) * n_;
-    for (int col0 = 0; col0 < dim; col0 += kBatch) {
-      const int count = std::min(kBatch, dim - col0);
-      int first = n_;
-      for (int r = 0; r < count; ++r) {
-        const FrictionContact& f = friction_[(col0 + r) / 2];
-        first = std::min(first, *std::min_element(f.nodes.begin(), f.nodes.end()));
-      }
-      for (int r = 0; r < count; ++r) {
-        Vec3* column = columns[r];
-        std::fill(column + lowest, column + n_, Vec3::Zero());  // the forward pass leaves [lowest, first) zero
-        const FrictionContact& f = friction_[(col0 + r) / 2];
-        for (int j = 0; j < 4; ++j) column[f.nodes[j]] += f.w[j] * f.tangent[(col0 + r) % 2];
-        for (int j = 0; j < 4; ++j) {
-          if (is_control_[f.nodes[j]]) column[f.nodes[j]].setZero();
-        }
-      }
-      system_.solve_window(columns.data(), count, first, lowest);
-      for (int r = 0; r < count; ++r) {
-        const Vec3* column = columns[r];
-        for (int row = 0; row < dim; ++row) {
-          const FrictionContact& g = friction_[row / 2];
-          double slip = 0;
-          for (int j = 0; j < 4; ++j) slip += g.w[j] * g.tangent[row % 2].dot(column[g.nodes[j]]);
-          delassus_[static_cast<std::size_t>(row) * dim + col0 + r] = slip;
-        }
+  for (const FrictionContact& f : friction_) lowest = std::min(lowest, first_node(f));
+  constexpr int kBatch = BlockBandedSpd::kMaxColumns;
+  delassus_columns_.resize(static_cast<std::size_t>(kBatch) * n_);
+  std::array<Vec3*, kBatch> columns;
+  for (int r = 0; r < kBatch; ++r) columns[r] = delassus_columns_.data() + static_cast<std::size_t>(r) * n_;
+  for (int col0 = 0; col0 < dim; col0 += kBatch) {
+    const int count = std::min(kBatch, dim - col0);
+    int first = n_;
+    for (int r = 0; r < count; ++r) first = std::min(first, first_node(friction_[(col0 + r) / 2]));
+    for (int r = 0; r < count; ++r) {
+      Vec3* column = columns[r];
+      std::fill(column + lowest, column + n_, Vec3::Zero());  // the forward pass leaves [lowest, first) zero
+      const FrictionContact& f = friction_[(col0 + r) / 2];
+      for (int j = 0; j < 4; ++j) column[f.nodes[j]] += f.w[j] * f.tangent[(col0 + r) % 2];
+      for (int j = 0; j < 4; ++j) {
+        if (is_control_[f.nodes[j]]) column[f.nodes[j]].setZero();
       }
     }
-  } else {
-    for (int col = 0; col < dim; ++col) {
-      std::fill(rhs_.begin(), rhs_.end(), Vec3::Zero());
-      apply(friction_[col / 2], col % 2, 1.0);
-      respond();
-      for (int row = 0; row < dim; ++row) delassus_[static_cast<std::size_t>(row) * dim + col] = measure(friction_[row / 2], row % 2, rhs_);
+    system_.solve_window(columns.data(), count, first, lowest);
+    for (int r = 0; r < count; ++r) {
+      for (int row = 0; row < dim; ++row) {
+        delassus_[static_cast<std::size_t>(row) * dim + col0 + r] = friction_slip(friction_[row / 2], row % 2, columns[r]);
+      }
     }
   }
+}
+
+void Simulator::assemble_delassus_lumped() {
+  // The explicit integrators' system is the lumped mass: one division per column.
+  const int dim = 2 * static_cast<int>(friction_.size());
+  delassus_.assign(static_cast<std::size_t>(dim) * dim, 0.0);
+  for (int col = 0; col < dim; ++col) {
+    std::fill(rhs_.begin(), rhs_.end(), Vec3::Zero());
+    add_friction_impulse(friction_[col / 2], col % 2, 1.0);
+    respond_to_impulses();
+    for (int row = 0; row < dim; ++row) delassus_[static_cast<std::size_t>(row) * dim + col] = friction_slip(friction_[row / 2], row % 2, rhs_.data());
+  }
+}
+
+void Simulator::solve_friction_impulses(const ThreadState& s) {
+  // Projected Gauss-Seidel over the contacts: each contact's two impulses solve its own 2x2 block
+  // against the others' current impulses, then are cut back to the friction cone.
+  const int k_count = static_cast<int>(friction_.size());
+  const int dim = 2 * k_count;
   slip_.resize(dim);
   impulse_.assign(dim, 0.0);
-  for (int row = 0; row < dim; ++row) slip_[row] = measure(friction_[row / 2], row % 2, s.velocity);
+  for (int row = 0; row < dim; ++row) slip_[row] = friction_slip(friction_[row / 2], row % 2, s.velocity.data());
   for (int sweep = 0; sweep < options_.friction_iterations; ++sweep) {
     for (int k = 0; k < k_count; ++k) {
       const int r = 2 * k;
@@ -748,13 +809,17 @@ bool Simulator::stage_friction(ThreadState& s, double h) {
       impulse_[r + 1] = y;
     }
   }
+}
+
+void Simulator::apply_friction_impulses(ThreadState& s) {
+  // One last solve turns the impulses into the free nodes' velocity change.
+  const int dim = 2 * static_cast<int>(friction_.size());
   std::fill(rhs_.begin(), rhs_.end(), Vec3::Zero());
-  for (int row = 0; row < dim; ++row) apply(friction_[row / 2], row % 2, impulse_[row]);
-  respond();
+  for (int row = 0; row < dim; ++row) add_friction_impulse(friction_[row / 2], row % 2, impulse_[row]);
+  respond_to_impulses();
   for (int i = 0; i < n_; ++i) {
     if (!is_control_[i]) s.velocity[i] += rhs_[i];
   }
-  return true;
 }
 
 void Simulator::stage_integrate(ThreadState& s, double h) {
@@ -773,27 +838,49 @@ LinkMotion Simulator::pair_motion(const ThreadState& s, int a, int b) const {
           {s.position[a], s.position[a + 1], s.position[b], s.position[b + 1]}};
 }
 
-bool Simulator::any_pass_through(const ThreadState& s) {
-  // The candidates of the whole motion, projection included: a correction can move a node further
-  // than the swept leaves' margin, next to a link that was not a candidate before it.
+void Simulator::find_swept_pairs(const ThreadState& s) {
+  // The candidate pairs of the whole motion, from the step's start to where the nodes are now.
   fit_leaves(s, true);
   tree_.refit();
   swept_pairs_.clear();
   tree_.find_self_pairs(swept_pairs_, model_.contact_skip);
   drop_parted_pairs(s, swept_pairs_);
+}
+
+bool Simulator::any_pass_through(const ThreadState& s) {
+  // The candidates of the whole motion, projection included: a correction can move a node further
+  // than the swept leaves' margin, next to a link that was not a candidate before it.
+  find_swept_pairs(s);
   for (const LinkPair& p : swept_pairs_) {
     if (first_crossing(pair_motion(s, p.a, p.b), meet_distance()).crossed) return true;
   }
   return false;
 }
 
-void Simulator::stage_project(ThreadState& s, double h) {
-  fit_leaves(s, true);
-  tree_.refit();
-  swept_pairs_.clear();
-  tree_.find_self_pairs(swept_pairs_, model_.contact_skip);
-  drop_parted_pairs(s, swept_pairs_);
-  projection_pairs_.clear();
+void Simulator::stage_project(ThreadState& s) {
+  find_swept_pairs(s);
+  measure_pair_motion(s);
+  choose_projection_sides(s);
+  std::fill(correction_.begin(), correction_.end(), Vec3::Zero());
+  for (int i = 0; i + 1 < n_; ++i) link_target_[i] = (s.position[i + 1] - s.position[i]).norm();
+  bool touched = false;
+  for (int sweep = 0; sweep < options_.projection_iterations; ++sweep) {
+    if (!project_contacts(s)) break;
+    touched = true;
+    restore_link_lengths(s);
+  }
+  // End on the hard constraint: no crossing matters more than a residual length error, which the
+  // stretch springs take up in the next step. Several contacts share nodes in a tight knot, so one
+  // pass may leave one violated: repeat contact-only passes until none moves (bounded).
+  if (touched) {
+    for (int sweep = 0; sweep < options_.projection_iterations && project_contacts(s); ++sweep) {
+    }
+    stop_corrected_approach(s);
+  }
+  measure_min_link_distance(s);
+}
+
+void Simulator::measure_pair_motion(const ThreadState& s) {
   // How far the links of each candidate pair moved relative to each other (what can make them
   // pass through one another; a rigid motion of the whole thread cannot).
   pair_motion_ = 0;
@@ -806,9 +893,13 @@ void Simulator::stage_project(ThreadState& s, double h) {
     }
   }
   pair_motion_ = std::sqrt(pair_motion_);
+}
+
+void Simulator::choose_projection_sides(const ThreadState& s) {
   // The side each pair must end on: the side just before its links first met during the
   // integrated motion, or, when they did not meet, the side they are on now (which may differ from
   // the start's: the lines can pass each other beyond the links' ends). segment_motion.hpp.
+  projection_pairs_.clear();
   for (const LinkPair& p : swept_pairs_) {
     const int a = p.a, b = p.b;
     if (!options_.pass_through_guard) {
@@ -821,99 +912,102 @@ void Simulator::stage_project(ThreadState& s, double h) {
     if (side == 0) side = link_orientation(s.position[a], s.position[a + 1], s.position[b], s.position[b + 1]) >= 0 ? 1.0 : -1.0;
     projection_pairs_.push_back({a, b, side, crossing.crossed});
   }
+}
+
+double Simulator::inverse_mass(int node) const { return is_control_[node] ? 0.0 : 1.0 / model_.node_mass[node]; }
+
+void Simulator::move_projected(ThreadState& s, int node, const Vec3& dx) {
+  s.position[node] += dx;
+  correction_[node] += dx;
+}
+
+bool Simulator::project_contacts(ThreadState& s) {
+  // One pass over the pairs: each pair closer than the gap, or on the wrong side, is pushed apart
+  // along its normal, its four nodes moved by their inverse masses. True when a node moved.
   const double gap = model_.min_gap_fraction * model_.diameter;
-  auto inv_mass = [&](int i) { return is_control_[i] ? 0.0 : 1.0 / model_.node_mass[i]; };
-  std::fill(correction_.begin(), correction_.end(), Vec3::Zero());
-  for (int i = 0; i + 1 < n_; ++i) link_target_[i] = (s.position[i + 1] - s.position[i]).norm();
-  auto move = [&](int node, const Vec3& dx) {
-    s.position[node] += dx;
-    correction_[node] += dx;
-  };
-  auto contact_pass = [&] {
-    bool moved = false;
-    for (const ProjectionPair& pair : projection_pairs_) {
-      const int nodes[4] = {pair.link_a, pair.link_a + 1, pair.link_b, pair.link_b + 1};
-      const Vec3& a0 = s.position[nodes[0]];
-      const Vec3& b0 = s.position[nodes[2]];
-      const Vec3 da = s.position[nodes[1]] - a0, db = s.position[nodes[3]] - b0;
-      const auto c = forces::closest_points(a0, a0 + da, b0, b0 + db);
-      const Vec3 cross = da.cross(db);
-      const double cross_norm = cross.norm();
-      Vec3 normal;
-      bool use_side = false;
-      if (cross_norm > 1e-6 * da.norm() * db.norm()) {
-        const bool interior = c.s > 0 && c.s < 1 && c.t > 0 && c.t < 1;
-        // A side flip near the links is a pass-through even when the closest points have slid
-        // to a link end (a joint node went through the other link); the lines' own closest
-        // points tell whether the flip happened near the links or well beside them.
-        const double side_now = cross.dot(b0 - a0) >= 0 ? 1.0 : -1.0;
-        if (!interior && side_now != pair.side && c.distance < 2 * gap) {
-          const Vec3 r = a0 - b0;
-          const double aa = da.squaredNorm(), bb = da.dot(db), ee = db.squaredNorm();
-          const double cc = da.dot(r), ff = db.dot(r), denom = aa * ee - bb * bb;
-          const double s_line = (bb * ff - cc * ee) / denom, t_line = (aa * ff - bb * cc) / denom;
-          use_side = s_line > -0.5 && s_line < 1.5 && t_line > -0.5 && t_line < 1.5;
-        }
-        use_side = use_side || interior || pair.crossed;
-      }
-      if (use_side) {
-        normal = (pair.side / cross_norm) * cross;  // points from a to b on the start side
-      } else if (c.distance > 1e-12) {
-        normal = (c.q - c.p) / c.distance;
-      } else {
-        continue;
-      }
-      const double violation = (c.q - c.p).dot(normal) - gap;
-      if (violation >= 0) continue;
-      const double w[4] = {-(1 - c.s), -c.s, 1 - c.t, c.t};
-      double denom = 0;
-      for (int k = 0; k < 4; ++k) denom += w[k] * w[k] * inv_mass(nodes[k]);
-      if (denom <= 0) continue;
-      const double lambda = -violation / denom;
-      for (int k = 0; k < 4; ++k) move(nodes[k], (lambda * w[k] * inv_mass(nodes[k])) * normal);
-      moved = true;
-    }
-    return moved;
-  };
-  auto length_pass = [&] {
-    // Restores the link lengths the contact corrections disturbed.
-    for (int i = 0; i + 1 < n_; ++i) {
-      const double wa = inv_mass(i), wb = inv_mass(i + 1);
-      if (wa + wb == 0 || !s.intact(i)) continue;
-      const Vec3 u = s.position[i + 1] - s.position[i];
-      const double length = u.norm();
-      const double error = length - link_target_[i];
-      if (std::abs(error) <= 1e-9 * link_target_[i] || length == 0) continue;
-      const Vec3 shift = (error / (length * (wa + wb))) * u;
-      move(i, wa * shift);
-      move(i + 1, -wb * shift);
-    }
-  };
-  bool touched = false;
-  for (int sweep = 0; sweep < options_.projection_iterations; ++sweep) {
-    if (!contact_pass()) break;
-    touched = true;
-    length_pass();
+  bool moved = false;
+  for (const ProjectionPair& pair : projection_pairs_) {
+    const int nodes[4] = {pair.link_a, pair.link_a + 1, pair.link_b, pair.link_b + 1};
+    const Vec3& a0 = s.position[nodes[0]];
+    const Vec3& b0 = s.position[nodes[2]];
+    const Vec3 da = s.position[nodes[1]] - a0, db = s.position[nodes[3]] - b0;
+    const auto c = forces::closest_points(a0, a0 + da, b0, b0 + db);
+    Vec3 normal;
+    if (!projection_normal(pair, a0, b0, da, db, c, gap, normal)) continue;
+    const double violation = (c.q - c.p).dot(normal) - gap;
+    if (violation >= 0) continue;
+    const double w[4] = {-(1 - c.s), -c.s, 1 - c.t, c.t};
+    double denom = 0;
+    for (int k = 0; k < 4; ++k) denom += w[k] * w[k] * inverse_mass(nodes[k]);
+    if (denom <= 0) continue;
+    const double lambda = -violation / denom;
+    for (int k = 0; k < 4; ++k) move_projected(s, nodes[k], (lambda * w[k] * inverse_mass(nodes[k])) * normal);
+    moved = true;
   }
-  // End on the hard constraint: no crossing matters more than a residual length error, which the
-  // stretch springs take up in the next step. Several contacts share nodes in a tight knot, so one
-  // pass may leave one violated: repeat contact-only passes until none moves (bounded).
-  if (touched) {
-    for (int sweep = 0; sweep < options_.projection_iterations && contact_pass(); ++sweep) {
+  return moved;
+}
+
+bool Simulator::projection_normal(const ProjectionPair& pair, const Vec3& a0, const Vec3& b0, const Vec3& da, const Vec3& db,
+                                  const forces::SegmentClosest& c, double gap, Vec3& normal) const {
+  // The direction a pair is pushed along: the side it must end on when the links cross (or crossed
+  // in the motion), else from one closest point to the other. False when there is none.
+  const Vec3 cross = da.cross(db);
+  const double cross_norm = cross.norm();
+  bool use_side = false;
+  if (cross_norm > 1e-6 * da.norm() * db.norm()) {
+    const bool interior = c.s > 0 && c.s < 1 && c.t > 0 && c.t < 1;
+    // A side flip near the links is a pass-through even when the closest points have slid
+    // to a link end (a joint node went through the other link); the lines' own closest
+    // points tell whether the flip happened near the links or well beside them.
+    const double side_now = cross.dot(b0 - a0) >= 0 ? 1.0 : -1.0;
+    if (!interior && side_now != pair.side && c.distance < 2 * gap) {
+      const Vec3 r = a0 - b0;
+      const double aa = da.squaredNorm(), bb = da.dot(db), ee = db.squaredNorm();
+      const double cc = da.dot(r), ff = db.dot(r), denom = aa * ee - bb * bb;
+      const double s_line = (bb * ff - cc * ee) / denom, t_line = (aa * ff - bb * cc) / denom;
+      use_side = s_line > -0.5 && s_line < 1.5 && t_line > -0.5 && t_line < 1.5;
     }
+    use_side = use_side || interior || pair.crossed;
   }
-  if (touched) {
-    // Inelastic: a corrected node loses its velocity against the correction and gains none. The
-    // PBD rule v += dx / h would turn a correction of an old violation into a large velocity
-    // when h is a small sub-step.
-    for (int i = 0; i < n_; ++i) {
-      const double c = correction_[i].norm();
-      if (is_control_[i] || c == 0) continue;
-      const Vec3 direction = correction_[i] / c;
-      const double approach = s.velocity[i].dot(direction);
-      if (approach < 0) s.velocity[i] -= approach * direction;
-    }
+  if (use_side) {
+    normal = (pair.side / cross_norm) * cross;  // points from a to b on the start side
+  } else if (c.distance > 1e-12) {
+    normal = (c.q - c.p) / c.distance;
+  } else {
+    return false;
   }
+  return true;
+}
+
+void Simulator::restore_link_lengths(ThreadState& s) {
+  // Restores the link lengths the contact corrections disturbed.
+  for (int i = 0; i + 1 < n_; ++i) {
+    const double wa = inverse_mass(i), wb = inverse_mass(i + 1);
+    if (wa + wb == 0 || !s.intact(i)) continue;
+    const Vec3 u = s.position[i + 1] - s.position[i];
+    const double length = u.norm();
+    const double error = length - link_target_[i];
+    if (std::abs(error) <= 1e-9 * link_target_[i] || length == 0) continue;
+    const Vec3 shift = (error / (length * (wa + wb))) * u;
+    move_projected(s, i, wa * shift);
+    move_projected(s, i + 1, -wb * shift);
+  }
+}
+
+void Simulator::stop_corrected_approach(ThreadState& s) {
+  // Inelastic: a corrected node loses its velocity against the correction and gains none. The
+  // PBD rule v += dx / h would turn a correction of an old violation into a large velocity
+  // when h is a small sub-step.
+  for (int i = 0; i < n_; ++i) {
+    const double c = correction_[i].norm();
+    if (is_control_[i] || c == 0) continue;
+    const Vec3 direction = correction_[i] / c;
+    const double approach = s.velocity[i].dot(direction);
+    if (approach < 0) s.velocity[i] -= approach * direction;
+  }
+}
+
+void Simulator::measure_min_link_distance(const ThreadState& s) {
   min_link_distance_ = std::numeric_limits<double>::infinity();
   for (const ProjectionPair& c : projection_pairs_) {
     const auto now = forces::closest_points(s.position[c.link_a], s.position[c.link_a + 1], s.position[c.link_b],
@@ -923,48 +1017,45 @@ void Simulator::stage_project(ThreadState& s, double h) {
 }
 
 Vec3 Simulator::node_force(const ThreadState& s, int i) const {
-  // Every term acting on node i, at the end of the step. (The paper feeds back the force at the
-  // new control pose and the old free pose; with real stiffness that is dominated by the link the
-  // control has just stretched before its neighbour could follow: k v dt, about 3 N at 0.5 m/s.)
+  // Every term acting on node i, at the end of the step: stage_forces' elements that touch node i,
+  // in its order. (The paper feeds back the force at the new control pose and the old free pose;
+  // with real stiffness that is dominated by the link the control has just stretched before its
+  // neighbour could follow: k v dt, about 3 N at 0.5 m/s.)
   const ThreadModel& m = model_;
   Vec3 f = Vec3::Zero();
   if (m.terms.gravity) f += m.node_mass[i] * m.gravity;
   if (m.terms.stretch) {
-    if (i > 0 && s.intact(i - 1)) f += forces::stretch(s.position[i - 1], s.position[i], m.link_rest_length[i - 1], m.stretch_stiffness[i - 1]).force_on_b;
-    if (i + 1 < n_ && s.intact(i)) f -= forces::stretch(s.position[i], s.position[i + 1], m.link_rest_length[i], m.stretch_stiffness[i]).force_on_b;
+    if (i > 0 && s.intact(i - 1)) f += link_stretch(s, i - 1).force_on_b;
+    if (i + 1 < n_ && s.intact(i)) f -= link_stretch(s, i).force_on_b;
   }
   if (m.terms.bend) {
     for (int v = std::max(1, i - 1); v <= std::min(n_ - 2, i + 1); ++v) {
-      if (m.bend_stiffness[v] == 0 || !s.intact(v - 1) || !s.intact(v)) continue;
-      f += forces::bend(s.position[v - 1], s.position[v], s.position[v + 1], m.bend_stiffness[v]).force[i - v + 1];
+      if (bends(s, v)) f += vertex_bend(s, v).force[i - v + 1];
     }
   }
   if (m.terms.twist && m.terms.twist_coupling) {
     for (int v = std::max(1, i); v <= std::min(n_ - 2, i + 1); ++v) {
       if (!s.intact(v - 1) || !s.intact(v)) continue;
-      const Vec3 t = forces::twist_coupling(s.position[v] - s.position[v - 1], s.position[v + 1] - s.position[v],
-                                            s.torsion[v + 1] - s.torsion[v], m.twist_coupling_stiffness[v],
-                                            m.link_rest_length[v]);
+      const Vec3 t = vertex_twist_coupling(s, v);
       f += (v - 1 == i) ? t : Vec3(-t);
     }
   }
   if (m.terms.damping) {
     f -= m.environment_damping * m.node_mass[i] * s.velocity[i];
     if (m.internal_damping > 0) {
-      if (i > 0 && s.intact(i - 1)) f -= m.internal_damping * 0.5 * (m.node_mass[i - 1] + m.node_mass[i]) * (s.velocity[i] - s.velocity[i - 1]);
-      if (i + 1 < n_ && s.intact(i)) f -= m.internal_damping * 0.5 * (m.node_mass[i] + m.node_mass[i + 1]) * (s.velocity[i] - s.velocity[i + 1]);
+      if (i > 0 && s.intact(i - 1)) f -= link_damping(i - 1) * (s.velocity[i] - s.velocity[i - 1]);
+      if (i + 1 < n_ && s.intact(i)) f -= link_damping(i) * (s.velocity[i] - s.velocity[i + 1]);
     }
   }
   if (m.terms.self_contact) {
+    // The contacts found at the step's start, measured again where the step left them.
     for (const Contact& c : contacts_) {
       const bool on_a = c.link_a == i || c.link_a + 1 == i, on_b = c.link_b == i || c.link_b + 1 == i;
       if (!on_a && !on_b) continue;
       const auto now = forces::closest_points(s.position[c.link_a], s.position[c.link_a + 1], s.position[c.link_b],
                                               s.position[c.link_b + 1]);
       if (now.distance <= 0) continue;
-      const double magnitude =
-          forces::capped_contact(now.distance, m.diameter, m.contact_strength, m.contact_decay, m.min_gap_fraction * m.diameter).magnitude;
-      const Vec3 push = magnitude * (now.q - now.p) / now.distance;
+      const Vec3 push = contact_push(now.distance).magnitude * (now.q - now.p) / now.distance;
       if (on_a) f -= (c.link_a == i ? 1 - now.s : now.s) * push;
       if (on_b) f += (c.link_b == i ? 1 - now.t : now.t) * push;
     }

@@ -54,6 +54,7 @@
 
 #include "lapknot/physics/banded_solver.hpp"
 #include "lapknot/physics/block_banded_solver.hpp"
+#include "lapknot/physics/forces.hpp"
 #include "lapknot/physics/segment_motion.hpp"
 #include "lapknot/physics/sphere_tree.hpp"
 #include "lapknot/physics/thread_model.hpp"
@@ -167,9 +168,9 @@ struct Contact {
   double force = 0;         // N, normal contact force at the start of the step
 };
 
-enum Stage : int { kControls, kRefit, kCollide, kForces, kSolve, kIntegrate, kProject, kCheck, kStageCount };
+enum Stage : int { kControls, kRefit, kCollide, kForces, kSolve, kFriction, kIntegrate, kProject, kCheck, kStageCount };
 constexpr std::array<std::string_view, kStageCount> kStageNames = {
-    "controls", "refit", "collide", "forces", "solve", "integrate", "project", "check"};
+    "controls", "refit", "collide", "forces", "solve", "friction", "integrate", "project", "check"};
 
 struct StageProfile {
   std::array<double, kStageCount> seconds{};  // accumulated wall time per stage
@@ -235,12 +236,38 @@ class Simulator {
   void stage_controls(ThreadState& s, std::span<const ControlNode> controls, double h);
   void fit_leaves(const ThreadState& s, bool swept);
   void stage_collide(const ThreadState& s);
+  // stage_forces: every term's force on every node (and the implicit solve's stiffness), one
+  // term at a time; node_force: the same elements' forces on one node.
   void stage_forces(const ThreadState& s, std::span<const ControlNode> controls, double h);
+  void add_gravity();
+  void add_stretch(const ThreadState& s, bool implicit, double h);
+  void add_bend(const ThreadState& s, bool implicit, double h);
+  void add_twist(const ThreadState& s);
+  void add_damping(const ThreadState& s, bool implicit, double h);
+  void add_self_contact(const ThreadState& s, bool implicit, double h);
+  void add_control_forces(std::span<const ControlNode> controls);
+  void add_environment_loads(const ThreadState& s, bool implicit, double h);
+  void add_stiffness(const ThreadState& s, int a, int b, const forces::Mat3& k, double h);
   Vec3 node_force(const ThreadState& s, int node) const;
+  forces::StretchResult link_stretch(const ThreadState& s, int link) const;
+  bool bends(const ThreadState& s, int vertex) const;
+  forces::BendResult vertex_bend(const ThreadState& s, int vertex) const;
+  Vec3 vertex_twist_coupling(const ThreadState& s, int vertex) const;  // on the vertex's first node
+  double link_damping(int link) const;                                 // internal damping, N s/m
+  forces::ContactResult contact_push(double distance) const;
   bool stage_solve(ThreadState& s, std::span<const ControlNode> controls, double h);
   bool stage_friction(ThreadState& s, double h);  // false when the system cannot be factorised
   void stage_integrate(ThreadState& s, double h);
-  void stage_project(ThreadState& s, double h);
+  void stage_project(ThreadState& s);
+  void find_swept_pairs(const ThreadState& s);
+  void measure_pair_motion(const ThreadState& s);
+  void choose_projection_sides(const ThreadState& s);
+  bool project_contacts(ThreadState& s);  // true when a node moved
+  void restore_link_lengths(ThreadState& s);
+  void stop_corrected_approach(ThreadState& s);
+  void measure_min_link_distance(const ThreadState& s);
+  double inverse_mass(int node) const;  // 0 for a control node
+  void move_projected(ThreadState& s, int node, const Vec3& dx);
   StepReport stage_check(const ThreadState& s);
   void part_overloaded_link(ThreadState& s);
   void drop_parted_pairs(const ThreadState& s, std::vector<LinkPair>& pairs) const;
@@ -280,6 +307,14 @@ class Simulator {
     double limit;                 // N s: mu F_n h
   };
   std::vector<FrictionContact> friction_;
+  void gather_friction_contacts(double h);
+  void assemble_delassus_banded();
+  void assemble_delassus_lumped();
+  void solve_friction_impulses(const ThreadState& s);
+  void apply_friction_impulses(ThreadState& s);
+  void respond_to_impulses();  // rhs_ = A^-1 rhs_ over the free nodes
+  void add_friction_impulse(const FrictionContact& f, int direction, double amount);
+  static double friction_slip(const FrictionContact& f, int direction, const Vec3* velocity);
   std::vector<double> delassus_;  // (2K)^2, row-major: tangential slip per unit impulse
   std::vector<Vec3> delassus_columns_;  // BlockBandedSpd::kMaxColumns x n: columns solved together
   std::vector<double> slip_, impulse_;  // 2K each
@@ -289,6 +324,8 @@ class Simulator {
     bool crossed;  // the integrated motion took the links through each other
   };
   std::vector<ProjectionPair> projection_pairs_;
+  bool projection_normal(const ProjectionPair& pair, const Vec3& a0, const Vec3& b0, const Vec3& da, const Vec3& db,
+                         const forces::SegmentClosest& c, double gap, Vec3& normal) const;
   std::vector<Vec3> control_forces_;
   double min_link_distance_ = 0;
   double max_strain_ = 0;

@@ -164,8 +164,8 @@ struct SessionResult {
   // recorded session); "" when it ran to its own end (duration, the streams' end, the fault limit).
   std::string ended_early;
   // Why the session ended: "goal met", "duration", "devices ended", "fault limit", "recording
-  // failed", "SIGINT", "SIGTERM", "key", "window closed", "end button"; a replay reports the
-  // recorded session's (its own ending is the recorded tick count).
+  // failed", "tick failed", "SIGINT", "SIGTERM", "key", "window closed", "end button"; a replay
+  // reports the recorded session's (its own ending is the recorded tick count).
   std::string end_reason;
   std::string goal_text;  // when the goal was met: SessionGoal::describe() and when
 };
