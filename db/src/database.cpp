@@ -68,6 +68,14 @@ struct ContentRule {
   std::string allowed;  // for the message
 };
 
+// SQL true when knot_type is one of the spellings (SQLite adds no CHECK to an existing column, and
+// rebuilding attempts, which other tables refer to, is not worth it: the rule is checked on open).
+std::string knot_type_in() {
+  std::string in = "knot_type IN (";
+  for (const KnotType type : kKnotTypes) in += (in.back() == '(' ? "'" : ", '") + std::string(to_string(type)) + "'";
+  return in + ")";
+}
+
 const std::vector<ContentRule>& content_rules() {
   static const std::vector<ContentRule> rules = [] {
     const std::string progress_row = "'row (trainee ' || trainee_id || ', exercise ' || quote(exercise_id) || ')'";
@@ -124,6 +132,7 @@ const std::vector<ContentRule>& content_rules() {
                  "a trainee_id for (only for) a trainee and an instructor_id for (only for) an instructor"});
     r.push_back({7, "attempts", "status", "'attempt ' || id", "status IN ('complete', 'incomplete', 'invalid')",
                  "quote(status)", kAttemptStatusValues});
+    r.push_back({9, "attempts", "knot_type", "'attempt ' || id", knot_type_in(), "quote(knot_type)", spellings(kKnotTypes)});
     r.push_back({5, "reviews", "override_reason", "'review ' || id",
                  "override_reason IS NULL OR override_score IS NOT NULL", "quote(override_reason)",
                  "a reason only with an override_score"});
@@ -303,7 +312,9 @@ Attempt read_attempt_row(const Statement& row, const std::string& path) {
   r.passed = stored_whole_number(row, 12, 0, 1, path, "attempts.passed", which) != 0;
   r.rubric_version = row.column_text(13);
   r.score_breakdown = parse_json_column(row, 14, path, "attempts.score_breakdown_json");
-  r.knot_type = row.column_text(15);
+  const std::optional<KnotType> knot_type = find_knot_type(row.column_text(15));
+  if (!knot_type) bad_stored_value(row, 15, path, "attempts.knot_type", which, spellings(kKnotTypes));
+  r.knot_type = *knot_type;
   r.throw_sequence = parse_json_column(row, 16, path, "attempts.throw_sequence_json");
   const std::string status = row.column_text(17);
   if (status != "complete" && status != "incomplete" && status != "invalid") {
@@ -516,7 +527,7 @@ Id rows::insert_attempt(Connection& connection, const AttemptRecord& a) {
           .bind(12, a.passed ? 1 : 0)
           .bind(13, a.rubric_version)
           .bind(14, a.score_breakdown.dump())
-          .bind(15, a.knot_type)
+          .bind(15, to_string(a.knot_type))
           .bind(16, a.throw_sequence.dump())
           .bind(17, to_string(a.status))
           .bind(18, a.status_reason));
@@ -693,7 +704,10 @@ Database Database::open(const std::string& path, const OpenOptions& options) {
   return is_postgres_target(path) ? open_postgres(path, options) : open_sqlite(path, options);
 }
 
-Database Database::open_sqlite(const std::string& path, const OpenOptions& options) {
+namespace {
+
+// The file opened as the options ask: read-only, read-write, or created when missing.
+std::unique_ptr<SqliteConnection> open_sqlite_file(const std::string& path, const OpenOptions& options) {
   const bool exists = path == ":memory:" || std::filesystem::exists(path);
   if (!exists && (options.read_only || !options.create_if_missing)) throw InputError(path, "", kNoDatabase);
   using Mode = SqliteConnection::Mode;
@@ -701,15 +715,20 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
   if (!options.read_only) mode = options.create_if_missing ? Mode::kReadWriteCreate : Mode::kReadWrite;
   auto connection = std::make_unique<SqliteConnection>(path, mode);
   connection->set_busy_timeout(options.busy_timeout_ms);
+  return connection;
+}
 
+// The file's schema version (0: empty), once it is known to be a SQLite database that is a
+// lapknot one (or empty) of a version this build reads.
+int read_sqlite_version(SqliteConnection& connection, const std::string& path) {
   int version = 0;
   int application_id = 0;
   int objects = 0;
   try {
-    connection->execute_script("PRAGMA foreign_keys = ON");
-    version = read_user_version(*connection);
-    application_id = read_application_id(*connection);
-    objects = count_schema_objects(*connection);
+    connection.execute_script("PRAGMA foreign_keys = ON");
+    version = read_user_version(connection);
+    application_id = read_application_id(connection);
+    objects = count_schema_objects(connection);
   } catch (const SqliteError& e) {
     if ((e.code() & 0xff) == SQLITE_NOTADB) throw InputError(path, "", "is not a SQLite database");
     throw;
@@ -729,44 +748,64 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
                      "is " + std::to_string(version) + ", not a lapknot schema version (0 to " + std::to_string(kSchemaVersion) +
                          "); " + kVersionRemedy);
   }
-  // A migration that fails on a file whose tables are not those of its user_version (the pragma
-  // set by hand, or a copy from another program) is the file's fault, not lapknot's.
-  const auto migrate = [&](Connection& target, const std::string& backup) {
-    try {
-      apply_migrations(target, version, kSchemaVersion);
-    } catch (const SqliteError& e) {
-      // Each migration is one transaction: the file is left at the last version that completed.
-      throw InputError(path, "PRAGMA user_version",
-                       "migration from schema version " + std::to_string(version) + " to " +
-                           std::to_string(kSchemaVersion) + " failed (" + e.what() +
-                           "): its tables are not those of schema version " + std::to_string(version) + "; " + kVersionRemedy +
-                           (backup.empty() ? std::string() : "; a copy of the original is at " + backup));
-    }
-  };
+  return version;
+}
+
+// Everything is checked before anything is written: a writer never builds on a damaged file, and
+// a bad stored value is named here rather than failing a migration's CHECK later.
+void check_sqlite_file(SqliteConnection& connection, const std::string& path, int version, const OpenOptions& options) {
   // An empty file (0 bytes, or SQLite's header only) becomes a database only by a command that adds.
   if (options.read_only && version == 0) throw InputError(path, "", std::string("is empty: ") + kNoDatabase);
-
-  // Everything is checked before anything is written: a writer never builds on a damaged file, and
-  // a bad stored value is named here rather than failing a migration's CHECK later.
-  const std::string failed_check = !options.read_only && options.quick_check ? run_quick_check(*connection) : "";
+  const std::string failed_check = !options.read_only && options.quick_check ? run_quick_check(connection) : "";
   if (version > 0) {
-    check_schema(*connection, version);
-    check_content(*connection, version);
+    check_schema(connection, version);
+    check_content(connection, version);
   }
   if (!failed_check.empty()) {  // a CHECK that check_content has no rule for
     throw InputError(path, "PRAGMA quick_check", "reports \"" + failed_check + "\"; " + kContentRemedy);
   }
+}
 
+// A migration that fails on a file whose tables are not those of its user_version (the pragma
+// set by hand, or a copy from another program) is the file's fault, not lapknot's.
+void migrate_sqlite_file(Connection& target, const std::string& path, int version, const std::string& backup) {
+  try {
+    apply_migrations(target, version, kSchemaVersion);
+  } catch (const SqliteError& e) {
+    // Each migration is one transaction: the file is left at the last version that completed.
+    throw InputError(path, "PRAGMA user_version",
+                     "migration from schema version " + std::to_string(version) + " to " +
+                         std::to_string(kSchemaVersion) + " failed (" + e.what() +
+                         "): its tables are not those of schema version " + std::to_string(version) + "; " + kVersionRemedy +
+                         (backup.empty() ? std::string() : "; a copy of the original is at " + backup));
+  }
+}
+
+// WAL: readers (an instructor's `review list`) never block the writer, nor it them.
+void switch_sqlite_to_wal(SqliteConnection& connection, const std::string& path) {
+  auto journal_mode = connection.prepare("PRAGMA journal_mode = WAL");
+  journal_mode.step();
+  const std::string journal = journal_mode.column_text(0);
+  if (journal != "wal" && journal != "memory") {
+    throw InputError(path, "PRAGMA journal_mode", "cannot switch to WAL (got " + journal + ")");
+  }
+}
+
+}  // namespace
+
+Database Database::open_sqlite(const std::string& path, const OpenOptions& options) {
+  auto connection = open_sqlite_file(path, options);
+  const int version = read_sqlite_version(*connection, path);
+  check_sqlite_file(*connection, path, version, options);
   if (options.read_only) {
     // A reader changes no file: an older file is migrated in a copy in memory, which refuses writes.
     if (version < kSchemaVersion) {
       connection = connection->copy_to_memory();
-      migrate(*connection, "");
+      migrate_sqlite_file(*connection, path, version, "");
       connection->execute_script("PRAGMA foreign_keys = ON; PRAGMA query_only = ON");
     }
     return Database(std::move(connection));
   }
-
   // The backup comes first, so that it is the file exactly as the older lapknot left it (switching
   // to WAL already rewrites two header bytes).
   std::string backup;
@@ -774,17 +813,8 @@ Database Database::open_sqlite(const std::string& path, const OpenOptions& optio
     backup = backup_path_for(path, version);
     connection->backup_to(backup);
   }
-  // WAL: readers (an instructor's `review list`) never block the writer, nor it them.
-  {
-    auto journal_mode = connection->prepare("PRAGMA journal_mode = WAL");
-    journal_mode.step();
-    const std::string journal = journal_mode.column_text(0);
-    if (journal != "wal" && journal != "memory") {
-      throw InputError(path, "PRAGMA journal_mode", "cannot switch to WAL (got " + journal + ")");
-    }
-  }
-
-  if (version < kSchemaVersion) migrate(*connection, backup);
+  switch_sqlite_to_wal(*connection, path);
+  if (version < kSchemaVersion) migrate_sqlite_file(*connection, path, version, backup);
   return Database(std::move(connection));
 }
 

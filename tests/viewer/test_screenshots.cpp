@@ -102,7 +102,7 @@ const engine::Snapshot& mid_tie(const cli::ReplayedAttempt& a) {
   const auto& events = a.session.knot.tracked_events;
   double t = a.frames.back().t / 2;
   for (const auto& e : events)
-    if (e.kind == assess::ThrowEventKind::formed) {
+    if (e.kind == topology::ThrowEventKind::formed) {
       t = e.time + 0.5;
       break;
     }
@@ -179,7 +179,7 @@ TEST_F(Screenshots, TheInstructorsCloseUpFramesTheKnot) {
   EXPECT_GT(close_fraction, 0) << "the thread is in the close-up";
   // Once there is a knot (the whole tie: square), the close-up is of it, not of the whole thread.
   if (kWholeTie) {
-    EXPECT_EQ(a.session.knot.final.type, "square");
+    EXPECT_EQ(to_string(a.session.knot.final.type), "square");
     EXPECT_TRUE(close.knot);
     EXPECT_EQ(close.options.scene.thread_radius_scale, 1.0);  // true size
     EXPECT_GT(close_fraction, 3 * scope_fraction) << "close-up " << close_fraction << ", scope " << scope_fraction;

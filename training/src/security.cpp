@@ -6,7 +6,7 @@
 #include <ctime>
 #include <span>
 
-#include "lapknot/assess/knot_classify.hpp"
+#include "lapknot/topology/knot_classify.hpp"
 #include "lapknot/physics/environment.hpp"
 #include "lapknot/physics/simulator.hpp"
 
@@ -140,6 +140,18 @@ bool set_knot(physics::Simulator& sim, physics::ThreadState& state, const std::v
   return true;
 }
 
+// The knot at rest with its wound open: the bite cut at its middle link into two edges that pull
+// apart. Returns the cut link.
+int open_wound(physics::ThreadState& state, int bite_first, int bite_last) {
+  for (auto& v : state.velocity) v.setZero();
+  std::fill(state.torsion_rate.begin(), state.torsion_rate.end(), 0.0);
+  const int cut = (bite_first + bite_last) / 2;
+  if (state.intact(cut)) {
+    state.parted.insert(std::upper_bound(state.parted.begin(), state.parted.end(), cut), cut);
+  }
+  return cut;
+}
+
 }  // namespace
 
 double strand_stretch(const physics::ThreadModel& model, const physics::ThreadState& state, int first, int last) {
@@ -190,14 +202,7 @@ SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadSt
   const physics::ThreadModel& model = scene.model;
   const int n = model.node_count;
   physics::ThreadState state = start;
-  for (auto& v : state.velocity) v.setZero();
-  std::fill(state.torsion_rate.begin(), state.torsion_rate.end(), 0.0);
-
-  // The wound: the bite cut at its middle link into two edges that pull apart.
-  const int cut = (bite_first + bite_last) / 2;
-  if (state.intact(cut)) {
-    state.parted.insert(std::upper_bound(state.parted.begin(), state.parted.end(), cut), cut);
-  }
+  const int cut = open_wound(state, bite_first, bite_last);
   const std::size_t parted_before = state.parted.size();
   std::array<WoundEdge, 2> edges;
   std::vector<physics::ControlNode> controls;
@@ -252,14 +257,14 @@ SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadSt
     if (out.broke) break;
     // Pulled on after it came apart: the slip then reaches the whole ears.
     if (!out.untied && k % classify_every == 0 && k < steps &&
-        assess::classify_knot(state.position, pairs_now()).type == "unknot") {
+        topology::classify_knot(state.position, pairs_now()).type == KnotType::kUnknot) {
       out.untied = true;
       if (out.failure_force < 0) out.failure_force = force;
     }
   }
-  const auto report = assess::classify_knot(state.position, pairs_now());
+  const auto report = topology::classify_knot(state.position, pairs_now());
   out.type_after = report.type;
-  out.untied = out.untied || report.type == "unknot";
+  out.untied = out.untied || report.type == KnotType::kUnknot;
   if (out.untied && out.failure_force < 0) out.failure_force = out.curve.empty() ? 0.0 : out.curve.back().force;
   out.elastic_stretch = strand_stretch(model, state, 0, bite_first) + strand_stretch(model, state, bite_last, n - 1);
   out.held = out.completed && !out.broke && !out.untied && out.slip <= pull.slip_tolerance;

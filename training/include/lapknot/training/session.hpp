@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "lapknot/assess/knot_classify.hpp"
-#include "lapknot/assess/knot_sequence.hpp"
-#include "lapknot/assess/knot_throws.hpp"
+#include "lapknot/topology/knot_classify.hpp"
+#include "lapknot/topology/knot_sequence.hpp"
+#include "lapknot/topology/knot_throws.hpp"
 #include "lapknot/assess/trace.hpp"
 #include "lapknot/engine/realtime.hpp"
 
@@ -47,11 +47,11 @@ struct GuidanceSpec {
 // by the required instrument alone; either held for settle_s, so that a knot still being dressed
 // or a needle caught for a moment by both jaws does not end the attempt.
 struct SessionGoal {
-  std::string knot;          // the required knot type ("square"); "" = no knot asked
+  std::optional<KnotType> knot;  // the required knot type; none = no knot asked
   int needle_transfers = 0;  // hand-offs of the needle between the instruments (0: none asked)
   int needle_holder = -1;    // the instrument that must hold it at the end (-1: either)
   double settle_s = 0.5;     // s the goal must hold before the session ends
-  bool active() const { return !knot.empty() || needle_transfers > 0; }
+  bool active() const { return knot || needle_transfers > 0; }
   std::string describe() const;  // "square knot tied, both instruments off the thread for 0.5 s"
 };
 // The goal of an exercise: its required knot, or the needle hand-offs and the holder its rubric asks
@@ -65,7 +65,7 @@ class GoalWatch {
   // Every tick: which instruments hold the thread and which the needle.
   void observe_tick(double t, const std::array<bool, 2>& holds_thread, const std::array<bool, 2>& holds_needle);
   // Every knot-tracker frame: the classifier's knot type of the thread ("" when unread: parted).
-  void observe_knot(double t, const std::string& type);
+  void observe_knot(double t, KnotType type);
   bool met() const { return met_; }
   int needle_transfers() const { return transfers_; }
   const SessionGoal& goal() const { return goal_; }
@@ -129,16 +129,16 @@ struct SessionSpec {
 };
 
 struct KnotOutcome {
-  assess::KnotReport final;            // classification of the last state
+  topology::KnotReport final;          // classification of the last state
   // The scored throws: the crossing tracker's, with the classifier's times, or the classifier's
-  // where the two lists disagree (assess::scored_throws; the disagreement is in tracker_notes).
-  std::vector<assess::Throw> throws;
+  // where the two lists disagree (topology::scored_throws; the disagreement is in tracker_notes).
+  std::vector<topology::Throw> throws;
   std::string summary;                 // "first throw double (right); second ..."
   double complete_time = -1;           // s: from here on the final knot type held (-1: no knot)
   // The crossing tracker (issue 23), run every tick and checked against the classifier at each
   // frame: its throw events, how many checks it passed, and what it got wrong (the classifier
   // wins: its type is adopted).
-  std::vector<assess::ThrowEvent> tracked_events;
+  std::vector<topology::ThrowEvent> tracked_events;
   int tracker_checks = 0;
   int tracker_disagreements = 0;
   std::vector<std::string> tracker_notes;  // the first few disagreements and faults
@@ -164,8 +164,8 @@ struct SessionResult {
   // recorded session); "" when it ran to its own end (duration, the streams' end, the fault limit).
   std::string ended_early;
   // Why the session ended: "goal met", "duration", "devices ended", "fault limit", "recording
-  // failed", "SIGINT", "SIGTERM", "key", "window closed", "end button"; a replay reports the
-  // recorded session's (its own ending is the recorded tick count).
+  // failed", "tick failed", "SIGINT", "SIGTERM", "key", "window closed", "end button"; a replay
+  // reports the recorded session's (its own ending is the recorded tick count).
   std::string end_reason;
   std::string goal_text;  // when the goal was met: SessionGoal::describe() and when
 };
