@@ -305,37 +305,40 @@ std::string claim_recording_path(const std::string& wanted) {
   return wanted;
 }
 
-}  // namespace
-
-TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
-                  const TrainOptions& options) {
-  register_curriculum(database, curriculum);
+// The exercise an attempt is at: the one asked for (it must be open for the trainee), else the
+// trainee's next open one.
+const curriculum::Exercise& chosen_exercise(db::Database& database, const curriculum::Curriculum& curriculum,
+                                            const db::Trainee& trainee, const std::string& exercise_id) {
   const auto history = pass_history(database, trainee.id, curriculum);
   const auto before = curriculum::evaluate_curriculum(curriculum, history);
   const curriculum::ExerciseState* target = nullptr;
-  if (options.exercise_id.empty()) {
+  if (exercise_id.empty()) {
     target = curriculum::next_open_exercise(before);
     if (!target) throw InputError("curriculum " + curriculum.id, "", "no open exercise left for trainee " + trainee.display_name);
   } else {
-    for (const auto& s : before) target = s.exercise_id == options.exercise_id ? &s : target;
-    if (!target) throw InputError("command line", "--exercise", "no exercise '" + options.exercise_id + "' in " + curriculum.file);
+    for (const auto& s : before) target = s.exercise_id == exercise_id ? &s : target;
+    if (!target) throw InputError("command line", "--exercise", "no exercise '" + exercise_id + "' in " + curriculum.file);
     if (target->status == curriculum::ExerciseStatus::locked) {
-      throw InputError("command line", "--exercise", "'" + options.exercise_id + "' is still locked for this trainee");
+      throw InputError("command line", "--exercise", "'" + exercise_id + "' is still locked for this trainee");
     }
   }
-  const curriculum::Exercise& exercise = *curriculum.find(target->exercise_id);
+  return *curriculum.find(target->exercise_id);
+}
 
-  TrainResult result;
-  result.exercise_id = exercise.id;
-  std::filesystem::create_directories(options.recordings_dir);
-  const auto started = attempt_start(database, trainee.id);
+// trainee-ID-EXERCISE-MILLISECONDS.lkrec in the recordings folder (before it is claimed).
+std::string wanted_recording_path(const std::filesystem::path& recordings_dir, db::Id trainee_id, const std::string& exercise_id,
+                                  std::chrono::system_clock::time_point started) {
   const auto stamp = std::chrono::duration_cast<std::chrono::milliseconds>(started.time_since_epoch()).count();
-  result.recording_path = (options.recordings_dir / ("trainee-" + std::to_string(trainee.id) + "-" + file_name_part(exercise.id) +
-                                                     "-" + std::to_string(stamp) + ".lkrec")).string();
+  return (recordings_dir / ("trainee-" + std::to_string(trainee_id) + "-" + file_name_part(exercise_id) + "-" +
+                            std::to_string(stamp) + ".lkrec")).string();
+}
+
+// The session as the options ask for it, before a virtual trainee or guidance is added.
+SessionSpec attempt_spec(const curriculum::Exercise& exercise, const TrainOptions& options, const std::string& recording_path) {
   SessionSpec spec;
   spec.scene_path = exercise.scene_path.string();
   spec.devices = options.devices;
-  spec.record_path = result.recording_path;
+  spec.record_path = recording_path;
   spec.recording_key = options.recording_key;
   spec.paced = options.paced;
   if (options.max_duration > 0) spec.max_duration = options.max_duration;
@@ -343,21 +346,37 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   if (options.end_on_goal) spec.goal = exercise_goal(exercise);
   spec.on_tick = options.on_tick;
   spec.on_substep = options.on_substep;
+  return spec;
+}
+
+// Who moves the instruments: the devices of the options, or the virtual trainee's policy (attached
+// to the spec, so it must outlive the session), and the names the attempt stores for them.
+struct Drivers {
   std::unique_ptr<TyingPolicy> policy;
-  std::array<std::string, 2> device_names = options.devices;
-  if (options.virtual_trainee) {
-    const VirtualTrainee& v = *options.virtual_trainee;
-    const std::string plan_text = v.plan.empty() ? plan_for_knot(exercise.required_knot, exercise.id) : v.plan;
-    const engine::Scene scene = engine::load_scene(spec.scene_path);
-    policy = std::make_unique<TyingPolicy>(scene, parse_throw_plan(plan_text), v.skill, v.seed);
-    attach_policy(spec, *policy);
-    spec.max_duration = std::min(spec.max_duration, exercise.rubric.cutoff_s > 0 ? exercise.rubric.cutoff_s : spec.max_duration);
-    const std::string name = "policy:" + plan_text + ":" + v.skill.name + ":" + std::to_string(v.seed);
-    device_names = {name, name};
-  }
+  std::array<std::string, 2> device_names;
+};
+
+Drivers attach_drivers(SessionSpec& spec, const curriculum::Exercise& exercise, const TrainOptions& options) {
+  Drivers drivers{nullptr, options.devices};
+  if (!options.virtual_trainee) return drivers;
+  const VirtualTrainee& v = *options.virtual_trainee;
+  const std::string plan_text = v.plan.empty() ? plan_for_knot(exercise.required_knot, exercise.id) : v.plan;
+  const engine::Scene scene = engine::load_scene(spec.scene_path);
+  drivers.policy = std::make_unique<TyingPolicy>(scene, parse_throw_plan(plan_text), v.skill, v.seed);
+  attach_policy(spec, *drivers.policy);
+  spec.max_duration = std::min(spec.max_duration, exercise.rubric.cutoff_s > 0 ? exercise.rubric.cutoff_s : spec.max_duration);
+  const std::string name = "policy:" + plan_text + ":" + v.skill.name + ":" + std::to_string(v.seed);
+  drivers.device_names = {name, name};
+  return drivers;
+}
+
+// The guidance the attempt runs with: the exercise's fading stage for this trainee (or the fullest
+// under `full`), along the exercise's reference or the planned path; the level goes to `result`.
+void add_guidance(SessionSpec& spec, TrainResult& result, db::Database& database, db::Id trainee_id,
+                  const curriculum::Exercise& exercise, const TrainOptions& options) {
   if (exercise.guidance && options.guidance != GuidanceChoice::off) {
     const curriculum::GuidancePlan& plan = *exercise.guidance;
-    result.guidance_stage = curriculum::guidance_progress(plan, guided_history(database, trainee.id, exercise.id));
+    result.guidance_stage = curriculum::guidance_progress(plan, guided_history(database, trainee_id, exercise.id));
     spec.guidance.reference = {plan.device_spec(0), plan.device_spec(1)};
     if (plan.planned || options.guidance_reference == "planned") {
       // The virtual trainee's path for the exercise's knot, both hands (training/tying.hpp).
@@ -378,48 +397,45 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
     throw InputError("command line", "--guidance-reference",
                      "exercise '" + exercise.id + "' declares no guidance (its stages and gains): nothing to guide along the planned path");
   }
-  result.recording_path = claim_recording_path(result.recording_path);
-  spec.record_path = result.recording_path;
-  SessionResult session;
+}
+
+SessionResult run_recorded_session(const SessionSpec& spec) {
   try {
-    session = run_session(spec);
+    return run_session(spec);
   } catch (...) {
     std::error_code ec;  // a session refused before it wrote anything leaves no empty file behind
-    if (std::filesystem::file_size(result.recording_path, ec) == 0 && !ec) std::filesystem::remove(result.recording_path, ec);
+    if (std::filesystem::file_size(spec.record_path, ec) == 0 && !ec) std::filesystem::remove(spec.record_path, ec);
     throw;
   }
-  result.ended_early = session.ended_early;
-  if (!session.ended_early.empty() && options.discard_if_ended_early) {
-    std::filesystem::remove(result.recording_path);
-    result.discarded = true;
-    result.recording_path.clear();
-    result.session = std::move(session);
-    return result;
-  }
-  result.assessment = assess_session(session, exercise, options.expert);
-  result.knot_type = session.knot.final.type;
+}
 
+// The checksum of the recording as written. The bytes whose checksum is stored are the ones whose
+// signature is checked: what the attempt row names is what this installation signed. A recording
+// that failed mid-session (an invalid attempt) has no end record and so no signature.
+std::string checked_recording_checksum(const std::string& recording_path, const hw::RecordingKey* key, const SessionResult& session) {
+  const std::string bytes = read_input_file(recording_path, "recording", hw::kMaxRecordingBytes);
+  if (key && session.stats.recording_failures == 0 && !verify_signature_bytes(bytes, recording_path, *key)) {
+    throw InputError(recording_path, "signature", "the recording just written is unsigned; the attempt is not stored");
+  }
+  return content_hash(bytes);
+}
+
+// The attempt's row: who, what, when, with which devices and recording, and its assessment.
+db::AttemptRecord attempt_record(const TrainResult& result, const SessionResult& session, const SessionSpec& spec,
+                                 const Drivers& drivers, db::Id trainee_id, const curriculum::Curriculum& curriculum,
+                                 const curriculum::Exercise& exercise, std::chrono::system_clock::time_point started,
+                                 const TrainOptions& options) {
   db::AttemptRecord record;
-  record.trainee_id = trainee.id;
+  record.trainee_id = trainee_id;
   record.exercise_id = exercise.id;
   record.curriculum_hash = curriculum.content_hash;
   record.started_at = std::chrono::time_point_cast<db::TimePoint::duration>(started);
   record.ended_at = std::chrono::time_point_cast<db::TimePoint::duration>(started + std::chrono::duration_cast<std::chrono::system_clock::duration>(
                                                                                        std::chrono::duration<double>(session.stats.ticks * spec.loop.tick)));
-  record.device_left = device_names[0];
-  record.device_right = device_names[1];
+  record.device_left = drivers.device_names[0];
+  record.device_right = drivers.device_names[1];
   record.recording_path = result.recording_path;
-  {
-    // The bytes whose checksum is stored are the ones whose signature is checked: what the
-    // attempt row names is what this installation signed. A recording that failed mid-session
-    // (an invalid attempt) has no end record and so no signature.
-    const std::string bytes = read_input_file(result.recording_path, "recording", hw::kMaxRecordingBytes);
-    if (options.recording_key && session.stats.recording_failures == 0 &&
-        !verify_signature_bytes(bytes, result.recording_path, *options.recording_key)) {
-      throw InputError(result.recording_path, "signature", "the recording just written is unsigned; the attempt is not stored");
-    }
-    record.recording_checksum = content_hash(bytes);
-  }
+  record.recording_checksum = checked_recording_checksum(result.recording_path, options.recording_key, session);
   const nlohmann::json summary = assessment_json(result.assessment, session, exercise);
   record.metrics = summary["metrics"];  // a metric not measured is null, and stored so (not as 0)
   record.score = result.assessment.score.score;
@@ -430,24 +446,63 @@ TrainResult train(db::Database& database, const curriculum::Curriculum& curricul
   record.throw_sequence = summary["knot"]["throws"];
   record.status = result.assessment.status;
   record.status_reason = result.assessment.status_reason;
-  // Progress after this attempt, from the attempts as stored when it is committed: other sessions
-  // of this trainee (other processes) may have stored theirs since `before` was read.
+  return record;
+}
+
+// Stores the attempt with the progress it makes. Progress after this attempt, from the attempts as
+// stored when it is committed: other sessions of this trainee (other processes) may have stored
+// theirs since the exercise was chosen. The unlocked exercises and the exercise's status go to `result`.
+db::Id store_attempt(db::Database& database, const db::AttemptRecord& record, const curriculum::Curriculum& curriculum,
+                     TrainResult& result) {
+  const db::Id trainee_id = record.trainee_id;
+  const std::string& exercise_id = record.exercise_id;
   const auto progress_from_stored = [&](db::Database& stored, db::Id attempt_id) {
-    auto with = pass_history(stored, trainee.id, curriculum);
-    const auto without = curriculum::evaluate_curriculum(curriculum, pass_history_without(stored, trainee.id, curriculum, attempt_id));
+    auto with = pass_history(stored, trainee_id, curriculum);
+    const auto without = curriculum::evaluate_curriculum(curriculum, pass_history_without(stored, trainee_id, curriculum, attempt_id));
     const auto after = curriculum::evaluate_curriculum(curriculum, with);
     result.unlocked = curriculum::newly_unlocked(without, after);
     std::vector<db::ProgressRecord> progress;
     for (const auto& s : after) {
-      const bool touched = s.exercise_id == exercise.id ||
+      const bool touched = s.exercise_id == exercise_id ||
                            std::find(result.unlocked.begin(), result.unlocked.end(), s.exercise_id) != result.unlocked.end();
       if (!touched) continue;
-      progress.push_back(progress_record(trainee.id, s, with[s.exercise_id]));
-      if (s.exercise_id == exercise.id) result.status = s.status;
+      progress.push_back(progress_record(trainee_id, s, with[s.exercise_id]));
+      if (s.exercise_id == exercise_id) result.status = s.status;
     }
     return progress;
   };
-  result.attempt_id = database.insert_attempt_with_progress(record, progress_from_stored);
+  return database.insert_attempt_with_progress(record, progress_from_stored);
+}
+
+}  // namespace
+
+TrainResult train(db::Database& database, const curriculum::Curriculum& curriculum, const db::Trainee& trainee,
+                  const TrainOptions& options) {
+  register_curriculum(database, curriculum);
+  const curriculum::Exercise& exercise = chosen_exercise(database, curriculum, trainee, options.exercise_id);
+  TrainResult result;
+  result.exercise_id = exercise.id;
+  std::filesystem::create_directories(options.recordings_dir);
+  const auto started = attempt_start(database, trainee.id);
+  result.recording_path = wanted_recording_path(options.recordings_dir, trainee.id, exercise.id, started);
+  SessionSpec spec = attempt_spec(exercise, options, result.recording_path);
+  const Drivers drivers = attach_drivers(spec, exercise, options);
+  add_guidance(spec, result, database, trainee.id, exercise, options);
+  result.recording_path = claim_recording_path(result.recording_path);
+  spec.record_path = result.recording_path;
+  SessionResult session = run_recorded_session(spec);
+  result.ended_early = session.ended_early;
+  if (!session.ended_early.empty() && options.discard_if_ended_early) {
+    std::filesystem::remove(result.recording_path);
+    result.discarded = true;
+    result.recording_path.clear();
+    result.session = std::move(session);
+    return result;
+  }
+  result.assessment = assess_session(session, exercise, options.expert);
+  result.knot_type = session.knot.final.type;
+  const db::AttemptRecord record = attempt_record(result, session, spec, drivers, trainee.id, curriculum, exercise, started, options);
+  result.attempt_id = store_attempt(database, record, curriculum, result);
   result.session = std::move(session);
   return result;
 }
