@@ -556,19 +556,100 @@ std::string damage_database(const std::string& seed_bytes, Mutator& m, const fs:
   return read_input_file(file.string(), "database", std::uintmax_t{1} << 30);
 }
 
+// A JSON kind: its seed files mutated by structure and then perhaps as text.
+Kind json_kind(std::string name, std::vector<std::string> files, std::function<void(const fs::path&, const fs::path&)> use) {
+  auto seeds = std::make_shared<std::vector<std::string>>();
+  Kind kind;
+  kind.name = std::move(name);
+  kind.extension = ".json";
+  kind.prepare = [seeds, files](const fs::path&) { *seeds = seed_texts(files); };
+  kind.make_case = [seeds](Mutator& m) { return m.mutate_json_text(m.pick(*seeds)); };
+  kind.use = std::move(use);
+  return kind;
+}
+
+// Thread files: a simulate result (frames with contacts) and a bare point list holding a trefoil.
+Kind result_kind() {
+  auto seeds = std::make_shared<std::vector<std::string>>();
+  Kind kind;
+  kind.name = "result";
+  kind.extension = ".json";
+  kind.prepare = [seeds](const fs::path&) {
+    engine::Scene scene = engine::load_scene(data_dir() + "/scenes/overhand-tighten.json");
+    scene.duration = 0.05;
+    scene.output_interval = 0.01;
+    seeds->push_back(engine::to_json(engine::run_scene(scene), scene).dump());
+    const json trefoil = read_json_file(data_dir() + "/cases/trefoil-pulled-into-its-jam.json");
+    seeds->push_back(json{{"points", trefoil.at("shape").at("points")}}.dump());
+  };
+  kind.make_case = [seeds](Mutator& m) { return m.mutate_json_text(m.pick(*seeds)); };
+  kind.use = use_result;
+  return kind;
+}
+
+// A recording recorded for the run: half the cases its bytes damaged, half its content rewritten.
+Kind recording_kind() {
+  auto seed = std::make_shared<std::pair<std::string, hw::Recording>>();
+  Kind kind;
+  kind.name = "recording";
+  kind.extension = ".lkrec";
+  auto work_dir = std::make_shared<fs::path>();
+  kind.prepare = [seed, work_dir](const fs::path& work) {
+    *work_dir = work;
+    prepare_recording(work);
+    seed->first = read_input_file((work / "seed.lkrec").string(), "recording", hw::kMaxRecordingBytes);
+    seed->second = hw::read_recording((work / "seed.lkrec").string());
+  };
+  kind.make_case = [seed, work_dir](Mutator& m) {
+    if (m.chance(0.5)) {
+      std::string bytes = seed->first;
+      m.mutate_bytes(bytes);
+      return bytes;
+    }
+    return rewrite_recording(seed->second, m, *work_dir);
+  };
+  kind.use = use_recording;
+  return kind;
+}
+
+Kind database_kind() {
+  auto seed = std::make_shared<std::string>();
+  auto work_dir = std::make_shared<fs::path>();
+  Kind kind;
+  kind.name = "database";
+  kind.extension = ".db";
+  kind.prepare = [seed, work_dir](const fs::path& work) {
+    *work_dir = work;
+    prepare_database(work);
+    *seed = read_input_file((work / "seed.db").string(), "database", std::uintmax_t{1} << 30);
+  };
+  kind.make_case = [seed, work_dir](Mutator& m) { return damage_database(*seed, m, *work_dir); };
+  kind.use = use_database;
+  return kind;
+}
+
+// The driver's own check: case i ends as outcome i mod 5, so a test can see each class counted.
+Kind selftest_kind() {
+  Kind kind;
+  kind.name = "selftest";
+  kind.extension = ".txt";
+  kind.prepare = [](const fs::path&) {};
+  auto counter = std::make_shared<int>(0);
+  kind.make_case = [counter](Mutator&) { return std::to_string((*counter)++ % kOutcomes); };
+  kind.use = [](const fs::path& file, const fs::path&) {
+    switch (std::stoi(read_input_file(file.string()))) {
+      case 0: throw InputError(file.string(), "", "refused");
+      case 1: return;
+      case 2: throw std::logic_error("a bug");
+      case 3: raise(SIGSEGV); return;
+      default: for (;;) pause();
+    }
+  };
+  return kind;
+}
+
 std::vector<Kind> make_kinds() {
   std::vector<Kind> kinds;
-  auto json_kind = [](std::string name, std::vector<std::string> files,
-                      std::function<void(const fs::path&, const fs::path&)> use) {
-    auto seeds = std::make_shared<std::vector<std::string>>();
-    Kind kind;
-    kind.name = std::move(name);
-    kind.extension = ".json";
-    kind.prepare = [seeds, files](const fs::path&) { *seeds = seed_texts(files); };
-    kind.make_case = [seeds](Mutator& m) { return m.mutate_json_text(m.pick(*seeds)); };
-    kind.use = std::move(use);
-    return kind;
-  };
   kinds.push_back(json_kind("scene",
                             bundled("scenes", {"catenary.json", "hanging-thread.json", "overhand-tighten.json",
                                                "instrument-tie.json", "needle-pass.json", "pulled-end.json"}),
@@ -578,82 +659,10 @@ std::vector<Kind> make_kinds() {
                                                      "needle-handoff-expert-left.json"}),
                             use_trajectory));
   kinds.push_back(json_kind("curriculum", bundled("curricula", {"fls-knot-tying.json", "instrument-ties.json"}), use_curriculum));
-
-  {
-    // Thread files: a simulate result (frames with contacts) and a bare point list holding a trefoil.
-    auto seeds = std::make_shared<std::vector<std::string>>();
-    Kind kind;
-    kind.name = "result";
-    kind.extension = ".json";
-    kind.prepare = [seeds](const fs::path&) {
-      engine::Scene scene = engine::load_scene(data_dir() + "/scenes/overhand-tighten.json");
-      scene.duration = 0.05;
-      scene.output_interval = 0.01;
-      seeds->push_back(engine::to_json(engine::run_scene(scene), scene).dump());
-      const json trefoil = read_json_file(data_dir() + "/cases/trefoil-pulled-into-its-jam.json");
-      seeds->push_back(json{{"points", trefoil.at("shape").at("points")}}.dump());
-    };
-    kind.make_case = [seeds](Mutator& m) { return m.mutate_json_text(m.pick(*seeds)); };
-    kind.use = use_result;
-    kinds.push_back(kind);
-  }
-  {
-    auto seed = std::make_shared<std::pair<std::string, hw::Recording>>();
-    Kind kind;
-    kind.name = "recording";
-    kind.extension = ".lkrec";
-    auto work_dir = std::make_shared<fs::path>();
-    kind.prepare = [seed, work_dir](const fs::path& work) {
-      *work_dir = work;
-      prepare_recording(work);
-      seed->first = read_input_file((work / "seed.lkrec").string(), "recording", hw::kMaxRecordingBytes);
-      seed->second = hw::read_recording((work / "seed.lkrec").string());
-    };
-    kind.make_case = [seed, work_dir](Mutator& m) {
-      if (m.chance(0.5)) {
-        std::string bytes = seed->first;
-        m.mutate_bytes(bytes);
-        return bytes;
-      }
-      return rewrite_recording(seed->second, m, *work_dir);
-    };
-    kind.use = use_recording;
-    kinds.push_back(kind);
-  }
-  {
-    auto seed = std::make_shared<std::string>();
-    auto work_dir = std::make_shared<fs::path>();
-    Kind kind;
-    kind.name = "database";
-    kind.extension = ".db";
-    kind.prepare = [seed, work_dir](const fs::path& work) {
-      *work_dir = work;
-      prepare_database(work);
-      *seed = read_input_file((work / "seed.db").string(), "database", std::uintmax_t{1} << 30);
-    };
-    kind.make_case = [seed, work_dir](Mutator& m) { return damage_database(*seed, m, *work_dir); };
-    kind.use = use_database;
-    kinds.push_back(kind);
-  }
-  {
-    // The driver's own check: case i ends as outcome i mod 5, so a test can see each class counted.
-    Kind kind;
-    kind.name = "selftest";
-    kind.extension = ".txt";
-    kind.prepare = [](const fs::path&) {};
-    auto counter = std::make_shared<int>(0);
-    kind.make_case = [counter](Mutator&) { return std::to_string((*counter)++ % kOutcomes); };
-    kind.use = [](const fs::path& file, const fs::path&) {
-      switch (std::stoi(read_input_file(file.string()))) {
-        case 0: throw InputError(file.string(), "", "refused");
-        case 1: return;
-        case 2: throw std::logic_error("a bug");
-        case 3: raise(SIGSEGV); return;
-        default: for (;;) pause();
-      }
-    };
-    kinds.push_back(kind);
-  }
+  kinds.push_back(result_kind());
+  kinds.push_back(recording_kind());
+  kinds.push_back(database_kind());
+  kinds.push_back(selftest_kind());
   return kinds;
 }
 
