@@ -163,98 +163,129 @@ std::vector<engine::Snapshot> result_snapshots(const std::string& path, const st
   return out;
 }
 
+// The command line's options (the exercise points into `course`, so the options are not moved).
+struct ViewOptions {
+  std::string png, frame_text;
+  Size size;
+  viewer::CameraView camera_view = viewer::CameraView::Laparoscope;
+  double diameter = 3e-4;
+  int bench_frames = 0;
+  std::string fit, scene_path;
+  std::optional<curriculum::Curriculum> course;
+  const curriculum::Exercise* exercise = nullptr;
+};
+
+void take_view_options(Args& args, ViewOptions& o) {
+  o.png = take_option(args, "--png");
+  o.frame_text = take_option(args, "--frame");
+  o.size = parse_size(take_option(args, "--size"));
+  o.camera_view = parse_camera(take_option(args, "--camera"));
+  o.diameter = parse_positive(take_option(args, "--diameter"), "--diameter", 3e-4, 1e-5, 5e-3);
+  o.bench_frames = int(parse_positive(take_option(args, "--bench"), "--bench", 0, 1, 1e6));
+  o.fit = take_option(args, "--fit", "thread");
+  if (o.fit != "thread" && o.fit != "knot")
+    throw InputError("command line", "--fit", "must be thread or knot (got '" + o.fit + "')");
+  o.scene_path = take_option(args, "--scene");
+  const std::string exercise_id = take_option(args, "--exercise");
+  if (!exercise_id.empty()) {
+    o.course = load_curriculum_option(args);
+    o.exercise = &exercise_option(*o.course, exercise_id);
+  } else if (!take_option(args, "--curriculum").empty()) {
+    throw InputError("command line", "--curriculum", "goes with --exercise ID");
+  }
+}
+
+// The frames to show: a recording replayed (in its own scene), or a RESULT.json's.
+std::vector<engine::Snapshot> view_snapshots(const std::string& path, const ViewOptions& o) {
+  if (!is_recording(path)) return result_snapshots(path, o.scene_path, o.exercise, o.diameter, o.bench_frames == 0);
+  if (!o.scene_path.empty())
+    throw InputError("command line", "--scene", "goes with a RESULT.json; a recording replays in its own scene");
+  std::vector<engine::Snapshot> snapshots = replay_attempt(path, o.exercise).frames;
+  if (snapshots.empty()) throw InputError(path, "", "the recording replays to no frames");
+  return snapshots;
+}
+
+// Top and side frame the thread: a picture its own frame's, a replay all frames' (a still camera).
+viewer::CameraSpec view_camera(const std::vector<engine::Snapshot>& snapshots, std::size_t first, const ViewOptions& o,
+                               bool scope, bool close_up, const KnotPicture& knot_shot) {
+  std::vector<Eigen::Vector3d> framed = o.png.empty() ? std::vector<Eigen::Vector3d>{} : snapshots[first].thread;
+  if (o.png.empty())
+    for (const auto& s : snapshots) framed.insert(framed.end(), s.thread.begin(), s.thread.end());
+  return scope      ? viewer::scope_camera(viewer::default_scope(snapshots[first]))
+         : close_up ? viewer::framing_camera(knot_shot.focus, o.camera_view)
+                    : viewer::framing_camera(framed, o.camera_view);
+}
+
+// --bench N: offscreen frames per second, with instruments and a pad added where a frame has none.
+int bench(const std::vector<engine::Snapshot>& snapshots, const viewer::CameraSpec& camera, const Size& size, int bench_frames) {
+  std::vector<engine::Snapshot> scene = snapshots;
+  Eigen::Vector3d low = scene.front().thread.front(), high = low;
+  for (const auto& s : scene)
+    for (const auto& p : s.thread) low = low.cwiseMin(p), high = high.cwiseMax(p);
+  for (auto& s : scene)
+    if (!s.pad.present) add_exercise_props(s, low, high);
+  viewer::OffscreenContext context;
+  viewer::Image image;
+  context.render(scene.front(), camera, size.width, size.height);  // warm-up: shaders, buffers
+  const auto start = std::chrono::steady_clock::now();
+  for (int k = 0; k < bench_frames; ++k)
+    image = context.render(scene[std::size_t(k) % scene.size()], camera, size.width, size.height);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::cout << "view bench: " << bench_frames << " frames of " << size.width << "x" << size.height << " ("
+            << context.renderer().last_mesh().vertices.size() << " vertices, backend " << context.backend()
+            << ", read back each frame) in " << seconds << " s = " << bench_frames / seconds << " frames/s\n";
+  return kOk;
+}
+
+// The replay window, from frame `first`: the scope's own controls, or a still camera.
+int play(const std::vector<engine::Snapshot>& snapshots, std::size_t first, const viewer::CameraSpec& camera, bool scope,
+         const Size& size, const std::string& label) {
+  std::vector<double> times;
+  for (const auto& s : snapshots) times.push_back(s.t);
+  viewer::WindowSpec spec;
+  spec.title = "lapknot view " + label;
+  spec.width = size.width;
+  spec.height = size.height;
+  viewer::ViewerWindow window(spec);
+  viewer::ReplayControls controls(times);
+  controls.seek(times[first]);
+  if (scope) {
+    viewer::ScopeControls scope_controls(viewer::default_scope(snapshots[first]));
+    viewer::run_replay_view(snapshots, window, scope_controls, controls);
+  } else {
+    viewer::run_replay_view(snapshots, window, camera, controls);
+  }
+  return kOk;
+}
+
 int view(const Args& input) {
   Args args = input;
   if (wants_help(args)) {
     std::cout << kUsage << "\n";
     return kOk;
   }
-  const std::string png = take_option(args, "--png"), frame_text = take_option(args, "--frame");
-  const Size size = parse_size(take_option(args, "--size"));
-  const viewer::CameraView camera_view = parse_camera(take_option(args, "--camera"));
-  const double diameter = parse_positive(take_option(args, "--diameter"), "--diameter", 3e-4, 1e-5, 5e-3);
-  const int bench_frames = int(parse_positive(take_option(args, "--bench"), "--bench", 0, 1, 1e6));
-  const std::string fit = take_option(args, "--fit", "thread");
-  if (fit != "thread" && fit != "knot")
-    throw InputError("command line", "--fit", "must be thread or knot (got '" + fit + "')");
-  const std::string scene_path = take_option(args, "--scene"), exercise_id = take_option(args, "--exercise");
-  std::optional<curriculum::Curriculum> course;
-  const curriculum::Exercise* exercise = nullptr;
-  if (!exercise_id.empty()) {
-    course = load_curriculum_option(args);
-    exercise = &exercise_option(*course, exercise_id);
-  } else if (!take_option(args, "--curriculum").empty()) {
-    throw InputError("command line", "--curriculum", "goes with --exercise ID");
-  }
+  ViewOptions o;
+  take_view_options(args, o);
   expect_positionals(args, 1, "one RESULT.json or RECORDING file");
-
-  std::vector<engine::Snapshot> snapshots;
-  if (is_recording(args[0])) {
-    if (!scene_path.empty())
-      throw InputError("command line", "--scene", "goes with a RESULT.json; a recording replays in its own scene");
-    snapshots = replay_attempt(args[0], exercise).frames;
-    if (snapshots.empty()) throw InputError(args[0], "", "the recording replays to no frames");
-  } else {
-    snapshots = result_snapshots(args[0], scene_path, exercise, diameter, bench_frames == 0);
-  }
-  const std::size_t first = parse_frame(frame_text, snapshots.size());
-  const bool close_up = fit == "knot";
+  const std::vector<engine::Snapshot> snapshots = view_snapshots(args[0], o);
+  const std::size_t first = parse_frame(o.frame_text, snapshots.size());
+  const bool close_up = o.fit == "knot";
   // The instructor's close-up: the thread (true size) and the pad, framed on the knot.
   const KnotPicture knot_shot = knot_picture(snapshots[first]);
-  // Top and side frame the thread: a picture its own frame's, a replay all frames' (a still camera).
-  std::vector<Eigen::Vector3d> framed = png.empty() ? std::vector<Eigen::Vector3d>{} : snapshots[first].thread;
-  if (png.empty())
-    for (const auto& s : snapshots) framed.insert(framed.end(), s.thread.begin(), s.thread.end());
-  const bool scope = camera_view == viewer::CameraView::Laparoscope && !close_up;
-  const viewer::CameraSpec camera = scope      ? viewer::scope_camera(viewer::default_scope(snapshots[first]))
-                                    : close_up ? viewer::framing_camera(knot_shot.focus, camera_view)
-                                               : viewer::framing_camera(framed, camera_view);
+  const bool scope = o.camera_view == viewer::CameraView::Laparoscope && !close_up;
+  const viewer::CameraSpec camera = view_camera(snapshots, first, o, scope, close_up, knot_shot);
   const std::string label = std::filesystem::path(args[0]).stem().string();
-
   try {
-    if (bench_frames > 0) {
-      std::vector<engine::Snapshot> scene = snapshots;
-      Eigen::Vector3d low = scene.front().thread.front(), high = low;
-      for (const auto& s : scene)
-        for (const auto& p : s.thread) low = low.cwiseMin(p), high = high.cwiseMax(p);
-      for (auto& s : scene)
-        if (!s.pad.present) add_exercise_props(s, low, high);
-      viewer::OffscreenContext context;
-      viewer::Image image;
-      context.render(scene.front(), camera, size.width, size.height);  // warm-up: shaders, buffers
-      const auto start = std::chrono::steady_clock::now();
-      for (int k = 0; k < bench_frames; ++k)
-        image = context.render(scene[std::size_t(k) % scene.size()], camera, size.width, size.height);
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::cout << "view bench: " << bench_frames << " frames of " << size.width << "x" << size.height << " ("
-                << context.renderer().last_mesh().vertices.size() << " vertices, backend " << context.backend()
-                << ", read back each frame) in " << seconds << " s = " << bench_frames / seconds << " frames/s\n";
-      return kOk;
-    }
-    if (!png.empty()) {
+    if (o.bench_frames > 0) return bench(snapshots, camera, o.size, o.bench_frames);
+    if (!o.png.empty()) {
       if (close_up)
-        viewer::render_png(knot_shot.snapshot, camera, size.width, size.height, png, knot_shot.options);
+        viewer::render_png(knot_shot.snapshot, camera, o.size.width, o.size.height, o.png, knot_shot.options);
       else
-        viewer::render_png(snapshots[first], camera, size.width, size.height, png);
-      std::cout << "frame " << first << " (t = " << snapshots[first].t << " s) -> " << png << "\n";
+        viewer::render_png(snapshots[first], camera, o.size.width, o.size.height, o.png);
+      std::cout << "frame " << first << " (t = " << snapshots[first].t << " s) -> " << o.png << "\n";
       return kOk;
     }
-    std::vector<double> times;
-    for (const auto& s : snapshots) times.push_back(s.t);
-    viewer::WindowSpec spec;
-    spec.title = "lapknot view " + label;
-    spec.width = size.width;
-    spec.height = size.height;
-    viewer::ViewerWindow window(spec);
-    viewer::ReplayControls controls(times);
-    controls.seek(times[first]);
-    if (scope) {
-      viewer::ScopeControls scope_controls(viewer::default_scope(snapshots[first]));
-      viewer::run_replay_view(snapshots, window, scope_controls, controls);
-    } else {
-      viewer::run_replay_view(snapshots, window, camera, controls);
-    }
-    return kOk;
+    return play(snapshots, first, camera, scope, o.size, label);
   } catch (const viewer::DisplayUnavailable& e) {
     std::cerr << "lapknot view: " << e.what() << "\n";
     return kFailed;
