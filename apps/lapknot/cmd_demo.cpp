@@ -85,91 +85,149 @@ void train_synthetic_cohort(db::Database& database, const curriculum::Curriculum
   std::printf("demo: synthetic cohort trained in %.0f s\n", seconds);
 }
 
-int demo(const Args& input) {
-  Args args = input;
-  const std::string out_dir = take_option(args, "--out", "demo-output");
-  const int repeats = static_cast<int>(parse_number(take_option(args, "--attempts", "5"), "--attempts", 1, 50));
-  const std::string cohort_exercises = take_option(args, "--cohort-exercises", "tie-single-throw");
-  const int cohort_attempts = whole_option(take_option(args, "--cohort-attempts", "8"), "--cohort-attempts", 1, 30);
-  const std::uint64_t cohort_seed = parse_seed_option(take_option(args, "--cohort-seed", "1"), "--cohort-seed");
-  const std::string db_option = take_option(args, "--db");
-  Progress progress(take_flag(args, "--quiet"));
-  expect_positionals(args, 0, "no positional arguments");
-  const bool central = db::is_postgres_target(db_option);
-  if (!db_option.empty() && !central) {
-    throw InputError("command line", "--db", "the demo keeps its SQLite file in --out DIR; --db takes a PostgreSQL "
-                                             "target (postgresql://USER@HOST[:PORT]/DBNAME), got '" + db_option + "'");
-  }
-  if (central) db::check_postgres_target(db_option);
-  // Every input is checked before the old demo goes.
-  const curriculum::Curriculum c = curriculum::load_curriculum(default_curriculum());
-  const curriculum::Curriculum ties = curriculum::load_curriculum(std::string(LAPKNOT_SOURCE_DIR) + "/data/curricula/instrument-ties.json");
-  const std::vector<std::string> synthetic_exercises = training::cohort_exercise_ids(cohort_exercises, ties);
-  std::filesystem::create_directories(out_dir);
-  const std::string db_path = central ? db_option : out_dir + "/lapknot-demo.db";
-  const std::filesystem::path recordings = central ? std::filesystem::path(out_dir) / "lapknot-demo.recordings" : recordings_dir(db_path);
-  // A fresh demo each time: the old demo file and its recordings go. Nothing is ever deleted from a
-  // PostgreSQL database (it may be a programme's): there the demo wants an empty one.
-  if (!central) {
-    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_path + suffix);
-  }
-  std::filesystem::remove_all(recordings);
+struct DemoOptions {
+  std::string out_dir;
+  int repeats = 5;                 // attempts of the first exercise by each demo trainee
+  std::string cohort_exercises;
+  int cohort_attempts = 8;
+  std::uint64_t cohort_seed = 1;
+  std::string db_option;           // "" or a PostgreSQL target
+  bool central = false;            // db_option is a PostgreSQL target
+  bool quiet = false;
+};
 
-  return run_with_database_errors([&] {
-    db::Database database = open_database(db_path, DatabaseUse::kCreate);
-    if (const auto existing = database.list_trainees(); central && !existing.empty()) {
-      throw InputError(database.path(), "trainees", "holds " + std::to_string(existing.size()) +
-                                                        " trainees; the demo needs an empty PostgreSQL database or schema "
-                                                        "(it deletes nothing from a shared one)");
-    }
-    const db::Trainee expert = database.add_trainee({"Alex Expert (demo)", "demo-cohort", std::string("demo-expert")});
-    const db::Trainee novice = database.add_trainee({"Noa Novice (demo)", "demo-cohort", std::string("demo-novice")});
-    std::cout << "demo: database " << db_path << ", curriculum '" << c.title << "'\n";
-    // Every demo recording is signed with the installation's key, as train signs its own.
-    const hw::RecordingKey key = hw::load_or_create_recording_key(training::recording_key_path(db_path));
-    const std::string exercise = c.exercises.front().id;
-    for (const auto& [trainee, level] : {std::pair{expert, "expert"}, std::pair{novice, "novice"}}) {
-      for (int k = 0; k < repeats; ++k) {
-        training::TrainOptions options;
-        const std::string name = exercise + "-" + level;
-        options.devices = {trajectory(name, "left"), trajectory(name, "right")};
-        options.recordings_dir = recordings;
-        options.recording_key = &key;
-        options.exercise_id = exercise;
-        std::string step = "demo: ";
-        step += trainee.display_name + ": attempt " + std::to_string(k + 1) + " of " + std::to_string(repeats) + " of " + exercise;
-        progress.step(step);
-        const training::TrainResult r = training::train(database, c, trainee, options);
-        progress.finish();
-        print_attempt(trainee, k + 1, r);
-      }
-    }
-    // The square knot, tied by instruments in the full simulation (data/curricula/instrument-ties.json,
-    // tools/make_ties.py): once by each; the expert's tie is the novice's economy-of-motion reference.
-    training::TrainResult expert_tie;
-    for (const auto& [trainee, name] : {std::pair{expert, "tie-square"}, std::pair{novice, "tie-square-novice"}}) {
+DemoOptions take_demo_options(Args& args) {
+  DemoOptions o;
+  o.out_dir = take_option(args, "--out", "demo-output");
+  o.repeats = static_cast<int>(parse_number(take_option(args, "--attempts", "5"), "--attempts", 1, 50));
+  o.cohort_exercises = take_option(args, "--cohort-exercises", "tie-single-throw");
+  o.cohort_attempts = whole_option(take_option(args, "--cohort-attempts", "8"), "--cohort-attempts", 1, 30);
+  o.cohort_seed = parse_seed_option(take_option(args, "--cohort-seed", "1"), "--cohort-seed");
+  o.db_option = take_option(args, "--db");
+  o.quiet = take_flag(args, "--quiet");
+  o.central = db::is_postgres_target(o.db_option);
+  return o;
+}
+
+void check_database_option(const DemoOptions& o) {
+  if (!o.db_option.empty() && !o.central) {
+    throw InputError("command line", "--db", "the demo keeps its SQLite file in --out DIR; --db takes a PostgreSQL "
+                                             "target (postgresql://USER@HOST[:PORT]/DBNAME), got '" + o.db_option + "'");
+  }
+  if (o.central) db::check_postgres_target(o.db_option);
+}
+
+// Where the demo keeps its database and recordings.
+struct DemoPlaces {
+  std::string db_path;
+  std::filesystem::path recordings;
+};
+
+// A fresh demo each time: the old demo file and its recordings go. Nothing is ever deleted from a
+// PostgreSQL database (it may be a programme's): there the demo wants an empty one.
+DemoPlaces clear_old_demo(const DemoOptions& o) {
+  std::filesystem::create_directories(o.out_dir);
+  DemoPlaces places;
+  places.db_path = o.central ? o.db_option : o.out_dir + "/lapknot-demo.db";
+  places.recordings = o.central ? std::filesystem::path(o.out_dir) / "lapknot-demo.recordings" : recordings_dir(places.db_path);
+  if (!o.central) {
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(places.db_path + suffix);
+  }
+  std::filesystem::remove_all(places.recordings);
+  return places;
+}
+
+db::Database open_demo_database(const std::string& db_path, bool central) {
+  db::Database database = open_database(db_path, DatabaseUse::kCreate);
+  if (const auto existing = database.list_trainees(); central && !existing.empty()) {
+    throw InputError(database.path(), "trainees", "holds " + std::to_string(existing.size()) +
+                                                      " trainees; the demo needs an empty PostgreSQL database or schema "
+                                                      "(it deletes nothing from a shared one)");
+  }
+  return database;
+}
+
+// The curriculum's first exercise, `repeats` times by each trainee with its scripted trajectories.
+void train_first_exercise(db::Database& database, const curriculum::Curriculum& c, const db::Trainee& expert,
+                          const db::Trainee& novice, int repeats, const std::filesystem::path& recordings,
+                          const hw::RecordingKey& key, Progress& progress) {
+  const std::string exercise = c.exercises.front().id;
+  for (const auto& [trainee, level] : {std::pair{expert, "expert"}, std::pair{novice, "novice"}}) {
+    for (int k = 0; k < repeats; ++k) {
       training::TrainOptions options;
+      const std::string name = exercise + "-" + level;
       options.devices = {trajectory(name, "left"), trajectory(name, "right")};
       options.recordings_dir = recordings;
       options.recording_key = &key;
-      options.exercise_id = "tie-square-knot";
-      if (trainee.id == novice.id) options.expert = &expert_tie.session.trace;
-      options.on_tick = progress.session_ticks("demo: " + trainee.display_name + ": tie-square-knot", training::SessionSpec{}.max_duration);
-      training::TrainResult r = training::train(database, ties, trainee, options);
+      options.exercise_id = exercise;
+      std::string step = "demo: ";
+      step += trainee.display_name + ": attempt " + std::to_string(k + 1) + " of " + std::to_string(repeats) + " of " + exercise;
+      progress.step(step);
+      const training::TrainResult r = training::train(database, c, trainee, options);
       progress.finish();
-      print_attempt(trainee, 1, r);
-      if (trainee.id == expert.id) expert_tie = std::move(r);
+      print_attempt(trainee, k + 1, r);
     }
-    if (!synthetic_exercises.empty()) train_synthetic_cohort(database, ties, synthetic_exercises, cohort_attempts, cohort_seed, recordings, key, progress);
-    if (central) upload_recordings(database, records_of(database.list_attempts()));
-    const std::string report_path = out_dir + "/cohort-report.html";
-    std::ofstream report(report_path);
-    db::write_html(db::build_cohort_report(database, "demo-cohort"), report);
-    report.close();
-    const std::string db_arg = central ? "'" + db_path + "'" : db_path;
-    std::cout << "demo: cohort report written to " << std::filesystem::absolute(report_path).string() << "\n"
-              << "demo: try `lapknot review list --db " << db_arg << "` and `lapknot progress --trainee demo-novice --db "
-              << db_arg << "`\n";
+  }
+}
+
+// The square knot, tied by instruments in the full simulation (data/curricula/instrument-ties.json,
+// tools/make_ties.py): once by each; the expert's tie is the novice's economy-of-motion reference.
+void tie_square_knots(db::Database& database, const curriculum::Curriculum& ties, const db::Trainee& expert,
+                      const db::Trainee& novice, const std::filesystem::path& recordings, const hw::RecordingKey& key,
+                      Progress& progress) {
+  training::TrainResult expert_tie;
+  for (const auto& [trainee, name] : {std::pair{expert, "tie-square"}, std::pair{novice, "tie-square-novice"}}) {
+    training::TrainOptions options;
+    options.devices = {trajectory(name, "left"), trajectory(name, "right")};
+    options.recordings_dir = recordings;
+    options.recording_key = &key;
+    options.exercise_id = "tie-square-knot";
+    if (trainee.id == novice.id) options.expert = &expert_tie.session.trace;
+    options.on_tick = progress.session_ticks("demo: " + trainee.display_name + ": tie-square-knot", training::SessionSpec{}.max_duration);
+    training::TrainResult r = training::train(database, ties, trainee, options);
+    progress.finish();
+    print_attempt(trainee, 1, r);
+    if (trainee.id == expert.id) expert_tie = std::move(r);
+  }
+}
+
+void write_demo_report(db::Database& database, const std::string& out_dir, const std::string& db_path, bool central) {
+  const std::string report_path = out_dir + "/cohort-report.html";
+  std::ofstream report(report_path);
+  db::write_html(db::build_cohort_report(database, "demo-cohort"), report);
+  report.close();
+  const std::string db_arg = central ? "'" + db_path + "'" : db_path;
+  std::cout << "demo: cohort report written to " << std::filesystem::absolute(report_path).string() << "\n"
+            << "demo: try `lapknot review list --db " << db_arg << "` and `lapknot progress --trainee demo-novice --db "
+            << db_arg << "`\n";
+}
+
+int demo(const Args& input) {
+  Args args = input;
+  const DemoOptions o = take_demo_options(args);
+  Progress progress(o.quiet);
+  expect_positionals(args, 0, "no positional arguments");
+  check_database_option(o);
+  // Every input is checked before the old demo goes.
+  const curriculum::Curriculum c = curriculum::load_curriculum(default_curriculum());
+  const curriculum::Curriculum ties = curriculum::load_curriculum(std::string(LAPKNOT_SOURCE_DIR) + "/data/curricula/instrument-ties.json");
+  const std::vector<std::string> synthetic_exercises = training::cohort_exercise_ids(o.cohort_exercises, ties);
+  const DemoPlaces places = clear_old_demo(o);
+
+  return run_with_database_errors([&] {
+    db::Database database = open_demo_database(places.db_path, o.central);
+    const db::Trainee expert = database.add_trainee({"Alex Expert (demo)", "demo-cohort", std::string("demo-expert")});
+    const db::Trainee novice = database.add_trainee({"Noa Novice (demo)", "demo-cohort", std::string("demo-novice")});
+    std::cout << "demo: database " << places.db_path << ", curriculum '" << c.title << "'\n";
+    // Every demo recording is signed with the installation's key, as train signs its own.
+    const hw::RecordingKey key = hw::load_or_create_recording_key(training::recording_key_path(places.db_path));
+    train_first_exercise(database, c, expert, novice, o.repeats, places.recordings, key, progress);
+    tie_square_knots(database, ties, expert, novice, places.recordings, key, progress);
+    if (!synthetic_exercises.empty()) {
+      train_synthetic_cohort(database, ties, synthetic_exercises, o.cohort_attempts, o.cohort_seed, places.recordings, key, progress);
+    }
+    if (o.central) upload_recordings(database, records_of(database.list_attempts()));
+    write_demo_report(database, o.out_dir, places.db_path, o.central);
     return kOk;
   });
 }
