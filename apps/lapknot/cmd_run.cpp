@@ -194,91 +194,124 @@ ViewedSession run_with_view(training::SessionSpec spec, const curriculum::Exerci
   return out;
 }
 
-int run(const Args& input) {
-  Args args = input;
-  training::SessionSpec spec;
+// `lapknot run`'s options beyond the session spec's (the exercise points into `course`, so the
+// options are not moved).
+struct RunOptions {
+  std::string db_path;  // only for the key that signs --record
+  std::string out, duration, tie, skill, seed, end_on_goal, guidance_reference;
+  bool view = false;
+  std::optional<curriculum::Curriculum> course;
+  const curriculum::Exercise* exercise = nullptr;
+};
+
+// The command line into `spec` and `o`; with --exercise the scene may be left out: the exercise's own.
+void take_run_options(Args& args, training::SessionSpec& spec, RunOptions& o) {
   spec.devices[0] = take_option(args, "--left");
   spec.devices[1] = take_option(args, "--right");
   spec.record_path = take_option(args, "--record");
-  const std::string db_path = take_database_path(args);  // only for the key that signs --record
-  const std::string out = take_option(args, "--out");
-  const std::string duration = take_option(args, "--duration", "600");
+  o.db_path = take_database_path(args);
+  o.out = take_option(args, "--out");
+  o.duration = take_option(args, "--duration", "600");
   spec.paced = take_flag(args, "--realtime");
   spec.loop.couple_instruments = take_flag(args, "--coupled");
-  const bool view = take_flag(args, "--view");
-  const std::string tie = take_option(args, "--tie");
-  const std::string skill = take_option(args, "--skill");
-  const std::string seed = take_option(args, "--seed");
+  o.view = take_flag(args, "--view");
+  o.tie = take_option(args, "--tie");
+  o.skill = take_option(args, "--skill");
+  o.seed = take_option(args, "--seed");
   const std::string exercise_id = take_option(args, "--exercise");
-  const std::string end_on_goal = take_option(args, "--end-on-goal");
-  const std::string guidance_reference = take_option(args, "--guidance-reference");
-  std::optional<curriculum::Curriculum> course;
-  const curriculum::Exercise* exercise = nullptr;
+  o.end_on_goal = take_option(args, "--end-on-goal");
+  o.guidance_reference = take_option(args, "--guidance-reference");
   if (!exercise_id.empty()) {
-    course = load_curriculum_option(args);
-    exercise = &exercise_option(*course, exercise_id);
+    o.course = load_curriculum_option(args);
+    o.exercise = &exercise_option(*o.course, exercise_id);
   }
-  // With --exercise the scene may be left out: the exercise's own.
-  if (exercise && args.empty()) args.push_back(exercise->scene_path.string());
+  if (o.exercise && args.empty()) args.push_back(o.exercise->scene_path.string());
   expect_positionals(args, 1, "one scene file");
-  spec.max_duration = parse_session_duration(duration);
+}
+
+// Something must move the instruments: devices, the virtual trainee (--tie, alone) or, with --view,
+// the keyboard and mouse.
+void check_drivers(const training::SessionSpec& spec, const RunOptions& o) {
   // --view paces the session itself.
-  refuse_unpaced_live_devices(spec.devices, spec.paced || view);
-  if (tie.empty() && (!skill.empty() || !seed.empty())) {
-    throw InputError("command line", skill.empty() ? "--seed" : "--skill", "goes with --tie (the virtual trainee's plan)");
+  refuse_unpaced_live_devices(spec.devices, spec.paced || o.view);
+  if (o.tie.empty() && (!o.skill.empty() || !o.seed.empty())) {
+    throw InputError("command line", o.skill.empty() ? "--seed" : "--skill", "goes with --tie (the virtual trainee's plan)");
   }
-  if (!tie.empty() && !(spec.devices[0].empty() && spec.devices[1].empty())) {
+  if (!o.tie.empty() && !(spec.devices[0].empty() && spec.devices[1].empty())) {
     throw InputError("command line", "--tie", "drives both instruments: give it without --left/--right");
   }
-  if (spec.devices[0].empty() && spec.devices[1].empty() && !view && tie.empty()) {
+  if (spec.devices[0].empty() && spec.devices[1].empty() && !o.view && o.tie.empty()) {
     throw InputError("command line", "--left/--right",
                      "give at least one device (e.g. --right scripted:data/trajectories/circle.json), or --view to "
                      "drive the instruments with the keyboard and mouse");
   }
-  spec.scene_path = args[0];
-  if (!exercise && end_on_goal == "yes") {
+}
+
+// Under --exercise: its title, and its goal when the session is to end on it.
+void add_exercise(training::SessionSpec& spec, const RunOptions& o) {
+  if (!o.exercise && o.end_on_goal == "yes") {
     throw InputError("command line", "--end-on-goal", "needs --exercise ID (the goal is the exercise's)");
   }
-  if (exercise && parse_end_on_goal(end_on_goal, spec.devices)) spec.goal = training::exercise_goal(*exercise);
-  if (exercise) spec.exercise = exercise->title;
-  std::unique_ptr<training::TyingPolicy> policy;
-  if (!tie.empty()) {
-    const engine::Scene scene = engine::load_scene(spec.scene_path);
-    policy = std::make_unique<training::TyingPolicy>(scene, training::parse_throw_plan(tie),
-                                                     training::skill_profile(skill.empty() ? "expert" : skill),
-                                                     parse_seed_option(seed));
-    training::attach_policy(spec, *policy);
-  }
-  if (!guidance_reference.empty()) {
-    // The virtual trainee's planned path as the reference of both hands, the default gains at level
-    // 1 (docs/devices.md, "Guidance forces"): planned (the --tie plan, or the --exercise's knot) or
-    // planned:PLAN.
-    std::string plan_text;
-    if (guidance_reference.rfind(training::kPlannedReference, 0) == 0) plan_text = guidance_reference.substr(training::kPlannedReference.size());
-    else if (guidance_reference != "planned") {
-      throw InputError("command line", "--guidance-reference", "'" + guidance_reference + "': allowed: planned or planned:PLAN");
-    } else if (!tie.empty()) plan_text = tie;
-    else if (exercise && exercise->required_knot) plan_text = training::plan_for_knot(exercise->required_knot, exercise->id);
-    else throw InputError("command line", "--guidance-reference", "planned needs a plan: give --tie PLAN, --exercise ID or planned:PLAN");
-    training::parse_throw_plan(plan_text, "--guidance-reference");  // refused here, before the planned tie is run
-    const std::string reference = std::string(training::kPlannedReference) + plan_text;
+  if (o.exercise && parse_end_on_goal(o.end_on_goal, spec.devices)) spec.goal = training::exercise_goal(*o.exercise);
+  if (o.exercise) spec.exercise = o.exercise->title;
+}
+
+// --tie: the virtual trainee's policy drives both instruments (attached to `spec`, which it must outlive).
+std::unique_ptr<training::TyingPolicy> attach_tie(training::SessionSpec& spec, const RunOptions& o) {
+  if (o.tie.empty()) return nullptr;
+  const engine::Scene scene = engine::load_scene(spec.scene_path);
+  auto policy = std::make_unique<training::TyingPolicy>(scene, training::parse_throw_plan(o.tie),
+                                                        training::skill_profile(o.skill.empty() ? "expert" : o.skill),
+                                                        parse_seed_option(o.seed));
+  training::attach_policy(spec, *policy);
+  return policy;
+}
+
+// The virtual trainee's planned path as the reference of both hands, the default gains at level
+// 1 (docs/devices.md, "Guidance forces"): planned (the --tie plan, or the --exercise's knot) or
+// planned:PLAN.
+std::string planned_reference(const RunOptions& o) {
+  const std::string& guidance_reference = o.guidance_reference;
+  std::string plan_text;
+  if (guidance_reference.rfind(training::kPlannedReference, 0) == 0) plan_text = guidance_reference.substr(training::kPlannedReference.size());
+  else if (guidance_reference != "planned") {
+    throw InputError("command line", "--guidance-reference", "'" + guidance_reference + "': allowed: planned or planned:PLAN");
+  } else if (!o.tie.empty()) plan_text = o.tie;
+  else if (o.exercise && o.exercise->required_knot) plan_text = training::plan_for_knot(o.exercise->required_knot, o.exercise->id);
+  else throw InputError("command line", "--guidance-reference", "planned needs a plan: give --tie PLAN, --exercise ID or planned:PLAN");
+  training::parse_throw_plan(plan_text, "--guidance-reference");  // refused here, before the planned tie is run
+  return std::string(training::kPlannedReference) + plan_text;
+}
+
+int run(const Args& input) {
+  Args args = input;
+  training::SessionSpec spec;
+  RunOptions o;
+  take_run_options(args, spec, o);
+  spec.max_duration = parse_session_duration(o.duration);
+  check_drivers(spec, o);
+  spec.scene_path = args[0];
+  add_exercise(spec, o);
+  const std::unique_ptr<training::TyingPolicy> policy = attach_tie(spec, o);
+  if (!o.guidance_reference.empty()) {
+    const std::string reference = planned_reference(o);
     spec.guidance.reference = {reference, reference};
   }
   std::optional<hw::RecordingKey> key;
   if (!spec.record_path.empty()) {
-    key = hw::load_or_create_recording_key(training::recording_key_path(db_path));
+    key = hw::load_or_create_recording_key(training::recording_key_path(o.db_path));
     spec.recording_key = &*key;
   }
   const SessionSignals signals;
   spec.stop_signal = signals.flag();
-  ViewedSession viewed = view ? run_with_view(spec, exercise) : ViewedSession{training::run_session(spec), std::nullopt};
+  ViewedSession viewed = o.view ? run_with_view(spec, o.exercise) : ViewedSession{training::run_session(spec), std::nullopt};
   training::SessionResult& result = viewed.session;
-  if (exercise && !viewed.score) viewed.score = training::assess_session(result, *exercise).score;
+  if (o.exercise && !viewed.score) viewed.score = training::assess_session(result, *o.exercise).score;
   print_session(result);
   if (policy) print_policy(*policy, result);
   if (viewed.score) print_score(*viewed.score);
   if (!spec.record_path.empty()) std::cout << "recording: " << spec.record_path << "\n";
-  write_frames(result, out);
+  write_frames(result, o.out);
   return result.stats.stopped_because == "fault limit" ? kFailed : kOk;
 }
 
