@@ -59,20 +59,22 @@ std::string format_number(double value) {
   return buffer;
 }
 
-ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, KnotType tied_knot_type) {
-  ScoreResult result;
-  result.rubric_version = rubric.version;
-  std::vector<std::string>& reasons = result.reasons;
+namespace {
 
+// The attempt's time, or nullptr when it was not measured (then there is no score).
+const Metric* measured_time(const Rubric& rubric, const MetricSet& metrics, ScoreResult& result) {
   const Metric* time = metrics.find(rubric.time_metric);
   const bool time_measured = time != nullptr && std::isfinite(time->value);
   result.time = time_measured ? time->value : kNotMeasured;
   if (!time_measured) {
     result.complete = false;
-    reasons.push_back(rubric.time_metric + " not measured: no score");
+    result.reasons.push_back(rubric.time_metric + " not measured: no score");
   }
+  return time_measured ? time : nullptr;
+}
 
-  for (const Penalty& penalty : rubric.penalties) {
+void deduct_penalties(const std::vector<Penalty>& penalties, const MetricSet& metrics, ScoreResult& result) {
+  for (const Penalty& penalty : penalties) {
     AppliedPenalty applied;
     applied.metric = penalty.metric;
     applied.weight = penalty.weight;
@@ -84,53 +86,64 @@ ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, KnotTy
       applied.points = penalty.weight * applied.value;
       result.penalty_points += applied.points;
       if (applied.points != 0.0)
-        reasons.push_back("penalty " + penalty.metric + " " + with_unit(applied.value, applied.unit) + " x " +
-                          format_number(penalty.weight) + " = " + format_number(applied.points) + " points");
+        result.reasons.push_back("penalty " + penalty.metric + " " + with_unit(applied.value, applied.unit) + " x " +
+                                 format_number(penalty.weight) + " = " + format_number(applied.points) + " points");
     } else {
       result.complete = false;
-      reasons.push_back("penalty " + penalty.metric + " not measured: no points deducted");
+      result.reasons.push_back("penalty " + penalty.metric + " not measured: no points deducted");
     }
     result.penalties.push_back(applied);
   }
+}
 
-  for (const Criterion& criterion : rubric.criteria) {
+void check_criteria(const std::vector<Criterion>& criteria, const MetricSet& metrics, ScoreResult& result) {
+  for (const Criterion& criterion : criteria) {
     CriterionResult c = evaluate(criterion, metrics);
     if (!c.measured) {
       result.complete = false;
-      reasons.push_back(criterion.metric + " not measured (needs " + to_string(criterion.op) + " " +
-                        format_number(criterion.threshold) + ")");
+      result.reasons.push_back(criterion.metric + " not measured (needs " + to_string(criterion.op) + " " +
+                               format_number(criterion.threshold) + ")");
     } else if (!c.passed) {
-      reasons.push_back(criterion.metric + " " + with_unit(c.value, c.unit) + " " + negated(criterion.op) + " " +
-                        with_unit(criterion.threshold, c.unit));
+      result.reasons.push_back(criterion.metric + " " + with_unit(c.value, c.unit) + " " + negated(criterion.op) + " " +
+                               with_unit(criterion.threshold, c.unit));
     }
     result.criteria.push_back(c);
   }
+}
 
-  for (const Criterion& condition : rubric.zero_if) {
+void check_zero_conditions(const std::vector<Criterion>& zero_if, const MetricSet& metrics, ScoreResult& result) {
+  for (const Criterion& condition : zero_if) {
     CriterionResult c = evaluate(condition, metrics);
     if (c.passed) {
       result.zeroed = true;
-      reasons.push_back("score zero: " + condition.metric + " " + with_unit(c.value, c.unit) + " " +
-                        to_string(condition.op) + " " + with_unit(condition.threshold, c.unit));
+      result.reasons.push_back("score zero: " + condition.metric + " " + with_unit(c.value, c.unit) + " " +
+                               to_string(condition.op) + " " + with_unit(condition.threshold, c.unit));
     }
     result.zero_conditions.push_back(c);
   }
+}
 
+void check_knot_type(const Rubric& rubric, KnotType tied_knot_type, ScoreResult& result) {
   result.knot_required = rubric.required_knot.has_value();
   if (result.knot_required && tied_knot_type != *rubric.required_knot) {
     result.knot_type_correct = false;
     result.zeroed = true;
     const std::string required(to_string(*rubric.required_knot));
-    reasons.push_back(tied_knot_type == KnotType::kUnknot
-                          ? "score zero: no knot tied, " + required + " required"
-                          : "score zero: " + std::string(to_string(tied_knot_type)) + " tied, " + required + " required");
+    result.reasons.push_back(tied_knot_type == KnotType::kUnknot
+                                 ? "score zero: no knot tied, " + required + " required"
+                                 : "score zero: " + std::string(to_string(tied_knot_type)) + " tied, " + required + " required");
   }
+}
 
+// The score from the time and the points: the cutoff less both, out of the normaliser, 0 to 100;
+// 0 without a time or when zeroed. Passed: timed, not zeroed, every criterion met.
+void final_score(const Rubric& rubric, const Metric* time, ScoreResult& result) {
+  const bool time_measured = time != nullptr;
   const double normaliser = rubric.normaliser_s > 0.0 ? rubric.normaliser_s : rubric.cutoff_s;
   result.raw = time_measured ? rubric.cutoff_s - result.time - result.penalty_points : kNotMeasured;
   if (time_measured && result.time > rubric.cutoff_s)
-    reasons.push_back(rubric.time_metric + " " + with_unit(result.time, time->unit) + " > cutoff " +
-                      format_number(rubric.cutoff_s) + " s");
+    result.reasons.push_back(rubric.time_metric + " " + with_unit(result.time, time->unit) + " > cutoff " +
+                             format_number(rubric.cutoff_s) + " s");
   if (!time_measured || result.zeroed || !(normaliser > 0.0)) {
     result.score = 0.0;
   } else {
@@ -140,6 +153,19 @@ ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, KnotTy
   result.passed = time_measured && !result.zeroed &&
                   std::all_of(result.criteria.begin(), result.criteria.end(),
                               [](const CriterionResult& c) { return c.passed; });
+}
+
+}  // namespace
+
+ScoreResult score_attempt(const Rubric& rubric, const MetricSet& metrics, KnotType tied_knot_type) {
+  ScoreResult result;
+  result.rubric_version = rubric.version;
+  const Metric* time = measured_time(rubric, metrics, result);
+  deduct_penalties(rubric.penalties, metrics, result);
+  check_criteria(rubric.criteria, metrics, result);
+  check_zero_conditions(rubric.zero_if, metrics, result);
+  check_knot_type(rubric, tied_knot_type, result);
+  final_score(rubric, time, result);
   return result;
 }
 
