@@ -152,6 +152,103 @@ int open_wound(physics::ThreadState& state, int bite_first, int bite_last) {
   return cut;
 }
 
+// What the steps of a pull share: the bite, the wound's two edges and the controls that pin them,
+// and each node's rest-length coordinate (to measure the loop).
+struct WoundPull {
+  int bite_first = 0, bite_last = 0;
+  std::size_t parted_before = 0;               // links parted as the pull began: more, and it broke
+  std::array<WoundEdge, 2> edges;
+  std::vector<physics::ControlNode> controls;  // the edges' nodes, in edge order
+  std::vector<double> arc;                     // m of rest length from node 0, per node
+  double touching = 0;                         // m: a contact this close holds the loop
+};
+
+WoundPull open_pull(const physics::ThreadModel& model, physics::ThreadState& state, int bite_first, int bite_last) {
+  WoundPull wound;
+  wound.bite_first = bite_first;
+  wound.bite_last = bite_last;
+  const int cut = open_wound(state, bite_first, bite_last);
+  wound.parted_before = state.parted.size();
+  make_edges(state, bite_first, cut, bite_last, wound.edges, wound.controls);
+  const int n = model.node_count;
+  wound.arc.assign(n, 0.0);
+  for (int i = 1; i < n; ++i) wound.arc[i] = wound.arc[i - 1] + model.link_rest_length[i - 1];
+  wound.touching = 1.1 * model.diameter;
+  return wound;
+}
+
+// The knot's loop: the thread between where the standing parts enter the knot and the bite (m of
+// rest length), and whether a contact on each side closes it.
+struct LoopLength {
+  double length = 0;
+  bool closed = false;
+};
+
+LoopLength loop_length(const physics::Simulator& sim, const physics::ThreadModel& model, const WoundPull& wound) {
+  const KnotEntries e = knot_entries(sim.contacts(), wound.arc, model.link_rest_length, wound.bite_first, wound.bite_last, wound.touching);
+  return {(wound.arc[wound.bite_first] - e.near) + (e.far - wound.arc[wound.bite_last]), e.both};
+}
+
+KnotType classified_type(const physics::Simulator& sim, const physics::ThreadState& state) {
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& c : sim.contacts()) pairs.emplace_back(c.link_a, c.link_b);
+  return topology::classify_knot(state.position, pairs).type;
+}
+
+// The ramp: the edges pulled apart by a force rising to the peak, the slip, the edges' pull and
+// their opening sampled on the way, until the peak, a fault or a break. `as_tied`: the loop before
+// the knot was set.
+void pull_ramp(physics::Simulator& sim, physics::ThreadState& state, WoundPull& wound, const LoopLength& as_tied,
+               const physics::ThreadModel& model, const SecurityPull& pull, double dt, SecurityResult& out) {
+  const long steps = std::max(1L, std::lround(pull.ramp_time / dt));
+  const long sample_every = std::max(1L, std::lround(pull.sample_interval / dt));
+  const long classify_every = std::max(1L, std::lround(pull.classify_interval / dt));
+  double loop_at_start = 0;
+  for (long k = 1; k <= steps; ++k) {
+    const double force = pull.peak_force * static_cast<double>(k) / static_cast<double>(steps);
+    move_edges(wound.edges, wound.controls, force, pull, dt);
+    if (sim.step(state, wound.controls, dt).status != physics::StepStatus::Ok) {
+      out.completed = false;
+      break;
+    }
+    read_edge_pulls(wound.edges, sim.control_forces());
+    out.peak_tension = std::max(out.peak_tension, max_link_tension(model, state));
+    if (state.parted.size() > wound.parted_before) {
+      out.broke = true;
+      out.break_force = force;
+      if (out.failure_force < 0) out.failure_force = force;
+    }
+    const LoopLength loop = loop_length(sim, model, wound);
+    // Slip counts from the ramp's start; from the loop as tied when the setting already let the
+    // knot go (no contact left on a side); and when not even that was closed by a contact, all
+    // the thread outside the bite is slip.
+    if (k == 1) loop_at_start = loop.closed ? loop.length : as_tied.closed ? as_tied.length : 0.0;
+    out.slip = loop.length - loop_at_start;
+    if (out.slip > pull.slip_tolerance && out.failure_force < 0) out.failure_force = force;
+    if (k % sample_every == 0 || k == steps || out.broke) {
+      const std::array<WoundEdge, 2>& edges = wound.edges;
+      out.curve.push_back({force, out.slip, 0.5 * (edges[0].pull + edges[1].pull), edges[0].opening + edges[1].opening});
+    }
+    if (out.broke) break;
+    // Pulled on after it came apart: the slip then reaches the whole ears.
+    if (!out.untied && k % classify_every == 0 && k < steps && classified_type(sim, state) == KnotType::kUnknot) {
+      out.untied = true;
+      if (out.failure_force < 0) out.failure_force = force;
+    }
+  }
+}
+
+// The knot as the pull left it: its type, whether it came apart, the strands' stretch, and held.
+void read_pulled_knot(const physics::Simulator& sim, const physics::ThreadState& state, const WoundPull& wound,
+                      const physics::ThreadModel& model, const SecurityPull& pull, SecurityResult& out) {
+  out.type_after = classified_type(sim, state);
+  out.untied = out.untied || out.type_after == KnotType::kUnknot;
+  if (out.untied && out.failure_force < 0) out.failure_force = out.curve.empty() ? 0.0 : out.curve.back().force;
+  out.elastic_stretch = strand_stretch(model, state, 0, wound.bite_first) + strand_stretch(model, state, wound.bite_last, model.node_count - 1);
+  out.held = out.completed && !out.broke && !out.untied && out.slip <= pull.slip_tolerance;
+}
+
+
 }  // namespace
 
 double strand_stretch(const physics::ThreadModel& model, const physics::ThreadState& state, int first, int last) {
@@ -200,74 +297,15 @@ SecurityResult knot_security(const engine::Scene& scene, const physics::ThreadSt
     return out;
   }
   const physics::ThreadModel& model = scene.model;
-  const int n = model.node_count;
   physics::ThreadState state = start;
-  const int cut = open_wound(state, bite_first, bite_last);
-  const std::size_t parted_before = state.parted.size();
-  std::array<WoundEdge, 2> edges;
-  std::vector<physics::ControlNode> controls;
-  make_edges(state, bite_first, cut, bite_last, edges, controls);
-
-  std::vector<double> arc(n, 0.0);
-  for (int i = 1; i < n; ++i) arc[i] = arc[i - 1] + model.link_rest_length[i - 1];
-  const double touching = 1.1 * model.diameter;
-
+  WoundPull wound = open_pull(model, state, bite_first, bite_last);
   physics::Simulator sim(model, scene.options);
-  const long steps = std::max(1L, std::lround(pull.ramp_time / scene.dt));
-  const long sample_every = std::max(1L, std::lround(pull.sample_interval / scene.dt));
-  const long classify_every = std::max(1L, std::lround(pull.classify_interval / scene.dt));
-  double loop_at_start = 0;
-  const auto pairs_now = [&] {
-    std::vector<std::pair<int, int>> pairs;
-    for (const auto& c : sim.contacts()) pairs.emplace_back(c.link_a, c.link_b);
-    return pairs;
-  };
-  const auto loop_length = [&] {
-    const KnotEntries e = knot_entries(sim.contacts(), arc, model.link_rest_length, bite_first, bite_last, touching);
-    return std::pair{(arc[bite_first] - e.near) + (e.far - arc[bite_last]), e.both};
-  };
   // The loop as tied (one step with the wound held shut gives the contacts), then set.
-  out.completed = sim.step(state, controls, scene.dt).status == physics::StepStatus::Ok;
-  const auto [loop_as_tied, closed_as_tied] = loop_length();
-  if (out.completed && pull.set_force > 0 && pull.set_time > 0) out.completed = set_knot(sim, state, controls, pull, scene.dt);
-  for (long k = 1; k <= steps && out.completed; ++k) {
-    const double force = pull.peak_force * static_cast<double>(k) / static_cast<double>(steps);
-    move_edges(edges, controls, force, pull, scene.dt);
-    if (sim.step(state, controls, scene.dt).status != physics::StepStatus::Ok) {
-      out.completed = false;
-      break;
-    }
-    read_edge_pulls(edges, sim.control_forces());
-    out.peak_tension = std::max(out.peak_tension, max_link_tension(model, state));
-    if (state.parted.size() > parted_before) {
-      out.broke = true;
-      out.break_force = force;
-      if (out.failure_force < 0) out.failure_force = force;
-    }
-    const auto [loop, closed] = loop_length();
-    // Slip counts from the ramp's start; from the loop as tied when the setting already let the
-    // knot go (no contact left on a side); and when not even that was closed by a contact, all
-    // the thread outside the bite is slip.
-    if (k == 1) loop_at_start = closed ? loop : closed_as_tied ? loop_as_tied : 0.0;
-    out.slip = loop - loop_at_start;
-    if (out.slip > pull.slip_tolerance && out.failure_force < 0) out.failure_force = force;
-    if (k % sample_every == 0 || k == steps || out.broke) {
-      out.curve.push_back({force, out.slip, 0.5 * (edges[0].pull + edges[1].pull), edges[0].opening + edges[1].opening});
-    }
-    if (out.broke) break;
-    // Pulled on after it came apart: the slip then reaches the whole ears.
-    if (!out.untied && k % classify_every == 0 && k < steps &&
-        topology::classify_knot(state.position, pairs_now()).type == KnotType::kUnknot) {
-      out.untied = true;
-      if (out.failure_force < 0) out.failure_force = force;
-    }
-  }
-  const auto report = topology::classify_knot(state.position, pairs_now());
-  out.type_after = report.type;
-  out.untied = out.untied || report.type == KnotType::kUnknot;
-  if (out.untied && out.failure_force < 0) out.failure_force = out.curve.empty() ? 0.0 : out.curve.back().force;
-  out.elastic_stretch = strand_stretch(model, state, 0, bite_first) + strand_stretch(model, state, bite_last, n - 1);
-  out.held = out.completed && !out.broke && !out.untied && out.slip <= pull.slip_tolerance;
+  out.completed = sim.step(state, wound.controls, scene.dt).status == physics::StepStatus::Ok;
+  const LoopLength as_tied = loop_length(sim, model, wound);
+  if (out.completed && pull.set_force > 0 && pull.set_time > 0) out.completed = set_knot(sim, state, wound.controls, pull, scene.dt);
+  if (out.completed) pull_ramp(sim, state, wound, as_tied, model, pull, scene.dt, out);
+  read_pulled_knot(sim, state, wound, model, pull, out);
   out.cpu_seconds = thread_cpu_seconds() - cpu_start;
   return out;
 }
