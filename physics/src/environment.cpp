@@ -90,6 +90,18 @@ struct Ring {
   bool swage_went_in = false;  // the swage has been inside the pad since this puncture was made
 };
 
+// What the steps of Environment::collide share: the sub-step's inputs, and the reactions of the
+// thread on the pad and on each instrument that they sum (kept from the first sub-step).
+struct ContactPass {
+  const ThreadState& s;
+  std::span<const char> is_control;
+  double h = 0;
+  bool implicit = true;
+  Vec3 pull = Vec3::Zero();
+  std::array<Vec3, 2> on_instrument = {Vec3::Zero(), Vec3::Zero()};
+  std::array<double, 2> on_instrument_stiffness = {0, 0};
+};
+
 Mat3 outer(const Vec3& n) { return n * n.transpose(); }
 
 // Closest point of triangle abc to p: the Voronoi regions of the vertices, then of the edges,
@@ -226,6 +238,18 @@ struct Environment::Impl : EnvironmentDynamics {
   void measure_slit(const ThreadState& s);
   Vec3 node_tangent(const ThreadState& s, int i) const;
   bool ring_point(const ThreadState& s, int link, const Vec3& centre, RingPoint& out) const;
+
+  // collide()'s steps, in the order it runs them.
+  void start_contacts(const ThreadState& s);
+  void candidate_loads(ContactPass& pass);
+  void pad_node_loads(ContactPass& pass, int first, int last);
+  bool skips_link_contact(const ThreadState& s, int link, int object) const;
+  bool pinched_between_jaws(const ThreadState& s, int link, int object) const;
+  void capsule_link_load(ContactPass& pass, int link, int object);
+  void stitch_channel_loads(ContactPass& pass);
+  void ring_loads(ContactPass& pass);
+  void free_needle_loads(ContactPass& pass);
+  void keep_first_substep_reactions(const ContactPass& pass);
 };
 
 void Environment::Impl::build_objects() {
@@ -897,165 +921,210 @@ StepReport Environment::step(Simulator& simulator, ThreadState& s, std::span<con
 
 void Environment::collide(const ThreadState& s, std::span<const char> is_control, double h, bool implicit) {
   Impl& m = *impl_;
-  m.loads.clear();
-  m.link_contacts.clear();
-  m.node_contacts.clear();
+  m.start_contacts(s);
+  ContactPass pass{s, is_control, h, implicit};
+  m.candidate_loads(pass);
+  m.stitch_channel_loads(pass);
+  m.ring_loads(pass);
+  m.free_needle_loads(pass);
+  m.keep_first_substep_reactions(pass);
+  m.counters.contacts = static_cast<long>(m.loads.size());
+}
+
+void Environment::Impl::start_contacts(const ThreadState& s) {
+  loads.clear();
+  link_contacts.clear();
+  node_contacts.clear();
   // Objects are at their end-of-step pose; the side normals use the pose at the step's start
   // (first sub-step) or at the previous sub-step's end (later sub-steps).
-  m.place_capsules(false);
-  m.refresh_fcl(s);
-  m.find_candidates();
-  m.track_rings(s);
-  const double r = m.thread_radius, skin = m.skin();
-  const double reach_extra = 1e-3;  // candidates a little beyond the skin: the projection may need them
-  Vec3 pull = Vec3::Zero();
-  std::array<Vec3, 2> on_instrument = {Vec3::Zero(), Vec3::Zero()};
-  std::array<double, 2> on_instrument_stiffness = {0, 0};
-  for (const auto& [chunk, object] : m.candidates) {
-    const int first = chunk * kChunkLinks, last = std::min(m.n - 2, first + kChunkLinks - 1);
-    if (object == m.pad_object) {
-      for (int node = first; node <= std::min(m.n - 1, last + 1); ++node) {
-        if (node == last + 1 && last + 1 != m.n - 1) continue;  // the next chunk owns it
-        if (m.pad_exempt[node]) continue;
-        m.node_contacts.push_back({node});
-        if (is_control[node]) continue;
-        const BoxDistance d = m.pad_distance(s.position[node]);
-        const double depth = skin - (d.distance - r);
-        if (depth <= 0) continue;
-        // A node is a link end: t = 0 on link `node` (or t = 1 on the last link).
-        const int link = node < m.n - 1 ? node : node - 1;
-        m.add_link_load(link, node < m.n - 1 ? 0.0 : 1.0, d.normal, depth, Vec3::Zero(), s, is_control, h, implicit, &pull);
-      }
+  place_capsules(false);
+  refresh_fcl(s);
+  find_candidates();
+  track_rings(s);
+}
+
+void Environment::Impl::candidate_loads(ContactPass& pass) {
+  for (const auto& [chunk, object] : candidates) {
+    const int first = chunk * kChunkLinks, last = std::min(n - 2, first + kChunkLinks - 1);
+    if (object == pad_object) {
+      pad_node_loads(pass, first, last);
       continue;
     }
-    const Capsule& c = m.capsules[object];
     for (int link = first; link <= last; ++link) {
-      if (c.owner == Owner::Needle && link < kNeedleSkipLinks) continue;
-      if (!s.intact(link)) continue;  // a parted link joins nothing: its two ends touch for themselves
-      if (c.owner == Owner::Instrument) {
-        // The links at a node this instrument holds lie in its jaws by construction.
-        const int held = m.grasp.instruments[c.index].grasped_node;
-        if (held >= 0 && (link == held || link + 1 == held)) continue;
-        // The thread leaves a grip between the jaws: within a jaw's radius (plus the thread's
-        // and the skin) of the held node along the thread it is inside the jaws' envelope by
-        // construction. Pushed out of one jaw there, it was pulled back in by the link to the
-        // held node at every sub-step: a projection-against-stretch cycle at 8 kHz that pumped
-        // the knot to 10 m/s and a blow-up (surgeon's knot, seed 1, docs/robustness.md). An option,
-        // off: it costs the single throws (environment.hpp).
-        if (m.def.jaws_leave_grip_alone && held >= 0 && object % 3 != 0 &&
-            m.grip_length(held, link) < m.capsules[object].radius + r + skin) {
-          continue;
-        }
-        // Jaws that hold something (a node, the needle) are closed on it: a link in the skin of
-        // both jaws, on the inner side of each (between them), is pinched, held by their grip,
-        // and not pushed out by both faces (that squeezed the thread between two hard layers
-        // closer than its diameter and stretched it to a tear). A wrap round the closed jaws lies
-        // on the outer side of both and keeps its contacts.
-        const bool pinching = m.needle_holder == c.index || (m.def.jaws_hold_pinched_thread && held >= 0);
-        if (pinching && object % 3 != 0) {
-          const int jaw0 = object - object % 3 + 1;
-          const double reach = m.capsules[jaw0].radius + r + skin;
-          const Vec3 side0 = m.link_side(s, link, m.capsules[jaw0]), side1 = m.link_side(s, link, m.capsules[jaw0 + 1]);
-          auto near = [&](const Capsule& k) {
-            return forces::closest_points(s.position[link], s.position[link + 1], k.a, k.b).distance < reach;
-          };
-          if (side0.dot(side1) < 0 && near(m.capsules[jaw0]) && near(m.capsules[jaw0 + 1])) continue;
-        }
-      }
-      const Vec3& p0 = s.position[link];
-      const Vec3& p1 = s.position[link + 1];
-      const auto now = forces::closest_points(p0, p1, c.a, c.b);
-      const double sweep = std::max((c.a - c.prev_a).norm(), (c.b - c.prev_b).norm());
-      if (now.distance - c.radius - r > skin + sweep + reach_extra) continue;
-      const Vec3 side = m.link_side(s, link, c);
-      m.link_contacts.push_back({link, object, side});
-      Vec3 normal = now.p - now.q;
-      double gap = normal.dot(side) - c.radius - r;
-      if (normal.dot(side) > 0 && normal.norm() > 1e-12) {
-        normal.normalize();
-        gap = now.distance - c.radius - r;
-      } else {
-        normal = side - side.dot((c.b - c.a).normalized()) * (c.b - c.a).normalized();  // tunnelled: the start side
-        normal.normalize();
-      }
-      const double depth = skin - gap;
-      if (depth <= 0) continue;
-      m.add_link_load(link, now.s, normal, depth, m.capsule_velocity(c, now.t), s, is_control, h, implicit,
-                      c.owner == Owner::Instrument ? &on_instrument[c.index] : nullptr);
-      if (c.owner == Owner::Instrument) on_instrument_stiffness[c.index] += m.def.contact_stiffness;
+      if (!skips_link_contact(pass.s, link, object)) capsule_link_load(pass, link, object);
     }
   }
-  for (int node = m.inside_from; node <= m.inside_to; ++node) {
-    if (is_control[node]) continue;
-    const BoxDistance d = m.pad_distance(s.position[node]);
-    const double depth = d.distance + r + skin;  // wanted: at least r + skin inside
+}
+
+void Environment::Impl::pad_node_loads(ContactPass& pass, int first, int last) {
+  const ThreadState& s = pass.s;
+  const double r = thread_radius;
+  for (int node = first; node <= std::min(n - 1, last + 1); ++node) {
+    if (node == last + 1 && last + 1 != n - 1) continue;  // the next chunk owns it
+    if (pad_exempt[node]) continue;
+    node_contacts.push_back({node});
+    if (pass.is_control[node]) continue;
+    const BoxDistance d = pad_distance(s.position[node]);
+    const double depth = skin() - (d.distance - r);
     if (depth <= 0) continue;
-    const int link = node < m.n - 1 ? node : node - 1;
-    m.add_link_load(link, node < m.n - 1 ? 0.0 : 1.0, -d.normal, depth, Vec3::Zero(), s, is_control, h, implicit, &pull);
+    // A node is a link end: t = 0 on link `node` (or t = 1 on the last link).
+    const int link = node < n - 1 ? node : node - 1;
+    add_link_load(link, node < n - 1 ? 0.0 : 1.0, d.normal, depth, Vec3::Zero(), s, pass.is_control, pass.h, pass.implicit,
+                  &pass.pull);
   }
+}
+
+bool Environment::Impl::skips_link_contact(const ThreadState& s, int link, int object) const {
+  const Capsule& c = capsules[object];
+  if (c.owner == Owner::Needle && link < kNeedleSkipLinks) return true;
+  if (!s.intact(link)) return true;  // a parted link joins nothing: its two ends touch for themselves
+  if (c.owner != Owner::Instrument) return false;
+  // The links at a node this instrument holds lie in its jaws by construction.
+  const int held = grasp.instruments[c.index].grasped_node;
+  if (held >= 0 && (link == held || link + 1 == held)) return true;
+  // The thread leaves a grip between the jaws: within a jaw's radius (plus the thread's and the
+  // skin) of the held node along the thread it is inside the jaws' envelope by construction.
+  // Pushed out of one jaw there, it was pulled back in by the link to the held node at every
+  // sub-step: a projection-against-stretch cycle at 8 kHz that pumped the knot to 10 m/s and a
+  // blow-up (surgeon's knot, seed 1, docs/robustness.md). An option, off: it costs the single
+  // throws (environment.hpp).
+  if (def.jaws_leave_grip_alone && held >= 0 && object % 3 != 0 &&
+      grip_length(held, link) < capsules[object].radius + thread_radius + skin()) {
+    return true;
+  }
+  // Jaws that hold something (a node, the needle) are closed on it: a link in the skin of both
+  // jaws, on the inner side of each (between them), is pinched, held by their grip, and not
+  // pushed out by both faces (that squeezed the thread between two hard layers closer than its
+  // diameter and stretched it to a tear). A wrap round the closed jaws lies on the outer side of
+  // both and keeps its contacts.
+  const bool pinching = needle_holder == c.index || (def.jaws_hold_pinched_thread && held >= 0);
+  return pinching && object % 3 != 0 && pinched_between_jaws(s, link, object);
+}
+
+bool Environment::Impl::pinched_between_jaws(const ThreadState& s, int link, int object) const {
+  const int jaw0 = object - object % 3 + 1;
+  const double reach = capsules[jaw0].radius + thread_radius + skin();
+  const Vec3 side0 = link_side(s, link, capsules[jaw0]), side1 = link_side(s, link, capsules[jaw0 + 1]);
+  auto near = [&](const Capsule& k) {
+    return forces::closest_points(s.position[link], s.position[link + 1], k.a, k.b).distance < reach;
+  };
+  return side0.dot(side1) < 0 && near(capsules[jaw0]) && near(capsules[jaw0 + 1]);
+}
+
+void Environment::Impl::capsule_link_load(ContactPass& pass, int link, int object) {
+  const ThreadState& s = pass.s;
+  const Capsule& c = capsules[object];
+  const double r = thread_radius, skin_width = skin();
+  const double reach_extra = 1e-3;  // candidates a little beyond the skin: the projection may need them
+  const Vec3& p0 = s.position[link];
+  const Vec3& p1 = s.position[link + 1];
+  const auto now = forces::closest_points(p0, p1, c.a, c.b);
+  const double sweep = std::max((c.a - c.prev_a).norm(), (c.b - c.prev_b).norm());
+  if (now.distance - c.radius - r > skin_width + sweep + reach_extra) return;
+  const Vec3 side = link_side(s, link, c);
+  link_contacts.push_back({link, object, side});
+  Vec3 normal = now.p - now.q;
+  double gap = normal.dot(side) - c.radius - r;
+  if (normal.dot(side) > 0 && normal.norm() > 1e-12) {
+    normal.normalize();
+    gap = now.distance - c.radius - r;
+  } else {
+    normal = side - side.dot((c.b - c.a).normalized()) * (c.b - c.a).normalized();  // tunnelled: the start side
+    normal.normalize();
+  }
+  const double depth = skin_width - gap;
+  if (depth <= 0) return;
+  add_link_load(link, now.s, normal, depth, capsule_velocity(c, now.t), s, pass.is_control, pass.h, pass.implicit,
+                c.owner == Owner::Instrument ? &pass.on_instrument[c.index] : nullptr);
+  if (c.owner == Owner::Instrument) pass.on_instrument_stiffness[c.index] += def.contact_stiffness;
+}
+
+void Environment::Impl::stitch_channel_loads(ContactPass& pass) {
+  // The nodes of a complete stitch between its rings are kept inside the pad (track_rings).
+  const ThreadState& s = pass.s;
+  const double r = thread_radius;
+  for (int node = inside_from; node <= inside_to; ++node) {
+    if (pass.is_control[node]) continue;
+    const BoxDistance d = pad_distance(s.position[node]);
+    const double depth = d.distance + r + skin();  // wanted: at least r + skin inside
+    if (depth <= 0) continue;
+    const int link = node < n - 1 ? node : node - 1;
+    add_link_load(link, node < n - 1 ? 0.0 : 1.0, -d.normal, depth, Vec3::Zero(), s, pass.is_control, pass.h, pass.implicit,
+                  &pass.pull);
+  }
+}
+
+void Environment::Impl::ring_loads(ContactPass& pass) {
   // Stitch rings: the thread's point nearest the puncture is held to it by a spring across the
   // thread (the tissue's grip; free along the thread), with friction along the thread from that
   // force plus a constant tissue drag. Soft and implicit: no hard projection (a hard limit fought
   // the link lengths and fed energy into the stiff nylon).
-  for (const Ring& ring : m.rings) {
+  const ThreadState& s = pass.s;
+  for (const Ring& ring : rings) {
     if (!ring.active || ring.link < 0) continue;
     const int link = ring.link;
     RingPoint rp;
-    if (!m.ring_point(s, link, ring.puncture.position, rp)) continue;  // passing to the next link
+    if (!ring_point(s, link, ring.puncture.position, rp)) continue;  // passing to the next link
     const double t = rp.t;
     const Vec3 offset = rp.offset;
-    const double k = m.def.contact_stiffness;
+    const double k = def.contact_stiffness;
     const double lateral = k * offset.norm();
     const Vec3 tangent = rp.tangent;
     const Vec3 v = (1 - t) * s.velocity[link] + t * s.velocity[link + 1];
     const double v_along = v.dot(tangent);
-    const double eps = m.def.friction_smoothing;
-    const double friction = (m.def.puncture_friction * lateral + m.def.puncture_drag) / std::sqrt(v_along * v_along + eps * eps);
+    const double eps = def.friction_smoothing;
+    const double friction = (def.puncture_friction * lateral + def.puncture_drag) / std::sqrt(v_along * v_along + eps * eps);
     const Mat3 across = Mat3::Identity() - outer(tangent);
     const double w[2] = {1 - t, t};
     for (int e = 0; e < 2; ++e) {
       const int node = link + e;
-      if (w[e] <= 0 || is_control[node]) continue;
+      if (w[e] <= 0 || pass.is_control[node]) continue;
       double ce = friction * w[e];
-      if (!implicit) ce = std::min(ce, 0.5 * m.model->node_mass[node] / h);
+      if (!pass.implicit) ce = std::min(ce, 0.5 * model->node_mass[node] / pass.h);
       NodeLoad load;
       load.node = node;
       load.force = -(w[e] * k) * offset - ce * outer(tangent) * s.velocity[node];
       load.stiffness = (w[e] * k) * across;
       load.damping = ce * outer(tangent);
-      pull -= load.force;
-      m.loads.push_back(load);
+      pass.pull -= load.force;
+      loads.push_back(load);
     }
   }
-  if (m.has_needle && m.needle_holder == kHeldByNone && !is_control[0]) {
-    // The free needle rides on node 0: its mass is added there as an implicit inertia (a damping
-    // M / h against the node's own start velocity adds exactly M to the solve's mass), with its
-    // weight, its fluid damping and its contacts with the pad.
-    const NeedleDefinition& nd = *m.def.needle;
-    NodeLoad mass;
-    mass.node = 0;
-    mass.force = nd.mass * m.model->gravity - nd.damping_rate * nd.mass * s.velocity[0];
-    mass.damping = (nd.mass / h + nd.damping_rate * nd.mass) * Mat3::Identity();
-    m.loads.push_back(mass);
-    const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
-    for (const PointLoad& c : m.needle_contact_loads(pose, s.velocity[0], m.needle.angular_velocity)) {
-      NodeLoad load;
-      load.node = 0;
-      const Vec3 v = s.velocity[0] + m.needle.angular_velocity.cross(c.point - s.position[0]);
-      load.force = c.force - c.damping * v;
-      load.stiffness = c.stiffness;
-      load.damping = c.damping;
-      pull -= load.force;
-      m.loads.push_back(load);
-    }
+}
+
+void Environment::Impl::free_needle_loads(ContactPass& pass) {
+  const ThreadState& s = pass.s;
+  const double h = pass.h;
+  if (!has_needle || needle_holder != kHeldByNone || pass.is_control[0]) return;
+  // The free needle rides on node 0: its mass is added there as an implicit inertia (a damping
+  // M / h against the node's own start velocity adds exactly M to the solve's mass), with its
+  // weight, its fluid damping and its contacts with the pad.
+  const NeedleDefinition& nd = *def.needle;
+  NodeLoad mass;
+  mass.node = 0;
+  mass.force = nd.mass * model->gravity - nd.damping_rate * nd.mass * s.velocity[0];
+  mass.damping = (nd.mass / h + nd.damping_rate * nd.mass) * Mat3::Identity();
+  loads.push_back(mass);
+  const Eigen::Isometry3d pose = free_needle_pose(s.position[0]);
+  for (const PointLoad& c : needle_contact_loads(pose, s.velocity[0], needle.angular_velocity)) {
+    NodeLoad load;
+    load.node = 0;
+    const Vec3 v = s.velocity[0] + needle.angular_velocity.cross(c.point - s.position[0]);
+    load.force = c.force - c.damping * v;
+    load.stiffness = c.stiffness;
+    load.damping = c.damping;
+    pass.pull -= load.force;
+    loads.push_back(load);
   }
-  if (m.first_substep) {  // one sub-step's worth per step
-    m.pad_pull_accumulator += pull;
-    m.instrument_contact = on_instrument;
-    m.instrument_contact_stiffness = on_instrument_stiffness;
+}
+
+void Environment::Impl::keep_first_substep_reactions(const ContactPass& pass) {
+  if (first_substep) {  // one sub-step's worth per step
+    pad_pull_accumulator += pass.pull;
+    instrument_contact = pass.on_instrument;
+    instrument_contact_stiffness = pass.on_instrument_stiffness;
   }
-  m.first_substep = false;
-  m.counters.contacts = static_cast<long>(m.loads.size());
+  first_substep = false;
 }
 
 std::span<const NodeLoad> Environment::loads() const { return impl_->loads; }
