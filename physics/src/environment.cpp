@@ -102,6 +102,15 @@ struct ContactPass {
   std::array<double, 2> on_instrument_stiffness = {0, 0};
 };
 
+// What the steps of Environment::project share: the thread it corrects, its positions at the
+// step's start, which nodes are controlled, and the mass of a free needle that node 0 carries.
+struct Projection {
+  ThreadState& s;
+  std::span<const Vec3> start;
+  std::span<const char> is_control;
+  double needle_mass = 0;
+};
+
 Mat3 outer(const Vec3& n) { return n * n.transpose(); }
 
 // Closest point of triangle abc to p: the Voronoi regions of the vertices, then of the edges,
@@ -250,6 +259,15 @@ struct Environment::Impl : EnvironmentDynamics {
   void ring_loads(ContactPass& pass);
   void free_needle_loads(ContactPass& pass);
   void keep_first_substep_reactions(const ContactPass& pass);
+  // project()'s steps.
+  double inverse_mass(const Projection& p, int i) const;
+  void push_link_point(Projection& p, int link, double t, const Vec3& dx_total);
+  void lift_free_needle(Projection& p);
+  void project_contacts(Projection& p);
+  void project_capsule_contacts(Projection& p);
+  void project_pad_contacts(Projection& p);
+  void restore_link_lengths(Projection& p);
+  void drop_approach_velocity(Projection& p);
 };
 
 void Environment::Impl::build_objects() {
@@ -1135,102 +1153,127 @@ void Environment::project(ThreadState& s, std::span<const Vec3> start, std::span
   m.counters.projected = 0;
   const bool free_needle = m.has_needle && m.has_pad && m.needle_holder == kHeldByNone && !is_control[0];
   if (m.link_contacts.empty() && m.node_contacts.empty() && !free_needle) return;
-  const double r = m.thread_radius;
   const double needle_mass = m.has_needle && m.needle_holder == kHeldByNone ? m.def.needle->mass : 0.0;
-  auto inv_mass = [&](int i) {
-    if (is_control[i]) return 0.0;
-    return 1.0 / (m.model->node_mass[i] + (i == 0 ? needle_mass : 0.0));  // node 0 carries a free needle
-  };
+  Projection p{s, start, is_control, needle_mass};
   for (int i = 0; i + 1 < m.n; ++i) m.link_length[i] = (s.position[i + 1] - s.position[i]).norm();
   std::fill(m.correction.begin(), m.correction.end(), Vec3::Zero());
-  auto push_link_point = [&](int link, double t, const Vec3& dx_total) {
-    // Moves the link point at t by dx_total, mass-weighted over the two nodes.
-    const double w0 = (1 - t) * inv_mass(link), w1 = t * inv_mass(link + 1);
-    const double denom = (1 - t) * w0 + t * w1;
-    if (denom <= 0) return;
-    const Vec3 dx0 = (w0 / denom) * dx_total, dx1 = (w1 / denom) * dx_total;
-    s.position[link] += dx0;
-    s.position[link + 1] += dx1;
-    m.correction[link] += dx0;
-    m.correction[link + 1] += dx1;
-    ++m.counters.projected;
-  };
-  auto contact_pass = [&] {
-    for (const LinkContact& lc : m.link_contacts) {
-      const Capsule& c = m.capsules[lc.capsule];
-      const auto now = forces::closest_points(s.position[lc.link], s.position[lc.link + 1], c.a, c.b);
-      Vec3 normal = now.p - now.q;
-      const double along_side = normal.dot(lc.side);
-      double gap;
-      if (along_side > 0 && now.distance > 1e-12) {
-        normal /= now.distance;
-        gap = now.distance - c.radius - r;
-      } else {
-        const Vec3 axis = (c.b - c.a).normalized();
-        normal = (lc.side - lc.side.dot(axis) * axis).normalized();
-        gap = (now.p - now.q).dot(normal) - c.radius - r;
-      }
-      if (gap < 0) push_link_point(lc.link, now.s, -gap * normal);
-    }
-    for (const NodeContact& nc : m.node_contacts) {
-      if (is_control[nc.node] || m.pad_exempt[nc.node]) continue;
-      // Box: the side of the nearest face at the step's start (the pad is fixed).
-      const BoxDistance before = m.pad_distance(start[nc.node]);
-      const BoxDistance now = m.pad_distance(s.position[nc.node]);
-      const Vec3 normal = before.distance > 0 ? before.normal : now.normal;
-      const double gap = now.distance > 0 && now.normal.dot(normal) > 0 ? now.distance - r : now.distance - r;
-      if (gap >= 0) continue;
-      const int link = nc.node < m.n - 1 ? nc.node : nc.node - 1;
-      push_link_point(link, nc.node < m.n - 1 ? 0.0 : 1.0, -gap * (now.distance > 0 ? now.normal : normal));
-    }
-  };
-  auto length_pass = [&] {
-    // Every link: a correction at one node is passed along the chain sweep by sweep.
-    for (int i = 0; i + 1 < m.n; ++i) {
-      const double wa = inv_mass(i), wb = inv_mass(i + 1);
-      const Vec3 u = s.position[i + 1] - s.position[i];
-      const double length = u.norm();
-      if (wa + wb == 0 || length == 0 || !s.intact(i)) continue;
-      const Vec3 shift = ((length - m.link_length[i]) / (length * (wa + wb))) * u;
-      s.position[i] += wa * shift;
-      s.position[i + 1] -= wb * shift;
-      m.correction[i] += wa * shift;
-      m.correction[i + 1] -= wb * shift;
-    }
-  };
-  if (free_needle) {
-    // Hard backstop for the needle: its deepest sample no deeper than half a wire radius into the
-    // penalty layer.
-    const Eigen::Isometry3d pose = m.free_needle_pose(s.position[0]);
-    const double floor = 0.25 * m.def.needle->wire_diameter;
-    double deepest = 0;
-    Vec3 normal = Vec3::UnitZ();
-    for (const Vec3& sample : m.needle_shape.samples) {
-      const BoxDistance d = m.pad_distance(pose * sample);
-      if (floor - d.distance > deepest) {
-        deepest = floor - d.distance;
-        normal = d.normal;
-      }
-    }
-    if (deepest > 0) {
-      s.position[0] += deepest * normal;
-      m.correction[0] += deepest * normal;
-      ++m.counters.projected;
-    }
-  }
+  if (free_needle) m.lift_free_needle(p);
   constexpr int kSweeps = 4;
   for (int sweep = 0; sweep < kSweeps; ++sweep) {
     const long before = m.counters.projected;
-    contact_pass();
+    m.project_contacts(p);
     if (m.counters.projected == before && (sweep > 0 || before == 0)) break;
-    length_pass();
+    m.restore_link_lengths(p);
   }
-  contact_pass();
+  m.project_contacts(p);
+  m.drop_approach_velocity(p);
+}
+
+double Environment::Impl::inverse_mass(const Projection& p, int i) const {
+  if (p.is_control[i]) return 0.0;
+  return 1.0 / (model->node_mass[i] + (i == 0 ? p.needle_mass : 0.0));  // node 0 carries a free needle
+}
+
+void Environment::Impl::push_link_point(Projection& p, int link, double t, const Vec3& dx_total) {
+  // Moves the link point at t by dx_total, mass-weighted over the two nodes.
+  const double w0 = (1 - t) * inverse_mass(p, link), w1 = t * inverse_mass(p, link + 1);
+  const double denom = (1 - t) * w0 + t * w1;
+  if (denom <= 0) return;
+  const Vec3 dx0 = (w0 / denom) * dx_total, dx1 = (w1 / denom) * dx_total;
+  p.s.position[link] += dx0;
+  p.s.position[link + 1] += dx1;
+  correction[link] += dx0;
+  correction[link + 1] += dx1;
+  ++counters.projected;
+}
+
+void Environment::Impl::lift_free_needle(Projection& p) {
+  // Hard backstop for the needle: its deepest sample no deeper than half a wire radius into the
+  // penalty layer.
+  ThreadState& s = p.s;
+  const Eigen::Isometry3d pose = free_needle_pose(s.position[0]);
+  const double floor = 0.25 * def.needle->wire_diameter;
+  double deepest = 0;
+  Vec3 normal = Vec3::UnitZ();
+  for (const Vec3& sample : needle_shape.samples) {
+    const BoxDistance d = pad_distance(pose * sample);
+    if (floor - d.distance > deepest) {
+      deepest = floor - d.distance;
+      normal = d.normal;
+    }
+  }
+  if (deepest > 0) {
+    s.position[0] += deepest * normal;
+    correction[0] += deepest * normal;
+    ++counters.projected;
+  }
+}
+
+void Environment::Impl::project_contacts(Projection& p) {
+  project_capsule_contacts(p);
+  project_pad_contacts(p);
+}
+
+void Environment::Impl::project_capsule_contacts(Projection& p) {
+  const ThreadState& s = p.s;
+  const double r = thread_radius;
+  for (const LinkContact& lc : link_contacts) {
+    const Capsule& c = capsules[lc.capsule];
+    const auto now = forces::closest_points(s.position[lc.link], s.position[lc.link + 1], c.a, c.b);
+    Vec3 normal = now.p - now.q;
+    const double along_side = normal.dot(lc.side);
+    double gap;
+    if (along_side > 0 && now.distance > 1e-12) {
+      normal /= now.distance;
+      gap = now.distance - c.radius - r;
+    } else {
+      const Vec3 axis = (c.b - c.a).normalized();
+      normal = (lc.side - lc.side.dot(axis) * axis).normalized();
+      gap = (now.p - now.q).dot(normal) - c.radius - r;
+    }
+    if (gap < 0) push_link_point(p, lc.link, now.s, -gap * normal);
+  }
+}
+
+void Environment::Impl::project_pad_contacts(Projection& p) {
+  const ThreadState& s = p.s;
+  const double r = thread_radius;
+  for (const NodeContact& nc : node_contacts) {
+    if (p.is_control[nc.node] || pad_exempt[nc.node]) continue;
+    // Box: the side of the nearest face at the step's start (the pad is fixed).
+    const BoxDistance before = pad_distance(p.start[nc.node]);
+    const BoxDistance now = pad_distance(s.position[nc.node]);
+    const Vec3 normal = before.distance > 0 ? before.normal : now.normal;
+    const double gap = now.distance > 0 && now.normal.dot(normal) > 0 ? now.distance - r : now.distance - r;
+    if (gap >= 0) continue;
+    const int link = nc.node < n - 1 ? nc.node : nc.node - 1;
+    push_link_point(p, link, nc.node < n - 1 ? 0.0 : 1.0, -gap * (now.distance > 0 ? now.normal : normal));
+  }
+}
+
+void Environment::Impl::restore_link_lengths(Projection& p) {
+  // Every link: a correction at one node is passed along the chain sweep by sweep.
+  ThreadState& s = p.s;
+  for (int i = 0; i + 1 < n; ++i) {
+    const double wa = inverse_mass(p, i), wb = inverse_mass(p, i + 1);
+    const Vec3 u = s.position[i + 1] - s.position[i];
+    const double length = u.norm();
+    if (wa + wb == 0 || length == 0 || !s.intact(i)) continue;
+    const Vec3 shift = ((length - link_length[i]) / (length * (wa + wb))) * u;
+    s.position[i] += wa * shift;
+    s.position[i + 1] -= wb * shift;
+    correction[i] += wa * shift;
+    correction[i + 1] -= wb * shift;
+  }
+}
+
+void Environment::Impl::drop_approach_velocity(Projection& p) {
   // Inelastic: a corrected node loses its velocity against the correction.
-  for (int i = 0; i < m.n; ++i) {
-    const double c = m.correction[i].norm();
-    if (is_control[i] || c == 0) continue;
-    const Vec3 direction = m.correction[i] / c;
+  ThreadState& s = p.s;
+  for (int i = 0; i < n; ++i) {
+    const double c = correction[i].norm();
+    if (p.is_control[i] || c == 0) continue;
+    const Vec3 direction = correction[i] / c;
     const double approach = s.velocity[i].dot(direction);
     if (approach < 0) s.velocity[i] -= approach * direction;
   }
