@@ -248,6 +248,11 @@ struct Environment::Impl : EnvironmentDynamics {
   Vec3 node_tangent(const ThreadState& s, int i) const;
   bool ring_point(const ThreadState& s, int link, const Vec3& centre, RingPoint& out) const;
 
+  // update()'s steps, in the order it runs them (then update_needle and update_punctures).
+  void update_jaws(const ThreadState& s, std::size_t i);
+  void grasp_needle(std::size_t i);
+  void grasp_thread_node(const ThreadState& s, std::size_t i);
+  void collect_controls(const ThreadState& s);
   // collide()'s steps, in the order it runs them.
   void start_contacts(const ThreadState& s);
   void candidate_loads(ContactPass& pass);
@@ -781,83 +786,97 @@ const GraspState& Environment::update(const ThreadState& s, double dt) {
   Impl& m = *impl_;
   m.step_dt = dt;
   m.first_substep = true;
-  GraspState& g = m.grasp;
-  g.controls.clear();
+  m.grasp.controls.clear();
   m.node0_control = -1;
-  for (std::size_t i = 0; i < m.instruments.size(); ++i) {
-    Instrument& instrument = m.instruments[i];
-    InstrumentFeedback& fb = g.instruments[i];
-    const InstrumentGeometry& geo = instrument.geometry();
-    const double opening = instrument.pose().jaw_opening;
-    if (opening > geo.release_above) {
-      if (fb.holds_needle) m.needle_holder = kHeldByNone;
-      fb.grasped_node = -1;
-      fb.holds_needle = false;
-    }
-    // Only closing jaws take hold: closed jaws bumping into a thread or the needle push it away.
-    const bool closing = opening < m.previous_opening[i];
-    if (closing && fb.grasped_node < 0 && !fb.holds_needle && opening < geo.release_above) {
-      // The needle first: grasped when some part of it touches both inner jaw faces, also out of
-      // the other instrument (a hand-off: the needle goes to the jaws that closed on it last).
-      if (m.has_needle && m.needle_holder != static_cast<int>(i)) {
-        const Eigen::Isometry3d pose = m.needle.pose();
-        const double wire = m.def.needle->wire_diameter;
-        for (const Vec3& sample : m.needle_shape.samples) {
-          const Vec3 p = pose * sample;
-          if (instrument.between_jaws(p) && instrument.inner_gap_at(p) <= wire) {
-            if (m.needle_holder != kHeldByNone) g.instruments[m.needle_holder].holds_needle = false;
-            fb.holds_needle = true;
-            m.needle_holder = static_cast<int>(i);
-            m.needle_in_tip = instrument.tip_frame().inverse() * pose;
-            break;
-          }
-        }
-      }
-    }
-    if (closing && fb.grasped_node < 0 && !fb.holds_needle && opening < geo.release_above) {
-      // A thread node between the jaws once both inner faces reach it (the penalty skin included),
-      // or anything between them when the jaws close past grasp_below.
-      {
-        const Instrument& was = instrument;
-        const double touch = m.model->diameter + 2 * m.skin();
-        const Vec3 middle = instrument.tip() + 0.5 * geo.jaw_length * instrument.direction();
-        double best = std::numeric_limits<double>::infinity();
-        for (int node = m.has_needle ? 1 : 0; node < m.n; ++node) {
-          bool taken = false;
-          for (std::size_t j = 0; j < m.instruments.size(); ++j) taken = taken || (j != i && g.instruments[j].grasped_node == node);
-          if (taken || !was.between_jaws(s.position[node])) continue;
-          const bool crossed = opening < geo.grasp_below && m.previous_opening[i] >= geo.grasp_below;
-          if (!crossed && was.inner_gap_at(s.position[node]) > touch) continue;
-          const double d = (s.position[node] - middle).norm();
-          if (d < best) {
-            best = d;
-            fb.grasped_node = node;
-          }
-        }
-        if (fb.grasped_node >= 0) m.node_offset[i] = instrument.tip_frame().inverse() * s.position[fb.grasped_node];
-      }
-    }
-    m.previous_opening[i] = opening;
-  }
+  for (std::size_t i = 0; i < m.instruments.size(); ++i) m.update_jaws(s, i);
   m.update_needle(dt);
   m.update_punctures(s.time + dt);
-  for (std::size_t i = 0; i < m.instruments.size(); ++i) {
-    const InstrumentFeedback& fb = g.instruments[i];
+  m.collect_controls(s);
+  return m.grasp;
+}
+
+void Environment::Impl::update_jaws(const ThreadState& s, std::size_t i) {
+  const Instrument& instrument = instruments[i];
+  InstrumentFeedback& fb = grasp.instruments[i];
+  const InstrumentGeometry& geo = instrument.geometry();
+  const double opening = instrument.pose().jaw_opening;
+  if (opening > geo.release_above) {
+    if (fb.holds_needle) needle_holder = kHeldByNone;
+    fb.grasped_node = -1;
+    fb.holds_needle = false;
+  }
+  // Only closing jaws take hold: closed jaws bumping into a thread or the needle push it away.
+  // The needle first, then (if the jaws did not take it) a thread node.
+  const bool closing = opening < previous_opening[i];
+  if (closing && fb.grasped_node < 0 && !fb.holds_needle && opening < geo.release_above) grasp_needle(i);
+  if (closing && fb.grasped_node < 0 && !fb.holds_needle && opening < geo.release_above) grasp_thread_node(s, i);
+  previous_opening[i] = opening;
+}
+
+void Environment::Impl::grasp_needle(std::size_t i) {
+  // Grasped when some part of the needle touches both inner jaw faces, also out of the other
+  // instrument (a hand-off: the needle goes to the jaws that closed on it last).
+  if (!has_needle || needle_holder == static_cast<int>(i)) return;
+  const Instrument& instrument = instruments[i];
+  InstrumentFeedback& fb = grasp.instruments[i];
+  const Eigen::Isometry3d pose = needle.pose();
+  const double wire = def.needle->wire_diameter;
+  for (const Vec3& sample : needle_shape.samples) {
+    const Vec3 p = pose * sample;
+    if (instrument.between_jaws(p) && instrument.inner_gap_at(p) <= wire) {
+      if (needle_holder != kHeldByNone) grasp.instruments[needle_holder].holds_needle = false;
+      fb.holds_needle = true;
+      needle_holder = static_cast<int>(i);
+      needle_in_tip = instrument.tip_frame().inverse() * pose;
+      break;
+    }
+  }
+}
+
+void Environment::Impl::grasp_thread_node(const ThreadState& s, std::size_t i) {
+  // A thread node between the jaws once both inner faces reach it (the penalty skin included),
+  // or anything between them when the jaws close past grasp_below; the one nearest the jaws'
+  // middle, not held by the other instrument.
+  const Instrument& instrument = instruments[i];
+  InstrumentFeedback& fb = grasp.instruments[i];
+  const InstrumentGeometry& geo = instrument.geometry();
+  const double opening = instrument.pose().jaw_opening;
+  const double touch = model->diameter + 2 * skin();
+  const Vec3 middle = instrument.tip() + 0.5 * geo.jaw_length * instrument.direction();
+  double best = std::numeric_limits<double>::infinity();
+  for (int node = has_needle ? 1 : 0; node < n; ++node) {
+    bool taken = false;
+    for (std::size_t j = 0; j < instruments.size(); ++j) taken = taken || (j != i && grasp.instruments[j].grasped_node == node);
+    if (taken || !instrument.between_jaws(s.position[node])) continue;
+    const bool crossed = opening < geo.grasp_below && previous_opening[i] >= geo.grasp_below;
+    if (!crossed && instrument.inner_gap_at(s.position[node]) > touch) continue;
+    const double d = (s.position[node] - middle).norm();
+    if (d < best) {
+      best = d;
+      fb.grasped_node = node;
+    }
+  }
+  if (fb.grasped_node >= 0) node_offset[i] = instrument.tip_frame().inverse() * s.position[fb.grasped_node];
+}
+
+void Environment::Impl::collect_controls(const ThreadState& s) {
+  // Each grasped node follows its jaws; node 0 follows a held needle's swage.
+  for (std::size_t i = 0; i < instruments.size(); ++i) {
+    const InstrumentFeedback& fb = grasp.instruments[i];
     if (fb.grasped_node < 0) continue;
     ControlNode c;
     c.node = fb.grasped_node;
-    c.position = m.instruments[i].tip_frame() * m.node_offset[i];
-    g.controls.push_back(c);
+    c.position = instruments[i].tip_frame() * node_offset[i];
+    grasp.controls.push_back(c);
   }
-  if (m.has_needle) m.swage_velocity_before = s.velocity[0];
-  if (m.has_needle && m.needle_holder != kHeldByNone) {
+  if (has_needle) swage_velocity_before = s.velocity[0];
+  if (has_needle && needle_holder != kHeldByNone) {
     ControlNode c;
     c.node = 0;
-    c.position = m.needle.pose() * m.needle_shape.swage();
-    m.node0_control = static_cast<int>(g.controls.size());
-    g.controls.push_back(c);
+    c.position = needle.pose() * needle_shape.swage();
+    node0_control = static_cast<int>(grasp.controls.size());
+    grasp.controls.push_back(c);
   }
-  return g;
 }
 
 void Environment::finish_step(const ThreadState& s, std::span<const Vec3> forces, double dt) {
