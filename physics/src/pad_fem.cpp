@@ -497,103 +497,125 @@ void add_to_slots(double* values, const int* slots, const Eigen::Matrix3d& block
 
 PadStepStatus step_pad(const PadFemModel& model, PadFemState& state, PadFemWorkspace& ws, double dt) {
   LAPKNOT_DEMAND(dt > 0 && std::isfinite(dt), "pad step needs dt > 0");
-  const PadMaterial& material = model.definition.material;
-  const int nodes = model.node_count();
-
-  // Rotations.
   auto start = std::chrono::steady_clock::now();
-  for (int e = 0; e < model.element_count(); ++e)
-    ws.rotation_[e] = polar_rotation(deformed_shape(state.position, model.tets[e]) * model.rest_shape_inverse[e]);
+  ws.rotate_elements(model, state);
   ws.profile.rotations = seconds_since(start);
 
   // Assemble: forces, and M + h C + h^2 K with C = alpha M + beta K.
   start = std::chrono::steady_clock::now();
-  double* values = ws.system_.valuePtr();
-  std::fill(values, values + ws.system_.nonZeros(), 0.0);
-  std::fill(ws.elastic_force_.begin(), ws.elastic_force_.end(), Vec3::Zero());
+  ws.assemble_elements(model, state, dt);
+  ws.assemble_slit_faces(model, state, dt);
+  ws.assemble_inertia(model, state, dt);
+  ws.profile.assemble = seconds_since(start);
+
+  start = std::chrono::steady_clock::now();
+  const bool solved = ws.solve_velocities(model);
+  ws.profile.solve = seconds_since(start);
+
+  start = std::chrono::steady_clock::now();
+  const PadStepStatus status = ws.integrate(model, state, solved, dt);
+  ws.profile.integrate = seconds_since(start);
+  return status;
+}
+
+void PadFemWorkspace::rotate_elements(const PadFemModel& model, const PadFemState& state) {
+  for (int e = 0; e < model.element_count(); ++e)
+    rotation_[e] = polar_rotation(deformed_shape(state.position, model.tets[e]) * model.rest_shape_inverse[e]);
+}
+
+void PadFemWorkspace::assemble_elements(const PadFemModel& model, const PadFemState& state, double dt) {
+  // The elastic forces, and (h^2 + h beta) R K R^T of every element into the cleared system.
+  const PadMaterial& material = model.definition.material;
+  double* values = system_.valuePtr();
+  std::fill(values, values + system_.nonZeros(), 0.0);
+  std::fill(elastic_force_.begin(), elastic_force_.end(), Vec3::Zero());
   const double stiffness_scale = dt * dt + dt * material.stiffness_damping;
   for (int e = 0; e < model.element_count(); ++e) {
-    const Eigen::Matrix3d& r = ws.rotation_[e];
+    const Eigen::Matrix3d& r = rotation_[e];
     const Matrix12& k = model.stiffness[e];
     const Eigen::Matrix<double, 12, 1> ku = k * corotated_displacement(model, state.position, e, r);
     for (int a = 0; a < 4; ++a) {
-      ws.elastic_force_[model.tets[e][a]] -= r * ku.segment<3>(3 * a);
+      elastic_force_[model.tets[e][a]] -= r * ku.segment<3>(3 * a);
       for (int b = a; b < 4; ++b) {
         const Eigen::Matrix3d block = r * k.block<3, 3>(3 * a, 3 * b) * r.transpose();
-        add_to_slots(values, &ws.element_slots_[e][3 * (4 * a + b)], block, stiffness_scale);
-        if (b != a) add_to_slots(values, &ws.element_slots_[e][3 * (4 * b + a)], block.transpose(), stiffness_scale);
+        add_to_slots(values, &element_slots_[e][3 * (4 * a + b)], block, stiffness_scale);
+        if (b != a) add_to_slots(values, &element_slots_[e][3 * (4 * b + a)], block.transpose(), stiffness_scale);
       }
     }
   }
+}
+
+void PadFemWorkspace::assemble_slit_faces(const PadFemModel& model, const PadFemState& state, double dt) {
   // The slit's faces: a penalty along the normal on each overlapping pair.
+  double* values = system_.valuePtr();
   const Eigen::Matrix3d normal_block = model.face_contact_stiffness * model.normal_W * model.normal_W.transpose();
   for (std::size_t p = 0; p < model.slit_pairs.size(); ++p) {
     const auto& pair = model.slit_pairs[p];
     const double overlap = face_overlap(model, state.position, pair);
     if (overlap <= 0) continue;
     const Vec3 push = model.face_contact_stiffness * overlap * model.normal_W;  // on the plus face
-    ws.elastic_force_[pair[1]] += push;
-    ws.elastic_force_[pair[0]] -= push;
-    const int* slots = ws.pair_slots_[p].data();
+    elastic_force_[pair[1]] += push;
+    elastic_force_[pair[0]] -= push;
+    const int* slots = pair_slots_[p].data();
     add_to_slots(values, slots + 0, normal_block, dt * dt);
     add_to_slots(values, slots + 3, normal_block, dt * dt);
     add_to_slots(values, slots + 6, normal_block, -dt * dt);
     add_to_slots(values, slots + 9, normal_block, -dt * dt);
   }
-  for (int node = 0; node < nodes; ++node) {
+}
+
+void PadFemWorkspace::assemble_inertia(const PadFemModel& model, const PadFemState& state, double dt) {
+  // The right-hand side M v + h f, and (1 + h alpha) M on the diagonal.
+  const PadMaterial& material = model.definition.material;
+  for (int node = 0; node < model.node_count(); ++node) {
     const int row = model.dof_of_node[node];
     if (row < 0) continue;
     const double mass = model.node_mass[node];
-    const Vec3 force = ws.elastic_force_[node] + state.external_force[node] + mass * model.definition.gravity;
-    ws.rhs_.segment<3>(row) = mass * state.velocity[node] + dt * force;
+    const Vec3 force = elastic_force_[node] + state.external_force[node] + mass * model.definition.gravity;
+    rhs_.segment<3>(row) = mass * state.velocity[node] + dt * force;
   }
   for (int row = 0; row < model.dof_count; ++row)
-    ws.system_.coeffRef(row, row) += (1 + dt * material.mass_damping) * ws.diagonal_mass_[row];
-  ws.profile.assemble = seconds_since(start);
+    system_.coeffRef(row, row) += (1 + dt * material.mass_damping) * diagonal_mass_[row];
+}
 
-  // Solve for the new velocities.
-  start = std::chrono::steady_clock::now();
-  bool solved = false;
+bool PadFemWorkspace::solve_velocities(const PadFemModel& model) {
   if (model.definition.solver == PadSolver::ldlt) {
-    if (!ws.pattern_analysed_) {
-      ws.ldlt_.analyzePattern(ws.system_);
-      ws.pattern_analysed_ = true;
+    if (!pattern_analysed_) {
+      ldlt_.analyzePattern(system_);
+      pattern_analysed_ = true;
     }
-    ws.ldlt_.factorize(ws.system_);
-    if (ws.ldlt_.info() == Eigen::Success) {
-      ws.velocity_ = ws.ldlt_.solve(ws.rhs_);
-      solved = true;
-    }
-  } else {
-    ws.cg_.compute(ws.system_);
-    ws.velocity_ = ws.cg_.solveWithGuess(ws.rhs_, ws.velocity_);  // warm start: the last velocities
-    ws.last_cg_iterations = static_cast<int>(ws.cg_.iterations());
-    solved = ws.cg_.info() == Eigen::Success;
+    ldlt_.factorize(system_);
+    if (ldlt_.info() != Eigen::Success) return false;
+    velocity_ = ldlt_.solve(rhs_);
+    return true;
   }
-  ws.profile.solve = seconds_since(start);
+  cg_.compute(system_);
+  velocity_ = cg_.solveWithGuess(rhs_, velocity_);  // warm start: the last velocities
+  last_cg_iterations = static_cast<int>(cg_.iterations());
+  return cg_.info() == Eigen::Success;
+}
 
-  // Integrate, or keep the positions and stop the pad.
-  start = std::chrono::steady_clock::now();
+PadStepStatus PadFemWorkspace::integrate(const PadFemModel& model, PadFemState& state, bool solved, double dt) {
+  // The new velocities and positions, or the positions kept and the pad stopped.
   PadStepStatus status = PadStepStatus::ok;
   if (!solved) status = PadStepStatus::solver_failed;
-  else if (!ws.velocity_.allFinite()) status = PadStepStatus::non_finite;
+  else if (!velocity_.allFinite()) status = PadStepStatus::non_finite;
   if (status == PadStepStatus::ok) {
-    for (int node = 0; node < nodes; ++node) {
+    for (int node = 0; node < model.node_count(); ++node) {
       const int row = model.dof_of_node[node];
       if (row < 0) continue;
-      state.velocity[node] = ws.velocity_.segment<3>(row);
+      state.velocity[node] = velocity_.segment<3>(row);
       state.position[node] += dt * state.velocity[node];
     }
   } else {
     std::fill(state.velocity.begin(), state.velocity.end(), Vec3::Zero());
-    ws.velocity_.setZero();
+    velocity_.setZero();
     ++state.failed_steps;
   }
   std::fill(state.external_force.begin(), state.external_force.end(), Vec3::Zero());
   state.time += dt;
   ++state.steps;
   state.last_status = status;
-  ws.profile.integrate = seconds_since(start);
   return status;
 }
 

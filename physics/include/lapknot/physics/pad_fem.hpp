@@ -112,6 +112,13 @@ class PadFemWorkspace {
 
  private:
   friend PadStepStatus step_pad(const PadFemModel&, PadFemState&, PadFemWorkspace&, double);
+  // step_pad's stages, in the order it runs them.
+  void rotate_elements(const PadFemModel& model, const PadFemState& state);
+  void assemble_elements(const PadFemModel& model, const PadFemState& state, double dt);
+  void assemble_slit_faces(const PadFemModel& model, const PadFemState& state, double dt);
+  void assemble_inertia(const PadFemModel& model, const PadFemState& state, double dt);
+  bool solve_velocities(const PadFemModel& model);
+  PadStepStatus integrate(const PadFemModel& model, PadFemState& state, bool solved, double dt);
   using SparseMatrix = Eigen::SparseMatrix<double>;
   SparseMatrix system_;                               // M + h C + h^2 K over the free dofs
   std::vector<std::array<int, 48>> element_slots_;    // [element] value index of each (block, column)
