@@ -1,10 +1,9 @@
-// Tissue pad geometry: box distances, segment crossings, and the OBJ / STL loaders.
+// Tissue pad geometry: box distances, segment crossings, and a mesh pad against the box (the
+// loaders themselves: test_mesh_io.cpp).
 #include <gtest/gtest.h>
 
-#include <cstdio>
-#include <fstream>
+#include <string>
 
-#include "lapknot/common/error.hpp"
 #include "lapknot/physics/environment.hpp"
 #include "lapknot/physics/tissue.hpp"
 
@@ -13,17 +12,6 @@ using namespace lapknot::physics;
 namespace {
 const Vec3 kCentre(0, 0, -0.005), kSize(0.06, 0.03, 0.01);
 std::string mesh_path(const char* name) { return std::string(LAPKNOT_SOURCE_DIR) + "/data/meshes/" + name; }
-
-std::string load_error(const std::string& text, const char* suffix) {
-  const std::string path = ::testing::TempDir() + "bad_mesh" + suffix;
-  std::ofstream(path) << text;
-  try {
-    load_mesh(path);
-  } catch (const lapknot::InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 TEST(Tissue, BoxDistanceInsideAndOutside) {
@@ -46,30 +34,6 @@ TEST(Tissue, SegmentCrossingPoint) {
   EXPECT_NEAR(point.x(), 0.03, 1e-15);  // leaving through the +x face
   EXPECT_EQ(normal, Vec3::UnitX());
   EXPECT_FALSE(segment_crosses_box(kCentre, kSize, Vec3(0, 0, 0.001), Vec3(0.01, 0, 0.002), point, normal));
-}
-
-TEST(Tissue, ObjAndStlLoadTheSameBox) {
-  const TriangleMesh obj = load_mesh(mesh_path("pad-box.obj"), 1e-3);
-  const TriangleMesh stl = load_mesh(mesh_path("pad-box.stl"), 1e-3);
-  EXPECT_EQ(obj.triangles.size(), 12u);  // six quads fanned
-  EXPECT_EQ(stl.triangles.size(), 12u);
-  for (const TriangleMesh* m : {&obj, &stl}) {
-    EXPECT_NEAR((m->lower() - Vec3(-0.03, -0.015, -0.01)).norm(), 0, 1e-15);
-    EXPECT_NEAR((m->upper() - Vec3(0.03, 0.015, 0)).norm(), 0, 1e-15);
-    // Closed and outward: the signed volume is the box's.
-    double volume = 0;
-    for (const auto& t : m->triangles) volume += m->vertices[t[0]].dot(m->vertices[t[1]].cross(m->vertices[t[2]])) / 6;
-    EXPECT_NEAR(volume, 0.06 * 0.03 * 0.01, 1e-12);
-  }
-}
-
-TEST(Tissue, BadMeshFilesNameTheLine) {
-  EXPECT_NE(load_error("v 0 0 0\nv 1 0 0\nf 1 2 7\n", ".obj").find("line 3"), std::string::npos);
-  EXPECT_NE(load_error("v 0 0\n", ".obj").find("line 1"), std::string::npos);
-  EXPECT_NE(load_error("solid x\n facet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 0\n endloop\n", ".stl").find("line 6"),
-            std::string::npos);
-  EXPECT_NE(load_error("v 0 0 0\n", ".ply").find(".obj or .stl"), std::string::npos);
-  EXPECT_NE(load_error("# nothing\n", ".obj").find("no triangles"), std::string::npos);
 }
 
 TEST(Tissue, MeshPadHoldsTheThreadLikeTheBox) {

@@ -1,25 +1,14 @@
 #pragma once
 // The tissue pad (FLS Penrose-drain style): a block fixed to a base, with a slit and two target
-// marks on its top face, given as an axis-aligned box or as a closed triangle mesh (OBJ or STL).
-#include <array>
+// marks on its top face, given as an axis-aligned box or as a closed triangle mesh (OBJ or STL,
+// read by mesh_io.hpp).
 #include <string>
 #include <vector>
 
+#include "lapknot/physics/mesh_io.hpp"
 #include "lapknot/physics/thread_model.hpp"
 
 namespace lapknot::physics {
-
-struct TriangleMesh {
-  std::vector<Vec3> vertices;                 // m
-  std::vector<std::array<int, 3>> triangles;  // counter-clockwise seen from outside
-  Vec3 lower() const;  // bounding box
-  Vec3 upper() const;
-};
-
-// Reads an OBJ ("v x y z", "f a b c [d ...]" with optional /vt/vn and negative indices; polygons
-// are fanned) or an STL (ASCII or binary) file; scale multiplies the coordinates (0.001 for a file
-// in millimetres). Throws lapknot::InputError naming the file and the line (or byte offset).
-TriangleMesh load_mesh(const std::string& path, double scale = 1);
 
 struct PadDefinition {
   Vec3 centre = Vec3(0, 0, -0.005);   // m, centre of the box (a mesh's own coordinates are world)
