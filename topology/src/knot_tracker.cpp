@@ -43,6 +43,11 @@ void pass_positions(const GaussCode& code, std::vector<std::array<int, 2>>& at) 
 
 bool next_to(int x, int y, int count) { return cyclic_distance(x, y, count) == 1; }
 
+// Crossings ordered by their link pair, as match_and_explain sorts and searches them.
+bool by_link_pair(const TrackedCrossing& x, const TrackedCrossing& y) {
+  return x.segment_a != y.segment_a ? x.segment_a < y.segment_a : x.segment_b < y.segment_b;
+}
+
 }  // namespace
 
 CrossingTracker::CrossingTracker(CrossingTrackerOptions options) : options_(std::move(options)) {
@@ -200,38 +205,53 @@ void CrossingTracker::rebuild_code(std::vector<TrackedCrossing>& list, GaussCode
 }
 
 void CrossingTracker::match_and_explain() {
-  const int segment_count = link_count_ + 1 + kClosureSegments;
-  std::sort(found_.begin(), found_.end(), [](const TrackedCrossing& x, const TrackedCrossing& y) {
-    return x.segment_a != y.segment_a ? x.segment_a < y.segment_a : x.segment_b < y.segment_b;
-  });
+  std::sort(found_.begin(), found_.end(), by_link_pair);
   match_of_previous_.assign(crossings_.size(), -1);
-  std::vector<char>& taken = taken_;
-  taken.assign(found_.size(), 0);
-  auto carry = [&](std::size_t previous, std::size_t found, bool swapped) {
-    const TrackedCrossing& old = crossings_[previous];
-    TrackedCrossing& now = found_[found];
-    now.id = old.id;
-    now.since = old.since;
-    taken[found] = 1;
-    match_of_previous_[previous] = static_cast<int>(found);
-    const bool same_strand_over = swapped ? (old.a_over != now.a_over) : (old.a_over == now.a_over);
-    if (!same_strand_over) {
-      ++change_.flipped;
-    } else if (old.sign != now.sign) {
-      change_.unexplained = true;
-    }
-  };
-  // The same link pair.
+  taken_.assign(found_.size(), 0);
+  match_same_pairs();
+  match_slid_pairs();
+  number_new_crossings();
+  rebuild_code(found_, found_code_);
+  list_appeared_and_vanished();
+  if (started_) explain_changes();
+  crossings_.swap(found_);
+  code_.events.swap(found_code_.events);
+  code_.signs.swap(found_code_.signs);
+  if (change_.unexplained) ++stats_.unexplained;
+  stats_.flips += change_.flipped;
+}
+
+void CrossingTracker::carry(std::size_t previous, std::size_t found, bool swapped) {
+  // The found crossing is the previous one: it keeps its id and age; a strand that went from over
+  // to under is a flip, a sign that changed alone is unexplained.
+  const TrackedCrossing& old = crossings_[previous];
+  TrackedCrossing& now = found_[found];
+  now.id = old.id;
+  now.since = old.since;
+  taken_[found] = 1;
+  match_of_previous_[previous] = static_cast<int>(found);
+  const bool same_strand_over = swapped ? (old.a_over != now.a_over) : (old.a_over == now.a_over);
+  if (!same_strand_over) {
+    ++change_.flipped;
+  } else if (old.sign != now.sign) {
+    change_.unexplained = true;
+  }
+}
+
+void CrossingTracker::match_same_pairs() {
+  // The same link pair (found_ is sorted by link pair).
   for (std::size_t k = 0; k < crossings_.size(); ++k) {
     const TrackedCrossing& old = crossings_[k];
-    const auto it = std::lower_bound(found_.begin(), found_.end(), old, [](const TrackedCrossing& x, const TrackedCrossing& y) {
-      return x.segment_a != y.segment_a ? x.segment_a < y.segment_a : x.segment_b < y.segment_b;
-    });
-    if (it != found_.end() && it->segment_a == old.segment_a && it->segment_b == old.segment_b && !taken[static_cast<std::size_t>(it - found_.begin())]) {
+    const auto it = std::lower_bound(found_.begin(), found_.end(), old, by_link_pair);
+    if (it != found_.end() && it->segment_a == old.segment_a && it->segment_b == old.segment_b && !taken_[static_cast<std::size_t>(it - found_.begin())]) {
       carry(k, static_cast<std::size_t>(it - found_.begin()), false);
     }
   }
+}
+
+void CrossingTracker::match_slid_pairs() {
   // A pair of nearby links (the crossing slid), the nearest first.
+  const int segment_count = link_count_ + 1 + kClosureSegments;
   const int window = options_.slide_links;
   for (std::size_t k = 0; k < crossings_.size(); ++k) {
     if (match_of_previous_[k] >= 0) continue;
@@ -239,7 +259,7 @@ void CrossingTracker::match_and_explain() {
     int best = -1, best_distance = 1 << 30;
     bool best_swapped = false;
     for (std::size_t f = 0; f < found_.size(); ++f) {
-      if (taken[f]) continue;
+      if (taken_[f]) continue;
       const TrackedCrossing& now = found_[f];
       for (bool swapped : {false, true}) {
         const int da = cyclic_distance(old.segment_a, swapped ? now.segment_b : now.segment_a, segment_count);
@@ -254,57 +274,57 @@ void CrossingTracker::match_and_explain() {
       ++change_.slid;
     }
   }
-  std::vector<int>& appeared_ids = appeared_ids_;
-  appeared_ids.clear();
+}
+
+void CrossingTracker::number_new_crossings() {
+  // What no previous crossing matched appeared now: a new id.
+  appeared_ids_.clear();
   for (std::size_t f = 0; f < found_.size(); ++f) {
-    if (taken[f]) continue;
+    if (taken_[f]) continue;
     found_[f].id = next_id_++;
     found_[f].since = time_;
-    appeared_ids.push_back(found_[f].id);
+    appeared_ids_.push_back(found_[f].id);
   }
-  std::vector<int>& vanished = vanished_;  // indices into crossings_ (= crossing numbers of code_)
-  vanished.clear();
+}
+
+void CrossingTracker::list_appeared_and_vanished() {
+  // vanished_: indices into crossings_ (= crossing numbers of code_); appeared_: into found_ as
+  // rebuild_code numbered it (= crossing numbers of found_code_).
+  vanished_.clear();
   for (std::size_t k = 0; k < crossings_.size(); ++k) {
-    if (match_of_previous_[k] < 0) vanished.push_back(static_cast<int>(k));
+    if (match_of_previous_[k] < 0) vanished_.push_back(static_cast<int>(k));
   }
-  rebuild_code(found_, found_code_);
-  std::vector<int>& appeared = appeared_;
-  appeared.clear();
+  appeared_.clear();
   for (std::size_t k = 0; k < found_.size(); ++k) {
-    if (std::find(appeared_ids.begin(), appeared_ids.end(), found_[k].id) != appeared_ids.end()) appeared.push_back(static_cast<int>(k));
+    if (std::find(appeared_ids_.begin(), appeared_ids_.end(), found_[k].id) != appeared_ids_.end()) appeared_.push_back(static_cast<int>(k));
   }
-  change_.appeared = static_cast<int>(appeared.size());
-  change_.vanished = static_cast<int>(vanished.size());
-  if (started_) {
-    explain_appearances(appeared, found_code_, found_);
-    explain_appearances(vanished, code_, crossings_);
-    // Persisting crossings met in another order along the curve: Reidemeister III (the base
-    // point is node 0, so compare the sequences up to rotation).
-    std::vector<std::pair<int, bool>>& before = before_;
-    std::vector<std::pair<int, bool>>& after = after_;
-    before.clear();
-    after.clear();
-    for (const GaussEvent& e : code_.events) {
-      if (match_of_previous_[static_cast<std::size_t>(e.crossing)] >= 0) before.emplace_back(crossings_[static_cast<std::size_t>(e.crossing)].id, e.over);
-    }
-    for (const GaussEvent& e : found_code_.events) {
-      if (std::find(appeared.begin(), appeared.end(), e.crossing) == appeared.end()) after.emplace_back(found_[static_cast<std::size_t>(e.crossing)].id, e.over);
-    }
-    if (!before.empty()) {
-      const auto start = std::find(after.begin(), after.end(), before.front());
-      if (start == after.end()) {
-        change_.unexplained = true;
-      } else {
-        std::rotate(after.begin(), start, after.end());
-        change_.reordered = before != after;
-      }
-    }
+  change_.appeared = static_cast<int>(appeared_.size());
+  change_.vanished = static_cast<int>(vanished_.size());
+}
+
+void CrossingTracker::explain_changes() {
+  explain_appearances(appeared_, found_code_, found_);
+  explain_appearances(vanished_, code_, crossings_);
+  // Persisting crossings met in another order along the curve: Reidemeister III (the base point
+  // is node 0, so compare the sequences up to rotation).
+  std::vector<std::pair<int, bool>>& before = before_;
+  std::vector<std::pair<int, bool>>& after = after_;
+  before.clear();
+  after.clear();
+  for (const GaussEvent& e : code_.events) {
+    if (match_of_previous_[static_cast<std::size_t>(e.crossing)] >= 0) before.emplace_back(crossings_[static_cast<std::size_t>(e.crossing)].id, e.over);
   }
-  crossings_.swap(found_);
-  code_.events.swap(found_code_.events);
-  code_.signs.swap(found_code_.signs);
-  if (change_.unexplained) ++stats_.unexplained;
-  stats_.flips += change_.flipped;
+  for (const GaussEvent& e : found_code_.events) {
+    if (std::find(appeared_.begin(), appeared_.end(), e.crossing) == appeared_.end()) after.emplace_back(found_[static_cast<std::size_t>(e.crossing)].id, e.over);
+  }
+  if (before.empty()) return;
+  const auto start = std::find(after.begin(), after.end(), before.front());
+  if (start == after.end()) {
+    change_.unexplained = true;
+  } else {
+    std::rotate(after.begin(), start, after.end());
+    change_.reordered = before != after;
+  }
 }
 
 void CrossingTracker::explain_appearances(std::vector<int>& unmatched, const GaussCode& code,

@@ -137,6 +137,13 @@ class CrossingTracker {
   void build_broad_phase();
   void find_crossings();
   void match_and_explain();
+  // match_and_explain's steps, in the order it runs them.
+  void carry(std::size_t previous, std::size_t found, bool swapped);
+  void match_same_pairs();
+  void match_slid_pairs();
+  void number_new_crossings();
+  void list_appeared_and_vanished();
+  void explain_changes();
   void explain_appearances(std::vector<int>& unmatched, const GaussCode& code, const std::vector<TrackedCrossing>& list);
   void mark_tight(std::span<const std::pair<int, int>> contact_pairs);
   void rebuild_code(std::vector<TrackedCrossing>& list, GaussCode& code);
