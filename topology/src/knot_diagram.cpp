@@ -150,6 +150,104 @@ std::vector<PlanarCrossing> planar_crossings(const GaussCode& code) {
 }
 
 using Boundary = std::vector<int>;  // sorted (low, high) pairs of open arc labels, flattened
+using Smoothing = std::array<std::array<int, 2>, 2>;  // the two pairs of a crossing's arcs it joins
+using StateSum = std::map<Boundary, LaurentPolynomial>;
+
+// Next in the greedy order: the crossing that closes the most open ends keeps the boundary short.
+std::size_t next_crossing(const std::vector<PlanarCrossing>& crossings, const std::vector<bool>& done,
+                          const std::vector<int>& open_count) {
+  std::size_t best = crossings.size();
+  int best_shared = -1;
+  for (std::size_t c = 0; c < crossings.size(); ++c) {
+    if (done[c]) continue;
+    int shared = 0;
+    for (int arc : crossings[c].arcs) shared += open_count[static_cast<std::size_t>(arc)];
+    if (shared > best_shared) {
+      best_shared = shared;
+      best = c;
+    }
+  }
+  return best;
+}
+
+// Joins the arcs of one smoothing onto the paths of a boundary (partner: for each open label the
+// other end of its path, -1 elsewhere); returns the loops it closes.
+int join_smoothing(const Boundary& boundary, const Smoothing& smoothing, std::vector<int>& partner) {
+  for (std::size_t k = 0; k < boundary.size(); k += 2) {
+    partner[static_cast<std::size_t>(boundary[k])] = boundary[k + 1];
+    partner[static_cast<std::size_t>(boundary[k + 1])] = boundary[k];
+  }
+  int loops = 0;
+  for (const auto& pair : smoothing) {
+    const int a = pair[0];
+    const int b = pair[1];
+    if (a == b) {  // an arc from this crossing back to itself closes on the spot
+      ++loops;
+      continue;
+    }
+    const int pa = partner[static_cast<std::size_t>(a)];
+    const int pb = partner[static_cast<std::size_t>(b)];
+    if (pa == b) {
+      ++loops;
+      partner[static_cast<std::size_t>(a)] = partner[static_cast<std::size_t>(b)] = -1;
+      continue;
+    }
+    const int end_a = pa >= 0 ? pa : a;
+    const int end_b = pb >= 0 ? pb : b;
+    if (pa >= 0) partner[static_cast<std::size_t>(a)] = -1;
+    if (pb >= 0) partner[static_cast<std::size_t>(b)] = -1;
+    partner[static_cast<std::size_t>(end_a)] = end_b;
+    partner[static_cast<std::size_t>(end_b)] = end_a;
+  }
+  return loops;
+}
+
+// The boundary the joined paths leave open (from the old boundary and the crossing's arcs x),
+// sorted so equal pairings give equal keys; clears partner for the next smoothing.
+Boundary joined_boundary(const Boundary& boundary, const std::array<int, 4>& x, std::vector<int>& partner) {
+  Boundary key;
+  auto collect = [&](int label) {
+    const int p = partner[static_cast<std::size_t>(label)];
+    if (p > label) {
+      key.push_back(label);
+      key.push_back(p);
+    }
+  };
+  for (int label : boundary) collect(label);
+  for (int label : x) collect(label);
+  for (int label : boundary) partner[static_cast<std::size_t>(label)] = -1;
+  for (int label : x) partner[static_cast<std::size_t>(label)] = -1;
+  // Sort pairs by their low label so equal pairings give equal keys.
+  std::vector<std::array<int, 2>> pairs;
+  for (std::size_t k = 0; k < key.size(); k += 2) pairs.push_back({key[k], key[k + 1]});
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  key.clear();
+  for (const auto& p : pairs) {
+    key.push_back(p[0]);
+    key.push_back(p[1]);
+  }
+  return key;
+}
+
+// Contracts one crossing into the state sum: each state splits into its A- and B-smoothing,
+// weighted A and A^-1, times d for every loop closed.
+StateSum contract_crossing(const StateSum& states, const std::array<int, 4>& x, const LaurentPolynomial& loop_factor,
+                           std::vector<int>& partner) {
+  // A-smoothing joins (a,b),(c,d); B-smoothing joins (a,d),(b,c).
+  const std::array<Smoothing, 2> smoothings{{{{{x[0], x[1]}, {x[2], x[3]}}}, {{{x[0], x[3]}, {x[1], x[2]}}}}};
+  StateSum next;
+  for (const auto& [boundary, weight] : states) {
+    for (int s = 0; s < 2; ++s) {
+      const int loops = join_smoothing(boundary, smoothings[static_cast<std::size_t>(s)], partner);
+      const Boundary key = joined_boundary(boundary, x, partner);
+      LaurentPolynomial term = weight.shifted(s == 0 ? 1 : -1);
+      for (int l = 0; l < loops; ++l) term = term * loop_factor;
+      next[key] += term;
+    }
+  }
+  return next;
+}
 
 }  // namespace
 
@@ -159,88 +257,16 @@ std::optional<LaurentPolynomial> kauffman_bracket(const GaussCode& code, const J
   const std::size_t arc_count = code.events.size();
   const LaurentPolynomial loop_factor = LaurentPolynomial::from_terms({{2, -1}, {-2, -1}});  // d
 
-  std::map<Boundary, LaurentPolynomial> states{{Boundary{}, LaurentPolynomial::monomial(1, 0)}};
+  StateSum states{{Boundary{}, LaurentPolynomial::monomial(1, 0)}};
   std::vector<int> partner(arc_count, -1);  // scratch: the other open end of the path through a label
   std::vector<int> open_count(arc_count, 0);
   std::vector<bool> done(crossings.size(), false);
-
   for (std::size_t step = 0; step < crossings.size(); ++step) {
-    // Greedy order: the crossing that closes the most open ends keeps the boundary short.
-    std::size_t best = crossings.size();
-    int best_shared = -1;
-    for (std::size_t c = 0; c < crossings.size(); ++c) {
-      if (done[c]) continue;
-      int shared = 0;
-      for (int arc : crossings[c].arcs) shared += open_count[static_cast<std::size_t>(arc)];
-      if (shared > best_shared) {
-        best_shared = shared;
-        best = c;
-      }
-    }
+    const std::size_t best = next_crossing(crossings, done, open_count);
     done[best] = true;
     const std::array<int, 4>& x = crossings[best].arcs;
     for (int arc : x) open_count[static_cast<std::size_t>(arc)] ^= 1;
-
-    // A-smoothing joins (a,b),(c,d); B-smoothing joins (a,d),(b,c).
-    const std::array<std::array<std::array<int, 2>, 2>, 2> smoothings{{{{{x[0], x[1]}, {x[2], x[3]}}},
-                                                                       {{{x[0], x[3]}, {x[1], x[2]}}}}};
-    std::map<Boundary, LaurentPolynomial> next;
-    for (const auto& [boundary, weight] : states) {
-      for (int s = 0; s < 2; ++s) {
-        for (std::size_t k = 0; k < boundary.size(); k += 2) {
-          partner[static_cast<std::size_t>(boundary[k])] = boundary[k + 1];
-          partner[static_cast<std::size_t>(boundary[k + 1])] = boundary[k];
-        }
-        int loops = 0;
-        for (const auto& pair : smoothings[static_cast<std::size_t>(s)]) {
-          const int a = pair[0];
-          const int b = pair[1];
-          if (a == b) {  // an arc from this crossing back to itself closes on the spot
-            ++loops;
-            continue;
-          }
-          const int pa = partner[static_cast<std::size_t>(a)];
-          const int pb = partner[static_cast<std::size_t>(b)];
-          if (pa == b) {
-            ++loops;
-            partner[static_cast<std::size_t>(a)] = partner[static_cast<std::size_t>(b)] = -1;
-            continue;
-          }
-          const int end_a = pa >= 0 ? pa : a;
-          const int end_b = pb >= 0 ? pb : b;
-          if (pa >= 0) partner[static_cast<std::size_t>(a)] = -1;
-          if (pb >= 0) partner[static_cast<std::size_t>(b)] = -1;
-          partner[static_cast<std::size_t>(end_a)] = end_b;
-          partner[static_cast<std::size_t>(end_b)] = end_a;
-        }
-        Boundary key;
-        auto collect = [&](int label) {
-          const int p = partner[static_cast<std::size_t>(label)];
-          if (p > label) {
-            key.push_back(label);
-            key.push_back(p);
-          }
-        };
-        for (int label : boundary) collect(label);
-        for (int label : x) collect(label);
-        for (int label : boundary) partner[static_cast<std::size_t>(label)] = -1;
-        for (int label : x) partner[static_cast<std::size_t>(label)] = -1;
-        // Sort pairs by their low label so equal pairings give equal keys.
-        std::vector<std::array<int, 2>> pairs;
-        for (std::size_t k = 0; k < key.size(); k += 2) pairs.push_back({key[k], key[k + 1]});
-        std::sort(pairs.begin(), pairs.end());
-        pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-        key.clear();
-        for (const auto& p : pairs) {
-          key.push_back(p[0]);
-          key.push_back(p[1]);
-        }
-        LaurentPolynomial term = weight.shifted(s == 0 ? 1 : -1);
-        for (int l = 0; l < loops; ++l) term = term * loop_factor;
-        next[key] += term;
-      }
-    }
-    states = std::move(next);
+    states = contract_crossing(states, x, loop_factor, partner);
     if (states.size() > options.max_boundary_states) return std::nullopt;
   }
   LAPKNOT_ASSERT(states.size() == 1 && states.begin()->first.empty(),
