@@ -9,6 +9,8 @@ packages=(
   # the central database: libpq to build against, the server for the tests' throwaway cluster
   libpq-dev postgresql
   libgtest-dev libgmock-dev libbenchmark-dev
+  # tools/function_lengths.sh (ctest layout.functions_within_80_lines): functions' start and end lines
+  universal-ctags
   # viewer: GLFW window, GL/EGL through glvnd, Mesa's software renderer, PNG; Xvfb for its tests
   libglfw3-dev libgl-dev libegl-dev libgl1-mesa-dri libglx-mesa0 libegl-mesa0 libpng-dev
   xvfb xauth

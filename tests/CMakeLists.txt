@@ -11,3 +11,5 @@ endforeach()
 # the tree into a scratch folder (a few seconds, nothing built) and diffs the two.
 add_test(NAME layout.diagram_matches_cmake
          COMMAND bash ${PROJECT_SOURCE_DIR}/tools/layout.sh --check ${PROJECT_SOURCE_DIR}/docs/architecture.md)
+# No function of a library or program over 80 lines (issue 27; tools/function_lengths.sh, ctags).
+add_test(NAME layout.functions_within_80_lines COMMAND bash ${PROJECT_SOURCE_DIR}/tools/function_lengths.sh --check 80)
